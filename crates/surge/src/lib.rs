@@ -1,0 +1,25 @@
+//! # surge
+//!
+//! The Moore–Greitzer (Greitzer B-parameter) compression-system model, its stability analysis
+//! and its surge limit cycle, and anti-surge recycle-valve control loops (PD/PID, MRAS with
+//! the MIT rule), after Hosseindokht, *Stability analysis for nonlinear compressor system and
+//! active adaptive controller against surge with antisurge valve*.
+//!
+//! Data flows one way: [`model`] → [`ode`] (simulate) → [`analysis`] / [`control`] metrics.
+//!
+//! ```
+//! use surge::analysis::surge_point;
+//! use surge::model::{Cubic, Greitzer};
+//! let model = Greitzer::new(Cubic::default(), 0.8, 1.0).unwrap();
+//! let sp = surge_point(&model).unwrap();
+//! assert!((sp.phi - 0.43498).abs() < 1e-5); // the paper says "about 0.43"
+//! ```
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod analysis;
+pub mod error;
+pub mod model;
+pub mod ode;
+
+pub use error::{Result, SurgeError};

@@ -1,0 +1,449 @@
+//! Dormand–Prince 5(4) (Hairer's DOPRI5): PI step-size control, 4th-order dense output.
+
+use super::{
+    DenseSegment, Event, EventDetector, Integrator, OdeSystem, Solution, Stats, StopReason,
+};
+use crate::error::{require_positive, Result, SurgeError};
+
+const C2: f64 = 1.0 / 5.0;
+const C3: f64 = 3.0 / 10.0;
+const C4: f64 = 4.0 / 5.0;
+const C5: f64 = 8.0 / 9.0;
+const A21: f64 = 1.0 / 5.0;
+const A31: f64 = 3.0 / 40.0;
+const A32: f64 = 9.0 / 40.0;
+const A41: f64 = 44.0 / 45.0;
+const A42: f64 = -56.0 / 15.0;
+const A43: f64 = 32.0 / 9.0;
+const A51: f64 = 19372.0 / 6561.0;
+const A52: f64 = -25360.0 / 2187.0;
+const A53: f64 = 64448.0 / 6561.0;
+const A54: f64 = -212.0 / 729.0;
+const A61: f64 = 9017.0 / 3168.0;
+const A62: f64 = -355.0 / 33.0;
+const A63: f64 = 46732.0 / 5247.0;
+const A64: f64 = 49.0 / 176.0;
+const A65: f64 = -5103.0 / 18656.0;
+const A71: f64 = 35.0 / 384.0;
+const A73: f64 = 500.0 / 1113.0;
+const A74: f64 = 125.0 / 192.0;
+const A75: f64 = -2187.0 / 6784.0;
+const A76: f64 = 11.0 / 84.0;
+const E1: f64 = 71.0 / 57600.0;
+const E3: f64 = -71.0 / 16695.0;
+const E4: f64 = 71.0 / 1920.0;
+const E5: f64 = -17253.0 / 339200.0;
+const E6: f64 = 22.0 / 525.0;
+const E7: f64 = -1.0 / 40.0;
+const D1: f64 = -12715105075.0 / 11282082432.0;
+const D3: f64 = 87487479700.0 / 32700410799.0;
+const D4: f64 = -10690763975.0 / 1880347072.0;
+const D5: f64 = 701980252875.0 / 199316789632.0;
+const D6: f64 = -1453857185.0 / 822651844.0;
+const D7: f64 = 69997945.0 / 29380423.0;
+
+/// Options of the adaptive Dormand–Prince 5(4) solver.
+///
+/// ```
+/// use surge::ode::{Dopri5Options, Integrator};
+/// // y' = -y, y(0) = 1: y(1) = e^-1
+/// let f = |_t: f64, y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = -y[0];
+/// let sol = Dopri5Options::default().integrate(&f, 0.0, [1.0], 1.0, &mut [], &mut |_| {}).unwrap();
+/// assert!((sol.y[0] - (-1.0f64).exp()).abs() < 1e-7);
+/// assert!(sol.stats.rhs_evals > 0);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Dopri5Options {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Initial step (0 = Hairer's automatic choice).
+    pub h0: f64,
+    /// Largest step (0 = no limit other than the interval).
+    pub h_max: f64,
+    /// Step budget.
+    pub max_steps: usize,
+}
+
+impl Default for Dopri5Options {
+    fn default() -> Self {
+        Dopri5Options {
+            rtol: 1e-8,
+            atol: 1e-10,
+            h0: 0.0,
+            h_max: 0.0,
+            max_steps: 10_000_000,
+        }
+    }
+}
+
+impl Dopri5Options {
+    /// Options with the given tolerances and the other fields at their defaults.
+    pub fn tolerances(rtol: f64, atol: f64) -> Self {
+        Dopri5Options {
+            rtol,
+            atol,
+            ..Default::default()
+        }
+    }
+
+    /// Check every field; the error names the field.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("rtol", self.rtol)?;
+        require_positive("atol", self.atol)?;
+        if !(self.h0.is_finite() && self.h0 >= 0.0) {
+            return Err(SurgeError::invalid("h0", self.h0, "must be >= 0"));
+        }
+        if !(self.h_max.is_finite() && self.h_max >= 0.0) {
+            return Err(SurgeError::invalid("h_max", self.h_max, "must be >= 0"));
+        }
+        if self.rtol < 1e-15 {
+            return Err(SurgeError::invalid(
+                "rtol",
+                self.rtol,
+                "must be at least 1e-15",
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The DOPRI5 stepper: state, FSAL derivative, step size and controller memory.
+///
+/// Drive it one accepted step at a time with [`Dopri5::step`]; after a discontinuity
+/// (a mode switch of a hybrid system) call [`Dopri5::restart`].
+#[derive(Debug, Clone)]
+pub struct Dopri5<const N: usize> {
+    t: f64,
+    y: [f64; N],
+    k1: [f64; N],
+    h: f64,
+    opts: Dopri5Options,
+    stats: Stats,
+    facold: f64,
+    last_rejected: bool,
+    segment: DenseSegment<N>,
+}
+
+#[inline]
+fn axpy<const N: usize>(y: &[f64; N], h: f64, terms: &[(f64, &[f64; N])]) -> [f64; N] {
+    let mut out = *y;
+    for (c, k) in terms {
+        let hc = h * c;
+        for i in 0..N {
+            out[i] += hc * k[i];
+        }
+    }
+    out
+}
+
+impl<const N: usize> Dopri5<N> {
+    /// A stepper at `(t0, y0)` heading for `t_end`; evaluates `f(t0, y0)` (and picks the first step).
+    pub fn new<S: OdeSystem<N>>(
+        sys: &S,
+        t0: f64,
+        y0: [f64; N],
+        t_end: f64,
+        opts: Dopri5Options,
+    ) -> Result<Self> {
+        opts.validate()?;
+        if !t0.is_finite() || !t_end.is_finite() || t_end <= t0 {
+            return Err(SurgeError::invalid(
+                "t_end",
+                t_end,
+                "must be finite and after t0",
+            ));
+        }
+        if y0.iter().any(|v| !v.is_finite()) {
+            return Err(SurgeError::NonFiniteState { t: t0 });
+        }
+        let mut s = Dopri5 {
+            t: t0,
+            y: y0,
+            k1: [0.0; N],
+            h: 0.0,
+            opts,
+            stats: Stats::default(),
+            facold: 1e-4,
+            last_rejected: false,
+            segment: DenseSegment {
+                t0,
+                t1: t0,
+                h: 0.0,
+                y0,
+                y1: y0,
+                r: [[0.0; N]; 5],
+            },
+        };
+        s.restart(sys, t0, y0, t_end)?;
+        Ok(s)
+    }
+
+    /// Start again from `(t, y)` (after a state jump or a switch of the right-hand side):
+    /// re-evaluates the derivative; keeps the last step size unless it was never set.
+    pub fn restart<S: OdeSystem<N>>(
+        &mut self,
+        sys: &S,
+        t: f64,
+        y: [f64; N],
+        t_end: f64,
+    ) -> Result<()> {
+        self.t = t;
+        self.y = y;
+        sys.rhs(t, &y, &mut self.k1);
+        self.stats.rhs_evals += 1;
+        if self.k1.iter().any(|v| !v.is_finite()) {
+            return Err(SurgeError::NonFiniteState { t });
+        }
+        self.last_rejected = false;
+        self.facold = 1e-4;
+        if self.opts.h0 > 0.0 {
+            self.h = self.opts.h0;
+        } else if self.h <= 0.0 {
+            self.h = self.initial_step(sys, t_end);
+        }
+        let span = t_end - t;
+        if span > 0.0 && self.h > span {
+            self.h = span;
+        }
+        Ok(())
+    }
+
+    /// Hairer's starting-step heuristic.
+    fn initial_step<S: OdeSystem<N>>(&mut self, sys: &S, t_end: f64) -> f64 {
+        let (rtol, atol) = (self.opts.rtol, self.opts.atol);
+        let mut dnf = 0.0;
+        let mut dny = 0.0;
+        for i in 0..N {
+            let sk = atol + rtol * self.y[i].abs();
+            dnf += (self.k1[i] / sk).powi(2);
+            dny += (self.y[i] / sk).powi(2);
+        }
+        let mut h = if dnf <= 1e-10 || dny <= 1e-10 {
+            1e-6
+        } else {
+            (dny / dnf).sqrt() * 0.01
+        };
+        let span = t_end - self.t;
+        h = h.min(span);
+        if self.opts.h_max > 0.0 {
+            h = h.min(self.opts.h_max);
+        }
+        let y1 = axpy(&self.y, h, &[(1.0, &self.k1)]);
+        let mut f1 = [0.0; N];
+        sys.rhs(self.t + h, &y1, &mut f1);
+        self.stats.rhs_evals += 1;
+        let mut der2 = 0.0;
+        for i in 0..N {
+            let sk = atol + rtol * self.y[i].abs();
+            der2 += ((f1[i] - self.k1[i]) / sk).powi(2);
+        }
+        let der2 = der2.sqrt() / h;
+        let der12 = der2.max(dnf.sqrt());
+        let h1 = if der12 <= 1e-15 {
+            (h * 1e-3).max(1e-6)
+        } else {
+            (0.01 / der12).powf(0.2)
+        };
+        let mut h = (100.0 * h).min(h1).min(span);
+        if self.opts.h_max > 0.0 {
+            h = h.min(self.opts.h_max);
+        }
+        if !(h.is_finite() && h > 0.0) {
+            h = span.min(1e-6);
+        }
+        h
+    }
+
+    /// Current time.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+    /// Current state.
+    pub fn y(&self) -> &[f64; N] {
+        &self.y
+    }
+    /// Derivative at the current state (FSAL).
+    pub fn dy(&self) -> &[f64; N] {
+        &self.k1
+    }
+    /// Counters so far.
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+    /// The interpolant of the last accepted step.
+    pub fn segment(&self) -> &DenseSegment<N> {
+        &self.segment
+    }
+    /// The step size the controller proposes next.
+    pub fn step_size(&self) -> f64 {
+        self.h
+    }
+
+    /// Take one accepted step, not beyond `t_bound`. Returns the step's interpolant.
+    pub fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>> {
+        const SAFE: f64 = 0.9;
+        const BETA: f64 = 0.04;
+        const EXPO1: f64 = 0.2 - BETA * 0.75;
+        const FACC1: f64 = 1.0 / 0.2;
+        const FACC2: f64 = 1.0 / 10.0;
+        let (rtol, atol) = (self.opts.rtol, self.opts.atol);
+        let t = self.t;
+        let y = self.y;
+        let k1 = self.k1;
+        let mut nonfinite = false;
+        loop {
+            if self.stats.accepted_steps + self.stats.rejected_steps >= self.opts.max_steps {
+                return Err(SurgeError::TooManySteps {
+                    t,
+                    steps: self.stats.accepted_steps + self.stats.rejected_steps,
+                });
+            }
+            let mut h = self.h;
+            if self.opts.h_max > 0.0 {
+                h = h.min(self.opts.h_max);
+            }
+            let mut last = false;
+            if t + 1.01 * h >= t_bound {
+                h = t_bound - t;
+                last = true;
+            }
+            if h.abs() <= 16.0 * f64::EPSILON * t.abs().max(1.0) {
+                if nonfinite {
+                    return Err(SurgeError::NonFiniteState { t });
+                }
+                return Err(SurgeError::StepSizeUnderflow { t, h });
+            }
+            let mut k2 = [0.0; N];
+            let mut k3 = [0.0; N];
+            let mut k4 = [0.0; N];
+            let mut k5 = [0.0; N];
+            let mut k6 = [0.0; N];
+            let mut k7 = [0.0; N];
+            let y2 = axpy(&y, h, &[(A21, &k1)]);
+            sys.rhs(t + C2 * h, &y2, &mut k2);
+            let y3 = axpy(&y, h, &[(A31, &k1), (A32, &k2)]);
+            sys.rhs(t + C3 * h, &y3, &mut k3);
+            let y4 = axpy(&y, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]);
+            sys.rhs(t + C4 * h, &y4, &mut k4);
+            let y5 = axpy(&y, h, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
+            sys.rhs(t + C5 * h, &y5, &mut k5);
+            let y6 = axpy(
+                &y,
+                h,
+                &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
+            );
+            let t_new = if last { t_bound } else { t + h };
+            sys.rhs(t_new, &y6, &mut k6);
+            let y_new = axpy(
+                &y,
+                h,
+                &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
+            );
+            sys.rhs(t_new, &y_new, &mut k7);
+            self.stats.rhs_evals += 6;
+            let mut err = 0.0;
+            for i in 0..N {
+                let sk = atol + rtol * y[i].abs().max(y_new[i].abs());
+                let e = h
+                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
+                err += (e / sk) * (e / sk);
+            }
+            let err = (err / N as f64).sqrt();
+            if !err.is_finite() {
+                nonfinite = true;
+                self.stats.rejected_steps += 1;
+                self.h = h * 0.2;
+                self.last_rejected = true;
+                continue;
+            }
+            let fac11 = err.powf(EXPO1);
+            if err <= 1.0 {
+                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(FACC2, FACC1);
+                let mut h_new = h / fac;
+                self.facold = err.max(1e-4);
+                if self.last_rejected {
+                    h_new = h_new.min(h);
+                }
+                self.last_rejected = false;
+                self.stats.accepted_steps += 1;
+                // Dense output coefficients.
+                let mut r = [[0.0; N]; 5];
+                for i in 0..N {
+                    let ydiff = y_new[i] - y[i];
+                    let bspl = h * k1[i] - ydiff;
+                    r[0][i] = y[i];
+                    r[1][i] = ydiff;
+                    r[2][i] = bspl;
+                    r[3][i] = ydiff - h * k7[i] - bspl;
+                    r[4][i] = h
+                        * (D1 * k1[i]
+                            + D3 * k3[i]
+                            + D4 * k4[i]
+                            + D5 * k5[i]
+                            + D6 * k6[i]
+                            + D7 * k7[i]);
+                }
+                self.segment = DenseSegment {
+                    t0: t,
+                    t1: t_new,
+                    h,
+                    y0: y,
+                    y1: y_new,
+                    r,
+                };
+                self.t = t_new;
+                self.y = y_new;
+                self.k1 = k7;
+                self.h = h_new;
+                return Ok(&self.segment);
+            }
+            self.stats.rejected_steps += 1;
+            self.last_rejected = true;
+            self.h = h / FACC1.min(fac11 / SAFE);
+        }
+    }
+}
+
+impl Integrator for Dopri5Options {
+    fn integrate<S: OdeSystem<N>, const N: usize>(
+        &self,
+        sys: &S,
+        t0: f64,
+        y0: [f64; N],
+        t_end: f64,
+        events: &mut [Event<'_, N>],
+        observer: &mut dyn FnMut(&DenseSegment<N>),
+    ) -> Result<Solution<N>> {
+        let mut stepper = Dopri5::new(sys, t0, y0, t_end, *self)?;
+        let mut detector = EventDetector::new(events, t0, &y0);
+        let mut hits = Vec::new();
+        while stepper.t() < t_end {
+            let seg = *stepper.step(sys, t_end)?;
+            if let Some(stop) = detector.process(events, &seg, &mut hits) {
+                let cut = seg.truncated(stop.t);
+                observer(&cut);
+                return Ok(Solution {
+                    t: stop.t,
+                    y: stop.y,
+                    stats: stepper.stats(),
+                    stop: StopReason::Event {
+                        index: stop.index,
+                        t: stop.t,
+                    },
+                    events: hits,
+                });
+            }
+            observer(&seg);
+        }
+        Ok(Solution {
+            t: stepper.t(),
+            y: *stepper.y(),
+            stats: stepper.stats(),
+            stop: StopReason::Finished,
+            events: hits,
+        })
+    }
+}

@@ -1,0 +1,289 @@
+//! Analysis results against SPEC.md §1–3 and independent methods.
+
+use approx::assert_relative_eq;
+use surge::analysis::*;
+use surge::model::{Characteristic, Cubic, Greitzer};
+use surge::ode::{Dopri5Options, Integrator};
+use surge::SurgeError;
+
+fn paper(g: f64) -> Greitzer {
+    Greitzer::new(Cubic::default(), 0.8, g).unwrap()
+}
+
+#[test]
+fn characteristic_at_the_unstable_example_point() {
+    assert_relative_eq!(Cubic::default().psi_c(0.4), 0.67456, epsilon = 1e-12);
+}
+
+#[test]
+fn characteristic_slope_matches_finite_differences() {
+    let c = Cubic::default();
+    for i in 1..80 {
+        let phi = i as f64 * 0.01;
+        let h = 1e-6;
+        let fd = (c.psi_c(phi + h) - c.psi_c(phi - h)) / (2.0 * h);
+        assert_relative_eq!(c.slope(phi), fd, epsilon = 1e-8);
+        // SPEC: psi_c' = 1.08 (1 - (4 phi - 1)^2)
+        assert_relative_eq!(
+            c.slope(phi),
+            1.08 * (1.0 - (4.0 * phi - 1.0).powi(2)),
+            epsilon = 1e-12
+        );
+    }
+}
+
+#[test]
+fn surge_point_is_0_43498() {
+    let sp = surge_point(&paper(1.0)).unwrap();
+    assert!((sp.phi - 0.43498).abs() < 1e-5, "{}", sp.phi);
+    // The trace vanishes there, by a second evaluation path (the full linearisation).
+    let lin = linearize_at_flow(&paper(1.0), sp.phi).unwrap();
+    assert!(lin.trace.abs() < 1e-12);
+    assert_relative_eq!(sp.psi, Cubic::default().psi_c(sp.phi), epsilon = 1e-15);
+}
+
+#[test]
+fn discriminant_negative_on_whole_range_max_near_minus_2_41() {
+    let rows = stability_map(&paper(1.0), 1e-4, 0.7999, 8001).unwrap();
+    let max = rows
+        .iter()
+        .map(|r| r.discriminant)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(rows.iter().all(|r| r.discriminant < 0.0));
+    assert!((max + 2.41).abs() < 0.01, "{max}");
+    // eq. 10 as printed (0.39 instead of 0.390625) stays negative too and is close to ours.
+    for r in rows.iter().step_by(100) {
+        assert!(paper_discriminant_eq10(r.phi) < 0.0);
+        assert!(
+            (paper_discriminant_eq10(r.phi) - r.discriminant).abs()
+                < 1e-3 * (1.0 + r.phi * r.phi / (r.psi * r.psi))
+        );
+    }
+}
+
+#[test]
+fn paper_eq11_is_the_trace_not_the_real_part() {
+    for i in 1..80 {
+        let phi = i as f64 * 0.01;
+        let lin = linearize_at_flow(&paper(1.0), phi).unwrap();
+        assert_relative_eq!(paper_real_part_eq11(phi), lin.trace, epsilon = 1e-12);
+        assert_relative_eq!(lin.eigenvalues[0].re, lin.trace / 2.0, epsilon = 1e-15);
+    }
+}
+
+#[test]
+fn jacobian_matches_finite_differences() {
+    use surge::ode::OdeSystem;
+    let m = paper(0.55);
+    for &(phi, psi) in &[
+        (0.1, 0.4),
+        (0.4, 0.6746),
+        (0.55, 0.7),
+        (0.7, 0.3),
+        (-0.1, 0.5),
+    ] {
+        let j = jacobian(&m, phi, psi);
+        let h = 1e-6;
+        for col in 0..2 {
+            let mut yp = [phi, psi];
+            let mut ym = [phi, psi];
+            yp[col] += h;
+            ym[col] -= h;
+            let (mut fp, mut fm) = ([0.0; 2], [0.0; 2]);
+            m.rhs(0.0, &yp, &mut fp);
+            m.rhs(0.0, &ym, &mut fm);
+            for row in 0..2 {
+                let fd = (fp[row] - fm[row]) / (2.0 * h);
+                assert_relative_eq!(j[row][col], fd, epsilon = 1e-7);
+            }
+        }
+    }
+}
+
+#[test]
+fn eigenvalues_satisfy_the_characteristic_polynomial() {
+    for i in 1..80 {
+        let lin = linearize_at_flow(&paper(1.0), i as f64 * 0.01).unwrap();
+        for l in lin.eigenvalues {
+            // s^2 - tr s + det = 0 for complex s
+            let (re, im) = (l.re, l.im);
+            let p_re = re * re - im * im - lin.trace * re + lin.determinant;
+            let p_im = 2.0 * re * im - lin.trace * im;
+            assert!(p_re.abs() < 1e-12 && p_im.abs() < 1e-12);
+        }
+    }
+}
+
+#[test]
+fn eigenvalues_agree_with_nalgebra() {
+    for i in 1..80 {
+        let lin = linearize_at_flow(&paper(1.0), i as f64 * 0.01).unwrap();
+        let j = lin.jacobian;
+        let m = nalgebra::Matrix2::new(j[0][0], j[0][1], j[1][0], j[1][1]);
+        let ev = m.complex_eigenvalues();
+        let mut ours: Vec<f64> = lin.eigenvalues.iter().map(|c| c.im).collect();
+        let mut theirs: Vec<f64> = ev.iter().map(|c| c.im).collect();
+        ours.sort_by(f64::total_cmp);
+        theirs.sort_by(f64::total_cmp);
+        for k in 0..2 {
+            assert_relative_eq!(ours[k], theirs[k], epsilon = 1e-10);
+            assert_relative_eq!(lin.eigenvalues[k].re, ev[0].re, epsilon = 1e-10);
+        }
+    }
+}
+
+#[test]
+fn classification_left_and_right_of_the_surge_point() {
+    let left = linearize_at_flow(&paper(1.0), 0.40).unwrap();
+    let right = linearize_at_flow(&paper(1.0), 0.51).unwrap();
+    assert_eq!(left.classification, Classification::UnstableFocus);
+    assert_eq!(right.classification, Classification::StableFocus);
+}
+
+#[test]
+fn equilibrium_unique_for_every_throttle() {
+    let c = Cubic::default();
+    let g_max = 0.8 / c.psi_c(0.8).sqrt();
+    for i in 1..200 {
+        let g = g_max * i as f64 / 200.0;
+        let eqs = equilibria(&c, g, PHI_RANGE).unwrap();
+        assert_eq!(eqs.len(), 1, "g = {g}");
+        let e = eqs[0];
+        // Equations (3) and (4) hold.
+        assert_relative_eq!(e.psi, c.psi_c(e.phi), epsilon = 1e-14);
+        assert_relative_eq!(e.phi, g * e.psi.sqrt(), max_relative = 1e-12);
+    }
+    assert!(matches!(
+        equilibrium(&c, g_max * 1.01),
+        Err(SurgeError::NoEquilibrium { .. })
+    ));
+    assert!(matches!(
+        equilibrium(&c, -1.0),
+        Err(SurgeError::InvalidParameter { .. })
+    ));
+    assert!(matches!(
+        equilibrium(&c, f64::NAN),
+        Err(SurgeError::InvalidParameter { .. })
+    ));
+}
+
+#[test]
+fn throttle_round_trip() {
+    let c = Cubic::default();
+    for i in 1..80 {
+        let phi = i as f64 * 0.01;
+        let g = throttle_for(&c, phi).unwrap().g;
+        assert_relative_eq!(equilibrium(&c, g).unwrap().phi, phi, epsilon = 1e-12);
+    }
+}
+
+#[test]
+fn bendixson_r_equals_trace_and_changes_sign_at_the_surge_point() {
+    let m = paper(1.0);
+    let sp = surge_point(&m).unwrap();
+    for i in 1..80 {
+        let phi = i as f64 * 0.01;
+        let eq = throttle_for(&Cubic::default(), phi).unwrap();
+        // eq. 12, second form: 0.864 - 0.864 (4 phi - 1)^2 - 1.25 g^2 / (2 phi)
+        let r = 0.864 - 0.864 * (4.0 * phi - 1.0).powi(2) - 1.25 * eq.g * eq.g / (2.0 * phi);
+        assert_relative_eq!(r, trace_on_equilibrium_line(&m, phi), epsilon = 1e-12);
+        assert_eq!(r < 0.0, phi > sp.phi);
+    }
+}
+
+#[test]
+fn spiral_from_0_63_0_62_reaches_0_51_0_7116() {
+    let c = Cubic::default();
+    let g = throttle_for(&c, 0.51).unwrap().g;
+    let sol = Dopri5Options::default()
+        .integrate(&paper(g), 0.0, [0.63, 0.62], 200.0, &mut [], &mut |_| {})
+        .unwrap();
+    assert!((sol.y[0] - 0.51).abs() < 1e-6);
+    assert!((sol.y[1] - 0.7116).abs() < 1e-4);
+    assert_relative_eq!(sol.y[1], c.psi_c(0.51), epsilon = 1e-6);
+}
+
+#[test]
+fn limit_cycle_at_0_40_and_not_at_0_45() {
+    let c = Cubic::default();
+    let g = throttle_for(&c, 0.4).unwrap().g;
+    let out = find_limit_cycle(&paper(g), [0.41, 0.6746], &LimitCycleOptions::default()).unwrap();
+    let LimitCycleOutcome::LimitCycle { cycle, .. } = out else {
+        panic!("expected a limit cycle, got {out:?}")
+    };
+    assert!(cycle.period > 1.0 && cycle.phi_amplitude > 0.01);
+    assert!(cycle.phi_min < 0.4 && cycle.phi_max > 0.4);
+    // A second start (from outside) reaches the same cycle.
+    let out2 = find_limit_cycle(&paper(g), [0.7, 0.3], &LimitCycleOptions::default()).unwrap();
+    let LimitCycleOutcome::LimitCycle { cycle: c2, .. } = out2 else {
+        panic!()
+    };
+    assert_relative_eq!(cycle.period, c2.period, max_relative = 1e-6);
+    assert_relative_eq!(cycle.phi_min, c2.phi_min, epsilon = 1e-6);
+    assert_relative_eq!(cycle.psi_max, c2.psi_max, epsilon = 1e-6);
+
+    let g45 = throttle_for(&c, 0.45).unwrap().g;
+    let out = find_limit_cycle(&paper(g45), [0.46, 0.7], &LimitCycleOptions::default()).unwrap();
+    assert!(
+        matches!(out, LimitCycleOutcome::Equilibrium { .. }),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn limit_cycle_period_near_hopf_matches_linear_frequency() {
+    // Just left of the surge point the cycle is small and its period is 2 pi / omega.
+    let m0 = paper(1.0);
+    let sp = surge_point(&m0).unwrap();
+    let phi = sp.phi - 0.002;
+    let eq = throttle_for(&Cubic::default(), phi).unwrap();
+    let m = paper(eq.g);
+    let lin = linearize(&m, eq).unwrap();
+    let out = find_limit_cycle(
+        &m,
+        [phi + 0.001, eq.psi],
+        &LimitCycleOptions {
+            t_max: 20000.0,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let LimitCycleOutcome::LimitCycle { cycle, .. } = out else {
+        panic!("{out:?}")
+    };
+    let t_lin = 2.0 * std::f64::consts::PI / lin.eigenvalues[0].im.abs();
+    assert_relative_eq!(cycle.period, t_lin, max_relative = 0.02);
+}
+
+#[test]
+fn moore_greitzer_form_is_the_same_model() {
+    let a = paper(0.6);
+    let b = Greitzer::moore_greitzer(Cubic::default(), 1.25, 0.4, 0.6).unwrap();
+    assert_relative_eq!(a.flow_gain(), b.flow_gain(), epsilon = 1e-15);
+    assert_relative_eq!(a.pressure_gain(), b.pressure_gain(), epsilon = 1e-15);
+    assert_relative_eq!(
+        surge_point(&a).unwrap().phi,
+        surge_point(&b).unwrap().phi,
+        epsilon = 1e-14
+    );
+}
+
+#[test]
+fn surge_point_vs_b_moves_right_with_b() {
+    let rows = surge_point_vs_b(&Cubic::default(), &[0.5, 0.8, 1.0, 2.0, 5.0]).unwrap();
+    let phis: Vec<f64> = rows.iter().map(|r| r.phi.unwrap()).collect();
+    assert!(phis.windows(2).all(|w| w[0] < w[1]));
+    assert!(phis[4] < 0.5);
+    // Tiny B: every equilibrium is stable.
+    let r = surge_point_vs_b(&Cubic::default(), &[0.1]).unwrap();
+    assert!(r[0].phi.is_none());
+}
+
+#[test]
+fn divergence_single_sign_right_of_peak_and_mixed_around_the_cycle() {
+    let g = throttle_for(&Cubic::default(), 0.4).unwrap().g;
+    let m = paper(g);
+    let t = divergence_test(&m, (0.0, 0.8), (0.3, 0.9), 60).unwrap();
+    assert!(!t.single_sign);
+    assert!(divergence_test(&m, (0.5, 0.4), (0.3, 0.9), 60).is_err());
+}
