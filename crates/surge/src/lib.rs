@@ -18,8 +18,10 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod control;
 pub mod error;
 pub mod model;
 pub mod ode;
+pub mod sim;
 
 pub use error::{Result, SurgeError};

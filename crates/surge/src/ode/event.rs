@@ -81,6 +81,12 @@ impl EventDetector {
         }
     }
 
+    /// Override the remembered value of event `index` (e.g. after a mode switch at its zero,
+    /// to say which side the trajectory now leaves towards).
+    pub fn set_last(&mut self, index: usize, value: f64) {
+        self.last[index] = value;
+    }
+
     /// Look for crossings inside `seg`. Pushes every counted crossing up to (and including)
     /// the first terminal one onto `hits`, in time order, and returns that terminal hit.
     pub fn process<const N: usize>(

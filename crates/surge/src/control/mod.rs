@@ -1,0 +1,136 @@
+//! The anti-surge loop's parts: disturbance, reference, valve, and the controllers behind one trait.
+//!
+//! A controller's law is affine in the measured flow's derivative `y'`
+//! ([`AffineLaw`]: `u = offset + slope · y'`). The loop knows `y' = p + q u` (in the valve's
+//! linear region `q = 1/tau_v`, else 0) and solves the algebraic loop exactly (SPEC §4).
+
+mod averaging;
+mod mras;
+mod parts;
+mod pid;
+mod tuning;
+
+pub use averaging::{averaged_dynamics, averaging_analysis, AveragingAnalysis};
+pub use mras::{Mras, ReferenceModel};
+pub use parts::{Disturbance, Reference, Valve, ValveMode};
+pub use pid::{AntiWindup, Pid};
+pub use tuning::{
+    reaction_curve, reaction_curve_from_samples, step_response_tf, ziegler_nichols, ReactionCurve,
+    TransferFunction, ZieglerNichols, ZnGains,
+};
+
+/// Number of controller states the loop carries (enough for every controller here).
+pub const CONTROLLER_STATES: usize = 6;
+
+/// What a controller sees at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Signals {
+    /// Time.
+    pub t: f64,
+    /// Reference.
+    pub r: f64,
+    /// Measured flow.
+    pub y: f64,
+    /// Reference-model output (only the MRAS uses it).
+    pub ym: f64,
+    /// Valve linear state.
+    pub x: f64,
+    /// Valve mode (`Linear` opens the MIT-rule gate).
+    pub mode: ValveMode,
+    /// Valve time constant (the sensitivity filters of the MIT rule use it).
+    pub tau_v: f64,
+    /// Valve recycle-flow limits `(min, max)` (anti-windup uses them).
+    pub limits: (f64, f64),
+}
+
+/// `u = offset + slope · y'`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AffineLaw {
+    /// The part of `u` that does not depend on `y'`.
+    pub offset: f64,
+    /// The factor of `y'` (e.g. `−k3` for the MRAS PD, `−Kd` for a PD on the measurement).
+    pub slope: f64,
+}
+
+/// The state a loop starts from, which controllers use to set their own initial states.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopStart {
+    /// Reference at t = 0.
+    pub r: f64,
+    /// Measured flow at t = 0.
+    pub y: f64,
+    /// Whether every state starts at zero (the `zero` preset) rather than at rest.
+    pub zero: bool,
+}
+
+/// A controller of the anti-surge loop. Interchangeable: the loop is generic over it.
+pub trait Controller: Send + Sync {
+    /// Short name (`"pd"`, `"pid"`, `"mras"`).
+    fn name(&self) -> &'static str;
+    /// Its states at t = 0.
+    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES];
+    /// The control law as an affine function of `y'`.
+    fn law(&self, s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw;
+    /// The derivatives of its states, given the solved `y'` and `u`.
+    fn derivatives(
+        &self,
+        s: &Signals,
+        ydot: f64,
+        u: f64,
+        c: &[f64; CONTROLLER_STATES],
+        dc: &mut [f64; CONTROLLER_STATES],
+    );
+    /// The gains `(k1, k2, k3)` (the MRAS's current gains; `(Kp, Kp, Kd)` for a fixed PD/PID).
+    fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3];
+}
+
+/// Any of the built-in controllers (for command lines and scenario files).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AnyController {
+    /// Fixed PD/PID.
+    Pid(Pid),
+    /// Adaptive PD (MRAS, MIT rule).
+    Mras(Mras),
+}
+
+impl Controller for AnyController {
+    fn name(&self) -> &'static str {
+        match self {
+            AnyController::Pid(c) => c.name(),
+            AnyController::Mras(c) => c.name(),
+        }
+    }
+    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
+        match self {
+            AnyController::Pid(c) => c.initial_state(start),
+            AnyController::Mras(c) => c.initial_state(start),
+        }
+    }
+    #[inline]
+    fn law(&self, s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+        match self {
+            AnyController::Pid(k) => k.law(s, c),
+            AnyController::Mras(k) => k.law(s, c),
+        }
+    }
+    #[inline]
+    fn derivatives(
+        &self,
+        s: &Signals,
+        ydot: f64,
+        u: f64,
+        c: &[f64; CONTROLLER_STATES],
+        dc: &mut [f64; CONTROLLER_STATES],
+    ) {
+        match self {
+            AnyController::Pid(k) => k.derivatives(s, ydot, u, c, dc),
+            AnyController::Mras(k) => k.derivatives(s, ydot, u, c, dc),
+        }
+    }
+    fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+        match self {
+            AnyController::Pid(k) => k.gains(c),
+            AnyController::Mras(k) => k.gains(c),
+        }
+    }
+}

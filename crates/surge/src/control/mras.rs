@@ -1,0 +1,130 @@
+//! The adaptive PD of paper §V: MRAS with the MIT rule (eqs. 16–26).
+
+use super::{AffineLaw, Controller, LoopStart, Signals, ValveMode, CONTROLLER_STATES};
+use crate::error::{require_finite, require_non_negative, require_positive, Result};
+
+/// The reference model `y_m = wn² / (s² + 2ζωn s + wn²) r`; the paper's is `25/(s² + 8.5 s + 25)` (eq. 16).
+///
+/// ```
+/// let m = surge::control::ReferenceModel::default();
+/// assert_eq!((m.wn2, m.two_zeta_wn), (25.0, 8.5));
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReferenceModel {
+    /// `ωn²`.
+    pub wn2: f64,
+    /// `2ζωn`.
+    pub two_zeta_wn: f64,
+}
+
+impl Default for ReferenceModel {
+    fn default() -> Self {
+        ReferenceModel {
+            wn2: 25.0,
+            two_zeta_wn: 8.5,
+        }
+    }
+}
+
+impl ReferenceModel {
+    /// Check the coefficients (both positive: a stable model).
+    pub fn validate(&self) -> Result<()> {
+        require_positive("reference_model.wn2", self.wn2)?;
+        require_positive("reference_model.two_zeta_wn", self.two_zeta_wn)?;
+        Ok(())
+    }
+}
+
+/// `u = k1 r − k2 y − k3 y'` (eq. 17) with the MIT rule (eq. 19)
+/// `k_i' = −γ e s_i · gate`, `e = y − y_m`, gate = 1 in the valve's linear region (eqs. 24–26),
+/// and the sensitivity filters `s1 = r/(τ_v s+1)`, `s2 = −y/(τ_v s+1)`, `s3 = −y'/(τ_v s+1)`.
+///
+/// States: `c = [s1, s2, s3, k1, k2, k3]`. The reference model's output `y_m` comes from the
+/// loop (see [`crate::sim::LoopConfig::reference_model`]).
+///
+/// ```
+/// use surge::control::Mras;
+/// let m = Mras::new(1.0).unwrap();
+/// assert_eq!(m.k0, [10.0, 10.0, 0.7]);
+/// assert!(Mras::new(-1.0).is_err());
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Mras {
+    /// Adaptation gain γ (not given in the paper).
+    pub gamma: f64,
+    /// Initial gains `(k1, k2, k3)`; the paper's are `(10, 10, 0.7)`.
+    pub k0: [f64; 3],
+}
+
+impl Mras {
+    /// The paper's MRAS with adaptation gain `gamma`.
+    pub fn new(gamma: f64) -> Result<Self> {
+        let m = Mras {
+            gamma,
+            k0: [10.0, 10.0, 0.7],
+        };
+        m.validate()?;
+        Ok(m)
+    }
+
+    /// Check the parameters.
+    pub fn validate(&self) -> Result<()> {
+        require_non_negative("gamma", self.gamma)?;
+        require_finite("k1", self.k0[0])?;
+        require_finite("k2", self.k0[1])?;
+        require_finite("k3", self.k0[2])?;
+        Ok(())
+    }
+}
+
+impl Controller for Mras {
+    fn name(&self) -> &'static str {
+        "mras"
+    }
+
+    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
+        let (s1, s2) = if start.zero {
+            (0.0, 0.0)
+        } else {
+            (start.r, -start.y)
+        };
+        [s1, s2, 0.0, self.k0[0], self.k0[1], self.k0[2]]
+    }
+
+    #[inline]
+    fn law(&self, s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+        AffineLaw {
+            offset: c[3] * s.r - c[4] * s.y,
+            slope: -c[5],
+        }
+    }
+
+    #[inline]
+    fn derivatives(
+        &self,
+        s: &Signals,
+        ydot: f64,
+        _u: f64,
+        c: &[f64; CONTROLLER_STATES],
+        dc: &mut [f64; CONTROLLER_STATES],
+    ) {
+        let inv_tau = 1.0 / s.tau_v;
+        dc[0] = (s.r - c[0]) * inv_tau;
+        dc[1] = (-s.y - c[1]) * inv_tau;
+        dc[2] = (-ydot - c[2]) * inv_tau;
+        let gate = if s.mode == ValveMode::Linear {
+            1.0
+        } else {
+            0.0
+        };
+        let a = -self.gamma * (s.y - s.ym) * gate;
+        dc[3] = a * c[0];
+        dc[4] = a * c[1];
+        dc[5] = a * c[2];
+    }
+
+    fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+        [c[3], c[4], c[5]]
+    }
+}

@@ -1,0 +1,285 @@
+//! Disturbance, reference and valve (paper §IV.B, eqs. 13, 21, 22).
+
+use crate::error::{require_finite, require_positive, Result, SurgeError};
+
+/// The upstream flow `d(t)`, the loop's disturbance.
+///
+/// ```
+/// use surge::control::Disturbance;
+/// let d = Disturbance::Lag { target: 0.35, tau: 1.0 };
+/// let (v, dv) = d.value(0.55, 1.0);
+/// assert!((v - (0.35 + 0.2 * (-1.0f64).exp())).abs() < 1e-15);
+/// assert!((dv - (0.35 - v)).abs() < 1e-15);
+/// ```
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum Disturbance {
+    /// First-order lag from the start value `d0` towards `target`: `d' = (target − d)/tau`.
+    Lag {
+        /// Final value `D`.
+        target: f64,
+        /// Time constant `tau_d`.
+        tau: f64,
+    },
+    /// Linear ramp from `d0` to `to`, starting at `t_start`, lasting `duration`.
+    Ramp {
+        /// Final value.
+        to: f64,
+        /// Start of the ramp.
+        t_start: f64,
+        /// Duration of the ramp.
+        duration: f64,
+    },
+    /// Linear interpolation in a table of `(t, d)` points (held constant outside it).
+    Table {
+        /// The points, time strictly increasing.
+        points: Vec<(f64, f64)>,
+    },
+}
+
+impl Disturbance {
+    /// Check the fields; errors name them.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Disturbance::Lag { target, tau } => {
+                require_finite("disturbance.target", *target)?;
+                require_positive("disturbance.tau", *tau)?;
+            }
+            Disturbance::Ramp {
+                to,
+                t_start,
+                duration,
+            } => {
+                require_finite("disturbance.to", *to)?;
+                require_finite("disturbance.t_start", *t_start)?;
+                require_positive("disturbance.duration", *duration)?;
+            }
+            Disturbance::Table { points } => {
+                if points.is_empty() {
+                    return Err(SurgeError::InvalidData {
+                        name: "disturbance.points".into(),
+                        reason: "the table is empty".into(),
+                    });
+                }
+                for (i, &(t, d)) in points.iter().enumerate() {
+                    require_finite(&format!("disturbance.points[{i}].t"), t)?;
+                    require_finite(&format!("disturbance.points[{i}].d"), d)?;
+                    if i > 0 && t <= points[i - 1].0 {
+                        return Err(SurgeError::InvalidData {
+                            name: "disturbance.points".into(),
+                            reason: format!("time is not increasing at row {i} (t = {t})"),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// `(d(t), d'(t))` given the start value `d0`.
+    #[inline]
+    pub fn value(&self, d0: f64, t: f64) -> (f64, f64) {
+        match self {
+            Disturbance::Lag { target, tau } => {
+                let e = (-t / tau).exp();
+                let d = target + (d0 - target) * e;
+                (d, (target - d) / tau)
+            }
+            Disturbance::Ramp {
+                to,
+                t_start,
+                duration,
+            } => {
+                if t < *t_start {
+                    (d0, 0.0)
+                } else if t < t_start + duration {
+                    let slope = (to - d0) / duration;
+                    (d0 + slope * (t - t_start), slope)
+                } else {
+                    (*to, 0.0)
+                }
+            }
+            Disturbance::Table { points } => {
+                let n = points.len();
+                if t <= points[0].0 {
+                    return (points[0].1, 0.0);
+                }
+                if t >= points[n - 1].0 {
+                    return (points[n - 1].1, 0.0);
+                }
+                let i = points.partition_point(|p| p.0 <= t) - 1;
+                let (t0, d0) = points[i];
+                let (t1, d1) = points[i + 1];
+                let slope = (d1 - d0) / (t1 - t0);
+                (d0 + slope * (t - t0), slope)
+            }
+        }
+    }
+
+    /// The final value (for the `rest` preset's defaults and for reports).
+    pub fn final_value(&self, d0: f64) -> f64 {
+        match self {
+            Disturbance::Lag { target, .. } => *target,
+            Disturbance::Ramp { to, .. } => *to,
+            Disturbance::Table { points } => points.last().map(|p| p.1).unwrap_or(d0),
+        }
+    }
+
+    /// Times where `d'` jumps (the integrator stops there).
+    pub fn breakpoints(&self) -> Vec<f64> {
+        match self {
+            Disturbance::Lag { .. } => vec![],
+            Disturbance::Ramp {
+                t_start, duration, ..
+            } => vec![*t_start, t_start + duration],
+            Disturbance::Table { points } => points.iter().map(|p| p.0).collect(),
+        }
+    }
+}
+
+/// The reference flow `r(t)`: a constant, or steps at given times.
+///
+/// ```
+/// use surge::control::Reference;
+/// let r = Reference::Steps { initial: 0.55, steps: vec![(5.0, 0.6)] };
+/// assert_eq!(r.value(4.0), 0.55);
+/// assert_eq!(r.value(5.0), 0.6);
+/// ```
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(untagged)]
+pub enum Reference {
+    /// Constant.
+    Constant(f64),
+    /// Piecewise constant.
+    Steps {
+        /// Value before the first step.
+        initial: f64,
+        /// `(time, new value)` pairs, time increasing.
+        steps: Vec<(f64, f64)>,
+    },
+}
+
+impl Reference {
+    /// The value at `t`.
+    #[inline]
+    pub fn value(&self, t: f64) -> f64 {
+        match self {
+            Reference::Constant(r) => *r,
+            Reference::Steps { initial, steps } => {
+                let mut r = *initial;
+                for &(ts, v) in steps {
+                    if t >= ts {
+                        r = v;
+                    }
+                }
+                r
+            }
+        }
+    }
+
+    /// Check the values.
+    pub fn validate(&self) -> Result<()> {
+        match self {
+            Reference::Constant(r) => require_finite("r", *r).map(|_| ()),
+            Reference::Steps { initial, steps } => {
+                require_finite("r", *initial)?;
+                for (i, &(t, v)) in steps.iter().enumerate() {
+                    require_finite(&format!("r.steps[{i}].t"), t)?;
+                    require_finite(&format!("r.steps[{i}].r"), v)?;
+                    if i > 0 && t <= steps[i - 1].0 {
+                        return Err(SurgeError::InvalidData {
+                            name: "r.steps".into(),
+                            reason: format!("time is not increasing at step {i}"),
+                        });
+                    }
+                }
+                Ok(())
+            }
+        }
+    }
+
+    /// Step times.
+    pub fn breakpoints(&self) -> Vec<f64> {
+        match self {
+            Reference::Constant(_) => vec![],
+            Reference::Steps { steps, .. } => steps.iter().map(|s| s.0).collect(),
+        }
+    }
+}
+
+/// Which side of the valve's saturation the loop is on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ValveMode {
+    /// `x < co_min`: recycle flow held at its minimum.
+    Low,
+    /// `co_min <= x <= co_max`: `co = x`.
+    Linear,
+    /// `x > co_max`: recycle flow held at its maximum.
+    High,
+}
+
+/// The anti-surge valve: `x = u/(tau_v s + 1)` (eq. 13), `co = clamp(x, co_min, co_max)` (eq. 21).
+///
+/// ```
+/// use surge::control::Valve;
+/// let v = Valve::default();
+/// assert_eq!((v.tau, v.co_min, v.co_max), (2.0, 0.05, 0.25));
+/// assert_eq!(v.recycle_flow(0.0), 0.05);
+/// assert_eq!(v.recycle_flow(0.1), 0.1);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Valve {
+    /// Time constant `tau_v`.
+    pub tau: f64,
+    /// Minimum recycle flow.
+    pub co_min: f64,
+    /// Maximum recycle flow.
+    pub co_max: f64,
+}
+
+impl Default for Valve {
+    fn default() -> Self {
+        Valve {
+            tau: 2.0,
+            co_min: 0.05,
+            co_max: 0.25,
+        }
+    }
+}
+
+impl Valve {
+    /// Check the fields.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("tau_v", self.tau)?;
+        require_finite("co_min", self.co_min)?;
+        require_finite("co_max", self.co_max)?;
+        if self.co_max <= self.co_min {
+            return Err(SurgeError::invalid(
+                "co_max",
+                self.co_max,
+                "must exceed co_min",
+            ));
+        }
+        Ok(())
+    }
+
+    /// `co = clamp(x, co_min, co_max)` (eq. 21).
+    #[inline]
+    pub fn recycle_flow(&self, x: f64) -> f64 {
+        x.clamp(self.co_min, self.co_max)
+    }
+
+    /// The mode that the state `x` alone implies.
+    #[inline]
+    pub fn mode_of(&self, x: f64) -> ValveMode {
+        if x < self.co_min {
+            ValveMode::Low
+        } else if x > self.co_max {
+            ValveMode::High
+        } else {
+            ValveMode::Linear
+        }
+    }
+}

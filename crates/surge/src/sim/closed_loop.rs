@@ -1,0 +1,663 @@
+//! The anti-surge loop as a hybrid ODE.
+
+use super::metrics::{compute_metrics, LoopMetrics};
+use crate::control::ReferenceModel;
+use crate::control::{
+    Controller, Disturbance, LoopStart, Reference, Signals, Valve, ValveMode, CONTROLLER_STATES,
+};
+use crate::error::{require_finite, require_positive, Result, SurgeError};
+use crate::model::{Characteristic, Cubic};
+use crate::ode::{
+    find_root, DenseSegment, Direction, Dopri5, Dopri5Options, Event, EventDetector, Integrator,
+    OdeSystem, Rk4, Stats,
+};
+
+/// Number of loop states: `[x, y_m, y_m', ∫e², c0..c5, phi, psi]`.
+pub const LOOP_STATES: usize = 6 + CONTROLLER_STATES;
+const X: usize = 0;
+const YM: usize = 1;
+const YMD: usize = 2;
+const ISE: usize = 3;
+const C0: usize = 4;
+const PHI: usize = C0 + CONTROLLER_STATES;
+const PSI: usize = PHI + 1;
+
+/// The surge point of the paper's model (0.43498), computed once: the default surge line.
+pub fn paper_surge_line() -> f64 {
+    static LINE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    *LINE.get_or_init(|| {
+        crate::model::Greitzer::new(Cubic::default(), 0.8, 1.0)
+            .and_then(|m| crate::analysis::surge_point(&m))
+            .map(|sp| sp.phi)
+            .unwrap_or(0.43)
+    })
+}
+
+/// Which flow the coupled plant's sensor measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Measurement {
+    /// The plenum outflow `phi_T + co` (steady state: the paper's `y = d + co`).
+    Outflow,
+    /// The compressor duct flow `phi`.
+    Duct,
+}
+
+/// The compressor put back into the loop (SPEC §7).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct CoupledPlant {
+    /// Characteristic.
+    pub characteristic: Cubic,
+    /// Greitzer's B.
+    pub b: f64,
+    /// What the sensor measures.
+    pub measure: Measurement,
+}
+
+impl Default for CoupledPlant {
+    fn default() -> Self {
+        CoupledPlant {
+            characteristic: Cubic::default(),
+            b: 0.8,
+            measure: Measurement::Outflow,
+        }
+    }
+}
+
+/// The process the controller acts on.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Plant {
+    /// The paper's loop: `y = d + co` (the compressor left out, §IV).
+    Paper,
+    /// The Greitzer compressor with the recycle flow in the plenum balance.
+    Coupled(CoupledPlant),
+}
+
+/// Initial state of the loop (SPEC §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StartPreset {
+    /// At rest at the design point: `d0 = r`, `x = 0`, reference model and filters at steady state.
+    Rest,
+    /// Every state zero, `d0 = 0` (a block diagram started from zero). Gains start at their initial values.
+    Zero,
+}
+
+/// Which integrator runs the loop.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Solver {
+    /// Adaptive DOPRI5; valve switches located as events.
+    Dopri5(Dopri5Options),
+    /// Fixed-step RK4; the valve mode is read off the state at every evaluation (no events).
+    Rk4 {
+        /// Step.
+        h: f64,
+    },
+}
+
+/// A whole closed-loop case.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LoopConfig {
+    /// Reference `r`.
+    pub reference: Reference,
+    /// Disturbance `d(t)`.
+    pub disturbance: Disturbance,
+    /// Start value of the disturbance (default: `r` for `Rest`, 0 for `Zero`).
+    pub d0: Option<f64>,
+    /// The valve.
+    pub valve: Valve,
+    /// The reference model `y_m = G_m r`.
+    pub reference_model: ReferenceModel,
+    /// The plant.
+    pub plant: Plant,
+    /// Start preset.
+    pub start: StartPreset,
+    /// Surge line for the metrics (default: the model's surge point, 0.43498).
+    pub surge_line: f64,
+    /// End time.
+    pub t_end: f64,
+    /// Integrator.
+    pub solver: Solver,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        LoopConfig {
+            reference: Reference::Constant(0.55),
+            disturbance: Disturbance::Lag {
+                target: 0.35,
+                tau: 1.0,
+            },
+            d0: None,
+            valve: Valve::default(),
+            reference_model: ReferenceModel::default(),
+            plant: Plant::Paper,
+            start: StartPreset::Rest,
+            surge_line: paper_surge_line(),
+            t_end: 30.0,
+            solver: Solver::Dopri5(Dopri5Options::tolerances(1e-9, 1e-11)),
+        }
+    }
+}
+
+impl LoopConfig {
+    /// The paper loop with a lag disturbance to `target`.
+    ///
+    /// ```
+    /// let cfg = surge::sim::LoopConfig::paper(0.6);
+    /// assert_eq!(cfg.t_end, 30.0);
+    /// ```
+    pub fn paper(target: f64) -> Self {
+        LoopConfig {
+            disturbance: Disturbance::Lag { target, tau: 1.0 },
+            ..Default::default()
+        }
+    }
+
+    /// Check every field; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        self.reference.validate()?;
+        self.disturbance.validate()?;
+        if let Some(d0) = self.d0 {
+            require_finite("d0", d0)?;
+        }
+        self.valve.validate()?;
+        self.reference_model.validate()?;
+        require_finite("surge_line", self.surge_line)?;
+        require_positive("t_end", self.t_end)?;
+        if let Plant::Coupled(p) = &self.plant {
+            require_positive("B", p.b)?;
+            Cubic::new(
+                p.characteristic.psi_c0,
+                p.characteristic.h,
+                p.characteristic.w,
+            )?;
+        }
+        match self.solver {
+            Solver::Dopri5(o) => o.validate()?,
+            Solver::Rk4 { h } => {
+                require_positive("h", h)?;
+                if self.t_end / h > 1e9 {
+                    return Err(SurgeError::invalid("h", h, "gives more than 1e9 steps"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn d0(&self) -> f64 {
+        self.d0.unwrap_or(match self.start {
+            StartPreset::Rest => self.reference.value(0.0),
+            StartPreset::Zero => 0.0,
+        })
+    }
+}
+
+/// One instant of a run, every named signal.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LoopSample {
+    /// Time.
+    pub t: f64,
+    /// Disturbance (upstream flow).
+    pub d: f64,
+    /// Valve linear state.
+    pub x: f64,
+    /// Recycle flow.
+    pub co: f64,
+    /// Measured flow.
+    pub y: f64,
+    /// Reference-model output.
+    pub ym: f64,
+    /// Controller output.
+    pub u: f64,
+    /// Gain k1.
+    pub k1: f64,
+    /// Gain k2.
+    pub k2: f64,
+    /// Gain k3.
+    pub k3: f64,
+    /// Compressor flow (coupled plant; `y` for the paper loop).
+    pub phi: f64,
+    /// Plenum pressure (coupled plant; 0 for the paper loop).
+    pub psi: f64,
+    /// Reference.
+    pub r: f64,
+}
+
+/// One accepted step of a run and the valve mode it ran in (`None`: read off the state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSegment {
+    /// The interpolant.
+    pub seg: DenseSegment<LOOP_STATES>,
+    /// The mode.
+    pub mode: Option<ValveMode>,
+}
+
+/// A located valve switch.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SwitchEvent {
+    /// Time.
+    pub t: f64,
+    /// Mode before.
+    pub from: ValveMode,
+    /// Mode after.
+    pub to: ValveMode,
+}
+
+/// The result of a run.
+#[derive(Debug, Clone)]
+pub struct LoopResponse {
+    /// Every step.
+    pub segments: Vec<LoopSegment>,
+    /// Valve switches (DOPRI5 runs only).
+    pub switches: Vec<SwitchEvent>,
+    /// Integrator counters.
+    pub stats: Stats,
+    /// Metrics.
+    pub metrics: LoopMetrics,
+    /// The final sample.
+    pub last: LoopSample,
+}
+
+/// The loop's right-hand side for one valve mode (or the state-determined mode).
+pub(crate) struct LoopSystem<'a, K> {
+    pub cfg: &'a LoopConfig,
+    pub controller: &'a K,
+    pub mode: Option<ValveMode>,
+    pub d0: f64,
+}
+
+pub(crate) struct Evaluated {
+    pub sample: LoopSample,
+    pub ydot: f64,
+    pub denominator: f64,
+    pub dphi: f64,
+    pub dpsi: f64,
+    pub signals: Signals,
+}
+
+impl<K: Controller> LoopSystem<'_, K> {
+    #[inline]
+    pub fn evaluate(&self, t: f64, s: &[f64; LOOP_STATES]) -> Evaluated {
+        let cfg = self.cfg;
+        let valve = &cfg.valve;
+        let (d, dd) = cfg.disturbance.value(self.d0, t);
+        let r = cfg.reference.value(t);
+        let x = s[X];
+        let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
+        let linear = mode == ValveMode::Linear;
+        let co = match mode {
+            ValveMode::Low => valve.co_min,
+            ValveMode::High => valve.co_max,
+            ValveMode::Linear => x,
+        };
+        let inv_tau = 1.0 / valve.tau;
+        let (q, x_term) = if linear {
+            (inv_tau, -x * inv_tau)
+        } else {
+            (0.0, 0.0)
+        };
+        // y' = p + q u
+        let (y, p, phi, psi, dphi, dpsi) = match &cfg.plant {
+            Plant::Paper => (d + co, dd + x_term, d + co, 0.0, 0.0, 0.0),
+            Plant::Coupled(plant) => {
+                let c = &plant.characteristic;
+                let (phi, psi) = (s[PHI], s[PSI]);
+                let psi_d = c.psi_c(d).max(1e-12);
+                let g = d / psi_d.sqrt();
+                let dg = dd * (1.0 / psi_d.sqrt() - d * c.slope(d) / (2.0 * psi_d * psi_d.sqrt()));
+                let sq = psi.abs().sqrt();
+                let phi_t = g * sq.copysign(psi);
+                let dphi = plant.b * (c.psi_c(phi) - psi);
+                let dpsi = (phi - phi_t - co) / plant.b;
+                match plant.measure {
+                    Measurement::Outflow => {
+                        let p = dg * sq.copysign(psi) + g * dpsi / (2.0 * sq.max(1e-12)) + x_term;
+                        (phi_t + co, p, phi, psi, dphi, dpsi)
+                    }
+                    Measurement::Duct => (phi, dphi, phi, psi, dphi, dpsi),
+                }
+            }
+        };
+        let q = match &cfg.plant {
+            Plant::Coupled(CoupledPlant {
+                measure: Measurement::Duct,
+                ..
+            }) => 0.0,
+            _ => q,
+        };
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let signals = Signals {
+            t,
+            r,
+            y,
+            ym: s[YM],
+            x,
+            mode,
+            tau_v: valve.tau,
+            limits: (valve.co_min, valve.co_max),
+        };
+        let law = self.controller.law(&signals, c);
+        let denominator = 1.0 - law.slope * q;
+        let u = (law.offset + law.slope * p) / denominator;
+        let ydot = p + q * u;
+        let k = self.controller.gains(c);
+        Evaluated {
+            sample: LoopSample {
+                t,
+                d,
+                x,
+                co,
+                y,
+                ym: s[YM],
+                u,
+                k1: k[0],
+                k2: k[1],
+                k3: k[2],
+                phi,
+                psi,
+                r,
+            },
+            ydot,
+            denominator,
+            dphi,
+            dpsi,
+            signals,
+        }
+    }
+}
+
+impl<K: Controller> OdeSystem<LOOP_STATES> for LoopSystem<'_, K> {
+    #[inline]
+    fn rhs(&self, t: f64, s: &[f64; LOOP_STATES], ds: &mut [f64; LOOP_STATES]) {
+        let ev = self.evaluate(t, s);
+        let u = if ev.denominator.abs() < 1e-9 {
+            f64::NAN
+        } else {
+            ev.sample.u
+        };
+        let rm = &self.cfg.reference_model;
+        ds[X] = (u - s[X]) / self.cfg.valve.tau;
+        ds[YM] = s[YMD];
+        ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
+        let e = ev.sample.r - ev.sample.y;
+        ds[ISE] = e * e;
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let mut dc = [0.0; CONTROLLER_STATES];
+        self.controller
+            .derivatives(&ev.signals, ev.ydot, u, c, &mut dc);
+        ds[C0..C0 + CONTROLLER_STATES].copy_from_slice(&dc);
+        ds[PHI] = ev.dphi;
+        ds[PSI] = ev.dpsi;
+    }
+}
+
+/// The initial loop state for a preset.
+fn initial_state<K: Controller>(
+    cfg: &LoopConfig,
+    controller: &K,
+    d0: f64,
+) -> Result<[f64; LOOP_STATES]> {
+    let mut s = [0.0; LOOP_STATES];
+    let zero = cfg.start == StartPreset::Zero;
+    let r0 = cfg.reference.value(0.0);
+    s[X] = 0.0;
+    s[YM] = if zero { 0.0 } else { r0 };
+    let co0 = cfg.valve.recycle_flow(0.0);
+    let y0 = match &cfg.plant {
+        Plant::Paper => d0 + co0,
+        Plant::Coupled(p) => {
+            // At rest: psi = psi_c(phi), phi = g(d0) sqrt(psi) + co. Zero start: phi = psi = 0.
+            if zero {
+                0.0
+            } else {
+                let c = &p.characteristic;
+                let psi_d = c.psi_c(d0);
+                if !(psi_d > 0.0) || !(d0 > 0.0) {
+                    return Err(SurgeError::invalid(
+                        "d0",
+                        d0,
+                        "the coupled plant needs a positive start flow on the characteristic",
+                    ));
+                }
+                let g = d0 / psi_d.sqrt();
+                let f = |phi: f64| phi - g * c.psi_c(phi).max(0.0).sqrt() - co0;
+                let (a, b) = (1e-6, 2.0);
+                let (fa, fb) = (f(a), f(b));
+                if fa > 0.0 || fb < 0.0 {
+                    return Err(SurgeError::invalid(
+                        "d0",
+                        d0,
+                        "no rest point of the coupled plant",
+                    ));
+                }
+                let phi = find_root(&f, a, fa, b, fb, 1e-15);
+                s[PHI] = phi;
+                s[PSI] = c.psi_c(phi);
+                g * s[PSI].sqrt() + co0
+            }
+        }
+    };
+    let start = LoopStart { r: r0, y: y0, zero };
+    let c = controller.initial_state(&start);
+    s[C0..C0 + CONTROLLER_STATES].copy_from_slice(&c);
+    Ok(s)
+}
+
+fn check_gains(t: f64, k: [f64; 3]) -> Result<()> {
+    if k.iter().any(|v| !v.is_finite() || v.abs() > 1e6) {
+        return Err(SurgeError::GainsDiverged {
+            t,
+            k1: k[0],
+            k2: k[1],
+            k3: k[2],
+        });
+    }
+    Ok(())
+}
+
+/// Run the loop `cfg` with `controller`.
+///
+/// ```
+/// use surge::control::Mras;
+/// use surge::sim::{simulate_loop, LoopConfig};
+/// let run = simulate_loop(&LoopConfig::paper(0.35), &Mras::new(1.0).unwrap()).unwrap();
+/// assert!((run.metrics.final_y - 0.55).abs() < 0.01);
+/// ```
+pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<LoopResponse> {
+    cfg.validate()?;
+    let d0 = cfg.d0();
+    let s0 = initial_state(cfg, controller, d0)?;
+    let mut breaks: Vec<f64> = cfg
+        .disturbance
+        .breakpoints()
+        .into_iter()
+        .chain(cfg.reference.breakpoints())
+        .filter(|&t| t > 0.0 && t < cfg.t_end)
+        .collect();
+    breaks.sort_by(f64::total_cmp);
+    breaks.dedup();
+    breaks.push(cfg.t_end);
+    let mut segments: Vec<LoopSegment> = Vec::new();
+    let mut switches = Vec::new();
+    let mut stats = Stats::default();
+    match cfg.solver {
+        Solver::Rk4 { h } => {
+            let sys = LoopSystem {
+                cfg,
+                controller,
+                mode: None,
+                d0,
+            };
+            let mut t = 0.0;
+            let mut s = s0;
+            for &tb in &breaks {
+                let mut err = None;
+                let sol = Rk4 { h }.integrate(&sys, t, s, tb, &mut [], &mut |seg| {
+                    let k = controller.gains(
+                        seg.y1[C0..C0 + CONTROLLER_STATES]
+                            .try_into()
+                            .unwrap_or(&[0.0; CONTROLLER_STATES]),
+                    );
+                    if err.is_none() {
+                        err = check_gains(seg.t1, k).err();
+                    }
+                    segments.push(LoopSegment {
+                        seg: *seg,
+                        mode: None,
+                    });
+                })?;
+                if let Some(e) = err {
+                    return Err(e);
+                }
+                stats += sol.stats;
+                t = sol.t;
+                s = sol.y;
+            }
+        }
+        Solver::Dopri5(opts) => {
+            let lo = cfg.valve.co_min;
+            let hi = cfg.valve.co_max;
+            let g_lo = move |_t: f64, s: &[f64; LOOP_STATES]| s[X] - lo;
+            let g_hi = move |_t: f64, s: &[f64; LOOP_STATES]| s[X] - hi;
+            let events = [
+                Event::new(&g_lo, Direction::Either, true),
+                Event::new(&g_hi, Direction::Either, true),
+            ];
+            let mut mode = cfg.valve.mode_of(s0[X]);
+            let mut sys = LoopSystem {
+                cfg,
+                controller,
+                mode: Some(mode),
+                d0,
+            };
+            let mut stepper = Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?;
+            let mut detector = EventDetector::new(&events, 0.0, &s0);
+            let mut hits = Vec::new();
+            let mut bi = 0;
+            while stepper.t() < cfg.t_end {
+                let tb = breaks[bi];
+                let seg = *stepper.step(&sys, tb)?;
+                let ev_end = sys.evaluate(seg.t1, &seg.y1);
+                if ev_end.denominator.abs() < 1e-6 {
+                    return Err(SurgeError::SingularAlgebraicLoop {
+                        t: seg.t1,
+                        denominator: ev_end.denominator,
+                        k3: ev_end.sample.k3,
+                    });
+                }
+                check_gains(
+                    seg.t1,
+                    [ev_end.sample.k1, ev_end.sample.k2, ev_end.sample.k3],
+                )?;
+                hits.clear();
+                if let Some(hit) = detector.process(&events, &seg, &mut hits) {
+                    segments.push(LoopSegment {
+                        seg: seg.truncated(hit.t),
+                        mode: Some(mode),
+                    });
+                    let new_mode = match (hit.index, mode) {
+                        (0, ValveMode::Low) => ValveMode::Linear,
+                        (0, _) => ValveMode::Low,
+                        (_, ValveMode::High) => ValveMode::Linear,
+                        (_, _) => ValveMode::High,
+                    };
+                    switches.push(SwitchEvent {
+                        t: hit.t,
+                        from: mode,
+                        to: new_mode,
+                    });
+                    mode = new_mode;
+                    sys.mode = Some(mode);
+                    let mut y = hit.y;
+                    // Put x exactly on the boundary it crossed.
+                    y[X] = if hit.index == 0 { lo } else { hi };
+                    stepper.restart(&sys, hit.t, y, cfg.t_end)?;
+                    detector = EventDetector::new(&events, hit.t, &y);
+                    let side = match (hit.index, mode) {
+                        (0, ValveMode::Low) | (1, ValveMode::Linear) => -f64::MIN_POSITIVE,
+                        _ => f64::MIN_POSITIVE,
+                    };
+                    detector.set_last(hit.index, side);
+                    continue;
+                }
+                segments.push(LoopSegment {
+                    seg,
+                    mode: Some(mode),
+                });
+                if seg.t1 >= tb && bi + 1 < breaks.len() {
+                    bi += 1;
+                    stepper.restart(&sys, seg.t1, seg.y1, cfg.t_end)?;
+                }
+            }
+            stats = stepper.stats();
+        }
+    }
+    let mode_at = |ls: &LoopSegment, t: f64| {
+        LoopSystem {
+            cfg,
+            controller,
+            mode: ls.mode,
+            d0,
+        }
+        .evaluate(t, &ls.seg.eval(t))
+        .sample
+    };
+    let last_seg = segments.last().ok_or(SurgeError::InvalidData {
+        name: "run".into(),
+        reason: "no steps taken".into(),
+    })?;
+    let last = mode_at(last_seg, last_seg.seg.t1);
+    let metrics = compute_metrics(
+        cfg,
+        &segments,
+        &|ls, t| mode_at(ls, t),
+        last_seg.seg.y1[ISE],
+    )?;
+    Ok(LoopResponse {
+        segments,
+        switches,
+        stats,
+        metrics,
+        last,
+    })
+}
+
+impl LoopResponse {
+    /// Every signal on a uniform grid of spacing `dt` (plus the final time).
+    pub fn sample<K: Controller>(
+        &self,
+        cfg: &LoopConfig,
+        controller: &K,
+        dt: f64,
+    ) -> Result<Vec<LoopSample>> {
+        require_positive("dt", dt)?;
+        let d0 = cfg.d0();
+        let t_end = self.segments.last().map(|s| s.seg.t1).unwrap_or(0.0);
+        let n = (t_end / dt + 1e-9).floor() as usize;
+        let mut out = Vec::with_capacity(n + 2);
+        let mut k = 0;
+        for i in 0..=n {
+            let t = (i as f64 * dt).min(t_end);
+            while k + 1 < self.segments.len() && self.segments[k].seg.t1 < t {
+                k += 1;
+            }
+            let ls = &self.segments[k];
+            let sys = LoopSystem {
+                cfg,
+                controller,
+                mode: ls.mode,
+                d0,
+            };
+            out.push(sys.evaluate(t, &ls.seg.eval(t)).sample);
+        }
+        if out.last().map(|s| t_end - s.t > 1e-9 * dt).unwrap_or(false) {
+            out.push(self.last);
+        }
+        Ok(out)
+    }
+}

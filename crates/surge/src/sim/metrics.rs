@@ -1,0 +1,174 @@
+//! Metrics of a closed-loop run, read off the dense output (crossings located by root finding).
+
+use super::closed_loop::{LoopConfig, LoopSample, LoopSegment};
+use crate::control::ValveMode;
+use crate::error::{Result, SurgeError};
+use crate::ode::find_root;
+
+/// What a run did, in numbers.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LoopMetrics {
+    /// Measured flow at the end.
+    pub final_y: f64,
+    /// Gains at the end.
+    pub final_k: [f64; 3],
+    /// Smallest measured flow.
+    pub min_y: f64,
+    /// When it occurred.
+    pub min_y_time: f64,
+    /// Time with `y` below the surge line.
+    pub time_below_surge_line: f64,
+    /// The surge line used.
+    pub surge_line: f64,
+    /// Last time `y` left the ±2 % band around its final value (`None`: still outside at the end).
+    pub settling_time: Option<f64>,
+    /// How far `y` rises above its final value after its minimum, in % of the final value.
+    pub overshoot_percent: f64,
+    /// `∫ (r − y)² dt`.
+    pub ise: f64,
+    /// Largest `|k_i(t) − k_i(0)|` over the run.
+    pub max_gain_change: f64,
+    /// Fraction of the run with the valve saturated (either end).
+    pub valve_saturated_fraction: f64,
+    /// Smallest compressor flow `phi` (coupled plant; `min_y` for the paper loop).
+    pub min_phi: f64,
+    /// Whether `phi` went negative.
+    pub flow_reversal: bool,
+}
+
+const SUB: usize = 8;
+
+pub(crate) fn compute_metrics(
+    cfg: &LoopConfig,
+    segments: &[LoopSegment],
+    eval: &dyn Fn(&LoopSegment, f64) -> LoopSample,
+    ise: f64,
+) -> Result<LoopMetrics> {
+    let at = |t: f64| -> LoopSample {
+        let i = segments
+            .partition_point(|s| s.seg.t1 < t)
+            .min(segments.len() - 1);
+        eval(&segments[i], t)
+    };
+    // Sub-sampled series.
+    let mut pts: Vec<LoopSample> = Vec::with_capacity(segments.len() * SUB + 1);
+    let mut saturated = 0.0;
+    for (n, ls) in segments.iter().enumerate() {
+        let (t0, t1) = (ls.seg.t0, ls.seg.t1);
+        let start = if n == 0 { 0 } else { 1 };
+        for j in start..=SUB {
+            let t = t0 + (t1 - t0) * j as f64 / SUB as f64;
+            let s = eval(ls, t);
+            if [s.y, s.x, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.ym]
+                .iter()
+                .any(|v| !v.is_finite())
+            {
+                return Err(SurgeError::NonFiniteState { t });
+            }
+            pts.push(s);
+        }
+        let mode = ls
+            .mode
+            .unwrap_or_else(|| cfg.valve.mode_of(ls.seg.eval(0.5 * (t0 + t1))[0]));
+        if mode != ValveMode::Linear {
+            saturated += t1 - t0;
+        }
+    }
+    let first = pts[0];
+    let last = *pts.last().unwrap_or(&first);
+    let t_total = last.t - first.t;
+    let y_of = |t: f64| at(t).y;
+    let root = |a: &LoopSample, b: &LoopSample, f: &dyn Fn(f64) -> f64| -> f64 {
+        find_root(f, a.t, f(a.t), b.t, f(b.t), 1e-13 * b.t.max(1.0)).clamp(a.t, b.t)
+    };
+    // Minimum of y, refined by golden-section search around the best sample.
+    let (imin, _) =
+        pts.iter().enumerate().fold(
+            (0, f64::INFINITY),
+            |acc, (i, s)| if s.y < acc.1 { (i, s.y) } else { acc },
+        );
+    let (mut a, mut b) = (
+        pts[imin.saturating_sub(1)].t,
+        pts[(imin + 1).min(pts.len() - 1)].t,
+    );
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        if b - a < 1e-13 {
+            break;
+        }
+        let c = b - gr * (b - a);
+        let d = a + gr * (b - a);
+        if y_of(c) < y_of(d) {
+            b = d;
+        } else {
+            a = c;
+        }
+    }
+    let t_mid = 0.5 * (a + b);
+    let (min_y_time, min_y) = if y_of(t_mid) < pts[imin].y {
+        (t_mid, y_of(t_mid))
+    } else {
+        (pts[imin].t, pts[imin].y)
+    };
+    // Time below the surge line.
+    let line = cfg.surge_line;
+    let below = |t: f64| y_of(t) - line;
+    let mut time_below = 0.0;
+    for w in pts.windows(2) {
+        let (fa, fb) = (w[0].y - line, w[1].y - line);
+        if fa < 0.0 && fb < 0.0 {
+            time_below += w[1].t - w[0].t;
+        } else if (fa < 0.0) != (fb < 0.0) {
+            let tc = root(&w[0], &w[1], &below);
+            time_below += if fa < 0.0 { tc - w[0].t } else { w[1].t - tc };
+        }
+    }
+    // Settling time: last exit from the 2 % band around the final value.
+    let yf = last.y;
+    let band = 0.02 * yf.abs();
+    let outside = |t: f64| (y_of(t) - yf).abs() - band;
+    let settling_time = match pts.iter().rposition(|s| (s.y - yf).abs() > band) {
+        None => Some(0.0),
+        Some(i) if i + 1 >= pts.len() => None,
+        Some(i) => Some(root(&pts[i], &pts[i + 1], &outside)),
+    };
+    let peak_after = pts[imin..]
+        .iter()
+        .map(|s| s.y)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let overshoot_percent = if yf != 0.0 {
+        ((peak_after - yf).max(0.0) / yf.abs()) * 100.0
+    } else {
+        0.0
+    };
+    let k0 = [first.k1, first.k2, first.k3];
+    let max_gain_change = pts
+        .iter()
+        .map(|s| {
+            (s.k1 - k0[0])
+                .abs()
+                .max((s.k2 - k0[1]).abs())
+                .max((s.k3 - k0[2]).abs())
+        })
+        .fold(0.0, f64::max);
+    let min_phi = pts.iter().map(|s| s.phi).fold(f64::INFINITY, f64::min);
+    Ok(LoopMetrics {
+        final_y: yf,
+        final_k: [last.k1, last.k2, last.k3],
+        min_y,
+        min_y_time,
+        time_below_surge_line: time_below,
+        surge_line: line,
+        settling_time,
+        overshoot_percent,
+        ise,
+        max_gain_change,
+        valve_saturated_fraction: if t_total > 0.0 {
+            saturated / t_total
+        } else {
+            0.0
+        },
+        min_phi,
+        flow_reversal: min_phi < 0.0,
+    })
+}

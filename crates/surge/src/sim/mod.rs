@@ -1,0 +1,11 @@
+//! Closed-loop simulation of the anti-surge loop (hybrid: the valve's saturation switches are
+//! located as events) and the metrics of a run.
+
+mod closed_loop;
+mod metrics;
+
+pub use closed_loop::{
+    paper_surge_line, simulate_loop, CoupledPlant, LoopConfig, LoopResponse, LoopSample,
+    LoopSegment, Measurement, Plant, Solver, StartPreset, SwitchEvent, LOOP_STATES,
+};
+pub use metrics::LoopMetrics;
