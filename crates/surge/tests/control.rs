@@ -17,9 +17,16 @@ fn linear_pd_loop_rise_settling_and_steady_state_error() {
     // the closed form y(t) = (10/11)(1 - exp(-11 t / 2.7)).
     let cfg = LoopConfig {
         reference: Reference::Constant(1.0),
-        disturbance: Disturbance::Lag { target: 0.0, tau: 1.0 },
+        disturbance: Disturbance::Lag {
+            target: 0.0,
+            tau: 1.0,
+        },
         d0: Some(0.0),
-        valve: Valve { tau: 2.0, co_min: -1e6, co_max: 1e6 },
+        valve: Valve {
+            tau: 2.0,
+            co_min: -1e6,
+            co_max: 1e6,
+        },
         start: StartPreset::Zero,
         t_end: 5.0,
         ..Default::default()
@@ -29,7 +36,12 @@ fn linear_pd_loop_rise_settling_and_steady_state_error() {
     let samples = run.sample(&cfg, &pd, 0.01).unwrap();
     for s in &samples {
         let exact = 10.0 / 11.0 * (1.0 - (-11.0 * s.t / 2.7).exp());
-        assert!((s.y - exact).abs() < 1e-7, "t = {}: {} vs {exact}", s.t, s.y);
+        assert!(
+            (s.y - exact).abs() < 1e-7,
+            "t = {}: {} vs {exact}",
+            s.t,
+            s.y
+        );
     }
     let yf = 10.0 / 11.0;
     // Rise time 10–90 %: (2.7/11) ln 9 = 0.539 s; 2 % settling (2.7/11) ln 50 = 0.960 s.
@@ -57,7 +69,11 @@ fn d_0_6_from_rest_leaves_gains_unchanged_and_y_at_0_65() {
 fn mras_d_0_35_reaches_0_55_for_gamma_at_least_1() {
     for gamma in [1.0, 2.0, 5.0, 10.0] {
         let run = simulate_loop(&LoopConfig::paper(0.35), &mras(gamma)).unwrap();
-        assert!((run.metrics.final_y - 0.55).abs() < 0.01, "gamma {gamma}: {}", run.metrics.final_y);
+        assert!(
+            (run.metrics.final_y - 0.55).abs() < 0.01,
+            "gamma {gamma}: {}",
+            run.metrics.final_y
+        );
         assert_eq!(run.metrics.time_below_surge_line, 0.0);
     }
 }
@@ -74,7 +90,14 @@ fn gain_changes_smaller_for_d_0_45_than_0_35() {
 fn larger_gamma_converges_faster() {
     let errs: Vec<f64> = [0.5, 1.0, 2.0, 5.0]
         .iter()
-        .map(|&g| (simulate_loop(&LoopConfig::paper(0.35), &mras(g)).unwrap().metrics.final_y - 0.55).abs())
+        .map(|&g| {
+            (simulate_loop(&LoopConfig::paper(0.35), &mras(g))
+                .unwrap()
+                .metrics
+                .final_y
+                - 0.55)
+                .abs()
+        })
         .collect();
     assert!(errs.windows(2).all(|w| w[1] < w[0]), "{errs:?}");
 }
@@ -89,21 +112,45 @@ fn pd_in_mras_form_equals_pd_in_kp_e_minus_kd_ydot_form() {
         let sa = a.sample(&cfg, &mras(0.0), 0.05).unwrap();
         let sb = b.sample(&cfg, &Pid::pd(10.0, 0.7).unwrap(), 0.05).unwrap();
         for (x, y) in sa.iter().zip(&sb) {
-            assert!((x.y - y.y).abs() < 1e-8 && (x.u - y.u).abs() < 1e-6, "t {}", x.t);
+            assert!(
+                (x.y - y.y).abs() < 1e-8 && (x.u - y.u).abs() < 1e-6,
+                "t {}",
+                x.t
+            );
         }
     }
 }
 
 #[test]
 fn event_located_run_agrees_with_fine_fixed_step_rk4() {
-    for (d, start) in [(0.35, StartPreset::Rest), (0.35, StartPreset::Zero), (0.45, StartPreset::Rest)] {
-        let base = LoopConfig { start, ..LoopConfig::paper(d) };
+    for (d, start) in [
+        (0.35, StartPreset::Rest),
+        (0.35, StartPreset::Zero),
+        (0.45, StartPreset::Rest),
+    ] {
+        let base = LoopConfig {
+            start,
+            ..LoopConfig::paper(d)
+        };
         let ev = simulate_loop(&base, &mras(1.0)).unwrap();
-        let rk = simulate_loop(&LoopConfig { solver: Solver::Rk4 { h: 1e-4 }, ..base.clone() }, &mras(1.0)).unwrap();
+        let rk = simulate_loop(
+            &LoopConfig {
+                solver: Solver::Rk4 { h: 1e-4 },
+                ..base.clone()
+            },
+            &mras(1.0),
+        )
+        .unwrap();
         let a = ev.sample(&base, &mras(1.0), 0.1).unwrap();
         let b = rk.sample(&base, &mras(1.0), 0.1).unwrap();
         for (x, y) in a.iter().zip(&b) {
-            assert!((x.y - y.y).abs() < 1e-5, "D {d} t {}: {} vs {}", x.t, x.y, y.y);
+            assert!(
+                (x.y - y.y).abs() < 1e-5,
+                "D {d} t {}: {} vs {}",
+                x.t,
+                x.y,
+                y.y
+            );
             assert!((x.k1 - y.k1).abs() < 1e-5);
         }
         assert!(!ev.switches.is_empty());
@@ -111,8 +158,16 @@ fn event_located_run_agrees_with_fine_fixed_step_rk4() {
         for sw in &ev.switches {
             let s = ev.sample(&base, &mras(1.0), 1e9).unwrap(); // only endpoints
             assert!(!s.is_empty());
-            let x = ev.segments.iter().find(|ls| (ls.seg.t1 - sw.t).abs() < 1e-12).map(|ls| ls.seg.y1[0]).unwrap();
-            assert!((x - 0.05).abs() < 1e-10 || (x - 0.25).abs() < 1e-10, "x = {x}");
+            let x = ev
+                .segments
+                .iter()
+                .find(|ls| (ls.seg.t1 - sw.t).abs() < 1e-12)
+                .map(|ls| ls.seg.y1[0])
+                .unwrap();
+            assert!(
+                (x - 0.05).abs() < 1e-10 || (x - 0.25).abs() < 1e-10,
+                "x = {x}"
+            );
         }
     }
 }
@@ -121,7 +176,10 @@ fn event_located_run_agrees_with_fine_fixed_step_rk4() {
 fn tighter_tolerance_agrees() {
     let cfg = LoopConfig::paper(0.35);
     let a = simulate_loop(&cfg, &mras(1.0)).unwrap();
-    let tight = LoopConfig { solver: Solver::Dopri5(Dopri5Options::tolerances(1e-12, 1e-14)), ..cfg };
+    let tight = LoopConfig {
+        solver: Solver::Dopri5(Dopri5Options::tolerances(1e-12, 1e-14)),
+        ..cfg
+    };
     let b = simulate_loop(&tight, &mras(1.0)).unwrap();
     assert!((a.metrics.final_y - b.metrics.final_y).abs() < 1e-8);
     assert!((a.metrics.min_y - b.metrics.min_y).abs() < 1e-8);
@@ -133,8 +191,15 @@ fn pid_every_anti_windup_variant_runs_and_none_dips_below_the_surge_line_from_re
     // The paper's Fig. 15 claims the PID dips below 0.43 with D = 0.35. From the rest start
     // none of the variants does (recorded, not hidden: see the report's claim C18).
     let mut mins = Vec::new();
-    for aw in [AntiWindup::None, AntiWindup::Clamp, AntiWindup::BackCalculation] {
-        let pid = Pid { anti_windup: aw, ..Pid::pid(10.0, 24.0, 1.0).unwrap() };
+    for aw in [
+        AntiWindup::None,
+        AntiWindup::Clamp,
+        AntiWindup::BackCalculation,
+    ] {
+        let pid = Pid {
+            anti_windup: aw,
+            ..Pid::pid(10.0, 24.0, 1.0).unwrap()
+        };
         let run = simulate_loop(&LoopConfig::paper(0.35), &pid).unwrap();
         assert!((run.metrics.final_y - 0.55).abs() < 1e-3, "{aw:?}"); // integral action: no offset
         assert_eq!(run.metrics.time_below_surge_line, 0.0);
@@ -145,7 +210,10 @@ fn pid_every_anti_windup_variant_runs_and_none_dips_below_the_surge_line_from_re
 
 #[test]
 fn zero_start_begins_below_the_surge_line_and_time_below_matches_a_sampled_count() {
-    let cfg = LoopConfig { start: StartPreset::Zero, ..LoopConfig::paper(0.35) };
+    let cfg = LoopConfig {
+        start: StartPreset::Zero,
+        ..LoopConfig::paper(0.35)
+    };
     let line = paper_surge_line();
     let pid = Pid::pid(10.0, 24.0, 1.0).unwrap();
     for run_cfg in [&cfg] {
@@ -154,12 +222,23 @@ fn zero_start_begins_below_the_surge_line_and_time_below_matches_a_sampled_count
         assert_eq!(a.metrics.min_y, 0.05);
         assert_eq!(a.metrics.min_y_time, 0.0);
         // Second method: count samples of a fine RK4 run on a 1e-4 grid.
-        let rk = LoopConfig { solver: Solver::Rk4 { h: 1e-4 }, t_end: 3.0, ..cfg.clone() };
-        for (run, ctrl) in [(&a, AnyController::Mras(mras(1.0))), (&b, AnyController::Pid(pid))] {
+        let rk = LoopConfig {
+            solver: Solver::Rk4 { h: 1e-4 },
+            t_end: 3.0,
+            ..cfg.clone()
+        };
+        for (run, ctrl) in [
+            (&a, AnyController::Mras(mras(1.0))),
+            (&b, AnyController::Pid(pid)),
+        ] {
             let r = simulate_loop(&rk, &ctrl).unwrap();
             let s = r.sample(&rk, &ctrl, 1e-4).unwrap();
             let count = s.iter().filter(|p| p.y < line).count() as f64 * 1e-4;
-            assert!((run.metrics.time_below_surge_line - count).abs() < 1e-3, "{} vs {count}", run.metrics.time_below_surge_line);
+            assert!(
+                (run.metrics.time_below_surge_line - count).abs() < 1e-3,
+                "{} vs {count}",
+                run.metrics.time_below_surge_line
+            );
         }
     }
 }
@@ -212,7 +291,11 @@ fn reaction_curve_of_second_order_matches_analytic_inflection() {
 
 #[test]
 fn averaging_eigenvalues_match_finite_differences_and_nalgebra() {
-    for &(k1, k2, gamma, r) in &[(10.0, 10.0, 1.0, 0.55), (3.0, 1.0, 2.5, 1.0), (11.0, 10.0, 0.3, 0.55)] {
+    for &(k1, k2, gamma, r) in &[
+        (10.0, 10.0, 1.0, 0.55),
+        (3.0, 1.0, 2.5, 1.0),
+        (11.0, 10.0, 0.3, 0.55),
+    ] {
         let a = averaging_analysis(k1, k2, gamma, r).unwrap();
         let h = 1e-6;
         for col in 0..2 {
@@ -239,42 +322,81 @@ fn averaging_eigenvalues_match_finite_differences_and_nalgebra() {
         assert_relative_eq!(a.eigenvalues[2], sq, max_relative = 1e-12);
         assert!(a.eigenvalues[2] < 0.0);
     }
-    assert!(averaging_analysis(11.0, 10.0, 1.0, 0.55).unwrap().on_equilibrium_line);
-    assert!(!averaging_analysis(10.0, 10.0, 1.0, 0.55).unwrap().on_equilibrium_line);
+    assert!(
+        averaging_analysis(11.0, 10.0, 1.0, 0.55)
+            .unwrap()
+            .on_equilibrium_line
+    );
+    assert!(
+        !averaging_analysis(10.0, 10.0, 1.0, 0.55)
+            .unwrap()
+            .on_equilibrium_line
+    );
 }
 
 #[test]
 fn bad_loop_input_is_a_named_error() {
-    let bad_tau = LoopConfig { valve: Valve { tau: -1.0, ..Valve::default() }, ..LoopConfig::paper(0.35) };
+    let bad_tau = LoopConfig {
+        valve: Valve {
+            tau: -1.0,
+            ..Valve::default()
+        },
+        ..LoopConfig::paper(0.35)
+    };
     let e = simulate_loop(&bad_tau, &mras(1.0)).unwrap_err();
     assert!(e.to_string().contains("tau_v"), "{e}");
     let bad_d = LoopConfig::paper(f64::NAN);
-    assert!(simulate_loop(&bad_d, &mras(1.0)).unwrap_err().to_string().contains("disturbance.target"));
+    assert!(simulate_loop(&bad_d, &mras(1.0))
+        .unwrap_err()
+        .to_string()
+        .contains("disturbance.target"));
     assert!(Mras::new(-0.1).unwrap_err().to_string().contains("gamma"));
 }
 
 #[test]
 fn singular_algebraic_loop_is_reported() {
     // k3 = -tau_v makes 1 + k3/tau_v = 0.
-    let m = Mras { gamma: 0.0, k0: [10.0, 10.0, -2.0] };
+    let m = Mras {
+        gamma: 0.0,
+        k0: [10.0, 10.0, -2.0],
+    };
     let cfg = LoopConfig::paper(0.35);
     let e = simulate_loop(&cfg, &m).unwrap_err();
-    assert!(matches!(e, SurgeError::SingularAlgebraicLoop { .. } | SurgeError::StepSizeUnderflow { .. } | SurgeError::NonFiniteState { .. }), "{e:?}");
+    assert!(
+        matches!(
+            e,
+            SurgeError::SingularAlgebraicLoop { .. }
+                | SurgeError::StepSizeUnderflow { .. }
+                | SurgeError::NonFiniteState { .. }
+        ),
+        "{e:?}"
+    );
 }
 
 #[test]
 fn disturbance_profiles() {
-    let ramp = Disturbance::Ramp { to: 0.35, t_start: 1.0, duration: 2.0 };
+    let ramp = Disturbance::Ramp {
+        to: 0.35,
+        t_start: 1.0,
+        duration: 2.0,
+    };
     assert_eq!(ramp.value(0.55, 0.5), (0.55, 0.0));
     let (d, dd) = ramp.value(0.55, 2.0);
     assert_relative_eq!(d, 0.45, epsilon = 1e-15);
     assert_relative_eq!(dd, -0.1, epsilon = 1e-15);
-    let table = Disturbance::Table { points: vec![(0.0, 0.55), (1.0, 0.35), (5.0, 0.35)] };
+    let table = Disturbance::Table {
+        points: vec![(0.0, 0.55), (1.0, 0.35), (5.0, 0.35)],
+    };
     assert_relative_eq!(table.value(0.0, 0.25).0, 0.5, epsilon = 1e-15);
-    let bad = Disturbance::Table { points: vec![(1.0, 0.5), (0.5, 0.4)] };
+    let bad = Disturbance::Table {
+        points: vec![(1.0, 0.5), (0.5, 0.4)],
+    };
     assert!(bad.validate().is_err());
     // A loop under a ramp runs and its valve switches are located.
-    let cfg = LoopConfig { disturbance: ramp, ..LoopConfig::paper(0.35) };
+    let cfg = LoopConfig {
+        disturbance: ramp,
+        ..LoopConfig::paper(0.35)
+    };
     let run = simulate_loop(&cfg, &mras(1.0)).unwrap();
     assert!((run.metrics.final_y - 0.55).abs() < 0.02);
 }

@@ -88,3 +88,48 @@ pub fn divergence_test<C: Characteristic>(
         points: n,
     })
 }
+
+/// Where Bendixson's `R` (= the trace on the equilibrium line, eq. 12) changes sign on
+/// `[from, to]`: sign changes on an `n`-point grid, each refined by Brent's method.
+///
+/// ```
+/// use surge::analysis::bendixson_sign_changes;
+/// use surge::model::{Cubic, Greitzer};
+/// let m = Greitzer::new(Cubic::default(), 0.8, 1.0).unwrap();
+/// let z = bendixson_sign_changes(&m, 0.01, 0.79, 200).unwrap();
+/// assert_eq!(z.len(), 1);
+/// assert!((z[0] - 0.43498).abs() < 1e-5);
+/// ```
+pub fn bendixson_sign_changes<C: Characteristic>(
+    model: &Greitzer<C>,
+    from: f64,
+    to: f64,
+    n: usize,
+) -> Result<Vec<f64>> {
+    require_finite("from", from)?;
+    require_finite("to", to)?;
+    if !(from > 0.0 && to > from) {
+        return Err(SurgeError::invalid("to", to, "need 0 < from < to"));
+    }
+    if n < 2 {
+        return Err(SurgeError::invalid(
+            "points",
+            n as f64,
+            "must be at least 2",
+        ));
+    }
+    let f = |phi: f64| super::trace_on_equilibrium_line(model, phi);
+    let mut out = Vec::new();
+    let mut a = from;
+    let mut fa = f(a);
+    for i in 1..n {
+        let b = from + (to - from) * i as f64 / (n - 1) as f64;
+        let fb = f(b);
+        if fa.is_finite() && fb.is_finite() && (fa > 0.0) != (fb > 0.0) {
+            out.push(crate::ode::find_root(&f, a, fa, b, fb, 1e-15));
+        }
+        a = b;
+        fa = fb;
+    }
+    Ok(out)
+}

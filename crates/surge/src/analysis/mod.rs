@@ -7,7 +7,7 @@ mod stability;
 mod stability_map;
 mod surge_point;
 
-pub use bendixson::{divergence_test, DivergenceTest};
+pub use bendixson::{bendixson_sign_changes, divergence_test, DivergenceTest};
 pub use equilibrium::{equilibria, equilibrium, throttle_for, Equilibrium, PHI_RANGE};
 pub use limit_cycle::{find_limit_cycle, LimitCycle, LimitCycleOptions, LimitCycleOutcome};
 pub use stability::{

@@ -1,0 +1,420 @@
+//! The command line (clap).
+
+use clap::{Args, Parser, Subcommand, ValueEnum};
+use std::path::PathBuf;
+
+/// Parse a finite number (rejects `nan`, `inf`, empty strings).
+pub fn finite(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("'{s}' is not a finite number"));
+    }
+    Ok(v)
+}
+
+/// Parse a finite, strictly positive number.
+pub fn positive(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v <= 0.0 {
+        return Err(format!("{v} must be positive"));
+    }
+    Ok(v)
+}
+
+/// Parse a finite, non-negative number.
+pub fn non_negative(s: &str) -> Result<f64, String> {
+    let v = finite(s)?;
+    if v < 0.0 {
+        return Err(format!("{v} must not be negative"));
+    }
+    Ok(v)
+}
+
+/// Parse a comma-separated list of finite numbers.
+pub fn finite_list(s: &str) -> Result<Vec<f64>, String> {
+    let parts: Vec<&str> = s
+        .split(',')
+        .map(str::trim)
+        .filter(|p| !p.is_empty())
+        .collect();
+    if parts.is_empty() {
+        return Err("the list is empty".into());
+    }
+    parts.iter().map(|p| finite(p)).collect()
+}
+
+/// surge — Moore–Greitzer compressor surge analysis and anti-surge control.
+///
+/// Find where a compression system surges (equilibria, eigenvalues, the surge point),
+/// see the surge limit cycle, and design, tune and compare anti-surge controllers
+/// (PD/PID, Ziegler–Nichols, adaptive MRAS). Every command prints a short table;
+/// `--json` prints the same numbers for scripts.
+#[derive(Debug, Parser)]
+#[command(name = "surge", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    /// The command to run.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The commands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Stability map: surge point, discriminant, Bendixson sign changes over a range of flows.
+    Analyze(AnalyzeArgs),
+    /// One operating point: equilibrium, Jacobian eigenvalues and classification.
+    Equilibrium(EquilibriumArgs),
+    /// Integrate the compressor model from an initial state.
+    Simulate(SimulateArgs),
+    /// Find the surge limit cycle (or convergence to the equilibrium).
+    LimitCycle(LimitCycleArgs),
+    /// Run the anti-surge control loop with a PD, PID or adaptive (MRAS) controller.
+    Control(ControlArgs),
+    /// Ziegler–Nichols reaction-curve tuning from a transfer function, a CSV step response, or L and T.
+    Tune(TuneArgs),
+    /// Averaging analysis of the MIT-rule adaptation (paper eqs. 32–36).
+    Averaging(AveragingArgs),
+    /// Run the MRAS loop for several adaptation gains and compare.
+    GammaSweep(GammaSweepArgs),
+}
+
+/// Model options shared by the compressor commands.
+#[derive(Debug, Args, Clone)]
+pub struct ModelArgs {
+    /// Greitzer's B parameter.
+    #[arg(long, default_value = "0.8", value_parser = positive)]
+    pub b: f64,
+    /// Characteristic shut-off head psi_c0.
+    #[arg(long, default_value = "0.352", value_parser = finite)]
+    pub psi_c0: f64,
+    /// Characteristic semi-height H.
+    #[arg(long = "H", default_value = "0.18", value_parser = positive)]
+    pub h: f64,
+    /// Characteristic semi-width W.
+    #[arg(long = "W", default_value = "0.25", value_parser = positive)]
+    pub w: f64,
+}
+
+/// Throttle: a setting or the equilibrium flow it should produce.
+#[derive(Debug, Args, Clone)]
+#[group(required = true, multiple = false)]
+pub struct ThrottleArgs {
+    /// Throttle setting g (> 0).
+    #[arg(long, value_parser = positive)]
+    pub g: Option<f64>,
+    /// Choose g so that the equilibrium flow is PHI.
+    #[arg(long, value_name = "PHI", value_parser = positive)]
+    pub equilibrium: Option<f64>,
+}
+
+/// `surge analyze`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct AnalyzeArgs {
+    /// Model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Smallest flow of the map.
+    #[arg(long, default_value = "0.01", value_parser = positive)]
+    pub from: f64,
+    /// Largest flow of the map.
+    #[arg(long, default_value = "0.79", value_parser = positive)]
+    pub to: f64,
+    /// Number of flows in the map.
+    #[arg(long, default_value = "79")]
+    pub points: usize,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the map as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+}
+
+/// `surge equilibrium`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct EquilibriumArgs {
+    /// Equilibrium flow (the throttle is chosen to put it there).
+    #[arg(long, value_parser = finite, conflicts_with = "g", required_unless_present = "g")]
+    pub phi: Option<f64>,
+    /// Throttle setting g.
+    #[arg(long, value_parser = finite)]
+    pub g: Option<f64>,
+    /// Model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `surge simulate`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct SimulateArgs {
+    /// Throttle.
+    #[command(flatten)]
+    pub throttle: ThrottleArgs,
+    /// Initial flow.
+    #[arg(long, value_parser = finite)]
+    pub phi0: f64,
+    /// Initial pressure rise.
+    #[arg(long, value_parser = finite)]
+    pub psi0: f64,
+    /// End time.
+    #[arg(long, default_value = "100", value_parser = positive)]
+    pub t_end: f64,
+    /// Relative tolerance.
+    #[arg(long, default_value = "1e-9", value_parser = positive)]
+    pub rtol: f64,
+    /// Absolute tolerance.
+    #[arg(long, default_value = "1e-11", value_parser = positive)]
+    pub atol: f64,
+    /// Output spacing of the CSV trajectory.
+    #[arg(long, default_value = "0.05", value_parser = positive)]
+    pub dt: f64,
+    /// Model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the trajectory t,phi,psi as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Allow very large outputs.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `surge limit-cycle`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct LimitCycleArgs {
+    /// Throttle.
+    #[command(flatten)]
+    pub throttle: ThrottleArgs,
+    /// Initial flow (default: the equilibrium flow + 0.01).
+    #[arg(long, value_parser = finite)]
+    pub phi0: Option<f64>,
+    /// Initial pressure rise (default: the equilibrium pressure).
+    #[arg(long, value_parser = finite)]
+    pub psi0: Option<f64>,
+    /// Give up after this time.
+    #[arg(long, default_value = "5000", value_parser = positive)]
+    pub t_max: f64,
+    /// Model.
+    #[command(flatten)]
+    pub model: ModelArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Controller kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ControllerKind {
+    /// Fixed PD (Kp = 10, Kd = 0.7).
+    Pd,
+    /// Fixed PID (Kp = 10, Ki = 24, Kd = 1).
+    Pid,
+    /// Adaptive PD, MRAS with the MIT rule.
+    Mras,
+}
+
+/// Anti-windup choices.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum AntiWindupKind {
+    /// None (the paper).
+    None,
+    /// Conditional integration.
+    Clamp,
+    /// Back-calculation.
+    Backcalc,
+}
+
+/// Start presets.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum StartKind {
+    /// At rest at the design point (SPEC §4).
+    Rest,
+    /// Every state zero.
+    Zero,
+}
+
+/// Plants.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PlantKind {
+    /// The paper's loop, y = d + co.
+    Paper,
+    /// The compressor in the loop (SPEC §7).
+    Coupled,
+}
+
+/// Measured flow of the coupled plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MeasureKind {
+    /// Plenum outflow phi_T + co.
+    Outflow,
+    /// Duct flow phi.
+    Duct,
+}
+
+/// Solvers.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum SolverKind {
+    /// Adaptive Dormand–Prince with located valve switches.
+    Dopri5,
+    /// Fixed-step RK4.
+    Rk4,
+}
+
+/// The loop options shared by `control` and `gamma-sweep`.
+#[derive(Debug, Args, Clone)]
+pub struct LoopArgs {
+    /// Final value D of the upstream-flow disturbance (first-order lag from d0).
+    #[arg(long, value_parser = finite)]
+    pub disturbance: f64,
+    /// Time constant of the disturbance lag.
+    #[arg(long, default_value = "1", value_parser = positive)]
+    pub tau_d: f64,
+    /// Reference flow r.
+    #[arg(long, default_value = "0.55", value_parser = finite)]
+    pub r: f64,
+    /// Valve time constant tau_v.
+    #[arg(long, default_value = "2", value_parser = positive)]
+    pub tau_v: f64,
+    /// Start preset.
+    #[arg(long, value_enum, default_value = "rest")]
+    pub start: StartKind,
+    /// End time.
+    #[arg(long, default_value = "30", value_parser = positive)]
+    pub t_end: f64,
+    /// Plant.
+    #[arg(long, value_enum, default_value = "paper")]
+    pub plant: PlantKind,
+    /// Measured flow (coupled plant).
+    #[arg(long, value_enum, default_value = "outflow")]
+    pub measure: MeasureKind,
+    /// Solver.
+    #[arg(long, value_enum, default_value = "dopri5")]
+    pub solver: SolverKind,
+    /// RK4 step.
+    #[arg(long, default_value = "0.001", value_parser = positive)]
+    pub h: f64,
+    /// Relative tolerance (DOPRI5).
+    #[arg(long, default_value = "1e-9", value_parser = positive)]
+    pub rtol: f64,
+    /// Absolute tolerance (DOPRI5).
+    #[arg(long, default_value = "1e-11", value_parser = positive)]
+    pub atol: f64,
+}
+
+/// `surge control`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct ControlArgs {
+    /// Controller.
+    #[arg(long, value_enum)]
+    pub controller: ControllerKind,
+    /// Loop.
+    #[command(flatten)]
+    pub loop_args: LoopArgs,
+    /// Adaptation gain (MRAS).
+    #[arg(long, default_value = "1", value_parser = non_negative)]
+    pub gamma: f64,
+    /// Proportional gain (PD/PID); for the MRAS, the initial k1 = k2.
+    #[arg(long, value_parser = finite)]
+    pub kp: Option<f64>,
+    /// Integral gain (PID).
+    #[arg(long, value_parser = non_negative)]
+    pub ki: Option<f64>,
+    /// Derivative gain (PD/PID); for the MRAS, the initial k3.
+    #[arg(long, value_parser = non_negative)]
+    pub kd: Option<f64>,
+    /// Anti-windup (PID).
+    #[arg(long, value_enum, default_value = "none")]
+    pub anti_windup: AntiWindupKind,
+    /// Derivative filter N (PD/PID): D = Kd s / (1 + s Td/N).
+    #[arg(long, value_parser = positive)]
+    pub filter: Option<f64>,
+    /// Output spacing of the CSV trajectory.
+    #[arg(long, default_value = "0.01", value_parser = positive)]
+    pub dt: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the trajectory t,d,x,co,y,ym,u,k1,k2,k3 as CSV.
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Allow very large outputs.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `surge tune`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct TuneArgs {
+    /// Transfer function "NUM/DEN", coefficients highest power first: "1/2,1" is 1/(2s+1).
+    #[arg(long, conflicts_with_all = ["step_csv", "l", "t"])]
+    pub tf: Option<String>,
+    /// Dead time added to --tf.
+    #[arg(long, default_value = "0", value_parser = non_negative, requires = "tf")]
+    pub delay: f64,
+    /// CSV file with columns t,y of a unit step response (step at the first row).
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["l", "t"])]
+    pub step_csv: Option<PathBuf>,
+    /// Apparent dead time L (apply Table 1 directly).
+    #[arg(long, value_parser = finite, requires = "t")]
+    pub l: Option<f64>,
+    /// Apparent time constant T (apply Table 1 directly).
+    #[arg(long, value_parser = finite, requires = "l")]
+    pub t: Option<f64>,
+    /// Process gain K (Table 1 assumes 1).
+    #[arg(long, default_value = "1", value_parser = finite)]
+    pub k: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `surge averaging`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct AveragingArgs {
+    /// k1.
+    #[arg(long, value_parser = finite)]
+    pub k1: f64,
+    /// k2.
+    #[arg(long, value_parser = finite)]
+    pub k2: f64,
+    /// Adaptation gain.
+    #[arg(long, default_value = "1", value_parser = non_negative)]
+    pub gamma: f64,
+    /// Reference.
+    #[arg(long, default_value = "0.55", value_parser = finite)]
+    pub r: f64,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `surge gamma-sweep`.
+#[derive(Debug, Args)]
+#[command(allow_negative_numbers = true)]
+pub struct GammaSweepArgs {
+    /// Loop.
+    #[command(flatten)]
+    pub loop_args: LoopArgs,
+    /// Comma-separated adaptation gains.
+    #[arg(long, default_value = "0,0.1,0.5,1,2,5,10")]
+    pub gammas: String,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}

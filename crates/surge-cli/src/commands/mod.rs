@@ -1,0 +1,54 @@
+//! One function per top-level command.
+
+mod control;
+mod core;
+
+use crate::cli::{Cli, Command, ModelArgs, ThrottleArgs};
+use anyhow::Result;
+use surge::analysis::throttle_for;
+use surge::model::{Cubic, Greitzer};
+
+/// Run the parsed command line.
+pub fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Analyze(a) => core::analyze(a),
+        Command::Equilibrium(a) => core::equilibrium(a),
+        Command::Simulate(a) => core::simulate(a),
+        Command::LimitCycle(a) => core::limit_cycle(a),
+        Command::Control(a) => control::control(a),
+        Command::Tune(a) => control::tune(a),
+        Command::Averaging(a) => control::averaging(a),
+        Command::GammaSweep(a) => control::gamma_sweep(a),
+    }
+}
+
+/// The characteristic and a model with throttle `g`.
+pub fn model(m: &ModelArgs, g: f64) -> Result<Greitzer> {
+    let c = Cubic::new(m.psi_c0, m.h, m.w)?;
+    Ok(Greitzer::new(c, m.b, g)?)
+}
+
+/// The throttle setting from `--g` or `--equilibrium PHI`.
+pub fn throttle(m: &ModelArgs, t: &ThrottleArgs) -> Result<f64> {
+    match (t.g, t.equilibrium) {
+        (Some(g), _) => Ok(g),
+        (None, Some(phi)) => {
+            let c = Cubic::new(m.psi_c0, m.h, m.w)?;
+            Ok(throttle_for(&c, phi)
+                .map_err(|e| anyhow::anyhow!("--equilibrium: {e}"))?
+                .g)
+        }
+        (None, None) => anyhow::bail!("give --g G or --equilibrium PHI"),
+    }
+}
+
+/// Refuse absurdly large outputs unless forced.
+pub fn check_rows(rows: f64, force: bool, what: &str) -> Result<()> {
+    const LIMIT: f64 = 1e8;
+    if rows > LIMIT && !force {
+        anyhow::bail!(
+            "{what} would have {rows:.3e} rows (more than 1e8); raise --dt or pass --force"
+        );
+    }
+    Ok(())
+}
