@@ -79,6 +79,19 @@ pub enum Command {
     Averaging(AveragingArgs),
     /// Run the MRAS loop for several adaptation gains and compare.
     GammaSweep(GammaSweepArgs),
+    /// Recompute every figure and claim of the paper into an HTML report.
+    Reproduce(ReproduceArgs),
+}
+
+/// `surge reproduce`.
+#[derive(Debug, Args)]
+pub struct ReproduceArgs {
+    /// Output directory (replaced atomically).
+    #[arg(long, default_value = "report")]
+    pub out: PathBuf,
+    /// Print the claims as JSON instead of a table.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// Model options shared by the compressor commands.

@@ -6,6 +6,8 @@
 mod cli;
 mod commands;
 mod output;
+mod plot;
+mod report;
 
 use clap::Parser;
 use std::process::ExitCode;

@@ -1,49 +1,26 @@
 use surge::control::*;
 use surge::sim::*;
 fn main() {
-    for d in [0.35, 0.45, 0.6] {
-        for gamma in [0.0, 1.0, 5.0] {
-            let cfg = LoopConfig::paper(d);
-            let r = simulate_loop(&cfg, &Mras::new(gamma).unwrap()).unwrap();
-            println!(
-                "D={d} gamma={gamma} {:?} switches={} stats={:?}",
-                r.metrics,
-                r.switches.len(),
-                r.stats
-            );
-        }
-    }
-    for aw in [
-        AntiWindup::None,
-        AntiWindup::Clamp,
-        AntiWindup::BackCalculation,
-    ] {
-        let mut p = Pid::pid(10.0, 24.0, 1.0).unwrap();
-        p.anti_windup = aw;
-        for start in [StartPreset::Rest, StartPreset::Zero] {
-            let cfg = LoopConfig {
-                start,
-                ..LoopConfig::paper(0.35)
-            };
-            let r = simulate_loop(&cfg, &p).unwrap();
-            println!(
-                "PID {aw:?} {start:?} min_y={} at {} below={} final={}",
-                r.metrics.min_y,
-                r.metrics.min_y_time,
-                r.metrics.time_below_surge_line,
-                r.metrics.final_y
-            );
-        }
-    }
-    let cfg = LoopConfig {
-        start: StartPreset::Zero,
+    let coupled = |m: Measurement| LoopConfig {
+        plant: Plant::Coupled(CoupledPlant {
+            measure: m,
+            ..Default::default()
+        }),
+        t_end: 80.0,
         ..LoopConfig::paper(0.35)
     };
-    let r = simulate_loop(&cfg, &Mras::new(1.0).unwrap()).unwrap();
-    println!("zero MRAS {:?}", r.metrics);
-    let r = simulate_loop(&cfg, &Pid::pd(10.0, 0.7).unwrap()).unwrap();
-    println!("zero PD {:?}", r.metrics);
-    let cfg = LoopConfig::paper(0.35);
-    let r = simulate_loop(&cfg, &Pid::pd(10.0, 0.7).unwrap()).unwrap();
-    println!("rest PD {:?}", r.metrics);
+    let none = Pid::pd(0.0, 0.0).unwrap();
+    for (name, c) in [
+        ("none", AnyController::Pid(none)),
+        ("pd", AnyController::Pid(Pid::pd(10.0, 0.7).unwrap())),
+        ("mras5", AnyController::Mras(Mras::new(5.0).unwrap())),
+        ("mras1", AnyController::Mras(Mras::new(1.0).unwrap())),
+    ] {
+        for m in [Measurement::Outflow, Measurement::Duct] {
+            match simulate_loop(&coupled(m), &c) {
+                Ok(r) => println!("{name} {m:?}: final_y {:.5} min_phi {:.5} amp {:.5} period {:?} surge {} rev {} k {:?} co {:.4} evals {}", r.metrics.final_y, r.metrics.min_phi, r.metrics.phi_oscillation_amplitude, r.metrics.phi_oscillation_period, r.metrics.surge_detected, r.metrics.flow_reversal, r.metrics.final_k, r.last.co, r.stats.rhs_evals),
+                Err(e) => println!("{name} {m:?}: error {e}"),
+            }
+        }
+    }
 }

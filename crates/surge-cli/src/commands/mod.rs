@@ -19,7 +19,32 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Tune(a) => control::tune(a),
         Command::Averaging(a) => control::averaging(a),
         Command::GammaSweep(a) => control::gamma_sweep(a),
+        Command::Reproduce(a) => reproduce(a),
     }
+}
+
+fn reproduce(a: crate::cli::ReproduceArgs) -> Result<()> {
+    let start = std::time::Instant::now();
+    let report = crate::report::reproduce(&a.out)?;
+    if a.json {
+        return crate::output::print_json(&crate::report::claims_json(&report.claims));
+    }
+    let mut s = String::new();
+    use std::fmt::Write;
+    writeln!(s, "{:<4} {:<28} {}", "#", "verdict", "ours")?;
+    for c in &report.claims {
+        let ours: String = c.ours.chars().take(90).collect();
+        writeln!(s, "{:<4} {:<28} {}", c.id, c.verdict.as_str(), ours)?;
+    }
+    writeln!(
+        s,
+        "\n{} figures, {} claims in {:.2} s",
+        report.figures,
+        report.claims.len(),
+        start.elapsed().as_secs_f64()
+    )?;
+    writeln!(s, "report: {}", report.index.display())?;
+    crate::output::print(&s)
 }
 
 /// The characteristic and a model with throttle `g`.

@@ -34,6 +34,12 @@ pub struct LoopMetrics {
     pub min_phi: f64,
     /// Whether `phi` went negative.
     pub flow_reversal: bool,
+    /// Half the peak-to-peak swing of `phi` over the last quarter of the run.
+    pub phi_oscillation_amplitude: f64,
+    /// Mean period of that oscillation (from crossings of its mid level), if it oscillates.
+    pub phi_oscillation_period: Option<f64>,
+    /// A sustained oscillation of `phi` (amplitude above 0.005 in the last quarter): surge.
+    pub surge_detected: bool,
 }
 
 const SUB: usize = 8;
@@ -152,6 +158,28 @@ pub(crate) fn compute_metrics(
         })
         .fold(0.0, f64::max);
     let min_phi = pts.iter().map(|s| s.phi).fold(f64::INFINITY, f64::min);
+    let window: Vec<&LoopSample> = pts
+        .iter()
+        .filter(|s| s.t >= first.t + 0.75 * t_total)
+        .collect();
+    let (wmin, wmax) = window
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |acc, s| {
+            (acc.0.min(s.phi), acc.1.max(s.phi))
+        });
+    let amplitude = if window.is_empty() {
+        0.0
+    } else {
+        0.5 * (wmax - wmin)
+    };
+    let mid = 0.5 * (wmax + wmin);
+    let ups: Vec<f64> = window
+        .windows(2)
+        .filter(|w| w[0].phi < mid && w[1].phi >= mid)
+        .map(|w| w[0].t + (w[1].t - w[0].t) * (mid - w[0].phi) / (w[1].phi - w[0].phi))
+        .collect();
+    let period = (ups.len() >= 2 && amplitude > 1e-6)
+        .then(|| (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64);
     Ok(LoopMetrics {
         final_y: yf,
         final_k: [last.k1, last.k2, last.k3],
@@ -170,5 +198,8 @@ pub(crate) fn compute_metrics(
         },
         min_phi,
         flow_reversal: min_phi < 0.0,
+        phi_oscillation_amplitude: amplitude,
+        phi_oscillation_period: period,
+        surge_detected: amplitude > 0.005 && period.is_some(),
     })
 }

@@ -1,0 +1,356 @@
+//! Figures: a small description of a line plot, rendered to SVG (inline in the report) and PNG
+//! (plotters' bitmap backend with the bundled DejaVu Sans, so no system font is needed).
+
+use anyhow::{anyhow, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+
+/// The bundled font (DejaVu Sans, Bitstream Vera licence).
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+
+/// Register the bundled font for PNG text (idempotent).
+pub fn register_font() -> Result<()> {
+    static ONCE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    let ok = *ONCE.get_or_init(|| {
+        plotters::style::register_font("sans-serif", FontStyle::Normal, FONT).is_ok()
+    });
+    if ok {
+        Ok(())
+    } else {
+        Err(anyhow!("the bundled font could not be loaded"))
+    }
+}
+
+/// Colour-blind-safe palette (Okabe–Ito).
+pub const BLUE: RGBColor = RGBColor(0, 114, 178);
+/// Vermillion.
+pub const RED: RGBColor = RGBColor(213, 94, 0);
+/// Bluish green.
+pub const GREEN: RGBColor = RGBColor(0, 158, 115);
+/// Reddish purple.
+pub const PURPLE: RGBColor = RGBColor(204, 121, 167);
+/// Orange.
+pub const ORANGE: RGBColor = RGBColor(230, 159, 0);
+/// Sky blue.
+pub const SKY: RGBColor = RGBColor(86, 180, 233);
+/// Black.
+pub const INK: RGBColor = RGBColor(20, 20, 20);
+/// Grey.
+pub const GREY: RGBColor = RGBColor(120, 120, 120);
+
+/// How a series is drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// Solid line.
+    Solid,
+    /// Dashed line.
+    Dashed,
+    /// Markers only.
+    Markers,
+}
+
+/// One data series.
+#[derive(Debug, Clone)]
+pub struct Series {
+    /// Legend label.
+    pub label: String,
+    /// Points.
+    pub points: Vec<(f64, f64)>,
+    /// Colour.
+    pub color: RGBColor,
+    /// Style.
+    pub kind: Kind,
+}
+
+/// A line plot.
+#[derive(Debug, Clone)]
+pub struct Figure {
+    /// File stem (`figures/<name>.svg`).
+    pub name: String,
+    /// Title.
+    pub title: String,
+    /// X-axis label with unit.
+    pub x_label: String,
+    /// Y-axis label with unit.
+    pub y_label: String,
+    /// Series.
+    pub series: Vec<Series>,
+    /// Horizontal reference lines `(y, label)`.
+    pub hlines: Vec<(f64, String)>,
+    /// Vertical reference lines `(x, label)`.
+    pub vlines: Vec<(f64, String)>,
+    /// Fixed x range.
+    pub x_range: Option<(f64, f64)>,
+    /// Fixed y range.
+    pub y_range: Option<(f64, f64)>,
+    /// Where the legend goes.
+    pub legend: SeriesLabelPosition,
+}
+
+impl Figure {
+    /// An empty figure.
+    pub fn new(name: &str, title: &str, x_label: &str, y_label: &str) -> Self {
+        Figure {
+            name: name.into(),
+            title: title.into(),
+            x_label: x_label.into(),
+            y_label: y_label.into(),
+            series: Vec::new(),
+            hlines: Vec::new(),
+            vlines: Vec::new(),
+            x_range: None,
+            y_range: None,
+            legend: SeriesLabelPosition::UpperRight,
+        }
+    }
+
+    /// Add a series.
+    pub fn add(
+        mut self,
+        label: &str,
+        points: Vec<(f64, f64)>,
+        color: RGBColor,
+        kind: Kind,
+    ) -> Self {
+        self.series.push(Series {
+            label: label.into(),
+            points,
+            color,
+            kind,
+        });
+        self
+    }
+
+    /// Add a horizontal line.
+    pub fn hline(mut self, y: f64, label: &str) -> Self {
+        self.hlines.push((y, label.into()));
+        self
+    }
+
+    /// Add a vertical line.
+    pub fn vline(mut self, x: f64, label: &str) -> Self {
+        self.vlines.push((x, label.into()));
+        self
+    }
+
+    /// Fix the x range.
+    pub fn xr(mut self, a: f64, b: f64) -> Self {
+        self.x_range = Some((a, b));
+        self
+    }
+
+    /// Put the legend elsewhere.
+    pub fn legend_at(mut self, pos: SeriesLabelPosition) -> Self {
+        self.legend = pos;
+        self
+    }
+
+    /// Fix the y range.
+    pub fn yr(mut self, a: f64, b: f64) -> Self {
+        self.y_range = Some((a, b));
+        self
+    }
+
+    fn ranges(&self) -> ((f64, f64), (f64, f64)) {
+        let pts = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0.is_finite() && p.1.is_finite());
+        let (mut x0, mut x1, mut y0, mut y1) = (
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        );
+        for &(x, y) in pts {
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        let xr = self.x_range.unwrap_or_else(|| pad(x0, x1, 0.0));
+        let y_in: Vec<f64> = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter())
+            .filter(|p| p.0 >= xr.0 && p.0 <= xr.1 && p.1.is_finite())
+            .map(|p| p.1)
+            .collect();
+        if !y_in.is_empty() {
+            y0 = y_in.iter().cloned().fold(f64::INFINITY, f64::min);
+            y1 = y_in.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+        }
+        for (y, _) in &self.hlines {
+            y0 = y0.min(*y);
+            y1 = y1.max(*y);
+        }
+        let yr = self.y_range.unwrap_or_else(|| pad(y0, y1, 0.06));
+        (xr, yr)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
+    where
+        DB::ErrorType: 'static,
+    {
+        let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("plot {}: {e:?}", self.name);
+        root.fill(&WHITE).map_err(err)?;
+        let ((x0, x1), (y0, y1)) = self.ranges();
+        let mut chart = ChartBuilder::on(root)
+            .caption(&self.title, ("sans-serif", 20))
+            .margin(12)
+            .x_label_area_size(44)
+            .y_label_area_size(64)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(err)?;
+        chart
+            .configure_mesh()
+            .x_desc(&self.x_label)
+            .y_desc(&self.y_label)
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 16))
+            .light_line_style(RGBColor(235, 235, 235))
+            .bold_line_style(RGBColor(215, 215, 215))
+            .x_labels(8)
+            .y_labels(7)
+            .draw()
+            .map_err(err)?;
+        let clip = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
+        for (y, label) in &self.hlines {
+            let style = ShapeStyle {
+                color: GREY.to_rgba(),
+                filled: false,
+                stroke_width: 2,
+            };
+            chart
+                .draw_series(DashedLineSeries::new(vec![(x0, *y), (x1, *y)], 8, 5, style))
+                .map_err(err)?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        }
+        for (x, label) in &self.vlines {
+            let style = ShapeStyle {
+                color: RGBColor(90, 90, 90).to_rgba(),
+                filled: false,
+                stroke_width: 1,
+            };
+            chart
+                .draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], 4, 4, style))
+                .map_err(err)?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+        }
+        for s in &self.series {
+            let pts: Vec<(f64, f64)> = s.points.iter().filter(|p| clip(p)).cloned().collect();
+            let style = ShapeStyle {
+                color: s.color.to_rgba(),
+                filled: false,
+                stroke_width: 2,
+            };
+            let anno = match s.kind {
+                Kind::Solid => chart
+                    .draw_series(LineSeries::new(pts, style))
+                    .map_err(err)?,
+                Kind::Dashed => chart
+                    .draw_series(DashedLineSeries::new(pts, 10, 6, style))
+                    .map_err(err)?,
+                Kind::Markers => {
+                    let filled = ShapeStyle {
+                        filled: true,
+                        ..style
+                    };
+                    chart
+                        .draw_series(pts.into_iter().map(move |p| Circle::new(p, 4, filled)))
+                        .map_err(err)?
+                }
+            };
+            if !s.label.is_empty() {
+                let kind = s.kind;
+                let (radius, len) = if kind == Kind::Markers {
+                    (4, 0)
+                } else {
+                    (0, 20)
+                };
+                anno.label(s.label.as_str()).legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + Circle::new(
+                            (10, 0),
+                            radius,
+                            ShapeStyle {
+                                filled: true,
+                                ..style
+                            },
+                        )
+                        + PathElement::new(vec![(0, 0), (len, 0)], style)
+                });
+            }
+        }
+        chart
+            .configure_series_labels()
+            .position(self.legend.clone())
+            .background_style(WHITE.mix(0.85))
+            .border_style(RGBColor(180, 180, 180))
+            .label_font(("sans-serif", 14))
+            .draw()
+            .map_err(err)?;
+        root.present().map_err(err)?;
+        Ok(())
+    }
+
+    /// Render to an SVG string.
+    pub fn svg(&self) -> Result<String> {
+        register_font()?;
+        let mut s = String::new();
+        {
+            let root = SVGBackend::with_string(&mut s, (820, 480)).into_drawing_area();
+            self.draw(&root)?;
+        }
+        Ok(s)
+    }
+
+    /// Render to a PNG file.
+    pub fn png(&self, path: &Path) -> Result<()> {
+        register_font()?;
+        let root = BitMapBackend::new(path, (820, 480)).into_drawing_area();
+        self.draw(&root)
+    }
+
+    /// The data as long-format CSV: `series,x,y`.
+    pub fn csv(&self) -> String {
+        let mut out = format!(
+            "series,{},{}\n",
+            csv_name(&self.x_label),
+            csv_name(&self.y_label)
+        );
+        for s in &self.series {
+            for (x, y) in &s.points {
+                if x.is_finite() && y.is_finite() {
+                    out.push_str(&format!("\"{}\",{x},{y}\n", s.label.replace('"', "'")));
+                }
+            }
+        }
+        out
+    }
+}
+
+fn csv_name(label: &str) -> String {
+    label
+        .split(['(', '['])
+        .next()
+        .unwrap_or(label)
+        .trim()
+        .replace([',', '"'], " ")
+}
+
+fn pad(a: f64, b: f64, frac: f64) -> (f64, f64) {
+    if !(a.is_finite() && b.is_finite()) {
+        return (0.0, 1.0);
+    }
+    let span = b - a;
+    if span <= 1e-12 * a.abs().max(1.0) {
+        let d = 0.05 * a.abs().max(1.0);
+        return (a - d, b + d);
+    }
+    (a - frac * span, b + frac * span)
+}

@@ -1,0 +1,179 @@
+//! The report page: one self-contained HTML file with inline SVG.
+
+use super::claims::{Claim, Verdict};
+use super::results::Results;
+use crate::plot::Figure;
+use std::fmt::Write;
+use surge::sim::StartPreset;
+
+fn esc(s: &str) -> String {
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
+}
+
+const STYLE: &str = r#"
+body { font-family: "DejaVu Sans", "Helvetica Neue", Arial, sans-serif; max-width: 980px; margin: 0 auto; padding: 1.2em; color: #1a1a1a; line-height: 1.45; }
+h1 { font-size: 1.7em; margin-bottom: 0.2em; } h2 { margin-top: 2em; border-bottom: 2px solid #ddd; padding-bottom: 0.2em; }
+.sub { color: #555; margin-top: 0; }
+table { border-collapse: collapse; width: 100%; font-size: 0.88em; margin: 0.8em 0; }
+th, td { border: 1px solid #ccc; padding: 0.3em 0.5em; vertical-align: top; text-align: left; }
+th { background: #f2f2f2; }
+td.num { font-family: "DejaVu Sans Mono", monospace; }
+.v-reproduced { background: #e3f4e8; } .v-reproduced-within-rounding { background: #eef7e3; }
+.v-differs { background: #fdebd8; } .v-paper-erratum { background: #fbe0e6; }
+figure { margin: 1.2em 0; page-break-inside: avoid; }
+figure svg { width: 100%; height: auto; max-width: 820px; display: block; }
+figcaption { font-size: 0.9em; color: #333; margin-top: 0.3em; }
+.note { background: #f7f7f2; border-left: 4px solid #c9c28f; padding: 0.5em 0.8em; }
+.placeholder { background: #f4f4f4; border: 2px dashed #bbb; padding: 1em; color: #555; }
+code { background: #f3f3f3; padding: 0 0.2em; }
+@media print { body { max-width: none; } h2 { page-break-before: auto; } }
+"#;
+
+const CHECK_SCRIPT: &str = r#"<script>
+window.addEventListener('load', function () {
+  var figs = document.querySelectorAll('figure svg'), ok = 0;
+  figs.forEach(function (s) { var r = s.getBoundingClientRect(); if (r.width > 100 && r.height > 50) ok++; });
+  document.body.setAttribute('data-figures', String(figs.length));
+  document.body.setAttribute('data-figures-ok', String(ok));
+  document.body.setAttribute('data-claims', String(document.querySelectorAll('#claims tbody tr').length));
+});
+</script>"#;
+
+/// The whole page.
+pub fn page(
+    r: &Results,
+    claims: &[Claim],
+    figures: &[Figure],
+    svgs: &[(String, String)],
+) -> String {
+    let fig = |name: &str, caption: &str| -> String {
+        let svg = svgs
+            .iter()
+            .find(|s| s.0 == name)
+            .map(|s| s.1.as_str())
+            .unwrap_or("");
+        let title = figures
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| f.title.clone())
+            .unwrap_or_default();
+        let svg = svg.replacen("<svg ", "<svg viewBox=\"0 0 820 480\" role=\"img\" ", 1);
+        format!(
+            "<figure id=\"fig-{name}\">{svg}<figcaption><b>{}</b> {} <a href=\"figures/{name}.png\">PNG</a> · <a href=\"figures/{name}.svg\">SVG</a> · <a href=\"data/{name}.csv\">data</a></figcaption></figure>\n",
+            esc(&title),
+            caption
+        )
+    };
+    let mut h = String::new();
+    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>surge — reproduction report</title><style>{STYLE}</style></head><body>\n");
+    let _ = write!(h, "<h1>Compressor surge and anti-surge control — the paper, recomputed</h1>\n<p class=\"sub\">Every figure and claim of Hosseindokht, <i>Stability analysis for nonlinear compressor system and active adaptive controller against surge with antisurge valve</i>, recomputed by <code>surge reproduce</code> (surge {}). Verdicts are computed from the numbers at run time. Where SPEC.md corrects the paper, both values are shown.</p>\n", env!("CARGO_PKG_VERSION"));
+    let counts = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
+    let _ = write!(h, "<h2 id=\"claims-heading\">Claims</h2>\n<p>{} reproduced, {} within rounding, {} differ, {} paper errata.</p>\n", counts(Verdict::Reproduced), counts(Verdict::WithinRounding), counts(Verdict::Differs), counts(Verdict::Erratum));
+    h.push_str("<table id=\"claims\"><thead><tr><th>#</th><th>claim (paper)</th><th>paper</th><th>ours</th><th>verdict</th></tr></thead><tbody>\n");
+    for c in claims {
+        let cls = format!("v-{}", c.verdict.as_str().replace(' ', "-"));
+        let reason = if c.reason.is_empty() {
+            String::new()
+        } else {
+            format!("<br><small>{}</small>", esc(&c.reason))
+        };
+        let _ = writeln!(h, "<tr class=\"{cls}\"><td>{}</td><td>{} <small>({})</small></td><td>{}</td><td class=\"num\">{}</td><td><b>{}</b>{reason}</td></tr>", c.id, esc(c.claim), esc(c.source), esc(&c.paper), esc(&c.ours), c.verdict.as_str());
+    }
+    h.push_str("</tbody></table>\n");
+
+    let sp = &r.surge_point;
+    h.push_str("<h2>1. The model and its map (§II)</h2>\n");
+    let _ = write!(h, "<p>Greitzer's model with B = 0.8: φ' = 0.8 (ψ_c(φ) − ψ), ψ' = 1.25 (φ − g√ψ), the cubic ψ_c(φ) = 0.352 + 0.18 (1 + 1.5 (4φ − 1) − 0.5 (4φ − 1)³) (eq. 1), ψ_c(0.4) = {:.5}. The throttle uses sign(ψ)√|ψ| so deep surge (ψ &lt; 0) stays defined. The surge point is at φ = <b>{:.5}</b> (ψ = {:.5}, g = {:.5}); left of it the equilibrium is an unstable focus and the state settles on the surge limit cycle.</p>\n", r.psi_c_04, sp.phi, sp.psi, sp.g);
+    h.push_str(&fig("limit_cycle_map", "The characteristic, the throttle line through the unstable equilibrium φ = 0.40, and the limit cycle the trajectory settles on."));
+    h.push_str("<h2>2. Stability along the equilibrium line (Figs. 1, 2, 5)</h2>\n");
+    let _ = write!(h, "<p>Jacobian (eq. 6) [[0.8 ψ_c'(φ), −0.8], [1.25, −1.25 g/(2√ψ)]], checked against finite differences in the tests. The discriminant stays negative (max {:.4} at φ = {:.4}), so the eigenvalues are complex everywhere. <span class=\"note\">Paper eq. 11 prints the trace as the real part; the real part is half of it. Same sign, same verdict.</span></p>\n", r.disc_max.1, r.disc_max.0);
+    h.push_str(&fig(
+        "fig1_discriminant",
+        "Ours (exact coefficients) and eq. 10 as printed (0.39 for 0.390625) overlap.",
+    ));
+    h.push_str(&fig("fig2_real_part", "Re λ = trace/2 crosses zero at the surge point; the paper's eq. 11 (dashed) is twice as large."));
+    h.push_str(&fig("fig5_bendixson", "R equals the trace on the equilibrium line: negative right of the surge point, so no closed orbit there; it changes sign at the surge point."));
+    h.push_str("<h2>3. The unstable region and the limit cycle (Figs. 3, 4, 6)</h2>\n");
+    let c = &r.cycle;
+    let _ = write!(h, "<p>From [0.41, 0.6746] with the throttle whose equilibrium is φ = 0.40, the oscillation grows and the return map through the section φ = 0.40 converges (change {:.1e} after {} crossings): period <b>{:.4}</b>, φ ∈ [{:.4}, {:.4}], ψ ∈ [{:.4}, {:.4}], {}.</p>\n", c.residual, c.crossings, c.period, c.phi_min, c.phi_max, c.psi_min, c.psi_max, if c.flow_reversal { "the flow reverses (deep surge)" } else { "the flow does not reverse (mild surge, B = 0.8)" });
+    h.push_str(&fig("fig3_flow", ""));
+    h.push_str(&fig("fig4_pressure", ""));
+    h.push_str(&fig("fig6_phase", ""));
+    h.push_str("<h2>4. Validation against Koff (§III)</h2>\n");
+    let _ = write!(h, "<p>Koff's measured unstalled performance ends at Φ = 0.48; the model's instability begins at φ = {:.5}, {:.3} lower, consistent with the paper's \"about 0.43\" and its explanation (the lumped model merges surge and stall inception; the true stall point lies left of the measured one).</p>\n", sp.phi, 0.48 - sp.phi);
+    h.push_str("<h2>5. Transient convergence (§IV.A)</h2>\n");
+    let _ = write!(h, "<p>From [0.63, 0.62] with the throttle of φ_eq = 0.51 the state spirals into [{:.5}, {:.5}] (paper: [0.51, 0.71]).</p>\n", r.stable_final[0], r.stable_final[1]);
+    h.push_str(&fig("fig7_transient", ""));
+    h.push_str(&fig("fig7_transient_phase", ""));
+    h.push_str("<h2>6. The control loop (§IV.B)</h2>\n<p>Reference r = 0.55; upstream flow d(t) a first-order lag (τ_d = 1 s) from d0 to D; valve x = u/(2s + 1) (eq. 13) with recycle flow co = clamp(x, 0.05, 0.25) (eq. 21); measured flow y = d + co (eq. 22). The paper gives no initial states: the <b>rest</b> start (SPEC §4: d0 = r, x = 0, reference model and filters at steady state) is the default; the <b>zero</b> start (all states 0) is shown where it differs. The valve's switches at x = 0.05 and 0.25 are located as events and y' is solved exactly with the control law in the valve's linear region.</p>\n");
+    h.push_str("<h2>7. Ziegler–Nichols (Table 1, eq. 15, Fig. 8)</h2>\n");
+    let zc = &r.zn_curve;
+    let zp = &r.zn_paper;
+    let _ = write!(h, "<p class=\"note\">For the valve 1/(2s + 1) the steepest slope of the step response is at t = 0: L = {:.3}, T = {:.3}, and Table 1 degenerates (Kp = 1.2 T/L is infinite). The paper's T = 1.79, L = 0.213 cannot be read off its own valve (SPEC §5). Applied to them, Table 1 gives Kp = {:.3}, Ti = {:.3}, Td = {:.4}, i.e. Ki = {:.2}, Kd = {:.3} — the paper's Kp = 10, Kd = 1 (and the §VI PID's Ki = 24).</p>\n", zc.l, zc.t, zp.pid.kp, zp.pid.ti.unwrap_or(0.0), zp.pid.td, zp.pid.ki, zp.pid.kd);
+    h.push_str(&fig("fig8_zn", ""));
+    h.push_str("<h2>8. The fixed PD (§IV.C)</h2>\n");
+    let pl = &r.pd_linear;
+    let _ = write!(h, "<p>With Kp = 10, Kd = 0.7 on the linear valve, y = 10/(2.7s + 11) r: rise time (10–90 %) <b>{:.3} s</b> (paper 0.5), 2 % settling <b>{:.3} s</b> (5 %: {:.3} s; paper 0.9), steady-state error <b>{:.4}</b> (paper 0.09).</p>\n", pl.rise, pl.settle, pl.settle5, pl.ess);
+    h.push_str(&fig("pd_linear", ""));
+    h.push_str("<h2>9. The adaptive PD: MRAS with the MIT rule (§V, Figs. 10–14)</h2>\n");
+    let _ = write!(h, "<p>u = k1 r − k2 y − k3 y' (eq. 17), reference model 25/(s² + 8.5 s + 25) (eq. 16), k_i' = −γ (y − y_m) s_i with the sensitivity filters s1 = r/(2s+1), s2 = −y/(2s+1), s3 = −y'/(2s+1), gated off while the valve saturates (eqs. 24–26). The paper does not give γ; the figures use γ = {}.</p>\n", r.report_gamma);
+    h.push_str("<table><thead><tr><th>case</th><th>y(30 s)</th><th>min y</th><th>below surge line (s)</th><th>2 % settling (s)</th><th>max |Δk|</th><th>k(30 s)</th><th>valve saturated</th></tr></thead><tbody>\n");
+    for m in &r.mras {
+        let x = &m.run.metrics;
+        let _ = writeln!(h, "<tr><td>D = {}, γ = {}, {:?} start</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{}</td><td class=\"num\">{:.4}</td><td class=\"num\">({:.4}, {:.4}, {:.4})</td><td class=\"num\">{:.1} %</td></tr>", m.d, m.gamma, m.start, x.final_y, x.min_y, x.time_below_surge_line, x.settling_time.map(|t| format!("{t:.2}")).unwrap_or_else(|| "—".into()), x.max_gain_change, x.final_k[0], x.final_k[1], x.final_k[2], 100.0 * x.valve_saturated_fraction);
+    }
+    h.push_str("</tbody></table>\n");
+    for (name, cap) in [("mras_d035", "D = 0.35 lies left of the surge line: the valve opens and y returns to 0.55."), ("gains_d035", ""), ("mras_d045", ""), ("gains_d045", "Smaller changes than for D = 0.35."), ("mras_d060", "D = 0.6: y exceeds r, u is negative, the valve stays at its minimum 0.05 and the gate keeps the gains fixed."), ("gains_d060", "Exactly zero from the rest start."), ("mras_start_presets", "The zero start begins with d = 0: y is below the surge line until the valve and the upstream flow rise.")] {
+        h.push_str(&fig(name, cap));
+    }
+    h.push_str("<h2>10. Averaging analysis (§V.C, eqs. 32–36)</h2>\n");
+    let _ = write!(h, "<p>With s = 0 and q = k1/(1 + k2): k1' = −γr²(q − 1), k2' = γr²(q − 1)q, k3' = 0. The Jacobian (eq. 35) has a zero determinant in its (k1, k2) block; its eigenvalues are 0, 0 and −γr²((1 + k2)² − k1(1 + k2) + 2k1²)/(1 + k2)³ = −γr²((1 + k2 − k1/2)² + 7k1²/4)/(1 + k2)³ &lt; 0. <span class=\"note\">Paper erratum: eq. 36 as printed does not match its own matrix; its conclusion holds.</span> The equilibria are the line k1 = 1 + k2.</p>\n");
+    h.push_str("<table><thead><tr><th>k1</th><th>k2</th><th>eigenvalue (ours, γ = 1, r = 0.55)</th><th>paper eq. 36</th><th>on k1 = 1 + k2</th></tr></thead><tbody>\n");
+    for a in &r.averaging {
+        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td class=\"num\">{:.6}</td><td class=\"num\">{}</td><td>{}</td></tr>", a.k1, a.k2, a.eigenvalues[2], a.paper_eq36.map(|p| format!("{p:.6}")).unwrap_or_else(|| "—".into()), if a.on_equilibrium_line { "yes" } else { "no" });
+    }
+    h.push_str("</tbody></table>\n");
+    h.push_str(&fig("averaging", ""));
+    h.push_str("<h2>11. The PID comparison (§VI, Fig. 15)</h2>\n");
+    h.push_str("<table><thead><tr><th>anti-windup</th><th>start</th><th>min y</th><th>at t (s)</th><th>below surge line (s)</th><th>y(30 s)</th><th>ISE</th></tr></thead><tbody>\n");
+    for (aw, start, run) in &r.pid {
+        let m = &run.metrics;
+        let _ = writeln!(h, "<tr><td>{}</td><td>{:?}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>", aw.as_str(), start, m.min_y, m.min_y_time, m.time_below_surge_line, m.final_y, m.ise);
+    }
+    h.push_str("</tbody></table>\n<p class=\"note\">The paper's Fig. 15 shows the PID dipping below 0.43. In our simulation no anti-windup variant does from the rest start; from the zero start every controller (the MRAS too) starts below the line because d(0) = 0, which is a start-up artefact, not a property of the PID.</p>\n");
+    h.push_str(&fig("fig15_pid", ""));
+    h.push_str(&fig("fig15_pid_zero", ""));
+    h.push_str("<h2>12. Beyond the paper</h2>\n<h3>Surge point vs B</h3>\n");
+    h.push_str(&fig("surge_point_vs_b", "Larger B (faster compressor, larger plenum) moves the surge point towards the peak of the characteristic at φ = 0.5."));
+    h.push_str("<h3>The limit cycle vs the throttle</h3>\n");
+    h.push_str(&fig(
+        "lc_amplitude_vs_throttle",
+        "The cycle grows from zero at the surge point (a Hopf bifurcation).",
+    ));
+    h.push_str(&fig(
+        "lc_period_vs_throttle",
+        "Near the surge point the period tends to 2π/ω of the linearisation.",
+    ));
+    h.push_str("<h3>The adaptation gain</h3>\n<p>The paper claims that a larger γ converges faster. It does, over the whole range tried:</p>\n<table><thead><tr><th>γ</th><th>y(30 s)</th><th>|r − y(30 s)|</th><th>ISE</th><th>max |Δk|</th></tr></thead><tbody>\n");
+    for (g, m) in &r.gamma_sweep {
+        let _ = writeln!(h, "<tr><td>{g}</td><td class=\"num\">{:.6}</td><td class=\"num\">{:.2e}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}</td></tr>", m.final_y, (0.55 - m.final_y).abs(), m.ise, m.max_gain_change);
+    }
+    h.push_str("</tbody></table>\n");
+    h.push_str(&fig("gamma_sweep", ""));
+    h.push_str(&fig("gamma_sweep_y", ""));
+    h.push_str("<h3>The compressor back in the loop (SPEC §7)</h3>\n<p>The paper leaves the compressor out of the loop. Here the recycle flow enters the plenum balance, ψ' = (φ − φ_T(ψ) − co)/B, and the process throttle follows the disturbance, g(t) = d(t)/√ψ_c(d(t)).</p>\n<table><thead><tr><th>case (D = 0.35, 80 s)</th><th>min φ</th><th>φ oscillation amplitude (last 20 s)</th><th>period</th><th>surge</th><th>y(80 s)</th></tr></thead><tbody>\n");
+    for run in &r.coupled {
+        let m = &run.metrics;
+        let _ = writeln!(h, "<tr><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.5}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{:.4}</td></tr>", esc(&run.label), m.min_phi, m.phi_oscillation_amplitude, m.phi_oscillation_period.map(|p| format!("{p:.3}")).unwrap_or_else(|| "—".into()), if m.surge_detected { "<b>yes</b>" } else { "no" }, m.final_y);
+    }
+    h.push_str("</tbody></table>\n");
+    h.push_str(&fig("coupled_phi", "Without control the compressor surges; with the PD or the MRAS measuring the plenum outflow it settles."));
+    h.push_str(&fig("coupled_duct", "Measuring the duct flow φ instead, the same controllers do not stop the surge: the valve saturates and φ keeps oscillating. This is the paper's own argument (§IV.A) for measuring the inlet flow, tested."));
+    h.push_str("<h3>Sampled-data control</h3>\n<div class=\"placeholder\">Not built yet: the controller at a scan time T_s with a zero-order hold (issue 4, item 2). This section will show the loop's degradation from 10 ms to 500 ms.</div>\n");
+    let _ = write!(h, "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>\n", r.mras.iter().filter(|m| m.start == StartPreset::Rest).count(), r.mras.len());
+    h.push_str(CHECK_SCRIPT);
+    h.push_str("\n</body></html>\n");
+    h
+}

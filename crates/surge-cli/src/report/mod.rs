@@ -1,0 +1,95 @@
+//! `surge reproduce`: every figure and claim of the paper recomputed, judged, and written as one
+//! self-contained HTML report with SVG/PNG figures, CSV data and `claims.json`.
+
+mod claims;
+mod html;
+mod results;
+
+pub use claims::{to_json as claims_json, Claim};
+pub use results::Results;
+
+use crate::output::write_atomic;
+use crate::plot::Figure;
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use std::path::{Path, PathBuf};
+
+/// What a report run produced.
+pub struct Report {
+    /// The claims.
+    pub claims: Vec<Claim>,
+    /// Number of figures.
+    pub figures: usize,
+    /// Path of `index.html`.
+    pub index: PathBuf,
+}
+
+/// Compute everything and write the report into `out` (atomically: a temporary directory
+/// beside it is renamed into place, so a failed run never leaves a half-written report).
+pub fn reproduce(out: &Path) -> Result<Report> {
+    let results = Results::compute().context("computing the paper's results")?;
+    let claims = claims::judge(&results);
+    let figures = results.figures();
+    let parent = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    if !parent.is_dir() {
+        anyhow::bail!(
+            "--out {}: the directory {} does not exist",
+            out.display(),
+            parent.display()
+        );
+    }
+    if out.exists() && !out.is_dir() {
+        anyhow::bail!("--out {} exists and is not a directory", out.display());
+    }
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "report".into());
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let result = write_all(&tmp, &results, &claims, &figures);
+    if let Err(e) = result {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
+    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+    if out.exists() {
+        std::fs::rename(out, &old)
+            .with_context(|| format!("cannot move the old {} aside", out.display()))?;
+    }
+    std::fs::rename(&tmp, out)
+        .with_context(|| format!("cannot move the report into {}", out.display()))?;
+    if old.exists() {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    Ok(Report {
+        claims,
+        figures: figures.len(),
+        index: out.join("index.html"),
+    })
+}
+
+fn write_all(dir: &Path, results: &Results, claims: &[Claim], figures: &[Figure]) -> Result<()> {
+    if dir.exists() {
+        std::fs::remove_dir_all(dir)?;
+    }
+    std::fs::create_dir_all(dir.join("figures"))?;
+    std::fs::create_dir_all(dir.join("data"))?;
+    let svgs: Vec<(String, String)> = figures
+        .par_iter()
+        .map(|f| -> Result<(String, String)> {
+            let svg = f.svg()?;
+            std::fs::write(dir.join("figures").join(format!("{}.svg", f.name)), &svg)?;
+            f.png(&dir.join("figures").join(format!("{}.png", f.name)))?;
+            std::fs::write(dir.join("data").join(format!("{}.csv", f.name)), f.csv())?;
+            Ok((f.name.clone(), svg))
+        })
+        .collect::<Result<_>>()?;
+    let claims_json = serde_json::to_string_pretty(&claims::to_json(claims))?;
+    std::fs::write(dir.join("claims.json"), claims_json + "\n")?;
+    let page = html::page(results, claims, figures, &svgs);
+    write_atomic(&dir.join("index.html"), page.as_bytes())?;
+    Ok(())
+}

@@ -1,0 +1,1054 @@
+//! Every number and curve the report shows, computed from the library.
+
+use crate::plot::{Figure, Kind, BLUE, GREEN, GREY, INK, ORANGE, PURPLE, RED, SKY};
+use anyhow::Result;
+use plotters::prelude::SeriesLabelPosition;
+use rayon::prelude::*;
+use surge::analysis::*;
+use surge::control::*;
+use surge::model::{Characteristic, Cubic, Greitzer};
+use surge::ode::{sample_uniform, DenseSegment, Dopri5Options, Integrator};
+use surge::sim::*;
+
+/// A closed-loop run, sampled.
+pub struct Run {
+    /// Legend label.
+    pub label: String,
+    /// Samples at 0.02 s.
+    pub samples: Vec<LoopSample>,
+    /// Metrics.
+    pub metrics: LoopMetrics,
+}
+
+/// One MRAS case.
+pub struct MrasCase {
+    /// Disturbance.
+    pub d: f64,
+    /// Adaptation gain.
+    pub gamma: f64,
+    /// Start preset.
+    pub start: StartPreset,
+    /// The run.
+    pub run: Run,
+}
+
+/// The linear PD loop of §IV.C.
+pub struct PdLinear {
+    /// 10–90 % rise time.
+    pub rise: f64,
+    /// 2 % settling time.
+    pub settle: f64,
+    /// 5 % settling time.
+    pub settle5: f64,
+    /// Steady-state error for a unit step.
+    pub ess: f64,
+    /// Samples `(t, y)`.
+    pub samples: Vec<(f64, f64)>,
+}
+
+/// Everything.
+pub struct Results {
+    /// The paper's model (throttle irrelevant).
+    pub model: Greitzer,
+    /// Surge point.
+    pub surge_point: SurgePoint,
+    /// `psi_c(0.4)`.
+    pub psi_c_04: f64,
+    /// Throttles tested for uniqueness, and how many had exactly one equilibrium.
+    pub uniqueness: (usize, usize),
+    /// Stability map.
+    pub map: Vec<StabilityRow>,
+    /// Largest discriminant `(phi, value)`.
+    pub disc_max: (f64, f64),
+    /// Bendixson sign changes.
+    pub bendixson_changes: Vec<f64>,
+    /// Distance from the equilibrium at successive section crossings (growth of the oscillation).
+    pub growth: Vec<f64>,
+    /// The unstable equilibrium phi = 0.4.
+    pub eq04: Equilibrium,
+    /// Trajectory from [0.41, 0.6746].
+    pub unstable_traj: Vec<(f64, [f64; 2])>,
+    /// The converged cycle.
+    pub cycle: LimitCycle,
+    /// One period of it.
+    pub cycle_orbit: Vec<[f64; 2]>,
+    /// The stable equilibrium phi = 0.51.
+    pub eq051: Equilibrium,
+    /// Trajectory from [0.63, 0.62].
+    pub stable_traj: Vec<(f64, [f64; 2])>,
+    /// Its final state.
+    pub stable_final: [f64; 2],
+    /// Reaction curve of 1/(2s+1).
+    pub zn_curve: ReactionCurve,
+    /// Its step response.
+    pub zn_step: Vec<(f64, f64, f64)>,
+    /// Table 1 on the paper's L, T.
+    pub zn_paper: ZieglerNichols,
+    /// Linear PD loop.
+    pub pd_linear: PdLinear,
+    /// MRAS cases.
+    pub mras: Vec<MrasCase>,
+    /// The γ the report uses for the paper's MRAS figures.
+    pub report_gamma: f64,
+    /// PID runs: (anti-windup, start, run).
+    pub pid: Vec<(AntiWindup, StartPreset, Run)>,
+    /// Averaging at a few points.
+    pub averaging: Vec<AveragingAnalysis>,
+    /// γ sweep at D = 0.35.
+    pub gamma_sweep: Vec<(f64, LoopMetrics)>,
+    /// Runs of the sweep for plotting.
+    pub gamma_runs: Vec<Run>,
+    /// Surge point vs B.
+    pub surge_vs_b: Vec<SurgePointVsB>,
+    /// Limit cycle vs throttle (phi_eq, cycle).
+    pub lc_vs_throttle: Vec<(f64, Option<LimitCycle>)>,
+    /// Coupled-plant runs.
+    pub coupled: Vec<Run>,
+}
+
+fn sampled(cfg: &LoopConfig, c: &AnyController, label: &str) -> Result<Run> {
+    let r = simulate_loop(cfg, c)?;
+    Ok(Run {
+        label: label.to_string(),
+        samples: r.sample(cfg, c, 0.02)?,
+        metrics: r.metrics,
+    })
+}
+
+fn trajectory(m: &Greitzer, y0: [f64; 2], t_end: f64) -> Result<Vec<(f64, [f64; 2])>> {
+    let mut segs: Vec<DenseSegment<2>> = Vec::new();
+    Dopri5Options::tolerances(1e-10, 1e-12)
+        .integrate(m, 0.0, y0, t_end, &mut [], &mut |s| segs.push(*s))?;
+    Ok(sample_uniform(&segs, 0.05))
+}
+
+impl Results {
+    /// Compute everything (in parallel where independent).
+    pub fn compute() -> Result<Results> {
+        let c = Cubic::default();
+        let model = Greitzer::new(c, 0.8, 1.0)?;
+        let surge_point = surge_point(&model)?;
+        let g_max = 0.8 / c.psi_c(0.8).sqrt();
+        let tested = 400;
+        let unique = (1..=tested)
+            .filter(|i| {
+                equilibria(&c, g_max * *i as f64 / (tested + 1) as f64, PHI_RANGE)
+                    .map(|e| e.len() == 1)
+                    .unwrap_or(false)
+            })
+            .count();
+        let map = stability_map(&model, 0.002, 0.798, 399)?;
+        let fine = stability_map(&model, 0.0005, 0.7995, 16000)?;
+        let disc_max =
+            fine.iter()
+                .map(|r| (r.phi, r.discriminant))
+                .fold(
+                    (0.0, f64::NEG_INFINITY),
+                    |a, x| if x.1 > a.1 { x } else { a },
+                );
+        let bendixson_changes = bendixson_sign_changes(&model, 0.002, 0.798, 4000)?;
+
+        let eq04 = throttle_for(&c, 0.4)?;
+        let m04 = model.with_throttle(eq04.g)?;
+        let y0 = [0.41, 0.6746];
+        let unstable_traj = trajectory(&m04, y0, 150.0)?;
+        // Growth: distance from the equilibrium at successive upward crossings of phi = 0.4.
+        let mut growth = Vec::new();
+        for w in unstable_traj.windows(2) {
+            if w[0].1[0] < eq04.phi && w[1].1[0] >= eq04.phi {
+                growth.push((w[1].1[1] - eq04.psi).abs());
+            }
+        }
+        let LimitCycleOutcome::LimitCycle { cycle, .. } =
+            find_limit_cycle(&m04, y0, &LimitCycleOptions::default())?
+        else {
+            anyhow::bail!("no limit cycle at phi_eq = 0.4: the library's result changed");
+        };
+        let orbit = trajectory(&m04, cycle.section_point, cycle.period)?;
+        let cycle_orbit = orbit.into_iter().map(|p| p.1).collect();
+
+        let eq051 = throttle_for(&c, 0.51)?;
+        let m051 = model.with_throttle(eq051.g)?;
+        let stable_traj = trajectory(&m051, [0.63, 0.62], 60.0)?;
+        let long = Dopri5Options::tolerances(1e-10, 1e-12).integrate(
+            &m051,
+            0.0,
+            [0.63, 0.62],
+            300.0,
+            &mut [],
+            &mut |_| {},
+        )?;
+        let stable_final = long.y;
+
+        let valve = TransferFunction::parse("1/2,1")?;
+        let zn_curve = reaction_curve(&valve)?;
+        let zn_step = step_response_tf(&valve, 10.0, 501)?;
+        let zn_paper = ziegler_nichols(0.213, 1.79, 1.0)?;
+
+        // Linear PD loop: unit step in r, no saturation.
+        let lin_cfg = LoopConfig {
+            reference: Reference::Constant(1.0),
+            disturbance: Disturbance::Lag {
+                target: 0.0,
+                tau: 1.0,
+            },
+            d0: Some(0.0),
+            valve: Valve {
+                tau: 2.0,
+                co_min: -1e6,
+                co_max: 1e6,
+            },
+            start: StartPreset::Zero,
+            t_end: 4.0,
+            ..LoopConfig::default()
+        };
+        let pd = AnyController::Pid(Pid::pd(10.0, 0.7)?);
+        let lin = simulate_loop(&lin_cfg, &pd)?;
+        let fine_lin = lin.sample(&lin_cfg, &pd, 1e-4)?;
+        let yf = lin.metrics.final_y;
+        let cross = |level: f64| -> f64 {
+            fine_lin
+                .windows(2)
+                .find(|w| w[0].y < level && w[1].y >= level)
+                .map(|w| w[0].t + (w[1].t - w[0].t) * (level - w[0].y) / (w[1].y - w[0].y))
+                .unwrap_or(f64::NAN)
+        };
+        let last_out = |band: f64| -> f64 {
+            fine_lin
+                .iter()
+                .rposition(|s| (s.y - yf).abs() > band * yf)
+                .map(|i| fine_lin[(i + 1).min(fine_lin.len() - 1)].t)
+                .unwrap_or(0.0)
+        };
+        let pd_linear = PdLinear {
+            rise: cross(0.9 * yf) - cross(0.1 * yf),
+            settle: lin.metrics.settling_time.unwrap_or(f64::NAN),
+            settle5: last_out(0.05),
+            ess: 1.0 - yf,
+            samples: lin
+                .sample(&lin_cfg, &pd, 0.01)?
+                .iter()
+                .map(|s| (s.t, s.y))
+                .collect(),
+        };
+
+        let report_gamma = 5.0;
+        let mras_specs: Vec<(f64, f64, StartPreset)> = vec![
+            (0.35, report_gamma, StartPreset::Rest),
+            (0.45, report_gamma, StartPreset::Rest),
+            (0.6, report_gamma, StartPreset::Rest),
+            (0.35, 1.0, StartPreset::Rest),
+            (0.45, 1.0, StartPreset::Rest),
+            (0.35, report_gamma, StartPreset::Zero),
+            (0.6, report_gamma, StartPreset::Zero),
+        ];
+        let mras = mras_specs
+            .par_iter()
+            .map(|&(d, gamma, start)| -> Result<MrasCase> {
+                let cfg = LoopConfig {
+                    start,
+                    ..LoopConfig::paper(d)
+                };
+                let run = sampled(
+                    &cfg,
+                    &AnyController::Mras(Mras::new(gamma)?),
+                    &format!("MRAS γ = {gamma}, D = {d}, {start:?} start"),
+                )?;
+                Ok(MrasCase {
+                    d,
+                    gamma,
+                    start,
+                    run,
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+
+        let pid_specs: Vec<(AntiWindup, StartPreset)> = [StartPreset::Rest, StartPreset::Zero]
+            .iter()
+            .flat_map(|&s| {
+                [
+                    AntiWindup::None,
+                    AntiWindup::Clamp,
+                    AntiWindup::BackCalculation,
+                ]
+                .map(|a| (a, s))
+            })
+            .collect();
+        let pid = pid_specs
+            .par_iter()
+            .map(|&(aw, start)| -> Result<(AntiWindup, StartPreset, Run)> {
+                let cfg = LoopConfig {
+                    start,
+                    ..LoopConfig::paper(0.35)
+                };
+                let c = AnyController::Pid(Pid {
+                    anti_windup: aw,
+                    ..Pid::pid(10.0, 24.0, 1.0)?
+                });
+                Ok((
+                    aw,
+                    start,
+                    sampled(&cfg, &c, &format!("PID, anti-windup {}", aw.as_str()))?,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?;
+
+        let averaging = [
+            (10.0, 10.0),
+            (11.0, 10.0),
+            (5.0, 2.0),
+            (20.0, 10.0),
+            (2.0, 0.5),
+        ]
+        .iter()
+        .map(|&(k1, k2)| averaging_analysis(k1, k2, 1.0, 0.55))
+        .collect::<surge::Result<Vec<_>>>()?;
+
+        let gammas = [0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
+        let gamma_sweep = gammas
+            .par_iter()
+            .map(|&g| -> Result<(f64, LoopMetrics)> {
+                Ok((
+                    g,
+                    simulate_loop(&LoopConfig::paper(0.35), &Mras::new(g)?)?.metrics,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let gamma_runs = [0.0, 0.5, 1.0, 2.0, 5.0, 10.0]
+            .par_iter()
+            .map(|&g| {
+                sampled(
+                    &LoopConfig::paper(0.35),
+                    &AnyController::Mras(Mras::new(g)?),
+                    &format!("γ = {g}"),
+                )
+            })
+            .collect::<Result<Vec<_>>>()?;
+
+        let bs: Vec<f64> = (0..=54).map(|i| 0.3 + 0.05 * i as f64).collect();
+        let surge_vs_b = surge_point_vs_b(&c, &bs)?;
+
+        let mut phis: Vec<f64> = (0..=22).map(|i| 0.20 + 0.01 * i as f64).collect();
+        phis.extend([0.425, 0.43, 0.432, 0.434]);
+        let lc_vs_throttle = phis
+            .par_iter()
+            .map(|&phi| -> Result<(f64, Option<LimitCycle>)> {
+                let eq = throttle_for(&c, phi)?;
+                let m = model.with_throttle(eq.g)?;
+                let opts = LimitCycleOptions {
+                    t_max: 20_000.0,
+                    tol: 1e-7,
+                    ..Default::default()
+                };
+                Ok(match find_limit_cycle(&m, [phi + 0.01, eq.psi], &opts) {
+                    Ok(LimitCycleOutcome::LimitCycle { cycle, .. }) => (phi, Some(cycle)),
+                    _ => (phi, None),
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
+
+        let coupled_specs: Vec<(&str, AnyController, Measurement)> = vec![
+            (
+                "valve at minimum (no control)",
+                AnyController::Pid(Pid::pd(0.0, 0.0)?),
+                Measurement::Outflow,
+            ),
+            (
+                "PD, measuring outflow φ_T + co",
+                AnyController::Pid(Pid::pd(10.0, 0.7)?),
+                Measurement::Outflow,
+            ),
+            (
+                "MRAS γ = 5, measuring outflow",
+                AnyController::Mras(Mras::new(5.0)?),
+                Measurement::Outflow,
+            ),
+            (
+                "PD, measuring duct flow φ",
+                AnyController::Pid(Pid::pd(10.0, 0.7)?),
+                Measurement::Duct,
+            ),
+            (
+                "MRAS γ = 5, measuring duct flow φ",
+                AnyController::Mras(Mras::new(5.0)?),
+                Measurement::Duct,
+            ),
+        ];
+        let coupled = coupled_specs
+            .par_iter()
+            .map(|(label, ctrl, measure)| {
+                let cfg = LoopConfig {
+                    plant: Plant::Coupled(CoupledPlant {
+                        measure: *measure,
+                        ..CoupledPlant::default()
+                    }),
+                    t_end: 80.0,
+                    ..LoopConfig::paper(0.35)
+                };
+                sampled(&cfg, ctrl, label)
+            })
+            .collect::<Result<Vec<_>>>()?;
+
+        Ok(Results {
+            model,
+            surge_point,
+            psi_c_04: c.psi_c(0.4),
+            uniqueness: (tested, unique),
+            map,
+            disc_max,
+            bendixson_changes,
+            growth,
+            eq04,
+            unstable_traj,
+            cycle,
+            cycle_orbit,
+            eq051,
+            stable_traj,
+            stable_final,
+            zn_curve,
+            zn_step,
+            zn_paper,
+            pd_linear,
+            mras,
+            report_gamma,
+            pid,
+            averaging,
+            gamma_sweep,
+            gamma_runs,
+            surge_vs_b,
+            lc_vs_throttle,
+            coupled,
+        })
+    }
+
+    /// A MRAS case.
+    pub fn mras_case(&self, d: f64, gamma: f64, start: StartPreset) -> Option<&MrasCase> {
+        self.mras
+            .iter()
+            .find(|m| m.d == d && m.gamma == gamma && m.start == start)
+    }
+
+    /// All figures, in report order.
+    pub fn figures(&self) -> Vec<Figure> {
+        let c = self.model.characteristic;
+        let sp = self.surge_point.phi;
+        let char_pts: Vec<(f64, f64)> = (0..=170)
+            .map(|i| {
+                let p = -0.05 + 0.005 * i as f64;
+                (p, c.psi_c(p))
+            })
+            .collect();
+        let throttle_line = |g: f64| -> Vec<(f64, f64)> {
+            (0..=100)
+                .map(|i| {
+                    let psi = 0.16 + 0.79 * i as f64 / 100.0;
+                    (g * psi.sqrt(), psi)
+                })
+                .collect()
+        };
+        let col = |f: &dyn Fn(&StabilityRow) -> f64| -> Vec<(f64, f64)> {
+            self.map.iter().map(|r| (r.phi, f(r))).collect()
+        };
+        let mut figs = Vec::new();
+
+        figs.push(
+            Figure::new(
+                "limit_cycle_map",
+                "Surge limit cycle on the compressor map (throttle with φ_eq = 0.40)",
+                "flow coefficient φ (–)",
+                "pressure rise ψ (–)",
+            )
+            .add(
+                "characteristic ψ_c(φ), eq. 1",
+                char_pts.clone(),
+                INK,
+                Kind::Solid,
+            )
+            .add(
+                &format!("throttle line, g = {:.4}", self.eq04.g),
+                throttle_line(self.eq04.g),
+                GREY,
+                Kind::Dashed,
+            )
+            .add(
+                "limit cycle",
+                self.cycle_orbit.iter().map(|p| (p[0], p[1])).collect(),
+                RED,
+                Kind::Solid,
+            )
+            .add(
+                "unstable equilibrium",
+                vec![(self.eq04.phi, self.eq04.psi)],
+                BLUE,
+                Kind::Markers,
+            )
+            .add(
+                &format!("surge point φ = {:.5}", sp),
+                vec![(sp, self.surge_point.psi)],
+                GREEN,
+                Kind::Markers,
+            )
+            .xr(-0.05, 0.8)
+            .yr(0.15, 0.95),
+        );
+        figs.push(
+            Figure::new(
+                "fig1_discriminant",
+                "Fig. 1 — discriminant Δ of the characteristic equation",
+                "equilibrium flow φ (–)",
+                "Δ (1/time²)",
+            )
+            .add(
+                "Δ = trace² − 4 det (ours)",
+                col(&|r| r.discriminant),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "paper eq. 10 (0.39 for 0.390625)",
+                self.map
+                    .iter()
+                    .map(|r| (r.phi, paper_discriminant_eq10(r.phi)))
+                    .collect(),
+                RED,
+                Kind::Dashed,
+            )
+            .hline(0.0, "Δ = 0"),
+        );
+        figs.push(
+            Figure::new(
+                "fig2_real_part",
+                "Fig. 2 — real part of the eigenvalues along the equilibrium line",
+                "equilibrium flow φ (–)",
+                "Re λ (1/time)",
+            )
+            .add(
+                "Re λ = trace/2 (ours)",
+                col(&|r| r.real_part),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "paper eq. 11 (= trace)",
+                self.map
+                    .iter()
+                    .map(|r| (r.phi, paper_real_part_eq11(r.phi)))
+                    .collect(),
+                RED,
+                Kind::Dashed,
+            )
+            .hline(0.0, "stability boundary")
+            .vline(sp, &format!("surge point φ = {sp:.5}")),
+        );
+        figs.push(
+            Figure::new(
+                "fig5_bendixson",
+                "Fig. 5 — Bendixson's R = ∂f₁/∂φ + ∂f₂/∂ψ on the equilibrium line (eq. 12)",
+                "equilibrium flow φ (–)",
+                "R (1/time)",
+            )
+            .add("R (eq. 12)", col(&|r| r.trace), PURPLE, Kind::Solid)
+            .hline(0.0, "R = 0")
+            .vline(sp, &format!("sign change φ = {sp:.5}")),
+        );
+        figs.push(
+            Figure::new(
+                "fig3_flow",
+                "Fig. 3 — flow grows into surge from [0.41, 0.6746] (φ_eq = 0.40)",
+                "time (Helmholtz units)",
+                "flow φ (–)",
+            )
+            .add(
+                "φ(t)",
+                self.unstable_traj.iter().map(|(t, y)| (*t, y[0])).collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .hline(self.eq04.phi, "equilibrium φ = 0.40"),
+        );
+        figs.push(
+            Figure::new(
+                "fig4_pressure",
+                "Fig. 4 — pressure grows into surge from [0.41, 0.6746]",
+                "time (Helmholtz units)",
+                "pressure rise ψ (–)",
+            )
+            .add(
+                "ψ(t)",
+                self.unstable_traj.iter().map(|(t, y)| (*t, y[1])).collect(),
+                RED,
+                Kind::Solid,
+            )
+            .hline(self.eq04.psi, "equilibrium ψ = 0.67456"),
+        );
+        figs.push(
+            Figure::new("fig6_phase", "Fig. 6 — phase plane: the spiral leaves the unstable focus and settles on the limit cycle", "flow coefficient φ (–)", "pressure rise ψ (–)")
+                .add("characteristic", char_pts.clone(), INK, Kind::Solid)
+                .add("trajectory from [0.41, 0.6746]", self.unstable_traj.iter().map(|(_, y)| (y[0], y[1])).collect(), SKY, Kind::Solid)
+                .add("limit cycle", self.cycle_orbit.iter().map(|p| (p[0], p[1])).collect(), RED, Kind::Solid)
+                .add("equilibrium", vec![(self.eq04.phi, self.eq04.psi)], BLUE, Kind::Markers)
+                .xr(0.0, 0.75)
+                .yr(0.15, 0.95),
+        );
+        figs.push(
+            Figure::new(
+                "fig7_transient",
+                "Fig. 7 (§IV.A) — from [0.63, 0.62] the state settles at [0.51, 0.7116]",
+                "time (Helmholtz units)",
+                "φ, ψ (–)",
+            )
+            .add(
+                "flow φ",
+                self.stable_traj.iter().map(|(t, y)| (*t, y[0])).collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "pressure ψ",
+                self.stable_traj.iter().map(|(t, y)| (*t, y[1])).collect(),
+                RED,
+                Kind::Solid,
+            )
+            .hline(self.eq051.phi, "φ_eq = 0.51")
+            .hline(self.eq051.psi, "ψ_eq = 0.71156"),
+        );
+        figs.push(
+            Figure::new(
+                "fig7_transient_phase",
+                "Transient in the phase plane: a stable focus at [0.51, 0.7116]",
+                "flow coefficient φ (–)",
+                "pressure rise ψ (–)",
+            )
+            .add(
+                "characteristic",
+                char_pts.iter().filter(|p| p.0 > 0.35).cloned().collect(),
+                INK,
+                Kind::Solid,
+            )
+            .add(
+                &format!("throttle line, g = {:.4}", self.eq051.g),
+                throttle_line(self.eq051.g)
+                    .into_iter()
+                    .filter(|p| p.1 > 0.55)
+                    .collect(),
+                GREY,
+                Kind::Dashed,
+            )
+            .add(
+                "trajectory from [0.63, 0.62]",
+                self.stable_traj.iter().map(|(_, y)| (y[0], y[1])).collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "equilibrium",
+                vec![(self.eq051.phi, self.eq051.psi)],
+                RED,
+                Kind::Markers,
+            )
+            .xr(0.42, 0.68)
+            .yr(0.58, 0.82),
+        );
+        let rc = &self.zn_curve;
+        let paper_tangent = vec![(0.213, 0.0), (0.213 + 1.79, 1.0)];
+        figs.push(
+            Figure::new(
+                "fig8_zn",
+                "Fig. 8 — valve step response 1/(2s+1) and the reaction-curve tangents",
+                "time (s)",
+                "valve output x (–)",
+            )
+            .add(
+                "step response of 1/(2s+1)",
+                self.zn_step.iter().map(|s| (s.0, s.1)).collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                &format!("steepest tangent (t = 0): L = {:.3}, T = {:.3}", rc.l, rc.t),
+                vec![(rc.l, 0.0), (rc.l + rc.t, rc.k)],
+                RED,
+                Kind::Dashed,
+            )
+            .add(
+                "paper's tangent: L = 0.213, T = 1.79",
+                paper_tangent,
+                ORANGE,
+                Kind::Dashed,
+            )
+            .hline(1.0, "steady state")
+            .xr(0.0, 10.0)
+            .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        figs.push(
+            Figure::new(
+                "pd_linear",
+                "Fixed PD Kp = 10, Kd = 0.7 on the linear valve: y = 10/(2.7 s + 11) r",
+                "time (s)",
+                "y for a unit step in r (–)",
+            )
+            .add(
+                "simulated loop",
+                self.pd_linear.samples.clone(),
+                BLUE,
+                Kind::Solid,
+            )
+            .hline(10.0 / 11.0, "final value 10/11"),
+        );
+        for d in [0.35, 0.45, 0.6] {
+            if let Some(case) = self.mras_case(d, self.report_gamma, StartPreset::Rest) {
+                let s = &case.run.samples;
+                let tag = format!("{}", (d * 100.0).round() as i64);
+                let fig_no = match tag.as_str() {
+                    "35" => "10",
+                    "45" => "12",
+                    _ => "14",
+                };
+                figs.push(
+                    Figure::new(
+                        &format!("mras_d0{tag}"),
+                        &format!(
+                            "Fig. {fig_no} — MRAS (γ = {}), disturbance D = {d}",
+                            self.report_gamma
+                        ),
+                        "time (s)",
+                        "flow (–)",
+                    )
+                    .add(
+                        "measured flow y",
+                        s.iter().map(|p| (p.t, p.y)).collect(),
+                        BLUE,
+                        Kind::Solid,
+                    )
+                    .add(
+                        "reference model y_m",
+                        s.iter().map(|p| (p.t, p.ym)).collect(),
+                        GREEN,
+                        Kind::Dashed,
+                    )
+                    .add(
+                        "upstream flow d",
+                        s.iter().map(|p| (p.t, p.d)).collect(),
+                        GREY,
+                        Kind::Solid,
+                    )
+                    .add(
+                        "recycle flow co",
+                        s.iter().map(|p| (p.t, p.co)).collect(),
+                        ORANGE,
+                        Kind::Solid,
+                    )
+                    .hline(0.55, "reference r = 0.55")
+                    .hline(self.surge_point.phi, "surge line 0.43498")
+                    .legend_at(SeriesLabelPosition::MiddleRight),
+                );
+                let fig_no = match tag.as_str() {
+                    "35" => "11",
+                    "45" => "13",
+                    _ => "14",
+                };
+                figs.push(
+                    Figure::new(
+                        &format!("gains_d0{tag}"),
+                        &format!(
+                            "Fig. {fig_no} — gain changes k_i(t) − k_i(0), D = {d}, γ = {}",
+                            self.report_gamma
+                        ),
+                        "time (s)",
+                        "gain change (–)",
+                    )
+                    .add(
+                        "k1 − 10",
+                        s.iter().map(|p| (p.t, p.k1 - 10.0)).collect(),
+                        BLUE,
+                        Kind::Solid,
+                    )
+                    .add(
+                        "k2 − 10",
+                        s.iter().map(|p| (p.t, p.k2 - 10.0)).collect(),
+                        RED,
+                        Kind::Solid,
+                    )
+                    .add(
+                        "k3 − 0.7",
+                        s.iter().map(|p| (p.t, p.k3 - 0.7)).collect(),
+                        GREEN,
+                        Kind::Solid,
+                    )
+                    .hline(0.0, "no change"),
+                );
+            }
+        }
+        if let (Some(rest), Some(zero)) = (
+            self.mras_case(0.35, self.report_gamma, StartPreset::Rest),
+            self.mras_case(0.35, self.report_gamma, StartPreset::Zero),
+        ) {
+            figs.push(
+                Figure::new(
+                    "mras_start_presets",
+                    "MRAS, D = 0.35: the two start presets",
+                    "time (s)",
+                    "measured flow y (–)",
+                )
+                .add(
+                    "rest start (SPEC §4)",
+                    rest.run.samples.iter().map(|p| (p.t, p.y)).collect(),
+                    BLUE,
+                    Kind::Solid,
+                )
+                .add(
+                    "zero start",
+                    zero.run.samples.iter().map(|p| (p.t, p.y)).collect(),
+                    RED,
+                    Kind::Dashed,
+                )
+                .hline(self.surge_point.phi, "surge line"),
+            );
+        }
+        for start in [StartPreset::Rest, StartPreset::Zero] {
+            let mut f = Figure::new(
+                if start == StartPreset::Rest {
+                    "fig15_pid"
+                } else {
+                    "fig15_pid_zero"
+                },
+                &format!(
+                    "Fig. 15 — PID Kp = 10, Ki = 24, Kd = 1 vs MRAS, D = 0.35, {start:?} start"
+                ),
+                "time (s)",
+                "measured flow y (–)",
+            );
+            for ((aw, st, run), color) in self
+                .pid
+                .iter()
+                .filter(|p| p.1 == start)
+                .zip([RED, ORANGE, PURPLE])
+            {
+                let _ = (aw, st);
+                f = f.add(
+                    &run.label,
+                    run.samples.iter().map(|p| (p.t, p.y)).collect(),
+                    color,
+                    Kind::Solid,
+                );
+            }
+            if let Some(m) = self.mras_case(0.35, self.report_gamma, start) {
+                f = f.add(
+                    &format!("MRAS γ = {}", self.report_gamma),
+                    m.run.samples.iter().map(|p| (p.t, p.y)).collect(),
+                    BLUE,
+                    Kind::Dashed,
+                );
+            }
+            figs.push(
+                f.hline(self.surge_point.phi, "surge line 0.43498")
+                    .hline(0.55, "reference")
+                    .legend_at(SeriesLabelPosition::LowerRight),
+            );
+        }
+        let k1s: Vec<f64> = (1..=60).map(|i| 0.5 * i as f64).collect();
+        figs.push(
+            Figure::new(
+                "averaging",
+                "Averaging (eq. 36): non-zero eigenvalue at k2 = 10, γ = 1, r = 0.55",
+                "k1 (–)",
+                "eigenvalue (1/s)",
+            )
+            .add(
+                "from the matrix of eq. 35 (ours)",
+                k1s.iter()
+                    .filter_map(|&k| {
+                        averaging_analysis(k, 10.0, 1.0, 0.55)
+                            .ok()
+                            .map(|a| (k, a.eigenvalues[2]))
+                    })
+                    .collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "paper's eq. 36 as printed",
+                k1s.iter()
+                    .filter_map(|&k| {
+                        averaging_analysis(k, 10.0, 1.0, 0.55)
+                            .ok()
+                            .and_then(|a| a.paper_eq36.map(|p| (k, p)))
+                    })
+                    .collect(),
+                RED,
+                Kind::Dashed,
+            )
+            .vline(11.0, "equilibrium line k1 = 1 + k2")
+            .hline(0.0, "zero"),
+        );
+        figs.push(
+            Figure::new(
+                "surge_point_vs_b",
+                "Beyond the paper — surge point vs Greitzer's B",
+                "B (–)",
+                "surge-point flow φ (–)",
+            )
+            .add(
+                "surge point",
+                self.surge_vs_b
+                    .iter()
+                    .filter_map(|r| r.phi.map(|p| (r.b, p)))
+                    .collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "paper's B = 0.8",
+                vec![(0.8, self.surge_point.phi)],
+                RED,
+                Kind::Markers,
+            )
+            .hline(0.5, "peak of the characteristic φ = 2W"),
+        );
+        let lcs: Vec<(f64, LimitCycle)> = self
+            .lc_vs_throttle
+            .iter()
+            .filter_map(|(p, c)| c.map(|c| (*p, c)))
+            .collect();
+        figs.push(
+            Figure::new(
+                "lc_amplitude_vs_throttle",
+                "Beyond the paper — limit-cycle amplitude vs throttle",
+                "equilibrium flow of the throttle φ_eq (–)",
+                "amplitude (–)",
+            )
+            .add(
+                "flow amplitude",
+                lcs.iter().map(|(p, c)| (*p, c.phi_amplitude)).collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "pressure amplitude",
+                lcs.iter().map(|(p, c)| (*p, c.psi_amplitude)).collect(),
+                RED,
+                Kind::Solid,
+            )
+            .add(
+                "minimum flow on the cycle",
+                lcs.iter().map(|(p, c)| (*p, c.phi_min)).collect(),
+                PURPLE,
+                Kind::Dashed,
+            )
+            .vline(sp, "surge point")
+            .hline(0.0, "flow reversal below"),
+        );
+        figs.push(
+            Figure::new(
+                "lc_period_vs_throttle",
+                "Beyond the paper — limit-cycle period vs throttle",
+                "equilibrium flow of the throttle φ_eq (–)",
+                "period (Helmholtz units)",
+            )
+            .add(
+                "period",
+                lcs.iter().map(|(p, c)| (*p, c.period)).collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "2π/ω at the surge point",
+                vec![(sp, 2.0 * std::f64::consts::PI / self.surge_point.frequency)],
+                RED,
+                Kind::Markers,
+            )
+            .vline(sp, "surge point"),
+        );
+        figs.push(
+            Figure::new(
+                "gamma_sweep",
+                "Beyond the paper — adaptation gain γ vs convergence, D = 0.35",
+                "adaptation gain γ",
+                "log10 |r − y(30 s)|",
+            )
+            .add(
+                "final tracking error",
+                self.gamma_sweep
+                    .iter()
+                    .map(|(g, m)| (*g, (0.55 - m.final_y).abs().max(1e-16).log10()))
+                    .collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "",
+                self.gamma_sweep
+                    .iter()
+                    .map(|(g, m)| (*g, (0.55 - m.final_y).abs().max(1e-16).log10()))
+                    .collect(),
+                BLUE,
+                Kind::Markers,
+            ),
+        );
+        let mut gf = Figure::new(
+            "gamma_sweep_y",
+            "Measured flow for several adaptation gains, D = 0.35",
+            "time (s)",
+            "measured flow y (–)",
+        );
+        for (run, color) in self
+            .gamma_runs
+            .iter()
+            .zip([GREY, SKY, BLUE, GREEN, ORANGE, RED])
+        {
+            gf = gf.add(
+                &run.label,
+                run.samples.iter().map(|p| (p.t, p.y)).collect(),
+                color,
+                Kind::Solid,
+            );
+        }
+        figs.push(
+            gf.hline(0.55, "reference")
+                .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        let mut cf = Figure::new(
+            "coupled_phi",
+            "Beyond the paper — the compressor in the loop, D = 0.35: compressor flow φ",
+            "time (s)",
+            "compressor flow φ (–)",
+        );
+        for (run, color) in self.coupled.iter().take(3).zip([RED, BLUE, GREEN]) {
+            cf = cf.add(
+                &run.label,
+                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
+                color,
+                Kind::Solid,
+            );
+        }
+        figs.push(
+            cf.hline(self.surge_point.phi, "surge point")
+                .yr(0.0, 0.8)
+                .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        let mut df = Figure::new(
+            "coupled_duct",
+            "Measuring the duct flow φ instead of the outflow (D = 0.35)",
+            "time (s)",
+            "compressor flow φ (–)",
+        );
+        for (run, color) in self.coupled.iter().skip(1).zip([BLUE, GREEN, RED, ORANGE]) {
+            df = df.add(
+                &run.label,
+                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
+                color,
+                if run.label.contains("duct") {
+                    Kind::Solid
+                } else {
+                    Kind::Dashed
+                },
+            );
+        }
+        figs.push(
+            df.hline(self.surge_point.phi, "surge point")
+                .yr(0.0, 0.8)
+                .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        figs
+    }
+}
