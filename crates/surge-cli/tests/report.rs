@@ -1,0 +1,201 @@
+//! `surge reproduce`: the report's claims against the library, and the page in a real browser.
+
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn reproduce_into(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("surge-report-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let out = Command::new(env!("CARGO_BIN_EXE_surge"))
+        .args(["reproduce", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(
+        out.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("C18") && text.contains("index.html"),
+        "{text}"
+    );
+    dir
+}
+
+fn claims(dir: &Path) -> Vec<Value> {
+    let v: Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap()).unwrap();
+    v.as_array().unwrap().clone()
+}
+
+#[test]
+fn claims_json_agrees_with_the_library_and_spec() {
+    let dir = reproduce_into("claims");
+    let c = claims(&dir);
+    assert_eq!(c.len(), 18);
+    for (i, claim) in c.iter().enumerate() {
+        assert_eq!(claim["id"], format!("C{}", i + 1));
+        assert!(!claim["ours"].as_str().unwrap().is_empty());
+    }
+    let verdict = |id: usize| c[id - 1]["verdict"].as_str().unwrap().to_string();
+    // What SPEC.md says about the paper.
+    assert_eq!(verdict(4), "paper erratum"); // eq. 11 is the trace
+    assert_eq!(verdict(16), "paper erratum"); // eq. 36
+    assert_eq!(verdict(11), "differs"); // L not reproducible from 1/(2s+1)
+    assert_eq!(verdict(5), "reproduced within rounding"); // 0.43498 vs 0.43
+    assert_eq!(verdict(15), "reproduced"); // D = 0.6 gains unchanged (rest start)
+    for id in [2, 3, 6, 8, 13, 14, 17] {
+        assert_eq!(verdict(id), "reproduced", "C{id}");
+    }
+    // Numbers in the claims are the library's.
+    use surge::analysis::surge_point;
+    use surge::model::{Cubic, Greitzer};
+    let sp = surge_point(&Greitzer::new(Cubic::default(), 0.8, 1.0).unwrap()).unwrap();
+    assert!(c[4]["ours"]
+        .as_str()
+        .unwrap()
+        .contains(&format!("{:.5}", sp.phi)));
+    let zn = surge::control::ziegler_nichols(0.213, 1.79, 1.0).unwrap();
+    assert!(c[10]["ours"]
+        .as_str()
+        .unwrap()
+        .contains(&format!("{:.2}", zn.pid.kp)));
+    let run = surge::sim::simulate_loop(
+        &surge::sim::LoopConfig::paper(0.6),
+        &surge::control::Mras::new(5.0).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(run.metrics.final_k, [10.0, 10.0, 0.7]);
+    assert!(c[14]["ours"]
+        .as_str()
+        .unwrap()
+        .contains("k = (10, 10, 0.7)"));
+    // Every figure has its SVG, PNG and data.
+    let figs: Vec<_> = std::fs::read_dir(dir.join("figures"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    let svgs = figs.iter().filter(|f| f.ends_with(".svg")).count();
+    let pngs = figs.iter().filter(|f| f.ends_with(".png")).count();
+    assert!(svgs >= 20 && svgs == pngs, "{svgs} svg, {pngs} png");
+    for f in figs.iter().filter(|f| f.ends_with(".png")) {
+        let bytes = std::fs::read(dir.join("figures").join(f)).unwrap();
+        assert_eq!(&bytes[1..4], b"PNG", "{f}");
+        let data = dir.join("data").join(f.replace(".png", ".csv"));
+        let text = std::fs::read_to_string(&data).unwrap();
+        assert!(
+            text.lines().count() > 1 && !text.contains("NaN") && !text.contains("inf"),
+            "{}",
+            data.display()
+        );
+    }
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert!(
+        !html.contains("src=\"http") && !html.contains("<script src"),
+        "the page must be self-contained"
+    );
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn a_second_run_replaces_the_report_atomically() {
+    let dir = reproduce_into("atomic");
+    std::fs::write(dir.join("stale.txt"), "old").unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_surge"))
+        .args(["reproduce", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    assert!(!dir.join("stale.txt").exists());
+    assert!(dir.join("index.html").exists());
+    let parent = dir.parent().unwrap();
+    let name = dir.file_name().unwrap().to_string_lossy().to_string();
+    let leftovers: Vec<_> = std::fs::read_dir(parent)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .map(|e| e.file_name().to_string_lossy().to_string())
+        .filter(|n| n.starts_with(&format!(".{name}.")))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    // An output path that is a file is refused with exit 2 and nothing is written.
+    let file = dir.join("index.html");
+    let out = Command::new(env!("CARGO_BIN_EXE_surge"))
+        .args(["reproduce", "--out"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+fn find_chromium() -> Option<PathBuf> {
+    if let Ok(p) = std::env::var("CHROMIUM") {
+        return Some(PathBuf::from(p));
+    }
+    [
+        "/usr/bin/chromium",
+        "/usr/bin/chromium-browser",
+        "/usr/bin/google-chrome",
+    ]
+    .iter()
+    .map(PathBuf::from)
+    .find(|p| p.exists())
+}
+
+#[test]
+fn the_report_renders_in_headless_chromium() {
+    let Some(chromium) = find_chromium() else {
+        if std::env::var_os("CI").is_some() {
+            panic!("CI is set but no Chromium was found (install Debian's chromium)");
+        }
+        eprintln!(
+            "skipped: no Chromium on this machine (install Debian's chromium to run this test)"
+        );
+        return;
+    };
+    let dir = reproduce_into("browser");
+    let profile = dir.join(".profile");
+    let url = format!("file://{}", dir.join("index.html").display());
+    let out = Command::new(&chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-quic",
+            "--no-first-run",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--virtual-time-budget=5000",
+            "--window-size=1280,900",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .args(["--dump-dom", &url])
+        .output()
+        .unwrap();
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let attr = |name: &str| -> Option<usize> {
+        let key = format!("{name}=\"");
+        let i = dom.find(&key)? + key.len();
+        dom[i..].split('"').next()?.parse().ok()
+    };
+    let figures = attr("data-figures").unwrap_or_else(|| {
+        panic!(
+            "the page's check did not run: {}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    assert!(figures >= 20, "{figures} figures");
+    assert_eq!(
+        attr("data-figures-ok"),
+        Some(figures),
+        "every figure must render with a size"
+    );
+    assert_eq!(attr("data-claims"), Some(18));
+    std::fs::remove_dir_all(&dir).ok();
+}
