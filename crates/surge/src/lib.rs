@@ -16,6 +16,10 @@
 //! ```
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
+// `!(x > 0.0)` is deliberate: it is also true for NaN, which must be rejected.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops over fixed-size state arrays read as the equations they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod analysis;
 pub mod control;

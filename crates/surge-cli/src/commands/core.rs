@@ -120,8 +120,8 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
     writeln!(s)?;
     writeln!(
         s,
-        "{:>9} {:>9} {:>9} {:>11} {:>11} {:>11}  {}",
-        "phi", "psi", "g", "Re(lambda)", "Im(lambda)", "Delta", "point"
+        "{:>9} {:>9} {:>9} {:>11} {:>11} {:>11}  point",
+        "phi", "psi", "g", "Re(lambda)", "Im(lambda)", "Delta"
     )?;
     let step = (rows.len() / 20).max(1);
     for r in rows.iter().step_by(step) {

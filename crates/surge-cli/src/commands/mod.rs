@@ -31,7 +31,7 @@ fn reproduce(a: crate::cli::ReproduceArgs) -> Result<()> {
     }
     let mut s = String::new();
     use std::fmt::Write;
-    writeln!(s, "{:<4} {:<28} {}", "#", "verdict", "ours")?;
+    writeln!(s, "#    verdict                      ours")?;
     for c in &report.claims {
         let ours: String = c.ours.chars().take(90).collect();
         writeln!(s, "{:<4} {:<28} {}", c.id, c.verdict.as_str(), ours)?;

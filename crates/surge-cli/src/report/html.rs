@@ -67,10 +67,10 @@ pub fn page(
         )
     };
     let mut h = String::new();
-    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>surge — reproduction report</title><style>{STYLE}</style></head><body>\n");
-    let _ = write!(h, "<h1>Compressor surge and anti-surge control — the paper, recomputed</h1>\n<p class=\"sub\">Every figure and claim of Hosseindokht, <i>Stability analysis for nonlinear compressor system and active adaptive controller against surge with antisurge valve</i>, recomputed by <code>surge reproduce</code> (surge {}). Verdicts are computed from the numbers at run time. Where SPEC.md corrects the paper, both values are shown.</p>\n", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>surge — reproduction report</title><style>{STYLE}</style></head><body>");
+    let _ = writeln!(h, "<h1>Compressor surge and anti-surge control — the paper, recomputed</h1>\n<p class=\"sub\">Every figure and claim of Hosseindokht, <i>Stability analysis for nonlinear compressor system and active adaptive controller against surge with antisurge valve</i>, recomputed by <code>surge reproduce</code> (surge {}). Verdicts are computed from the numbers at run time. Where SPEC.md corrects the paper, both values are shown.</p>", env!("CARGO_PKG_VERSION"));
     let counts = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
-    let _ = write!(h, "<h2 id=\"claims-heading\">Claims</h2>\n<p>{} reproduced, {} within rounding, {} differ, {} paper errata.</p>\n", counts(Verdict::Reproduced), counts(Verdict::WithinRounding), counts(Verdict::Differs), counts(Verdict::Erratum));
+    let _ = writeln!(h, "<h2 id=\"claims-heading\">Claims</h2>\n<p>{} reproduced, {} within rounding, {} differ, {} paper errata.</p>", counts(Verdict::Reproduced), counts(Verdict::WithinRounding), counts(Verdict::Differs), counts(Verdict::Erratum));
     h.push_str("<table id=\"claims\"><thead><tr><th>#</th><th>claim (paper)</th><th>paper</th><th>ours</th><th>verdict</th></tr></thead><tbody>\n");
     for c in claims {
         let cls = format!("v-{}", c.verdict.as_str().replace(' ', "-"));
@@ -85,10 +85,10 @@ pub fn page(
 
     let sp = &r.surge_point;
     h.push_str("<h2>1. The model and its map (§II)</h2>\n");
-    let _ = write!(h, "<p>Greitzer's model with B = 0.8: φ' = 0.8 (ψ_c(φ) − ψ), ψ' = 1.25 (φ − g√ψ), the cubic ψ_c(φ) = 0.352 + 0.18 (1 + 1.5 (4φ − 1) − 0.5 (4φ − 1)³) (eq. 1), ψ_c(0.4) = {:.5}. The throttle uses sign(ψ)√|ψ| so deep surge (ψ &lt; 0) stays defined. The surge point is at φ = <b>{:.5}</b> (ψ = {:.5}, g = {:.5}); left of it the equilibrium is an unstable focus and the state settles on the surge limit cycle.</p>\n", r.psi_c_04, sp.phi, sp.psi, sp.g);
+    let _ = writeln!(h, "<p>Greitzer's model with B = 0.8: φ' = 0.8 (ψ_c(φ) − ψ), ψ' = 1.25 (φ − g√ψ), the cubic ψ_c(φ) = 0.352 + 0.18 (1 + 1.5 (4φ − 1) − 0.5 (4φ − 1)³) (eq. 1), ψ_c(0.4) = {:.5}. The throttle uses sign(ψ)√|ψ| so deep surge (ψ &lt; 0) stays defined. The surge point is at φ = <b>{:.5}</b> (ψ = {:.5}, g = {:.5}); left of it the equilibrium is an unstable focus and the state settles on the surge limit cycle.</p>", r.psi_c_04, sp.phi, sp.psi, sp.g);
     h.push_str(&fig("limit_cycle_map", "The characteristic, the throttle line through the unstable equilibrium φ = 0.40, and the limit cycle the trajectory settles on."));
     h.push_str("<h2>2. Stability along the equilibrium line (Figs. 1, 2, 5)</h2>\n");
-    let _ = write!(h, "<p>Jacobian (eq. 6) [[0.8 ψ_c'(φ), −0.8], [1.25, −1.25 g/(2√ψ)]], checked against finite differences in the tests. The discriminant stays negative (max {:.4} at φ = {:.4}), so the eigenvalues are complex everywhere. <span class=\"note\">Paper eq. 11 prints the trace as the real part; the real part is half of it. Same sign, same verdict.</span></p>\n", r.disc_max.1, r.disc_max.0);
+    let _ = writeln!(h, "<p>Jacobian (eq. 6) [[0.8 ψ_c'(φ), −0.8], [1.25, −1.25 g/(2√ψ)]], checked against finite differences in the tests. The discriminant stays negative (max {:.4} at φ = {:.4}), so the eigenvalues are complex everywhere. <span class=\"note\">Paper eq. 11 prints the trace as the real part; the real part is half of it. Same sign, same verdict.</span></p>", r.disc_max.1, r.disc_max.0);
     h.push_str(&fig(
         "fig1_discriminant",
         "Ours (exact coefficients) and eq. 10 as printed (0.39 for 0.390625) overlap.",
@@ -97,28 +97,28 @@ pub fn page(
     h.push_str(&fig("fig5_bendixson", "R equals the trace on the equilibrium line: negative right of the surge point, so no closed orbit there; it changes sign at the surge point."));
     h.push_str("<h2>3. The unstable region and the limit cycle (Figs. 3, 4, 6)</h2>\n");
     let c = &r.cycle;
-    let _ = write!(h, "<p>From [0.41, 0.6746] with the throttle whose equilibrium is φ = 0.40, the oscillation grows and the return map through the section φ = 0.40 converges (change {:.1e} after {} crossings): period <b>{:.4}</b>, φ ∈ [{:.4}, {:.4}], ψ ∈ [{:.4}, {:.4}], {}.</p>\n", c.residual, c.crossings, c.period, c.phi_min, c.phi_max, c.psi_min, c.psi_max, if c.flow_reversal { "the flow reverses (deep surge)" } else { "the flow does not reverse (mild surge, B = 0.8)" });
+    let _ = writeln!(h, "<p>From [0.41, 0.6746] with the throttle whose equilibrium is φ = 0.40, the oscillation grows and the return map through the section φ = 0.40 converges (change {:.1e} after {} crossings): period <b>{:.4}</b>, φ ∈ [{:.4}, {:.4}], ψ ∈ [{:.4}, {:.4}], {}.</p>", c.residual, c.crossings, c.period, c.phi_min, c.phi_max, c.psi_min, c.psi_max, if c.flow_reversal { "the flow reverses (deep surge)" } else { "the flow does not reverse (mild surge, B = 0.8)" });
     h.push_str(&fig("fig3_flow", ""));
     h.push_str(&fig("fig4_pressure", ""));
     h.push_str(&fig("fig6_phase", ""));
     h.push_str("<h2>4. Validation against Koff (§III)</h2>\n");
-    let _ = write!(h, "<p>Koff's measured unstalled performance ends at Φ = 0.48; the model's instability begins at φ = {:.5}, {:.3} lower, consistent with the paper's \"about 0.43\" and its explanation (the lumped model merges surge and stall inception; the true stall point lies left of the measured one).</p>\n", sp.phi, 0.48 - sp.phi);
+    let _ = writeln!(h, "<p>Koff's measured unstalled performance ends at Φ = 0.48; the model's instability begins at φ = {:.5}, {:.3} lower, consistent with the paper's \"about 0.43\" and its explanation (the lumped model merges surge and stall inception; the true stall point lies left of the measured one).</p>", sp.phi, 0.48 - sp.phi);
     h.push_str("<h2>5. Transient convergence (§IV.A)</h2>\n");
-    let _ = write!(h, "<p>From [0.63, 0.62] with the throttle of φ_eq = 0.51 the state spirals into [{:.5}, {:.5}] (paper: [0.51, 0.71]).</p>\n", r.stable_final[0], r.stable_final[1]);
+    let _ = writeln!(h, "<p>From [0.63, 0.62] with the throttle of φ_eq = 0.51 the state spirals into [{:.5}, {:.5}] (paper: [0.51, 0.71]).</p>", r.stable_final[0], r.stable_final[1]);
     h.push_str(&fig("fig7_transient", ""));
     h.push_str(&fig("fig7_transient_phase", ""));
     h.push_str("<h2>6. The control loop (§IV.B)</h2>\n<p>Reference r = 0.55; upstream flow d(t) a first-order lag (τ_d = 1 s) from d0 to D; valve x = u/(2s + 1) (eq. 13) with recycle flow co = clamp(x, 0.05, 0.25) (eq. 21); measured flow y = d + co (eq. 22). The paper gives no initial states: the <b>rest</b> start (SPEC §4: d0 = r, x = 0, reference model and filters at steady state) is the default; the <b>zero</b> start (all states 0) is shown where it differs. The valve's switches at x = 0.05 and 0.25 are located as events and y' is solved exactly with the control law in the valve's linear region.</p>\n");
     h.push_str("<h2>7. Ziegler–Nichols (Table 1, eq. 15, Fig. 8)</h2>\n");
     let zc = &r.zn_curve;
     let zp = &r.zn_paper;
-    let _ = write!(h, "<p class=\"note\">For the valve 1/(2s + 1) the steepest slope of the step response is at t = 0: L = {:.3}, T = {:.3}, and Table 1 degenerates (Kp = 1.2 T/L is infinite). The paper's T = 1.79, L = 0.213 cannot be read off its own valve (SPEC §5). Applied to them, Table 1 gives Kp = {:.3}, Ti = {:.3}, Td = {:.4}, i.e. Ki = {:.2}, Kd = {:.3} — the paper's Kp = 10, Kd = 1 (and the §VI PID's Ki = 24).</p>\n", zc.l, zc.t, zp.pid.kp, zp.pid.ti.unwrap_or(0.0), zp.pid.td, zp.pid.ki, zp.pid.kd);
+    let _ = writeln!(h, "<p class=\"note\">For the valve 1/(2s + 1) the steepest slope of the step response is at t = 0: L = {:.3}, T = {:.3}, and Table 1 degenerates (Kp = 1.2 T/L is infinite). The paper's T = 1.79, L = 0.213 cannot be read off its own valve (SPEC §5). Applied to them, Table 1 gives Kp = {:.3}, Ti = {:.3}, Td = {:.4}, i.e. Ki = {:.2}, Kd = {:.3} — the paper's Kp = 10, Kd = 1 (and the §VI PID's Ki = 24).</p>", zc.l, zc.t, zp.pid.kp, zp.pid.ti.unwrap_or(0.0), zp.pid.td, zp.pid.ki, zp.pid.kd);
     h.push_str(&fig("fig8_zn", ""));
     h.push_str("<h2>8. The fixed PD (§IV.C)</h2>\n");
     let pl = &r.pd_linear;
-    let _ = write!(h, "<p>With Kp = 10, Kd = 0.7 on the linear valve, y = 10/(2.7s + 11) r: rise time (10–90 %) <b>{:.3} s</b> (paper 0.5), 2 % settling <b>{:.3} s</b> (5 %: {:.3} s; paper 0.9), steady-state error <b>{:.4}</b> (paper 0.09).</p>\n", pl.rise, pl.settle, pl.settle5, pl.ess);
+    let _ = writeln!(h, "<p>With Kp = 10, Kd = 0.7 on the linear valve, y = 10/(2.7s + 11) r: rise time (10–90 %) <b>{:.3} s</b> (paper 0.5), 2 % settling <b>{:.3} s</b> (5 %: {:.3} s; paper 0.9), steady-state error <b>{:.4}</b> (paper 0.09).</p>", pl.rise, pl.settle, pl.settle5, pl.ess);
     h.push_str(&fig("pd_linear", ""));
     h.push_str("<h2>9. The adaptive PD: MRAS with the MIT rule (§V, Figs. 10–14)</h2>\n");
-    let _ = write!(h, "<p>u = k1 r − k2 y − k3 y' (eq. 17), reference model 25/(s² + 8.5 s + 25) (eq. 16), k_i' = −γ (y − y_m) s_i with the sensitivity filters s1 = r/(2s+1), s2 = −y/(2s+1), s3 = −y'/(2s+1), gated off while the valve saturates (eqs. 24–26). The paper does not give γ; the figures use γ = {}.</p>\n", r.report_gamma);
+    let _ = writeln!(h, "<p>u = k1 r − k2 y − k3 y' (eq. 17), reference model 25/(s² + 8.5 s + 25) (eq. 16), k_i' = −γ (y − y_m) s_i with the sensitivity filters s1 = r/(2s+1), s2 = −y/(2s+1), s3 = −y'/(2s+1), gated off while the valve saturates (eqs. 24–26). The paper does not give γ; the figures use γ = {}.</p>", r.report_gamma);
     h.push_str("<table><thead><tr><th>case</th><th>y(30 s)</th><th>min y</th><th>below surge line (s)</th><th>2 % settling (s)</th><th>max |Δk|</th><th>k(30 s)</th><th>valve saturated</th></tr></thead><tbody>\n");
     for m in &r.mras {
         let x = &m.run.metrics;
@@ -129,7 +129,7 @@ pub fn page(
         h.push_str(&fig(name, cap));
     }
     h.push_str("<h2>10. Averaging analysis (§V.C, eqs. 32–36)</h2>\n");
-    let _ = write!(h, "<p>With s = 0 and q = k1/(1 + k2): k1' = −γr²(q − 1), k2' = γr²(q − 1)q, k3' = 0. The Jacobian (eq. 35) has a zero determinant in its (k1, k2) block; its eigenvalues are 0, 0 and −γr²((1 + k2)² − k1(1 + k2) + 2k1²)/(1 + k2)³ = −γr²((1 + k2 − k1/2)² + 7k1²/4)/(1 + k2)³ &lt; 0. <span class=\"note\">Paper erratum: eq. 36 as printed does not match its own matrix; its conclusion holds.</span> The equilibria are the line k1 = 1 + k2.</p>\n");
+    let _ = writeln!(h, "<p>With s = 0 and q = k1/(1 + k2): k1' = −γr²(q − 1), k2' = γr²(q − 1)q, k3' = 0. The Jacobian (eq. 35) has a zero determinant in its (k1, k2) block; its eigenvalues are 0, 0 and −γr²((1 + k2)² − k1(1 + k2) + 2k1²)/(1 + k2)³ = −γr²((1 + k2 − k1/2)² + 7k1²/4)/(1 + k2)³ &lt; 0. <span class=\"note\">Paper erratum: eq. 36 as printed does not match its own matrix; its conclusion holds.</span> The equilibria are the line k1 = 1 + k2.</p>");
     h.push_str("<table><thead><tr><th>k1</th><th>k2</th><th>eigenvalue (ours, γ = 1, r = 0.55)</th><th>paper eq. 36</th><th>on k1 = 1 + k2</th></tr></thead><tbody>\n");
     for a in &r.averaging {
         let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td class=\"num\">{:.6}</td><td class=\"num\">{}</td><td>{}</td></tr>", a.k1, a.k2, a.eigenvalues[2], a.paper_eq36.map(|p| format!("{p:.6}")).unwrap_or_else(|| "—".into()), if a.on_equilibrium_line { "yes" } else { "no" });
@@ -172,7 +172,7 @@ pub fn page(
     h.push_str(&fig("coupled_phi", "Without control the compressor surges; with the PD or the MRAS measuring the plenum outflow it settles."));
     h.push_str(&fig("coupled_duct", "Measuring the duct flow φ instead, the same controllers do not stop the surge: the valve saturates and φ keeps oscillating. This is the paper's own argument (§IV.A) for measuring the inlet flow, tested."));
     h.push_str("<h3>Sampled-data control</h3>\n<div class=\"placeholder\">Not built yet: the controller at a scan time T_s with a zero-order hold (issue 4, item 2). This section will show the loop's degradation from 10 ms to 500 ms.</div>\n");
-    let _ = write!(h, "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>\n", r.mras.iter().filter(|m| m.start == StartPreset::Rest).count(), r.mras.len());
+    let _ = writeln!(h, "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>", r.mras.iter().filter(|m| m.start == StartPreset::Rest).count(), r.mras.len());
     h.push_str(CHECK_SCRIPT);
     h.push_str("\n</body></html>\n");
     h

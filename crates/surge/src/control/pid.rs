@@ -73,6 +73,7 @@ impl Pid {
     }
 
     /// A PID controller without anti-windup or filter.
+    #[allow(clippy::self_named_constructors)]
     pub fn pid(kp: f64, ki: f64, kd: f64) -> Result<Self> {
         let p = Pid {
             kp,

@@ -152,12 +152,8 @@ pub fn step_response_tf(
     let dfeed = b[order];
     let c: Vec<f64> = (0..order).map(|i| b[i] - dfeed * a[i]).collect();
     let rhs = |_t: f64, x: &[f64; MAX_ORDER], dx: &mut [f64; MAX_ORDER]| {
-        for i in 0..MAX_ORDER {
-            dx[i] = 0.0;
-        }
-        for i in 0..order - 1 {
-            dx[i] = x[i + 1];
-        }
+        *dx = [0.0; MAX_ORDER];
+        dx[..order - 1].copy_from_slice(&x[1..order]);
         let mut last = 1.0; // unit step input
         for i in 0..order {
             last -= a[i] * x[i];
