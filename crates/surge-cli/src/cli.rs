@@ -109,6 +109,9 @@ pub struct ModelArgs {
     /// Characteristic semi-width W.
     #[arg(long = "W", default_value = "0.25", value_parser = positive)]
     pub w: f64,
+    /// Normalised rotor speed N: psi_c(phi; N) = N² psi_c(phi/N) and B ∝ N (fan laws).
+    #[arg(long, default_value = "1", value_parser = positive)]
+    pub speed: f64,
 }
 
 /// Throttle: a setting or the equilibrium flow it should produce.
@@ -237,6 +240,8 @@ pub enum ControllerKind {
     Pid,
     /// Adaptive PD, MRAS with the MIT rule.
     Mras,
+    /// No control: the valve held at its minimum (u = 0).
+    None,
 }
 
 /// Anti-windup choices.
@@ -325,6 +330,18 @@ pub struct LoopArgs {
     /// Absolute tolerance (DOPRI5).
     #[arg(long, default_value = "1e-11", value_parser = positive)]
     pub atol: f64,
+    /// Controller scan time with a zero-order hold on u (0: continuous).
+    #[arg(long, default_value = "0", value_parser = non_negative)]
+    pub sample_time: f64,
+    /// Coupled plant: ramp the rotor speed from 1 to this value...
+    #[arg(long, value_parser = positive)]
+    pub speed_to: Option<f64>,
+    /// ...starting at this time...
+    #[arg(long, default_value = "5", value_parser = non_negative)]
+    pub speed_start: f64,
+    /// ...over this duration.
+    #[arg(long, default_value = "5", value_parser = positive)]
+    pub speed_duration: f64,
 }
 
 /// `surge control`.

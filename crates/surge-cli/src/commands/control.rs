@@ -30,6 +30,11 @@ pub fn loop_config(a: &LoopArgs) -> LoopConfig {
                     MeasureKind::Outflow => Measurement::Outflow,
                     MeasureKind::Duct => Measurement::Duct,
                 },
+                speed: a.speed_to.map(|to| Disturbance::Ramp {
+                    to,
+                    t_start: a.speed_start,
+                    duration: a.speed_duration,
+                }),
                 ..CoupledPlant::default()
             }),
         },
@@ -42,6 +47,7 @@ pub fn loop_config(a: &LoopArgs) -> LoopConfig {
             SolverKind::Dopri5 => Solver::Dopri5(Dopri5Options::tolerances(a.rtol, a.atol)),
             SolverKind::Rk4 => Solver::Rk4 { h: a.h },
         },
+        sample_time: a.sample_time,
         ..LoopConfig::default()
     }
 }
@@ -74,6 +80,7 @@ fn controller(a: &ControlArgs) -> Result<AnyController> {
             pid.validate()?;
             AnyController::Pid(pid)
         }
+        ControllerKind::None => AnyController::Pid(Pid::pd(0.0, 0.0)?),
         ControllerKind::Mras => {
             if a.ki.is_some() {
                 anyhow::bail!("invalid --ki: the MRAS is an adaptive PD and has no integral gain");
@@ -106,6 +113,10 @@ fn metrics_json(run: &LoopResponse, cfg: &LoopConfig, ctrl: &AnyController) -> s
         "valve_saturated_fraction": m.valve_saturated_fraction,
         "min_phi": m.min_phi,
         "flow_reversal": m.flow_reversal,
+        "surge_detected": m.surge_detected,
+        "phi_oscillation_amplitude": m.phi_oscillation_amplitude,
+        "phi_oscillation_period": m.phi_oscillation_period,
+        "sample_time": cfg.sample_time,
         "valve_switches": run.switches,
         "stats": run.stats,
     })
@@ -113,6 +124,9 @@ fn metrics_json(run: &LoopResponse, cfg: &LoopConfig, ctrl: &AnyController) -> s
 
 pub fn control(a: ControlArgs) -> Result<()> {
     let cfg = loop_config(&a.loop_args);
+    if a.loop_args.speed_to.is_some() && a.loop_args.plant != PlantKind::Coupled {
+        anyhow::bail!("--speed-to needs --plant coupled (the paper's loop has no compressor)");
+    }
     let ctrl = controller(&a)?;
     if a.csv.is_some() {
         check_rows(cfg.t_end / a.dt, a.force, "the CSV trajectory")?;
@@ -195,6 +209,15 @@ pub fn control(a: ControlArgs) -> Result<()> {
             "min compressor flow  {}   flow reversal: {}",
             num(m.min_phi),
             if m.flow_reversal { "yes" } else { "no" }
+        )?;
+        writeln!(
+            s,
+            "surge                {}   (phi oscillation amplitude {} over the last quarter{})",
+            if m.surge_detected { "DETECTED" } else { "no" },
+            num(m.phi_oscillation_amplitude),
+            m.phi_oscillation_period
+                .map(|p| format!(", period {}", num(p)))
+                .unwrap_or_default()
         )?;
     }
     writeln!(

@@ -78,7 +78,7 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
     }
     if a.json {
         return print_json(&json!({
-            "model": {"B": a.model.b, "psi_c0": a.model.psi_c0, "H": a.model.h, "W": a.model.w},
+            "model": {"B": a.model.b, "psi_c0": a.model.psi_c0, "H": a.model.h, "W": a.model.w, "speed": a.model.speed},
             "surge_point": sp,
             "discriminant": {"max": max, "max_at_phi": max_at, "negative_on_range": negative},
             "bendixson": {"sign_changes": changes},
@@ -148,7 +148,7 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
 }
 
 pub fn equilibrium(a: EquilibriumArgs) -> Result<()> {
-    let c = surge::model::Cubic::new(a.model.psi_c0, a.model.h, a.model.w)?;
+    let c = super::characteristic(&a.model)?;
     let eq = match (a.phi, a.g) {
         (Some(phi), _) => throttle_for(&c, phi)?,
         (None, Some(g)) => surge::analysis::equilibrium(&c, g)?,

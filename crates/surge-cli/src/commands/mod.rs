@@ -49,8 +49,14 @@ fn reproduce(a: crate::cli::ReproduceArgs) -> Result<()> {
 
 /// The characteristic and a model with throttle `g`.
 pub fn model(m: &ModelArgs, g: f64) -> Result<Greitzer> {
+    let c = characteristic(m)?;
+    Ok(Greitzer::new(c, m.b * m.speed, g)?)
+}
+
+/// The characteristic at the requested speed.
+pub fn characteristic(m: &ModelArgs) -> Result<Cubic> {
     let c = Cubic::new(m.psi_c0, m.h, m.w)?;
-    Ok(Greitzer::new(c, m.b, g)?)
+    Ok(surge::sim::scaled_characteristic(&c, m.speed))
 }
 
 /// The throttle setting from `--g` or `--equilibrium PHI`.
@@ -58,7 +64,7 @@ pub fn throttle(m: &ModelArgs, t: &ThrottleArgs) -> Result<f64> {
     match (t.g, t.equilibrium) {
         (Some(g), _) => Ok(g),
         (None, Some(phi)) => {
-            let c = Cubic::new(m.psi_c0, m.h, m.w)?;
+            let c = characteristic(m)?;
             Ok(throttle_for(&c, phi)
                 .map_err(|e| anyhow::anyhow!("--equilibrium: {e}"))?
                 .g)

@@ -118,7 +118,13 @@ pub fn bendixson_sign_changes<C: Characteristic>(
             "must be at least 2",
         ));
     }
-    let f = |phi: f64| super::trace_on_equilibrium_line(model, phi);
+    let f = |phi: f64| {
+        if model.characteristic.psi_c(phi) > 0.0 {
+            super::trace_on_equilibrium_line(model, phi)
+        } else {
+            f64::NAN
+        }
+    };
     let mut out = Vec::new();
     let mut a = from;
     let mut fa = f(a);

@@ -46,7 +46,15 @@ pub fn trace_on_equilibrium_line<C: Characteristic>(model: &Greitzer<C>, phi: f6
 pub fn surge_point<C: Characteristic + Clone>(model: &Greitzer<C>) -> Result<SurgePoint> {
     let (lo, hi) = PHI_RANGE;
     const N: usize = 2000;
-    let f = |phi: f64| trace_on_equilibrium_line(model, phi);
+    // Only where the characteristic is positive (no throttle passes a flow elsewhere, and the
+    // trace has a pole where psi_c crosses zero).
+    let f = |phi: f64| {
+        if model.characteristic.psi_c(phi) > 0.0 {
+            trace_on_equilibrium_line(model, phi)
+        } else {
+            f64::NAN
+        }
+    };
     let mut best = None;
     let mut a = lo + (hi - lo) / N as f64 * 1e-3;
     let mut fa = f(a);

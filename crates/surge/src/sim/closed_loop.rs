@@ -44,7 +44,7 @@ pub enum Measurement {
 }
 
 /// The compressor put back into the loop (SPEC §7).
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CoupledPlant {
     /// Characteristic.
     pub characteristic: Cubic,
@@ -52,6 +52,11 @@ pub struct CoupledPlant {
     pub b: f64,
     /// What the sensor measures.
     pub measure: Measurement,
+    /// Normalised rotor speed at t = 0 (1 = design speed).
+    pub speed0: f64,
+    /// Speed profile `N(t)` from `speed0` (`None`: constant). The characteristic follows the
+    /// fan laws, `psi_c(phi; N) = N² psi_c(phi/N)`, and `B ∝ N` (tip speed).
+    pub speed: Option<Disturbance>,
 }
 
 impl Default for CoupledPlant {
@@ -60,12 +65,42 @@ impl Default for CoupledPlant {
             characteristic: Cubic::default(),
             b: 0.8,
             measure: Measurement::Outflow,
+            speed0: 1.0,
+            speed: None,
         }
     }
 }
 
+impl CoupledPlant {
+    /// The speed and its rate at `t`.
+    #[inline]
+    pub fn speed_at(&self, t: f64) -> (f64, f64) {
+        match &self.speed {
+            Some(p) => p.value(self.speed0, t),
+            None => (self.speed0, 0.0),
+        }
+    }
+}
+
+/// The characteristic at normalised speed `n` by the fan laws: `N² psi_c(phi/N)`, which for the
+/// cubic is the cubic with `psi_c0·N²`, `H·N²`, `W·N`.
+///
+/// ```
+/// use surge::model::{Characteristic, Cubic};
+/// let c = Cubic::default();
+/// let c8 = surge::sim::scaled_characteristic(&c, 0.8);
+/// assert!((c8.psi_c(0.4) - 0.64 * c.psi_c(0.5)).abs() < 1e-15);
+/// ```
+pub fn scaled_characteristic(c: &Cubic, n: f64) -> Cubic {
+    Cubic {
+        psi_c0: c.psi_c0 * n * n,
+        h: c.h * n * n,
+        w: c.w * n,
+    }
+}
+
 /// The process the controller acts on.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub enum Plant {
     /// The paper's loop: `y = d + co` (the compressor left out, §IV).
     Paper,
@@ -118,6 +153,8 @@ pub struct LoopConfig {
     pub t_end: f64,
     /// Integrator.
     pub solver: Solver,
+    /// Controller scan time with a zero-order hold on `u` (0: continuous).
+    pub sample_time: f64,
 }
 
 impl Default for LoopConfig {
@@ -136,6 +173,7 @@ impl Default for LoopConfig {
             surge_line: paper_surge_line(),
             t_end: 30.0,
             solver: Solver::Dopri5(Dopri5Options::tolerances(1e-9, 1e-11)),
+            sample_time: 0.0,
         }
     }
 }
@@ -165,8 +203,37 @@ impl LoopConfig {
         self.reference_model.validate()?;
         require_finite("surge_line", self.surge_line)?;
         require_positive("t_end", self.t_end)?;
+        if !(self.sample_time.is_finite() && self.sample_time >= 0.0) {
+            return Err(SurgeError::invalid(
+                "sample_time",
+                self.sample_time,
+                "must be >= 0",
+            ));
+        }
+        if self.sample_time > 0.0 && self.t_end / self.sample_time > 1e7 {
+            return Err(SurgeError::invalid(
+                "sample_time",
+                self.sample_time,
+                "gives more than 1e7 samples",
+            ));
+        }
         if let Plant::Coupled(p) = &self.plant {
             require_positive("B", p.b)?;
+            require_positive("speed0", p.speed0)?;
+            if let Some(sp) = &p.speed {
+                sp.validate().map_err(|e| match e {
+                    SurgeError::InvalidParameter {
+                        name,
+                        value,
+                        reason,
+                    } => SurgeError::InvalidParameter {
+                        name: name.replace("disturbance", "speed"),
+                        value,
+                        reason,
+                    },
+                    other => other,
+                })?;
+            }
             Cubic::new(
                 p.characteristic.psi_c0,
                 p.characteristic.h,
@@ -231,6 +298,8 @@ pub struct LoopSegment {
     pub seg: DenseSegment<LOOP_STATES>,
     /// The mode.
     pub mode: Option<ValveMode>,
+    /// The held controller output (sampled-data control), if any.
+    pub u_held: Option<f64>,
 }
 
 /// A located valve switch.
@@ -265,6 +334,7 @@ pub(crate) struct LoopSystem<'a, K> {
     pub controller: &'a K,
     pub mode: Option<ValveMode>,
     pub d0: f64,
+    pub u_held: Option<f64>,
 }
 
 pub(crate) struct Evaluated {
@@ -301,15 +371,21 @@ impl<K: Controller> LoopSystem<'_, K> {
         let (y, p, phi, psi, dphi, dpsi) = match &cfg.plant {
             Plant::Paper => (d + co, dd + x_term, d + co, 0.0, 0.0, 0.0),
             Plant::Coupled(plant) => {
-                let c = &plant.characteristic;
+                let (n, dn) = plant.speed_at(t);
+                let c = &scaled_characteristic(&plant.characteristic, n);
+                let b = plant.b * n;
                 let (phi, psi) = (s[PHI], s[PSI]);
+                // Process throttle g(t) = d / sqrt(psi_c(d; N)); its rate through d and N.
                 let psi_d = c.psi_c(d).max(1e-12);
                 let g = d / psi_d.sqrt();
-                let dg = dd * (1.0 / psi_d.sqrt() - d * c.slope(d) / (2.0 * psi_d * psi_d.sqrt()));
+                let base = &plant.characteristic;
+                let dpsi_dn = 2.0 * n * base.psi_c(d / n) - d * base.slope(d / n);
+                let dpsi_d = c.slope(d) * dd + dpsi_dn * dn;
+                let dg = dd / psi_d.sqrt() - d * dpsi_d / (2.0 * psi_d * psi_d.sqrt());
                 let sq = psi.abs().sqrt();
                 let phi_t = g * sq.copysign(psi);
-                let dphi = plant.b * (c.psi_c(phi) - psi);
-                let dpsi = (phi - phi_t - co) / plant.b;
+                let dphi = b * (c.psi_c(phi) - psi);
+                let dpsi = (phi - phi_t - co) / b;
                 match plant.measure {
                     Measurement::Outflow => {
                         let p = dg * sq.copysign(psi) + g * dpsi / (2.0 * sq.max(1e-12)) + x_term;
@@ -339,9 +415,14 @@ impl<K: Controller> LoopSystem<'_, K> {
             tau_v: valve.tau,
             limits: (valve.co_min, valve.co_max),
         };
-        let law = self.controller.law(&signals, c);
-        let denominator = 1.0 - law.slope * q;
-        let u = (law.offset + law.slope * p) / denominator;
+        let (u, denominator) = match self.u_held {
+            Some(u) => (u, 1.0),
+            None => {
+                let law = self.controller.law(&signals, c);
+                let denominator = 1.0 - law.slope * q;
+                ((law.offset + law.slope * p) / denominator, denominator)
+            }
+        };
         let ydot = p + q * u;
         let k = self.controller.gains(c);
         Evaluated {
@@ -472,31 +553,76 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
     cfg.validate()?;
     let d0 = cfg.d0();
     let s0 = initial_state(cfg, controller, d0)?;
-    let mut breaks: Vec<f64> = cfg
+    // Breakpoints: profile kinks, reference steps and (sampled-data) scan instants.
+    let mut breaks: Vec<(f64, bool)> = cfg
         .disturbance
         .breakpoints()
         .into_iter()
         .chain(cfg.reference.breakpoints())
+        .chain(match &cfg.plant {
+            Plant::Coupled(p) => p
+                .speed
+                .as_ref()
+                .map(|s| s.breakpoints())
+                .unwrap_or_default(),
+            Plant::Paper => vec![],
+        })
         .filter(|&t| t > 0.0 && t < cfg.t_end)
+        .map(|t| (t, false))
         .collect();
-    breaks.sort_by(f64::total_cmp);
-    breaks.dedup();
-    breaks.push(cfg.t_end);
+    let ts = cfg.sample_time;
+    if ts > 0.0 {
+        let n = (cfg.t_end / ts).floor() as usize;
+        breaks.extend(
+            (1..=n)
+                .map(|k| (k as f64 * ts, true))
+                .filter(|&(t, _)| t < cfg.t_end),
+        );
+    }
+    breaks.sort_by(|a, b| a.0.total_cmp(&b.0));
+    breaks.dedup_by(|b, a| {
+        if (a.0 - b.0).abs() <= 1e-12 * a.0.abs().max(1.0) {
+            a.1 |= b.1;
+            true
+        } else {
+            false
+        }
+    });
+    breaks.push((cfg.t_end, false));
     let mut segments: Vec<LoopSegment> = Vec::new();
     let mut switches = Vec::new();
     let mut stats = Stats::default();
+    // Sampled-data: the first command from the initial state, derivative by backward difference.
+    let held = |sys: &LoopSystem<'_, K>, t: f64, s: &[f64; LOOP_STATES], y_prev: f64| -> f64 {
+        let free = LoopSystem {
+            u_held: None,
+            ..*sys
+        };
+        let ev = free.evaluate(t, s);
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let law = controller.law(&ev.signals, c);
+        law.offset + law.slope * (ev.sample.y - y_prev) / ts
+    };
+    let mut sys = LoopSystem {
+        cfg,
+        controller,
+        mode: None,
+        d0,
+        u_held: None,
+    };
+    let mut y_prev = sys.evaluate(0.0, &s0).sample.y;
+    if ts > 0.0 {
+        sys.u_held = Some(held(&sys, 0.0, &s0, y_prev));
+    }
     match cfg.solver {
         Solver::Rk4 { h } => {
-            let sys = LoopSystem {
-                cfg,
-                controller,
-                mode: None,
-                d0,
-            };
             let mut t = 0.0;
             let mut s = s0;
-            for &tb in &breaks {
+            for &(tb, is_sample) in &breaks {
                 let mut err = None;
+                let u_held = sys.u_held;
                 let sol = Rk4 { h }.integrate(&sys, t, s, tb, &mut [], &mut |seg| {
                     let k = controller.gains(
                         seg.y1[C0..C0 + CONTROLLER_STATES]
@@ -509,6 +635,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                     segments.push(LoopSegment {
                         seg: *seg,
                         mode: None,
+                        u_held,
                     });
                 })?;
                 if let Some(e) = err {
@@ -517,6 +644,10 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                 stats += sol.stats;
                 t = sol.t;
                 s = sol.y;
+                if is_sample {
+                    sys.u_held = Some(held(&sys, t, &s, y_prev));
+                    y_prev = sys.evaluate(t, &s).sample.y;
+                }
             }
         }
         Solver::Dopri5(opts) => {
@@ -529,18 +660,13 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                 Event::new(&g_hi, Direction::Either, true),
             ];
             let mut mode = cfg.valve.mode_of(s0[X]);
-            let mut sys = LoopSystem {
-                cfg,
-                controller,
-                mode: Some(mode),
-                d0,
-            };
+            sys.mode = Some(mode);
             let mut stepper = Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?;
             let mut detector = EventDetector::new(&events, 0.0, &s0);
             let mut hits = Vec::new();
             let mut bi = 0;
             while stepper.t() < cfg.t_end {
-                let tb = breaks[bi];
+                let (tb, is_sample) = breaks[bi];
                 let seg = *stepper.step(&sys, tb)?;
                 let ev_end = sys.evaluate(seg.t1, &seg.y1);
                 if ev_end.denominator.abs() < 1e-6 {
@@ -559,6 +685,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                     segments.push(LoopSegment {
                         seg: seg.truncated(hit.t),
                         mode: Some(mode),
+                        u_held: sys.u_held,
                     });
                     let new_mode = match (hit.index, mode) {
                         (0, ValveMode::Low) => ValveMode::Linear,
@@ -588,9 +715,14 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                 segments.push(LoopSegment {
                     seg,
                     mode: Some(mode),
+                    u_held: sys.u_held,
                 });
                 if seg.t1 >= tb && bi + 1 < breaks.len() {
                     bi += 1;
+                    if is_sample {
+                        sys.u_held = Some(held(&sys, seg.t1, &seg.y1, y_prev));
+                        y_prev = sys.evaluate(seg.t1, &seg.y1).sample.y;
+                    }
                     stepper.restart(&sys, seg.t1, seg.y1, cfg.t_end)?;
                 }
             }
@@ -603,6 +735,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
             controller,
             mode: ls.mode,
             d0,
+            u_held: ls.u_held,
         }
         .evaluate(t, &ls.seg.eval(t))
         .sample
@@ -652,6 +785,7 @@ impl LoopResponse {
                 controller,
                 mode: ls.mode,
                 d0,
+                u_held: ls.u_held,
             };
             out.push(sys.evaluate(t, &ls.seg.eval(t)).sample);
         }

@@ -5,7 +5,7 @@ mod closed_loop;
 mod metrics;
 
 pub use closed_loop::{
-    paper_surge_line, simulate_loop, CoupledPlant, LoopConfig, LoopResponse, LoopSample,
-    LoopSegment, Measurement, Plant, Solver, StartPreset, SwitchEvent, LOOP_STATES,
+    paper_surge_line, scaled_characteristic, simulate_loop, CoupledPlant, LoopConfig, LoopResponse,
+    LoopSample, LoopSegment, Measurement, Plant, Solver, StartPreset, SwitchEvent, LOOP_STATES,
 };
 pub use metrics::LoopMetrics;

@@ -1,0 +1,236 @@
+//! Beyond the paper: the compressor in the loop, sampled-data control, speed changes.
+
+use surge::analysis::surge_point;
+use surge::control::*;
+use surge::model::{Cubic, Greitzer};
+use surge::sim::*;
+
+fn coupled(measure: Measurement) -> LoopConfig {
+    LoopConfig {
+        plant: Plant::Coupled(CoupledPlant {
+            measure,
+            ..CoupledPlant::default()
+        }),
+        t_end: 80.0,
+        ..LoopConfig::paper(0.35)
+    }
+}
+
+fn no_control() -> Pid {
+    Pid::pd(0.0, 0.0).unwrap()
+}
+
+#[test]
+fn coupled_rest_state_is_an_equilibrium() {
+    // D = d0: nothing should move.
+    let cfg = LoopConfig {
+        t_end: 20.0,
+        ..coupled(Measurement::Outflow)
+    };
+    let cfg = LoopConfig {
+        disturbance: Disturbance::Lag {
+            target: 0.55,
+            tau: 1.0,
+        },
+        ..cfg
+    };
+    let run = simulate_loop(&cfg, &no_control()).unwrap();
+    let s = run.sample(&cfg, &no_control(), 1.0).unwrap();
+    for p in &s {
+        assert!(
+            (p.phi - s[0].phi).abs() < 1e-9 && (p.psi - s[0].psi).abs() < 1e-9,
+            "t {}",
+            p.t
+        );
+    }
+    // In steady state the outflow equals the compressor flow (phi = phi_T + co).
+    assert!((s[0].y - s[0].phi).abs() < 1e-12);
+}
+
+#[test]
+fn without_control_d_0_35_drives_the_compressor_into_surge() {
+    let run = simulate_loop(&coupled(Measurement::Outflow), &no_control()).unwrap();
+    let m = run.metrics;
+    assert!(m.surge_detected, "{m:?}");
+    assert!(m.phi_oscillation_amplitude > 0.2);
+    assert!(m.min_phi < 0.2);
+    // The surge cycle is the model's limit cycle at the throttle that passes D + 0.05 ... its
+    // period is close to the open-loop cycle's (7.1–7.2 for phi_eq near 0.40).
+    let p = m.phi_oscillation_period.unwrap();
+    assert!(p > 6.8 && p < 7.5, "{p}");
+}
+
+#[test]
+fn pd_and_mras_measuring_outflow_keep_it_out_of_surge() {
+    for ctrl in [
+        AnyController::Pid(Pid::pd(10.0, 0.7).unwrap()),
+        AnyController::Mras(Mras::new(5.0).unwrap()),
+        AnyController::Mras(Mras::new(1.0).unwrap()),
+    ] {
+        let run = simulate_loop(&coupled(Measurement::Outflow), &ctrl).unwrap();
+        let m = run.metrics;
+        assert!(!m.surge_detected, "{}: {m:?}", ctrl.name());
+        assert!(
+            m.min_phi
+                > surge_point(&Greitzer::new(Cubic::default(), 0.8, 1.0).unwrap())
+                    .unwrap()
+                    .phi
+        );
+        assert!(m.phi_oscillation_amplitude < 1e-3);
+    }
+}
+
+#[test]
+fn measuring_the_duct_flow_fails_to_stop_surge() {
+    // The honest result: with phi measured the valve saturates open and phi keeps oscillating.
+    for ctrl in [
+        AnyController::Pid(Pid::pd(10.0, 0.7).unwrap()),
+        AnyController::Mras(Mras::new(5.0).unwrap()),
+    ] {
+        let run = simulate_loop(&coupled(Measurement::Duct), &ctrl).unwrap();
+        assert!(run.metrics.surge_detected, "{}", ctrl.name());
+        assert!(run.metrics.phi_oscillation_amplitude > 0.1);
+        assert!(run.metrics.valve_saturated_fraction > 0.3);
+    }
+}
+
+#[test]
+fn coupled_event_run_agrees_with_rk4() {
+    let cfg = LoopConfig {
+        t_end: 20.0,
+        ..coupled(Measurement::Outflow)
+    };
+    let m = Mras::new(2.0).unwrap();
+    let a = simulate_loop(&cfg, &m).unwrap();
+    let rk = LoopConfig {
+        solver: Solver::Rk4 { h: 2e-4 },
+        ..cfg.clone()
+    };
+    let b = simulate_loop(&rk, &m).unwrap();
+    let sa = a.sample(&cfg, &m, 0.5).unwrap();
+    let sb = b.sample(&rk, &m, 0.5).unwrap();
+    for (x, y) in sa.iter().zip(&sb) {
+        assert!(
+            (x.phi - y.phi).abs() < 1e-5 && (x.y - y.y).abs() < 1e-5,
+            "t {}",
+            x.t
+        );
+    }
+}
+
+#[test]
+fn sampled_data_converges_to_continuous_and_degrades_with_scan_time() {
+    let pd = Pid::pd(10.0, 0.7).unwrap();
+    let cont = simulate_loop(&LoopConfig::paper(0.35), &pd)
+        .unwrap()
+        .metrics;
+    let mut ises = Vec::new();
+    for ts in [0.001, 0.01, 0.1, 0.3, 0.5] {
+        let cfg = LoopConfig {
+            sample_time: ts,
+            ..LoopConfig::paper(0.35)
+        };
+        let m = simulate_loop(&cfg, &pd).unwrap().metrics;
+        ises.push(m.ise);
+        if ts == 0.001 {
+            assert!((m.final_y - cont.final_y).abs() < 1e-6);
+            assert!(
+                (m.ise - cont.ise).abs() < 1e-3 * cont.ise.max(1e-3) + 1e-5,
+                "{} vs {}",
+                m.ise,
+                cont.ise
+            );
+        }
+    }
+    assert!(ises.windows(2).all(|w| w[1] >= w[0] * 0.999), "{ises:?}");
+    assert!(ises[4] > ises[0]);
+}
+
+#[test]
+fn sampled_command_is_held_between_scans() {
+    let pd = Pid::pd(10.0, 0.7).unwrap();
+    let cfg = LoopConfig {
+        sample_time: 0.25,
+        t_end: 3.0,
+        ..LoopConfig::paper(0.35)
+    };
+    let run = simulate_loop(&cfg, &pd).unwrap();
+    let s = run.sample(&cfg, &pd, 0.05).unwrap();
+    for w in s.windows(2) {
+        let same_scan = (w[0].t / 0.25 + 1e-9).floor() == (w[1].t / 0.25 - 1e-9).floor();
+        let on_boundary = (w[0].t / 0.25 - (w[0].t / 0.25).round()).abs() < 1e-9;
+        if same_scan && !on_boundary {
+            assert_eq!(w[0].u, w[1].u, "t {}..{}", w[0].t, w[1].t);
+        }
+    }
+}
+
+#[test]
+fn speed_moves_the_surge_point_by_the_fan_laws() {
+    let c = Cubic::default();
+    let base = surge_point(&Greitzer::new(c, 0.8, 1.0).unwrap())
+        .unwrap()
+        .phi;
+    let mut last = 0.0;
+    // Below N = 0.8 the effective B is so small that every equilibrium is stable.
+    let slow = Greitzer::new(scaled_characteristic(&c, 0.7), 0.8 * 0.7, 1.0).unwrap();
+    assert!(matches!(
+        surge_point(&slow),
+        Err(surge::SurgeError::NoSurgePoint { .. })
+    ));
+    for n in [0.8, 0.9, 1.0, 1.1, 1.2] {
+        let m = Greitzer::new(scaled_characteristic(&c, n), 0.8 * n, 1.0).unwrap();
+        let sp = surge_point(&m).unwrap().phi;
+        assert!(sp > last);
+        last = sp;
+        if n == 1.0 {
+            assert_eq!(sp, base);
+        }
+    }
+}
+
+#[test]
+fn speed_ramp_down_in_the_coupled_loop() {
+    // N from 1.0 to 0.8 in 5 s, D = 0.35. Lower speed lowers B (B ∝ N) and the surge point:
+    // without control the surge dies out once the speed is down; both loops keep the
+    // compressor out of surge throughout, the MRAS holding y = r at the cost of recycle flow.
+    let ramp = Disturbance::Ramp {
+        to: 0.8,
+        t_start: 5.0,
+        duration: 5.0,
+    };
+    let cfg = LoopConfig {
+        plant: Plant::Coupled(CoupledPlant {
+            speed: Some(ramp),
+            ..CoupledPlant::default()
+        }),
+        t_end: 60.0,
+        ..LoopConfig::paper(0.35)
+    };
+    let open = simulate_loop(&cfg, &no_control()).unwrap();
+    assert!(!open.metrics.surge_detected);
+    assert!(open.metrics.min_phi < 0.3); // it did surge before the speed came down
+    let pd = simulate_loop(&cfg, &Pid::pd(10.0, 0.7).unwrap()).unwrap();
+    let mras = simulate_loop(&cfg, &Mras::new(5.0).unwrap()).unwrap();
+    for r in [&pd, &mras] {
+        assert!(
+            !r.metrics.surge_detected && r.metrics.min_phi > 0.45,
+            "{:?}",
+            r.metrics
+        );
+    }
+    assert!((mras.metrics.final_y - 0.55).abs() < 1e-3);
+    assert!(pd.metrics.final_y < 0.535);
+    // The cost: more recycle flow than at constant speed.
+    let constant = LoopConfig {
+        plant: Plant::Coupled(CoupledPlant::default()),
+        ..cfg.clone()
+    };
+    let mras_const = simulate_loop(&constant, &Mras::new(5.0).unwrap()).unwrap();
+    assert!(
+        mras.last.co > mras_const.last.co + 0.05,
+        "{} vs {}",
+        mras.last.co,
+        mras_const.last.co
+    );
+}
