@@ -212,7 +212,7 @@ pub fn control(a: ControlArgs) -> Result<()> {
         )?;
         writeln!(
             s,
-            "surge                {}   (phi oscillation amplitude {} over the last quarter{})",
+            "surge                {}   (phi oscillation amplitude {} over the last third{})",
             if m.surge_detected { "DETECTED" } else { "no" },
             num(m.phi_oscillation_amplitude),
             m.phi_oscillation_period

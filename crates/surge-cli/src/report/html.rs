@@ -163,7 +163,7 @@ pub fn page(
     h.push_str("</tbody></table>\n");
     h.push_str(&fig("gamma_sweep", ""));
     h.push_str(&fig("gamma_sweep_y", ""));
-    h.push_str("<h3>The compressor back in the loop (SPEC §7)</h3>\n<p>The paper leaves the compressor out of the loop. Here the recycle flow enters the plenum balance, ψ' = (φ − φ_T(ψ) − co)/B, and the process throttle follows the disturbance, g(t) = d(t)/√ψ_c(d(t)).</p>\n<table><thead><tr><th>case (D = 0.35, 80 s)</th><th>min φ</th><th>φ oscillation amplitude (last 20 s)</th><th>period</th><th>surge</th><th>y(80 s)</th></tr></thead><tbody>\n");
+    h.push_str("<h3>The compressor back in the loop (SPEC §7)</h3>\n<p>The paper leaves the compressor out of the loop. Here the recycle flow enters the plenum balance, ψ' = (φ − φ_T(ψ) − co)/B, and the process throttle follows the disturbance, g(t) = d(t)/√ψ_c(d(t)).</p>\n<table><thead><tr><th>case (D = 0.35, 80 s)</th><th>min φ</th><th>φ oscillation amplitude (last third)</th><th>period</th><th>surge</th><th>y(80 s)</th></tr></thead><tbody>\n");
     for run in &r.coupled {
         let m = &run.metrics;
         let _ = writeln!(h, "<tr><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.5}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{:.4}</td></tr>", esc(&run.label), m.min_phi, m.phi_oscillation_amplitude, m.phi_oscillation_period.map(|p| format!("{p:.3}")).unwrap_or_else(|| "—".into()), if m.surge_detected { "<b>yes</b>" } else { "no" }, m.final_y);

@@ -34,11 +34,11 @@ pub struct LoopMetrics {
     pub min_phi: f64,
     /// Whether `phi` went negative.
     pub flow_reversal: bool,
-    /// Half the peak-to-peak swing of `phi` over the last quarter of the run.
+    /// Half the peak-to-peak swing of `phi` over the last third of the run.
     pub phi_oscillation_amplitude: f64,
     /// Mean period of that oscillation (from crossings of its mid level), if it oscillates.
     pub phi_oscillation_period: Option<f64>,
-    /// A sustained oscillation of `phi` (amplitude above 0.005 in the last quarter): surge.
+    /// A sustained oscillation of `phi` (amplitude above 0.005 in the last third): surge.
     pub surge_detected: bool,
 }
 
@@ -160,7 +160,7 @@ pub(crate) fn compute_metrics(
     let min_phi = pts.iter().map(|s| s.phi).fold(f64::INFINITY, f64::min);
     let window: Vec<&LoopSample> = pts
         .iter()
-        .filter(|s| s.t >= first.t + 0.75 * t_total)
+        .filter(|s| s.t >= last.t - t_total / 3.0)
         .collect();
     let (wmin, wmax) = window
         .iter()
@@ -173,13 +173,15 @@ pub(crate) fn compute_metrics(
         0.5 * (wmax - wmin)
     };
     let mid = 0.5 * (wmax + wmin);
-    let ups: Vec<f64> = window
+    // Crossings of the mid level in either direction: half periods.
+    let crossings: Vec<f64> = window
         .windows(2)
-        .filter(|w| w[0].phi < mid && w[1].phi >= mid)
+        .filter(|w| (w[0].phi < mid) != (w[1].phi < mid))
         .map(|w| w[0].t + (w[1].t - w[0].t) * (mid - w[0].phi) / (w[1].phi - w[0].phi))
         .collect();
-    let period = (ups.len() >= 2 && amplitude > 1e-6)
-        .then(|| (ups[ups.len() - 1] - ups[0]) / (ups.len() - 1) as f64);
+    let n = crossings.len();
+    let period = (n >= 2 && amplitude > 1e-6)
+        .then(|| 2.0 * (crossings[n - 1] - crossings[0]) / (n - 1) as f64);
     Ok(LoopMetrics {
         final_y: yf,
         final_k: [last.k1, last.k2, last.k3],
