@@ -81,6 +81,51 @@ pub enum Command {
     GammaSweep(GammaSweepArgs),
     /// Recompute every figure and claim of the paper into an HTML report.
     Reproduce(ReproduceArgs),
+    /// Run one scenario file (TOML): model, plant, disturbance, controller, outputs.
+    Run(RunArgs),
+    /// Run a base scenario over a grid or a Monte-Carlo sample of its parameters, in parallel.
+    Sweep(SweepArgs),
+}
+
+/// `surge run`.
+#[derive(Debug, Args)]
+pub struct RunArgs {
+    /// The scenario file.
+    pub file: PathBuf,
+    /// Print the summary as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write the trajectory here (overrides output.csv).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Directory for the scenario's own output files (default: the current directory).
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Allow very large outputs.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// `surge sweep`.
+#[derive(Debug, Args)]
+pub struct SweepArgs {
+    /// The sweep file.
+    pub file: PathBuf,
+    /// Print all rows as JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Write one CSV row per case here (overrides output.csv).
+    #[arg(long, value_name = "FILE")]
+    pub csv: Option<PathBuf>,
+    /// Directory for the sweep's own output files.
+    #[arg(long, value_name = "DIR")]
+    pub out_dir: Option<PathBuf>,
+    /// Worker threads (0: one per core).
+    #[arg(long, default_value = "0")]
+    pub threads: usize,
+    /// Allow more than 1e7 cases.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// `surge reproduce`.

@@ -2,6 +2,7 @@
 
 mod control;
 mod core;
+pub mod scenario;
 
 use crate::cli::{Cli, Command, ModelArgs, ThrottleArgs};
 use anyhow::Result;
@@ -20,6 +21,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Averaging(a) => control::averaging(a),
         Command::GammaSweep(a) => control::gamma_sweep(a),
         Command::Reproduce(a) => reproduce(a),
+        Command::Run(a) => scenario::run(a),
+        Command::Sweep(a) => scenario::sweep(a),
     }
 }
 

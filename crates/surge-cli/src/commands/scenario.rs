@@ -1,0 +1,619 @@
+//! `run` (one scenario file) and `sweep` (a grid or Monte-Carlo sample over a base scenario).
+
+use crate::cli::{RunArgs, SweepArgs};
+use crate::output::{num, print, print_json, write_atomic, write_csv};
+use crate::plot::{Figure, Kind, BLUE, GREEN, GREY, ORANGE};
+use crate::scenario::{line_of, read_text, with_parameter, Scenario};
+use anyhow::{anyhow, bail, Context, Result};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::Deserialize;
+use serde_json::json;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use surge::sim::{simulate_loop, LoopMetrics, LoopResponse};
+
+fn metrics_value(m: &LoopMetrics, run: &LoopResponse) -> serde_json::Value {
+    json!({
+        "final_y": m.final_y, "final_k": m.final_k, "k1": m.final_k[0], "k2": m.final_k[1], "k3": m.final_k[2],
+        "min_y": m.min_y, "min_y_time": m.min_y_time,
+        "time_below_surge_line": m.time_below_surge_line, "surge_line": m.surge_line,
+        "settling_time": m.settling_time, "overshoot_percent": m.overshoot_percent, "ise": m.ise,
+        "max_gain_change": m.max_gain_change, "valve_saturated_fraction": m.valve_saturated_fraction,
+        "min_phi": m.min_phi, "flow_reversal": m.flow_reversal, "surge_detected": m.surge_detected,
+        "phi_oscillation_amplitude": m.phi_oscillation_amplitude, "phi_oscillation_period": m.phi_oscillation_period,
+        "final_co": run.last.co, "final_u": run.last.u,
+        "rhs_evals": run.stats.rhs_evals, "valve_switches": run.switches.len(),
+    })
+}
+
+fn out_path(dir: &Option<PathBuf>, p: &str) -> PathBuf {
+    match dir {
+        Some(d) => d.join(p),
+        None => PathBuf::from(p),
+    }
+}
+
+pub fn run(a: RunArgs) -> Result<()> {
+    let (scenario, src) = Scenario::read(&a.file)?;
+    let case = scenario
+        .to_case(&src)
+        .with_context(|| format!("scenario {}", a.file.display()))?;
+    let run = simulate_loop(&case.config, &case.controller)
+        .with_context(|| format!("running {}", a.file.display()))?;
+    let metrics = metrics_value(&run.metrics, &run);
+    let failed = scenario
+        .check_expectations(&metrics)
+        .with_context(|| format!("scenario {}", a.file.display()))?;
+    let dt = scenario.output.dt.unwrap_or(0.01);
+    if !(dt > 0.0 && dt.is_finite()) {
+        bail!(
+            "invalid output.dt = {dt}{}: must be positive",
+            line_of(&src, "output.dt")
+                .map(|l| format!(" (line {l})"))
+                .unwrap_or_default()
+        );
+    }
+    let csv_path = a.csv.clone().or_else(|| {
+        scenario
+            .output
+            .csv
+            .as_ref()
+            .map(|p| out_path(&a.out_dir, p))
+    });
+    let needs_samples = csv_path.is_some() || scenario.output.plot.is_some();
+    let samples = if needs_samples {
+        super::check_rows(case.config.t_end / dt, a.force, "the CSV trajectory")?;
+        run.sample(&case.config, &case.controller, dt)?
+    } else {
+        vec![]
+    };
+    if let Some(path) = &csv_path {
+        let rows: Vec<Vec<f64>> = samples
+            .iter()
+            .map(|s| {
+                vec![
+                    s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
+                ]
+            })
+            .collect();
+        write_csv(
+            path,
+            &[
+                "t", "d", "x", "co", "y", "ym", "u", "k1", "k2", "k3", "phi", "psi",
+            ],
+            &rows,
+        )?;
+    }
+    if let Some(p) = &scenario.output.plot {
+        let path = out_path(&a.out_dir, p);
+        let name = scenario.name.clone().unwrap_or_else(|| {
+            a.file
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default()
+        });
+        let fig = Figure::new(
+            "run",
+            &format!("{name} ({})", case.controller_name()),
+            "time",
+            "flow (–)",
+        )
+        .add(
+            "measured flow y",
+            samples.iter().map(|s| (s.t, s.y)).collect(),
+            BLUE,
+            Kind::Solid,
+        )
+        .add(
+            "compressor flow φ",
+            samples.iter().map(|s| (s.t, s.phi)).collect(),
+            GREEN,
+            Kind::Dashed,
+        )
+        .add(
+            "upstream flow d",
+            samples.iter().map(|s| (s.t, s.d)).collect(),
+            GREY,
+            Kind::Solid,
+        )
+        .add(
+            "recycle flow co",
+            samples.iter().map(|s| (s.t, s.co)).collect(),
+            ORANGE,
+            Kind::Solid,
+        )
+        .hline(run.metrics.surge_line, "surge line");
+        if path.extension().map(|e| e == "png").unwrap_or(false) {
+            let tmp = path.with_extension("png.tmp");
+            fig.png(&tmp)?;
+            std::fs::rename(&tmp, &path)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        } else {
+            write_atomic(&path, fig.svg()?.as_bytes())?;
+        }
+    }
+    let summary = json!({
+        "scenario": a.file.display().to_string(), "name": scenario.name, "controller": case.controller_name(),
+        "metrics": metrics, "expectations_failed": failed,
+        "stats": run.stats,
+    });
+    if let Some(p) = &scenario.output.json {
+        let mut text = serde_json::to_string_pretty(&summary)?;
+        text.push('\n');
+        write_atomic(&out_path(&a.out_dir, p), text.as_bytes())?;
+    }
+    if a.json {
+        print_json(&summary)?;
+    } else {
+        let m = &run.metrics;
+        let mut s = String::new();
+        writeln!(
+            s,
+            "{} — {}",
+            scenario
+                .name
+                .as_deref()
+                .unwrap_or(&a.file.display().to_string()),
+            case.controller_name()
+        )?;
+        writeln!(
+            s,
+            "final y {}   min y {} at t = {}   below surge line {} s",
+            num(m.final_y),
+            num(m.min_y),
+            num(m.min_y_time),
+            num(m.time_below_surge_line)
+        )?;
+        writeln!(
+            s,
+            "gains ({}, {}, {})   max change {}   valve saturated {} %",
+            num(m.final_k[0]),
+            num(m.final_k[1]),
+            num(m.final_k[2]),
+            num(m.max_gain_change),
+            num(100.0 * m.valve_saturated_fraction)
+        )?;
+        writeln!(
+            s,
+            "min phi {}   surge {}   ISE {}",
+            num(m.min_phi),
+            if m.surge_detected { "DETECTED" } else { "no" },
+            num(m.ise)
+        )?;
+        if !scenario.expect.is_empty() {
+            if failed.is_empty() {
+                writeln!(s, "expectations: all {} met", scenario.expect.len())?;
+            } else {
+                for f in &failed {
+                    writeln!(s, "expectation FAILED: {f}")?;
+                }
+            }
+        }
+        print(&s)?;
+    }
+    if !failed.is_empty() {
+        bail!(
+            "{} expectation(s) of {} not met: {}",
+            failed.len(),
+            a.file.display(),
+            failed.join("; ")
+        );
+    }
+    Ok(())
+}
+
+impl crate::scenario::Case {
+    fn controller_name(&self) -> &'static str {
+        use surge::control::Controller;
+        self.controller.name()
+    }
+}
+
+/// A grid axis: a list or an evenly spaced range.
+#[derive(Debug, Clone, Deserialize)]
+#[serde(untagged)]
+enum GridSpec {
+    List(Vec<f64>),
+    Range(RangeSpec),
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RangeSpec {
+    from: f64,
+    to: f64,
+    points: usize,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Dist {
+    #[serde(default)]
+    uniform: Option<[f64; 2]>,
+    #[serde(default)]
+    normal: Option<[f64; 2]>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RandomSpec {
+    seed: u64,
+    samples: usize,
+    parameters: BTreeMap<String, Dist>,
+}
+
+#[derive(Debug, Clone, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepOutput {
+    #[serde(default)]
+    csv: Option<String>,
+    #[serde(default)]
+    json: Option<String>,
+}
+
+#[derive(Debug, Clone, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SweepFile {
+    base: String,
+    #[serde(default)]
+    grid: BTreeMap<String, GridSpec>,
+    #[serde(default)]
+    random: Option<RandomSpec>,
+    #[serde(default)]
+    output: SweepOutput,
+}
+
+/// SplitMix64: a tiny, well-mixed generator; one stream per (seed, case, parameter).
+fn splitmix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = x;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn unit(seed: u64, case: u64, param: u64, k: u64) -> f64 {
+    let r = splitmix(splitmix(splitmix(seed ^ 0xA5A5) ^ case) ^ (param << 8 | k));
+    ((r >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+}
+
+/// The cases: one list of `(parameter, value)` per case.
+fn cases(src: &str, s: &SweepFile, force: bool) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let limit = |n: f64| -> Result<()> {
+        if n > 1e8 {
+            bail!("the sweep has {n:.3e} cases; more than 1e8 is refused");
+        }
+        if n > 1e7 && !force {
+            bail!("the sweep has {n:.3e} cases (more than 1e7); pass --force to run it");
+        }
+        Ok(())
+    };
+    match (&s.random, s.grid.is_empty()) {
+        (Some(_), false) => bail!("a sweep has either [grid] or [random], not both"),
+        (None, true) => bail!("the sweep has no [grid] and no [random] section: nothing to vary"),
+        (None, false) => {
+            let names: Vec<String> = s.grid.keys().cloned().collect();
+            let mut axes = Vec::new();
+            for (name, spec) in &s.grid {
+                let values = match spec {
+                    GridSpec::List(v) => v.clone(),
+                    GridSpec::Range(r) => {
+                        if r.points < 2 || r.points > 10_000_000 {
+                            bail!(
+                                "grid.{name}.points = {}{}: must be between 2 and 1e7",
+                                r.points,
+                                line_of(src, &format!("grid.{name}"))
+                                    .map(|l| format!(" (line {l})"))
+                                    .unwrap_or_default()
+                            );
+                        }
+                        (0..r.points)
+                            .map(|i| r.from + (r.to - r.from) * i as f64 / (r.points - 1) as f64)
+                            .collect()
+                    }
+                };
+                if values.is_empty() {
+                    bail!("grid.{name} is empty");
+                }
+                if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                    bail!("grid.{name} has a non-finite value {v}");
+                }
+                axes.push(values);
+            }
+            limit(axes.iter().map(|a| a.len() as f64).product())?;
+            let mut out: Vec<Vec<f64>> = vec![vec![]];
+            for axis in &axes {
+                out = out
+                    .into_iter()
+                    .flat_map(|c| {
+                        axis.iter().map(move |v| {
+                            let mut c = c.clone();
+                            c.push(*v);
+                            c
+                        })
+                    })
+                    .collect();
+            }
+            Ok((names, out))
+        }
+        (Some(r), true) => {
+            if r.samples == 0 {
+                bail!("random.samples must be at least 1");
+            }
+            limit(r.samples as f64)?;
+            let names: Vec<String> = r.parameters.keys().cloned().collect();
+            let mut out = Vec::with_capacity(r.samples.min(10_000_000));
+            for i in 0..r.samples as u64 {
+                let mut row = Vec::with_capacity(names.len());
+                for (j, (name, d)) in r.parameters.iter().enumerate() {
+                    let v = match (d.uniform, d.normal) {
+                        (Some([a, b]), None) => a + (b - a) * unit(r.seed, i, j as u64, 0),
+                        (None, Some([mu, sigma])) => {
+                            let (u1, u2) = (unit(r.seed, i, j as u64, 0), unit(r.seed, i, j as u64, 1));
+                            mu + sigma * (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+                        }
+                        _ => bail!("random.parameters.{name}: give exactly one of uniform = [lo, hi] or normal = [mean, sd]"),
+                    };
+                    row.push(v);
+                }
+                out.push(row);
+            }
+            Ok((names, out))
+        }
+    }
+}
+
+/// Outcome of one sweep case.
+pub struct CaseResult {
+    /// Parameter values.
+    pub params: Vec<f64>,
+    /// Metrics, or the error.
+    pub outcome: std::result::Result<serde_json::Value, String>,
+}
+
+/// Run every case on `threads` threads (0: all). Results are in case order, independent of the thread count.
+pub fn run_sweep(
+    base: &toml::Value,
+    names: &[String],
+    cases: &[Vec<f64>],
+    threads: usize,
+    progress: &ProgressBar,
+) -> Result<Vec<CaseResult>> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let one = |params: &Vec<f64>| -> CaseResult {
+        let outcome = (|| -> Result<serde_json::Value> {
+            let mut v = base.clone();
+            for (n, x) in names.iter().zip(params) {
+                v = with_parameter(&v, n, *x)?;
+            }
+            let s: Scenario = v
+                .try_into()
+                .map_err(|e: toml::de::Error| anyhow!("{}", e.to_string().trim_end()))?;
+            let case = s.to_case("")?;
+            let run = simulate_loop(&case.config, &case.controller)?;
+            Ok(metrics_value(&run.metrics, &run))
+        })()
+        .map_err(|e| format!("{e:#}"));
+        progress.inc(1);
+        CaseResult {
+            params: params.clone(),
+            outcome,
+        }
+    };
+    Ok(pool.install(|| cases.par_iter().with_min_len(8).map(one).collect()))
+}
+
+const SWEEP_COLUMNS: [&str; 16] = [
+    "final_y",
+    "min_y",
+    "min_y_time",
+    "time_below_surge_line",
+    "settling_time",
+    "overshoot_percent",
+    "ise",
+    "max_gain_change",
+    "valve_saturated_fraction",
+    "min_phi",
+    "surge_detected",
+    "phi_oscillation_amplitude",
+    "k1",
+    "k2",
+    "k3",
+    "final_co",
+];
+
+/// The sweep as CSV text (empty fields for missing values, never NaN).
+pub fn sweep_csv(names: &[String], results: &[CaseResult]) -> String {
+    let mut out = String::from("case");
+    for n in names {
+        out.push(',');
+        out.push_str(n);
+    }
+    for c in SWEEP_COLUMNS {
+        out.push(',');
+        out.push_str(c);
+    }
+    out.push_str(",error\n");
+    for (i, r) in results.iter().enumerate() {
+        out.push_str(&i.to_string());
+        for p in &r.params {
+            out.push_str(&format!(",{p}"));
+        }
+        match &r.outcome {
+            Ok(m) => {
+                for c in SWEEP_COLUMNS {
+                    let v = &m[c];
+                    out.push(',');
+                    match v {
+                        serde_json::Value::Bool(b) => out.push_str(if *b { "1" } else { "0" }),
+                        serde_json::Value::Number(n) => out.push_str(&n.to_string()),
+                        _ => {}
+                    }
+                }
+                out.push_str(",\n");
+            }
+            Err(e) => {
+                for _ in SWEEP_COLUMNS {
+                    out.push(',');
+                }
+                out.push_str(&format!(",\"{}\"\n", e.replace('"', "'")));
+            }
+        }
+    }
+    out
+}
+
+pub fn sweep(a: SweepArgs) -> Result<()> {
+    let src = read_text(&a.file)?;
+    if src.trim().is_empty() {
+        bail!(
+            "sweep {} is empty: it needs base = \"scenario.toml\" and a [grid] or [random] section",
+            a.file.display()
+        );
+    }
+    let spec: SweepFile = toml::from_str(&src)
+        .map_err(|e| anyhow!("sweep {}: {}", a.file.display(), e.to_string().trim_end()))?;
+    let dir = a.file.parent().map(Path::to_path_buf).unwrap_or_default();
+    let base_path = dir.join(&spec.base);
+    let base_src = read_text(&base_path).with_context(|| {
+        format!(
+            "sweep {}: base (line {})",
+            a.file.display(),
+            line_of(&src, "base").unwrap_or(1)
+        )
+    })?;
+    // The base must be a valid scenario by itself.
+    let base_scenario = Scenario::parse(&base_src)
+        .with_context(|| format!("base scenario {}", base_path.display()))?;
+    base_scenario
+        .to_case(&base_src)
+        .with_context(|| format!("base scenario {}", base_path.display()))?;
+    let base: toml::Value = toml::from_str(&base_src)
+        .map_err(|e| anyhow!("base scenario {}: {e}", base_path.display()))?;
+    let (names, cases) =
+        cases(&src, &spec, a.force).with_context(|| format!("sweep {}", a.file.display()))?;
+    // Fail early on a parameter that is not in the schema.
+    if let Some(first) = cases.first() {
+        let mut v = base.clone();
+        for (n, x) in names.iter().zip(first) {
+            v = with_parameter(&v, n, *x)?;
+        }
+        let _: Scenario = v.try_into().map_err(|e: toml::de::Error| {
+            anyhow!(
+                "sweep {}: parameter not in the scenario schema: {}",
+                a.file.display(),
+                e.to_string().trim_end()
+            )
+        })?;
+    }
+    let progress = if std::io::stderr().is_terminal() {
+        let pb = ProgressBar::new(cases.len() as u64);
+        pb.set_style(
+            ProgressStyle::with_template(
+                "{bar:40} {pos}/{len} cases  {elapsed_precise} (eta {eta})",
+            )
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        pb
+    } else {
+        ProgressBar::hidden()
+    };
+    let start = std::time::Instant::now();
+    let results = run_sweep(&base, &names, &cases, a.threads, &progress)?;
+    progress.finish_and_clear();
+    let elapsed = start.elapsed().as_secs_f64();
+    let failed = results.iter().filter(|r| r.outcome.is_err()).count();
+    let csv_path = a
+        .csv
+        .clone()
+        .or_else(|| spec.output.csv.as_ref().map(|p| out_path(&a.out_dir, p)));
+    if let Some(p) = &csv_path {
+        write_atomic(p, sweep_csv(&names, &results).as_bytes())?;
+    }
+    let rows: Vec<serde_json::Value> = results
+        .iter()
+        .map(|r| {
+            let params: serde_json::Map<String, serde_json::Value> = names
+                .iter()
+                .zip(&r.params)
+                .map(|(n, v)| (n.clone(), json!(v)))
+                .collect();
+            match &r.outcome {
+                Ok(m) => json!({"parameters": params, "metrics": m}),
+                Err(e) => json!({"parameters": params, "error": e}),
+            }
+        })
+        .collect();
+    let summary = json!({"sweep": a.file.display().to_string(), "cases": results.len(), "failed": failed, "seconds": elapsed, "parameters": names, "rows": rows});
+    if let Some(p) = &spec.output.json {
+        write_atomic(
+            &out_path(&a.out_dir, p),
+            (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+        )?;
+    }
+    if a.json {
+        return print_json(&summary);
+    }
+    let mut s = String::new();
+    writeln!(
+        s,
+        "{} cases over {} in {:.3} s ({} failed)",
+        results.len(),
+        names.join(", "),
+        elapsed,
+        failed
+    )?;
+    let show = results.len().min(12);
+    writeln!(
+        s,
+        "{}  {:>10} {:>10} {:>10} {:>8}",
+        names
+            .iter()
+            .map(|n| format!("{n:>18}"))
+            .collect::<Vec<_>>()
+            .join(" "),
+        "final y",
+        "min y",
+        "ISE",
+        "surge"
+    )?;
+    for r in results.iter().take(show) {
+        let p: Vec<String> = r
+            .params
+            .iter()
+            .map(|v| format!("{:>18}", num(*v)))
+            .collect();
+        match &r.outcome {
+            Ok(m) => writeln!(
+                s,
+                "{}  {:>10} {:>10} {:>10} {:>8}",
+                p.join(" "),
+                num(m["final_y"].as_f64().unwrap_or(0.0)),
+                num(m["min_y"].as_f64().unwrap_or(0.0)),
+                num(m["ise"].as_f64().unwrap_or(0.0)),
+                if m["surge_detected"].as_bool().unwrap_or(false) {
+                    "yes"
+                } else {
+                    "no"
+                }
+            )?,
+            Err(e) => writeln!(s, "{}  error: {e}", p.join(" "))?,
+        }
+    }
+    if results.len() > show {
+        writeln!(
+            s,
+            "... ({} more; --csv FILE or --json for all)",
+            results.len() - show
+        )?;
+    }
+    if let Some(p) = csv_path {
+        writeln!(s, "wrote {}", p.display())?;
+    }
+    print(&s)
+}

@@ -1,0 +1,711 @@
+//! Scenario files: one TOML file describes a whole closed-loop case; sweep files vary any
+//! numeric parameter of a base scenario over a grid or a seeded random sample.
+//!
+//! Parsing is strict: unknown keys and wrong types are errors naming the key and its line
+//! (from the TOML parser), out-of-range values are errors naming the key and its line.
+
+use anyhow::{anyhow, bail, Context, Result};
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::path::Path;
+use surge::control::*;
+use surge::model::Cubic;
+use surge::ode::Dopri5Options;
+use surge::sim::*;
+
+/// Largest scenario or sweep file accepted.
+pub const MAX_FILE_BYTES: u64 = 1 << 20;
+
+/// A whole case.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scenario {
+    /// Name shown in outputs.
+    #[serde(default)]
+    pub name: Option<String>,
+    /// Free text.
+    #[serde(default)]
+    pub description: Option<String>,
+    /// Compressor model (used by the coupled plant).
+    #[serde(default)]
+    pub model: ModelSection,
+    /// Plant form.
+    #[serde(default)]
+    pub plant: PlantSection,
+    /// Rotor-speed profile (coupled plant).
+    #[serde(default)]
+    pub speed: Option<ProfileSection>,
+    /// Upstream-flow disturbance.
+    pub disturbance: ProfileSection,
+    /// Reference.
+    #[serde(default)]
+    pub reference: ReferenceSection,
+    /// Valve.
+    #[serde(default)]
+    pub valve: ValveSection,
+    /// Controller.
+    pub controller: ControllerSection,
+    /// Run.
+    #[serde(default)]
+    pub run: RunSection,
+    /// Solver.
+    #[serde(default)]
+    pub solver: SolverSection,
+    /// Outputs.
+    #[serde(default)]
+    pub output: OutputSection,
+    /// Expected results, checked after the run: `metric = [lo, hi]` or `metric = true|false`.
+    #[serde(default)]
+    pub expect: BTreeMap<String, toml::Value>,
+}
+
+/// `[model]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ModelSection {
+    /// psi_c0.
+    pub psi_c0: f64,
+    /// H.
+    #[serde(rename = "H")]
+    pub h: f64,
+    /// W.
+    #[serde(rename = "W")]
+    pub w: f64,
+    /// Greitzer's B.
+    #[serde(rename = "B")]
+    pub b: f64,
+}
+
+impl Default for ModelSection {
+    fn default() -> Self {
+        ModelSection {
+            psi_c0: 0.352,
+            h: 0.18,
+            w: 0.25,
+            b: 0.8,
+        }
+    }
+}
+
+/// `[plant]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PlantSection {
+    /// `paper` (y = d + co) or `coupled` (the compressor in the loop).
+    pub kind: PlantKindKey,
+    /// `outflow` or `duct` (coupled plant).
+    pub measure: Measurement,
+}
+
+impl Default for PlantSection {
+    fn default() -> Self {
+        PlantSection {
+            kind: PlantKindKey::Paper,
+            measure: Measurement::Outflow,
+        }
+    }
+}
+
+/// Plant kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum PlantKindKey {
+    /// The paper's loop.
+    Paper,
+    /// The coupled plant.
+    Coupled,
+}
+
+/// A profile (disturbance or speed).
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ProfileSection {
+    /// `lag`, `ramp`, `table` or `constant`.
+    pub kind: ProfileKind,
+    /// Value at t = 0 (disturbance default: `r` for the rest start, 0 for the zero start; speed: 1).
+    #[serde(default)]
+    pub start: Option<f64>,
+    /// Lag: final value.
+    #[serde(default)]
+    pub target: Option<f64>,
+    /// Lag: time constant.
+    #[serde(default)]
+    pub tau: Option<f64>,
+    /// Ramp: final value.
+    #[serde(default)]
+    pub to: Option<f64>,
+    /// Ramp: start time.
+    #[serde(default)]
+    pub t_start: Option<f64>,
+    /// Ramp: duration.
+    #[serde(default)]
+    pub duration: Option<f64>,
+    /// Table: `[[t, value], ...]`.
+    #[serde(default)]
+    pub points: Option<Vec<[f64; 2]>>,
+}
+
+/// Profile kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ProfileKind {
+    /// First-order lag.
+    Lag,
+    /// Linear ramp.
+    Ramp,
+    /// Table with linear interpolation.
+    Table,
+    /// Constant at `start`.
+    Constant,
+}
+
+/// `[reference]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ReferenceSection {
+    /// Reference flow.
+    pub r: f64,
+    /// Steps `[[t, r], ...]`.
+    pub steps: Vec<[f64; 2]>,
+    /// Reference model `wn²`.
+    pub wn2: f64,
+    /// Reference model `2ζωn`.
+    pub two_zeta_wn: f64,
+}
+
+impl Default for ReferenceSection {
+    fn default() -> Self {
+        ReferenceSection {
+            r: 0.55,
+            steps: vec![],
+            wn2: 25.0,
+            two_zeta_wn: 8.5,
+        }
+    }
+}
+
+/// `[valve]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ValveSection {
+    /// Time constant.
+    pub tau: f64,
+    /// Minimum recycle flow.
+    pub co_min: f64,
+    /// Maximum recycle flow.
+    pub co_max: f64,
+}
+
+impl Default for ValveSection {
+    fn default() -> Self {
+        ValveSection {
+            tau: 2.0,
+            co_min: 0.05,
+            co_max: 0.25,
+        }
+    }
+}
+
+/// `[controller]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControllerSection {
+    /// `pd`, `pid`, `mras` or `none`.
+    pub kind: ControllerKey,
+    /// Proportional gain (MRAS: initial k1 = k2).
+    #[serde(default)]
+    pub kp: Option<f64>,
+    /// Integral gain.
+    #[serde(default)]
+    pub ki: Option<f64>,
+    /// Derivative gain (MRAS: initial k3).
+    #[serde(default)]
+    pub kd: Option<f64>,
+    /// `none`, `clamp` or `back_calculation`.
+    #[serde(default)]
+    pub anti_windup: Option<AntiWindup>,
+    /// Derivative filter N.
+    #[serde(default)]
+    pub filter: Option<f64>,
+    /// MRAS adaptation gain.
+    #[serde(default)]
+    pub gamma: Option<f64>,
+    /// MRAS initial gains `[k1, k2, k3]`.
+    #[serde(default)]
+    pub k0: Option<[f64; 3]>,
+}
+
+/// Controller kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ControllerKey {
+    /// Fixed PD.
+    Pd,
+    /// Fixed PID.
+    Pid,
+    /// Adaptive PD.
+    Mras,
+    /// Valve held at its minimum.
+    None,
+}
+
+/// `[run]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RunSection {
+    /// `rest` or `zero`.
+    pub start: StartPreset,
+    /// End time.
+    pub t_end: f64,
+    /// Scan time (0: continuous).
+    pub sample_time: f64,
+    /// Surge line for the metrics (default: the model's surge point).
+    pub surge_line: Option<f64>,
+}
+
+impl Default for RunSection {
+    fn default() -> Self {
+        RunSection {
+            start: StartPreset::Rest,
+            t_end: 30.0,
+            sample_time: 0.0,
+            surge_line: None,
+        }
+    }
+}
+
+/// `[solver]`.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSection {
+    /// `dopri5` or `rk4`.
+    pub method: SolverKey,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// RK4 step.
+    pub h: f64,
+    /// Step budget.
+    pub max_steps: usize,
+}
+
+impl Default for SolverSection {
+    fn default() -> Self {
+        SolverSection {
+            method: SolverKey::Dopri5,
+            rtol: 1e-9,
+            atol: 1e-11,
+            h: 1e-3,
+            max_steps: 10_000_000,
+        }
+    }
+}
+
+/// Solver kinds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverKey {
+    /// Adaptive DOPRI5 with events.
+    Dopri5,
+    /// Fixed-step RK4.
+    Rk4,
+}
+
+/// `[output]`.
+#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct OutputSection {
+    /// JSON summary file.
+    #[serde(default)]
+    pub json: Option<String>,
+    /// CSV trajectory file.
+    #[serde(default)]
+    pub csv: Option<String>,
+    /// Trajectory spacing.
+    #[serde(default)]
+    pub dt: Option<f64>,
+    /// Plot of the run (`.svg` or `.png`).
+    #[serde(default)]
+    pub plot: Option<String>,
+}
+
+/// The 1-based line where `key` (dotted: `section.key`) is set in `src`, if found.
+pub fn line_of(src: &str, dotted: &str) -> Option<usize> {
+    let (section, key) = match dotted.rsplit_once('.') {
+        Some((s, k)) => (s, k),
+        None => ("", dotted),
+    };
+    let mut current = String::new();
+    for (i, line) in src.lines().enumerate() {
+        let t = line.trim();
+        if t.starts_with('[') {
+            current = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            continue;
+        }
+        if current == section {
+            if let Some((k, _)) = t.split_once('=') {
+                if k.trim().trim_matches('"') == key {
+                    return Some(i + 1);
+                }
+            }
+        }
+    }
+    None
+}
+
+fn key_error(src: &str, key: &str, value: f64, reason: &str) -> anyhow::Error {
+    match line_of(src, key) {
+        Some(line) => anyhow!("invalid {key} = {value} (line {line}): {reason}"),
+        None => anyhow!("invalid {key} = {value}: {reason}"),
+    }
+}
+
+/// Library parameter names → scenario keys (for errors the library raises).
+fn scenario_key(library_name: &str) -> &str {
+    match library_name {
+        "tau_v" => "valve.tau",
+        "co_min" => "valve.co_min",
+        "co_max" => "valve.co_max",
+        "gamma" => "controller.gamma",
+        "kp" => "controller.kp",
+        "ki" => "controller.ki",
+        "kd" => "controller.kd",
+        "k1" | "k2" | "k3" => "controller.k0",
+        "derivative_filter" => "controller.filter",
+        "t_end" => "run.t_end",
+        "sample_time" => "run.sample_time",
+        "surge_line" => "run.surge_line",
+        "rtol" => "solver.rtol",
+        "atol" => "solver.atol",
+        "h" => "solver.h",
+        "B" => "model.B",
+        "psi_c0" => "model.psi_c0",
+        "H" => "model.H",
+        "W" => "model.W",
+        "speed0" => "speed.start",
+        "r" => "reference.r",
+        "d0" => "disturbance.start",
+        "reference_model.wn2" => "reference.wn2",
+        "reference_model.two_zeta_wn" => "reference.two_zeta_wn",
+        "disturbance.target" => "disturbance.target",
+        "disturbance.tau" => "disturbance.tau",
+        "disturbance.to" => "disturbance.to",
+        "disturbance.t_start" => "disturbance.t_start",
+        "disturbance.duration" => "disturbance.duration",
+        "speed.target" => "speed.target",
+        "speed.tau" => "speed.tau",
+        "speed.to" => "speed.to",
+        "speed.t_start" => "speed.t_start",
+        "speed.duration" => "speed.duration",
+        other => other,
+    }
+}
+
+/// Turn a library error into one that names the scenario key and its line.
+pub fn locate_error(src: &str, e: surge::SurgeError) -> anyhow::Error {
+    match e {
+        surge::SurgeError::InvalidParameter {
+            name,
+            value,
+            reason,
+        } => key_error(src, scenario_key(&name), value, &reason),
+        other => anyhow!(other),
+    }
+}
+
+fn need(src: &str, section: &str, key: &str, v: Option<f64>, kind: &str) -> Result<f64> {
+    v.ok_or_else(|| match line_of(src, &format!("{section}.kind")) {
+        Some(l) => {
+            anyhow!("missing {section}.{key}: a {kind} profile needs it (kind set on line {l})")
+        }
+        None => anyhow!("missing {section}.{key}: a {kind} profile needs it"),
+    })
+}
+
+fn profile(src: &str, section: &str, p: &ProfileSection) -> Result<Disturbance> {
+    Ok(match p.kind {
+        ProfileKind::Lag => Disturbance::Lag {
+            target: need(src, section, "target", p.target, "lag")?,
+            tau: need(src, section, "tau", p.tau, "lag")?,
+        },
+        ProfileKind::Ramp => Disturbance::Ramp {
+            to: need(src, section, "to", p.to, "ramp")?,
+            t_start: p.t_start.unwrap_or(0.0),
+            duration: need(src, section, "duration", p.duration, "ramp")?,
+        },
+        ProfileKind::Table => {
+            let pts = p.points.clone().ok_or_else(|| {
+                anyhow!("missing {section}.points: a table profile needs [[t, value], ...]")
+            })?;
+            Disturbance::Table {
+                points: pts.iter().map(|p| (p[0], p[1])).collect(),
+            }
+        }
+        ProfileKind::Constant => {
+            let v = need(src, section, "start", p.start, "constant")?;
+            Disturbance::Table {
+                points: vec![(0.0, v)],
+            }
+        }
+    })
+}
+
+/// A scenario turned into library values.
+pub struct Case {
+    /// The loop.
+    pub config: LoopConfig,
+    /// The controller.
+    pub controller: AnyController,
+}
+
+impl Scenario {
+    /// Parse TOML text; errors name the key and the line.
+    pub fn parse(src: &str) -> Result<Scenario> {
+        if src.trim().is_empty() {
+            bail!("the scenario is empty: it needs at least [disturbance] and [controller]");
+        }
+        toml::from_str(src).map_err(|e| anyhow!("{}", e.to_string().trim_end()))
+    }
+
+    /// Read a file (size-limited, UTF-8).
+    pub fn read(path: &Path) -> Result<(Scenario, String)> {
+        let src = read_text(path)?;
+        let s = Scenario::parse(&src).with_context(|| format!("scenario {}", path.display()))?;
+        Ok((s, src))
+    }
+
+    /// Validate and convert. `src` is the file text (for line numbers).
+    pub fn to_case(&self, src: &str) -> Result<Case> {
+        let m = &self.model;
+        for (key, v) in [
+            ("model.psi_c0", m.psi_c0),
+            ("model.H", m.h),
+            ("model.W", m.w),
+            ("model.B", m.b),
+        ] {
+            if !v.is_finite() {
+                return Err(key_error(src, key, v, "must be a finite number"));
+            }
+        }
+        for (key, v) in [
+            ("model.H", m.h),
+            ("model.W", m.w),
+            ("model.B", m.b),
+            ("valve.tau", self.valve.tau),
+            ("run.t_end", self.run.t_end),
+        ] {
+            if !(v > 0.0) {
+                return Err(key_error(src, key, v, "must be positive"));
+            }
+        }
+        if self.run.t_end > 1e7 {
+            return Err(key_error(
+                src,
+                "run.t_end",
+                self.run.t_end,
+                "must be at most 1e7",
+            ));
+        }
+        let characteristic = Cubic::new(m.psi_c0, m.h, m.w).map_err(|e| locate_error(src, e))?;
+        let disturbance = profile(src, "disturbance", &self.disturbance)?;
+        let speed = match &self.speed {
+            Some(p) => {
+                if self.plant.kind != PlantKindKey::Coupled {
+                    bail!("[speed] needs plant.kind = \"coupled\" (the paper's loop has no compressor){}", line_of(src, "plant.kind").map(|l| format!(" (line {l})")).unwrap_or_default());
+                }
+                Some((p.start.unwrap_or(1.0), profile(src, "speed", p)?))
+            }
+            None => None,
+        };
+        let plant = match self.plant.kind {
+            PlantKindKey::Paper => Plant::Paper,
+            PlantKindKey::Coupled => Plant::Coupled(CoupledPlant {
+                characteristic,
+                b: m.b,
+                measure: self.plant.measure,
+                speed0: speed.as_ref().map(|s| s.0).unwrap_or(1.0),
+                speed: speed.map(|s| s.1),
+            }),
+        };
+        let reference = if self.reference.steps.is_empty() {
+            Reference::Constant(self.reference.r)
+        } else {
+            Reference::Steps {
+                initial: self.reference.r,
+                steps: self.reference.steps.iter().map(|s| (s[0], s[1])).collect(),
+            }
+        };
+        let solver = match self.solver.method {
+            SolverKey::Dopri5 => Solver::Dopri5(Dopri5Options {
+                rtol: self.solver.rtol,
+                atol: self.solver.atol,
+                max_steps: self.solver.max_steps,
+                ..Default::default()
+            }),
+            SolverKey::Rk4 => Solver::Rk4 { h: self.solver.h },
+        };
+        let surge_line = match self.run.surge_line {
+            Some(v) => v,
+            None => surge::analysis::surge_point(
+                &surge::model::Greitzer::new(characteristic, m.b, 1.0)
+                    .map_err(|e| locate_error(src, e))?,
+            )
+            .map(|s| s.phi)
+            .unwrap_or_else(|_| paper_surge_line()),
+        };
+        let config = LoopConfig {
+            reference,
+            disturbance,
+            d0: self.disturbance.start,
+            valve: Valve {
+                tau: self.valve.tau,
+                co_min: self.valve.co_min,
+                co_max: self.valve.co_max,
+            },
+            reference_model: ReferenceModel {
+                wn2: self.reference.wn2,
+                two_zeta_wn: self.reference.two_zeta_wn,
+            },
+            plant,
+            start: self.run.start,
+            surge_line,
+            t_end: self.run.t_end,
+            solver,
+            sample_time: self.run.sample_time,
+        };
+        config.validate().map_err(|e| locate_error(src, e))?;
+        let c = &self.controller;
+        let controller = match c.kind {
+            ControllerKey::Pd | ControllerKey::Pid | ControllerKey::None => {
+                let (kp0, ki0, kd0) = match c.kind {
+                    ControllerKey::Pd => (10.0, 0.0, 0.7),
+                    ControllerKey::Pid => (10.0, 24.0, 1.0),
+                    _ => (0.0, 0.0, 0.0),
+                };
+                if c.gamma.is_some() || c.k0.is_some() {
+                    bail!(
+                        "controller.gamma and controller.k0 belong to kind = \"mras\"{}",
+                        line_of(src, "controller.kind")
+                            .map(|l| format!(" (line {l})"))
+                            .unwrap_or_default()
+                    );
+                }
+                let ki = c.ki.unwrap_or(ki0);
+                if c.kind == ControllerKey::Pd && ki != 0.0 {
+                    return Err(key_error(
+                        src,
+                        "controller.ki",
+                        ki,
+                        "a PD has no integral gain (use kind = \"pid\")",
+                    ));
+                }
+                let pid = Pid {
+                    kp: c.kp.unwrap_or(kp0),
+                    ki,
+                    kd: c.kd.unwrap_or(kd0),
+                    anti_windup: c.anti_windup.unwrap_or(AntiWindup::None),
+                    derivative_filter: c.filter,
+                };
+                pid.validate().map_err(|e| locate_error(src, e))?;
+                AnyController::Pid(pid)
+            }
+            ControllerKey::Mras => {
+                if c.ki.is_some() || c.anti_windup.is_some() || c.filter.is_some() {
+                    bail!("controller.ki, anti_windup and filter belong to the fixed PD/PID, not kind = \"mras\"");
+                }
+                let kp = c.kp.unwrap_or(10.0);
+                let k0 = c.k0.unwrap_or([kp, kp, c.kd.unwrap_or(0.7)]);
+                let m = Mras {
+                    gamma: c.gamma.unwrap_or(1.0),
+                    k0,
+                };
+                m.validate().map_err(|e| locate_error(src, e))?;
+                AnyController::Mras(m)
+            }
+        };
+        Ok(Case { config, controller })
+    }
+
+    /// Check `[expect]` against the metrics; returns one line per failed expectation.
+    pub fn check_expectations(&self, metrics: &serde_json::Value) -> Result<Vec<String>> {
+        let mut failed = Vec::new();
+        for (key, want) in &self.expect {
+            let got = metrics.get(key).ok_or_else(|| {
+                anyhow!(
+                    "expect.{key}: no such metric (have: {})",
+                    metrics
+                        .as_object()
+                        .map(|o| o.keys().cloned().collect::<Vec<_>>().join(", "))
+                        .unwrap_or_default()
+                )
+            })?;
+            match want {
+                toml::Value::Boolean(b) => {
+                    if got.as_bool() != Some(*b) {
+                        failed.push(format!("{key} = {got}, expected {b}"));
+                    }
+                }
+                toml::Value::Array(a) if a.len() == 2 => {
+                    let num =
+                        |v: &toml::Value| v.as_float().or_else(|| v.as_integer().map(|i| i as f64));
+                    let (Some(lo), Some(hi)) = (num(&a[0]), num(&a[1])) else {
+                        bail!("expect.{key}: give [lo, hi] numbers")
+                    };
+                    match got.as_f64() {
+                        Some(v) if v >= lo && v <= hi => {}
+                        _ => failed.push(format!("{key} = {got}, expected in [{lo}, {hi}]")),
+                    }
+                }
+                _ => bail!("expect.{key}: give [lo, hi] or true/false"),
+            }
+        }
+        Ok(failed)
+    }
+}
+
+/// Read a UTF-8 text file of at most [`MAX_FILE_BYTES`], with errors naming it.
+pub fn read_text(path: &Path) -> Result<String> {
+    let meta =
+        std::fs::metadata(path).with_context(|| format!("cannot read {}", path.display()))?;
+    if meta.is_dir() {
+        bail!("{} is a directory, not a file", path.display());
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        bail!(
+            "{} is {} bytes; scenario and sweep files are limited to {} bytes",
+            path.display(),
+            meta.len(),
+            MAX_FILE_BYTES
+        );
+    }
+    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
+    String::from_utf8(bytes).map_err(|e| {
+        anyhow!(
+            "{} is not UTF-8 text (invalid byte at offset {})",
+            path.display(),
+            e.utf8_error().valid_up_to()
+        )
+    })
+}
+
+/// Set a dotted numeric parameter in a scenario (for sweeps): round trip through TOML values, so
+/// any numeric key of the schema can be varied and a misspelt one is an error.
+pub fn with_parameter(base: &toml::Value, path: &str, value: f64) -> Result<toml::Value> {
+    let mut v = base.clone();
+    let mut cur = &mut v;
+    let parts: Vec<&str> = path.split('.').collect();
+    for (i, p) in parts.iter().enumerate() {
+        let table = cur
+            .as_table_mut()
+            .ok_or_else(|| anyhow!("sweep parameter {path}: {p} is not a table"))?;
+        if i + 1 == parts.len() {
+            table.insert(p.to_string(), toml::Value::Float(value));
+            return Ok(v);
+        }
+        cur = table
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+    }
+    Err(anyhow!("empty sweep parameter"))
+}

@@ -1,0 +1,242 @@
+//! Scenario and sweep files: every shipped example runs and meets its `[expect]`; malformed
+//! files give named errors with line numbers; sweeps do not depend on the thread count.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn examples() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios")
+}
+
+fn surge(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_surge"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("surge-scn-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+#[test]
+fn every_example_scenario_runs_and_meets_its_expectations() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(examples()).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if !name.ends_with(".toml") || name.starts_with("sweep") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert!(text.contains("[expect]"), "{name} asserts nothing");
+        let (code, out, err) = surge(&["run", path.to_str().unwrap(), "--json"]);
+        assert_eq!(code, 0, "{name}: {err}");
+        let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+        assert_eq!(
+            v["expectations_failed"].as_array().unwrap().len(),
+            0,
+            "{name}"
+        );
+        n += 1;
+    }
+    assert!(n >= 15, "{n} scenarios");
+}
+
+#[test]
+fn scenario_outputs_are_written_where_asked() {
+    let d = tmp("outputs");
+    let scn = d.join("s.toml");
+    std::fs::write(&scn, "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"mras\"\n[output]\njson = \"summary.json\"\ncsv = \"traj.csv\"\nplot = \"run.svg\"\ndt = 0.1\n").unwrap();
+    let (code, _, err) = surge(&[
+        "run",
+        scn.to_str().unwrap(),
+        "--out-dir",
+        d.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(d.join("traj.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 302);
+    assert!(std::fs::read_to_string(d.join("run.svg"))
+        .unwrap()
+        .contains("<svg"));
+    let j: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
+    assert!((j["metrics"]["final_y"].as_f64().unwrap() - 0.5466).abs() < 1e-3);
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_failed_expectation_is_reported_and_exits_non_zero() {
+    let d = tmp("expect");
+    let scn = d.join("s.toml");
+    std::fs::write(&scn, "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"pd\"\n[expect]\nfinal_y = [0.549, 0.551]\n").unwrap();
+    let (code, out, err) = surge(&["run", scn.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        out.contains("expectation FAILED: final_y") && err.contains("final_y"),
+        "{out} {err}"
+    );
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn malformed_scenarios_name_the_key_and_line() {
+    let d = tmp("bad");
+    let good_tail = "[controller]\nkind = \"mras\"\n";
+    let cases: Vec<(&str, String, Vec<&str>)> = vec![
+        ("unknown_key", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\ncolour = 3\n{good_tail}"), vec!["colour", "line 5"]),
+        ("unknown_section", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[turbo]\nx = 1\n"), vec!["turbo"]),
+        ("string_for_number", format!("[disturbance]\nkind = \"lag\"\ntarget = \"deep\"\ntau = 1.0\n{good_tail}"), vec!["target", "line 3"]),
+        ("negative_tau_v", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[valve]\ntau = -1\n"), vec!["valve.tau", "line 8"]),
+        ("zero_tau_d", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 0.0\n{good_tail}"), vec!["disturbance.tau", "line 4"]),
+        ("nan_gamma", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}gamma = nan\n"), vec!["gamma", "line 7"]),
+        ("negative_gamma", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}gamma = -2.0\n"), vec!["controller.gamma", "line 7"]),
+        ("missing_target", format!("[disturbance]\nkind = \"lag\"\ntau = 1.0\n{good_tail}"), vec!["disturbance.target"]),
+        ("bad_kind", format!("[disturbance]\nkind = \"storm\"\n{good_tail}"), vec!["storm"]),
+        ("missing_controller", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n".to_string(), vec!["controller"]),
+        ("empty", String::new(), vec!["empty"]),
+        ("huge_t_end", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[run]\nt_end = 1e300\n"), vec!["run.t_end", "line 8"]),
+        ("nonmonotone_table", format!("[disturbance]\nkind = \"table\"\npoints = [[0, 0.5], [2, 0.4], [1, 0.3]]\n{good_tail}"), vec!["not increasing"]),
+        ("pd_with_gamma", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"pd\"\ngamma = 1.0\n".to_string(), vec!["gamma"]),
+        ("speed_on_paper_plant", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[speed]\nkind = \"ramp\"\nto = 0.8\nduration = 5\n"), vec!["coupled"]),
+    ];
+    for (name, text, needles) in &cases {
+        let p = d.join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let (code, _, err) = surge(&["run", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{name}: {err}");
+        for n in needles {
+            assert!(err.contains(n), "{name}: '{n}' not in: {err}");
+        }
+        assert!(!err.contains("panicked"));
+    }
+    // A 10 MB file of garbage, random bytes, a directory, a missing file.
+    let big = d.join("big.toml");
+    std::fs::write(&big, vec![b'#'; 10 * 1024 * 1024]).unwrap();
+    let rnd = d.join("random.toml");
+    std::fs::write(
+        &rnd,
+        (0..5000u32)
+            .map(|i| (i.wrapping_mul(2654435761) >> 11) as u8)
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
+    for (p, needle) in [
+        (big.clone(), "limited"),
+        (rnd.clone(), "random.toml"),
+        (d.clone(), "directory"),
+        (d.join("nope.toml"), "nope.toml"),
+    ] {
+        let (code, _, err) = surge(&["run", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{}: {err}", p.display());
+        assert!(err.contains(needle), "{}: {err}", p.display());
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn sweep_results_do_not_depend_on_the_thread_count() {
+    let d = tmp("threads");
+    let sweep = examples().join("sweep_monte_carlo.toml");
+    let (a, b) = (d.join("a.csv"), d.join("b.csv"));
+    let (c1, _, e1) = surge(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--threads",
+        "1",
+        "--csv",
+        a.to_str().unwrap(),
+    ]);
+    let (c2, _, e2) = surge(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--threads",
+        "2",
+        "--csv",
+        b.to_str().unwrap(),
+    ]);
+    assert_eq!((c1, c2), (0, 0), "{e1} {e2}");
+    let (ta, tb) = (
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap(),
+    );
+    assert_eq!(ta, tb);
+    assert_eq!(ta.lines().count(), 201);
+    assert!(!ta.contains("NaN"));
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn grid_sweep_rows_match_single_runs() {
+    let sweep = examples().join("sweep_gamma.toml");
+    let (code, out, err) = surge(&["sweep", sweep.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 30);
+    // Row (gamma = 5, D = 0.36) equals `surge control` with the same values.
+    let row = rows
+        .iter()
+        .find(|r| {
+            r["parameters"]["controller.gamma"] == 5.0
+                && (r["parameters"]["disturbance.target"].as_f64().unwrap() - 0.36).abs() < 1e-12
+        })
+        .unwrap();
+    let (_, single, _) = surge(&[
+        "control",
+        "--controller",
+        "mras",
+        "--gamma",
+        "5",
+        "--disturbance",
+        "0.36",
+        "--json",
+    ]);
+    let s: serde_json::Value = serde_json::from_str(&single).unwrap();
+    assert_eq!(row["metrics"]["final_y"], s["final"]["y"]);
+    assert_eq!(row["metrics"]["ise"], s["ise"]);
+}
+
+#[test]
+fn malformed_sweeps_are_named_errors() {
+    let d = tmp("badsweep");
+    let base = examples().join("paper_mras_d035.toml");
+    std::fs::copy(&base, d.join("base.toml")).unwrap();
+    let cases = [
+        ("typo_param", "base = \"base.toml\"\n[grid]\n\"controller.gama\" = [1.0, 2.0]\n", "gama"),
+        ("no_axes", "base = \"base.toml\"\n", "nothing to vary"),
+        ("missing_base", "base = \"missing.toml\"\n[grid]\n\"controller.gamma\" = [1.0]\n", "missing.toml"),
+        ("both", "base = \"base.toml\"\n[grid]\n\"controller.gamma\" = [1.0]\n[random]\nseed = 1\nsamples = 2\n[random.parameters]\n\"valve.tau\" = { uniform = [1, 2] }\n", "not both"),
+        ("too_many", "base = \"base.toml\"\n[grid]\n\"controller.gamma\" = { from = 0, to = 1, points = 10000 }\n\"valve.tau\" = { from = 1, to = 2, points = 10000 }\n", "--force"),
+        ("bad_dist", "base = \"base.toml\"\n[random]\nseed = 1\nsamples = 3\n[random.parameters]\n\"valve.tau\" = { uniform = [1, 2], normal = [1, 2] }\n", "exactly one"),
+    ];
+    for (name, text, needle) in cases {
+        let p = d.join(format!("{name}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let (code, _, err) = surge(&["sweep", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{name}: {err}");
+        assert!(err.contains(needle), "{name}: {err}");
+    }
+    // Cases that fail are rows with an error, not a failed sweep.
+    let p = d.join("some_fail.toml");
+    std::fs::write(
+        &p,
+        "base = \"base.toml\"\n[grid]\n\"valve.tau\" = [2.0, -1.0]\n",
+    )
+    .unwrap();
+    let (code, out, err) = surge(&["sweep", p.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(v["failed"], 1);
+    assert!(v["rows"][1]["error"].as_str().unwrap().contains("tau"));
+    std::fs::remove_dir_all(&d).ok();
+}
