@@ -171,7 +171,26 @@ pub fn page(
     h.push_str("</tbody></table>\n");
     h.push_str(&fig("coupled_phi", "Without control the compressor surges; with the PD or the MRAS measuring the plenum outflow it settles."));
     h.push_str(&fig("coupled_duct", "Measuring the duct flow φ instead, the same controllers do not stop the surge: the valve saturates and φ keeps oscillating. This is the paper's own argument (§IV.A) for measuring the inlet flow, tested."));
-    h.push_str("<h3>Sampled-data control</h3>\n<div class=\"placeholder\">Not built yet: the controller at a scan time T_s with a zero-order hold (issue 4, item 2). This section will show the loop's degradation from 10 ms to 500 ms.</div>\n");
+    h.push_str("<h3>Sampled-data control</h3>\n<p>The controller runs at a scan time T_s: its output is held (zero-order hold) while the plant is integrated continuously, stopping exactly at every scan; the derivative term uses the backward difference over one scan; the controller's own states (integrator, MIT-rule filters and gains) integrate the continuous signals.</p>\n<table><thead><tr><th>controller</th><th>T_s (ms)</th><th>min y</th><th>below surge line (s)</th><th>ISE</th><th>y(30 s)</th></tr></thead><tbody>\n");
+    for (name, ts, run) in &r.sampled {
+        let m = &run.metrics;
+        let _ = writeln!(h, "<tr><td>{name}</td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>", (ts * 1000.0).round(), m.min_y, m.time_below_surge_line, m.ise, m.final_y);
+    }
+    h.push_str("</tbody></table>\n");
+    h.push_str(&fig("sampled_y", ""));
+    h.push_str(&fig(
+        "sampled_ise",
+        "The ISE grows with the scan time as the held command lags the valve.",
+    ));
+    h.push_str("<h3>Speed changes</h3>\n<p>The characteristic follows the fan laws, ψ_c(φ; N) = N² ψ_c(φ/N), and B ∝ N. A lower speed lowers both the peak and B, so the surge point moves to lower flow (and below N ≈ 0.8 every equilibrium is stable for this B).</p>\n");
+    h.push_str(&fig("surge_point_vs_speed", ""));
+    h.push_str("<table><thead><tr><th>speed ramp 1.0 → 0.8, D = 0.35</th><th>min φ</th><th>surge at the end</th><th>y(60 s)</th><th>recycle flow co(60 s)</th></tr></thead><tbody>\n");
+    for run in &r.speed_ramp {
+        let m = &run.metrics;
+        let _ = writeln!(h, "<tr><td>{}</td><td class=\"num\">{:.4}</td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.4}</td></tr>", esc(&run.label), m.min_phi, if m.surge_detected { "yes" } else { "no" }, m.final_y, run.samples.last().map(|s| s.co).unwrap_or(0.0));
+    }
+    h.push_str("</tbody></table>\n<p>Without control the compressor surges until the speed is down, then settles (the lower B is stable). Both loops keep it out of surge throughout; the MRAS holds y = 0.55 by recycling almost the valve's maximum, the PD accepts a lower flow with less recycle: the fixed reference r = 0.55 is expensive at low speed, where the surge line is far lower.</p>\n");
+    h.push_str(&fig("speed_ramp", ""));
     let _ = writeln!(h, "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>", r.mras.iter().filter(|m| m.start == StartPreset::Rest).count(), r.mras.len());
     h.push_str(CHECK_SCRIPT);
     h.push_str("\n</body></html>\n");

@@ -104,6 +104,12 @@ pub struct Results {
     pub lc_vs_throttle: Vec<(f64, Option<LimitCycle>)>,
     /// Coupled-plant runs.
     pub coupled: Vec<Run>,
+    /// Sampled-data runs: (controller, scan time, run).
+    pub sampled: Vec<(&'static str, f64, Run)>,
+    /// Surge point vs rotor speed: (N, phi).
+    pub surge_vs_speed: Vec<(f64, Option<f64>)>,
+    /// Coupled loop under a speed ramp 1.0 → 0.8.
+    pub speed_ramp: Vec<Run>,
 }
 
 fn sampled(cfg: &LoopConfig, c: &AnyController, label: &str) -> Result<Run> {
@@ -389,7 +395,73 @@ impl Results {
             })
             .collect::<Result<Vec<_>>>()?;
 
+        let scans = [0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5];
+        let sampled_specs: Vec<(&'static str, f64)> = ["PD", "MRAS γ = 5"]
+            .iter()
+            .flat_map(|&c| scans.iter().map(move |&t| (c, t)))
+            .collect();
+        let sampled_runs = sampled_specs
+            .par_iter()
+            .map(|&(name, ts)| -> Result<(&'static str, f64, Run)> {
+                let cfg = LoopConfig {
+                    sample_time: ts,
+                    ..LoopConfig::paper(0.35)
+                };
+                let ctrl = if name == "PD" {
+                    AnyController::Pid(Pid::pd(10.0, 0.7)?)
+                } else {
+                    AnyController::Mras(Mras::new(5.0)?)
+                };
+                Ok((
+                    name,
+                    ts,
+                    sampled(
+                        &cfg,
+                        &ctrl,
+                        &format!("{name}, T_s = {} ms", (ts * 1000.0).round()),
+                    )?,
+                ))
+            })
+            .collect::<Result<Vec<_>>>()?;
+        let surge_vs_speed = (0..=16)
+            .map(|i| {
+                let n = 0.8 + 0.025 * i as f64;
+                let m = Greitzer::new(scaled_characteristic(&c, n), 0.8 * n, 1.0)?;
+                Ok((n, surge::analysis::surge_point(&m).ok().map(|s| s.phi)))
+            })
+            .collect::<surge::Result<Vec<_>>>()?;
+        let ramp = Disturbance::Ramp {
+            to: 0.8,
+            t_start: 5.0,
+            duration: 5.0,
+        };
+        let ramp_specs: Vec<(&str, AnyController)> = vec![
+            (
+                "valve at minimum (no control)",
+                AnyController::Pid(Pid::pd(0.0, 0.0)?),
+            ),
+            ("PD", AnyController::Pid(Pid::pd(10.0, 0.7)?)),
+            ("MRAS γ = 5", AnyController::Mras(Mras::new(5.0)?)),
+        ];
+        let speed_ramp = ramp_specs
+            .par_iter()
+            .map(|(label, ctrl)| {
+                let cfg = LoopConfig {
+                    plant: Plant::Coupled(CoupledPlant {
+                        speed: Some(ramp.clone()),
+                        ..CoupledPlant::default()
+                    }),
+                    t_end: 60.0,
+                    ..LoopConfig::paper(0.35)
+                };
+                sampled(&cfg, ctrl, label)
+            })
+            .collect::<Result<Vec<_>>>()?;
+
         Ok(Results {
+            sampled: sampled_runs,
+            surge_vs_speed,
+            speed_ramp,
             model,
             surge_point,
             psi_c_04: c.psi_c(0.4),
@@ -1044,6 +1116,100 @@ impl Results {
                 },
             );
         }
+        let mut sf = Figure::new(
+            "sampled_y",
+            "Beyond the paper — PD on a sampled-data controller (zero-order hold), D = 0.35",
+            "time (s)",
+            "measured flow y (–)",
+        );
+        for ((_, _, run), color) in self
+            .sampled
+            .iter()
+            .filter(|s| s.0 == "PD" && [0.0, 0.1, 0.3, 0.5].contains(&s.1))
+            .zip([BLUE, GREEN, ORANGE, RED])
+        {
+            sf = sf.add(
+                &run.label,
+                run.samples.iter().map(|p| (p.t, p.y)).collect(),
+                color,
+                Kind::Solid,
+            );
+        }
+        figs.push(
+            sf.hline(self.surge_point.phi, "surge line")
+                .xr(0.0, 10.0)
+                .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        let ise = |name: &str| -> Vec<(f64, f64)> {
+            self.sampled
+                .iter()
+                .filter(|s| s.0 == name)
+                .map(|s| (s.1 * 1000.0, s.2.metrics.ise))
+                .collect()
+        };
+        figs.push(
+            Figure::new(
+                "sampled_ise",
+                "Loop degradation with the scan time, D = 0.35",
+                "scan time T_s (ms)",
+                "ISE of r − y",
+            )
+            .add("PD", ise("PD"), BLUE, Kind::Solid)
+            .add("", ise("PD"), BLUE, Kind::Markers)
+            .add("MRAS γ = 5", ise("MRAS γ = 5"), RED, Kind::Solid)
+            .add("", ise("MRAS γ = 5"), RED, Kind::Markers)
+            .legend_at(SeriesLabelPosition::UpperLeft),
+        );
+        figs.push(
+            Figure::new(
+                "surge_point_vs_speed",
+                "Beyond the paper — surge point vs rotor speed (fan laws, B ∝ N)",
+                "normalised speed N (–)",
+                "surge-point flow φ (–)",
+            )
+            .add(
+                "surge point",
+                self.surge_vs_speed
+                    .iter()
+                    .filter_map(|(n, p)| p.map(|p| (*n, p)))
+                    .collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "peak of the characteristic 0.5 N",
+                self.surge_vs_speed
+                    .iter()
+                    .map(|(n, _)| (*n, 0.5 * n))
+                    .collect(),
+                GREY,
+                Kind::Dashed,
+            )
+            .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        let mut rf = Figure::new(
+            "speed_ramp",
+            "Compressor in the loop under a speed ramp 1.0 → 0.8 (5–10 s), D = 0.35",
+            "time (s)",
+            "compressor flow φ / recycle flow co (–)",
+        );
+        for (run, color) in self.speed_ramp.iter().zip([RED, BLUE, GREEN]) {
+            rf = rf.add(
+                &format!("φ, {}", run.label),
+                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
+                color,
+                Kind::Solid,
+            );
+        }
+        for (run, color) in self.speed_ramp.iter().skip(1).zip([BLUE, GREEN]) {
+            rf = rf.add(
+                &format!("co, {}", run.label),
+                run.samples.iter().map(|p| (p.t, p.co)).collect(),
+                color,
+                Kind::Dashed,
+            );
+        }
+        figs.push(rf.yr(0.0, 0.8).legend_at(SeriesLabelPosition::LowerRight));
         figs.push(
             df.hline(self.surge_point.phi, "surge point")
                 .yr(0.0, 0.8)
