@@ -51,6 +51,9 @@ pub struct Scenario {
     /// Solver.
     #[serde(default)]
     pub solver: SolverSection,
+    /// Injected faults and fail-safe settings.
+    #[serde(default)]
+    pub faults: FaultConfig,
     /// Outputs.
     #[serde(default)]
     pub output: OutputSection,
@@ -573,6 +576,7 @@ impl Scenario {
             t_end: self.run.t_end,
             solver,
             sample_time: self.run.sample_time,
+            faults: self.faults,
         };
         config.validate().map_err(|e| locate_error(src, e))?;
         let c = &self.controller;

@@ -118,6 +118,7 @@ fn metrics_json(run: &LoopResponse, cfg: &LoopConfig, ctrl: &AnyController) -> s
         "phi_oscillation_period": m.phi_oscillation_period,
         "sample_time": cfg.sample_time,
         "valve_switches": run.switches,
+        "faults": run.faults,
         "stats": run.stats,
     })
 }

@@ -26,6 +26,7 @@ fn metrics_value(m: &LoopMetrics, run: &LoopResponse) -> serde_json::Value {
         "phi_oscillation_amplitude": m.phi_oscillation_amplitude, "phi_oscillation_period": m.phi_oscillation_period,
         "final_co": run.last.co, "final_u": run.last.u,
         "rhs_evals": run.stats.rhs_evals, "valve_switches": run.switches.len(),
+        "faults": run.faults, "fault_count": run.faults.len(),
     })
 }
 
@@ -183,6 +184,9 @@ pub fn run(a: RunArgs) -> Result<()> {
             if m.surge_detected { "DETECTED" } else { "no" },
             num(m.ise)
         )?;
+        for f in &run.faults {
+            writeln!(s, "FAULT at t = {}: {:?}", num(f.t), f.cause)?;
+        }
         if !scenario.expect.is_empty() {
             if failed.is_empty() {
                 writeln!(s, "expectations: all {} met", scenario.expect.len())?;

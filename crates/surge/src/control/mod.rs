@@ -41,6 +41,8 @@ pub struct Signals {
     pub tau_v: f64,
     /// Valve recycle-flow limits `(min, max)` (anti-windup uses them).
     pub limits: (f64, f64),
+    /// The loop is fail-safe: controllers freeze their states (adaptation, integrators).
+    pub frozen: bool,
 }
 
 /// `u = offset + slope · y'`.

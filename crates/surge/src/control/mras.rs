@@ -109,6 +109,10 @@ impl Controller for Mras {
         c: &[f64; CONTROLLER_STATES],
         dc: &mut [f64; CONTROLLER_STATES],
     ) {
+        if s.frozen {
+            *dc = [0.0; CONTROLLER_STATES];
+            return;
+        }
         let inv_tau = 1.0 / s.tau_v;
         dc[0] = (s.r - c[0]) * inv_tau;
         dc[1] = (-s.y - c[1]) * inv_tau;

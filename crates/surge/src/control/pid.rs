@@ -162,6 +162,10 @@ impl Controller for Pid {
         c: &[f64; CONTROLLER_STATES],
         dc: &mut [f64; CONTROLLER_STATES],
     ) {
+        if s.frozen {
+            *dc = [0.0; CONTROLLER_STATES];
+            return;
+        }
         let e = s.r - s.y;
         dc[0] = match self.anti_windup {
             AntiWindup::None => e,

@@ -1,5 +1,6 @@
 //! The anti-surge loop as a hybrid ODE.
 
+use super::faults::{FaultCause, FaultConfig, FaultRecord};
 use super::metrics::{compute_metrics, LoopMetrics};
 use crate::control::ReferenceModel;
 use crate::control::{
@@ -155,6 +156,8 @@ pub struct LoopConfig {
     pub solver: Solver,
     /// Controller scan time with a zero-order hold on `u` (0: continuous).
     pub sample_time: f64,
+    /// Injected faults and fail-safe settings.
+    pub faults: FaultConfig,
 }
 
 impl Default for LoopConfig {
@@ -174,6 +177,7 @@ impl Default for LoopConfig {
             t_end: 30.0,
             solver: Solver::Dopri5(Dopri5Options::tolerances(1e-9, 1e-11)),
             sample_time: 0.0,
+            faults: FaultConfig::default(),
         }
     }
 }
@@ -203,6 +207,7 @@ impl LoopConfig {
         self.reference_model.validate()?;
         require_finite("surge_line", self.surge_line)?;
         require_positive("t_end", self.t_end)?;
+        self.faults.validate()?;
         if !(self.sample_time.is_finite() && self.sample_time >= 0.0) {
             return Err(SurgeError::invalid(
                 "sample_time",
@@ -300,6 +305,8 @@ pub struct LoopSegment {
     pub mode: Option<ValveMode>,
     /// The held controller output (sampled-data control), if any.
     pub u_held: Option<f64>,
+    /// The fault state.
+    pub faults: FaultState,
 }
 
 /// A located valve switch.
@@ -322,6 +329,8 @@ pub struct LoopResponse {
     pub switches: Vec<SwitchEvent>,
     /// Integrator counters.
     pub stats: Stats,
+    /// Faults declared during the run.
+    pub faults: Vec<FaultRecord>,
     /// Metrics.
     pub metrics: LoopMetrics,
     /// The final sample.
@@ -335,6 +344,18 @@ pub(crate) struct LoopSystem<'a, K> {
     pub mode: Option<ValveMode>,
     pub d0: f64,
     pub u_held: Option<f64>,
+    pub faults: FaultState,
+}
+
+/// The loop's fault state over one segment.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FaultState {
+    /// The measurement held at this value (a missing measurement, bridged).
+    pub hold: Option<f64>,
+    /// Fail-safe: valve commanded fully open, controller frozen.
+    pub failsafe: bool,
+    /// The valve is stuck.
+    pub stuck: bool,
 }
 
 pub(crate) struct Evaluated {
@@ -405,17 +426,28 @@ impl<K: Controller> LoopSystem<'_, K> {
         let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
             .try_into()
             .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        // What the controller sees: the measurement, or the held last good value.
+        let (y_meas, p, q) = match self.faults.hold {
+            Some(v) => (v, 0.0, 0.0),
+            None => (y, p, q),
+        };
         let signals = Signals {
             t,
             r,
-            y,
+            y: y_meas,
             ym: s[YM],
             x,
             mode,
             tau_v: valve.tau,
             limits: (valve.co_min, valve.co_max),
+            frozen: self.faults.failsafe,
         };
-        let (u, denominator) = match self.u_held {
+        let held = if self.faults.failsafe {
+            Some(cfg.faults.failsafe_command)
+        } else {
+            self.u_held
+        };
+        let (u, denominator) = match held {
             Some(u) => (u, 1.0),
             None => {
                 let law = self.controller.law(&signals, c);
@@ -460,7 +492,11 @@ impl<K: Controller> OdeSystem<LOOP_STATES> for LoopSystem<'_, K> {
             ev.sample.u
         };
         let rm = &self.cfg.reference_model;
-        ds[X] = (u - s[X]) / self.cfg.valve.tau;
+        ds[X] = if self.faults.stuck {
+            0.0
+        } else {
+            (u - s[X]) / self.cfg.valve.tau
+        };
         ds[YM] = s[YMD];
         ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
         let e = ev.sample.r - ev.sample.y;
@@ -553,7 +589,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
     cfg.validate()?;
     let d0 = cfg.d0();
     let s0 = initial_state(cfg, controller, d0)?;
-    // Breakpoints: profile kinks, reference steps and (sampled-data) scan instants.
+    // Breakpoints: profile kinks, reference steps, fault changes and (sampled-data) scan instants.
     let mut breaks: Vec<(f64, bool)> = cfg
         .disturbance
         .breakpoints()
@@ -567,6 +603,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                 .unwrap_or_default(),
             Plant::Paper => vec![],
         })
+        .chain(cfg.faults.breakpoints())
         .filter(|&t| t > 0.0 && t < cfg.t_end)
         .map(|t| (t, false))
         .collect();
@@ -591,8 +628,9 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
     breaks.push((cfg.t_end, false));
     let mut segments: Vec<LoopSegment> = Vec::new();
     let mut switches = Vec::new();
+    let mut faults: Vec<FaultRecord> = Vec::new();
     let mut stats = Stats::default();
-    // Sampled-data: the first command from the initial state, derivative by backward difference.
+    // Sampled-data: a command from the state at a scan, derivative by backward difference.
     let held = |sys: &LoopSystem<'_, K>, t: f64, s: &[f64; LOOP_STATES], y_prev: f64| -> f64 {
         let free = LoopSystem {
             u_held: None,
@@ -603,7 +641,49 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
             .try_into()
             .unwrap_or(&[0.0; CONTROLLER_STATES]);
         let law = controller.law(&ev.signals, c);
-        law.offset + law.slope * (ev.sample.y - y_prev) / ts
+        law.offset + law.slope * (ev.signals.y - y_prev) / ts
+    };
+    // The fault state from `t` on (a function of time, plus the value held at the dropout).
+    let fault_state = |t: f64,
+                       s: &[f64; LOOP_STATES],
+                       sys: &LoopSystem<'_, K>,
+                       faults: &mut Vec<FaultRecord>|
+     -> FaultState {
+        let f = &cfg.faults;
+        let mut st = sys.faults;
+        let eps = 1e-12 * t.abs().max(1.0);
+        if let Some((t_fail, cause)) = f.failsafe_time() {
+            let reading = f.sensor_reading(t, sys.evaluate(t, s).sample.y);
+            let detected = match cause {
+                FaultCause::SensorNotFinite => !reading.is_finite(),
+                _ => t + eps >= t_fail,
+            };
+            if detected && !st.failsafe {
+                st.failsafe = true;
+                st.hold = None;
+                faults.push(FaultRecord { t, cause });
+            }
+        }
+        match f.hold_interval() {
+            Some((a, b)) if t + eps >= a && t + eps < b && !st.failsafe => {
+                if st.hold.is_none() {
+                    st.hold = Some(
+                        LoopSystem {
+                            faults: FaultState::default(),
+                            ..*sys
+                        }
+                        .evaluate(t, s)
+                        .signals
+                        .y,
+                    );
+                }
+            }
+            _ => st.hold = None,
+        }
+        if let Some(t_stuck) = f.valve_stuck_at {
+            st.stuck = t + eps >= t_stuck;
+        }
+        st
     };
     let mut sys = LoopSystem {
         cfg,
@@ -611,18 +691,44 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
         mode: None,
         d0,
         u_held: None,
+        faults: FaultState::default(),
     };
-    let mut y_prev = sys.evaluate(0.0, &s0).sample.y;
+    sys.faults = fault_state(0.0, &s0, &sys, &mut faults);
+    let mut y_prev = sys.evaluate(0.0, &s0).signals.y;
     if ts > 0.0 {
         sys.u_held = Some(held(&sys, 0.0, &s0, y_prev));
     }
+    // Stuck-valve detection: command and position disagree for longer than detect_time.
+    let mut disagree_since: Option<f64> = None;
+    let mut stuck_declared = false;
+    let mut watch = |t: f64, ev: &Evaluated, faults: &mut Vec<FaultRecord>| {
+        if stuck_declared {
+            return;
+        }
+        let target = ev.sample.u.clamp(cfg.valve.co_min, cfg.valve.co_max);
+        let position = ev.sample.x.clamp(cfg.valve.co_min, cfg.valve.co_max);
+        if (target - position).abs() > cfg.faults.disagreement
+            && cfg.faults.valve_stuck_at.is_some_and(|ts| t >= ts)
+        {
+            let since = *disagree_since.get_or_insert(t);
+            if t - since >= cfg.faults.detect_time {
+                faults.push(FaultRecord {
+                    t,
+                    cause: FaultCause::ValveStuck,
+                });
+                stuck_declared = true;
+            }
+        } else {
+            disagree_since = None;
+        }
+    };
     match cfg.solver {
         Solver::Rk4 { h } => {
             let mut t = 0.0;
             let mut s = s0;
             for &(tb, is_sample) in &breaks {
                 let mut err = None;
-                let u_held = sys.u_held;
+                let (u_held, fstate) = (sys.u_held, sys.faults);
                 let sol = Rk4 { h }.integrate(&sys, t, s, tb, &mut [], &mut |seg| {
                     let k = controller.gains(
                         seg.y1[C0..C0 + CONTROLLER_STATES]
@@ -636,6 +742,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                         seg: *seg,
                         mode: None,
                         u_held,
+                        faults: fstate,
                     });
                 })?;
                 if let Some(e) = err {
@@ -644,9 +751,12 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                 stats += sol.stats;
                 t = sol.t;
                 s = sol.y;
+                let ev = sys.evaluate(t, &s);
+                watch(t, &ev, &mut faults);
+                sys.faults = fault_state(t, &s, &sys, &mut faults);
                 if is_sample {
                     sys.u_held = Some(held(&sys, t, &s, y_prev));
-                    y_prev = sys.evaluate(t, &s).sample.y;
+                    y_prev = sys.evaluate(t, &s).signals.y;
                 }
             }
         }
@@ -686,6 +796,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                         seg: seg.truncated(hit.t),
                         mode: Some(mode),
                         u_held: sys.u_held,
+                        faults: sys.faults,
                     });
                     let new_mode = match (hit.index, mode) {
                         (0, ValveMode::Low) => ValveMode::Linear,
@@ -716,12 +827,15 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                     seg,
                     mode: Some(mode),
                     u_held: sys.u_held,
+                    faults: sys.faults,
                 });
+                watch(seg.t1, &ev_end, &mut faults);
                 if seg.t1 >= tb && bi + 1 < breaks.len() {
                     bi += 1;
+                    sys.faults = fault_state(seg.t1, &seg.y1, &sys, &mut faults);
                     if is_sample {
                         sys.u_held = Some(held(&sys, seg.t1, &seg.y1, y_prev));
-                        y_prev = sys.evaluate(seg.t1, &seg.y1).sample.y;
+                        y_prev = sys.evaluate(seg.t1, &seg.y1).signals.y;
                     }
                     stepper.restart(&sys, seg.t1, seg.y1, cfg.t_end)?;
                 }
@@ -736,6 +850,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
             mode: ls.mode,
             d0,
             u_held: ls.u_held,
+            faults: ls.faults,
         }
         .evaluate(t, &ls.seg.eval(t))
         .sample
@@ -755,6 +870,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
         segments,
         switches,
         stats,
+        faults,
         metrics,
         last,
     })
@@ -786,6 +902,7 @@ impl LoopResponse {
                 mode: ls.mode,
                 d0,
                 u_held: ls.u_held,
+                faults: ls.faults,
             };
             out.push(sys.evaluate(t, &ls.seg.eval(t)).sample);
         }

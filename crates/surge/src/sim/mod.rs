@@ -2,10 +2,13 @@
 //! located as events) and the metrics of a run.
 
 mod closed_loop;
+mod faults;
 mod metrics;
 
+pub use closed_loop::FaultState;
 pub use closed_loop::{
     paper_surge_line, scaled_characteristic, simulate_loop, CoupledPlant, LoopConfig, LoopResponse,
     LoopSample, LoopSegment, Measurement, Plant, Solver, StartPreset, SwitchEvent, LOOP_STATES,
 };
+pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use metrics::LoopMetrics;

@@ -1,0 +1,141 @@
+//! Fault injection: each fault and the loop's fail-safe outcome.
+
+use surge::control::*;
+use surge::sim::*;
+
+fn with_faults(faults: FaultConfig) -> LoopConfig {
+    LoopConfig {
+        faults,
+        ..LoopConfig::paper(0.35)
+    }
+}
+
+fn sensor(kind: SensorFaultKind, t_start: f64, duration: f64) -> FaultConfig {
+    FaultConfig {
+        sensor: Some(SensorFault {
+            kind,
+            t_start,
+            duration,
+        }),
+        ..FaultConfig::default()
+    }
+}
+
+#[test]
+fn non_finite_measurement_opens_the_valve_and_freezes_adaptation() {
+    let cfg = with_faults(sensor(SensorFaultKind::NotFinite, 5.0, 1.0));
+    let m = Mras::new(5.0).unwrap();
+    let run = simulate_loop(&cfg, &m).unwrap();
+    assert_eq!(run.faults.len(), 1);
+    assert_eq!(run.faults[0].cause, FaultCause::SensorNotFinite);
+    assert!((run.faults[0].t - 5.0).abs() < 1e-12);
+    let s = run.sample(&cfg, &m, 0.5).unwrap();
+    let at5 = s.iter().find(|p| (p.t - 5.0).abs() < 1e-9).unwrap();
+    for p in s.iter().filter(|p| p.t > 5.0) {
+        assert_eq!(
+            (p.k1, p.k2, p.k3),
+            (at5.k1, at5.k2, at5.k3),
+            "adaptation frozen"
+        );
+        assert_eq!(p.u, cfg.faults.failsafe_command);
+        assert!(p.y.is_finite() && p.co.is_finite());
+    }
+    // The valve opens fully: the recycle flow ends at its maximum.
+    assert_eq!(run.last.co, 0.25);
+    assert!(run.metrics.final_y > 0.59);
+}
+
+#[test]
+fn a_short_dropout_is_bridged_by_holding_the_last_value() {
+    let cfg = with_faults(sensor(SensorFaultKind::Missing, 0.3, 0.3));
+    let m = Mras::new(5.0).unwrap();
+    let run = simulate_loop(&cfg, &m).unwrap();
+    assert!(run.faults.is_empty(), "{:?}", run.faults);
+    assert!((run.metrics.final_y - 0.55).abs() < 1e-3);
+    // While held, the controller sees a constant: the command changes only through its states.
+    let clean = simulate_loop(&LoopConfig::paper(0.35), &m).unwrap();
+    assert!(
+        run.metrics.min_y < clean.metrics.min_y,
+        "holding a stale value costs some flow"
+    );
+}
+
+#[test]
+fn a_long_dropout_goes_fail_safe_after_the_hold_time() {
+    let cfg = with_faults(sensor(SensorFaultKind::Missing, 0.3, 2.0));
+    let pid = Pid::pid(10.0, 24.0, 1.0).unwrap();
+    let run = simulate_loop(&cfg, &pid).unwrap();
+    assert_eq!(run.faults.len(), 1);
+    assert_eq!(run.faults[0].cause, FaultCause::SensorMissing);
+    assert!((run.faults[0].t - 0.8).abs() < 1e-12);
+    assert_eq!(run.last.co, 0.25);
+}
+
+#[test]
+fn a_stuck_valve_is_detected_when_command_and_position_disagree() {
+    let cfg = with_faults(FaultConfig {
+        valve_stuck_at: Some(0.2),
+        ..FaultConfig::default()
+    });
+    let m = Mras::new(5.0).unwrap();
+    let run = simulate_loop(&cfg, &m).unwrap();
+    let stuck: Vec<_> = run
+        .faults
+        .iter()
+        .filter(|f| f.cause == FaultCause::ValveStuck)
+        .collect();
+    assert_eq!(stuck.len(), 1);
+    // The valve never moved: x stays at its start, y follows d + 0.05 below the surge line.
+    let s = run.sample(&cfg, &m, 1.0).unwrap();
+    assert!(s
+        .iter()
+        .filter(|p| p.t >= 0.2)
+        .all(|p| (p.x - s[0].x).abs() < 0.02));
+    assert!(run.metrics.time_below_surge_line > 20.0);
+    assert!(stuck[0].t > 1.2 && stuck[0].t < 3.0, "{}", stuck[0].t);
+}
+
+#[test]
+fn fail_safe_keeps_the_coupled_compressor_out_of_surge() {
+    // The sensor breaks at t = 1 while the upstream flow falls to 0.35: without a fail-safe the
+    // loop would be blind; the valve opening fully keeps the compressor out of surge.
+    let cfg = LoopConfig {
+        plant: Plant::Coupled(CoupledPlant::default()),
+        t_end: 60.0,
+        faults: sensor(SensorFaultKind::NotFinite, 1.0, 100.0),
+        ..LoopConfig::paper(0.35)
+    };
+    let run = simulate_loop(&cfg, &Mras::new(5.0).unwrap()).unwrap();
+    assert_eq!(run.faults[0].cause, FaultCause::SensorNotFinite);
+    assert!(!run.metrics.surge_detected, "{:?}", run.metrics);
+    assert!(run.metrics.min_phi > 0.45);
+}
+
+#[test]
+fn faults_also_work_with_rk4() {
+    let cfg = LoopConfig {
+        solver: Solver::Rk4 { h: 1e-3 },
+        ..with_faults(sensor(SensorFaultKind::NotFinite, 5.0, 1.0))
+    };
+    let run = simulate_loop(&cfg, &Mras::new(5.0).unwrap()).unwrap();
+    assert_eq!(run.faults.len(), 1);
+    assert!((run.faults[0].t - 5.0).abs() < 1e-9);
+    assert!((run.last.co - 0.25).abs() < 1e-9);
+}
+
+#[test]
+fn bad_fault_settings_are_named() {
+    let cfg = with_faults(FaultConfig {
+        hold_time: -1.0,
+        ..FaultConfig::default()
+    });
+    assert!(simulate_loop(&cfg, &Mras::new(1.0).unwrap())
+        .unwrap_err()
+        .to_string()
+        .contains("faults.hold_time"));
+    let cfg = with_faults(sensor(SensorFaultKind::Missing, 1.0, f64::NAN));
+    assert!(simulate_loop(&cfg, &Mras::new(1.0).unwrap())
+        .unwrap_err()
+        .to_string()
+        .contains("faults.sensor.duration"));
+}
