@@ -3,15 +3,7 @@
 //!
 //! A thin `main`: parse, run one command, turn any error into one line on stderr and exit 2.
 
-// `!(x > 0.0)` is deliberate: it is also true for NaN, which must be rejected.
-#![allow(clippy::neg_cmp_op_on_partial_ord)]
-
-mod cli;
-mod commands;
-mod output;
-mod plot;
-mod report;
-mod scenario;
+use surge_cli::{cli, commands, output};
 
 use clap::Parser;
 use std::process::ExitCode;

@@ -501,3 +501,40 @@ fn broken_pipe_ends_quietly() {
         String::from_utf8_lossy(&out.stderr)
     );
 }
+
+#[test]
+fn a_killed_run_leaves_no_partial_output() {
+    let dir = std::env::temp_dir().join(format!("surge-kill-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("long.csv");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_surge"))
+        .args([
+            "simulate",
+            "--equilibrium",
+            "0.4",
+            "--phi0",
+            "0.41",
+            "--psi0",
+            "0.6746",
+            "--t-end",
+            "1e7",
+            "--dt",
+            "0.05",
+            "--force",
+            "--csv",
+        ])
+        .arg(&out)
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(800));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let left: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    assert!(left.is_empty(), "partial output left behind: {left:?}");
+    std::fs::remove_dir_all(&dir).ok();
+}

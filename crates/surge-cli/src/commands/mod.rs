@@ -1,6 +1,6 @@
 //! One function per top-level command.
 
-mod control;
+pub mod control;
 mod core;
 pub mod scenario;
 

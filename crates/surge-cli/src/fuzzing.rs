@@ -1,0 +1,66 @@
+//! The bodies of the fuzz targets (`fuzz/`), kept here so that the regression corpus runs as
+//! ordinary tests (`tests/fuzz_regressions.rs`). Each must never panic on any input.
+
+use crate::cli::{finite, finite_list, non_negative, positive};
+use crate::commands::control::parse_step_csv;
+use crate::scenario::Scenario;
+use surge::sim::{simulate_loop, Solver};
+
+/// Scenario parser: parse, validate, and run a short simulation of whatever is valid.
+pub fn scenario(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    let Ok(s) = Scenario::parse(text) else { return };
+    let Ok(mut case) = s.to_case(text) else {
+        return;
+    };
+    case.config.t_end = case.config.t_end.min(2.0);
+    if case.config.sample_time > 0.0 {
+        case.config.sample_time = case.config.sample_time.max(0.01);
+    }
+    match &mut case.config.solver {
+        Solver::Dopri5(o) => o.max_steps = o.max_steps.min(20_000),
+        Solver::Rk4 { h } => *h = h.max(1e-3),
+    }
+    if let Ok(run) = simulate_loop(&case.config, &case.controller) {
+        let m = run.metrics;
+        assert!(
+            m.final_y.is_finite() && m.min_y.is_finite() && m.ise.is_finite(),
+            "non-finite metric from an Ok run"
+        );
+    }
+}
+
+/// The CSV step-response reader and the reaction curve.
+pub fn step_csv(data: &[u8]) {
+    if let Ok(points) = parse_step_csv(data) {
+        if let Ok(rc) = surge::control::reaction_curve_from_samples(&points) {
+            assert!(
+                rc.l.is_finite() && rc.t.is_finite(),
+                "non-finite reaction curve"
+            );
+            let _ = surge::control::ziegler_nichols(rc.l, rc.t, rc.k);
+        }
+    }
+}
+
+/// Number and list parsing of CLI values, and transfer-function strings.
+pub fn numbers(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    for f in [finite, positive, non_negative] {
+        if let Ok(v) = f(text) {
+            assert!(v.is_finite());
+        }
+    }
+    if let Ok(v) = finite_list(text) {
+        assert!(v.iter().all(|x| x.is_finite()));
+    }
+    if let Ok(tf) = surge::control::TransferFunction::parse(text) {
+        if tf.den.len() <= 4 && tf.num.len() <= 4 {
+            let _ = tf.dc_gain();
+        }
+    }
+}

@@ -1,0 +1,14 @@
+//! The `surge` command line as a library: the commands, the scenario parser, plots and the
+//! report (the binary `surge` is a thin `main` over it; fuzz targets and tests call it directly).
+
+// `!(x > 0.0)` is deliberate: it is also true for NaN, which must be rejected.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![forbid(unsafe_code)]
+
+pub mod cli;
+pub mod commands;
+pub mod fuzzing;
+pub mod output;
+pub mod plot;
+pub mod report;
+pub mod scenario;
