@@ -85,6 +85,22 @@ pub enum Command {
     Run(RunArgs),
     /// Run a base scenario over a grid or a Monte-Carlo sample of its parameters, in parallel.
     Sweep(SweepArgs),
+    /// Time the benchmark workloads W1–W5 (see BENCHMARKS.md).
+    Bench(BenchArgs),
+}
+
+/// `surge bench`.
+#[derive(Debug, Args)]
+pub struct BenchArgs {
+    /// Print one JSON object keyed by workload.
+    #[arg(long)]
+    pub json: bool,
+    /// Comma-separated workloads (W1,W2,W2b,W3,W4,W5); default all.
+    #[arg(long)]
+    pub only: Option<String>,
+    /// Timed repeats per workload (after one warm-up).
+    #[arg(long, default_value = "20")]
+    pub repeat: usize,
 }
 
 /// `surge run`.

@@ -538,3 +538,24 @@ fn a_killed_run_leaves_no_partial_output() {
     assert!(left.is_empty(), "partial output left behind: {left:?}");
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn bench_json_shape_and_counts() {
+    // No timing assertions: the keys, and the evaluation counts, which are deterministic.
+    let v = json(&["bench", "--only", "W1,W2,W3", "--repeat", "1", "--json"]);
+    for w in ["W1", "W2", "W3"] {
+        assert!(
+            v[w]["median_s"].as_f64().unwrap() > 0.0 && v[w]["min_s"].as_f64().unwrap() > 0.0,
+            "{w}"
+        );
+    }
+    // Hairer's DOPRI5 on W1 takes 3683 accepted steps (../shared/notes/speed-limit.md).
+    assert_eq!(v["W1"]["steps"], 3683);
+    assert_eq!(v["W1"]["rhs_evals"], 23702);
+    assert!(v["W1"]["error"].as_f64().unwrap() < 1e-4);
+    assert!(v["W2"]["error"].as_f64().unwrap() < 1e-6);
+    assert!(v["W3"]["error"].as_f64().unwrap() < 1e-12);
+    let (code, _, err) = surge(&["bench", "--only", "W9"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--only"));
+}

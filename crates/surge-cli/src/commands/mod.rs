@@ -1,5 +1,6 @@
 //! One function per top-level command.
 
+mod bench;
 pub mod control;
 mod core;
 pub mod scenario;
@@ -23,6 +24,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Reproduce(a) => reproduce(a),
         Command::Run(a) => scenario::run(a),
         Command::Sweep(a) => scenario::sweep(a),
+        Command::Bench(a) => bench::bench(a),
     }
 }
 

@@ -8,6 +8,12 @@ pub trait Characteristic: Send + Sync {
     fn psi_c(&self, phi: f64) -> f64;
     /// Slope `d psi_c / d phi`.
     fn slope(&self, phi: f64) -> f64;
+    /// `gain · (psi_c(phi) − psi)`, the right-hand side of the flow equation. Implementations
+    /// may arrange it for a short dependency chain (the hot path of every simulation).
+    #[inline]
+    fn scaled_gap(&self, gain: f64, phi: f64, psi: f64) -> f64 {
+        gain * (self.psi_c(phi) - psi)
+    }
 }
 
 /// The Moore–Greitzer cubic
@@ -65,13 +71,27 @@ impl Cubic {
 impl Characteristic for Cubic {
     #[inline]
     fn psi_c(&self, phi: f64) -> f64 {
-        let x = phi / self.w - 1.0;
-        self.psi_c0 + self.h * (1.0 + 1.5 * x - 0.5 * x * x * x)
+        // 1/W does not depend on phi, so the division stays off the dependency chain.
+        let x = phi * (1.0 / self.w) - 1.0;
+        self.psi_c0 + self.h * (1.0 + x * (1.5 - 0.5 * x * x))
     }
 
     #[inline]
     fn slope(&self, phi: f64) -> f64 {
-        let x = phi / self.w - 1.0;
+        let x = phi * (1.0 / self.w) - 1.0;
         1.5 * self.h / self.w * (1.0 - x * x)
+    }
+
+    /// With `a = 1/W` the cubic is exactly `psi_c0 + phi² (1.5 H a² − 0.5 H a³ phi)` (the constant
+    /// and linear terms of `1 + 1.5x − 0.5x³`, `x = a phi − 1`, cancel), so
+    /// `gain (psi_c − psi) = (gain psi_c0 − gain psi) + phi² (c2 + c3 phi)`: the coefficients do
+    /// not depend on the state and the chain from `phi` is four operations.
+    #[inline]
+    fn scaled_gap(&self, gain: f64, phi: f64, psi: f64) -> f64 {
+        let a = 1.0 / self.w;
+        let gh = gain * self.h;
+        let c2 = 1.5 * gh * a * a;
+        let c3 = -0.5 * gh * a * a * a;
+        (gain * self.psi_c0 - gain * psi) + (phi * phi) * (c2 + c3 * phi)
     }
 }

@@ -82,7 +82,9 @@ impl<C: Characteristic> Greitzer<C> {
 impl<C: Characteristic> OdeSystem<2> for Greitzer<C> {
     #[inline]
     fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
-        dy[0] = self.flow_gain * (self.characteristic.psi_c(y[0]) - y[1]);
-        dy[1] = self.pressure_gain * (y[0] - self.throttle.flow(y[1]));
+        dy[0] = self.characteristic.scaled_gap(self.flow_gain, y[0], y[1]);
+        // a_psi phi − (a_psi g) sign(psi) sqrt|psi|: the sqrt is the longest link of the chain.
+        let root = y[1].abs().sqrt().copysign(y[1]);
+        dy[1] = self.pressure_gain * y[0] - (self.pressure_gain * self.throttle.g) * root;
     }
 }

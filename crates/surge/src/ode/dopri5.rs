@@ -122,7 +122,7 @@ pub struct Dopri5<const N: usize> {
     h: f64,
     opts: Dopri5Options,
     stats: Stats,
-    facold: f64,
+    ln_facold: f64,
     last_rejected: bool,
     segment: DenseSegment<N>,
 }
@@ -166,7 +166,7 @@ impl<const N: usize> Dopri5<N> {
             h: 0.0,
             opts,
             stats: Stats::default(),
-            facold: 1e-4,
+            ln_facold: -9.210340371976182,
             last_rejected: false,
             segment: DenseSegment {
                 t0,
@@ -198,7 +198,7 @@ impl<const N: usize> Dopri5<N> {
             return Err(SurgeError::NonFiniteState { t });
         }
         self.last_rejected = false;
-        self.facold = 1e-4;
+        self.ln_facold = -9.210340371976182;
         if self.opts.h0 > 0.0 {
             self.h = self.opts.h0;
         } else if self.h <= 0.0 {
@@ -289,6 +289,9 @@ impl<const N: usize> Dopri5<N> {
         const EXPO1: f64 = 0.2 - BETA * 0.75;
         const FACC1: f64 = 1.0 / 0.2;
         const FACC2: f64 = 1.0 / 10.0;
+        // ln(SAFE) and ln(1e-4), Hairer's floor for facold.
+        const SAFE_LN: f64 = -0.10536051565782628;
+        const LN_FACOLD_MIN: f64 = -9.210340371976182;
         let (rtol, atol) = (self.opts.rtol, self.opts.atol);
         let t = self.t;
         let y = self.y;
@@ -322,48 +325,63 @@ impl<const N: usize> Dopri5<N> {
             let mut k5 = [0.0; N];
             let mut k6 = [0.0; N];
             let mut k7 = [0.0; N];
-            let y2 = axpy(&y, h, &[(A21, &k1)]);
-            sys.rhs(t + C2 * h, &y2, &mut k2);
-            let y3 = axpy(&y, h, &[(A31, &k1), (A32, &k2)]);
-            sys.rhs(t + C3 * h, &y3, &mut k3);
-            let y4 = axpy(&y, h, &[(A41, &k1), (A42, &k2), (A43, &k3)]);
-            sys.rhs(t + C4 * h, &y4, &mut k4);
-            let y5 = axpy(&y, h, &[(A51, &k1), (A52, &k2), (A53, &k3), (A54, &k4)]);
-            sys.rhs(t + C5 * h, &y5, &mut k5);
-            let y6 = axpy(
-                &y,
-                h,
-                &[(A61, &k1), (A62, &k2), (A63, &k3), (A64, &k4), (A65, &k5)],
-            );
+            // Stage sums written so that the newest stage enters last, with one multiply-add:
+            // the older terms are summed while the right-hand side of the newest one runs.
+            let mut ys = [0.0; N];
+            for i in 0..N {
+                ys[i] = y[i] + (h * A21) * k1[i];
+            }
+            sys.rhs(t + C2 * h, &ys, &mut k2);
+            for i in 0..N {
+                ys[i] = (y[i] + (h * A31) * k1[i]) + (h * A32) * k2[i];
+            }
+            sys.rhs(t + C3 * h, &ys, &mut k3);
+            for i in 0..N {
+                ys[i] = (y[i] + h * (A41 * k1[i] + A42 * k2[i])) + (h * A43) * k3[i];
+            }
+            sys.rhs(t + C4 * h, &ys, &mut k4);
+            for i in 0..N {
+                ys[i] = (y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i])) + (h * A54) * k4[i];
+            }
+            sys.rhs(t + C5 * h, &ys, &mut k5);
+            for i in 0..N {
+                ys[i] = (y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]))
+                    + (h * A65) * k5[i];
+            }
             let t_new = if last { t_bound } else { t + h };
-            sys.rhs(t_new, &y6, &mut k6);
-            let y_new = axpy(
-                &y,
-                h,
-                &[(A71, &k1), (A73, &k3), (A74, &k4), (A75, &k5), (A76, &k6)],
-            );
+            sys.rhs(t_new, &ys, &mut k6);
+            let mut y_new = [0.0; N];
+            for i in 0..N {
+                y_new[i] = (y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i]))
+                    + (h * A76) * k6[i];
+            }
             sys.rhs(t_new, &y_new, &mut k7);
             self.stats.rhs_evals += 6;
-            let mut err = 0.0;
+            // Error norm squared (RMS over components), with k7 entering last.
+            let mut err2 = 0.0;
             for i in 0..N {
-                let sk = atol + rtol * y[i].abs().max(y_new[i].abs());
-                let e = h
-                    * (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i] + E7 * k7[i]);
-                err += (e / sk) * (e / sk);
+                let w = h / (atol + rtol * y[i].abs().max(y_new[i].abs()));
+                let e =
+                    (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]) + E7 * k7[i];
+                err2 += (e * w) * (e * w);
             }
-            let err = (err / N as f64).sqrt();
-            if !err.is_finite() {
+            let err2 = err2 * (1.0 / N as f64);
+            if !err2.is_finite() {
                 nonfinite = true;
                 self.stats.rejected_steps += 1;
                 self.h = h * 0.2;
                 self.last_rejected = true;
                 continue;
             }
-            let fac11 = err.powf(EXPO1);
-            if err <= 1.0 {
-                let fac = (fac11 / self.facold.powf(BETA) / SAFE).clamp(FACC2, FACC1);
-                let mut h_new = h / fac;
-                self.facold = err.max(1e-4);
+            // Hairer's controller, err^0.17 / facold^0.04, in ln/exp form: one ln and one exp
+            // per step instead of two powf, a sqrt and two divisions (same controller).
+            let ln_err = 0.5 * err2.max(1e-300).ln();
+            if err2 <= 1.0 {
+                let ratio = (SAFE_LN + BETA * self.ln_facold - EXPO1 * ln_err)
+                    .exp()
+                    .clamp(1.0 / FACC1, 1.0 / FACC2);
+                let mut h_new = h * ratio;
+                self.ln_facold = ln_err.max(LN_FACOLD_MIN);
                 if self.last_rejected {
                     h_new = h_new.min(h);
                 }
@@ -400,6 +418,7 @@ impl<const N: usize> Dopri5<N> {
                 self.h = h_new;
                 return Ok(&self.segment);
             }
+            let fac11 = (EXPO1 * ln_err).exp();
             self.stats.rejected_steps += 1;
             self.last_rejected = true;
             self.h = h / FACC1.min(fac11 / SAFE);
@@ -420,8 +439,14 @@ impl Integrator for Dopri5Options {
         let mut stepper = Dopri5::new(sys, t0, y0, t_end, *self)?;
         let mut detector = EventDetector::new(events, t0, &y0);
         let mut hits = Vec::new();
+        let no_events = events.is_empty();
         while stepper.t() < t_end {
-            let seg = *stepper.step(sys, t_end)?;
+            let seg = stepper.step(sys, t_end)?;
+            if no_events {
+                observer(seg);
+                continue;
+            }
+            let seg = *seg;
             if let Some(stop) = detector.process(events, &seg, &mut hits) {
                 let cut = seg.truncated(stop.t);
                 observer(&cut);

@@ -55,6 +55,68 @@ impl Rk4 {
     }
 }
 
+impl Rk4 {
+    /// Integrate to `t_end` keeping only the final state (no dense output, no events): the lean
+    /// path for runs that need only where they end.
+    ///
+    /// ```
+    /// use surge::ode::Rk4;
+    /// let f = |_t: f64, y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = -y[0];
+    /// let (y, stats) = Rk4 { h: 1e-3 }.integrate_final(&f, 0.0, [1.0], 1.0).unwrap();
+    /// assert!((y[0] - (-1.0f64).exp()).abs() < 1e-12);
+    /// assert_eq!(stats.rhs_evals, 4000);
+    /// ```
+    pub fn integrate_final<S: OdeSystem<N>, const N: usize>(
+        &self,
+        sys: &S,
+        t0: f64,
+        y0: [f64; N],
+        t_end: f64,
+    ) -> Result<([f64; N], Stats)> {
+        require_positive("h", self.h)?;
+        if !t0.is_finite() || !t_end.is_finite() || t_end <= t0 {
+            return Err(SurgeError::invalid(
+                "t_end",
+                t_end,
+                "must be finite and after t0",
+            ));
+        }
+        let n_steps = ((t_end - t0) / self.h - 1e-9).ceil().max(1.0);
+        if n_steps > 1e9 {
+            return Err(SurgeError::invalid(
+                "h",
+                self.h,
+                "gives more than 1e9 steps",
+            ));
+        }
+        let n_steps = n_steps as usize;
+        let mut y = y0;
+        let mut k1 = [0.0; N];
+        let mut t = t0;
+        for n in 0..n_steps {
+            let t_next = if n + 1 == n_steps {
+                t_end
+            } else {
+                t0 + (n + 1) as f64 * self.h
+            };
+            sys.rhs(t, &y, &mut k1);
+            y = Self::step(sys, t, &y, &k1, t_next - t);
+            t = t_next;
+        }
+        if y.iter().any(|v| !v.is_finite()) {
+            return Err(SurgeError::NonFiniteState { t });
+        }
+        Ok((
+            y,
+            Stats {
+                rhs_evals: 4 * n_steps,
+                accepted_steps: n_steps,
+                rejected_steps: 0,
+            },
+        ))
+    }
+}
+
 impl Integrator for Rk4 {
     fn integrate<S: OdeSystem<N>, const N: usize>(
         &self,

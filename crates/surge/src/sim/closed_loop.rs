@@ -495,7 +495,7 @@ impl<K: Controller> OdeSystem<LOOP_STATES> for LoopSystem<'_, K> {
         ds[X] = if self.faults.stuck {
             0.0
         } else {
-            (u - s[X]) / self.cfg.valve.tau
+            (u - s[X]) * (1.0 / self.cfg.valve.tau)
         };
         ds[YM] = s[YMD];
         ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
@@ -586,6 +586,98 @@ fn check_gains(t: f64, k: [f64; 3]) -> Result<()> {
 /// assert!((run.metrics.final_y - 0.55).abs() < 0.01);
 /// ```
 pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<LoopResponse> {
+    let raw = run_loop(cfg, controller, true)?;
+    let d0 = cfg.d0();
+    let segments = raw.segments;
+    let mode_at = |ls: &LoopSegment, t: f64| {
+        LoopSystem {
+            cfg,
+            controller,
+            mode: ls.mode,
+            d0,
+            u_held: ls.u_held,
+            faults: ls.faults,
+        }
+        .evaluate(t, &ls.seg.eval(t))
+        .sample
+    };
+    let last_seg = segments.last().ok_or(SurgeError::InvalidData {
+        name: "run".into(),
+        reason: "no steps taken".into(),
+    })?;
+    let last = mode_at(last_seg, last_seg.seg.t1);
+    let metrics = compute_metrics(
+        cfg,
+        &segments,
+        &|ls, t| mode_at(ls, t),
+        last_seg.seg.y1[ISE],
+    )?;
+    Ok(LoopResponse {
+        segments,
+        switches: raw.switches,
+        stats: raw.stats,
+        faults: raw.faults,
+        metrics,
+        last,
+    })
+}
+
+/// The end of a run without its trajectory or metrics (the fast path of benchmarks and sweeps
+/// that need only the final state): the same integration as [`simulate_loop`].
+#[derive(Debug, Clone)]
+pub struct LoopFinal {
+    /// Final state `[x, y_m, y_m', ∫e², c0..c5, phi, psi]`.
+    pub state: [f64; LOOP_STATES],
+    /// Final signals.
+    pub sample: LoopSample,
+    /// Counters.
+    pub stats: Stats,
+    /// Number of located valve switches.
+    pub switches: usize,
+}
+
+/// Run the loop and return only its end.
+///
+/// ```
+/// use surge::control::Mras;
+/// use surge::sim::{simulate_loop, simulate_loop_final, LoopConfig};
+/// let cfg = LoopConfig::paper(0.35);
+/// let a = simulate_loop_final(&cfg, &Mras::new(1.0).unwrap()).unwrap();
+/// let b = simulate_loop(&cfg, &Mras::new(1.0).unwrap()).unwrap();
+/// assert_eq!(a.sample.y, b.last.y);
+/// ```
+pub fn simulate_loop_final<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<LoopFinal> {
+    let raw = run_loop(cfg, controller, false)?;
+    let ls = raw.segments.last().ok_or(SurgeError::InvalidData {
+        name: "run".into(),
+        reason: "no steps taken".into(),
+    })?;
+    let sample = LoopSystem {
+        cfg,
+        controller,
+        mode: ls.mode,
+        d0: cfg.d0(),
+        u_held: ls.u_held,
+        faults: ls.faults,
+    }
+    .evaluate(ls.seg.t1, &ls.seg.y1)
+    .sample;
+    Ok(LoopFinal {
+        state: ls.seg.y1,
+        sample,
+        stats: raw.stats,
+        switches: raw.switches.len(),
+    })
+}
+
+struct RawRun {
+    segments: Vec<LoopSegment>,
+    switches: Vec<SwitchEvent>,
+    stats: Stats,
+    faults: Vec<FaultRecord>,
+}
+
+fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Result<RawRun> {
     cfg.validate()?;
     let d0 = cfg.d0();
     let s0 = initial_state(cfg, controller, d0)?;
@@ -727,6 +819,48 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
             let mut t = 0.0;
             let mut s = s0;
             for &(tb, is_sample) in &breaks {
+                if !keep {
+                    // Final-state-only path: no dense output, gains checked at the breakpoints.
+                    let (y, st) = Rk4 { h }.integrate_final(&sys, t, s, tb)?;
+                    stats += st;
+                    let k = controller.gains(
+                        y[C0..C0 + CONTROLLER_STATES]
+                            .try_into()
+                            .unwrap_or(&[0.0; CONTROLLER_STATES]),
+                    );
+                    check_gains(tb, k)?;
+                    let seg = DenseSegment {
+                        t0: t,
+                        t1: tb,
+                        h: tb - t,
+                        y0: s,
+                        y1: y,
+                        r: [
+                            y,
+                            [0.0; LOOP_STATES],
+                            [0.0; LOOP_STATES],
+                            [0.0; LOOP_STATES],
+                            [0.0; LOOP_STATES],
+                        ],
+                    };
+                    segments.clear();
+                    segments.push(LoopSegment {
+                        seg,
+                        mode: None,
+                        u_held: sys.u_held,
+                        faults: sys.faults,
+                    });
+                    t = tb;
+                    s = y;
+                    let ev = sys.evaluate(t, &s);
+                    watch(t, &ev, &mut faults);
+                    sys.faults = fault_state(t, &s, &sys, &mut faults);
+                    if is_sample {
+                        sys.u_held = Some(held(&sys, t, &s, y_prev));
+                        y_prev = sys.evaluate(t, &s).signals.y;
+                    }
+                    continue;
+                }
                 let mut err = None;
                 let (u_held, fstate) = (sys.u_held, sys.faults);
                 let sol = Rk4 { h }.integrate(&sys, t, s, tb, &mut [], &mut |seg| {
@@ -737,6 +871,9 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                     );
                     if err.is_none() {
                         err = check_gains(seg.t1, k).err();
+                    }
+                    if !keep {
+                        segments.clear();
                     }
                     segments.push(LoopSegment {
                         seg: *seg,
@@ -792,6 +929,9 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                 )?;
                 hits.clear();
                 if let Some(hit) = detector.process(&events, &seg, &mut hits) {
+                    if !keep {
+                        segments.clear();
+                    }
                     segments.push(LoopSegment {
                         seg: seg.truncated(hit.t),
                         mode: Some(mode),
@@ -823,6 +963,9 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
                     detector.set_last(hit.index, side);
                     continue;
                 }
+                if !keep {
+                    segments.clear();
+                }
                 segments.push(LoopSegment {
                     seg,
                     mode: Some(mode),
@@ -843,36 +986,11 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
             stats = stepper.stats();
         }
     }
-    let mode_at = |ls: &LoopSegment, t: f64| {
-        LoopSystem {
-            cfg,
-            controller,
-            mode: ls.mode,
-            d0,
-            u_held: ls.u_held,
-            faults: ls.faults,
-        }
-        .evaluate(t, &ls.seg.eval(t))
-        .sample
-    };
-    let last_seg = segments.last().ok_or(SurgeError::InvalidData {
-        name: "run".into(),
-        reason: "no steps taken".into(),
-    })?;
-    let last = mode_at(last_seg, last_seg.seg.t1);
-    let metrics = compute_metrics(
-        cfg,
-        &segments,
-        &|ls, t| mode_at(ls, t),
-        last_seg.seg.y1[ISE],
-    )?;
-    Ok(LoopResponse {
+    Ok(RawRun {
         segments,
         switches,
         stats,
         faults,
-        metrics,
-        last,
     })
 }
 

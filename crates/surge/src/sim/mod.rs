@@ -7,8 +7,9 @@ mod metrics;
 
 pub use closed_loop::FaultState;
 pub use closed_loop::{
-    paper_surge_line, scaled_characteristic, simulate_loop, CoupledPlant, LoopConfig, LoopResponse,
-    LoopSample, LoopSegment, Measurement, Plant, Solver, StartPreset, SwitchEvent, LOOP_STATES,
+    paper_surge_line, scaled_characteristic, simulate_loop, simulate_loop_final, CoupledPlant,
+    LoopConfig, LoopFinal, LoopResponse, LoopSample, LoopSegment, Measurement, Plant, Solver,
+    StartPreset, SwitchEvent, LOOP_STATES,
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use metrics::LoopMetrics;

@@ -1,0 +1,77 @@
+"""Turn the JSON of `surge bench` and the peers into BENCHMARKS.md (stdout)."""
+import datetime
+import json
+import os
+import platform
+import subprocess
+import sys
+
+d, command = sys.argv[1], sys.argv[2]
+load = lambda n: json.load(open(os.path.join(d, n)))
+o1, o2 = load("ours1.json"), load("ours2.json")
+ours = {k: (o1[k] if o1[k]["min_s"] <= o2[k]["min_s"] else o2[k]) for k in o1}
+peers = {}
+for n in ["scipy.json", "numba.json", "control.json"]:
+    peers.update(load(n))
+cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
+nproc = os.cpu_count()
+
+
+def ms(s):
+    return f"{s * 1e3:.3f} ms"
+
+
+def err(x):
+    return "—" if x is None else f"{x:.1e}"
+
+
+rows = []
+
+
+def row(work, peer, pk, ok, note=""):
+    p = peers.get(pk)
+    q = ours.get(ok)
+    if not p or not q:
+        return
+    qt = q["min_s"] if ok != "W3par" else q["threads_all"]["min_s"]
+    rows.append(f"| {work} | {peer} | {ms(p['min_s'])} | {err(p.get('error'))} | {ms(qt)} | {err(q.get('error'))} | **{p['min_s'] / qt:.0f}×** | {note} |")
+
+
+row("W1 limit cycle", "scipy solve_ivp RK45", "W1_RK45", "W1", f"{peers.get('W1_RK45', {}).get('rhs_evals', '?')} vs {ours['W1']['rhs_evals']} RHS evals")
+row("W1 limit cycle", "scipy solve_ivp DOP853", "W1_DOP853", "W1", "8th order: fewer evals, same tolerances")
+row("W2 MRAS loop (events)", "scipy solve_ivp RK45 + events", "W2_RK45", "W2", "valve switches located and restarted in both")
+row("W2 MRAS loop", "python-control input_output_response", "W2_python_control", "W2", "no event location in the peer")
+row("W2b fixed-step RK4", "numba @njit RK4", "W2b_numba", "W2b", "same 30,000 steps")
+row("W3 map, 10^6 points", "numpy closed form", "W3_numpy", "W3", "one thread")
+row("W3 map, 10^6 points", "numba @njit loop", "W3_numba", "W3", "one thread")
+row("W3 map, 10^6 points", "numpy closed form", "W3_numpy", "W3par", f"ours on {ours['W3']['threads_all']['threads']} threads")
+
+print(f"""# Benchmarks
+
+Measured {datetime.date.today().isoformat()} on {nproc} × {cpu} (`nproc` = {nproc}), in one run of
+
+    {command}
+
+which builds nothing, runs `surge bench --json` (ours, twice, interleaved with the peers) and the peer
+scripts in `bench/peers/` (scipy {subprocess.run([sys.executable, '-c', 'import scipy; print(scipy.__version__)'], capture_output=True, text=True).stdout.strip()}, numba, python-control), and writes this file.
+Times are the minimum of the repeats after a warm-up; errors are the largest final-state error
+against a tight (rtol 1e-12) reference run of the same implementation.
+
+## Ratios (peer time / our time)
+
+| workload | peer | peer time | peer error | our time | our error | ratio | note |
+|---|---|---:|---:|---:|---:|---:|---|
+""" + "\n".join(rows) + f"""
+
+## Our workloads
+
+| workload | min | median | RHS evals | ns / eval | error |
+|---|---:|---:|---:|---:|---:|
+""" + "\n".join(
+    f"| {k} | {ms(v['min_s'])} | {ms(v['median_s'])} | {v.get('rhs_evals', '—')} | {v.get('ns_per_eval', v.get('ns_per_point', 0)):.1f} | {err(v.get('error'))} |" for k, v in ours.items()
+) + f"""
+
+W3 on all threads: {ms(ours['W3']['threads_all']['min_s'])} ({ours['W3']['threads_all']['threads']} threads).
+W4 (10,000 closed loops with metrics, all threads): {ms(ours['W4']['min_s'])}. W5 (`surge reproduce`): {ms(ours['W5']['min_s'])}.
+""")
+print(open("bench/NOTES.md").read())

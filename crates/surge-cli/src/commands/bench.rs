@@ -1,0 +1,282 @@
+//! `surge bench`: the fixed workloads W1–W5, timed in process (warm-up, `black_box`, median and
+//! min of N repeats), with evaluation counts and the accuracy each reached.
+
+use crate::cli::BenchArgs;
+use crate::output::{num, print, print_json};
+use anyhow::{bail, Result};
+use rayon::prelude::*;
+use serde_json::{json, Map, Value};
+use std::fmt::Write;
+use std::hint::black_box;
+use std::time::Instant;
+use surge::analysis::throttle_for;
+use surge::control::Mras;
+use surge::model::{Characteristic, Cubic, Greitzer};
+use surge::ode::{Dopri5Options, Integrator};
+use surge::sim::{simulate_loop, simulate_loop_final, LoopConfig, Solver, StartPreset};
+
+/// W3: the eigenvalue real part `trace/2` at the equilibrium of each flow (closed form).
+#[inline]
+pub fn real_part_at(c: &Cubic, b: f64, phi: f64) -> f64 {
+    0.5 * (b * c.slope(phi) - phi / (2.0 * b * c.psi_c(phi)))
+}
+
+fn w3_map(n: usize, out: &mut [f64]) {
+    let c = Cubic::default();
+    let step = 0.8 / (n + 1) as f64;
+    for (i, o) in out.iter_mut().enumerate() {
+        *o = real_part_at(&c, 0.8, step * (i + 1) as f64);
+    }
+}
+
+fn w3_map_par(n: usize, out: &mut [f64]) {
+    let c = Cubic::default();
+    let step = 0.8 / (n + 1) as f64;
+    out.par_chunks_mut(1 << 15)
+        .enumerate()
+        .for_each(|(k, chunk)| {
+            let base = k << 15;
+            for (i, o) in chunk.iter_mut().enumerate() {
+                *o = real_part_at(&c, 0.8, step * (base + i + 1) as f64);
+            }
+        });
+}
+
+struct Timing {
+    median: f64,
+    min: f64,
+}
+
+fn time<F: FnMut()>(repeat: usize, mut f: F) -> Timing {
+    f(); // warm-up
+    let mut v: Vec<f64> = (0..repeat)
+        .map(|_| {
+            let t = Instant::now();
+            f();
+            t.elapsed().as_secs_f64()
+        })
+        .collect();
+    v.sort_by(f64::total_cmp);
+    Timing {
+        median: v[v.len() / 2],
+        min: v[0],
+    }
+}
+
+fn w1_model() -> Result<Greitzer> {
+    let c = Cubic::default();
+    Ok(Greitzer::new(c, 0.8, throttle_for(&c, 0.4)?.g)?)
+}
+
+fn w2_config(solver: Solver) -> LoopConfig {
+    LoopConfig {
+        start: StartPreset::Zero,
+        solver,
+        ..LoopConfig::paper(0.35)
+    }
+}
+
+/// Run the chosen workloads; one JSON object per workload.
+pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value>> {
+    let want = |w: &str| only.is_empty() || only.iter().any(|o| o.eq_ignore_ascii_case(w));
+    let mut out = Map::new();
+    if want("W1") {
+        let m = w1_model()?;
+        let opts = Dopri5Options::tolerances(1e-6, 1e-9);
+        let sol = opts.integrate(&m, 0.0, [0.41, 0.6746], 1000.0, &mut [], &mut |_| {})?;
+        let reference = Dopri5Options::tolerances(1e-12, 1e-15).integrate(
+            &m,
+            0.0,
+            [0.41, 0.6746],
+            1000.0,
+            &mut [],
+            &mut |_| {},
+        )?;
+        let err = (sol.y[0] - reference.y[0])
+            .abs()
+            .max((sol.y[1] - reference.y[1]).abs());
+        let t = time(repeat, || {
+            let s = opts.integrate(
+                black_box(&m),
+                0.0,
+                black_box([0.41, 0.6746]),
+                1000.0,
+                &mut [],
+                &mut |_| {},
+            );
+            black_box(s.ok());
+        });
+        out.insert("W1".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": sol.stats.rhs_evals, "steps": sol.stats.accepted_steps, "rejected": sol.stats.rejected_steps, "error": err, "ns_per_eval": t.min * 1e9 / sol.stats.rhs_evals as f64, "final": sol.y}));
+    }
+    let reference_w2 = || {
+        simulate_loop_final(
+            &w2_config(Solver::Dopri5(Dopri5Options::tolerances(1e-12, 1e-15))),
+            &Mras {
+                gamma: 1.0,
+                k0: [10.0, 10.0, 0.7],
+            },
+        )
+    };
+    if want("W2") {
+        let cfg = w2_config(Solver::Dopri5(Dopri5Options::tolerances(1e-6, 1e-9)));
+        let ctrl = Mras::new(1.0)?;
+        let fin = simulate_loop_final(&cfg, &ctrl)?;
+        let r = reference_w2()?;
+        let err = fin
+            .state
+            .iter()
+            .zip(&r.state)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let t = time(repeat, || {
+            black_box(simulate_loop_final(black_box(&cfg), &ctrl).ok());
+        });
+        out.insert("W2".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "rejected": fin.stats.rejected_steps, "switches": fin.switches, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y}));
+    }
+    if want("W2b") {
+        let cfg = w2_config(Solver::Rk4 { h: 1e-3 });
+        let ctrl = Mras::new(1.0)?;
+        let fin = simulate_loop_final(&cfg, &ctrl)?;
+        let r = reference_w2()?;
+        let err = fin
+            .state
+            .iter()
+            .zip(&r.state)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        let t = time(repeat, || {
+            black_box(simulate_loop_final(black_box(&cfg), &ctrl).ok());
+        });
+        out.insert("W2b".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y}));
+    }
+    if want("W3") {
+        let n = 1_000_000;
+        let mut buf = vec![0.0; n];
+        let t1 = time(repeat, || {
+            w3_map(black_box(n), &mut buf);
+            black_box(&buf);
+        });
+        let t2 = time(repeat, || {
+            w3_map_par(black_box(n), &mut buf);
+            black_box(&buf);
+        });
+        // Accuracy: against the full linearisation (Jacobian trace) at a subset.
+        let c = Cubic::default();
+        let step = 0.8 / (n + 1) as f64;
+        let model = Greitzer::new(c, 0.8, 1.0)?;
+        let mut err: f64 = 0.0;
+        for i in (0..n).step_by(997) {
+            let phi = step * (i + 1) as f64;
+            let lin = surge::analysis::linearize_at_flow(&model, phi)?;
+            err = err.max((lin.eigenvalues[0].re - buf[i]).abs());
+        }
+        out.insert("W3".into(), json!({"median_s": t1.median, "min_s": t1.min, "points": n, "ns_per_point": t1.min * 1e9 / n as f64, "error": err, "threads_all": {"median_s": t2.median, "min_s": t2.min, "threads": rayon::current_num_threads()}}));
+    }
+    if want("W4") {
+        let ds: Vec<f64> = (0..100).map(|i| 0.30 + 0.3 * i as f64 / 99.0).collect();
+        let gs: Vec<f64> = (0..100).map(|i| 0.1 + 9.9 * i as f64 / 99.0).collect();
+        let cases: Vec<(f64, f64)> = ds
+            .iter()
+            .flat_map(|&d| gs.iter().map(move |&g| (d, g)))
+            .collect();
+        let run_all = || -> Vec<f64> {
+            cases
+                .par_iter()
+                .with_min_len(8)
+                .map(|&(d, g)| {
+                    simulate_loop(
+                        &LoopConfig::paper(d),
+                        &Mras {
+                            gamma: g,
+                            k0: [10.0, 10.0, 0.7],
+                        },
+                    )
+                    .map(|r| r.metrics.final_y)
+                    .unwrap_or(f64::NAN)
+                })
+                .collect()
+        };
+        let finals = run_all();
+        let failed = finals.iter().filter(|v| !v.is_finite()).count();
+        let t = time(repeat.min(5), || {
+            black_box(run_all());
+        });
+        out.insert("W4".into(), json!({"median_s": t.median, "min_s": t.min, "cases": cases.len(), "failed": failed, "threads": rayon::current_num_threads(), "note": "full runs with metrics (what `surge sweep` computes per case)"}));
+    }
+    if want("W5") {
+        let dir = std::env::temp_dir().join(format!("surge-bench-report-{}", std::process::id()));
+        let t = time(repeat.min(5), || {
+            black_box(crate::report::reproduce(&dir).ok());
+        });
+        let _ = std::fs::remove_dir_all(&dir);
+        out.insert("W5".into(), json!({"median_s": t.median, "min_s": t.min}));
+    }
+    Ok(out)
+}
+
+pub fn bench(a: BenchArgs) -> Result<()> {
+    if a.repeat == 0 || a.repeat > 10_000 {
+        bail!("invalid --repeat {}: must be between 1 and 10000", a.repeat);
+    }
+    let only: Vec<String> = a
+        .only
+        .as_deref()
+        .map(|s| {
+            s.split(',')
+                .map(|w| w.trim().to_string())
+                .filter(|w| !w.is_empty())
+                .collect()
+        })
+        .unwrap_or_default();
+    let known = ["W1", "W2", "W2b", "W3", "W4", "W5"];
+    if let Some(w) = only
+        .iter()
+        .find(|w| !known.iter().any(|k| k.eq_ignore_ascii_case(w)))
+    {
+        bail!("invalid --only '{w}': workloads are {}", known.join(", "));
+    }
+    let results = run_workloads(&only, a.repeat)?;
+    if a.json {
+        return print_json(&Value::Object(results));
+    }
+    let mut s = String::new();
+    writeln!(
+        s,
+        "{:<5} {:>12} {:>12} {:>10} {:>9} {:>10}  accuracy",
+        "", "median", "min", "RHS evals", "steps", "ns/eval"
+    )?;
+    for (name, v) in &results {
+        let f = |k: &str| v.get(k).and_then(Value::as_f64);
+        let ms = |x: Option<f64>| {
+            x.map(|x| format!("{} ms", num(x * 1e3)))
+                .unwrap_or_default()
+        };
+        writeln!(
+            s,
+            "{:<5} {:>12} {:>12} {:>10} {:>9} {:>10}  {}",
+            name,
+            ms(f("median_s")),
+            ms(f("min_s")),
+            v.get("rhs_evals")
+                .map(|x| x.to_string())
+                .unwrap_or_default(),
+            v.get("steps").map(|x| x.to_string()).unwrap_or_default(),
+            f("ns_per_eval")
+                .or(f("ns_per_point"))
+                .map(num)
+                .unwrap_or_default(),
+            f("error").map(|e| format!("{e:.1e}")).unwrap_or_default()
+        )?;
+        if let Some(p) = v.get("threads_all") {
+            writeln!(
+                s,
+                "{:<5} {:>12} {:>12}   ({} threads)",
+                "  par",
+                ms(p["median_s"].as_f64()),
+                ms(p["min_s"].as_f64()),
+                p["threads"]
+            )?;
+        }
+    }
+    print(&s)
+}
