@@ -71,13 +71,16 @@ pub struct EventHit<const N: usize> {
 #[derive(Debug, Clone)]
 pub struct EventDetector {
     last: Vec<f64>,
+    next: Vec<f64>,
 }
 
 impl EventDetector {
     /// Evaluate every event at the start point.
     pub fn new<const N: usize>(events: &[Event<'_, N>], t0: f64, y0: &[f64; N]) -> Self {
+        let last: Vec<f64> = events.iter().map(|e| (e.g)(t0, y0)).collect();
         EventDetector {
-            last: events.iter().map(|e| (e.g)(t0, y0)).collect(),
+            next: vec![0.0; last.len()],
+            last,
         }
     }
 
@@ -95,12 +98,21 @@ impl EventDetector {
         seg: &DenseSegment<N>,
         hits: &mut Vec<EventHit<N>>,
     ) -> Option<EventHit<N>> {
+        // No allocation unless something crossed.
+        let mut any = false;
+        for (i, ev) in events.iter().enumerate() {
+            let after = (ev.g)(seg.t1, &seg.y1);
+            self.next[i] = after;
+            any |= ev.direction.accepts(self.last[i], after);
+        }
+        if !any {
+            std::mem::swap(&mut self.last, &mut self.next);
+            return None;
+        }
         let mut found: Vec<EventHit<N>> = Vec::new();
-        let mut new_vals = Vec::with_capacity(events.len());
         for (i, ev) in events.iter().enumerate() {
             let before = self.last[i];
-            let after = (ev.g)(seg.t1, &seg.y1);
-            new_vals.push(after);
+            let after = self.next[i];
             if ev.direction.accepts(before, after) {
                 let f = |t: f64| (ev.g)(t, &seg.eval(t));
                 let t = find_root(
@@ -142,7 +154,7 @@ impl EventDetector {
                 Some(hit)
             }
             None => {
-                self.last = new_vals;
+                std::mem::swap(&mut self.last, &mut self.next);
                 None
             }
         }

@@ -42,7 +42,8 @@ pub struct LoopMetrics {
     pub surge_detected: bool,
 }
 
-const SUB: usize = 8;
+/// Sub-samples per step for locating extrema and crossings (each refined by root finding).
+const SUB: usize = 4;
 
 pub(crate) fn compute_metrics(
     cfg: &LoopConfig,
