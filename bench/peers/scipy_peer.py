@@ -67,9 +67,12 @@ def w2(rtol=1e-6, atol=1e-9, method="RK45"):
             idx = 0 if sol.t_events[0].size else 1
             te = sol.t_events[idx][0]
             y = list(sol.y_events[idx][0])
-            y[0] = LO if idx == 0 else HI
             # New mode: crossing a limit while linear leaves it; while saturated enters linear.
             mode = 0 if mode != 0 else (-1 if idx == 0 else 1)
+            # Restart just inside the new region: scipy counts a zero at the start as a crossing.
+            limit = LO if idx == 0 else HI
+            inward = 1.0 if (idx == 0) == (mode == 0) else -1.0
+            y[0] = limit + inward * 1e-13
             t0 = te
         else:
             y = list(sol.y[:, -1])
@@ -86,12 +89,12 @@ def w3_numpy(n=1_000_000):
 
 
 out = {}
-ref1 = w1("DOP853", 1e-13, 1e-15)[0]
+ref1 = w1("DOP853", 1e-12, 1e-14)[0]
 for method in ["RK45", "DOP853"]:
     y, evals, steps = w1(method)
     med, mn = timeit(lambda: w1(method), REPEAT)
     out["W1_" + method] = {"median_s": med, "min_s": mn, "rhs_evals": evals, "steps": steps, "error": float(np.max(np.abs(y - ref1)))}
-ref2 = w2(1e-12, 1e-15, "DOP853")[0]
+ref2 = w2(1e-12, 1e-14, "DOP853")[0]
 y, evals, steps = w2()
 med, mn = timeit(lambda: w2(), REPEAT)
 out["W2_RK45"] = {"median_s": med, "min_s": mn, "rhs_evals": evals, "steps": steps, "error": float(np.max(np.abs(y - ref2))), "final_y": float(D * (1 - math.exp(-30)) + min(max(y[0], LO), HI))}

@@ -39,6 +39,8 @@ pub struct Signals {
     pub mode: ValveMode,
     /// Valve time constant (the sensitivity filters of the MIT rule use it).
     pub tau_v: f64,
+    /// `1/tau_v` (computed once per evaluation).
+    pub inv_tau_v: f64,
     /// Valve recycle-flow limits `(min, max)` (anti-windup uses them).
     pub limits: (f64, f64),
     /// The loop is fail-safe: controllers freeze their states (adaptation, integrators).

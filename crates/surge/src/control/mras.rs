@@ -113,7 +113,7 @@ impl Controller for Mras {
             *dc = [0.0; CONTROLLER_STATES];
             return;
         }
-        let inv_tau = 1.0 / s.tau_v;
+        let inv_tau = s.inv_tau_v;
         dc[0] = (s.r - c[0]) * inv_tau;
         dc[1] = (-s.y - c[1]) * inv_tau;
         dc[2] = (-ydot - c[2]) * inv_tau;

@@ -77,13 +77,14 @@ impl Disturbance {
     }
 
     /// `(d(t), d'(t))` given the start value `d0`.
-    #[inline]
+    #[inline(always)]
     pub fn value(&self, d0: f64, t: f64) -> (f64, f64) {
         match self {
             Disturbance::Lag { target, tau } => {
-                let e = (-t / tau).exp();
+                let inv = 1.0 / tau;
+                let e = (-t * inv).exp();
                 let d = target + (d0 - target) * e;
-                (d, (target - d) / tau)
+                (d, (target - d) * inv)
             }
             Disturbance::Ramp {
                 to,

@@ -368,7 +368,8 @@ pub(crate) struct Evaluated {
 }
 
 impl<K: Controller> LoopSystem<'_, K> {
-    #[inline]
+    // Always inlined into the right-hand side, so that the signals it does not need are never built.
+    #[inline(always)]
     pub fn evaluate(&self, t: f64, s: &[f64; LOOP_STATES]) -> Evaluated {
         let cfg = self.cfg;
         let valve = &cfg.valve;
@@ -439,6 +440,7 @@ impl<K: Controller> LoopSystem<'_, K> {
             x,
             mode,
             tau_v: valve.tau,
+            inv_tau_v: inv_tau,
             limits: (valve.co_min, valve.co_max),
             frozen: self.faults.failsafe,
         };
@@ -495,7 +497,7 @@ impl<K: Controller> OdeSystem<LOOP_STATES> for LoopSystem<'_, K> {
         ds[X] = if self.faults.stuck {
             0.0
         } else {
-            (u - s[X]) * (1.0 / self.cfg.valve.tau)
+            (u - s[X]) * ev.signals.inv_tau_v
         };
         ds[YM] = s[YMD];
         ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
