@@ -10,7 +10,7 @@ if [ ! -x "$venv/bin/python" ]; then
   python3 -m venv "$venv"
   "$venv/bin/pip" install -q numpy scipy control numba
 fi
-py="$venv/bin/python"
+py="$PWD/$venv/bin/python"
 bin=target/release/surge
 [ -x "$bin" ] || cargo build --release -p surge-cli
 out=$(mktemp -d)
@@ -20,6 +20,7 @@ out=$(mktemp -d)
 (cd bench/peers && "$py" numba_peer.py "$repeat") > "$out/numba.json"
 (cd bench/peers && "$py" control_peer.py 3) > "$out/control.json"
 "$bin" bench --json --repeat "$repeat" > "$out/ours2.json"
+bench/sweep_threads.sh > /dev/null
 "$py" bench/make_table.py "$out" "bench/compare.sh $repeat" > BENCHMARKS.md.new
 mv BENCHMARKS.md.new BENCHMARKS.md
 echo "wrote BENCHMARKS.md (raw results in $out)"

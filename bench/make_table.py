@@ -28,23 +28,36 @@ def err(x):
 rows = []
 
 
-def row(work, peer, pk, ok, note=""):
+def nsfmt(v):
+    x = v.get("ns_per_eval", v.get("ns_per_point"))
+    return "—" if x is None else f"{x:.1f}"
+
+
+def verdict(ok):
+    return "**met**" if ok else "missed"
+
+
+def row(work, peer, pk, ok, note="", par=False):
     p = peers.get(pk)
     q = ours.get(ok)
     if not p or not q:
         return
-    qt = q["min_s"] if ok != "W3par" else q["threads_all"]["min_s"]
-    rows.append(f"| {work} | {peer} | {ms(p['min_s'])} | {err(p.get('error'))} | {ms(qt)} | {err(q.get('error'))} | **{p['min_s'] / qt:.0f}×** | {note} |")
+    qt = q["min_s"] if not par else q["threads_all"]["min_s"]
+    r = p["min_s"] / qt
+    rows.append(f"| {work} | {peer} | {ms(p['min_s'])} | {err(p.get('error'))} | {ms(qt)} | {err(q.get('error'))} | **{r:.3g}×** | {note} |")
 
 
 row("W1 limit cycle", "scipy solve_ivp RK45", "W1_RK45", "W1", f"{peers.get('W1_RK45', {}).get('rhs_evals', '?')} vs {ours['W1']['rhs_evals']} RHS evals")
 row("W1 limit cycle", "scipy solve_ivp DOP853", "W1_DOP853", "W1", "8th order: fewer evals, same tolerances")
 row("W2 MRAS loop (events)", "scipy solve_ivp RK45 + events", "W2_RK45", "W2", "valve switches located and restarted in both")
 row("W2 MRAS loop", "python-control input_output_response", "W2_python_control", "W2", "no event location in the peer")
-row("W2b fixed-step RK4", "numba @njit RK4", "W2b_numba", "W2b", "same 30,000 steps")
+nb = peers.get("W2b_numba", {}).get("final")
+same = max(abs(a - b) for a, b in zip(nb, ours["W2b"]["final_state"])) if nb and "final_state" in ours.get("W2b", {}) else None
+peers.get("W2b_numba", {})["error"] = ours["W2b"]["error"] if same is not None and same < 1e-9 else None
+row("W2b fixed-step RK4", "numba @njit RK4", "W2b_numba", "W2b", "same 30,000 steps" + (f"; final states agree to {same:.1e}" if same is not None else ""))
 row("W3 map, 10^6 points", "numpy closed form", "W3_numpy", "W3", "one thread")
 row("W3 map, 10^6 points", "numba @njit loop", "W3_numba", "W3", "one thread")
-row("W3 map, 10^6 points", "numpy closed form", "W3_numpy", "W3par", f"ours on {ours['W3']['threads_all']['threads']} threads")
+row("W3 map, 10^6 points", "numpy closed form", "W3_numpy", "W3", f"ours on {ours['W3']['threads_all']['threads']} threads", par=True)
 
 print(f"""# Benchmarks
 
@@ -68,10 +81,27 @@ against a tight (rtol 1e-12) reference run of the same implementation.
 | workload | min | median | RHS evals | ns / eval | error |
 |---|---:|---:|---:|---:|---:|
 """ + "\n".join(
-    f"| {k} | {ms(v['min_s'])} | {ms(v['median_s'])} | {v.get('rhs_evals', '—')} | {v.get('ns_per_eval', v.get('ns_per_point', 0)):.1f} | {err(v.get('error'))} |" for k, v in ours.items()
+    f"| {k} | {ms(v['min_s'])} | {ms(v['median_s'])} | {v.get('rhs_evals', '—')} | {nsfmt(v)} | {err(v.get('error'))} |" for k, v in ours.items()
 ) + f"""
 
 W3 on all threads: {ms(ours['W3']['threads_all']['min_s'])} ({ours['W3']['threads_all']['threads']} threads).
 W4 (10,000 closed loops with metrics, all threads): {ms(ours['W4']['min_s'])}. W5 (`surge reproduce`): {ms(ours['W5']['min_s'])}.
+
+## Targets (issue 6), judged from the numbers above
+
+| target | measured | verdict |
+|---|---|---|
+| W1 ≤ 16 ns/eval (portable build) | {ours['W1']['ns_per_eval']:.1f} ns/eval | {verdict(ours['W1']['ns_per_eval'] <= 16)} |
+| W1 ≥ 350× scipy RK45 | {peers['W1_RK45']['min_s'] / ours['W1']['min_s']:.0f}× | {verdict(peers['W1_RK45']['min_s'] / ours['W1']['min_s'] >= 350)} |
+| W2 ≥ 350× scipy RK45 with events | {peers['W2_RK45']['min_s'] / ours['W2']['min_s']:.0f}× | {verdict(peers['W2_RK45']['min_s'] / ours['W2']['min_s'] >= 350)} |
+| W2b ≤ 13 ns/eval | {ours['W2b']['ns_per_eval']:.1f} ns/eval | {verdict(ours['W2b']['ns_per_eval'] <= 13)} |
+| W2b ≥ 1.3× numba | {peers['W2b_numba']['min_s'] / ours['W2b']['min_s']:.2f}× | {verdict(peers['W2b_numba']['min_s'] / ours['W2b']['min_s'] >= 1.3)} |
+| W3 ≥ 50× numpy, one thread | {peers['W3_numpy']['min_s'] / ours['W3']['min_s']:.0f}× | {verdict(peers['W3_numpy']['min_s'] / ours['W3']['min_s'] >= 50)} |
+| W3 ≥ 1.8× more on 2 threads | {ours['W3']['min_s'] / ours['W3']['threads_all']['min_s']:.2f}× | {verdict(ours['W3']['min_s'] / ours['W3']['threads_all']['min_s'] >= 1.8)} |
+| W4 < 1 s on 2 cores | {ours['W4']['min_s']:.3f} s | {verdict(ours['W4']['min_s'] < 1)} |
+| W5 < 1 s | {ours['W5']['min_s']:.3f} s | {verdict(ours['W5']['min_s'] < 1)} |
 """)
 print(open("bench/NOTES.md").read())
+print("## Sweep timings on 1 and 2 threads (`bench/sweep_threads.sh`, same run)\n\n```")
+print(open("bench/sweep_threads.txt").read().rstrip())
+print("```")

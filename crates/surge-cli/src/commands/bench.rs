@@ -11,35 +11,56 @@ use std::hint::black_box;
 use std::time::Instant;
 use surge::analysis::throttle_for;
 use surge::control::Mras;
-use surge::model::{Characteristic, Cubic, Greitzer};
+use surge::model::{Cubic, Greitzer};
 use surge::ode::{Dopri5Options, Integrator};
 use surge::sim::{simulate_loop, simulate_loop_final, LoopConfig, Solver, StartPreset};
 
-/// W3: the eigenvalue real part `trace/2` at the equilibrium of each flow (closed form).
-#[inline]
-pub fn real_part_at(c: &Cubic, b: f64, phi: f64) -> f64 {
-    0.5 * (b * c.slope(phi) - phi / (2.0 * b * c.psi_c(phi)))
+/// W3: the eigenvalue real part `trace/2` at the equilibrium of each flow, as polynomials in
+/// `phi` with coefficients computed once (exact algebra on the cubic:
+/// `psi_c = psi_c0 + phi² (c2 + c3 phi)`, `psi_c' = phi (2 c2 + 3 c3 phi)`): one division per
+/// point, in a loop the compiler vectorises.
+#[derive(Clone, Copy)]
+struct RealPart {
+    c0: f64,
+    c2: f64,
+    c3: f64,
+    b: f64,
 }
 
-fn w3_map(n: usize, out: &mut [f64]) {
-    let c = Cubic::default();
-    let step = 0.8 / (n + 1) as f64;
-    for (i, o) in out.iter_mut().enumerate() {
-        *o = real_part_at(&c, 0.8, step * (i + 1) as f64);
+impl RealPart {
+    fn new(c: &Cubic, b: f64) -> Self {
+        let a = 1.0 / c.w;
+        RealPart {
+            c0: c.psi_c0,
+            c2: 1.5 * c.h * a * a,
+            c3: -0.5 * c.h * a * a * a,
+            b,
+        }
+    }
+    #[inline(always)]
+    fn at(&self, phi: f64) -> f64 {
+        let slope = phi * (2.0 * self.c2 + 3.0 * self.c3 * phi);
+        let psi = self.c0 + phi * phi * (self.c2 + self.c3 * phi);
+        0.5 * self.b * slope - phi / (4.0 * self.b * psi)
+    }
+    fn fill(&self, step: f64, first: usize, out: &mut [f64]) {
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = self.at(step * (first + i + 1) as f64);
+        }
     }
 }
 
+fn w3_map(n: usize, out: &mut [f64]) {
+    RealPart::new(&Cubic::default(), 0.8).fill(0.8 / (n + 1) as f64, 0, out);
+}
+
 fn w3_map_par(n: usize, out: &mut [f64]) {
-    let c = Cubic::default();
+    let rp = RealPart::new(&Cubic::default(), 0.8);
     let step = 0.8 / (n + 1) as f64;
-    out.par_chunks_mut(1 << 15)
+    const CHUNK: usize = 1 << 16;
+    out.par_chunks_mut(CHUNK)
         .enumerate()
-        .for_each(|(k, chunk)| {
-            let base = k << 15;
-            for (i, o) in chunk.iter_mut().enumerate() {
-                *o = real_part_at(&c, 0.8, step * (base + i + 1) as f64);
-            }
-        });
+        .for_each(|(k, chunk)| rp.fill(step, k * CHUNK, chunk));
 }
 
 struct Timing {
@@ -147,7 +168,12 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         let t = time(repeat, || {
             black_box(simulate_loop_final(black_box(&cfg), &ctrl).ok());
         });
-        out.insert("W2b".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y}));
+        // The peers integrate the 9 states [x, ym, ym', s1, s2, s3, k1, k2, k3].
+        let st = &fin.state;
+        let final_state = [
+            st[0], st[1], st[2], st[4], st[5], st[6], st[7], st[8], st[9],
+        ];
+        out.insert("W2b".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y, "final_state": final_state}));
     }
     if want("W3") {
         let n = 1_000_000;
