@@ -323,7 +323,8 @@ impl Figure {
             csv_name(&self.x_label),
             csv_name(&self.y_label)
         );
-        for s in &self.series {
+        // Unlabelled series are markers repeating a labelled line's data.
+        for s in self.series.iter().filter(|s| !s.label.is_empty()) {
             for (x, y) in &s.points {
                 if x.is_finite() && y.is_finite() {
                     out.push_str(&format!("\"{}\",{x},{y}\n", s.label.replace('"', "'")));
