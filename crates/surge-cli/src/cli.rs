@@ -53,7 +53,7 @@ pub fn finite_list(s: &str) -> Result<Vec<f64>, String> {
 /// (PD/PID, Ziegler–Nichols, adaptive MRAS). Every command prints a short table;
 /// `--json` prints the same numbers for scripts.
 #[derive(Debug, Parser)]
-#[command(name = "surge", version, about, long_about = None, propagate_version = true)]
+#[command(name = "surge", version, propagate_version = true)]
 pub struct Cli {
     /// The command to run.
     #[command(subcommand)]
