@@ -139,3 +139,81 @@ fn bad_fault_settings_are_named() {
         .to_string()
         .contains("faults.sensor.duration"));
 }
+
+/// A controller whose "adaptation" grows without bound: k' = k.
+struct Runaway;
+impl Controller for Runaway {
+    fn name(&self) -> &'static str {
+        "runaway"
+    }
+    fn initial_state(&self, _: &LoopStart) -> [f64; CONTROLLER_STATES] {
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    }
+    fn law(&self, _: &Signals, _: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+        AffineLaw {
+            offset: 0.0,
+            slope: 0.0,
+        }
+    }
+    fn derivatives(
+        &self,
+        _: &Signals,
+        _: f64,
+        _: f64,
+        c: &[f64; CONTROLLER_STATES],
+        dc: &mut [f64; CONTROLLER_STATES],
+    ) {
+        *dc = [c[0], 0.0, 0.0, 0.0, 0.0, 0.0];
+    }
+    fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+        [c[0], 0.0, 0.0]
+    }
+}
+
+#[test]
+fn diverging_gains_are_a_typed_error() {
+    // Any controller behind the trait is watched: gains beyond 1e6 stop the run with the time.
+    let cfg = LoopConfig {
+        t_end: 30.0,
+        ..LoopConfig::paper(0.35)
+    };
+    let err = simulate_loop(&cfg, &Runaway).unwrap_err();
+    match err {
+        surge::SurgeError::GainsDiverged { t, k1, .. } => {
+            assert!(
+                k1.abs() > 1e6 && (t - 1e6f64.ln()).abs() < 0.5,
+                "t = {t}, k1 = {k1}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    let rk = LoopConfig {
+        solver: Solver::Rk4 { h: 1e-3 },
+        ..cfg
+    };
+    assert!(matches!(
+        simulate_loop(&rk, &Runaway),
+        Err(surge::SurgeError::GainsDiverged { .. })
+    ));
+}
+
+#[test]
+fn a_limit_cycle_search_that_runs_out_of_time_says_so() {
+    use surge::analysis::{find_limit_cycle, throttle_for, LimitCycleOptions};
+    use surge::model::{Cubic, Greitzer};
+    let eq = throttle_for(&Cubic::default(), 0.434).unwrap();
+    let m = Greitzer::new(Cubic::default(), 0.8, eq.g).unwrap();
+    let err = find_limit_cycle(
+        &m,
+        [0.44, eq.psi],
+        &LimitCycleOptions {
+            t_max: 50.0,
+            ..Default::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, surge::SurgeError::LimitCycleNotConverged { crossings, .. } if crossings > 2),
+        "{err:?}"
+    );
+}
