@@ -361,7 +361,7 @@ pub fn judge(r: &Results) -> Vec<Claim> {
         id: "C18", source: "Fig. 15", claim: "the PID Kp = 10, Ki = 24, Kd = 1 lets the flow fall below 0.43 with D = 0.35", paper: "below 0.43".into(),
         ours: format!("rest start, min y: {}", rest.iter().map(|(a, m)| format!("{} {m:.4}", a.as_str())).collect::<Vec<_>>().join(", ")),
         verdict: if dips { Verdict::Reproduced } else { Verdict::Differs },
-        reason: if dips { String::new() } else { format!("no anti-windup variant dips below the surge line from rest (integral action even raises the minimum over the fixed PD's {:.4}); from the zero start every controller, the MRAS included, is below the line for the first {:.2} s only because the upstream flow starts at 0", r.gamma_sweep.iter().find(|g| g.0 == 0.0).map(|g| g.1.min_y).unwrap_or(f64::NAN), zero_below.iter().cloned().fold(0.0, f64::max)) },
+        reason: if dips { String::new() } else { format!("no anti-windup variant dips below the surge line {:.5} from rest (the fixed PD's minimum is {:.4}); from the zero start every controller, the MRAS included, is below the line for the first {:.2} s only because the upstream flow starts at 0", sp, r.gamma_sweep.iter().find(|g| g.0 == 0.0).map(|g| g.1.min_y).unwrap_or(f64::NAN), zero_below.iter().cloned().fold(0.0, f64::max)) },
     });
     out
 }
