@@ -86,6 +86,11 @@ pub trait Controller: Send + Sync {
     );
     /// The gains `(k1, k2, k3)` (the MRAS's current gains; `(Kp, Kp, Kd)` for a fixed PD/PID).
     fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3];
+    /// The factor of `y'` in the law when it does not depend on the signals (`−k3`, `−Kd`), so the
+    /// loop can watch its algebraic-loop denominator cheaply; `None` means "evaluate the law".
+    fn ydot_slope(&self, _c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+        None
+    }
 }
 
 /// Any of the built-in controllers (for command lines and scenario files).
@@ -135,6 +140,12 @@ impl Controller for AnyController {
         match self {
             AnyController::Pid(k) => k.gains(c),
             AnyController::Mras(k) => k.gains(c),
+        }
+    }
+    fn ydot_slope(&self, c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+        match self {
+            AnyController::Pid(k) => k.ydot_slope(c),
+            AnyController::Mras(k) => k.ydot_slope(c),
         }
     }
 }

@@ -131,4 +131,8 @@ impl Controller for Mras {
     fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
         [c[3], c[4], c[5]]
     }
+
+    fn ydot_slope(&self, c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+        Some(-c[5])
+    }
 }

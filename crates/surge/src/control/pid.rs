@@ -199,4 +199,11 @@ impl Controller for Pid {
     fn gains(&self, _c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
         [self.kp, self.kp, self.kd]
     }
+
+    fn ydot_slope(&self, _c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+        Some(match self.filter_time() {
+            Some(tf) if tf > 0.0 => 0.0,
+            _ => -self.kd,
+        })
+    }
 }

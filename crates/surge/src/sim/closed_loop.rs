@@ -910,6 +910,13 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
             ];
             let mut mode = cfg.valve.mode_of(s0[X]);
             sys.mode = Some(mode);
+            let duct = matches!(
+                cfg.plant,
+                Plant::Coupled(CoupledPlant {
+                    measure: Measurement::Duct,
+                    ..
+                })
+            );
             let mut stepper = Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?;
             let mut detector = EventDetector::new(&events, 0.0, &s0);
             let mut hits = Vec::new();
@@ -917,18 +924,31 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
             while stepper.t() < cfg.t_end {
                 let (tb, is_sample) = breaks[bi];
                 let seg = *stepper.step(&sys, tb)?;
-                let ev_end = sys.evaluate(seg.t1, &seg.y1);
-                if ev_end.denominator.abs() < 1e-6 {
-                    return Err(SurgeError::SingularAlgebraicLoop {
-                        t: seg.t1,
-                        denominator: ev_end.denominator,
-                        k3: ev_end.sample.k3,
-                    });
+                let c_end: &[f64; CONTROLLER_STATES] = seg.y1[C0..C0 + CONTROLLER_STATES]
+                    .try_into()
+                    .unwrap_or(&[0.0; CONTROLLER_STATES]);
+                let k_end = controller.gains(c_end);
+                check_gains(seg.t1, k_end)?;
+                // The algebraic loop u (1 − slope q) = …: only in the valve's linear region with a
+                // live measurement; cheap when the controller tells its slope.
+                let in_loop = mode == ValveMode::Linear
+                    && sys.u_held.is_none()
+                    && !sys.faults.failsafe
+                    && sys.faults.hold.is_none()
+                    && !duct;
+                if in_loop {
+                    let denominator = match controller.ydot_slope(c_end) {
+                        Some(slope) => 1.0 - slope / cfg.valve.tau,
+                        None => sys.evaluate(seg.t1, &seg.y1).denominator,
+                    };
+                    if denominator.abs() < 1e-6 {
+                        return Err(SurgeError::SingularAlgebraicLoop {
+                            t: seg.t1,
+                            denominator,
+                            k3: k_end[2],
+                        });
+                    }
                 }
-                check_gains(
-                    seg.t1,
-                    [ev_end.sample.k1, ev_end.sample.k2, ev_end.sample.k3],
-                )?;
                 hits.clear();
                 if let Some(hit) = detector.process(&events, &seg, &mut hits) {
                     if !keep {
@@ -974,7 +994,9 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
                     u_held: sys.u_held,
                     faults: sys.faults,
                 });
-                watch(seg.t1, &ev_end, &mut faults);
+                if cfg.faults.valve_stuck_at.is_some() {
+                    watch(seg.t1, &sys.evaluate(seg.t1, &seg.y1), &mut faults);
+                }
                 if seg.t1 >= tb && bi + 1 < breaks.len() {
                     bi += 1;
                     sys.faults = fault_state(seg.t1, &seg.y1, &sys, &mut faults);
