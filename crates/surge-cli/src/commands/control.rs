@@ -52,6 +52,25 @@ pub fn loop_config(a: &LoopArgs) -> LoopConfig {
     }
 }
 
+/// Write a loop trajectory as CSV: `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi`.
+pub fn write_trajectory_csv(path: &std::path::Path, samples: &[LoopSample]) -> Result<()> {
+    let rows: Vec<Vec<f64>> = samples
+        .iter()
+        .map(|s| {
+            vec![
+                s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
+            ]
+        })
+        .collect();
+    write_csv(
+        path,
+        &[
+            "t", "d", "x", "co", "y", "ym", "u", "k1", "k2", "k3", "phi", "psi",
+        ],
+        &rows,
+    )
+}
+
 fn controller(a: &ControlArgs) -> Result<AnyController> {
     Ok(match a.controller {
         ControllerKind::Pd | ControllerKind::Pid => {
@@ -134,22 +153,7 @@ pub fn control(a: ControlArgs) -> Result<()> {
     }
     let run = simulate_loop(&cfg, &ctrl)?;
     if let Some(path) = &a.csv {
-        let rows: Vec<Vec<f64>> = run
-            .sample(&cfg, &ctrl, a.dt)?
-            .iter()
-            .map(|s| {
-                vec![
-                    s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
-                ]
-            })
-            .collect();
-        write_csv(
-            path,
-            &[
-                "t", "d", "x", "co", "y", "ym", "u", "k1", "k2", "k3", "phi", "psi",
-            ],
-            &rows,
-        )?;
+        write_trajectory_csv(path, &run.sample(&cfg, &ctrl, a.dt)?)?;
     }
     if a.json {
         return print_json(&metrics_json(&run, &cfg, &ctrl));

@@ -1,7 +1,7 @@
 //! `run` (one scenario file) and `sweep` (a grid or Monte-Carlo sample over a base scenario).
 
 use crate::cli::{RunArgs, SweepArgs};
-use crate::output::{num, print, print_json, write_atomic, write_csv};
+use crate::output::{num, print, print_json, write_atomic};
 use crate::plot::{Figure, Kind, BLUE, GREEN, GREY, ORANGE};
 use crate::scenario::{line_of, read_text, with_parameter, Scenario};
 use anyhow::{anyhow, bail, Context, Result};
@@ -72,21 +72,7 @@ pub fn run(a: RunArgs) -> Result<()> {
         vec![]
     };
     if let Some(path) = &csv_path {
-        let rows: Vec<Vec<f64>> = samples
-            .iter()
-            .map(|s| {
-                vec![
-                    s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
-                ]
-            })
-            .collect();
-        write_csv(
-            path,
-            &[
-                "t", "d", "x", "co", "y", "ym", "u", "k1", "k2", "k3", "phi", "psi",
-            ],
-            &rows,
-        )?;
+        super::control::write_trajectory_csv(path, &samples)?;
     }
     if let Some(p) = &scenario.output.plot {
         let path = out_path(&a.out_dir, p);

@@ -56,6 +56,27 @@ impl Rk4 {
 }
 
 impl Rk4 {
+    /// The number of steps from `t0` to `t_end` (the last one shortened), with the checks.
+    fn step_count(&self, t0: f64, t_end: f64) -> Result<usize> {
+        require_positive("h", self.h)?;
+        if !t0.is_finite() || !t_end.is_finite() || t_end <= t0 {
+            return Err(SurgeError::invalid(
+                "t_end",
+                t_end,
+                "must be finite and after t0",
+            ));
+        }
+        let n_steps = ((t_end - t0) / self.h - 1e-9).ceil().max(1.0);
+        if n_steps > 1e9 {
+            return Err(SurgeError::invalid(
+                "h",
+                self.h,
+                "gives more than 1e9 steps",
+            ));
+        }
+        Ok(n_steps as usize)
+    }
+
     /// Integrate to `t_end` keeping only the final state (no dense output, no events): the lean
     /// path for runs that need only where they end.
     ///
@@ -73,23 +94,7 @@ impl Rk4 {
         y0: [f64; N],
         t_end: f64,
     ) -> Result<([f64; N], Stats)> {
-        require_positive("h", self.h)?;
-        if !t0.is_finite() || !t_end.is_finite() || t_end <= t0 {
-            return Err(SurgeError::invalid(
-                "t_end",
-                t_end,
-                "must be finite and after t0",
-            ));
-        }
-        let n_steps = ((t_end - t0) / self.h - 1e-9).ceil().max(1.0);
-        if n_steps > 1e9 {
-            return Err(SurgeError::invalid(
-                "h",
-                self.h,
-                "gives more than 1e9 steps",
-            ));
-        }
-        let n_steps = n_steps as usize;
+        let n_steps = self.step_count(t0, t_end)?;
         let mut y = y0;
         let mut k1 = [0.0; N];
         let mut t = t0;
@@ -127,23 +132,7 @@ impl Integrator for Rk4 {
         events: &mut [Event<'_, N>],
         observer: &mut dyn FnMut(&DenseSegment<N>),
     ) -> Result<Solution<N>> {
-        require_positive("h", self.h)?;
-        if !t0.is_finite() || !t_end.is_finite() || t_end <= t0 {
-            return Err(SurgeError::invalid(
-                "t_end",
-                t_end,
-                "must be finite and after t0",
-            ));
-        }
-        let n_steps = ((t_end - t0) / self.h - 1e-9).ceil().max(1.0);
-        if n_steps > 1e9 {
-            return Err(SurgeError::invalid(
-                "h",
-                self.h,
-                "gives more than 1e9 steps",
-            ));
-        }
-        let n_steps = n_steps as usize;
+        let n_steps = self.step_count(t0, t_end)?;
         let mut stats = Stats::default();
         let mut detector = EventDetector::new(events, t0, &y0);
         let mut hits = Vec::new();
