@@ -454,6 +454,35 @@ fn profile(src: &str, section: &str, p: &ProfileSection) -> Result<Disturbance> 
     })
 }
 
+/// The surge point of a model, remembered per `(psi_c0, H, W, B)`: sweeps that do not vary the
+/// model compute it once instead of once per case.
+fn model_surge_line(c: Cubic, b: f64) -> surge::Result<f64> {
+    use std::sync::Mutex;
+    type Key = [u64; 4];
+    static CACHE: Mutex<Vec<(Key, f64)>> = Mutex::new(Vec::new());
+    let key = [
+        c.psi_c0.to_bits(),
+        c.h.to_bits(),
+        c.w.to_bits(),
+        b.to_bits(),
+    ];
+    if let Ok(cache) = CACHE.lock() {
+        if let Some(&(_, v)) = cache.iter().find(|(k, _)| *k == key) {
+            return Ok(v);
+        }
+    }
+    let model = surge::model::Greitzer::new(c, b, 1.0)?;
+    let v = surge::analysis::surge_point(&model)
+        .map(|s| s.phi)
+        .unwrap_or_else(|_| paper_surge_line());
+    if let Ok(mut cache) = CACHE.lock() {
+        if cache.len() < 4096 {
+            cache.push((key, v));
+        }
+    }
+    Ok(v)
+}
+
 /// A scenario turned into library values.
 pub struct Case {
     /// The loop.
@@ -550,12 +579,7 @@ impl Scenario {
         };
         let surge_line = match self.run.surge_line {
             Some(v) => v,
-            None => surge::analysis::surge_point(
-                &surge::model::Greitzer::new(characteristic, m.b, 1.0)
-                    .map_err(|e| locate_error(src, e))?,
-            )
-            .map(|s| s.phi)
-            .unwrap_or_else(|_| paper_surge_line()),
+            None => model_surge_line(characteristic, m.b).map_err(|e| locate_error(src, e))?,
         };
         let config = LoopConfig {
             reference,
