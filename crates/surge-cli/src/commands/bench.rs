@@ -178,11 +178,13 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
     if want("W3") {
         let n = 1_000_000;
         let mut buf = vec![0.0; n];
-        let t1 = time(repeat, || {
+        // ~1 ms per run: more repeats, so that the minimum is not a scheduling accident.
+        let r3 = repeat.max(200);
+        let t1 = time(r3, || {
             w3_map(black_box(n), &mut buf);
             black_box(&buf);
         });
-        let t2 = time(repeat, || {
+        let t2 = time(r3, || {
             w3_map_par(black_box(n), &mut buf);
             black_box(&buf);
         });
