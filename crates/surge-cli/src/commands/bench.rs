@@ -129,45 +129,42 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         });
         out.insert("W1".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": sol.stats.rhs_evals, "steps": sol.stats.accepted_steps, "rejected": sol.stats.rejected_steps, "error": err, "ns_per_eval": t.min * 1e9 / sol.stats.rhs_evals as f64, "final": sol.y}));
     }
-    let reference_w2 = || {
-        simulate_loop_final(
-            &w2_config(Solver::Dopri5(Dopri5Options::tolerances(1e-12, 1e-15))),
-            &Mras {
-                gamma: 1.0,
-                k0: [10.0, 10.0, 0.7],
-            },
+    // The W2/W2b reference (rtol 1e-12) is computed once, and only if either is asked for.
+    let reference = if want("W2") || want("W2b") {
+        Some(
+            simulate_loop_final(
+                &w2_config(Solver::Dopri5(Dopri5Options::tolerances(1e-12, 1e-15))),
+                &Mras::new(1.0)?,
+            )?
+            .state,
         )
+    } else {
+        None
     };
-    if want("W2") {
-        let cfg = w2_config(Solver::Dopri5(Dopri5Options::tolerances(1e-6, 1e-9)));
+    // Run the W2 loop with `solver` once for counts and error, then time it.
+    let run_w2 = |solver: Solver,
+                  reference: &[f64; surge::sim::LOOP_STATES]|
+     -> Result<(surge::sim::LoopFinal, f64, Timing)> {
+        let cfg = w2_config(solver);
         let ctrl = Mras::new(1.0)?;
         let fin = simulate_loop_final(&cfg, &ctrl)?;
-        let r = reference_w2()?;
         let err = fin
             .state
             .iter()
-            .zip(&r.state)
+            .zip(reference)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         let t = time(repeat, || {
             black_box(simulate_loop_final(black_box(&cfg), &ctrl).ok());
         });
+        Ok((fin, err, t))
+    };
+    if let (true, Some(r)) = (want("W2"), &reference) {
+        let (fin, err, t) = run_w2(Solver::Dopri5(Dopri5Options::tolerances(1e-6, 1e-9)), r)?;
         out.insert("W2".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "rejected": fin.stats.rejected_steps, "switches": fin.switches, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y}));
     }
-    if want("W2b") {
-        let cfg = w2_config(Solver::Rk4 { h: 1e-3 });
-        let ctrl = Mras::new(1.0)?;
-        let fin = simulate_loop_final(&cfg, &ctrl)?;
-        let r = reference_w2()?;
-        let err = fin
-            .state
-            .iter()
-            .zip(&r.state)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        let t = time(repeat, || {
-            black_box(simulate_loop_final(black_box(&cfg), &ctrl).ok());
-        });
+    if let (true, Some(r)) = (want("W2b"), &reference) {
+        let (fin, err, t) = run_w2(Solver::Rk4 { h: 1e-3 }, r)?;
         // The peers integrate the 9 states [x, ym, ym', s1, s2, s3, k1, k2, k3].
         let st = &fin.state;
         let final_state = [
