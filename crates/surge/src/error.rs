@@ -116,6 +116,22 @@ pub enum SurgeError {
         /// Why.
         reason: String,
     },
+    /// A compressor map (file or inline table) cannot be used: where, and why.
+    #[error("{source_name}: {location}{table}: {reason}{value}",
+        location = if *line > 0 { format!("line {line}, ") } else { String::new() },
+        value = if value.is_empty() { String::new() } else { format!(" (read '{value}')") })]
+    InvalidMap {
+        /// The file (or `inline map`).
+        source_name: String,
+        /// The table or section (`Mass Flow`, `speed line 0.9`, `header`, ...).
+        table: String,
+        /// The 1-based line, 0 where no single line is to blame.
+        line: usize,
+        /// The offending text, empty where none.
+        value: String,
+        /// Why it is not accepted.
+        reason: String,
+    },
     /// Data given to an algorithm is unusable (too short, not monotone, ...).
     #[error("invalid data {name}: {reason}")]
     InvalidData {

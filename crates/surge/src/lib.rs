@@ -24,6 +24,8 @@
 pub mod analysis;
 pub mod control;
 pub mod error;
+pub mod machine;
+pub mod map;
 pub mod model;
 pub mod ode;
 pub mod sim;

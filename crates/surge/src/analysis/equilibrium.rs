@@ -126,19 +126,20 @@ pub fn equilibria<C: Characteristic + ?Sized>(
 /// assert!(equilibrium(&c, 5.0).is_err()); // throttle so open that the crossing lies beyond 0.8
 /// ```
 pub fn equilibrium<C: Characteristic + ?Sized>(c: &C, g: f64) -> Result<Equilibrium> {
-    let eqs = equilibria(c, g, PHI_RANGE)?;
+    let (lo, hi) = c.flow_range();
+    let eqs = equilibria(c, g, (lo, hi))?;
     match eqs.len() {
         0 => Err(SurgeError::NoEquilibrium {
             g,
-            phi_lo: PHI_RANGE.0,
-            phi_hi: PHI_RANGE.1,
+            phi_lo: lo,
+            phi_hi: hi,
         }),
         1 => Ok(eqs[0]),
         count => Err(SurgeError::MultipleEquilibria {
             g,
             count,
-            phi_lo: PHI_RANGE.0,
-            phi_hi: PHI_RANGE.1,
+            phi_lo: lo,
+            phi_hi: hi,
         }),
     }
 }

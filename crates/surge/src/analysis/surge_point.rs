@@ -1,6 +1,6 @@
 //! The surge point: where the eigenvalue real part crosses zero along the equilibrium line.
 
-use super::equilibrium::{throttle_for, PHI_RANGE};
+use super::equilibrium::throttle_for;
 use crate::error::{Result, SurgeError};
 use crate::model::{Characteristic, Greitzer};
 use crate::ode::find_root;
@@ -33,7 +33,7 @@ pub fn trace_on_equilibrium_line<C: Characteristic>(model: &Greitzer<C>, phi: f6
     model.flow_gain() * c.slope(phi) - model.pressure_gain() * phi / (2.0 * c.psi_c(phi))
 }
 
-/// The surge point of `model` on `0 < phi < 0.8`: the largest flow at which the trace changes
+/// The surge point of `model` on the characteristic's flow range (`0 < phi < 0.8` for the paper): the largest flow at which the trace changes
 /// from positive (unstable, left) to negative (stable, right). The throttle of `model` is ignored.
 ///
 /// ```
@@ -44,7 +44,7 @@ pub fn trace_on_equilibrium_line<C: Characteristic>(model: &Greitzer<C>, phi: f6
 /// assert!((sp.phi - 0.43498).abs() < 1e-5);
 /// ```
 pub fn surge_point<C: Characteristic + Clone>(model: &Greitzer<C>) -> Result<SurgePoint> {
-    let (lo, hi) = PHI_RANGE;
+    let (lo, hi) = model.characteristic.flow_range();
     const N: usize = 2000;
     // Only where the characteristic is positive (no throttle passes a flow elsewhere, and the
     // trace has a pole where psi_c crosses zero).

@@ -14,6 +14,11 @@ pub trait Characteristic: Send + Sync {
     fn scaled_gap(&self, gain: f64, phi: f64, psi: f64) -> f64 {
         gain * (self.psi_c(phi) - psi)
     }
+    /// The flows on which equilibria and the surge point are searched, `(lo, hi)`. The default is
+    /// the paper's `0 < phi < 0.8`; the cubic scales it with its width, a map uses its own data.
+    fn flow_range(&self) -> (f64, f64) {
+        (0.0, 0.8)
+    }
 }
 
 /// The Moore–Greitzer cubic
@@ -80,6 +85,16 @@ impl Characteristic for Cubic {
     fn slope(&self, phi: f64) -> f64 {
         let x = phi * (1.0 / self.w) - 1.0;
         1.5 * self.h / self.w * (1.0 - x * x)
+    }
+
+    /// `0 < phi < 3.2 W`: the paper's `0 < phi < 0.8` for `W = 0.25`, scaled with the width.
+    ///
+    /// ```
+    /// use surge::model::{Characteristic, Cubic};
+    /// assert_eq!(Cubic::default().flow_range(), (0.0, 0.8));
+    /// ```
+    fn flow_range(&self) -> (f64, f64) {
+        (0.0, 3.2 * self.w)
     }
 
     /// With `a = 1/W` the cubic is exactly `psi_c0 + phi² (1.5 H a² − 0.5 H a³ phi)` (the constant

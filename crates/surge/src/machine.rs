@@ -1,0 +1,281 @@
+//! A real machine: geometry and gas → Greitzer's `B`, the Helmholtz frequency, and the one
+//! conversion layer between physical units and the model's non-dimensional ones.
+//!
+//! Definitions (Greitzer's, with his ½ in the pressure scale):
+//! `B = (U / 2a) sqrt(V_p / (A_c L_c))`, `omega_H = a sqrt(A_c / (V_p L_c))` [rad/s],
+//! model time `xi = omega_H t`, flow `phi = m / (rho_1 A_c U)`, pressure rise
+//! `psi = (p_2 − p_1) / (½ rho_1 U²)` (for a head map `psi = h / (½ U²)`).
+
+use crate::error::{require_positive, Result, SurgeError};
+
+/// A perfect gas.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Gas {
+    /// Name (`air`, `nitrogen`, ..., or `custom`).
+    pub name: &'static str,
+    /// Specific gas constant `R` [J/(kg K)].
+    pub r: f64,
+    /// Ratio of specific heats `gamma`.
+    pub gamma: f64,
+}
+
+impl Gas {
+    /// Air: `R = 287.05`, `gamma = 1.4`.
+    pub const AIR: Gas = Gas {
+        name: "air",
+        r: 287.05,
+        gamma: 1.4,
+    };
+
+    /// A gas by name: `air`, `nitrogen`, `methane`, `co2`, `hydrogen`.
+    ///
+    /// ```
+    /// assert_eq!(surge::machine::Gas::named("air").unwrap().r, 287.05);
+    /// assert!(surge::machine::Gas::named("unobtainium").is_err());
+    /// ```
+    pub fn named(name: &str) -> Result<Gas> {
+        let (n, r, gamma) = match name.to_ascii_lowercase().as_str() {
+            "air" => ("air", 287.05, 1.4),
+            "nitrogen" | "n2" => ("nitrogen", 296.8, 1.4),
+            "methane" | "ch4" => ("methane", 518.3, 1.304),
+            "co2" => ("co2", 188.9, 1.289),
+            "hydrogen" | "h2" => ("hydrogen", 4124.2, 1.405),
+            _ => {
+                return Err(SurgeError::InvalidData {
+                    name: "gas".into(),
+                    reason: format!("'{name}' is not one of air, nitrogen, methane, co2, hydrogen"),
+                })
+            }
+        };
+        Ok(Gas { name: n, r, gamma })
+    }
+
+    /// A gas from its constants (checked: `R > 0`, `gamma > 1`).
+    pub fn custom(r: f64, gamma: f64) -> Result<Gas> {
+        require_positive("gas.r", r)?;
+        if !(gamma > 1.0) || !gamma.is_finite() {
+            return Err(SurgeError::invalid("gas.gamma", gamma, "must be > 1"));
+        }
+        Ok(Gas {
+            name: "custom",
+            r,
+            gamma,
+        })
+    }
+
+    /// Specific heat at constant pressure `c_p = gamma R/(gamma − 1)`.
+    pub fn cp(&self) -> f64 {
+        self.gamma * self.r / (self.gamma - 1.0)
+    }
+}
+
+/// The geometry, speed and inlet state of a compression system.
+///
+/// ```
+/// use surge::machine::Machine;
+/// // U = 300 m/s, a = 340 m/s, V_p = 2 m³, A_c = 0.1 m², L_c = 5 m
+/// let m = Machine::builder(300.0, 2.0, 0.1, 5.0).sound_speed(340.0).build().unwrap();
+/// assert!((m.b() - 0.882353).abs() < 1e-6);
+/// assert!((m.helmholtz_rad_s() - 34.0).abs() < 1e-12);
+/// assert!((m.helmholtz_hz() - 5.4113).abs() < 1e-4);
+/// assert!((m.model_time_to_seconds(7.25) - 0.2132).abs() < 1e-4);
+/// ```
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Machine {
+    /// Rotor tip speed `U` at design speed [m/s].
+    pub tip_speed: f64,
+    /// Speed of sound `a` [m/s] (given, or `sqrt(gamma R T_1)`).
+    pub sound_speed: f64,
+    /// Plenum volume `V_p` [m³].
+    pub plenum_volume: f64,
+    /// Duct (compressor) flow area `A_c` [m²].
+    pub duct_area: f64,
+    /// Duct length `L_c` [m].
+    pub duct_length: f64,
+    /// Inlet pressure `p_1` [Pa].
+    pub p1: f64,
+    /// Inlet temperature `T_1` [K].
+    pub t1: f64,
+    /// The gas.
+    pub gas: Gas,
+}
+
+/// Builds a [`Machine`]; `p_1`, `T_1` and the gas default to 101 325 Pa, 288.15 K and air, the
+/// speed of sound to `sqrt(gamma R T_1)`.
+#[derive(Debug, Clone, Copy)]
+pub struct MachineBuilder {
+    tip_speed: f64,
+    plenum_volume: f64,
+    duct_area: f64,
+    duct_length: f64,
+    sound_speed: Option<f64>,
+    p1: f64,
+    t1: f64,
+    gas: Gas,
+}
+
+impl MachineBuilder {
+    /// The speed of sound [m/s] (otherwise from the gas and `T_1`).
+    pub fn sound_speed(mut self, a: f64) -> Self {
+        self.sound_speed = Some(a);
+        self
+    }
+    /// Inlet pressure [Pa].
+    pub fn p1(mut self, p1: f64) -> Self {
+        self.p1 = p1;
+        self
+    }
+    /// Inlet temperature [K].
+    pub fn t1(mut self, t1: f64) -> Self {
+        self.t1 = t1;
+        self
+    }
+    /// The gas.
+    pub fn gas(mut self, gas: Gas) -> Self {
+        self.gas = gas;
+        self
+    }
+    /// Check every field (names as in scenario files) and build.
+    pub fn build(self) -> Result<Machine> {
+        require_positive("machine.tip_speed", self.tip_speed)?;
+        require_positive("machine.plenum_volume", self.plenum_volume)?;
+        require_positive("machine.duct_area", self.duct_area)?;
+        require_positive("machine.duct_length", self.duct_length)?;
+        require_positive("machine.p1", self.p1)?;
+        require_positive("machine.t1", self.t1)?;
+        let a = match self.sound_speed {
+            Some(a) => {
+                require_positive("machine.sound_speed", a)?;
+                a
+            }
+            None => (self.gas.gamma * self.gas.r * self.t1).sqrt(),
+        };
+        Ok(Machine {
+            tip_speed: self.tip_speed,
+            sound_speed: a,
+            plenum_volume: self.plenum_volume,
+            duct_area: self.duct_area,
+            duct_length: self.duct_length,
+            p1: self.p1,
+            t1: self.t1,
+            gas: self.gas,
+        })
+    }
+}
+
+/// Tip speed from shaft speed and tip diameter: `U = pi D rpm / 60`.
+///
+/// ```
+/// let u = surge::machine::tip_speed_from_rpm(10_000.0, 0.5);
+/// assert!((u - 261.799).abs() < 1e-3);
+/// ```
+pub fn tip_speed_from_rpm(rpm: f64, tip_diameter: f64) -> f64 {
+    std::f64::consts::PI * tip_diameter * rpm / 60.0
+}
+
+impl Machine {
+    /// Start a machine from tip speed [m/s], plenum volume [m³], duct area [m²], duct length [m].
+    pub fn builder(
+        tip_speed: f64,
+        plenum_volume: f64,
+        duct_area: f64,
+        duct_length: f64,
+    ) -> MachineBuilder {
+        MachineBuilder {
+            tip_speed,
+            plenum_volume,
+            duct_area,
+            duct_length,
+            sound_speed: None,
+            p1: 101_325.0,
+            t1: 288.15,
+            gas: Gas::AIR,
+        }
+    }
+
+    /// Greitzer's `B = (U / 2a) sqrt(V_p / (A_c L_c))`.
+    pub fn b(&self) -> f64 {
+        self.tip_speed / (2.0 * self.sound_speed)
+            * (self.plenum_volume / (self.duct_area * self.duct_length)).sqrt()
+    }
+
+    /// Helmholtz frequency `omega_H = a sqrt(A_c / (V_p L_c))` [rad/s].
+    pub fn helmholtz_rad_s(&self) -> f64 {
+        self.sound_speed * (self.duct_area / (self.plenum_volume * self.duct_length)).sqrt()
+    }
+
+    /// Helmholtz frequency in Hz.
+    pub fn helmholtz_hz(&self) -> f64 {
+        self.helmholtz_rad_s() / (2.0 * std::f64::consts::PI)
+    }
+
+    /// Seconds per unit of model time, `1/omega_H`.
+    pub fn time_scale(&self) -> f64 {
+        1.0 / self.helmholtz_rad_s()
+    }
+
+    /// Inlet density `rho_1 = p_1 / (R T_1)` [kg/m³].
+    pub fn density(&self) -> f64 {
+        self.p1 / (self.gas.r * self.t1)
+    }
+
+    /// The mass flow of `phi = 1`: `rho_1 A_c U` [kg/s].
+    pub fn reference_flow(&self) -> f64 {
+        self.density() * self.duct_area * self.tip_speed
+    }
+
+    /// The pressure rise of `psi = 1`: `½ rho_1 U²` [Pa].
+    pub fn reference_pressure(&self) -> f64 {
+        0.5 * self.density() * self.tip_speed * self.tip_speed
+    }
+
+    /// The head of `psi = 1`: `½ U²` [J/kg].
+    pub fn reference_head(&self) -> f64 {
+        0.5 * self.tip_speed * self.tip_speed
+    }
+
+    /// Model time → seconds.
+    pub fn model_time_to_seconds(&self, xi: f64) -> f64 {
+        xi / self.helmholtz_rad_s()
+    }
+
+    /// Seconds → model time.
+    pub fn seconds_to_model_time(&self, t: f64) -> f64 {
+        t * self.helmholtz_rad_s()
+    }
+
+    /// `phi` → mass flow [kg/s].
+    pub fn phi_to_mass_flow(&self, phi: f64) -> f64 {
+        phi * self.reference_flow()
+    }
+
+    /// Mass flow [kg/s] → `phi`.
+    pub fn mass_flow_to_phi(&self, m: f64) -> f64 {
+        m / self.reference_flow()
+    }
+
+    /// `psi` → pressure rise `p_2 − p_1` [Pa].
+    pub fn psi_to_pressure_rise(&self, psi: f64) -> f64 {
+        psi * self.reference_pressure()
+    }
+
+    /// `psi` → pressure ratio `p_2/p_1`.
+    pub fn psi_to_pressure_ratio(&self, psi: f64) -> f64 {
+        1.0 + psi * self.reference_pressure() / self.p1
+    }
+
+    /// Pressure ratio → `psi`.
+    pub fn pressure_ratio_to_psi(&self, pr: f64) -> f64 {
+        (pr - 1.0) * self.p1 / self.reference_pressure()
+    }
+
+    /// Head [J/kg] → `psi`.
+    pub fn head_to_psi(&self, h: f64) -> f64 {
+        h / self.reference_head()
+    }
+
+    /// `psi` → head [J/kg].
+    pub fn psi_to_head(&self, psi: f64) -> f64 {
+        psi * self.reference_head()
+    }
+}
