@@ -85,8 +85,92 @@ pub enum Command {
     Run(RunArgs),
     /// Run a base scenario over a grid or a Monte-Carlo sample of its parameters, in parallel.
     Sweep(SweepArgs),
-    /// Time the benchmark workloads W1–W5 (see BENCHMARKS.md).
+    /// Time the benchmark workloads W1–W6 (see BENCHMARKS.md).
     Bench(BenchArgs),
+    /// A machine's geometry and gas → Greitzer's B, the Helmholtz frequency, the unit scales.
+    Machine(MachineCmdArgs),
+    /// Read a compressor map (CSV or GasTurb .map): speed lines, surge line, cubic fits; with a
+    /// machine and --flow, the operating point's margins and its surge cycle in seconds and kg/s.
+    Map(MapArgs),
+}
+
+/// A machine's geometry, speed and gas (all in SI units).
+#[derive(Debug, Args, Clone, Default)]
+pub struct MachineArgs {
+    /// Rotor tip speed U at design speed [m/s] (or give --rpm and --tip-diameter).
+    #[arg(long, value_parser = positive, conflicts_with_all = ["rpm", "tip_diameter"])]
+    pub tip_speed: Option<f64>,
+    /// Design shaft speed [rpm] (with --tip-diameter).
+    #[arg(long, value_parser = positive, requires = "tip_diameter")]
+    pub rpm: Option<f64>,
+    /// Impeller/rotor tip diameter [m] (with --rpm).
+    #[arg(long, value_parser = positive, requires = "rpm")]
+    pub tip_diameter: Option<f64>,
+    /// Speed of sound a [m/s] (default: sqrt(gamma R T1) of the gas).
+    #[arg(long, value_parser = positive)]
+    pub sound_speed: Option<f64>,
+    /// Plenum (discharge volume) V_p [m³].
+    #[arg(long, value_parser = positive)]
+    pub plenum_volume: Option<f64>,
+    /// Duct (compressor) flow area A_c [m²].
+    #[arg(long, value_parser = positive)]
+    pub duct_area: Option<f64>,
+    /// Duct length L_c [m].
+    #[arg(long, value_parser = positive)]
+    pub duct_length: Option<f64>,
+    /// Inlet pressure p1 [Pa] (default 101325).
+    #[arg(long, value_parser = positive)]
+    pub p1: Option<f64>,
+    /// Inlet temperature T1 [K] (default 288.15).
+    #[arg(long, value_parser = positive)]
+    pub t1: Option<f64>,
+    /// Gas: air, nitrogen, methane, co2, hydrogen (default air).
+    #[arg(long)]
+    pub gas: Option<String>,
+}
+
+/// `surge machine`.
+#[derive(Debug, Args)]
+pub struct MachineCmdArgs {
+    /// The machine.
+    #[command(flatten)]
+    pub machine: MachineArgs,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// `surge map`.
+#[derive(Debug, Args)]
+pub struct MapArgs {
+    /// The map: `.map` (GasTurb/GSP format) or long-form CSV.
+    pub file: PathBuf,
+    /// Only this speed line (fraction of design), and the operating point's speed (default 1).
+    #[arg(long, value_parser = positive)]
+    pub speed: Option<f64>,
+    /// Also fit the Moore–Greitzer cubic (psi_c0, H, W) to each speed line and report residuals.
+    #[arg(long)]
+    pub fit: bool,
+    /// Shut-off pressure (map units: pressure ratio or head) at design speed for the extension
+    /// left of the surge point (default: each line's cubic fit).
+    #[arg(long, value_parser = positive)]
+    pub shut_off: Option<f64>,
+    /// Operating-point flow (map units) on the speed line: its surge margins; with a machine,
+    /// also its stability and surge cycle.
+    #[arg(long, value_parser = positive)]
+    pub flow: Option<f64>,
+    /// The machine (gives B, the time scale and Greitzer units).
+    #[command(flatten)]
+    pub machine: MachineArgs,
+    /// Draw the map (speed lines, surge line, extension dashed, operating point, cycle): .svg or .png.
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Write a self-contained HTML page for this map and machine into DIR.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `surge bench`.
@@ -95,7 +179,7 @@ pub struct BenchArgs {
     /// Print one JSON object keyed by workload.
     #[arg(long)]
     pub json: bool,
-    /// Comma-separated workloads (W1,W2,W2b,W3,W4,W5); default all.
+    /// Comma-separated workloads (W1,W2,W2b,W3,W4,W5,W6); default all.
     #[arg(long)]
     pub only: Option<String>,
     /// Timed repeats per workload (after one warm-up).

@@ -553,7 +553,7 @@ impl Scenario {
         let plant = match self.plant.kind {
             PlantKindKey::Paper => Plant::Paper,
             PlantKindKey::Coupled => Plant::Coupled(CoupledPlant {
-                characteristic,
+                characteristic: surge::model::SpeedFamily::Cubic(characteristic),
                 b: m.b,
                 measure: self.plant.measure,
                 speed0: speed.as_ref().map(|s| s.0).unwrap_or(1.0),

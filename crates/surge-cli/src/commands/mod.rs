@@ -3,6 +3,7 @@
 mod bench;
 pub mod control;
 mod core;
+pub mod machine;
 pub mod scenario;
 
 use crate::cli::{Cli, Command, ModelArgs, ThrottleArgs};
@@ -25,6 +26,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Run(a) => scenario::run(a),
         Command::Sweep(a) => scenario::sweep(a),
         Command::Bench(a) => bench::bench(a),
+        Command::Machine(a) => machine::machine(a),
+        Command::Map(a) => machine::map(a),
     }
 }
 

@@ -6,6 +6,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
+mod map_figure;
+pub use map_figure::{map_figure, write_figure};
+
 /// The bundled font (DejaVu Sans, Bitstream Vera licence).
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
 
@@ -86,6 +89,10 @@ pub struct Figure {
     pub y_range: Option<(f64, f64)>,
     /// Where the legend goes.
     pub legend: SeriesLabelPosition,
+    /// Text labels `(x, y, text)` at data coordinates (e.g. speed-line names at their ends).
+    pub notes: Vec<(f64, f64, String)>,
+    /// Extra room above the data, as a fraction of its span (for a legend that sits there).
+    pub headroom: f64,
 }
 
 impl Figure {
@@ -102,7 +109,21 @@ impl Figure {
             x_range: None,
             y_range: None,
             legend: SeriesLabelPosition::UpperRight,
+            notes: Vec::new(),
+            headroom: 0.0,
         }
+    }
+
+    /// Add a text label at data coordinates.
+    pub fn note(mut self, x: f64, y: f64, text: &str) -> Self {
+        self.notes.push((x, y, text.into()));
+        self
+    }
+
+    /// Leave `frac` of the data's span free above it.
+    pub fn headroom(mut self, frac: f64) -> Self {
+        self.headroom = frac;
+        self
     }
 
     /// Add a series.
@@ -186,7 +207,10 @@ impl Figure {
             y0 = y0.min(*y);
             y1 = y1.max(*y);
         }
-        let yr = self.y_range.unwrap_or_else(|| pad(y0, y1, 0.06));
+        let yr = self.y_range.unwrap_or_else(|| {
+            let (a, b) = pad(y0, y1, 0.06);
+            (a, b + self.headroom * (b - a))
+        });
         (xr, yr)
     }
 
@@ -227,7 +251,11 @@ impl Figure {
                 .draw_series(DashedLineSeries::new(vec![(x0, *y), (x1, *y)], 8, 5, style))
                 .map_err(err)?
                 .label(label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (8, 0)], style)
+                        + PathElement::new(vec![(12, 0), (20, 0)], style)
+                });
         }
         for (x, label) in &self.vlines {
             let style = ShapeStyle {
@@ -239,7 +267,11 @@ impl Figure {
                 .draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], 4, 4, style))
                 .map_err(err)?
                 .label(label.as_str())
-                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
+                .legend(move |(x, y)| {
+                    EmptyElement::at((x, y))
+                        + PathElement::new(vec![(0, 0), (8, 0)], style)
+                        + PathElement::new(vec![(12, 0), (20, 0)], style)
+                });
         }
         for s in &self.series {
             let pts: Vec<(f64, f64)> = s.points.iter().filter(|p| clip(p)).cloned().collect();
@@ -267,6 +299,7 @@ impl Figure {
             };
             if !s.label.is_empty() {
                 let kind = s.kind;
+                let dashed = kind == Kind::Dashed;
                 let (radius, len) = if kind == Kind::Markers {
                     (4, 0)
                 } else {
@@ -282,9 +315,22 @@ impl Figure {
                                 ..style
                             },
                         )
-                        + PathElement::new(vec![(0, 0), (len, 0)], style)
+                        + PathElement::new(vec![(0, 0), (if dashed { 8 } else { len }, 0)], style)
+                        + PathElement::new(
+                            vec![(if dashed { 12 } else { len }, 0), (len, 0)],
+                            style,
+                        )
                 });
             }
+        }
+        for (x, y, text) in &self.notes {
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    text.clone(),
+                    (*x, *y),
+                    ("sans-serif", 13).into_font().color(&INK),
+                )))
+                .map_err(err)?;
         }
         chart
             .configure_series_labels()

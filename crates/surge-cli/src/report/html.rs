@@ -6,13 +6,13 @@ use crate::plot::Figure;
 use std::fmt::Write;
 use surge::sim::StartPreset;
 
-fn esc(s: &str) -> String {
+pub(super) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")
 }
 
-const STYLE: &str = r#"
+pub(super) const STYLE: &str = r#"
 body { font-family: "DejaVu Sans", "Helvetica Neue", Arial, sans-serif; max-width: 980px; margin: 0 auto; padding: 1.2em; color: #1a1a1a; line-height: 1.45; }
 h1 { font-size: 1.7em; margin-bottom: 0.2em; } h2 { margin-top: 2em; border-bottom: 2px solid #ddd; padding-bottom: 0.2em; }
 .sub { color: #555; margin-top: 0; }

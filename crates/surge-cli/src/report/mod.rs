@@ -3,9 +3,11 @@
 
 mod claims;
 mod html;
+mod map_page;
 mod results;
 
 pub use claims::{to_json as claims_json, Claim};
+pub use map_page::map_page;
 pub use results::Results;
 
 use crate::output::write_atomic;

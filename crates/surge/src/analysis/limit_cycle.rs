@@ -3,7 +3,9 @@
 use super::equilibrium::{equilibrium, Equilibrium};
 use crate::error::{require_finite, require_positive, Result, SurgeError};
 use crate::model::{Characteristic, Greitzer};
-use crate::ode::{Direction, Dopri5, Dopri5Options, Event, EventDetector, OdeSystem, Stats};
+use crate::ode::{
+    Direction, Dopri5, Dopri5Options, Event, EventDetector, Integrator, OdeSystem, Stats,
+};
 
 /// How to search for a limit cycle.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -226,4 +228,44 @@ pub fn find_limit_cycle<C: Characteristic + Clone>(
         crossings: crossings.len(),
         residual: last_residual,
     })
+}
+
+/// One period of a converged cycle as `points + 1` states, evenly spaced in time, from its section
+/// point (for drawing it, e.g. on a map).
+///
+/// ```
+/// use surge::analysis::{cycle_orbit, find_limit_cycle, throttle_for, LimitCycleOptions, LimitCycleOutcome};
+/// use surge::model::{Cubic, Greitzer};
+/// let eq = throttle_for(&Cubic::default(), 0.4).unwrap();
+/// let m = Greitzer::new(Cubic::default(), 0.8, eq.g).unwrap();
+/// let LimitCycleOutcome::LimitCycle { cycle, .. } = find_limit_cycle(&m, [0.41, 0.6746], &LimitCycleOptions::default()).unwrap() else { panic!() };
+/// let orbit = cycle_orbit(&m, &cycle, 200).unwrap();
+/// assert_eq!(orbit.len(), 201);
+/// let top = orbit.iter().map(|y| y[0]).fold(f64::MIN, f64::max);
+/// assert!((top - cycle.phi_max).abs() < 1e-3);
+/// ```
+pub fn cycle_orbit<C: Characteristic + Clone>(
+    model: &Greitzer<C>,
+    cycle: &LimitCycle,
+    points: usize,
+) -> Result<Vec<[f64; 2]>> {
+    if points == 0 {
+        return Err(SurgeError::invalid("points", 0.0, "must be at least 1"));
+    }
+    let mut segs = Vec::new();
+    LimitCycleOptions::default().solver.integrate(
+        model,
+        0.0,
+        cycle.section_point,
+        cycle.period,
+        &mut [],
+        &mut |s| segs.push(*s),
+    )?;
+    let dt = cycle.period / points as f64;
+    let mut out: Vec<[f64; 2]> = crate::ode::sample_uniform(&segs, dt)
+        .into_iter()
+        .map(|p| p.1)
+        .collect();
+    out.truncate(points + 1);
+    Ok(out)
 }

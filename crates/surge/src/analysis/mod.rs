@@ -9,7 +9,9 @@ mod surge_point;
 
 pub use bendixson::{bendixson_sign_changes, divergence_test, DivergenceTest};
 pub use equilibrium::{equilibria, equilibrium, throttle_for, Equilibrium, PHI_RANGE};
-pub use limit_cycle::{find_limit_cycle, LimitCycle, LimitCycleOptions, LimitCycleOutcome};
+pub use limit_cycle::{
+    cycle_orbit, find_limit_cycle, LimitCycle, LimitCycleOptions, LimitCycleOutcome,
+};
 pub use stability::{
     jacobian, linearize, linearize_at_flow, paper_discriminant_eq10, paper_real_part_eq11,
     Classification, Complex, Linearization,

@@ -295,6 +295,27 @@ impl MapCharacteristic {
         MapLine { speed: n, a, b, hi }
     }
 
+    /// `(psi_c, d psi_c / d phi)` at flow `phi` and speed `n` (what [`MapLine`] evaluates,
+    /// without building one).
+    #[inline]
+    pub fn eval(&self, phi: f64, n: f64) -> (f64, f64) {
+        let (i, j, t) = self.bracket(n);
+        let part = |k: usize, w: f64| {
+            let l = &self.lines[k];
+            let f = l.speed / n;
+            let w = w * (n / l.speed) * (n / l.speed);
+            let (p, s) = l.eval(phi * f);
+            (w * p, w * f * s)
+        };
+        let (mut psi, mut slope) = part(i, 1.0 - t);
+        if t > 0.0 {
+            let (p, s) = part(j, t);
+            psi += p;
+            slope += s;
+        }
+        (psi, slope)
+    }
+
     /// The surge point `(phi, psi)` at speed `n`, blended like the characteristic.
     pub fn surge_point_at(&self, n: f64) -> (f64, f64) {
         let (i, j, t) = self.bracket(n);
@@ -372,6 +393,13 @@ impl MapLine {
             slope += w * f * s;
         }
         (psi, slope)
+    }
+}
+
+impl MapLine {
+    /// `psi_c(phi)` (the same as [`Characteristic::psi_c`], for callers without the trait).
+    pub fn psi_c_checked(&self, phi: f64) -> f64 {
+        self.both(phi).0
     }
 }
 

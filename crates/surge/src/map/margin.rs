@@ -15,8 +15,8 @@ pub struct SurgeMargins {
     pub flow_margin_of_operating: f64,
     /// `(Q_op − Q_surge)/Q_surge` at constant speed.
     pub flow_margin_of_surge: f64,
-    /// `(PR_surge − PR_op)/PR_op` at constant flow, `PR_surge` from the surge line through the
-    /// per-speed surge points (`None` when the flow is outside it).
+    /// `(PR_surge − PR_op)/PR_op` at constant flow, `PR_surge` from the map's surge line, else the
+    /// line through the per-speed surge points (`None` when the flow is outside it).
     pub pressure_margin: Option<f64>,
 }
 
@@ -40,12 +40,18 @@ pub fn surge_margins(
     let (phi_s, psi_s) = map.surge_point_at(speed);
     let (qs, ps) = (s.flow(phi_s), s.pressure(psi_s));
     // The surge line through the per-speed surge points, as (flow, pressure), flows increasing.
-    let mut pts: Vec<(f64, f64)> = map
-        .lines()
-        .iter()
-        .map(|l| (s.flow(l.surge.0), s.pressure(l.surge.1)))
-        .collect();
-    pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let pts: Vec<(f64, f64)> = match &map.map.surge_line {
+        Some(sl) => sl.clone(),
+        None => {
+            let mut p: Vec<(f64, f64)> = map
+                .lines()
+                .iter()
+                .map(|l| (s.flow(l.surge.0), s.pressure(l.surge.1)))
+                .collect();
+            p.sort_by(|a, b| a.0.total_cmp(&b.0));
+            p
+        }
+    };
     let pr_surge = if pts.len() >= 2 && flow >= pts[0].0 && flow <= pts[pts.len() - 1].0 {
         let k = pts.partition_point(|p| p.0 <= flow).clamp(1, pts.len() - 1);
         let (a, b) = (pts[k - 1], pts[k]);

@@ -19,6 +19,7 @@ mod characteristic;
 mod compressor_map;
 mod fit;
 mod margin;
+mod operating_point;
 mod pchip;
 mod read_csv;
 mod read_gasturb;
@@ -29,6 +30,7 @@ pub use characteristic::{LineCurve, MapCharacteristic, MapLine, MapOptions, Scal
 pub use compressor_map::{CompressorMap, SpeedLine};
 pub use fit::{fit_cubic, CubicFit};
 pub use margin::{surge_margins, SurgeMargins};
+pub use operating_point::{operating_point, OperatingPoint, PhysicalCycle};
 pub use pchip::Pchip;
 pub use read_csv::read_csv_map;
 pub use read_gasturb::read_gasturb_map;

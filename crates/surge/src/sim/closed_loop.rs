@@ -7,7 +7,7 @@ use crate::control::{
     Controller, Disturbance, LoopStart, Reference, Signals, Valve, ValveMode, CONTROLLER_STATES,
 };
 use crate::error::{require_finite, require_positive, Result, SurgeError};
-use crate::model::{Characteristic, Cubic};
+use crate::model::{Cubic, SpeedFamily};
 use crate::ode::{
     find_root, DenseSegment, Direction, Dopri5, Dopri5Options, Event, EventDetector, Integrator,
     OdeSystem, Rk4, Stats,
@@ -47,8 +47,8 @@ pub enum Measurement {
 /// The compressor put back into the loop (SPEC §7).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CoupledPlant {
-    /// Characteristic.
-    pub characteristic: Cubic,
+    /// Characteristic: the cubic (fan laws over speed) or a map (its speed lines).
+    pub characteristic: SpeedFamily,
     /// Greitzer's B.
     pub b: f64,
     /// What the sensor measures.
@@ -63,7 +63,7 @@ pub struct CoupledPlant {
 impl Default for CoupledPlant {
     fn default() -> Self {
         CoupledPlant {
-            characteristic: Cubic::default(),
+            characteristic: SpeedFamily::default(),
             b: 0.8,
             measure: Measurement::Outflow,
             speed0: 1.0,
@@ -93,11 +93,7 @@ impl CoupledPlant {
 /// assert!((c8.psi_c(0.4) - 0.64 * c.psi_c(0.5)).abs() < 1e-15);
 /// ```
 pub fn scaled_characteristic(c: &Cubic, n: f64) -> Cubic {
-    Cubic {
-        psi_c0: c.psi_c0 * n * n,
-        h: c.h * n * n,
-        w: c.w * n,
-    }
+    crate::model::scaled_cubic(c, n)
 }
 
 /// The process the controller acts on.
@@ -239,11 +235,9 @@ impl LoopConfig {
                     other => other,
                 })?;
             }
-            Cubic::new(
-                p.characteristic.psi_c0,
-                p.characteristic.h,
-                p.characteristic.w,
-            )?;
+            if let SpeedFamily::Cubic(c) = &p.characteristic {
+                Cubic::new(c.psi_c0, c.h, c.w)?;
+            }
         }
         match self.solver {
             Solver::Dopri5(o) => o.validate()?,
@@ -394,19 +388,19 @@ impl<K: Controller> LoopSystem<'_, K> {
             Plant::Paper => (d + co, dd + x_term, d + co, 0.0, 0.0, 0.0),
             Plant::Coupled(plant) => {
                 let (n, dn) = plant.speed_at(t);
-                let c = &scaled_characteristic(&plant.characteristic, n);
+                let family = &plant.characteristic;
                 let b = plant.b * n;
                 let (phi, psi) = (s[PHI], s[PSI]);
                 // Process throttle g(t) = d / sqrt(psi_c(d; N)); its rate through d and N.
-                let psi_d = c.psi_c(d).max(1e-12);
+                let (psi_d, slope_d) = family.eval(d, n);
+                let psi_d = psi_d.max(1e-12);
                 let g = d / psi_d.sqrt();
-                let base = &plant.characteristic;
-                let dpsi_dn = 2.0 * n * base.psi_c(d / n) - d * base.slope(d / n);
-                let dpsi_d = c.slope(d) * dd + dpsi_dn * dn;
+                let dpsi_dn = family.speed_derivative(d, n);
+                let dpsi_d = slope_d * dd + dpsi_dn * dn;
                 let dg = dd / psi_d.sqrt() - d * dpsi_d / (2.0 * psi_d * psi_d.sqrt());
                 let sq = psi.abs().sqrt();
                 let phi_t = g * sq.copysign(psi);
-                let dphi = b * (c.psi_c(phi) - psi);
+                let dphi = b * (family.eval(phi, n).0 - psi);
                 let dpsi = (phi - phi_t - co) / b;
                 match plant.measure {
                     Measurement::Outflow => {
@@ -534,8 +528,9 @@ fn initial_state<K: Controller>(
             if zero {
                 0.0
             } else {
-                let c = &p.characteristic;
-                let psi_d = c.psi_c(d0);
+                let n0 = p.speed0;
+                let psi_at = |phi: f64| p.characteristic.eval(phi, n0).0;
+                let psi_d = psi_at(d0);
                 if !(psi_d > 0.0) || !(d0 > 0.0) {
                     return Err(SurgeError::invalid(
                         "d0",
@@ -544,8 +539,8 @@ fn initial_state<K: Controller>(
                     ));
                 }
                 let g = d0 / psi_d.sqrt();
-                let f = |phi: f64| phi - g * c.psi_c(phi).max(0.0).sqrt() - co0;
-                let (a, b) = (1e-6, 2.0);
+                let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
+                let (a, b) = (1e-6, p.characteristic.rest_search_limit(n0));
                 let (fa, fb) = (f(a), f(b));
                 if fa > 0.0 || fb < 0.0 {
                     return Err(SurgeError::invalid(
@@ -556,7 +551,7 @@ fn initial_state<K: Controller>(
                 }
                 let phi = find_root(&f, a, fa, b, fb, 1e-15);
                 s[PHI] = phi;
-                s[PSI] = c.psi_c(phi);
+                s[PSI] = psi_at(phi);
                 g * s[PSI].sqrt() + co0
             }
         }

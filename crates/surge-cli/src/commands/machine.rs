@@ -1,0 +1,371 @@
+//! `surge machine` and `surge map`: a real machine's numbers, a vendor map read and drawn.
+
+use crate::cli::{MachineArgs, MachineCmdArgs, MapArgs};
+use crate::output::{num, print, print_json};
+use anyhow::{bail, Context, Result};
+use serde_json::{json, Value};
+use std::fmt::Write;
+use surge::machine::{tip_speed_from_rpm, Gas, Machine};
+use surge::map::{
+    operating_point, read_map_file, surge_margins, MapCharacteristic, MapOptions, OperatingPoint,
+    PressureQuantity,
+};
+
+/// The machine given on the command line: `None` when no geometry flag is given at all.
+pub fn machine_from_args(a: &MachineArgs) -> Result<Option<Machine>> {
+    let any = a.tip_speed.is_some()
+        || a.rpm.is_some()
+        || a.sound_speed.is_some()
+        || a.plenum_volume.is_some()
+        || a.duct_area.is_some()
+        || a.duct_length.is_some()
+        || a.p1.is_some()
+        || a.t1.is_some()
+        || a.gas.is_some();
+    if !any {
+        return Ok(None);
+    }
+    let u = match (a.tip_speed, a.rpm, a.tip_diameter) {
+        (Some(u), _, _) => u,
+        (None, Some(rpm), Some(d)) => tip_speed_from_rpm(rpm, d),
+        _ => bail!("the machine needs --tip-speed U (or --rpm and --tip-diameter)"),
+    };
+    let need = |v: Option<f64>, flag: &str| v.with_context(|| format!("the machine needs {flag}"));
+    let mut b = Machine::builder(
+        u,
+        need(a.plenum_volume, "--plenum-volume V")?,
+        need(a.duct_area, "--duct-area A")?,
+        need(a.duct_length, "--duct-length L")?,
+    );
+    if let Some(v) = a.sound_speed {
+        b = b.sound_speed(v);
+    }
+    if let Some(v) = a.p1 {
+        b = b.p1(v);
+    }
+    if let Some(v) = a.t1 {
+        b = b.t1(v);
+    }
+    if let Some(g) = &a.gas {
+        b = b.gas(Gas::named(g).map_err(|e| anyhow::anyhow!("--gas: {e}"))?);
+    }
+    Ok(Some(b.build()?))
+}
+
+/// The machine as JSON: inputs and derived values.
+pub fn machine_json(m: &Machine) -> Value {
+    json!({
+        "tip_speed": m.tip_speed, "sound_speed": m.sound_speed, "plenum_volume": m.plenum_volume,
+        "duct_area": m.duct_area, "duct_length": m.duct_length, "p1": m.p1, "t1": m.t1,
+        "gas": m.gas.name, "gas_r": m.gas.r, "gas_gamma": m.gas.gamma,
+        "b": m.b(), "helmholtz_rad_s": m.helmholtz_rad_s(), "helmholtz_hz": m.helmholtz_hz(),
+        "time_scale_s": m.time_scale(), "density": m.density(),
+        "reference_flow_kg_s": m.reference_flow(), "reference_pressure_pa": m.reference_pressure(),
+    })
+}
+
+fn machine_text(s: &mut String, m: &Machine) -> Result<()> {
+    writeln!(s, "B                {}", num(m.b()))?;
+    writeln!(
+        s,
+        "Helmholtz        {} rad/s = {} Hz   (model time unit = {} s)",
+        num(m.helmholtz_rad_s()),
+        num(m.helmholtz_hz()),
+        num(m.time_scale())
+    )?;
+    writeln!(
+        s,
+        "gas              {} (R = {}, gamma = {}), a = {} m/s, rho1 = {} kg/m³ at {} Pa, {} K",
+        m.gas.name,
+        num(m.gas.r),
+        num(m.gas.gamma),
+        num(m.sound_speed),
+        num(m.density()),
+        num(m.p1),
+        num(m.t1)
+    )?;
+    writeln!(
+        s,
+        "scales           phi = 1 is {} kg/s, psi = 1 is {} kPa",
+        num(m.reference_flow()),
+        num(m.reference_pressure() / 1000.0)
+    )?;
+    Ok(())
+}
+
+/// `surge machine`.
+pub fn machine(a: MachineCmdArgs) -> Result<()> {
+    let m = machine_from_args(&a.machine)?.context(
+        "give the machine: --tip-speed U (or --rpm and --tip-diameter), --plenum-volume V, --duct-area A, --duct-length L",
+    )?;
+    if a.json {
+        return print_json(&machine_json(&m));
+    }
+    let mut s = String::new();
+    machine_text(&mut s, &m)?;
+    print(&s)
+}
+
+/// The pressure column's JSON key.
+pub fn pressure_key(q: PressureQuantity) -> &'static str {
+    match q {
+        PressureQuantity::PressureRatio => "pressure_ratio",
+        PressureQuantity::Psi => "psi",
+        _ => "head",
+    }
+}
+
+/// Everything `surge map` computes, ready to print, plot or put on a page.
+pub struct MapStudy {
+    /// The characteristic family.
+    pub map: MapCharacteristic,
+    /// The machine, if given.
+    pub machine: Option<Machine>,
+    /// Speeds shown (all, or the one asked for).
+    pub speeds: Vec<f64>,
+    /// The operating point, if a flow was given with a machine.
+    pub op: Option<OperatingPoint>,
+    /// The JSON of it all.
+    pub json: Value,
+}
+
+/// Read, interpolate and study a map as `surge map` does.
+pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
+    let raw = read_map_file(&a.file)?;
+    let machine = machine_from_args(&a.machine)?;
+    let shut_off = a.shut_off.map(|p| {
+        let s = match &machine {
+            Some(m) => surge::map::Scaling::greitzer(&raw, m),
+            None => surge::map::Scaling::map_units(&raw),
+        };
+        s.psi(p)
+    });
+    let map = MapCharacteristic::new(raw, machine.as_ref(), MapOptions { shut_off })?;
+    let sc = map.scaling;
+    let speeds: Vec<f64> = match a.speed {
+        Some(n) => {
+            if !map.lines().iter().any(|l| (l.speed - n).abs() < 1e-12) {
+                bail!(
+                    "--speed {n}: the map has no such speed line (it has {})",
+                    map.lines()
+                        .iter()
+                        .map(|l| l.speed.to_string())
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                );
+            }
+            vec![n]
+        }
+        None => map.lines().iter().map(|l| l.speed).collect(),
+    };
+    let pk = pressure_key(map.map.pressure);
+    let mut lines_json = Vec::new();
+    for (l, raw_line) in map.lines().iter().zip(&map.map.lines) {
+        if !speeds.contains(&l.speed) {
+            continue;
+        }
+        let points: Vec<Value> = (0..raw_line.flow.len())
+            .map(|i| {
+                let mut p = json!({"flow": raw_line.flow[i], pk: raw_line.pressure[i]});
+                if let Some(e) = &raw_line.efficiency {
+                    p["efficiency"] = json!(e[i]);
+                }
+                p
+            })
+            .collect();
+        let fit = if a.fit {
+            match &l.fit {
+                Some(f) => {
+                    json!({"psi_c0": f.cubic.psi_c0, "h": f.cubic.h, "w": f.cubic.w, "rms": f.rms, "max_residual": f.max_residual, "units": sc.units})
+                }
+                None => json!({"error": "the points have no Moore–Greitzer peak"}),
+            }
+        } else {
+            Value::Null
+        };
+        lines_json.push(json!({
+            "speed": l.speed,
+            "points": points,
+            "surge": {"flow": sc.flow(l.surge.0), pk: sc.pressure(l.surge.1), "source": l.surge_source},
+            "extension": {"shut_off": sc.pressure(l.extension[0]), "joins_with_slope": l.surge_slope, "units": sc.units},
+            "fit": fit,
+        }));
+    }
+    let surge_line: Vec<Value> = match &map.map.surge_line {
+        Some(sl) => sl.iter().map(|&(q, p)| json!({"flow": q, pk: p})).collect(),
+        None => map
+            .lines()
+            .iter()
+            .map(|l| json!({"speed": l.speed, "flow": sc.flow(l.surge.0), pk: sc.pressure(l.surge.1)}))
+            .collect(),
+    };
+    let speed = a.speed.unwrap_or(1.0);
+    let (op, op_json) = match (a.flow, &machine) {
+        (None, _) => (None, Value::Null),
+        (Some(q), Some(m)) => {
+            let op = operating_point(&map, m, speed, q)?;
+            let j = json!({
+                "speed": op.speed, "flow": op.flow, pk: op.pressure,
+                "mass_flow_kg_s": m.phi_to_mass_flow(op.equilibrium.phi),
+                "phi": op.equilibrium.phi, "psi": op.equilibrium.psi, "throttle_g": op.equilibrium.g,
+                "b_at_speed": m.b() * speed,
+                "classification": op.classification.as_str(), "margins": op.margins,
+                "limit_cycle": op.cycle.as_ref().map(|c| json!({
+                    "period": c.cycle.period, "period_s": c.period_s, "frequency_hz": c.frequency_hz,
+                    "phi_min": c.cycle.phi_min, "phi_max": c.cycle.phi_max,
+                    "phi_amplitude": c.cycle.phi_amplitude, "psi_amplitude": c.cycle.psi_amplitude,
+                    "mass_flow_amplitude_kg_s": c.mass_flow_amplitude,
+                    "mass_flow_min_kg_s": c.mass_flow_range.0, "mass_flow_max_kg_s": c.mass_flow_range.1,
+                    format!("{pk}_min"): c.pressure_range.0, format!("{pk}_max"): c.pressure_range.1,
+                    "flow_reversal": c.cycle.flow_reversal,
+                })),
+            });
+            (Some(op), j)
+        }
+        (Some(q), None) => {
+            let on_line = sc.pressure(map.at_speed(speed).psi_c_checked(sc.phi(q)));
+            let m = surge_margins(&map, speed, q, on_line);
+            (
+                None,
+                json!({"speed": speed, "flow": q, pk: on_line, "margins": m, "limit_cycle": null}),
+            )
+        }
+    };
+    let json = json!({
+        "source": map.map.source, "flow_unit": map.map.flow_unit.as_str(), "pressure": pk,
+        "units": sc.units,
+        "speed_lines": lines_json, "surge_line": surge_line,
+        "surge_line_source": if map.map.surge_line.is_some() { "map" } else { "peaks" },
+        "machine": machine.as_ref().map(machine_json),
+        "operating_point": op_json,
+    });
+    Ok(MapStudy {
+        map,
+        machine,
+        speeds,
+        op,
+        json,
+    })
+}
+
+/// `surge map`.
+pub fn map(a: MapArgs) -> Result<()> {
+    let st = study_map(&a)?;
+    if let Some(p) = &a.plot {
+        let fig = crate::plot::map_figure(&st, "map");
+        crate::plot::write_figure(&fig, p)?;
+        eprintln!("wrote {}", p.display());
+    }
+    if let Some(dir) = &a.report {
+        let index = crate::report::map_page(&st, dir)?;
+        eprintln!("wrote {}", index.display());
+    }
+    if a.json {
+        return print_json(&st.json);
+    }
+    let m = &st.map;
+    let sc = m.scaling;
+    let unit = m.map.flow_unit.as_str();
+    let pname = match m.map.pressure {
+        PressureQuantity::PressureRatio => "PR".to_string(),
+        q => q.column().to_string(),
+    };
+    let mut s = String::new();
+    writeln!(
+        s,
+        "map              {}: {} speed lines, flow in {unit}, {}",
+        m.map.source,
+        m.lines().len(),
+        m.map.pressure.column()
+    )?;
+    writeln!(
+        s,
+        "surge line       {}",
+        if m.map.surge_line.is_some() {
+            "from the map (its crossing with each speed line)"
+        } else {
+            "through each speed line's peak"
+        }
+    )?;
+    write!(s, "speed   surge flow   surge {pname:<8}  from")?;
+    if a.fit {
+        write!(
+            s,
+            "          fit psi_c0    H           W           rms [{}]",
+            sc.units
+        )?;
+    }
+    s.push('\n');
+    for l in m.lines().iter().filter(|l| st.speeds.contains(&l.speed)) {
+        write!(
+            s,
+            "{:<7} {:<12} {:<15} {:<13}",
+            l.speed,
+            num(sc.flow(l.surge.0)),
+            num(sc.pressure(l.surge.1)),
+            match l.surge_source {
+                surge::map::SurgeSource::SurgeLine => "surge line",
+                surge::map::SurgeSource::Peak => "peak",
+            }
+        )?;
+        if a.fit {
+            match &l.fit {
+                Some(f) => write!(
+                    s,
+                    " {:<13} {:<11} {:<11} {:.3e}",
+                    num(f.cubic.psi_c0),
+                    num(f.cubic.h),
+                    num(f.cubic.w),
+                    f.rms
+                )?,
+                None => write!(s, " (no Moore–Greitzer peak in these points)")?,
+            }
+        }
+        s.push('\n');
+    }
+    if let Some(mach) = &st.machine {
+        machine_text(&mut s, mach)?;
+    }
+    let opj = &st.json["operating_point"];
+    if !opj.is_null() {
+        let mg = &opj["margins"];
+        writeln!(
+            s,
+            "operating point  N = {}, flow = {} {unit}, {pname} = {}",
+            opj["speed"],
+            num(opj["flow"].as_f64().unwrap_or(f64::NAN)),
+            num(opj[pressure_key(m.map.pressure)]
+                .as_f64()
+                .unwrap_or(f64::NAN))
+        )?;
+        writeln!(
+            s,
+            "surge margin     (Q-Qs)/Q = {}   (Q-Qs)/Qs = {}   ({pname}s-{pname})/{pname} at constant flow = {}",
+            pct(mg["flow_margin_of_operating"].as_f64()),
+            pct(mg["flow_margin_of_surge"].as_f64()),
+            pct(mg["pressure_margin"].as_f64())
+        )?;
+        match &st.op {
+            Some(op) => {
+                writeln!(s, "equilibrium      {} (B = {})", op.classification, num(opj["b_at_speed"].as_f64().unwrap_or(f64::NAN)))?;
+                match &op.cycle {
+                    Some(c) => {
+                        writeln!(s, "surge cycle      period {} s ({} Hz; {} model units)", num(c.period_s), num(c.frequency_hz), num(c.cycle.period))?;
+                        writeln!(s, "mass flow        [{}, {}] kg/s   amplitude {} kg/s{}", num(c.mass_flow_range.0), num(c.mass_flow_range.1), num(c.mass_flow_amplitude), if c.cycle.flow_reversal { "   flow reverses (deep surge)" } else { "" })?;
+                        writeln!(s, "{pname:<16} [{}, {}]", num(c.pressure_range.0), num(c.pressure_range.1))?;
+                    }
+                    None => writeln!(s, "surge cycle      none: the operating point is stable")?,
+                }
+            }
+            None => writeln!(s, "dynamics         give the machine (--tip-speed, --plenum-volume, --duct-area, --duct-length) for stability and the surge cycle")?,
+        }
+    }
+    print(&s)
+}
+
+fn pct(v: Option<f64>) -> String {
+    match v {
+        Some(v) => format!("{:.2} %", 100.0 * v),
+        None => "n/a (flow outside the surge line)".into(),
+    }
+}

@@ -1,0 +1,94 @@
+//! A characteristic that follows the rotor speed: the cubic by the fan laws, or a map through its
+//! speed lines.
+
+use super::{Characteristic, Cubic};
+use crate::map::MapCharacteristic;
+use std::sync::Arc;
+
+/// The compressor characteristic as a function of flow and normalised speed `N`,
+/// `psi_c(phi; N)`.
+///
+/// ```
+/// use surge::model::{Characteristic, Cubic, SpeedFamily};
+/// let f = SpeedFamily::Cubic(Cubic::default());
+/// let (psi, slope) = f.eval(0.4, 0.8);
+/// assert!((psi - 0.64 * Cubic::default().psi_c(0.5)).abs() < 1e-15);
+/// assert!((slope - 0.8 * Cubic::default().slope(0.5)).abs() < 1e-15);
+/// ```
+#[derive(Debug, Clone)]
+pub enum SpeedFamily {
+    /// The cubic scaled by the fan laws: `N² psi_c(phi/N)`.
+    Cubic(Cubic),
+    /// A compressor map (its speed lines; in Greitzer units when built with a machine).
+    Map(Arc<MapCharacteristic>),
+}
+
+impl Default for SpeedFamily {
+    fn default() -> Self {
+        SpeedFamily::Cubic(Cubic::default())
+    }
+}
+
+impl PartialEq for SpeedFamily {
+    fn eq(&self, o: &Self) -> bool {
+        match (self, o) {
+            (SpeedFamily::Cubic(a), SpeedFamily::Cubic(b)) => a == b,
+            (SpeedFamily::Map(a), SpeedFamily::Map(b)) => Arc::ptr_eq(a, b),
+            _ => false,
+        }
+    }
+}
+
+impl serde::Serialize for SpeedFamily {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        match self {
+            SpeedFamily::Cubic(c) => c.serialize(s),
+            SpeedFamily::Map(m) => s.serialize_str(&format!("map {}", m.map.source)),
+        }
+    }
+}
+
+impl SpeedFamily {
+    /// `(psi_c, d psi_c / d phi)` at flow `phi` and speed `n`.
+    #[inline]
+    pub fn eval(&self, phi: f64, n: f64) -> (f64, f64) {
+        match self {
+            SpeedFamily::Cubic(c) => {
+                let s = scaled_cubic(c, n);
+                (s.psi_c(phi), s.slope(phi))
+            }
+            SpeedFamily::Map(m) => m.eval(phi, n),
+        }
+    }
+
+    /// The largest flow a rest point is searched up to: 2 for the cubic, twice the map's data.
+    pub fn rest_search_limit(&self, n: f64) -> f64 {
+        match self {
+            SpeedFamily::Cubic(_) => 2.0,
+            SpeedFamily::Map(m) => 2.0 * m.at_speed(n).flow_range().1,
+        }
+    }
+
+    /// `d psi_c / dN` at fixed flow (for the fan-law cubic analytically, for a map by a central
+    /// difference of step `1e-6`).
+    #[inline]
+    pub fn speed_derivative(&self, phi: f64, n: f64) -> f64 {
+        match self {
+            SpeedFamily::Cubic(c) => 2.0 * n * c.psi_c(phi / n) - phi * c.slope(phi / n),
+            SpeedFamily::Map(m) => {
+                let h = 1e-6;
+                (m.eval(phi, n + h).0 - m.eval(phi, n - h).0) / (2.0 * h)
+            }
+        }
+    }
+}
+
+/// The cubic at normalised speed `n` by the fan laws: `N² psi_c(phi/N)`, which for the cubic is
+/// the cubic with `psi_c0·N²`, `H·N²`, `W·N`.
+pub(crate) fn scaled_cubic(c: &Cubic, n: f64) -> Cubic {
+    Cubic {
+        psi_c0: c.psi_c0 * n * n,
+        h: c.h * n * n,
+        w: c.w * n,
+    }
+}
