@@ -30,6 +30,19 @@ fn metrics_value(m: &LoopMetrics, run: &LoopResponse) -> serde_json::Value {
     })
 }
 
+/// The metrics of a run on a real machine in seconds and kg/s (model time is `omega_H t`).
+fn physical_metrics(m: &surge::machine::Machine, r: &LoopMetrics, t_end: f64) -> serde_json::Value {
+    let s = |xi: f64| m.model_time_to_seconds(xi);
+    let kg = |phi: f64| m.phi_to_mass_flow(phi);
+    json!({
+        "t_end_s": s(t_end), "final_y_kg_s": kg(r.final_y), "min_y_kg_s": kg(r.min_y),
+        "min_y_time_s": s(r.min_y_time), "min_phi_kg_s": kg(r.min_phi),
+        "time_below_surge_line_s": s(r.time_below_surge_line), "surge_line_kg_s": kg(r.surge_line),
+        "phi_oscillation_amplitude_kg_s": kg(r.phi_oscillation_amplitude),
+        "phi_oscillation_period_s": r.phi_oscillation_period.map(s),
+    })
+}
+
 fn out_path(dir: &Option<PathBuf>, p: &str) -> PathBuf {
     match dir {
         Some(d) => d.join(p),
@@ -39,8 +52,9 @@ fn out_path(dir: &Option<PathBuf>, p: &str) -> PathBuf {
 
 pub fn run(a: RunArgs) -> Result<()> {
     let (scenario, src) = Scenario::read(&a.file)?;
+    let dir = a.file.parent().map(Path::to_path_buf).unwrap_or_default();
     let case = scenario
-        .to_case(&src)
+        .to_case_in(&src, &dir)
         .with_context(|| format!("scenario {}", a.file.display()))?;
     let run = simulate_loop(&case.config, &case.controller)
         .with_context(|| format!("running {}", a.file.display()))?;
@@ -122,11 +136,15 @@ pub fn run(a: RunArgs) -> Result<()> {
             write_atomic(&path, fig.svg()?.as_bytes())?;
         }
     }
-    let summary = json!({
+    let mut summary = json!({
         "scenario": a.file.display().to_string(), "name": scenario.name, "controller": case.controller_name(),
         "metrics": metrics, "expectations_failed": failed,
         "stats": run.stats,
     });
+    if let Some(m) = &case.machine {
+        summary["machine"] = super::machine::machine_json(m);
+        summary["physical"] = physical_metrics(m, &run.metrics, case.config.t_end);
+    }
     if let Some(p) = &scenario.output.json {
         let mut text = serde_json::to_string_pretty(&summary)?;
         text.push('\n');
@@ -367,6 +385,7 @@ pub struct CaseResult {
 /// Run every case on `threads` threads (0: all). Results are in case order, independent of the thread count.
 pub fn run_sweep(
     base: &toml::Value,
+    base_dir: &Path,
     names: &[String],
     cases: &[Vec<f64>],
     threads: usize,
@@ -384,7 +403,7 @@ pub fn run_sweep(
             let s: Scenario = v
                 .try_into()
                 .map_err(|e: toml::de::Error| anyhow!("{}", e.to_string().trim_end()))?;
-            let case = s.to_case("")?;
+            let case = s.to_case_in("", base_dir)?;
             let run = simulate_loop(&case.config, &case.controller)?;
             Ok(metrics_value(&run.metrics, &run))
         })()
@@ -480,13 +499,30 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     // The base must be a valid scenario by itself.
     let base_scenario = Scenario::parse(&base_src)
         .with_context(|| format!("base scenario {}", base_path.display()))?;
+    let base_dir = base_path
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
     base_scenario
-        .to_case(&base_src)
+        .to_case_in(&base_src, &base_dir)
         .with_context(|| format!("base scenario {}", base_path.display()))?;
     let base: toml::Value = toml::from_str(&base_src)
         .map_err(|e| anyhow!("base scenario {}: {e}", base_path.display()))?;
     let (names, cases) =
         cases(&src, &spec, a.force).with_context(|| format!("sweep {}", a.file.display()))?;
+    // A parameter the machine or the map sets would be overwritten: refuse it.
+    for n in &names {
+        let by_machine = base_scenario.machine.is_some() && n == "model.B";
+        let by_map = base_scenario.map.is_some()
+            && ["model.psi_c0", "model.H", "model.W"].contains(&n.as_str());
+        if by_machine || by_map {
+            bail!(
+                "sweep {}: parameter {n} is set by the base's [{}]; vary the machine or the map instead",
+                a.file.display(),
+                if by_machine { "machine" } else { "map" }
+            );
+        }
+    }
     // Fail early on a parameter that is not in the schema.
     if let Some(first) = cases.first() {
         let mut v = base.clone();
@@ -514,7 +550,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         ProgressBar::hidden()
     };
     let start = std::time::Instant::now();
-    let results = run_sweep(&base, &names, &cases, a.threads, &progress)?;
+    let results = run_sweep(&base, &base_dir, &names, &cases, a.threads, &progress)?;
     progress.finish_and_clear();
     let elapsed = start.elapsed().as_secs_f64();
     let failed = results.iter().filter(|r| r.outcome.is_err()).count();

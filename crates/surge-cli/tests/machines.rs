@@ -1,0 +1,275 @@
+//! `surge machine`, `surge map` and scenarios with `[machine]` and `[map]`, through the binary.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+fn surge(args: &[&str]) -> (i32, String, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_surge"))
+        .args(args)
+        .output()
+        .unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn json(args: &[&str]) -> serde_json::Value {
+    let (code, out, err) = surge(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("surge-mach-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn map_file(ext: &str) -> String {
+    root()
+        .join(format!("examples/maps/synthetic_centrifugal.{ext}"))
+        .to_string_lossy()
+        .into_owned()
+}
+
+const MACHINE: [&str; 8] = [
+    "--tip-speed",
+    "350",
+    "--plenum-volume",
+    "4",
+    "--duct-area",
+    "0.05",
+    "--duct-length",
+    "3",
+];
+
+#[test]
+fn machine_gives_b_and_the_helmholtz_frequency() {
+    let v = json(&[
+        "machine",
+        "--tip-speed",
+        "300",
+        "--sound-speed",
+        "340",
+        "--plenum-volume",
+        "2",
+        "--duct-area",
+        "0.1",
+        "--duct-length",
+        "5",
+        "--json",
+    ]);
+    assert!((v["b"].as_f64().unwrap() - 0.88235).abs() < 5e-6);
+    assert!((v["helmholtz_hz"].as_f64().unwrap() - 5.4113).abs() < 5e-5);
+    assert!((v["helmholtz_rad_s"].as_f64().unwrap() - 34.0).abs() < 1e-12);
+    // rpm and tip diameter: U = pi D n / 60.
+    let v = json(&[
+        "machine",
+        "--rpm",
+        "12000",
+        "--tip-diameter",
+        "0.5",
+        "--sound-speed",
+        "340",
+        "--plenum-volume",
+        "2",
+        "--duct-area",
+        "0.1",
+        "--duct-length",
+        "5",
+        "--json",
+    ]);
+    assert!((v["tip_speed"].as_f64().unwrap() - std::f64::consts::PI * 0.5 * 200.0).abs() < 1e-9);
+    let (code, _, err) = surge(&["machine", "--tip-speed", "300"]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--plenum-volume") && err.lines().count() == 1,
+        "{err}"
+    );
+    let (code, _, err) = surge(&[
+        "machine",
+        "--tip-speed",
+        "300",
+        "--plenum-volume",
+        "2",
+        "--duct-area",
+        "0.1",
+        "--duct-length",
+        "5",
+        "--gas",
+        "argonium",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("argonium"), "{err}");
+}
+
+#[test]
+fn map_reads_both_formats_alike_and_finds_the_generators_surge_line() {
+    let a = json(&["map", &map_file("map"), "--json", "--fit"]);
+    let b = json(&["map", &map_file("csv"), "--json", "--fit"]);
+    let (la, lb) = (
+        a["speed_lines"].as_array().unwrap(),
+        b["speed_lines"].as_array().unwrap(),
+    );
+    assert_eq!(la.len(), 5);
+    // The generator (examples/maps/make_synthetic.py) puts the surge line at phi = 2.1 W N^0.9
+    // with W = 0.2 and phi = 1 at rho1 A U = 1.225 * 0.05 * 350 kg/s.
+    let rho = 101_325.0 / (287.05 * 288.15);
+    for (x, y) in la.iter().zip(lb) {
+        let n = x["speed"].as_f64().unwrap();
+        let (qa, qb) = (
+            x["surge"]["flow"].as_f64().unwrap(),
+            y["surge"]["flow"].as_f64().unwrap(),
+        );
+        assert!((qa - qb).abs() < 1e-9, "{n}: {qa} vs {qb}");
+        assert_eq!(x["surge"]["source"], "surge_line");
+        let want = 2.1 * 0.2 * n.powf(0.9) * rho * 0.05 * 350.0;
+        assert!((qa - want).abs() < 0.01 * want, "{n}: {qa} vs {want}");
+        assert!(x["fit"]["rms"].as_f64().unwrap() < 0.01);
+    }
+    // Without --fit no fit is reported (the flag takes effect).
+    let c = json(&["map", &map_file("map"), "--json"]);
+    assert!(c["speed_lines"][0]["fit"].is_null());
+    let (code, _, err) = surge(&["map", &map_file("map"), "--speed", "0.33"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("0.7, 0.8, 0.9, 1, 1.05"), "{err}");
+}
+
+#[test]
+fn map_operating_point_cycle_in_seconds_and_kg_per_s() {
+    let mf = map_file("map");
+    let mut args = vec!["map", mf.as_str(), "--flow", "8.0", "--json"];
+    args.extend(MACHINE);
+    let v = json(&args);
+    let op = &v["operating_point"];
+    assert_eq!(
+        op["classification"].as_str().unwrap().contains("unstable"),
+        true
+    );
+    let lc = &op["limit_cycle"];
+    // Independent units: omega_H = a sqrt(A/(V L)), a = sqrt(gamma R T1), phi = 1 ↔ rho1 A U.
+    let a = (1.4f64 * 287.05 * 288.15).sqrt();
+    let omega = a * (0.05f64 / (4.0 * 3.0)).sqrt();
+    let period = lc["period"].as_f64().unwrap();
+    assert!((lc["period_s"].as_f64().unwrap() - period / omega).abs() < 1e-12);
+    let rho = 101_325.0 / (287.05 * 288.15);
+    let amp = lc["phi_amplitude"].as_f64().unwrap() * rho * 0.05 * 350.0;
+    assert!((lc["mass_flow_amplitude_kg_s"].as_f64().unwrap() - amp).abs() < 1e-9);
+    assert_eq!(lc["flow_reversal"], true);
+    // Margins: the operating point is left of the surge flow at N = 1.
+    let m = &op["margins"];
+    let qs = m["surge_flow"].as_f64().unwrap();
+    assert!((m["flow_margin_of_operating"].as_f64().unwrap() - (8.0 - qs) / 8.0).abs() < 1e-12);
+    // Without a machine: margins, no dynamics.
+    let v = json(&["map", &mf, "--flow", "9.5", "--json"]);
+    assert!(v["operating_point"]["limit_cycle"].is_null());
+    assert!(
+        v["operating_point"]["margins"]["flow_margin_of_surge"]
+            .as_f64()
+            .unwrap()
+            > 0.0
+    );
+}
+
+#[test]
+fn map_plot_and_page_are_written() {
+    let d = tmp("plot");
+    let png = d.join("map.png");
+    let page = d.join("page");
+    let mf = map_file("csv");
+    let mut args = vec![
+        "map",
+        mf.as_str(),
+        "--flow",
+        "8.0",
+        "--plot",
+        png.to_str().unwrap(),
+        "--report",
+        page.to_str().unwrap(),
+    ];
+    args.extend(MACHINE);
+    let (code, _, err) = surge(&args);
+    assert_eq!(code, 0, "{err}");
+    assert!(err.contains("wrote"), "{err}");
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let html = std::fs::read_to_string(page.join("index.html")).unwrap();
+    assert!(html.contains("<svg") && html.contains("surge cycle period"));
+    let (code, _, err) = surge(&["map", &mf, "--plot", d.join("x.gif").to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains(".svg or .png"), "{err}");
+}
+
+#[test]
+fn malformed_map_files_exit_2_with_the_line() {
+    let d = tmp("bad");
+    let f = d.join("bad.map");
+    std::fs::write(&f, "99 bad\nMass Flow\n3.004 0 0.5 1\n1.0 1 2 3\n1.1 1.1 2.2\nPressure Ratio\n3.004 0 0.5 1\n1.0 1.5 1.45 1.3\n1.1 1.6 1.55 1.4\n").unwrap();
+    let (code, _, err) = surge(&["map", f.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("bad.map") && err.contains("Mass Flow") && err.lines().count() == 1,
+        "{err}"
+    );
+    let (code, _, err) = surge(&["map", "/dev/zero"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("MiB") || err.contains("UTF-8"), "{err}");
+}
+
+#[test]
+fn scenario_sections_machine_and_map_are_checked() {
+    let d = tmp("scn");
+    let mf = map_file("map");
+    let base = format!("[machine]\ntip_speed = 350.0\nplenum_volume = 4.0\nduct_area = 0.05\nduct_length = 3.0\n[map]\nfile = \"{mf}\"\n[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.3\ntau = 1.0\n[controller]\nkind = \"pd\"\n[run]\nt_end = 20.0\n");
+    let write = |name: &str, text: &str| {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_string_lossy().into_owned()
+    };
+    let ok = write("ok.toml", &base);
+    let v = json(&["run", &ok, "--json"]);
+    assert!((v["machine"]["b"].as_f64().unwrap() - 2.65565).abs() < 1e-5);
+    let phys = &v["physical"];
+    let fy = v["metrics"]["final_y"].as_f64().unwrap();
+    assert!(
+        (phys["final_y_kg_s"].as_f64().unwrap()
+            - fy * v["machine"]["reference_flow_kg_s"].as_f64().unwrap())
+        .abs()
+            < 1e-9
+    );
+    for (name, text, want) in [
+        ("nomachine.toml", base.replace("[machine]\ntip_speed = 350.0\nplenum_volume = 4.0\nduct_area = 0.05\nduct_length = 3.0\n", ""), "needs [machine]"),
+        ("paper.toml", base.replace("kind = \"coupled\"", "kind = \"paper\""), "plant.kind = \"coupled\""),
+        ("b.toml", base.replace("[plant]", "[model]\nB = 0.8\n[plant]"), "model.B"),
+        ("w.toml", base.replace("[plant]", "[model]\nW = 0.3\n[plant]"), "model.W"),
+        ("both.toml", base.replace("[map]\n", "[map]\nflow_unit = \"kg/s\"\n"), "inline map"),
+        ("key.toml", base.replace("duct_length = 3.0", "duct_length = 3.0\nduct_lenght = 3.0"), "duct_lenght"),
+        ("neg.toml", base.replace("duct_area = 0.05", "duct_area = -0.05"), "machine.duct_area"),
+    ] {
+        let p = write(name, &text);
+        let (code, _, err) = surge(&["run", &p]);
+        assert_eq!(code, 2, "{name}");
+        assert!(err.contains(want), "{name}: {err}");
+    }
+    // An inline map: the paper's cubic sampled right of its peak, in Greitzer units.
+    let inline = format!("{}\n[map]\nflow_unit = \"-\"\npressure = \"psi\"\n[[map.line]]\nspeed = 1.0\nflow = [0.5, 0.55, 0.6, 0.7, 0.8]\npressure = [0.712, 0.70048, 0.66304, 0.49312, 0.20800]\n", base.split("[map]").next().unwrap());
+    let inline = inline.replace(&format!("file = \"{mf}\"\n"), "");
+    let p = write(
+        "inline.toml",
+        &(inline + &base[base.find("[plant]").unwrap()..]),
+    );
+    let v = json(&["run", &p, "--json"]);
+    // Left of its peak the map's extension is the cubic itself: the same surge point at this B.
+    let b = v["machine"]["b"].as_f64().unwrap();
+    let cubic = surge::model::Greitzer::new(surge::model::Cubic::default(), b, 1.0).unwrap();
+    let want = surge::analysis::surge_point(&cubic).unwrap().phi;
+    let got = v["metrics"]["surge_line"].as_f64().unwrap();
+    assert!((got - want).abs() < 1e-7, "{got} vs {want}");
+}
