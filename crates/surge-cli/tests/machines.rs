@@ -259,7 +259,7 @@ fn scenario_sections_machine_and_map_are_checked() {
         assert!(err.contains(want), "{name}: {err}");
     }
     // An inline map: the paper's cubic sampled right of its peak, in Greitzer units.
-    let inline = format!("{}\n[map]\nflow_unit = \"-\"\npressure = \"psi\"\n[[map.line]]\nspeed = 1.0\nflow = [0.5, 0.55, 0.6, 0.7, 0.8]\npressure = [0.712, 0.70048, 0.66304, 0.49312, 0.20800]\n", base.split("[map]").next().unwrap());
+    let inline = format!("{}\n[map]\nflow_unit = \"-\"\npressure = \"psi\"\n[[map.line]]\nspeed = 1.0\nflow = [0.5, 0.55, 0.6, 0.7, 0.8]\npressure = [0.712, 0.70048, 0.66304, 0.49312, 0.16768]\n", base.split("[map]").next().unwrap());
     let inline = inline.replace(&format!("file = \"{mf}\"\n"), "");
     let p = write(
         "inline.toml",
