@@ -86,8 +86,10 @@ against a tight (rtol 1e-12) reference run of the same implementation.
 
 W3 on all threads: {ms(ours['W3']['threads_all']['min_s'])} ({ours['W3']['threads_all']['threads']} threads).
 W4 (10,000 closed loops with metrics, all threads): {ms(ours['W4']['min_s'])}. W5 (`surge reproduce`): {ms(ours['W5']['min_s'])}.
+W6 (the W1 limit cycle on the paper's cubic sampled as a map: PCHIP speed lines, Moore–Greitzer
+extension left of the peak): {ms(ours['W6']['min_s'])}, {ours['W6']['min_s'] / ours['W1']['min_s']:.2f}× W1 in the same run.
 
-## Targets (issue 6), judged from the numbers above
+## Targets, judged from the numbers above
 
 | target | measured | verdict |
 |---|---|---|
@@ -100,6 +102,7 @@ W4 (10,000 closed loops with metrics, all threads): {ms(ours['W4']['min_s'])}. W
 | W3 ≥ 1.8× more on 2 threads | {ours['W3']['min_s'] / ours['W3']['threads_all']['min_s']:.2f}× | {verdict(ours['W3']['min_s'] / ours['W3']['threads_all']['min_s'] >= 1.8)} |
 | W4 < 1 s on 2 cores | {ours['W4']['min_s']:.3f} s | {verdict(ours['W4']['min_s'] < 1)} |
 | W5 < 1 s | {ours['W5']['min_s']:.3f} s | {verdict(ours['W5']['min_s'] < 1)} |
+| W6 (W1 on the cubic sampled as a map) ≤ 2× W1 | {ours['W6']['min_s'] / ours['W1']['min_s']:.2f}× | {verdict(ours['W6']['min_s'] / ours['W1']['min_s'] <= 2)} |
 """)
 print(open("bench/NOTES.md").read())
 print("## Sweep timings on 1 and 2 threads (`bench/sweep_threads.sh`, same run)\n\n```")

@@ -64,3 +64,35 @@ pub fn numbers(data: &[u8]) {
         }
     }
 }
+
+/// The map readers (GasTurb `.map` and long-form CSV): read, interpolate, evaluate and analyse
+/// whatever is valid; every number that comes out of a valid map is finite.
+pub fn map_files(data: &[u8]) {
+    let Ok(text) = std::str::from_utf8(data) else {
+        return;
+    };
+    use surge::map::*;
+    use surge::model::Characteristic;
+    for map in [read_gasturb_map(text, "fuzz.map"), read_csv_map(text, "fuzz.csv")]
+        .into_iter()
+        .flatten()
+    {
+        let text_again = write_csv_map(&map);
+        let again = read_csv_map(&text_again, "again.csv").expect("a valid map written as CSV reads back");
+        assert_eq!(again.lines.len(), map.lines.len(), "CSV round trip lost speed lines");
+        let Ok(mc) = MapCharacteristic::new(map, None, MapOptions::default()) else {
+            continue;
+        };
+        for l in mc.lines() {
+            let n = l.speed;
+            let line = mc.at_speed(n);
+            let (_, hi) = line.flow_range();
+            for k in 0..=20 {
+                let phi = hi * (k as f64 / 10.0 - 0.5);
+                let (p, s) = (line.psi_c(phi), line.slope(phi));
+                assert!(p.is_finite() && s.is_finite(), "non-finite characteristic at {phi}");
+            }
+            let _ = surge::analysis::surge_point(&surge::model::Greitzer::new(line, 0.8, 1.0).expect("valid B"));
+        }
+    }
+}

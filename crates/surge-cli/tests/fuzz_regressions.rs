@@ -34,6 +34,11 @@ fn cli_numbers_regressions() {
 }
 
 #[test]
+fn map_files_regressions() {
+    assert!(replay("map_files", surge_cli::fuzzing::map_files) > 0);
+}
+
+#[test]
 fn example_scenarios_pass_the_fuzz_body() {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios");
     for entry in std::fs::read_dir(dir).unwrap() {

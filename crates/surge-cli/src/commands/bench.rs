@@ -1,4 +1,4 @@
-//! `surge bench`: the fixed workloads W1–W5, timed in process (warm-up, `black_box`, median and
+//! `surge bench`: the fixed workloads W1–W6, timed in process (warm-up, `black_box`, median and
 //! min of N repeats), with evaluation counts and the accuracy each reached.
 
 use crate::cli::BenchArgs;
@@ -129,6 +129,21 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         });
         out.insert("W1".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": sol.stats.rhs_evals, "steps": sol.stats.accepted_steps, "rejected": sol.stats.rejected_steps, "error": err, "ns_per_eval": t.min * 1e9 / sol.stats.rhs_evals as f64, "final": sol.y}));
     }
+    if want("W6") {
+        // W1 on the paper's cubic sampled as a map (N = 0.8, 0.9, 1; the cycle runs at N = 1).
+        let mc = crate::report::paper_cubic_map()?;
+        let m = Greitzer::new(mc.at_speed(1.0), 0.8, w1_model()?.throttle.g)?;
+        let opts = Dopri5Options::tolerances(1e-6, 1e-9);
+        let y0 = [0.41, 0.6746];
+        let sol = opts.integrate(&m, 0.0, y0, 1000.0, &mut [], &mut |_| {})?;
+        let reference = Dopri5Options::tolerances(1e-12, 1e-15).integrate(&m, 0.0, y0, 1000.0, &mut [], &mut |_| {})?;
+        let err = (sol.y[0] - reference.y[0]).abs().max((sol.y[1] - reference.y[1]).abs());
+        let t = time(repeat, || {
+            let s = opts.integrate(black_box(&m), 0.0, black_box(y0), 1000.0, &mut [], &mut |_| {});
+            black_box(s.ok());
+        });
+        out.insert("W6".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": sol.stats.rhs_evals, "steps": sol.stats.accepted_steps, "rejected": sol.stats.rejected_steps, "error": err, "ns_per_eval": t.min * 1e9 / sol.stats.rhs_evals as f64, "final": sol.y}));
+    }
     // The W2/W2b reference (rtol 1e-12) is computed once, and only if either is asked for.
     let reference = if want("W2") || want("W2b") {
         Some(
@@ -253,7 +268,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 .collect()
         })
         .unwrap_or_default();
-    let known = ["W1", "W2", "W2b", "W3", "W4", "W5"];
+    let known = ["W1", "W2", "W2b", "W3", "W4", "W5", "W6"];
     if let Some(w) = only
         .iter()
         .find(|w| !known.iter().any(|k| k.eq_ignore_ascii_case(w)))

@@ -94,7 +94,8 @@ pub fn map_figure(st: &MapStudy, name: &str) -> Figure {
     if let Some(sl) = &m.map.surge_line {
         surge = sl.clone();
     }
-    fig = fig.add("surge line", surge, RED, Kind::Solid);
+    let label = if m.map.surge_line.is_some() { "surge line (map)" } else { "surge line (peaks of the speed lines)" };
+    fig = fig.add(label, surge, RED, Kind::Solid);
     if let Some(op) = &st.op {
         if let Some(c) = &op.cycle {
             fig = fig.add(

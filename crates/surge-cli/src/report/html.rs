@@ -147,6 +147,8 @@ pub fn page(
     h.push_str(&fig("fig15_pid_zero", ""));
     h.push_str("<h2>12. Beyond the paper</h2>\n<h3>Surge point vs B</h3>\n");
     h.push_str(&fig("surge_point_vs_b", "Larger B (faster compressor, larger plenum) moves the surge point towards the peak of the characteristic at φ = 0.5."));
+    h.push_str("<h3>The paper's cubic as a compressor map</h3>\n");
+    h.push_str(&fig("paper_cubic_as_map", "The cubic at N = 0.8, 0.9, 1 by the fan laws, sampled right of each peak as a vendor map would be and read back: PCHIP through the points, the Moore–Greitzer extension (dashed) left of each peak through the fitted shut-off rise — which recovers the cubic there exactly — and the surge cycle of φ_eq = 0.40 drawn on it. <code>surge map FILE</code> draws any map this way."));
     h.push_str("<h3>The limit cycle vs the throttle</h3>\n");
     h.push_str(&fig(
         "lc_amplitude_vs_throttle",

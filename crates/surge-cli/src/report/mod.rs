@@ -8,7 +8,7 @@ mod results;
 
 pub use claims::{to_json as claims_json, Claim};
 pub use map_page::map_page;
-pub use results::Results;
+pub use results::{paper_cubic_map, Results};
 
 use crate::output::write_atomic;
 use crate::plot::Figure;

@@ -110,6 +110,16 @@ pub struct Results {
     pub surge_vs_speed: Vec<(f64, Option<f64>)>,
     /// Coupled loop under a speed ramp 1.0 → 0.8.
     pub speed_ramp: Vec<Run>,
+    /// The paper's cubic sampled on three speed lines (fan laws) and read back as a map.
+    pub paper_map: surge::map::MapCharacteristic,
+}
+
+/// The paper's cubic on the speed lines N = 0.8, 0.9, 1 by the fan laws, sampled right of each
+/// peak (where a vendor's data would be) and read back as a map.
+pub fn paper_cubic_map() -> Result<surge::map::MapCharacteristic> {
+    use surge::map::*;
+    let map = sample_cubic_map(&Cubic::default(), &[0.8, 0.9, 1.0], 10, 2.0, 3.08)?;
+    Ok(MapCharacteristic::new(map, None, MapOptions::default())?)
 }
 
 fn sampled(cfg: &LoopConfig, c: &AnyController, label: &str) -> Result<Run> {
@@ -490,6 +500,7 @@ impl Results {
             surge_vs_b,
             lc_vs_throttle,
             coupled,
+            paper_map: paper_cubic_map()?,
         })
     }
 
@@ -1210,6 +1221,23 @@ impl Results {
             );
         }
         figs.push(rf.yr(0.0, 0.8).legend_at(SeriesLabelPosition::LowerRight));
+        {
+            let st = crate::commands::machine::MapStudy {
+                speeds: self.paper_map.lines().iter().map(|l| l.speed).collect(),
+                map: self.paper_map.clone(),
+                machine: None,
+                op: None,
+                json: serde_json::Value::Null,
+            };
+            let mut f = crate::plot::map_figure(&st, "paper_cubic_as_map");
+            f.title = "The paper's cubic drawn as a map (fan laws), with the surge cycle at N = 1".into();
+            f.x_label = "flow coefficient φ (–)".into();
+            f.y_label = "pressure rise ψ (–)".into();
+            f = f
+                .add("surge cycle (φ_eq = 0.40, N = 1)", self.cycle_orbit.iter().map(|p| (p[0], p[1])).collect(), INK, Kind::Solid)
+                .add("operating point", vec![(self.eq04.phi, self.eq04.psi)], RED, Kind::Markers);
+            figs.push(f);
+        }
         figs.push(
             df.hline(self.surge_point.phi, "surge point")
                 .yr(0.0, 0.8)

@@ -35,7 +35,7 @@ pub use pchip::Pchip;
 pub use read_csv::read_csv_map;
 pub use read_gasturb::read_gasturb_map;
 pub use units::{FlowUnit, PressureQuantity};
-pub use write::{write_csv_map, write_gasturb_map};
+pub use write::{sample_cubic_map, write_csv_map, write_gasturb_map};
 
 use crate::error::{Result, SurgeError};
 

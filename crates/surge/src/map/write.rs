@@ -6,6 +6,42 @@ use super::units::{FlowUnit, PressureQuantity};
 use crate::error::{Result, SurgeError};
 use std::fmt::Write;
 
+/// A Moore–Greitzer cubic sampled as a non-dimensional map (flow `-`, pressure `psi`): on each
+/// speed line `N` by the fan laws (`N² psi_c(phi/N)`), `points` flows from `from·W·N` to
+/// `to·W·N` (the peak is at `2 W N`). For tests and benchmarks of map characteristics.
+///
+/// ```
+/// let m = surge::map::sample_cubic_map(&surge::model::Cubic::default(), &[0.9, 1.0], 8, 2.0, 3.0).unwrap();
+/// assert_eq!(m.lines.len(), 2);
+/// assert!((m.lines[1].pressure[0] - 0.712).abs() < 1e-12);
+/// ```
+pub fn sample_cubic_map(
+    c: &crate::model::Cubic,
+    speeds: &[f64],
+    points: usize,
+    from: f64,
+    to: f64,
+) -> Result<CompressorMap> {
+    use crate::model::Characteristic;
+    let lines = speeds
+        .iter()
+        .map(|&n| {
+            let flow: Vec<f64> = (0..points)
+                .map(|i| n * c.w * (from + (to - from) * i as f64 / (points.max(2) - 1) as f64))
+                .collect();
+            let pressure = flow.iter().map(|&q| n * n * c.psi_c(q / n)).collect();
+            super::SpeedLine { speed: n, flow, pressure, efficiency: None }
+        })
+        .collect();
+    CompressorMap::new(
+        "sampled cubic",
+        FlowUnit::Dimensionless,
+        PressureQuantity::Psi,
+        lines,
+        None,
+    )
+}
+
 /// The map as long-form CSV (surge-line points as rows whose speed is `surge`).
 ///
 /// ```
