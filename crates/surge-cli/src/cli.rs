@@ -403,7 +403,7 @@ pub enum AntiWindupKind {
 /// Start presets.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum StartKind {
-    /// At rest at the design point (SPEC §4).
+    /// At rest at the design point (docs/model.md §4).
     Rest,
     /// Every state zero.
     Zero,
@@ -414,7 +414,7 @@ pub enum StartKind {
 pub enum PlantKind {
     /// The paper's loop, y = d + co.
     Paper,
-    /// The compressor in the loop (SPEC §7).
+    /// The compressor in the loop (docs/model.md §7).
     Coupled,
 }
 

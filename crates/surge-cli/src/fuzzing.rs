@@ -73,13 +73,21 @@ pub fn map_files(data: &[u8]) {
     };
     use surge::map::*;
     use surge::model::Characteristic;
-    for map in [read_gasturb_map(text, "fuzz.map"), read_csv_map(text, "fuzz.csv")]
-        .into_iter()
-        .flatten()
+    for map in [
+        read_gasturb_map(text, "fuzz.map"),
+        read_csv_map(text, "fuzz.csv"),
+    ]
+    .into_iter()
+    .flatten()
     {
         let text_again = write_csv_map(&map);
-        let again = read_csv_map(&text_again, "again.csv").expect("a valid map written as CSV reads back");
-        assert_eq!(again.lines.len(), map.lines.len(), "CSV round trip lost speed lines");
+        let again =
+            read_csv_map(&text_again, "again.csv").expect("a valid map written as CSV reads back");
+        assert_eq!(
+            again.lines.len(),
+            map.lines.len(),
+            "CSV round trip lost speed lines"
+        );
         let Ok(mc) = MapCharacteristic::new(map, None, MapOptions::default()) else {
             continue;
         };
@@ -90,9 +98,14 @@ pub fn map_files(data: &[u8]) {
             for k in 0..=20 {
                 let phi = hi * (k as f64 / 10.0 - 0.5);
                 let (p, s) = (line.psi_c(phi), line.slope(phi));
-                assert!(p.is_finite() && s.is_finite(), "non-finite characteristic at {phi}");
+                assert!(
+                    p.is_finite() && s.is_finite(),
+                    "non-finite characteristic at {phi}"
+                );
             }
-            let _ = surge::analysis::surge_point(&surge::model::Greitzer::new(line, 0.8, 1.0).expect("valid B"));
+            let _ = surge::analysis::surge_point(
+                &surge::model::Greitzer::new(line, 0.8, 1.0).expect("valid B"),
+            );
         }
     }
 }

@@ -1,4 +1,4 @@
-//! The built `surge` binary: JSON keys and values against the library and SPEC.md, and exit codes.
+//! The built `surge` binary: JSON keys and values against the library and docs/model.md, and exit codes.
 
 use serde_json::Value;
 use std::process::Command;
@@ -549,7 +549,7 @@ fn bench_json_shape_and_counts() {
             "{w}"
         );
     }
-    // Hairer's DOPRI5 on W1 takes 3683 accepted steps (../shared/notes/speed-limit.md).
+    // Hairer's DOPRI5 on W1 takes 3683 accepted steps.
     assert_eq!(v["W1"]["steps"], 3683);
     assert_eq!(v["W1"]["rhs_evals"], 23702);
     assert!(v["W1"]["error"].as_f64().unwrap() < 1e-4);

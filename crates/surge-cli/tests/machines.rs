@@ -149,10 +149,7 @@ fn map_operating_point_cycle_in_seconds_and_kg_per_s() {
     args.extend(MACHINE);
     let v = json(&args);
     let op = &v["operating_point"];
-    assert_eq!(
-        op["classification"].as_str().unwrap().contains("unstable"),
-        true
-    );
+    assert!(op["classification"].as_str().unwrap().contains("unstable"));
     let lc = &op["limit_cycle"];
     // Independent units: omega_H = a sqrt(A/(V L)), a = sqrt(gamma R T1), phi = 1 ↔ rho1 A U.
     let a = (1.4f64 * 287.05 * 288.15).sqrt();

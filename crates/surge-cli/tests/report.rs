@@ -42,7 +42,7 @@ fn claims_json_agrees_with_the_library_and_spec() {
         assert!(!claim["ours"].as_str().unwrap().is_empty());
     }
     let verdict = |id: usize| c[id - 1]["verdict"].as_str().unwrap().to_string();
-    // What SPEC.md says about the paper.
+    // What docs/model.md says about the paper.
     assert_eq!(verdict(4), "paper erratum"); // eq. 11 is the trace
     assert_eq!(verdict(16), "paper erratum"); // eq. 36
     assert_eq!(verdict(11), "differs"); // L not reproducible from 1/(2s+1)

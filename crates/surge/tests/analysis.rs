@@ -1,4 +1,4 @@
-//! Analysis results against SPEC.md §1–3 and independent methods.
+//! Analysis results against docs/model.md §1–3 and independent methods.
 
 use approx::assert_relative_eq;
 use surge::analysis::*;
@@ -23,7 +23,7 @@ fn characteristic_slope_matches_finite_differences() {
         let h = 1e-6;
         let fd = (c.psi_c(phi + h) - c.psi_c(phi - h)) / (2.0 * h);
         assert_relative_eq!(c.slope(phi), fd, epsilon = 1e-8);
-        // SPEC: psi_c' = 1.08 (1 - (4 phi - 1)^2)
+        // docs/model.md: psi_c' = 1.08 (1 - (4 phi - 1)^2)
         assert_relative_eq!(
             c.slope(phi),
             1.08 * (1.0 - (4.0 * phi - 1.0).powi(2)),

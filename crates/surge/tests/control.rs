@@ -1,4 +1,4 @@
-//! The control loop against SPEC.md §4–6 and independent results.
+//! The control loop against docs/model.md §4–6 and independent results.
 
 use approx::assert_relative_eq;
 use surge::control::*;
@@ -316,7 +316,7 @@ fn averaging_eigenvalues_match_finite_differences_and_nalgebra() {
         for (x, y) in ev.iter().zip(&ours) {
             assert!((x - y).abs() < 1e-9, "{ev:?} vs {ours:?}");
         }
-        // SPEC's completed-square form.
+        // The completed-square form of docs/model.md §6.
         let p1 = 1.0 + k2;
         let sq = -gamma * r * r * ((p1 - k1 / 2.0).powi(2) + 1.75 * k1 * k1) / p1.powi(3);
         assert_relative_eq!(a.eigenvalues[2], sq, max_relative = 1e-12);

@@ -136,10 +136,26 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         let opts = Dopri5Options::tolerances(1e-6, 1e-9);
         let y0 = [0.41, 0.6746];
         let sol = opts.integrate(&m, 0.0, y0, 1000.0, &mut [], &mut |_| {})?;
-        let reference = Dopri5Options::tolerances(1e-12, 1e-15).integrate(&m, 0.0, y0, 1000.0, &mut [], &mut |_| {})?;
-        let err = (sol.y[0] - reference.y[0]).abs().max((sol.y[1] - reference.y[1]).abs());
+        let reference = Dopri5Options::tolerances(1e-12, 1e-15).integrate(
+            &m,
+            0.0,
+            y0,
+            1000.0,
+            &mut [],
+            &mut |_| {},
+        )?;
+        let err = (sol.y[0] - reference.y[0])
+            .abs()
+            .max((sol.y[1] - reference.y[1]).abs());
         let t = time(repeat, || {
-            let s = opts.integrate(black_box(&m), 0.0, black_box(y0), 1000.0, &mut [], &mut |_| {});
+            let s = opts.integrate(
+                black_box(&m),
+                0.0,
+                black_box(y0),
+                1000.0,
+                &mut [],
+                &mut |_| {},
+            );
             black_box(s.ok());
         });
         out.insert("W6".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": sol.stats.rhs_evals, "steps": sol.stats.accepted_steps, "rejected": sol.stats.rejected_steps, "error": err, "ns_per_eval": t.min * 1e9 / sol.stats.rhs_evals as f64, "final": sol.y}));

@@ -379,7 +379,7 @@ pub fn averaging(a: AveragingArgs) -> Result<()> {
     writeln!(s, "eigenvalues      0, 0, {}", num(r.eigenvalues[2]))?;
     writeln!(
         s,
-        "  = -gamma r^2 ((1+k2)^2 - k1(1+k2) + 2 k1^2)/(1+k2)^3 (SPEC §6)"
+        "  = -gamma r^2 ((1+k2)^2 - k1(1+k2) + 2 k1^2)/(1+k2)^3 (docs/model.md §6)"
     )?;
     match r.paper_eq36 {
         Some(p) => writeln!(

@@ -94,7 +94,11 @@ pub fn map_figure(st: &MapStudy, name: &str) -> Figure {
     if let Some(sl) = &m.map.surge_line {
         surge = sl.clone();
     }
-    let label = if m.map.surge_line.is_some() { "surge line (map)" } else { "surge line (peaks of the speed lines)" };
+    let label = if m.map.surge_line.is_some() {
+        "surge line (map)"
+    } else {
+        "surge line (peaks of the speed lines)"
+    };
     fig = fig.add(label, surge, RED, Kind::Solid);
     if let Some(op) = &st.op {
         if let Some(c) = &op.cycle {

@@ -1,4 +1,4 @@
-//! The claims C1–C18 of SPEC.md §9, judged from the numbers at run time.
+//! The paper's claims C1–C18, judged from the numbers at run time.
 
 use super::results::Results;
 use serde_json::json;
@@ -298,7 +298,7 @@ pub fn judge(r: &Results) -> Vec<Claim> {
             id: "C15", source: "Fig. 14", claim: "MRAS, D = 0.6: cannot reach 0.55, valve at 0.05, gains unchanged", paper: "k = (10, 10, 0.7)".into(),
             ours: format!("rest start: k = ({}, {}, {}), valve saturated {:.0} % of the time, y → {:.5}", m.final_k[0], m.final_k[1], m.final_k[2], 100.0 * m.valve_saturated_fraction, m.final_y),
             verdict: if ok { Verdict::Reproduced } else { Verdict::Differs },
-            reason: format!("holds exactly only for the rest start (SPEC §4); from the zero start the gains move by up to {zero:.4} while the flow rises through the linear valve range"),
+            reason: format!("holds exactly only for the rest start (docs/model.md §4); from the zero start the gains move by up to {zero:.4} while the flow rises through the linear valve range"),
         });
     }
     let mismatch = r

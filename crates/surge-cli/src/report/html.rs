@@ -68,7 +68,7 @@ pub fn page(
     };
     let mut h = String::new();
     let _ = writeln!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>surge — reproduction report</title><style>{STYLE}</style></head><body>");
-    let _ = writeln!(h, "<h1>Compressor surge and anti-surge control — the paper, recomputed</h1>\n<p class=\"sub\">Every figure and claim of Hosseindokht, <i>Stability analysis for nonlinear compressor system and active adaptive controller against surge with antisurge valve</i>, recomputed by <code>surge reproduce</code> (surge {}). Verdicts are computed from the numbers at run time. Where SPEC.md corrects the paper, both values are shown.</p>", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(h, "<h1>Compressor surge and anti-surge control — the paper, recomputed</h1>\n<p class=\"sub\">Every figure and claim of Hosseindokht, <i>Stability analysis for nonlinear compressor system and active adaptive controller against surge with antisurge valve</i>, recomputed by <code>surge reproduce</code> (surge {}). Verdicts are computed from the numbers at run time. Where the paper is wrong (docs/model.md), both values are shown.</p>", env!("CARGO_PKG_VERSION"));
     let counts = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
     let _ = writeln!(h, "<h2 id=\"claims-heading\">Claims</h2>\n<p>{} reproduced, {} within rounding, {} differ, {} paper errata.</p>", counts(Verdict::Reproduced), counts(Verdict::WithinRounding), counts(Verdict::Differs), counts(Verdict::Erratum));
     h.push_str("<table id=\"claims\"><thead><tr><th>#</th><th>claim (paper)</th><th>paper</th><th>ours</th><th>verdict</th></tr></thead><tbody>\n");
@@ -107,11 +107,11 @@ pub fn page(
     let _ = writeln!(h, "<p>From [0.63, 0.62] with the throttle of φ_eq = 0.51 the state spirals into [{:.5}, {:.5}] (paper: [0.51, 0.71]).</p>", r.stable_final[0], r.stable_final[1]);
     h.push_str(&fig("fig7_transient", ""));
     h.push_str(&fig("fig7_transient_phase", ""));
-    h.push_str("<h2>6. The control loop (§IV.B)</h2>\n<p>Reference r = 0.55; upstream flow d(t) a first-order lag (τ_d = 1 s) from d0 to D; valve x = u/(2s + 1) (eq. 13) with recycle flow co = clamp(x, 0.05, 0.25) (eq. 21); measured flow y = d + co (eq. 22). The paper gives no initial states: the <b>rest</b> start (SPEC §4: d0 = r, x = 0, reference model and filters at steady state) is the default; the <b>zero</b> start (all states 0) is shown where it differs. The valve's switches at x = 0.05 and 0.25 are located as events and y' is solved exactly with the control law in the valve's linear region.</p>\n");
+    h.push_str("<h2>6. The control loop (§IV.B)</h2>\n<p>Reference r = 0.55; upstream flow d(t) a first-order lag (τ_d = 1 s) from d0 to D; valve x = u/(2s + 1) (eq. 13) with recycle flow co = clamp(x, 0.05, 0.25) (eq. 21); measured flow y = d + co (eq. 22). The paper gives no initial states: the <b>rest</b> start (docs/model.md §4: d0 = r, x = 0, reference model and filters at steady state) is the default; the <b>zero</b> start (all states 0) is shown where it differs. The valve's switches at x = 0.05 and 0.25 are located as events and y' is solved exactly with the control law in the valve's linear region.</p>\n");
     h.push_str("<h2>7. Ziegler–Nichols (Table 1, eq. 15, Fig. 8)</h2>\n");
     let zc = &r.zn_curve;
     let zp = &r.zn_paper;
-    let _ = writeln!(h, "<p class=\"note\">For the valve 1/(2s + 1) the steepest slope of the step response is at t = 0: L = {:.3}, T = {:.3}, and Table 1 degenerates (Kp = 1.2 T/L is infinite). The paper's T = 1.79, L = 0.213 cannot be read off its own valve (SPEC §5). Applied to them, Table 1 gives Kp = {:.3}, Ti = {:.3}, Td = {:.4}, i.e. Ki = {:.2}, Kd = {:.3} — the paper's Kp = 10, Kd = 1 (and the §VI PID's Ki = 24).</p>", zc.l, zc.t, zp.pid.kp, zp.pid.ti.unwrap_or(0.0), zp.pid.td, zp.pid.ki, zp.pid.kd);
+    let _ = writeln!(h, "<p class=\"note\">For the valve 1/(2s + 1) the steepest slope of the step response is at t = 0: L = {:.3}, T = {:.3}, and Table 1 degenerates (Kp = 1.2 T/L is infinite). The paper's T = 1.79, L = 0.213 cannot be read off its own valve (docs/model.md §5). Applied to them, Table 1 gives Kp = {:.3}, Ti = {:.3}, Td = {:.4}, i.e. Ki = {:.2}, Kd = {:.3} — the paper's Kp = 10, Kd = 1 (and the §VI PID's Ki = 24).</p>", zc.l, zc.t, zp.pid.kp, zp.pid.ti.unwrap_or(0.0), zp.pid.td, zp.pid.ki, zp.pid.kd);
     h.push_str(&fig("fig8_zn", ""));
     h.push_str("<h2>8. The fixed PD (§IV.C)</h2>\n");
     let pl = &r.pd_linear;
@@ -165,7 +165,7 @@ pub fn page(
     h.push_str("</tbody></table>\n");
     h.push_str(&fig("gamma_sweep", ""));
     h.push_str(&fig("gamma_sweep_y", ""));
-    h.push_str("<h3>The compressor back in the loop (SPEC §7)</h3>\n<p>The paper leaves the compressor out of the loop. Here the recycle flow enters the plenum balance, ψ' = (φ − φ_T(ψ) − co)/B, and the process throttle follows the disturbance, g(t) = d(t)/√ψ_c(d(t)).</p>\n<table><thead><tr><th>case (D = 0.35, 80 s)</th><th>min φ</th><th>φ oscillation amplitude (last third)</th><th>period</th><th>surge</th><th>y(80 s)</th></tr></thead><tbody>\n");
+    h.push_str("<h3>The compressor back in the loop (docs/model.md §7)</h3>\n<p>The paper leaves the compressor out of the loop. Here the recycle flow enters the plenum balance, ψ' = (φ − φ_T(ψ) − co)/B, and the process throttle follows the disturbance, g(t) = d(t)/√ψ_c(d(t)).</p>\n<table><thead><tr><th>case (D = 0.35, 80 s)</th><th>min φ</th><th>φ oscillation amplitude (last third)</th><th>period</th><th>surge</th><th>y(80 s)</th></tr></thead><tbody>\n");
     for run in &r.coupled {
         let m = &run.metrics;
         let _ = writeln!(h, "<tr><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.5}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{:.4}</td></tr>", esc(&run.label), m.min_phi, m.phi_oscillation_amplitude, m.phi_oscillation_period.map(|p| format!("{p:.3}")).unwrap_or_else(|| "—".into()), if m.surge_detected { "<b>yes</b>" } else { "no" }, m.final_y);

@@ -874,7 +874,7 @@ impl Results {
                     "measured flow y (–)",
                 )
                 .add(
-                    "rest start (SPEC §4)",
+                    "rest start (docs/model.md §4)",
                     rest.run.samples.iter().map(|p| (p.t, p.y)).collect(),
                     BLUE,
                     Kind::Solid,
@@ -1230,12 +1230,23 @@ impl Results {
                 json: serde_json::Value::Null,
             };
             let mut f = crate::plot::map_figure(&st, "paper_cubic_as_map");
-            f.title = "The paper's cubic drawn as a map (fan laws), with the surge cycle at N = 1".into();
+            f.title =
+                "The paper's cubic drawn as a map (fan laws), with the surge cycle at N = 1".into();
             f.x_label = "flow coefficient φ (–)".into();
             f.y_label = "pressure rise ψ (–)".into();
             f = f
-                .add("surge cycle (φ_eq = 0.40, N = 1)", self.cycle_orbit.iter().map(|p| (p[0], p[1])).collect(), INK, Kind::Solid)
-                .add("operating point", vec![(self.eq04.phi, self.eq04.psi)], RED, Kind::Markers);
+                .add(
+                    "surge cycle (φ_eq = 0.40, N = 1)",
+                    self.cycle_orbit.iter().map(|p| (p[0], p[1])).collect(),
+                    INK,
+                    Kind::Solid,
+                )
+                .add(
+                    "operating point",
+                    vec![(self.eq04.phi, self.eq04.psi)],
+                    RED,
+                    Kind::Markers,
+                );
             figs.push(f);
         }
         figs.push(

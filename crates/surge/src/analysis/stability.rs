@@ -194,7 +194,7 @@ pub fn paper_discriminant_eq10(phi: f64) -> f64 {
 }
 
 /// The paper's printed eq. (11), "real part" `−[0.625 φ/ψ_c − 0.864 + 0.864 (4φ−1)²]`: this is
-/// the trace, twice the real part (SPEC §2). Same sign, so the same verdict.
+/// the trace, twice the real part (docs/model.md §2). Same sign, so the same verdict.
 ///
 /// ```
 /// let r = surge::analysis::paper_real_part_eq11(0.4);

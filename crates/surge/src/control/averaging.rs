@@ -1,4 +1,4 @@
-//! Averaging analysis of the MIT-rule adaptation (paper §V.C, eqs. 32–36, SPEC §6).
+//! Averaging analysis of the MIT-rule adaptation (paper §V.C, eqs. 32–36, docs/model.md §6).
 
 use crate::error::{require_finite, require_non_negative, Result, SurgeError};
 
@@ -30,7 +30,7 @@ pub struct AveragingAnalysis {
     pub dynamics: [f64; 3],
     /// Jacobian of eq. (35), row-major.
     pub jacobian: [[f64; 3]; 3],
-    /// Eigenvalues `(0, 0, λ)`, with `λ = −γ r² ((1+k2)² − k1(1+k2) + 2k1²)/(1+k2)³` (SPEC §6).
+    /// Eigenvalues `(0, 0, λ)`, with `λ = −γ r² ((1+k2)² − k1(1+k2) + 2k1²)/(1+k2)³` (docs/model.md §6).
     pub eigenvalues: [f64; 3],
     /// The third eigenvalue as the paper prints it (eq. 36), which does not match its own matrix
     /// (`None` at `k1 = 0`, where the printed formula divides by zero).

@@ -2,7 +2,7 @@
 //!
 //! A controller's law is affine in the measured flow's derivative `y'`
 //! ([`AffineLaw`]: `u = offset + slope · y'`). The loop knows `y' = p + q u` (in the valve's
-//! linear region `q = 1/tau_v`, else 0) and solves the algebraic loop exactly (SPEC §4).
+//! linear region `q = 1/tau_v`, else 0) and solves the algebraic loop exactly (docs/model.md §4).
 
 mod averaging;
 mod mras;

@@ -30,7 +30,12 @@ pub fn sample_cubic_map(
                 .map(|i| n * c.w * (from + (to - from) * i as f64 / (points.max(2) - 1) as f64))
                 .collect();
             let pressure = flow.iter().map(|&q| n * n * c.psi_c(q / n)).collect();
-            super::SpeedLine { speed: n, flow, pressure, efficiency: None }
+            super::SpeedLine {
+                speed: n,
+                flow,
+                pressure,
+                efficiency: None,
+            }
         })
         .collect();
     CompressorMap::new(

@@ -2,7 +2,7 @@
 
 use crate::error::{require_positive, Result};
 
-/// Throttle line `phi_T(psi) = g · sign(psi) · sqrt(|psi|)` (paper eq. 2, SPEC §1).
+/// Throttle line `phi_T(psi) = g · sign(psi) · sqrt(|psi|)` (paper eq. 2, docs/model.md §1).
 ///
 /// The signed square root keeps the throttle defined in deep surge (`psi < 0`, reverse
 /// flow through the throttle) instead of producing NaN.

@@ -44,7 +44,7 @@ pub enum Measurement {
     Duct,
 }
 
-/// The compressor put back into the loop (SPEC §7).
+/// The compressor put back into the loop (docs/model.md §7).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CoupledPlant {
     /// Characteristic: the cubic (fan laws over speed) or a map (its speed lines).
@@ -105,7 +105,7 @@ pub enum Plant {
     Coupled(CoupledPlant),
 }
 
-/// Initial state of the loop (SPEC §4).
+/// Initial state of the loop (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum StartPreset {
