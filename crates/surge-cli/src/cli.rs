@@ -396,8 +396,10 @@ pub enum AntiWindupKind {
     None,
     /// Conditional integration.
     Clamp,
-    /// Back-calculation.
+    /// Back-calculation tracking the clamped command (clamp(u) − u).
     Backcalc,
+    /// Back-calculation tracking the valve's output (co − x): the saturation after the valve lag.
+    BackcalcValve,
 }
 
 /// Start presets.

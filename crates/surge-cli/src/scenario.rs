@@ -862,11 +862,28 @@ impl Scenario {
         config.validate().map_err(|e| locate_error(src, e))?;
         let c = &self.controller;
         let controller = match c.kind {
-            ControllerKey::Pd | ControllerKey::Pid | ControllerKey::None => {
+            ControllerKey::None => {
+                let given = [
+                    ("kp", c.kp.is_some()),
+                    ("ki", c.ki.is_some()),
+                    ("kd", c.kd.is_some()),
+                    ("anti_windup", c.anti_windup.is_some()),
+                    ("filter", c.filter.is_some()),
+                    ("gamma", c.gamma.is_some()),
+                    ("k0", c.k0.is_some()),
+                ];
+                if let Some((k, _)) = given.iter().find(|g| g.1) {
+                    bail!(
+                        "controller.{k}{}: kind = \"none\" has no gains (the valve is held at its minimum)",
+                        at_line(src, &format!("controller.{k}"))
+                    );
+                }
+                AnyController::Off
+            }
+            ControllerKey::Pd | ControllerKey::Pid => {
                 let (kp0, ki0, kd0) = match c.kind {
                     ControllerKey::Pd => (10.0, 0.0, 0.7),
-                    ControllerKey::Pid => (10.0, 24.0, 1.0),
-                    _ => (0.0, 0.0, 0.0),
+                    _ => (10.0, 24.0, 1.0),
                 };
                 if c.gamma.is_some() || c.k0.is_some() {
                     bail!(

@@ -208,8 +208,11 @@ fn speed_ramp_down_in_the_coupled_loop() {
         ..LoopConfig::paper(0.35)
     };
     let open = simulate_loop(&cfg, &no_control()).unwrap();
-    assert!(!open.metrics.surge_detected);
-    assert!(open.metrics.min_phi < 0.3); // it did surge before the speed came down
+    // It surged before the speed came down (surge events), and the cycle died out after.
+    assert!(!open.metrics.sustained_surge);
+    assert!(open.metrics.surge_detected && open.metrics.surge_count > 0);
+    assert!(open.metrics.min_phi < 0.3);
+    assert_eq!(open.surge_events.len(), open.metrics.surge_count + open.metrics.flow_reversal_count);
     let pd = simulate_loop(&cfg, &Pid::pd(10.0, 0.7).unwrap()).unwrap();
     let mras = simulate_loop(&cfg, &Mras::new(5.0).unwrap()).unwrap();
     for r in [&pd, &mras] {
@@ -233,4 +236,57 @@ fn speed_ramp_down_in_the_coupled_loop() {
         mras.last.co,
         mras_const.last.co
     );
+}
+
+#[test]
+fn transient_surge_and_flow_reversal_are_events() {
+    // Measuring the duct flow with a slow valve (tau_v = 8) and D = 0.2: the flow falls through
+    // the surge line while the valve opens. Each fall is an event, located on the dense output.
+    let cfg = LoopConfig {
+        disturbance: Disturbance::Lag { target: 0.2, tau: 1.0 },
+        valve: Valve { tau: 8.0, ..Valve::default() },
+        t_end: 30.0,
+        ..coupled(Measurement::Duct)
+    };
+    let pd = Pid::pd(10.0, 0.7).unwrap();
+    let run = simulate_loop(&cfg, &pd).unwrap();
+    let m = run.metrics;
+    assert!(m.surge_detected && m.surge_count >= 1, "{m:?}");
+    let line = m.surge_line;
+    let first = run.surge_events[0];
+    assert_eq!(first.kind, SurgeEventKind::Surge);
+    assert_eq!(m.first_surge_time, Some(first.t));
+    // At the event phi is on the line, just before above it, just after below.
+    let at = |t: f64| run.sample_at(&cfg, &pd, t).unwrap().phi;
+    assert!((at(first.t) - line).abs() < 1e-7, "{}", at(first.t) - line);
+    assert!(at(first.t - 1e-3) > line && at(first.t + 1e-3) < line);
+    // The margin at the smallest flow, both conventions.
+    assert!((m.min_surge_margin - (m.min_phi - line) / line).abs() < 1e-15);
+    assert!((m.min_surge_margin_api.unwrap() - (m.min_phi - line) / m.min_phi).abs() < 1e-15);
+    assert!(m.min_surge_margin < 0.0);
+    // Without control the cycle is deep: the flow reverses, once per cycle.
+    let open = simulate_loop(&cfg, &no_control()).unwrap();
+    let om = open.metrics;
+    assert!(om.flow_reversal && om.flow_reversal_count >= 2, "{om:?}");
+    assert!(om.min_surge_margin_api.is_none());
+    assert!(open.surge_events.windows(2).all(|w| w[0].t <= w[1].t));
+    let reversals = open.surge_events.iter().filter(|e| e.kind == SurgeEventKind::FlowReversal);
+    for e in reversals {
+        assert!(at_phi(&open, &cfg, e.t).abs() < 1e-7);
+    }
+}
+
+fn at_phi(run: &LoopResponse, cfg: &LoopConfig, t: f64) -> f64 {
+    run.sample_at(cfg, &no_control(), t).unwrap().phi
+}
+
+#[test]
+fn no_control_is_named_none() {
+    use surge::control::Controller;
+    assert_eq!(AnyController::Off.name(), "none");
+    // And it is the zero-gain PD, to the bit.
+    let cfg = coupled(Measurement::Outflow);
+    let a = simulate_loop(&cfg, &AnyController::Off).unwrap().last;
+    let b = simulate_loop(&cfg, &no_control()).unwrap().last;
+    assert_eq!(a, b);
 }

@@ -93,13 +93,14 @@ fn controller(a: &ControlArgs) -> Result<AnyController> {
                     AntiWindupKind::None => AntiWindup::None,
                     AntiWindupKind::Clamp => AntiWindup::Clamp,
                     AntiWindupKind::Backcalc => AntiWindup::BackCalculation,
+                    AntiWindupKind::BackcalcValve => AntiWindup::BackCalculationValve,
                 },
                 derivative_filter: a.filter,
             };
             pid.validate()?;
             AnyController::Pid(pid)
         }
-        ControllerKind::None => AnyController::Pid(Pid::pd(0.0, 0.0)?),
+        ControllerKind::None => AnyController::Off,
         ControllerKind::Mras => {
             if a.ki.is_some() {
                 anyhow::bail!("invalid --ki: the MRAS is an adaptive PD and has no integral gain");

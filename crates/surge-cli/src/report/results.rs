@@ -366,7 +366,7 @@ impl Results {
         let coupled_specs: Vec<(&str, AnyController, Measurement)> = vec![
             (
                 "valve at minimum (no control)",
-                AnyController::Pid(Pid::pd(0.0, 0.0)?),
+                AnyController::Off,
                 Measurement::Outflow,
             ),
             (
@@ -448,7 +448,7 @@ impl Results {
         let ramp_specs: Vec<(&str, AnyController)> = vec![
             (
                 "valve at minimum (no control)",
-                AnyController::Pid(Pid::pd(0.0, 0.0)?),
+                AnyController::Off,
             ),
             ("PD", AnyController::Pid(Pid::pd(10.0, 0.7)?)),
             ("MRAS γ = 5", AnyController::Mras(Mras::new(5.0)?)),

@@ -100,19 +100,32 @@ pub enum AnyController {
     Pid(Pid),
     /// Adaptive PD (MRAS, MIT rule).
     Mras(Mras),
+    /// No control: the valve command held at 0 (the valve at its minimum).
+    Off,
 }
+
+/// The controller of [`AnyController::Off`]: every gain zero.
+const OFF: Pid = Pid {
+    kp: 0.0,
+    ki: 0.0,
+    kd: 0.0,
+    anti_windup: AntiWindup::None,
+    derivative_filter: None,
+};
 
 impl Controller for AnyController {
     fn name(&self) -> &'static str {
         match self {
             AnyController::Pid(c) => c.name(),
             AnyController::Mras(c) => c.name(),
+            AnyController::Off => "none",
         }
     }
     fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
         match self {
             AnyController::Pid(c) => c.initial_state(start),
             AnyController::Mras(c) => c.initial_state(start),
+            AnyController::Off => OFF.initial_state(start),
         }
     }
     #[inline]
@@ -120,6 +133,7 @@ impl Controller for AnyController {
         match self {
             AnyController::Pid(k) => k.law(s, c),
             AnyController::Mras(k) => k.law(s, c),
+            AnyController::Off => OFF.law(s, c),
         }
     }
     #[inline]
@@ -134,18 +148,21 @@ impl Controller for AnyController {
         match self {
             AnyController::Pid(k) => k.derivatives(s, ydot, u, c, dc),
             AnyController::Mras(k) => k.derivatives(s, ydot, u, c, dc),
+            AnyController::Off => OFF.derivatives(s, ydot, u, c, dc),
         }
     }
     fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
         match self {
             AnyController::Pid(k) => k.gains(c),
             AnyController::Mras(k) => k.gains(c),
+            AnyController::Off => OFF.gains(c),
         }
     }
     fn ydot_slope(&self, c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
         match self {
             AnyController::Pid(k) => k.ydot_slope(c),
             AnyController::Mras(k) => k.ydot_slope(c),
+            AnyController::Off => OFF.ydot_slope(c),
         }
     }
 }

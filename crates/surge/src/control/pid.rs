@@ -12,9 +12,14 @@ pub enum AntiWindup {
     /// Conditional integration: stop integrating while the valve is saturated and the error
     /// pushes further into saturation.
     Clamp,
-    /// Back-calculation: `Ki z' = Ki e + (sat(u) − u)/T_t` with `T_t = sqrt(Ti Td)`
-    /// (`Ti` when `Td = 0`), `sat` the valve's range.
+    /// Back-calculation on the command: `Ki z' = Ki e + (sat(u) − u)/T_t` with
+    /// `T_t = sqrt(Ti Td)` (`Ti` when `Td = 0`), `sat` the valve's range.
     BackCalculation,
+    /// Back-calculation on the valve's output: `Ki z' = Ki e + (co − x)/T_t`, the recycle flow
+    /// `co = clamp(x)` against the valve state `x` — the saturation sits after the valve lag, as
+    /// in the paper's loop, so this tracks what the valve actually delivers.
+    #[serde(alias = "backcalc_valve")]
+    BackCalculationValve,
 }
 
 impl AntiWindup {
@@ -26,6 +31,7 @@ impl AntiWindup {
             "backcalc" | "back-calculation" | "back_calculation" => {
                 Some(AntiWindup::BackCalculation)
             }
+            "backcalc_valve" | "backcalc-valve" => Some(AntiWindup::BackCalculationValve),
             _ => None,
         }
     }
@@ -35,6 +41,7 @@ impl AntiWindup {
             AntiWindup::None => "none",
             AntiWindup::Clamp => "clamp",
             AntiWindup::BackCalculation => "backcalc",
+            AntiWindup::BackCalculationValve => "backcalc_valve",
         }
     }
 }
@@ -182,6 +189,14 @@ impl Controller for Pid {
                 if self.ki > 0.0 {
                     let u_sat = u.clamp(s.limits.0, s.limits.1);
                     e + (u_sat - u) / (self.ki * self.tracking_time())
+                } else {
+                    e
+                }
+            }
+            AntiWindup::BackCalculationValve => {
+                if self.ki > 0.0 {
+                    let co = s.x.clamp(s.limits.0, s.limits.1);
+                    e + (co - s.x) / (self.ki * self.tracking_time())
                 } else {
                     e
                 }

@@ -1,7 +1,7 @@
 //! The anti-surge loop as a hybrid ODE.
 
 use super::faults::{FaultCause, FaultConfig, FaultRecord};
-use super::metrics::{compute_metrics, LoopMetrics};
+use super::metrics::{compute_metrics, LoopMetrics, SurgeEvent};
 use crate::control::ReferenceModel;
 use crate::control::{
     Controller, Disturbance, LoopStart, Reference, Signals, Valve, ValveMode, CONTROLLER_STATES,
@@ -327,6 +327,8 @@ pub struct LoopResponse {
     pub faults: Vec<FaultRecord>,
     /// Metrics.
     pub metrics: LoopMetrics,
+    /// Surge and flow-reversal events of the compressor flow, in time order.
+    pub surge_events: Vec<SurgeEvent>,
     /// The final sample.
     pub last: LoopSample,
 }
@@ -603,7 +605,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
         reason: "no steps taken".into(),
     })?;
     let last = mode_at(last_seg, last_seg.seg.t1);
-    let metrics = compute_metrics(
+    let (metrics, surge_events) = compute_metrics(
         cfg,
         &segments,
         &|ls, t| mode_at(ls, t),
@@ -615,6 +617,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
         stats: raw.stats,
         faults: raw.faults,
         metrics,
+        surge_events,
         last,
     })
 }
@@ -1021,12 +1024,30 @@ impl LoopResponse {
         controller: &K,
         dt: f64,
     ) -> Result<Vec<LoopSample>> {
+        let mut out = Vec::new();
+        self.for_each_sample(cfg, controller, dt, |s| {
+            out.push(*s);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    /// Visit every signal on a uniform grid of spacing `dt` (plus the final time) without
+    /// collecting them (for streaming a long trajectory to a file). `f` may stop the walk with
+    /// an error.
+    pub fn for_each_sample<K: Controller>(
+        &self,
+        cfg: &LoopConfig,
+        controller: &K,
+        dt: f64,
+        mut f: impl FnMut(&LoopSample) -> Result<()>,
+    ) -> Result<()> {
         require_positive("dt", dt)?;
         let d0 = cfg.d0();
         let t_end = self.segments.last().map(|s| s.seg.t1).unwrap_or(0.0);
         let n = (t_end / dt + 1e-9).floor() as usize;
-        let mut out = Vec::with_capacity(n + 2);
         let mut k = 0;
+        let mut last_t = f64::NEG_INFINITY;
         for i in 0..=n {
             let t = (i as f64 * dt).min(t_end);
             while k + 1 < self.segments.len() && self.segments[k].seg.t1 < t {
@@ -1041,11 +1062,40 @@ impl LoopResponse {
                 u_held: ls.u_held,
                 faults: ls.faults,
             };
-            out.push(sys.evaluate(t, &ls.seg.eval(t)).sample);
+            f(&sys.evaluate(t, &ls.seg.eval(t)).sample)?;
+            last_t = t;
         }
-        if out.last().map(|s| t_end - s.t > 1e-9 * dt).unwrap_or(false) {
-            out.push(self.last);
+        if t_end - last_t > 1e-9 * dt {
+            f(&self.last)?;
         }
-        Ok(out)
+        Ok(())
+    }
+
+    /// Every signal at one time `t` of the run (clamped to the run).
+    pub fn sample_at<K: Controller>(
+        &self,
+        cfg: &LoopConfig,
+        controller: &K,
+        t: f64,
+    ) -> Result<LoopSample> {
+        require_finite("t", t)?;
+        let k = self
+            .segments
+            .partition_point(|s| s.seg.t1 < t)
+            .min(self.segments.len().saturating_sub(1));
+        let ls = self.segments.get(k).ok_or(SurgeError::InvalidData {
+            name: "run".into(),
+            reason: "no steps".into(),
+        })?;
+        let t = t.clamp(ls.seg.t0, ls.seg.t1);
+        let sys = LoopSystem {
+            cfg,
+            controller,
+            mode: ls.mode,
+            d0: cfg.d0(),
+            u_held: ls.u_held,
+            faults: ls.faults,
+        };
+        Ok(sys.evaluate(t, &ls.seg.eval(t)).sample)
     }
 }

@@ -38,8 +38,48 @@ pub struct LoopMetrics {
     pub phi_oscillation_amplitude: f64,
     /// Mean period of that oscillation (from crossings of its mid level), if it oscillates.
     pub phi_oscillation_period: Option<f64>,
-    /// A sustained oscillation of `phi` (amplitude above 0.005 in the last third): surge.
+    /// Surge: a sustained oscillation of `phi` (amplitude above 0.005 in the last third), or at
+    /// least one surge event (a fall of `phi` through the surge line) or a flow reversal.
     pub surge_detected: bool,
+    /// A sustained oscillation of `phi` in the last third (the limit cycle, deep or mild surge).
+    pub sustained_surge: bool,
+    /// Falls of `phi` through the surge line (each a surge event, transient or not).
+    pub surge_count: usize,
+    /// Falls of `phi` through zero (flow reversals).
+    pub flow_reversal_count: usize,
+    /// When `phi` first fell through the surge line.
+    pub first_surge_time: Option<f64>,
+    /// When `phi` was smallest.
+    pub min_phi_time: f64,
+    /// Surge margin at the smallest `phi`, as `(phi − phi_s)/phi_s` (flow margin relative to the
+    /// surge flow; negative: left of the surge line).
+    pub min_surge_margin: f64,
+    /// The same as `(phi − phi_s)/phi` (API 617 style); `None` where `phi <= 0`.
+    pub min_surge_margin_api: Option<f64>,
+    /// Smallest `y` after `y` first reached the surge line (`None` if it never did): does the
+    /// flow fall back below the line once it has recovered?
+    pub min_y_after_line: Option<f64>,
+    /// When that minimum occurred.
+    pub min_y_after_line_time: Option<f64>,
+}
+
+/// What happened to the compressor flow, and when.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SurgeEventKind {
+    /// `phi` fell through the surge line.
+    Surge,
+    /// `phi` fell through zero.
+    FlowReversal,
+}
+
+/// One surge or flow-reversal event.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SurgeEvent {
+    /// When (located by root finding on the dense output).
+    pub t: f64,
+    /// What.
+    pub kind: SurgeEventKind,
 }
 
 /// Sub-samples per step for locating extrema and crossings (each refined by root finding).
@@ -50,7 +90,7 @@ pub(crate) fn compute_metrics(
     segments: &[LoopSegment],
     eval: &dyn Fn(&LoopSegment, f64) -> LoopSample,
     ise: f64,
-) -> Result<LoopMetrics> {
+) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
     let at = |t: f64| -> LoopSample {
         let i = segments
             .partition_point(|s| s.seg.t1 < t)
@@ -183,7 +223,37 @@ pub(crate) fn compute_metrics(
     let n = crossings.len();
     let period = (n >= 2 && amplitude > 1e-6)
         .then(|| 2.0 * (crossings[n - 1] - crossings[0]) / (n - 1) as f64);
-    Ok(LoopMetrics {
+    // Surge events: falls of phi through the surge line and through zero.
+    let phi_of = |t: f64| at(t).phi;
+    let mut events = Vec::new();
+    for w in pts.windows(2) {
+        for (level, kind) in [(line, SurgeEventKind::Surge), (0.0, SurgeEventKind::FlowReversal)] {
+            if w[0].phi >= level && w[1].phi < level {
+                let f = |t: f64| phi_of(t) - level;
+                events.push(SurgeEvent { t: root(&w[0], &w[1], &f), kind });
+            }
+        }
+    }
+    let count = |k: SurgeEventKind| events.iter().filter(|e| e.kind == k).count();
+    let (surge_count, flow_reversal_count) =
+        (count(SurgeEventKind::Surge), count(SurgeEventKind::FlowReversal));
+    let min_phi_time = pts
+        .iter()
+        .fold((f64::INFINITY, 0.0), |acc, s| if s.phi < acc.0 { (s.phi, s.t) } else { acc })
+        .1;
+    let after = pts.iter().position(|s| s.y >= line);
+    let (min_y_after_line, min_y_after_line_time) = match after {
+        Some(i) => {
+            let m = pts[i..]
+                .iter()
+                .fold((f64::INFINITY, 0.0), |acc, s| if s.y < acc.0 { (s.y, s.t) } else { acc });
+            (Some(m.0), Some(m.1))
+        }
+        None => (None, None),
+    };
+    let sustained = amplitude > 0.005 && period.is_some();
+    events.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let metrics = LoopMetrics {
         final_y: yf,
         final_k: [last.k1, last.k2, last.k3],
         min_y,
@@ -203,6 +273,16 @@ pub(crate) fn compute_metrics(
         flow_reversal: min_phi < 0.0,
         phi_oscillation_amplitude: amplitude,
         phi_oscillation_period: period,
-        surge_detected: amplitude > 0.005 && period.is_some(),
-    })
+        surge_detected: sustained || surge_count > 0 || flow_reversal_count > 0 || min_phi < 0.0,
+        sustained_surge: sustained,
+        surge_count,
+        flow_reversal_count,
+        first_surge_time: events.iter().find(|e| e.kind == SurgeEventKind::Surge).map(|e| e.t),
+        min_phi_time,
+        min_surge_margin: (min_phi - line) / line,
+        min_surge_margin_api: (min_phi > 0.0).then(|| (min_phi - line) / min_phi),
+        min_y_after_line,
+        min_y_after_line_time,
+    };
+    Ok((metrics, events))
 }

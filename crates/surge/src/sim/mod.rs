@@ -12,4 +12,4 @@ pub use closed_loop::{
     StartPreset, SwitchEvent, LOOP_STATES,
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
-pub use metrics::LoopMetrics;
+pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
