@@ -3,6 +3,89 @@
 use clap::{Args, Parser, Subcommand, ValueEnum};
 use std::path::PathBuf;
 
+/// Flags renamed to their scenario key paths: `(command, old, new)`. The old names still work;
+/// each use prints one deprecation line.
+const RENAMED: &[(&str, &str, &str)] = &[
+    ("loop", "--disturbance", "--disturbance-target"),
+    ("loop", "--tau-d", "--disturbance-tau"),
+    ("loop", "--r", "--reference-r"),
+    ("loop", "--tau-v", "--valve-tau"),
+    ("loop", "--start", "--run-start"),
+    ("loop", "--t-end", "--run-t-end"),
+    ("loop", "--sample-time", "--run-sample-time"),
+    ("loop", "--plant", "--plant-kind"),
+    ("loop", "--measure", "--plant-measure"),
+    ("loop", "--solver", "--solver-method"),
+    ("loop", "--h", "--solver-h"),
+    ("loop", "--rtol", "--solver-rtol"),
+    ("loop", "--atol", "--solver-atol"),
+    ("loop", "--speed-to", "--speed-target"),
+    ("loop", "--speed-start", "--speed-t-start"),
+    ("control", "--controller", "--controller-kind"),
+    ("control", "--gamma", "--controller-gamma"),
+    ("control", "--kp", "--controller-kp"),
+    ("control", "--ki", "--controller-ki"),
+    ("control", "--kd", "--controller-kd"),
+    ("control", "--anti-windup", "--controller-anti-windup"),
+    ("control", "--filter", "--controller-filter"),
+    ("control", "--dt", "--output-dt"),
+    ("model", "--b", "--model-b"),
+    ("model", "--psi-c0", "--model-psi-c0"),
+    ("model", "--H", "--model-h"),
+    ("model", "--W", "--model-w"),
+    ("model", "--speed", "--speed-start"),
+    ("equilibrium", "--phi", "--equilibrium"),
+];
+
+/// One line per deprecated flag name used in `args` (the whole command line, program first).
+///
+/// ```
+/// let args: Vec<String> = ["surge", "control", "--tau-v", "3", "--valve-tau", "2"].map(String::from).into();
+/// let d = surge_cli::cli::deprecations(&args);
+/// assert_eq!(d, vec!["--tau-v is deprecated: use --valve-tau (the scenario key valve.tau)".to_string()]);
+/// ```
+pub fn deprecations(args: &[String]) -> Vec<String> {
+    let Some(cmd) = args.get(1).map(String::as_str) else {
+        return vec![];
+    };
+    let groups: &[&str] = match cmd {
+        "control" => &["loop", "control"],
+        "gamma-sweep" => &["loop"],
+        "analyze" | "simulate" | "limit-cycle" => &["model"],
+        "equilibrium" => &["model", "equilibrium"],
+        _ => &[],
+    };
+    let mut out: Vec<String> = Vec::new();
+    for a in &args[2..] {
+        if a == "--" {
+            break;
+        }
+        let name = a.split('=').next().unwrap_or(a);
+        if let Some((_, old, new)) = RENAMED
+            .iter()
+            .find(|(g, old, _)| groups.contains(g) && *old == name)
+        {
+            let key = new
+                .trim_start_matches("--")
+                .replacen('-', ".", 1)
+                .replace('-', "_");
+            let key = key
+                .replace("model.b", "model.B")
+                .replace("model.h", "model.H")
+                .replace("model.w", "model.W");
+            let line = if *old == "--phi" {
+                format!("{old} is deprecated: use {new}")
+            } else {
+                format!("{old} is deprecated: use {new} (the scenario key {key})")
+            };
+            if !out.contains(&line) {
+                out.push(line);
+            }
+        }
+    }
+    out
+}
+
 /// Parse a finite number (rejects `nan`, `inf`, empty strings).
 pub fn finite(s: &str) -> Result<f64, String> {
     let v: f64 = s
@@ -190,7 +273,7 @@ pub struct BenchArgs {
 /// `surge run`.
 #[derive(Debug, Args)]
 pub struct RunArgs {
-    /// The scenario file.
+    /// The scenario file (`-`: read it from stdin).
     pub file: PathBuf,
     /// Print the summary as JSON.
     #[arg(long)]
@@ -201,6 +284,12 @@ pub struct RunArgs {
     /// Directory for the scenario's own output files (default: the current directory).
     #[arg(long, value_name = "DIR")]
     pub out_dir: Option<PathBuf>,
+    /// Plot the run here (.svg or .png; overrides output.plot).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+    /// Write every N-th trajectory row (overrides output.every).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    pub every: Option<u64>,
     /// Allow very large outputs.
     #[arg(long)]
     pub force: bool,
@@ -242,20 +331,20 @@ pub struct ReproduceArgs {
 /// Model options shared by the compressor commands.
 #[derive(Debug, Args, Clone)]
 pub struct ModelArgs {
-    /// Greitzer's B parameter.
-    #[arg(long, default_value = "0.8", value_parser = positive)]
+    /// model.B: Greitzer's B parameter.
+    #[arg(long = "model-b", alias = "b", default_value = "0.8", value_parser = positive, value_name = "B")]
     pub b: f64,
-    /// Characteristic shut-off head psi_c0.
-    #[arg(long, default_value = "0.352", value_parser = finite)]
+    /// model.psi_c0: characteristic shut-off head psi_c0.
+    #[arg(long = "model-psi-c0", alias = "psi-c0", default_value = "0.352", value_parser = finite, value_name = "PSI_C0")]
     pub psi_c0: f64,
-    /// Characteristic semi-height H.
-    #[arg(long = "H", default_value = "0.18", value_parser = positive)]
+    /// model.H: characteristic semi-height H.
+    #[arg(long = "model-h", alias = "H", default_value = "0.18", value_parser = positive, value_name = "H")]
     pub h: f64,
-    /// Characteristic semi-width W.
-    #[arg(long = "W", default_value = "0.25", value_parser = positive)]
+    /// model.W: characteristic semi-width W.
+    #[arg(long = "model-w", alias = "W", default_value = "0.25", value_parser = positive, value_name = "W")]
     pub w: f64,
-    /// Normalised rotor speed N: psi_c(phi; N) = N² psi_c(phi/N) and B ∝ N (fan laws).
-    #[arg(long, default_value = "1", value_parser = positive)]
+    /// speed.start: normalised rotor speed N: psi_c(phi; N) = N² psi_c(phi/N) and B ∝ N (fan laws).
+    #[arg(long = "speed-start", alias = "speed", default_value = "1", value_parser = positive, value_name = "N")]
     pub speed: f64,
 }
 
@@ -299,8 +388,8 @@ pub struct AnalyzeArgs {
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct EquilibriumArgs {
-    /// Equilibrium flow (the throttle is chosen to put it there).
-    #[arg(long, value_parser = finite, conflicts_with = "g", required_unless_present = "g")]
+    /// Equilibrium flow PHI (the throttle is chosen to put it there).
+    #[arg(long = "equilibrium", alias = "phi", value_name = "PHI", value_parser = finite, conflicts_with = "g", required_unless_present = "g")]
     pub phi: Option<f64>,
     /// Throttle setting g.
     #[arg(long, value_parser = finite)]
@@ -438,96 +527,110 @@ pub enum SolverKind {
     Rk4,
 }
 
-/// The loop options shared by `control` and `gamma-sweep`.
+/// The loop options shared by `control` and `gamma-sweep`. Each flag is the scenario file's key
+/// path (`--valve-tau` is `valve.tau`) with the same default; the old short names still work and
+/// print a deprecation line.
 #[derive(Debug, Args, Clone)]
 pub struct LoopArgs {
-    /// Final value D of the upstream-flow disturbance (first-order lag from d0).
-    #[arg(long, value_parser = finite)]
+    /// disturbance.target: final value D of the upstream flow (a first-order lag from its start).
+    #[arg(long = "disturbance-target", alias = "disturbance", value_parser = finite, value_name = "D")]
     pub disturbance: f64,
-    /// Time constant of the disturbance lag.
-    #[arg(long, default_value = "1", value_parser = positive)]
-    pub tau_d: f64,
-    /// Reference flow r.
-    #[arg(long, default_value = "0.55", value_parser = finite)]
-    pub r: f64,
-    /// Valve time constant tau_v.
-    #[arg(long, default_value = "2", value_parser = positive)]
-    pub tau_v: f64,
-    /// Start preset.
-    #[arg(long, value_enum, default_value = "rest")]
-    pub start: StartKind,
-    /// End time.
-    #[arg(long, default_value = "30", value_parser = positive)]
-    pub t_end: f64,
-    /// Plant.
-    #[arg(long, value_enum, default_value = "paper")]
-    pub plant: PlantKind,
-    /// Measured flow (coupled plant).
-    #[arg(long, value_enum, default_value = "outflow")]
-    pub measure: MeasureKind,
-    /// Solver.
-    #[arg(long, value_enum, default_value = "dopri5")]
-    pub solver: SolverKind,
-    /// RK4 step.
-    #[arg(long, default_value = "0.001", value_parser = positive)]
-    pub h: f64,
-    /// Relative tolerance (DOPRI5).
-    #[arg(long, default_value = "1e-9", value_parser = positive)]
-    pub rtol: f64,
-    /// Absolute tolerance (DOPRI5).
-    #[arg(long, default_value = "1e-11", value_parser = positive)]
-    pub atol: f64,
-    /// Controller scan time with a zero-order hold on u (0: continuous).
-    #[arg(long, default_value = "0", value_parser = non_negative)]
-    pub sample_time: f64,
-    /// Coupled plant: ramp the rotor speed from 1 to this value...
-    #[arg(long, value_parser = positive)]
+    /// disturbance.tau: time constant of the lag [default 1].
+    #[arg(long = "disturbance-tau", alias = "tau-d", value_parser = positive, value_name = "TAU")]
+    pub tau_d: Option<f64>,
+    /// disturbance.start: the upstream flow at t = 0 [default: r at rest, 0 for the zero start].
+    #[arg(long = "disturbance-start", value_parser = finite, value_name = "D0")]
+    pub d0: Option<f64>,
+    /// reference.r: reference flow [default 0.55].
+    #[arg(long = "reference-r", alias = "r", value_parser = finite, value_name = "R")]
+    pub r: Option<f64>,
+    /// valve.tau: valve time constant [default 2].
+    #[arg(long = "valve-tau", alias = "tau-v", value_parser = positive, value_name = "TAU")]
+    pub tau_v: Option<f64>,
+    /// run.start: start preset [default rest].
+    #[arg(long = "run-start", alias = "start", value_enum)]
+    pub start: Option<StartKind>,
+    /// run.t_end: end time [default 30].
+    #[arg(long = "run-t-end", alias = "t-end", value_parser = positive, value_name = "T")]
+    pub t_end: Option<f64>,
+    /// run.sample_time: controller scan time with a zero-order hold on u (0: continuous) [default 0].
+    #[arg(long = "run-sample-time", alias = "sample-time", value_parser = non_negative, value_name = "TS")]
+    pub sample_time: Option<f64>,
+    /// plant.kind [default paper].
+    #[arg(long = "plant-kind", alias = "plant", value_enum)]
+    pub plant: Option<PlantKind>,
+    /// plant.measure: what the coupled plant's sensor measures [default outflow].
+    #[arg(long = "plant-measure", alias = "measure", value_enum)]
+    pub measure: Option<MeasureKind>,
+    /// model.B (coupled plant) [default 0.8].
+    #[arg(long = "model-b", value_parser = positive, value_name = "B")]
+    pub b: Option<f64>,
+    /// solver.method [default dopri5].
+    #[arg(long = "solver-method", alias = "solver", value_enum)]
+    pub solver: Option<SolverKind>,
+    /// solver.h: RK4 step [default 0.001].
+    #[arg(long = "solver-h", alias = "h", value_parser = positive, value_name = "H")]
+    pub h: Option<f64>,
+    /// solver.rtol: relative tolerance (DOPRI5) [default 1e-9].
+    #[arg(long = "solver-rtol", alias = "rtol", value_parser = positive)]
+    pub rtol: Option<f64>,
+    /// solver.atol: absolute tolerance (DOPRI5) [default 1e-11].
+    #[arg(long = "solver-atol", alias = "atol", value_parser = positive)]
+    pub atol: Option<f64>,
+    /// speed.target: coupled plant, ramp the rotor speed from 1 to this value...
+    #[arg(long = "speed-target", alias = "speed-to", value_parser = positive, value_name = "N")]
     pub speed_to: Option<f64>,
-    /// ...starting at this time...
-    #[arg(long, default_value = "5", value_parser = non_negative)]
-    pub speed_start: f64,
-    /// ...over this duration.
-    #[arg(long, default_value = "5", value_parser = positive)]
-    pub speed_duration: f64,
+    /// speed.t_start: ...starting at this time [default 5]...
+    #[arg(long = "speed-t-start", alias = "speed-start", value_parser = non_negative, requires = "speed_to")]
+    pub speed_start: Option<f64>,
+    /// speed.duration: ...over this duration [default 5].
+    #[arg(long = "speed-duration", value_parser = positive, requires = "speed_to")]
+    pub speed_duration: Option<f64>,
 }
 
 /// `surge control`.
 #[derive(Debug, Args)]
 #[command(allow_negative_numbers = true)]
 pub struct ControlArgs {
-    /// Controller.
-    #[arg(long, value_enum)]
+    /// controller.kind.
+    #[arg(long = "controller-kind", alias = "controller", value_enum)]
     pub controller: ControllerKind,
     /// Loop.
     #[command(flatten)]
     pub loop_args: LoopArgs,
-    /// Adaptation gain (MRAS).
-    #[arg(long, default_value = "1", value_parser = non_negative)]
-    pub gamma: f64,
-    /// Proportional gain (PD/PID); for the MRAS, the initial k1 = k2.
-    #[arg(long, value_parser = finite)]
+    /// controller.gamma: adaptation gain (MRAS only) [default 1].
+    #[arg(long = "controller-gamma", alias = "gamma", value_parser = non_negative)]
+    pub gamma: Option<f64>,
+    /// controller.kp: proportional gain (PD/PID); for the MRAS, the initial k1 = k2.
+    #[arg(long = "controller-kp", alias = "kp", value_parser = finite)]
     pub kp: Option<f64>,
-    /// Integral gain (PID).
-    #[arg(long, value_parser = non_negative)]
+    /// controller.ki: integral gain (PID).
+    #[arg(long = "controller-ki", alias = "ki", value_parser = non_negative)]
     pub ki: Option<f64>,
-    /// Derivative gain (PD/PID); for the MRAS, the initial k3.
-    #[arg(long, value_parser = non_negative)]
+    /// controller.kd: derivative gain (PD/PID); for the MRAS, the initial k3.
+    #[arg(long = "controller-kd", alias = "kd", value_parser = non_negative)]
     pub kd: Option<f64>,
-    /// Anti-windup (PID).
-    #[arg(long, value_enum, default_value = "none")]
-    pub anti_windup: AntiWindupKind,
-    /// Derivative filter N (PD/PID): D = Kd s / (1 + s Td/N).
-    #[arg(long, value_parser = positive)]
+    /// controller.anti_windup (PID) [default none].
+    #[arg(long = "controller-anti-windup", alias = "anti-windup", value_enum)]
+    pub anti_windup: Option<AntiWindupKind>,
+    /// controller.filter: derivative filter N (PD/PID): D = Kd s / (1 + s Td/N).
+    #[arg(long = "controller-filter", alias = "filter", value_parser = positive)]
     pub filter: Option<f64>,
-    /// Output spacing of the CSV trajectory.
-    #[arg(long, default_value = "0.01", value_parser = positive)]
-    pub dt: f64,
+    /// output.dt: spacing of the CSV trajectory [default 0.01].
+    #[arg(long = "output-dt", alias = "dt", value_parser = positive)]
+    pub dt: Option<f64>,
+    /// output.every: write every N-th row of the trajectory (decimation) [default 1].
+    #[arg(long = "every", value_parser = clap::value_parser!(u64).range(1..))]
+    pub every: Option<u64>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-    /// Write the trajectory t,d,x,co,y,ym,u,k1,k2,k3 as CSV.
+    /// output.csv: write the trajectory t,d,x,co,y,ym,u,k1,k2,k3,phi,psi as CSV (streamed).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
+    /// output.plot: plot the run (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
     /// Allow very large outputs.
     #[arg(long)]
     pub force: bool,

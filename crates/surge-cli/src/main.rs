@@ -1,7 +1,8 @@
 //! `surge`: find where a compression system surges, see its limit cycle, and design and compare
 //! anti-surge controllers.
 //!
-//! A thin `main`: parse, run one command, turn any error into one line on stderr and exit 2.
+//! A thin `main`: parse, run one command, turn any error into one line on stderr (JSON with
+//! `--json`) and exit 2; a failed check (`[expect]`) exits 1; a closed stdout ends quietly.
 
 use surge_cli::{cli, commands, output};
 
@@ -9,15 +10,55 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = cli::Cli::parse();
+    let args: Vec<String> = std::env::args().collect();
+    let json = args
+        .iter()
+        .skip(2)
+        .take_while(|a| *a != "--")
+        .any(|a| a == "--json");
+    let cli = match cli::Cli::try_parse_from(&args) {
+        Ok(c) => c,
+        Err(e) if json && e.use_stderr() => {
+            let line = one_line(&e.to_string());
+            let first = line.trim_start_matches("error: ");
+            eprintln!("{}", serde_json::json!({"error": first, "exit_code": 2}));
+            return ExitCode::from(2);
+        }
+        Err(e) if e.use_stderr() => {
+            // One line: clap's own error line, without the usage hint below it.
+            eprintln!("surge: {}", one_line(&e.to_string()));
+            return ExitCode::from(2);
+        }
+        Err(e) => e.exit(),
+    };
+    for d in cli::deprecations(&args) {
+        eprintln!("surge: warning: {d}");
+    }
     match commands::run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(err) => {
             if output::is_broken_pipe(&err) {
                 return ExitCode::SUCCESS;
             }
-            eprintln!("surge: error: {err:#}");
-            ExitCode::from(2)
+            let code = if output::is_check_failure(&err) { 1 } else { 2 };
+            if json {
+                eprintln!(
+                    "{}",
+                    serde_json::json!({"error": format!("{err:#}"), "exit_code": code})
+                );
+            } else {
+                eprintln!("surge: error: {err:#}");
+            }
+            ExitCode::from(code)
         }
     }
+}
+
+/// clap's message up to its usage hint, on one line.
+fn one_line(msg: &str) -> String {
+    msg.lines()
+        .take_while(|l| !l.trim().is_empty() && !l.starts_with("Usage:"))
+        .map(str::trim)
+        .collect::<Vec<_>>()
+        .join(" ")
 }

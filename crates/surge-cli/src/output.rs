@@ -4,6 +4,24 @@ use anyhow::{Context, Result};
 use std::io::Write;
 use std::path::Path;
 
+/// The command ran, but a check it was asked to make failed (`[expect]`): exit code 1, not 2.
+#[derive(Debug)]
+pub struct CheckFailed(pub String);
+
+impl std::fmt::Display for CheckFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for CheckFailed {}
+
+/// Whether an error is a failed check (exit 1) rather than bad input or a failed run (exit 2).
+pub fn is_check_failure(err: &anyhow::Error) -> bool {
+    err.chain()
+        .any(|e| e.downcast_ref::<CheckFailed>().is_some())
+}
+
 /// Whether an error is a closed stdout (`surge ... | head`), which ends quietly.
 pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
     err.chain().any(|e| {

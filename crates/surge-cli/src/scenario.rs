@@ -192,16 +192,13 @@ pub struct ProfileSection {
     /// Value at t = 0 (disturbance default: `r` for the rest start, 0 for the zero start; speed: 1).
     #[serde(default)]
     pub start: Option<f64>,
-    /// Lag: final value.
-    #[serde(default)]
+    /// Lag and ramp: final value (`to` is its old name on a ramp, still read, deprecated).
+    #[serde(default, alias = "to")]
     pub target: Option<f64>,
-    /// Lag: time constant.
+    /// Lag: time constant [default 1].
     #[serde(default)]
     pub tau: Option<f64>,
-    /// Ramp: final value.
-    #[serde(default)]
-    pub to: Option<f64>,
-    /// Ramp: start time.
+    /// Ramp: start time [default 0].
     #[serde(default)]
     pub t_start: Option<f64>,
     /// Ramp: duration.
@@ -395,6 +392,9 @@ pub struct OutputSection {
     /// Plot of the run (`.svg` or `.png`).
     #[serde(default)]
     pub plot: Option<String>,
+    /// Write every N-th trajectory row (decimation, at least 1).
+    #[serde(default)]
+    pub every: Option<u64>,
 }
 
 /// The 1-based line where `key` (dotted: `section.key`) is set in `src`, if found.
@@ -491,13 +491,41 @@ fn need(src: &str, section: &str, key: &str, v: Option<f64>, kind: &str) -> Resu
 }
 
 fn profile(src: &str, section: &str, p: &ProfileSection) -> Result<Disturbance> {
+    // Every key given must belong to the kind: nothing is silently ignored.
+    let (kind, allowed): (&str, &[&str]) = match p.kind {
+        ProfileKind::Lag => ("lag", &["start", "target", "tau"]),
+        ProfileKind::Ramp => ("ramp", &["start", "target", "t_start", "duration"]),
+        ProfileKind::Table => ("table", &["points"]),
+        ProfileKind::Constant => ("constant", &["start"]),
+    };
+    for (key, given) in [
+        ("start", p.start.is_some()),
+        ("target", p.target.is_some()),
+        ("tau", p.tau.is_some()),
+        ("t_start", p.t_start.is_some()),
+        ("duration", p.duration.is_some()),
+        ("points", p.points.is_some()),
+    ] {
+        if given && !allowed.contains(&key) {
+            let shown = if key == "target" && line_of(src, &format!("{section}.to")).is_some() {
+                "to"
+            } else {
+                key
+            };
+            bail!(
+                "{section}.{shown}{}: a {kind} profile does not use it (it takes {})",
+                at_line(src, &format!("{section}.{shown}")),
+                allowed.join(", ")
+            );
+        }
+    }
     Ok(match p.kind {
         ProfileKind::Lag => Disturbance::Lag {
             target: need(src, section, "target", p.target, "lag")?,
-            tau: need(src, section, "tau", p.tau, "lag")?,
+            tau: p.tau.unwrap_or(1.0),
         },
         ProfileKind::Ramp => Disturbance::Ramp {
-            to: need(src, section, "to", p.to, "ramp")?,
+            to: need(src, section, "target", p.target, "ramp")?,
             t_start: p.t_start.unwrap_or(0.0),
             duration: need(src, section, "duration", p.duration, "ramp")?,
         },
@@ -555,6 +583,8 @@ pub struct Case {
     pub controller: AnyController,
     /// The machine, where the scenario has one (for results in physical units).
     pub machine: Option<surge::machine::Machine>,
+    /// Deprecated keys that were read (one line each, for stderr).
+    pub warnings: Vec<String>,
 }
 
 fn at_line(src: &str, key: &str) -> String {
@@ -926,10 +956,19 @@ impl Scenario {
                 AnyController::Mras(m)
             }
         };
+        let mut warnings = Vec::new();
+        for section in ["disturbance", "speed"] {
+            if let Some(l) = line_of(src, &format!("{section}.to")) {
+                warnings.push(format!(
+                    "{section}.to (line {l}) is deprecated: call it {section}.target"
+                ));
+            }
+        }
         Ok(Case {
             config,
             controller,
             machine,
+            warnings,
         })
     }
 
@@ -970,26 +1009,38 @@ impl Scenario {
     }
 }
 
-/// Read a UTF-8 text file of at most [`MAX_FILE_BYTES`], with errors naming it.
+/// Read a UTF-8 text file of at most [`MAX_FILE_BYTES`], with errors naming it. The cap holds for
+/// anything that reads like a file (`/dev/zero`, a pipe): at most one byte more than the limit is
+/// read.
 pub fn read_text(path: &Path) -> Result<String> {
     let meta =
         std::fs::metadata(path).with_context(|| format!("cannot read {}", path.display()))?;
     if meta.is_dir() {
         bail!("{} is a directory, not a file", path.display());
     }
-    if meta.len() > MAX_FILE_BYTES {
+    let f = std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
+    capped_text(f, &path.display().to_string())
+}
+
+/// Read a scenario from stdin (`surge run -`), capped like a file.
+pub fn read_stdin() -> Result<String> {
+    capped_text(std::io::stdin().lock(), "<stdin>")
+}
+
+fn capped_text(r: impl std::io::Read, name: &str) -> Result<String> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    r.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .with_context(|| format!("cannot read {name}"))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
         bail!(
-            "{} is {} bytes; scenario and sweep files are limited to {} bytes",
-            path.display(),
-            meta.len(),
-            MAX_FILE_BYTES
+            "{name} is larger than {MAX_FILE_BYTES} bytes, the limit for scenario and sweep files"
         );
     }
-    let bytes = std::fs::read(path).with_context(|| format!("cannot read {}", path.display()))?;
     String::from_utf8(bytes).map_err(|e| {
         anyhow!(
-            "{} is not UTF-8 text (invalid byte at offset {})",
-            path.display(),
+            "{name} is not UTF-8 text (invalid byte at offset {})",
             e.utf8_error().valid_up_to()
         )
     })

@@ -110,14 +110,17 @@ fn limit_cycle_json() {
 fn control_json_keys_and_values() {
     let v = json(&[
         "control",
-        "--controller",
+        "--controller-kind",
         "mras",
-        "--disturbance",
+        "--disturbance-target",
         "0.6",
         "--json",
     ]);
-    assert_eq!(v["final"]["k"], serde_json::json!([10.0, 10.0, 0.7]));
-    assert!((v["final"]["y"].as_f64().unwrap() - 0.65).abs() < 1e-9);
+    assert_eq!(
+        v["metrics"]["final_k"],
+        serde_json::json!([10.0, 10.0, 0.7])
+    );
+    assert!((v["metrics"]["final_y"].as_f64().unwrap() - 0.65).abs() < 1e-9);
     for k in [
         "min_y",
         "min_y_time",
@@ -127,31 +130,34 @@ fn control_json_keys_and_values() {
         "max_gain_change",
         "valve_saturated_fraction",
     ] {
-        assert!(!v[k].is_null(), "{k}");
+        assert!(!v["metrics"][k].is_null(), "{k}");
     }
     assert!(v["stats"]["rhs_evals"].as_u64().unwrap() > 0);
     let v = json(&[
         "control",
-        "--controller",
+        "--controller-kind",
         "mras",
-        "--disturbance",
+        "--disturbance-target",
         "0.35",
-        "--gamma",
+        "--controller-gamma",
         "2",
         "--json",
     ]);
-    assert!((v["final"]["y"].as_f64().unwrap() - 0.55).abs() < 0.01);
+    assert!((v["metrics"]["final_y"].as_f64().unwrap() - 0.55).abs() < 0.01);
     let v = json(&[
         "control",
-        "--controller",
+        "--controller-kind",
         "pd",
-        "--disturbance",
+        "--disturbance-target",
         "0.35",
         "--json",
     ]);
-    assert_eq!(v["final"]["k"], serde_json::json!([10.0, 10.0, 0.7]));
+    assert_eq!(
+        v["metrics"]["final_k"],
+        serde_json::json!([10.0, 10.0, 0.7])
+    );
     // The PD's steady state: y = d + co with co = u = 10 (0.55 - y) -> y = (5.5 + 0.35)/11.
-    assert!((v["final"]["y"].as_f64().unwrap() - 5.85 / 11.0).abs() < 1e-8);
+    assert!((v["metrics"]["final_y"].as_f64().unwrap() - 5.85 / 11.0).abs() < 1e-8);
 }
 
 #[test]
@@ -161,11 +167,11 @@ fn control_csv_columns() {
     let csv = dir.join("loop.csv");
     let (code, _, err) = surge(&[
         "control",
-        "--controller",
+        "--controller-kind",
         "pid",
-        "--disturbance",
+        "--disturbance-target",
         "0.35",
-        "--anti-windup",
+        "--controller-anti-windup",
         "clamp",
         "--csv",
         csv.to_str().unwrap(),
@@ -210,7 +216,7 @@ fn averaging_json() {
 fn gamma_sweep_json_converges_faster_with_larger_gamma() {
     let v = json(&[
         "gamma-sweep",
-        "--disturbance",
+        "--disturbance-target",
         "0.35",
         "--gammas",
         "0.5,1,2,5",
@@ -278,20 +284,20 @@ fn bad_input_matrix() {
         (vec!["equilibrium", "--g", "-1"], "g"),
         (vec!["equilibrium", "--g", "0"], "g"),
         (vec!["equilibrium", "--g", "1e300"], "g"),
-        (vec!["equilibrium", "--phi", "nan"], "--phi"),
-        (vec!["equilibrium", "--phi", "inf"], "--phi"),
-        (vec!["equilibrium", "--phi", ""], "--phi"),
-        (vec!["equilibrium", "--phi", "-0.2"], "phi"),
-        (vec!["equilibrium", "--phi", "5"], "phi"),
+        (vec!["equilibrium", "--equilibrium", "nan"], "--equilibrium"),
+        (vec!["equilibrium", "--equilibrium", "inf"], "--equilibrium"),
+        (vec!["equilibrium", "--equilibrium", ""], "--equilibrium"),
+        (vec!["equilibrium", "--equilibrium", "-0.2"], "phi"),
+        (vec!["equilibrium", "--equilibrium", "5"], "phi"),
         (vec!["equilibrium", "--bogus"], "--bogus"),
-        (vec!["equilibrium"], "--phi"),
+        (vec!["equilibrium"], "--equilibrium"),
         (vec!["frobnicate"], "frobnicate"),
-        (vec!["analyze", "--b", "0"], "--b"),
-        (vec!["analyze", "--b", "NaN"], "--b"),
+        (vec!["analyze", "--model-b", "0"], "--model-b"),
+        (vec!["analyze", "--model-b", "NaN"], "--model-b"),
         (vec!["analyze", "--points", "1"], "--points"),
         (vec!["analyze", "--points", "-5"], "--points"),
         (vec!["analyze", "--from", "0.5", "--to", "0.2"], "--to"),
-        (vec!["analyze", "--W", "-0.25"], "--W"),
+        (vec!["analyze", "--model-w", "-0.25"], "--model-w"),
         (vec!["analyze", "--csv", d], "directory"),
         (vec!["simulate", "--g", "0.5", "--phi0", "0.4"], "--psi0"),
         (
@@ -327,91 +333,103 @@ fn bad_input_matrix() {
         ),
         (vec!["limit-cycle", "--g", "5"], "g"),
         (
-            vec!["control", "--controller", "lqr", "--disturbance", "0.35"],
-            "--controller",
-        ),
-        (
-            vec!["control", "--controller", "mras", "--disturbance", "nan"],
-            "--disturbance",
+            vec![
+                "control",
+                "--controller-kind",
+                "lqr",
+                "--disturbance-target",
+                "0.35",
+            ],
+            "--controller-kind",
         ),
         (
             vec![
                 "control",
-                "--controller",
+                "--controller-kind",
                 "mras",
-                "--disturbance",
+                "--disturbance-target",
+                "nan",
+            ],
+            "--disturbance-target",
+        ),
+        (
+            vec![
+                "control",
+                "--controller-kind",
+                "mras",
+                "--disturbance-target",
                 "0.35",
-                "--gamma",
+                "--controller-gamma",
                 "-1",
             ],
-            "--gamma",
+            "--controller-gamma",
         ),
         (
             vec![
                 "control",
-                "--controller",
+                "--controller-kind",
                 "mras",
-                "--disturbance",
+                "--disturbance-target",
                 "0.35",
-                "--tau-v",
+                "--valve-tau",
                 "-1",
             ],
-            "--tau-v",
+            "--valve-tau",
         ),
         (
             vec![
                 "control",
-                "--controller",
+                "--controller-kind",
                 "mras",
-                "--disturbance",
+                "--disturbance-target",
                 "0.35",
-                "--tau-d",
+                "--disturbance-tau",
                 "0",
             ],
-            "--tau-d",
+            "--disturbance-tau",
         ),
         (
             vec![
                 "control",
-                "--controller",
+                "--controller-kind",
                 "pd",
-                "--disturbance",
+                "--disturbance-target",
                 "0.35",
-                "--ki",
+                "--controller-ki",
                 "3",
             ],
-            "--ki",
+            "--controller-ki",
         ),
         (
             vec![
                 "control",
-                "--controller",
+                "--controller-kind",
                 "pid",
-                "--disturbance",
+                "--disturbance-target",
                 "0.35",
-                "--anti-windup",
+                "--controller-anti-windup",
                 "magic",
             ],
-            "--anti-windup",
+            "--controller-anti-windup",
         ),
         (
             vec![
                 "control",
-                "--controller",
+                "--controller-kind",
                 "pid",
-                "--disturbance",
+                "--disturbance-target",
                 "0.35",
-                "--start",
+                "--run-start",
                 "hot",
             ],
-            "--start",
+            "--run-start",
         ),
         (
             vec![
                 "control",
-                "--controller",
+                "--controller-kind",
                 "pid",
-                "--disturbance",
+                "--disturbance-target",
                 "0.35",
                 "--csv",
                 "/nonexistent-dir/x.csv",
@@ -421,12 +439,14 @@ fn bad_input_matrix() {
         (
             vec![
                 "control",
-                "--controller",
+                "--controller-kind",
                 "mras",
-                "--disturbance",
+                "--disturbance-target",
                 "0.35",
-                "--t-end",
-                "1e12",
+                "--run-t-end",
+                "1e7",
+                "--output-dt",
+                "1e-4",
                 "--csv",
                 oc,
             ],
@@ -448,15 +468,33 @@ fn bad_input_matrix() {
         (vec!["averaging", "--k1", "1", "--k2", "-1"], "k2"),
         (vec!["averaging", "--k1", "inf", "--k2", "1"], "--k1"),
         (
-            vec!["gamma-sweep", "--disturbance", "0.35", "--gammas", "1,x"],
+            vec![
+                "gamma-sweep",
+                "--disturbance-target",
+                "0.35",
+                "--gammas",
+                "1,x",
+            ],
             "--gammas",
         ),
         (
-            vec!["gamma-sweep", "--disturbance", "0.35", "--gammas", "-1"],
+            vec![
+                "gamma-sweep",
+                "--disturbance-target",
+                "0.35",
+                "--gammas",
+                "-1",
+            ],
             "--gammas",
         ),
         (
-            vec!["gamma-sweep", "--disturbance", "0.35", "--gammas", ""],
+            vec![
+                "gamma-sweep",
+                "--disturbance-target",
+                "0.35",
+                "--gammas",
+                "",
+            ],
             "--gammas",
         ),
     ];

@@ -80,7 +80,8 @@ fn a_failed_expectation_is_reported_and_exits_non_zero() {
     let scn = d.join("s.toml");
     std::fs::write(&scn, "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"pd\"\n[expect]\nfinal_y = [0.549, 0.551]\n").unwrap();
     let (code, out, err) = surge(&["run", scn.to_str().unwrap()]);
-    assert_eq!(code, 2);
+    // It ran, but the check failed: exit 1 (bad input is 2).
+    assert_eq!(code, 1);
     assert!(
         out.contains("expectation FAILED: final_y") && err.contains("final_y"),
         "{out} {err}"
@@ -107,7 +108,7 @@ fn malformed_scenarios_name_the_key_and_line() {
         ("huge_t_end", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[run]\nt_end = 1e300\n"), vec!["run.t_end", "line 8"]),
         ("nonmonotone_table", format!("[disturbance]\nkind = \"table\"\npoints = [[0, 0.5], [2, 0.4], [1, 0.3]]\n{good_tail}"), vec!["not increasing"]),
         ("pd_with_gamma", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"pd\"\ngamma = 1.0\n".to_string(), vec!["gamma"]),
-        ("speed_on_paper_plant", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[speed]\nkind = \"ramp\"\nto = 0.8\nduration = 5\n"), vec!["coupled"]),
+        ("speed_on_paper_plant", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[speed]\nkind = \"ramp\"\ntarget = 0.8\nduration = 5\n"), vec!["coupled"]),
     ];
     for (name, text, needles) in &cases {
         let p = d.join(format!("{name}.toml"));
@@ -131,7 +132,8 @@ fn malformed_scenarios_name_the_key_and_line() {
     )
     .unwrap();
     for (p, needle) in [
-        (big.clone(), "limited"),
+        (big.clone(), "larger than"),
+        (std::path::PathBuf::from("/dev/zero"), "larger than"),
         (rnd.clone(), "random.toml"),
         (d.clone(), "directory"),
         (d.join("nope.toml"), "nope.toml"),
@@ -193,17 +195,17 @@ fn grid_sweep_rows_match_single_runs() {
         .unwrap();
     let (_, single, _) = surge(&[
         "control",
-        "--controller",
+        "--controller-kind",
         "mras",
-        "--gamma",
+        "--controller-gamma",
         "5",
-        "--disturbance",
+        "--disturbance-target",
         "0.36",
         "--json",
     ]);
     let s: serde_json::Value = serde_json::from_str(&single).unwrap();
-    assert_eq!(row["metrics"]["final_y"], s["final"]["y"]);
-    assert_eq!(row["metrics"]["ise"], s["ise"]);
+    // One shape: `control --json` and `run --json` and the sweep rows share their metrics.
+    assert_eq!(row["metrics"], s["metrics"]);
 }
 
 #[test]

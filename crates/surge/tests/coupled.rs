@@ -212,7 +212,10 @@ fn speed_ramp_down_in_the_coupled_loop() {
     assert!(!open.metrics.sustained_surge);
     assert!(open.metrics.surge_detected && open.metrics.surge_count > 0);
     assert!(open.metrics.min_phi < 0.3);
-    assert_eq!(open.surge_events.len(), open.metrics.surge_count + open.metrics.flow_reversal_count);
+    assert_eq!(
+        open.surge_events.len(),
+        open.metrics.surge_count + open.metrics.flow_reversal_count
+    );
     let pd = simulate_loop(&cfg, &Pid::pd(10.0, 0.7).unwrap()).unwrap();
     let mras = simulate_loop(&cfg, &Mras::new(5.0).unwrap()).unwrap();
     for r in [&pd, &mras] {
@@ -243,8 +246,14 @@ fn transient_surge_and_flow_reversal_are_events() {
     // Measuring the duct flow with a slow valve (tau_v = 8) and D = 0.2: the flow falls through
     // the surge line while the valve opens. Each fall is an event, located on the dense output.
     let cfg = LoopConfig {
-        disturbance: Disturbance::Lag { target: 0.2, tau: 1.0 },
-        valve: Valve { tau: 8.0, ..Valve::default() },
+        disturbance: Disturbance::Lag {
+            target: 0.2,
+            tau: 1.0,
+        },
+        valve: Valve {
+            tau: 8.0,
+            ..Valve::default()
+        },
         t_end: 30.0,
         ..coupled(Measurement::Duct)
     };
@@ -270,7 +279,10 @@ fn transient_surge_and_flow_reversal_are_events() {
     assert!(om.flow_reversal && om.flow_reversal_count >= 2, "{om:?}");
     assert!(om.min_surge_margin_api.is_none());
     assert!(open.surge_events.windows(2).all(|w| w[0].t <= w[1].t));
-    let reversals = open.surge_events.iter().filter(|e| e.kind == SurgeEventKind::FlowReversal);
+    let reversals = open
+        .surge_events
+        .iter()
+        .filter(|e| e.kind == SurgeEventKind::FlowReversal);
     for e in reversals {
         assert!(at_phi(&open, &cfg, e.t).abs() < 1e-7);
     }

@@ -1,237 +1,195 @@
 //! `control`, `tune`, `averaging`, `gamma-sweep`.
 
-use super::check_rows;
 use crate::cli::*;
-use crate::output::{num, print, print_json, write_csv};
+use crate::output::{num, print, print_json};
+use crate::scenario::{ControllerSection, Scenario};
 use anyhow::{Context, Result};
 use rayon::prelude::*;
 use serde_json::json;
 use std::fmt::Write;
 use surge::control::*;
-use surge::ode::Dopri5Options;
 use surge::sim::*;
 
-/// The loop configuration from the shared flags.
-pub fn loop_config(a: &LoopArgs) -> LoopConfig {
-    LoopConfig {
-        reference: Reference::Constant(a.r),
-        disturbance: Disturbance::Lag {
-            target: a.disturbance,
+/// The scenario the loop flags describe: each flag is a scenario key (`--valve-tau` is
+/// `valve.tau`), unset flags keep the scenario's defaults, so `control` and `run` share one
+/// vocabulary, one set of defaults and one code path.
+pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scenario {
+    use crate::scenario::*;
+    let mut s = Scenario {
+        name: None,
+        description: None,
+        model: ModelSection::default(),
+        plant: PlantSection::default(),
+        speed: None,
+        disturbance: ProfileSection {
+            kind: ProfileKind::Lag,
+            start: a.d0,
+            target: Some(a.disturbance),
             tau: a.tau_d,
+            t_start: None,
+            duration: None,
+            points: None,
         },
-        valve: Valve {
-            tau: a.tau_v,
-            ..Valve::default()
-        },
-        plant: match a.plant {
-            PlantKind::Paper => Plant::Paper,
-            PlantKind::Coupled => Plant::Coupled(CoupledPlant {
-                measure: match a.measure {
-                    MeasureKind::Outflow => Measurement::Outflow,
-                    MeasureKind::Duct => Measurement::Duct,
-                },
-                speed: a.speed_to.map(|to| Disturbance::Ramp {
-                    to,
-                    t_start: a.speed_start,
-                    duration: a.speed_duration,
-                }),
-                ..CoupledPlant::default()
-            }),
-        },
-        start: match a.start {
+        reference: ReferenceSection::default(),
+        valve: ValveSection::default(),
+        controller,
+        run: RunSection::default(),
+        solver: SolverSection::default(),
+        faults: Default::default(),
+        output: OutputSection::default(),
+        machine: None,
+        map: None,
+        expect: Default::default(),
+    };
+    if let Some(v) = a.r {
+        s.reference.r = v;
+    }
+    if let Some(v) = a.tau_v {
+        s.valve.tau = v;
+    }
+    if let Some(v) = a.start {
+        s.run.start = match v {
             StartKind::Rest => StartPreset::Rest,
             StartKind::Zero => StartPreset::Zero,
+        };
+    }
+    if let Some(v) = a.t_end {
+        s.run.t_end = v;
+    }
+    if let Some(v) = a.sample_time {
+        s.run.sample_time = v;
+    }
+    if let Some(v) = a.plant {
+        s.plant.kind = match v {
+            PlantKind::Paper => PlantKindKey::Paper,
+            PlantKind::Coupled => PlantKindKey::Coupled,
+        };
+    }
+    if let Some(v) = a.measure {
+        s.plant.measure = match v {
+            MeasureKind::Outflow => Measurement::Outflow,
+            MeasureKind::Duct => Measurement::Duct,
+        };
+    }
+    if let Some(v) = a.b {
+        s.model.b = v;
+    }
+    if let Some(v) = a.solver {
+        s.solver.method = match v {
+            SolverKind::Dopri5 => SolverKey::Dopri5,
+            SolverKind::Rk4 => SolverKey::Rk4,
+        };
+    }
+    if let Some(v) = a.h {
+        s.solver.h = v;
+    }
+    if let Some(v) = a.rtol {
+        s.solver.rtol = v;
+    }
+    if let Some(v) = a.atol {
+        s.solver.atol = v;
+    }
+    if let Some(target) = a.speed_to {
+        s.speed = Some(ProfileSection {
+            kind: ProfileKind::Ramp,
+            start: Some(1.0),
+            target: Some(target),
+            tau: None,
+            t_start: Some(a.speed_start.unwrap_or(5.0)),
+            duration: Some(a.speed_duration.unwrap_or(5.0)),
+            points: None,
+        });
+    }
+    s
+}
+
+/// The `[controller]` section the controller flags describe.
+pub fn controller_from_flags(a: &ControlArgs) -> crate::scenario::ControllerSection {
+    use crate::scenario::{ControllerKey, ControllerSection};
+    ControllerSection {
+        kind: match a.controller {
+            ControllerKind::Pd => ControllerKey::Pd,
+            ControllerKind::Pid => ControllerKey::Pid,
+            ControllerKind::Mras => ControllerKey::Mras,
+            ControllerKind::None => ControllerKey::None,
         },
-        t_end: a.t_end,
-        solver: match a.solver {
-            SolverKind::Dopri5 => Solver::Dopri5(Dopri5Options::tolerances(a.rtol, a.atol)),
-            SolverKind::Rk4 => Solver::Rk4 { h: a.h },
-        },
-        sample_time: a.sample_time,
-        ..LoopConfig::default()
+        kp: a.kp,
+        ki: a.ki,
+        kd: a.kd,
+        anti_windup: a.anti_windup.map(|k| match k {
+            AntiWindupKind::None => AntiWindup::None,
+            AntiWindupKind::Clamp => AntiWindup::Clamp,
+            AntiWindupKind::Backcalc => AntiWindup::BackCalculation,
+            AntiWindupKind::BackcalcValve => AntiWindup::BackCalculationValve,
+        }),
+        filter: a.filter,
+        gamma: a.gamma,
+        k0: None,
     }
 }
 
-/// Write a loop trajectory as CSV: `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi`.
-pub fn write_trajectory_csv(path: &std::path::Path, samples: &[LoopSample]) -> Result<()> {
-    let rows: Vec<Vec<f64>> = samples
-        .iter()
-        .map(|s| {
-            vec![
-                s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
-            ]
-        })
-        .collect();
-    write_csv(
-        path,
-        &[
-            "t", "d", "x", "co", "y", "ym", "u", "k1", "k2", "k3", "phi", "psi",
-        ],
-        &rows,
-    )
-}
-
-fn controller(a: &ControlArgs) -> Result<AnyController> {
-    Ok(match a.controller {
-        ControllerKind::Pd | ControllerKind::Pid => {
-            let (kp0, ki0, kd0) = if a.controller == ControllerKind::Pd {
-                (10.0, 0.0, 0.7)
-            } else {
-                (10.0, 24.0, 1.0)
-            };
-            let ki = a.ki.unwrap_or(ki0);
-            if a.controller == ControllerKind::Pd && ki != 0.0 {
-                anyhow::bail!(
-                    "invalid --ki {ki}: a PD has no integral gain (use --controller pid)"
-                );
+/// Scenario keys as command-line flags, for error messages: `controller.gamma` → `--controller-gamma`.
+pub fn flagify(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let keys = [
+        "controller.kind",
+        "controller.gamma",
+        "controller.kp",
+        "controller.ki",
+        "controller.kd",
+        "controller.anti_windup",
+        "controller.filter",
+        "controller.k0",
+        "disturbance.target",
+        "disturbance.tau",
+        "disturbance.start",
+        "reference.r",
+        "valve.tau",
+        "run.start",
+        "run.t_end",
+        "run.sample_time",
+        "plant.kind",
+        "plant.measure",
+        "model.B",
+        "solver.method",
+        "solver.h",
+        "solver.rtol",
+        "solver.atol",
+        "speed.target",
+        "speed.t_start",
+        "speed.duration",
+    ];
+    let mut rest = msg;
+    'outer: while !rest.is_empty() {
+        for k in keys {
+            if rest.starts_with(k) {
+                out.push_str("--");
+                out.push_str(&k.replace(['.', '_'], "-").to_ascii_lowercase());
+                rest = &rest[k.len()..];
+                continue 'outer;
             }
-            let pid = Pid {
-                kp: a.kp.unwrap_or(kp0),
-                ki,
-                kd: a.kd.unwrap_or(kd0),
-                anti_windup: match a.anti_windup {
-                    AntiWindupKind::None => AntiWindup::None,
-                    AntiWindupKind::Clamp => AntiWindup::Clamp,
-                    AntiWindupKind::Backcalc => AntiWindup::BackCalculation,
-                    AntiWindupKind::BackcalcValve => AntiWindup::BackCalculationValve,
-                },
-                derivative_filter: a.filter,
-            };
-            pid.validate()?;
-            AnyController::Pid(pid)
         }
-        ControllerKind::None => AnyController::Off,
-        ControllerKind::Mras => {
-            if a.ki.is_some() {
-                anyhow::bail!("invalid --ki: the MRAS is an adaptive PD and has no integral gain");
-            }
-            let kp = a.kp.unwrap_or(10.0);
-            let m = Mras {
-                gamma: a.gamma,
-                k0: [kp, kp, a.kd.unwrap_or(0.7)],
-            };
-            m.validate()?;
-            AnyController::Mras(m)
-        }
-    })
-}
-
-fn metrics_json(run: &LoopResponse, cfg: &LoopConfig, ctrl: &AnyController) -> serde_json::Value {
-    let m = &run.metrics;
-    json!({
-        "controller": ctrl.name(),
-        "disturbance": cfg.disturbance,
-        "start": cfg.start,
-        "final": {"t": run.last.t, "y": m.final_y, "k": m.final_k, "u": run.last.u, "co": run.last.co},
-        "min_y": m.min_y, "min_y_time": m.min_y_time,
-        "surge_line": m.surge_line,
-        "time_below_surge_line": m.time_below_surge_line,
-        "settling_time": m.settling_time,
-        "overshoot_percent": m.overshoot_percent,
-        "ise": m.ise,
-        "max_gain_change": m.max_gain_change,
-        "valve_saturated_fraction": m.valve_saturated_fraction,
-        "min_phi": m.min_phi,
-        "flow_reversal": m.flow_reversal,
-        "surge_detected": m.surge_detected,
-        "phi_oscillation_amplitude": m.phi_oscillation_amplitude,
-        "phi_oscillation_period": m.phi_oscillation_period,
-        "sample_time": cfg.sample_time,
-        "valve_switches": run.switches,
-        "faults": run.faults,
-        "stats": run.stats,
-    })
+        let c = rest.chars().next().unwrap_or(' ');
+        out.push(c);
+        rest = &rest[c.len_utf8()..];
+    }
+    out
 }
 
 pub fn control(a: ControlArgs) -> Result<()> {
-    let cfg = loop_config(&a.loop_args);
-    if a.loop_args.speed_to.is_some() && a.loop_args.plant != PlantKind::Coupled {
-        anyhow::bail!("--speed-to needs --plant coupled (the paper's loop has no compressor)");
-    }
-    let ctrl = controller(&a)?;
-    if a.csv.is_some() {
-        check_rows(cfg.t_end / a.dt, a.force, "the CSV trajectory")?;
-    }
-    let run = simulate_loop(&cfg, &ctrl)?;
-    if let Some(path) = &a.csv {
-        write_trajectory_csv(path, &run.sample(&cfg, &ctrl, a.dt)?)?;
-    }
-    if a.json {
-        return print_json(&metrics_json(&run, &cfg, &ctrl));
-    }
-    let m = &run.metrics;
-    let mut s = String::new();
-    writeln!(
-        s,
-        "{} controller, D = {}, r = {}, start {:?}, t = 0..{}",
-        ctrl.name(),
-        a.loop_args.disturbance,
-        a.loop_args.r,
-        cfg.start,
-        cfg.t_end
-    )?;
-    writeln!(
-        s,
-        "final y              {}   (r = {}, error {})",
-        num(m.final_y),
-        a.loop_args.r,
-        num(a.loop_args.r - m.final_y)
-    )?;
-    writeln!(
-        s,
-        "min y                {} at t = {}",
-        num(m.min_y),
-        num(m.min_y_time)
-    )?;
-    writeln!(
-        s,
-        "below surge line     {} s   (line {})",
-        num(m.time_below_surge_line),
-        num(m.surge_line)
-    )?;
-    match m.settling_time {
-        Some(t) => writeln!(s, "2 % settling time    {} s", num(t))?,
-        None => writeln!(s, "2 % settling time    not settled by the end")?,
-    }
-    writeln!(s, "overshoot            {} %", num(m.overshoot_percent))?;
-    writeln!(s, "ISE of r - y         {}", num(m.ise))?;
-    writeln!(
-        s,
-        "gains at the end     k = ({}, {}, {})   largest change {}",
-        num(m.final_k[0]),
-        num(m.final_k[1]),
-        num(m.final_k[2]),
-        num(m.max_gain_change)
-    )?;
-    writeln!(
-        s,
-        "valve saturated      {} % of the time, {} switches located",
-        num(100.0 * m.valve_saturated_fraction),
-        run.switches.len()
-    )?;
-    if let Plant::Coupled(_) = cfg.plant {
-        writeln!(
-            s,
-            "min compressor flow  {}   flow reversal: {}",
-            num(m.min_phi),
-            if m.flow_reversal { "yes" } else { "no" }
-        )?;
-        writeln!(
-            s,
-            "surge                {}   (phi oscillation amplitude {} over the last third{})",
-            if m.surge_detected { "DETECTED" } else { "no" },
-            num(m.phi_oscillation_amplitude),
-            m.phi_oscillation_period
-                .map(|p| format!(", period {}", num(p)))
-                .unwrap_or_default()
-        )?;
-    }
-    writeln!(
-        s,
-        "solver               {} RHS evaluations, {} steps ({} rejected)",
-        run.stats.rhs_evals, run.stats.accepted_steps, run.stats.rejected_steps
-    )?;
-    print(&s)
+    let scenario = scenario_from_flags(&a.loop_args, controller_from_flags(&a));
+    let mut scenario = scenario;
+    scenario.output.dt = a.dt;
+    scenario.output.every = a.every;
+    let opts = super::scenario::RunOptions {
+        json: a.json,
+        csv: a.csv.clone(),
+        plot: a.plot.clone(),
+        out_dir: None,
+        force: a.force,
+    };
+    super::scenario::execute(&scenario, "", std::path::Path::new("."), &opts)
+        .map_err(|e| anyhow::anyhow!("{}", flagify(&format!("{e:#}"))))
 }
 
 fn read_step_csv(path: &std::path::Path) -> Result<Vec<(f64, f64)>> {
@@ -404,7 +362,21 @@ pub fn gamma_sweep(a: GammaSweepArgs) -> Result<()> {
     if let Some(g) = gammas.iter().find(|g| **g < 0.0) {
         anyhow::bail!("invalid --gammas: {g} must not be negative");
     }
-    let cfg = loop_config(&a.loop_args);
+    let ctrl = crate::scenario::ControllerSection {
+        kind: crate::scenario::ControllerKey::Mras,
+        kp: None,
+        ki: None,
+        kd: None,
+        anti_windup: None,
+        filter: None,
+        gamma: None,
+        k0: None,
+    };
+    let scenario = scenario_from_flags(&a.loop_args, ctrl);
+    let case = scenario
+        .to_case("")
+        .map_err(|e| anyhow::anyhow!("{}", flagify(&format!("{e:#}"))))?;
+    let cfg = case.config;
     let runs: Vec<(f64, LoopMetrics)> = gammas
         .par_iter()
         .map(|&g| {
@@ -412,7 +384,7 @@ pub fn gamma_sweep(a: GammaSweepArgs) -> Result<()> {
             simulate_loop(&cfg, &m).map(|r| (g, r.metrics))
         })
         .collect::<std::result::Result<_, _>>()?;
-    let r = a.loop_args.r;
+    let r = scenario.reference.r;
     if a.json {
         let rows: Vec<_> = runs
             .iter()

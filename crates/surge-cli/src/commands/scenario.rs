@@ -19,10 +19,15 @@ fn metrics_value(m: &LoopMetrics, run: &LoopResponse) -> serde_json::Value {
     json!({
         "final_y": m.final_y, "final_k": m.final_k, "k1": m.final_k[0], "k2": m.final_k[1], "k3": m.final_k[2],
         "min_y": m.min_y, "min_y_time": m.min_y_time,
+        "min_y_after_line": m.min_y_after_line, "min_y_after_line_time": m.min_y_after_line_time,
         "time_below_surge_line": m.time_below_surge_line, "surge_line": m.surge_line,
         "settling_time": m.settling_time, "overshoot_percent": m.overshoot_percent, "ise": m.ise,
         "max_gain_change": m.max_gain_change, "valve_saturated_fraction": m.valve_saturated_fraction,
-        "min_phi": m.min_phi, "flow_reversal": m.flow_reversal, "surge_detected": m.surge_detected,
+        "min_phi": m.min_phi, "min_phi_time": m.min_phi_time, "flow_reversal": m.flow_reversal,
+        "surge_detected": m.surge_detected, "sustained_surge": m.sustained_surge,
+        "surge_count": m.surge_count, "flow_reversal_count": m.flow_reversal_count,
+        "first_surge_time": m.first_surge_time,
+        "min_surge_margin": m.min_surge_margin, "min_surge_margin_api": m.min_surge_margin_api,
         "phi_oscillation_amplitude": m.phi_oscillation_amplitude, "phi_oscillation_period": m.phi_oscillation_period,
         "final_co": run.last.co, "final_u": run.last.u,
         "rhs_evals": run.stats.rhs_evals, "valve_switches": run.switches.len(),
@@ -40,6 +45,7 @@ fn physical_metrics(m: &surge::machine::Machine, r: &LoopMetrics, t_end: f64) ->
         "time_below_surge_line_s": s(r.time_below_surge_line), "surge_line_kg_s": kg(r.surge_line),
         "phi_oscillation_amplitude_kg_s": kg(r.phi_oscillation_amplitude),
         "phi_oscillation_period_s": r.phi_oscillation_period.map(s),
+        "first_surge_time_s": r.first_surge_time.map(s),
     })
 }
 
@@ -50,58 +56,99 @@ fn out_path(dir: &Option<PathBuf>, p: &str) -> PathBuf {
     }
 }
 
-pub fn run(a: RunArgs) -> Result<()> {
-    let (scenario, src) = Scenario::read(&a.file)?;
-    let dir = a.file.parent().map(Path::to_path_buf).unwrap_or_default();
-    let case = scenario
-        .to_case_in(&src, &dir)
-        .with_context(|| format!("scenario {}", a.file.display()))?;
-    let run = simulate_loop(&case.config, &case.controller)
-        .with_context(|| format!("running {}", a.file.display()))?;
-    let metrics = metrics_value(&run.metrics, &run);
-    let failed = scenario
-        .check_expectations(&metrics)
-        .with_context(|| format!("scenario {}", a.file.display()))?;
-    let dt = scenario.output.dt.unwrap_or(0.01);
-    if !(dt > 0.0 && dt.is_finite()) {
-        bail!(
-            "invalid output.dt = {dt}{}: must be positive",
-            line_of(&src, "output.dt")
-                .map(|l| format!(" (line {l})"))
-                .unwrap_or_default()
-        );
-    }
-    let csv_path = a.csv.clone().or_else(|| {
-        scenario
-            .output
-            .csv
-            .as_ref()
-            .map(|p| out_path(&a.out_dir, p))
-    });
-    let needs_samples = csv_path.is_some() || scenario.output.plot.is_some();
-    let samples = if needs_samples {
-        super::check_rows(case.config.t_end / dt, a.force, "the CSV trajectory")?;
-        run.sample(&case.config, &case.controller, dt)?
-    } else {
-        vec![]
+/// How a case is run and reported (what `run` and `control` share).
+pub struct RunOptions {
+    /// Print JSON instead of the table.
+    pub json: bool,
+    /// Trajectory CSV (overrides `output.csv`).
+    pub csv: Option<PathBuf>,
+    /// Plot (overrides `output.plot`).
+    pub plot: Option<PathBuf>,
+    /// Directory for the scenario's own output files.
+    pub out_dir: Option<PathBuf>,
+    /// Allow very large outputs.
+    pub force: bool,
+}
+
+/// The largest trajectory file written without `--force` (rows).
+const MAX_ROWS: f64 = 1e8;
+
+/// Stream the trajectory to `path` (atomically: a temporary file, then rename), every `every`-th
+/// sample of spacing `dt`.
+fn stream_trajectory_csv(
+    path: &Path,
+    run: &LoopResponse,
+    case: &crate::scenario::Case,
+    dt: f64,
+    every: u64,
+) -> Result<()> {
+    use std::io::Write as _;
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => PathBuf::from("."),
     };
-    if let Some(path) = &csv_path {
-        super::control::write_trajectory_csv(path, &samples)?;
+    if !dir.is_dir() {
+        bail!("output directory {} does not exist", dir.display());
     }
-    if let Some(p) = &scenario.output.plot {
-        let path = out_path(&a.out_dir, p);
-        let name = scenario.name.clone().unwrap_or_else(|| {
-            a.file
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default()
-        });
-        let fig = Figure::new(
-            "run",
-            &format!("{name} ({})", case.controller_name()),
-            "time",
-            "flow (–)",
-        )
+    let name = path
+        .file_name()
+        .with_context(|| format!("{} has no file name", path.display()))?;
+    let tmp = dir.join(format!(
+        ".{}.tmp-{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| -> Result<()> {
+        let f = std::fs::File::create(&tmp)
+            .with_context(|| format!("cannot create {}", tmp.display()))?;
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
+        writeln!(w, "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi")?;
+        let mut i: u64 = 0;
+        let mut io_err: Option<std::io::Error> = None;
+        run.for_each_sample(&case.config, &case.controller, dt, |s| {
+            let keep = i % every == 0;
+            i += 1;
+            if !keep || io_err.is_some() {
+                return Ok(());
+            }
+            let row = [
+                s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
+            ];
+            if let Some(v) = row.iter().find(|v| !v.is_finite()) {
+                return Err(surge::SurgeError::NonFiniteState { t: s.t + 0.0 * v });
+            }
+            let line = row
+                .iter()
+                .map(|v| v.to_string())
+                .collect::<Vec<_>>()
+                .join(",");
+            if let Err(e) = writeln!(w, "{line}") {
+                io_err = Some(e);
+            }
+            Ok(())
+        })?;
+        if let Some(e) = io_err {
+            return Err(anyhow!("cannot write {}: {e}", path.display()));
+        }
+        w.flush()?;
+        w.get_ref().sync_all()?;
+        std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(())
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// The plot of one run: flows against time, with units.
+fn run_figure(title: &str, samples: &[surge::sim::LoopSample], line: f64, machine: bool) -> Figure {
+    let t_label = if machine {
+        "time (model units: ω_H t)"
+    } else {
+        "time (s)"
+    };
+    Figure::new("run", title, t_label, "flow (non-dimensional, –)")
         .add(
             "measured flow y",
             samples.iter().map(|s| (s.t, s.y)).collect(),
@@ -126,19 +173,137 @@ pub fn run(a: RunArgs) -> Result<()> {
             ORANGE,
             Kind::Solid,
         )
-        .hline(run.metrics.surge_line, "surge line");
-        if path.extension().map(|e| e == "png").unwrap_or(false) {
-            let tmp = path.with_extension("png.tmp");
-            fig.png(&tmp)?;
-            std::fs::rename(&tmp, &path)
-                .with_context(|| format!("cannot write {}", path.display()))?;
-        } else {
-            write_atomic(&path, fig.svg()?.as_bytes())?;
-        }
+        .hline(line, "surge line")
+        .headroom(0.35)
+        .legend_at(plotters::prelude::SeriesLabelPosition::UpperRight)
+}
+
+pub fn run(a: RunArgs) -> Result<()> {
+    let (scenario, src) = if a.file.as_os_str() == "-" {
+        let src = crate::scenario::read_stdin()?;
+        (Scenario::parse(&src).context("scenario <stdin>")?, src)
+    } else {
+        Scenario::read(&a.file)?
+    };
+    let dir = if a.file.as_os_str() == "-" {
+        PathBuf::from(".")
+    } else {
+        a.file.parent().map(Path::to_path_buf).unwrap_or_default()
+    };
+    let mut scenario = scenario;
+    if a.every.is_some() {
+        scenario.output.every = a.every;
+    }
+    let opts = RunOptions {
+        json: a.json,
+        csv: a.csv.clone(),
+        plot: a.plot.clone(),
+        out_dir: a.out_dir.clone(),
+        force: a.force,
+    };
+    let label = if a.file.as_os_str() == "-" {
+        "<stdin>".to_string()
+    } else {
+        a.file.display().to_string()
+    };
+    execute_named(&scenario, &src, &dir, &opts, &label)
+}
+
+/// Run one case and report it: the same for `run` and `control`.
+pub fn execute(scenario: &Scenario, src: &str, dir: &Path, opts: &RunOptions) -> Result<()> {
+    execute_named(scenario, src, dir, opts, "surge control")
+}
+
+fn execute_named(
+    scenario: &Scenario,
+    src: &str,
+    dir: &Path,
+    opts: &RunOptions,
+    label: &str,
+) -> Result<()> {
+    let context = if label.starts_with("surge ") {
+        label.to_string()
+    } else {
+        format!("scenario {label}")
+    };
+    let case = scenario
+        .to_case_in(src, dir)
+        .with_context(|| context.clone())?;
+    for w in &case.warnings {
+        eprintln!("surge: warning: {w}");
+    }
+    let dt = scenario.output.dt.unwrap_or(0.01);
+    if !(dt > 0.0 && dt.is_finite()) {
+        bail!(
+            "invalid output.dt = {dt}{}: must be positive",
+            line_of(src, "output.dt")
+                .map(|l| format!(" (line {l})"))
+                .unwrap_or_default()
+        );
+    }
+    let every = scenario.output.every.unwrap_or(1);
+    if every == 0 {
+        bail!(
+            "invalid output.every = 0{}: must be at least 1",
+            line_of(src, "output.every")
+                .map(|l| format!(" (line {l})"))
+                .unwrap_or_default()
+        );
+    }
+    let csv_path = opts.csv.clone().or_else(|| {
+        scenario
+            .output
+            .csv
+            .as_ref()
+            .map(|p| out_path(&opts.out_dir, p))
+    });
+    let plot_path = opts.plot.clone().or_else(|| {
+        scenario
+            .output
+            .plot
+            .as_ref()
+            .map(|p| out_path(&opts.out_dir, p))
+    });
+    // Refuse, before running, what would not fit.
+    let rows = case.config.t_end / dt / every as f64;
+    if csv_path.is_some() && rows > MAX_ROWS && !opts.force {
+        bail!(
+            "the CSV trajectory would have {rows:.3e} rows (about {:.0} GB; more than {MAX_ROWS:.0e}): raise output.dt (--output-dt), decimate with output.every (--output-every), or pass --force",
+            rows * 200.0 / 1e9
+        );
+    }
+    if plot_path.is_some() && case.config.t_end / dt > 2e6 {
+        bail!(
+            "the plot would draw {:.3e} points: raise output.dt (--output-dt) to at least {}",
+            case.config.t_end / dt,
+            case.config.t_end / 2e6
+        );
+    }
+    let run = simulate_loop(&case.config, &case.controller)
+        .with_context(|| format!("running {label}"))?;
+    let metrics = metrics_value(&run.metrics, &run);
+    let failed = scenario
+        .check_expectations(&metrics)
+        .with_context(|| context.clone())?;
+    if let Some(path) = &csv_path {
+        stream_trajectory_csv(path, &run, &case, dt, every)?;
+        eprintln!("wrote {}", path.display());
+    }
+    if let Some(path) = &plot_path {
+        let samples = run.sample(&case.config, &case.controller, dt)?;
+        let name = scenario.name.clone().unwrap_or_else(|| label.to_string());
+        let fig = run_figure(
+            &format!("{name} ({})", case.controller_name()),
+            &samples,
+            run.metrics.surge_line,
+            case.machine.is_some(),
+        );
+        crate::plot::write_figure(&fig, path)?;
+        eprintln!("wrote {}", path.display());
     }
     let mut summary = json!({
-        "scenario": a.file.display().to_string(), "name": scenario.name, "controller": case.controller_name(),
-        "metrics": metrics, "expectations_failed": failed,
+        "scenario": label, "name": scenario.name, "controller": case.controller_name(),
+        "metrics": metrics, "surge_events": run.surge_events, "expectations_failed": failed,
         "stats": run.stats,
     });
     if let Some(m) = &case.machine {
@@ -148,69 +313,123 @@ pub fn run(a: RunArgs) -> Result<()> {
     if let Some(p) = &scenario.output.json {
         let mut text = serde_json::to_string_pretty(&summary)?;
         text.push('\n');
-        write_atomic(&out_path(&a.out_dir, p), text.as_bytes())?;
+        write_atomic(&out_path(&opts.out_dir, p), text.as_bytes())?;
     }
-    if a.json {
+    if opts.json {
         print_json(&summary)?;
     } else {
-        let m = &run.metrics;
-        let mut s = String::new();
-        writeln!(
-            s,
-            "{} — {}",
-            scenario
-                .name
-                .as_deref()
-                .unwrap_or(&a.file.display().to_string()),
-            case.controller_name()
-        )?;
-        writeln!(
-            s,
-            "final y {}   min y {} at t = {}   below surge line {} s",
-            num(m.final_y),
-            num(m.min_y),
-            num(m.min_y_time),
-            num(m.time_below_surge_line)
-        )?;
-        writeln!(
-            s,
-            "gains ({}, {}, {})   max change {}   valve saturated {} %",
-            num(m.final_k[0]),
-            num(m.final_k[1]),
-            num(m.final_k[2]),
-            num(m.max_gain_change),
-            num(100.0 * m.valve_saturated_fraction)
-        )?;
-        writeln!(
-            s,
-            "min phi {}   surge {}   ISE {}",
-            num(m.min_phi),
-            if m.surge_detected { "DETECTED" } else { "no" },
-            num(m.ise)
-        )?;
-        for f in &run.faults {
-            writeln!(s, "FAULT at t = {}: {:?}", num(f.t), f.cause)?;
-        }
-        if !scenario.expect.is_empty() {
-            if failed.is_empty() {
-                writeln!(s, "expectations: all {} met", scenario.expect.len())?;
-            } else {
-                for f in &failed {
-                    writeln!(s, "expectation FAILED: {f}")?;
-                }
-            }
-        }
-        print(&s)?;
+        print(&summary_text(scenario, &case, &run, &failed, label)?)?;
     }
     if !failed.is_empty() {
-        bail!(
-            "{} expectation(s) of {} not met: {}",
+        return Err(crate::output::CheckFailed(format!(
+            "{} expectation(s) of {label} not met: {}",
             failed.len(),
-            a.file.display(),
             failed.join("; ")
-        );
+        ))
+        .into());
     }
     Ok(())
+}
+
+fn summary_text(
+    scenario: &Scenario,
+    case: &crate::scenario::Case,
+    run: &LoopResponse,
+    failed: &[String],
+    label: &str,
+) -> Result<String> {
+    let m = &run.metrics;
+    let cfg = &case.config;
+    let mut s = String::new();
+    writeln!(
+        s,
+        "{} — {} controller, t = 0..{}",
+        scenario.name.as_deref().unwrap_or(label),
+        case.controller_name(),
+        num(cfg.t_end)
+    )?;
+    writeln!(
+        s,
+        "final y              {}   (r = {}, error {})",
+        num(m.final_y),
+        num(scenario.reference.r),
+        num(scenario.reference.r - m.final_y)
+    )?;
+    writeln!(
+        s,
+        "min y                {} at t = {}",
+        num(m.min_y),
+        num(m.min_y_time)
+    )?;
+    writeln!(
+        s,
+        "below surge line     {} s   (line {})",
+        num(m.time_below_surge_line),
+        num(m.surge_line)
+    )?;
+    match m.settling_time {
+        Some(t) => writeln!(s, "2 % settling time    {}", num(t))?,
+        None => writeln!(s, "2 % settling time    not settled by the end")?,
+    }
+    writeln!(
+        s,
+        "overshoot            {} %   ISE of r - y {}",
+        num(m.overshoot_percent),
+        num(m.ise)
+    )?;
+    writeln!(
+        s,
+        "gains at the end     k = ({}, {}, {})   largest change {}",
+        num(m.final_k[0]),
+        num(m.final_k[1]),
+        num(m.final_k[2]),
+        num(m.max_gain_change)
+    )?;
+    writeln!(
+        s,
+        "valve saturated      {} % of the time, {} switches located",
+        num(100.0 * m.valve_saturated_fraction),
+        run.switches.len()
+    )?;
+    writeln!(
+        s,
+        "compressor flow      min {} at t = {}   surge margin (φ-φs)/φs {:.2} %",
+        num(m.min_phi),
+        num(m.min_phi_time),
+        100.0 * m.min_surge_margin
+    )?;
+    writeln!(
+        s,
+        "surge                {}   ({} fall(s) through the surge line{}, {} flow reversal(s); oscillation amplitude {} over the last third{})",
+        if m.surge_detected { "DETECTED" } else { "no" },
+        m.surge_count,
+        m.first_surge_time.map(|t| format!(", first at t = {}", num(t))).unwrap_or_default(),
+        m.flow_reversal_count,
+        num(m.phi_oscillation_amplitude),
+        m.phi_oscillation_period.map(|p| format!(", period {}", num(p))).unwrap_or_default()
+    )?;
+    if let Some(mach) = &case.machine {
+        writeln!(s, "machine              B = {}, 1 time unit = {} s, φ = 1 is {} kg/s: final y {} kg/s, min φ {} kg/s",
+            num(mach.b()), num(mach.time_scale()), num(mach.reference_flow()), num(mach.phi_to_mass_flow(m.final_y)), num(mach.phi_to_mass_flow(m.min_phi)))?;
+    }
+    for f in &run.faults {
+        writeln!(s, "FAULT at t = {}: {:?}", num(f.t), f.cause)?;
+    }
+    writeln!(
+        s,
+        "solver               {} RHS evaluations, {} steps ({} rejected)",
+        run.stats.rhs_evals, run.stats.accepted_steps, run.stats.rejected_steps
+    )?;
+    if !scenario.expect.is_empty() {
+        if failed.is_empty() {
+            writeln!(s, "expectations: all {} met", scenario.expect.len())?;
+        } else {
+            for f in failed {
+                writeln!(s, "expectation FAILED: {f}")?;
+            }
+        }
+    }
+    Ok(s)
 }
 
 impl crate::scenario::Case {

@@ -446,10 +446,7 @@ impl Results {
             duration: 5.0,
         };
         let ramp_specs: Vec<(&str, AnyController)> = vec![
-            (
-                "valve at minimum (no control)",
-                AnyController::Off,
-            ),
+            ("valve at minimum (no control)", AnyController::Off),
             ("PD", AnyController::Pid(Pid::pd(10.0, 0.7)?)),
             ("MRAS γ = 5", AnyController::Mras(Mras::new(5.0)?)),
         ];

@@ -50,7 +50,7 @@ impl Disturbance {
                 t_start,
                 duration,
             } => {
-                require_finite("disturbance.to", *to)?;
+                require_finite("disturbance.target", *to)?;
                 require_finite("disturbance.t_start", *t_start)?;
                 require_positive("disturbance.duration", *duration)?;
             }

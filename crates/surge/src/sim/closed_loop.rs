@@ -7,7 +7,7 @@ use crate::control::{
     Controller, Disturbance, LoopStart, Reference, Signals, Valve, ValveMode, CONTROLLER_STATES,
 };
 use crate::error::{require_finite, require_positive, Result, SurgeError};
-use crate::model::{Cubic, SpeedFamily};
+use crate::model::{Characteristic, Cubic, SpeedFamily};
 use crate::ode::{
     find_root, DenseSegment, Direction, Dopri5, Dopri5Options, Event, EventDetector, Integrator,
     OdeSystem, Rk4, Stats,
@@ -197,7 +197,41 @@ impl LoopConfig {
         self.reference.validate()?;
         self.disturbance.validate()?;
         if let Some(d0) = self.d0 {
-            require_finite("d0", d0)?;
+            require_finite("disturbance.start", d0)?;
+        }
+        // The upstream flow is a flow the compressor passes: 0 <= d <= the top of the
+        // characteristic's flow range (0.8 for the paper's cubic).
+        let hi = match &self.plant {
+            Plant::Paper => Cubic::default().flow_range().1,
+            Plant::Coupled(p) => match &p.characteristic {
+                SpeedFamily::Cubic(c) => crate::model::scaled_cubic(c, p.speed0).flow_range().1,
+                SpeedFamily::Map(m) => m.at_speed(p.speed0).flow_range().1,
+            },
+        };
+        let check = |name: &str, v: f64| -> Result<()> {
+            if !(0.0..=hi).contains(&v) {
+                return Err(SurgeError::invalid(
+                    name,
+                    v,
+                    &format!(
+                        "the upstream flow must be in [0, {hi}] (the compressor's flow range)"
+                    ),
+                ));
+            }
+            Ok(())
+        };
+        if let Some(d0) = self.d0 {
+            check("disturbance.start", d0)?;
+        }
+        match &self.disturbance {
+            Disturbance::Lag { target, .. } | Disturbance::Ramp { to: target, .. } => {
+                check("disturbance.target", *target)?
+            }
+            Disturbance::Table { points } => {
+                for (i, p) in points.iter().enumerate() {
+                    check(&format!("disturbance.points[{i}]"), p.1)?;
+                }
+            }
         }
         self.valve.validate()?;
         self.reference_model.validate()?;
@@ -509,6 +543,17 @@ impl<K: Controller> OdeSystem<LOOP_STATES> for LoopSystem<'_, K> {
         ds[PHI] = ev.dphi;
         ds[PSI] = ev.dpsi;
     }
+}
+
+/// The most steps a run keeps (each ~1 KB with its metrics samples, so about 2 GB): a run that
+/// needs more stops with a named error instead of exhausting memory.
+pub const MAX_STORED_STEPS: usize = 2_000_000;
+
+fn check_stored(n: usize, t: f64) -> Result<()> {
+    if n > MAX_STORED_STEPS {
+        return Err(SurgeError::TooManySteps { t, steps: n });
+    }
+    Ok(())
 }
 
 /// The initial loop state for a preset.
@@ -881,6 +926,9 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
                         u_held,
                         faults: fstate,
                     });
+                    if err.is_none() {
+                        err = check_stored(segments.len(), seg.t1).err();
+                    }
                 })?;
                 if let Some(e) = err {
                     return Err(e);
@@ -992,6 +1040,7 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
                     u_held: sys.u_held,
                     faults: sys.faults,
                 });
+                check_stored(segments.len(), seg.t1)?;
                 if cfg.faults.valve_stuck_at.is_some() {
                     watch(seg.t1, &sys.evaluate(seg.t1, &seg.y1), &mut faults);
                 }

@@ -227,26 +227,44 @@ pub(crate) fn compute_metrics(
     let phi_of = |t: f64| at(t).phi;
     let mut events = Vec::new();
     for w in pts.windows(2) {
-        for (level, kind) in [(line, SurgeEventKind::Surge), (0.0, SurgeEventKind::FlowReversal)] {
+        for (level, kind) in [
+            (line, SurgeEventKind::Surge),
+            (0.0, SurgeEventKind::FlowReversal),
+        ] {
             if w[0].phi >= level && w[1].phi < level {
                 let f = |t: f64| phi_of(t) - level;
-                events.push(SurgeEvent { t: root(&w[0], &w[1], &f), kind });
+                events.push(SurgeEvent {
+                    t: root(&w[0], &w[1], &f),
+                    kind,
+                });
             }
         }
     }
     let count = |k: SurgeEventKind| events.iter().filter(|e| e.kind == k).count();
-    let (surge_count, flow_reversal_count) =
-        (count(SurgeEventKind::Surge), count(SurgeEventKind::FlowReversal));
+    let (surge_count, flow_reversal_count) = (
+        count(SurgeEventKind::Surge),
+        count(SurgeEventKind::FlowReversal),
+    );
     let min_phi_time = pts
         .iter()
-        .fold((f64::INFINITY, 0.0), |acc, s| if s.phi < acc.0 { (s.phi, s.t) } else { acc })
+        .fold((f64::INFINITY, 0.0), |acc, s| {
+            if s.phi < acc.0 {
+                (s.phi, s.t)
+            } else {
+                acc
+            }
+        })
         .1;
     let after = pts.iter().position(|s| s.y >= line);
     let (min_y_after_line, min_y_after_line_time) = match after {
         Some(i) => {
-            let m = pts[i..]
-                .iter()
-                .fold((f64::INFINITY, 0.0), |acc, s| if s.y < acc.0 { (s.y, s.t) } else { acc });
+            let m = pts[i..].iter().fold((f64::INFINITY, 0.0), |acc, s| {
+                if s.y < acc.0 {
+                    (s.y, s.t)
+                } else {
+                    acc
+                }
+            });
             (Some(m.0), Some(m.1))
         }
         None => (None, None),
@@ -277,7 +295,10 @@ pub(crate) fn compute_metrics(
         sustained_surge: sustained,
         surge_count,
         flow_reversal_count,
-        first_surge_time: events.iter().find(|e| e.kind == SurgeEventKind::Surge).map(|e| e.t),
+        first_surge_time: events
+            .iter()
+            .find(|e| e.kind == SurgeEventKind::Surge)
+            .map(|e| e.t),
         min_phi_time,
         min_surge_margin: (min_phi - line) / line,
         min_surge_margin_api: (min_phi > 0.0).then(|| (min_phi - line) / min_phi),
