@@ -213,9 +213,7 @@ impl LoopConfig {
                 return Err(SurgeError::invalid(
                     name,
                     v,
-                    &format!(
-                        "the upstream flow must be in [0, {hi}] (the compressor's flow range)"
-                    ),
+                    format!("the upstream flow must be in [0, {hi}] (the compressor's flow range)"),
                 ));
             }
             Ok(())
