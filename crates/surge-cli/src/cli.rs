@@ -367,12 +367,12 @@ pub struct AnalyzeArgs {
     /// Model.
     #[command(flatten)]
     pub model: ModelArgs,
-    /// Smallest flow of the map.
-    #[arg(long, default_value = "0.01", value_parser = positive)]
-    pub from: f64,
-    /// Largest flow of the map.
-    #[arg(long, default_value = "0.79", value_parser = positive)]
-    pub to: f64,
+    /// Smallest flow of the map [default: 1/80 of the characteristic's range, 0.01 for the paper].
+    #[arg(long, value_parser = positive)]
+    pub from: Option<f64>,
+    /// Largest flow of the map [default: 79/80 of the characteristic's range, 0.79 for the paper].
+    #[arg(long, value_parser = positive)]
+    pub to: Option<f64>,
     /// Number of flows in the map.
     #[arg(long, default_value = "79")]
     pub points: usize,

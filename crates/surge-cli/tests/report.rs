@@ -48,6 +48,14 @@ fn claims_json_agrees_with_the_library_and_spec() {
     assert_eq!(verdict(11), "differs"); // L not reproducible from 1/(2s+1)
     assert_eq!(verdict(5), "reproduced within rounding"); // 0.43498 vs 0.43
     assert_eq!(verdict(15), "reproduced"); // D = 0.6 gains unchanged (rest start)
+                                           // Fig. 15: the flow falls back below the line only with back-calculation on the valve's
+                                           // output, from the zero start; the verdict follows what was computed.
+    assert_eq!(verdict(18), "reproduced");
+    let c18 = c[17]["reason"].as_str().unwrap();
+    assert!(
+        c18.contains("backcalc_valve from the zero start") && !c18.contains("backcalc from"),
+        "{c18}"
+    );
     for id in [2, 3, 6, 8, 13, 14, 17] {
         assert_eq!(verdict(id), "reproduced", "C{id}");
     }

@@ -400,3 +400,46 @@ fn disturbance_profiles() {
     let run = simulate_loop(&cfg, &mras(1.0)).unwrap();
     assert!((run.metrics.final_y - 0.55).abs() < 0.02);
 }
+
+#[test]
+fn back_calculation_on_the_valve_output_lets_the_flow_fall_back_below_the_line() {
+    // Zero start, D = 0.35, the paper's PID: once y has risen through the surge line, tracking
+    // the valve's output (co − x) lets it fall back to about 0.389 near t = 2.7; tracking the
+    // clamped command, clamping or no anti-windup keep it above the line.
+    let cfg = LoopConfig {
+        start: StartPreset::Zero,
+        ..LoopConfig::paper(0.35)
+    };
+    let run = |aw: AntiWindup| {
+        let pid = Pid {
+            anti_windup: aw,
+            ..Pid::pid(10.0, 24.0, 1.0).unwrap()
+        };
+        simulate_loop(&cfg, &pid).unwrap().metrics
+    };
+    let m = run(AntiWindup::BackCalculationValve);
+    let (y, t) = (
+        m.min_y_after_line.unwrap(),
+        m.min_y_after_line_time.unwrap(),
+    );
+    assert!(
+        (y - 0.389).abs() < 3e-3 && (t - 2.7).abs() < 0.1,
+        "{y} at {t}"
+    );
+    for aw in [
+        AntiWindup::None,
+        AntiWindup::Clamp,
+        AntiWindup::BackCalculation,
+    ] {
+        let m = run(aw);
+        assert!(
+            m.min_y_after_line.unwrap() > m.surge_line,
+            "{aw:?}: {:?}",
+            m.min_y_after_line
+        );
+    }
+    assert_eq!(
+        AntiWindup::parse("backcalc_valve"),
+        Some(AntiWindup::BackCalculationValve)
+    );
+}

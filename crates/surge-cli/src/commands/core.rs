@@ -3,32 +3,46 @@
 use super::{check_rows, model, throttle};
 use crate::cli::{AnalyzeArgs, EquilibriumArgs, LimitCycleArgs, SimulateArgs};
 use crate::output::{num, print, print_json, write_csv};
-use anyhow::{Context, Result};
+use anyhow::Result;
 use serde_json::json;
 use std::fmt::Write;
 use surge::analysis::*;
 use surge::model::Characteristic;
 use surge::ode::{sample_uniform, Dopri5Options, Integrator};
 
+/// Whether the model flags are the paper's (for "(paper: …)" notes).
+fn is_paper_model(m: &crate::cli::ModelArgs) -> bool {
+    m.b == 0.8 && m.psi_c0 == 0.352 && m.h == 0.18 && m.w == 0.25 && m.speed == 1.0
+}
+
 pub fn analyze(a: AnalyzeArgs) -> Result<()> {
     let m = model(&a.model, 1.0)?;
+    let (_, hi) = m.characteristic.flow_range();
+    let from = a.from.unwrap_or(hi / 80.0);
+    let to = a.to.unwrap_or(hi * 79.0 / 80.0);
+    let a = AnalyzeArgs {
+        from: Some(from),
+        to: Some(to),
+        ..a
+    };
+    let (from, to) = (from, to);
     if a.points < 2 || a.points > 10_000_000 {
         anyhow::bail!(
             "invalid --points {}: must be between 2 and 10000000",
             a.points
         );
     }
-    if a.to <= a.from {
-        anyhow::bail!(
-            "invalid --to {}: must be greater than --from {}",
-            a.to,
-            a.from
-        );
+    if to <= from {
+        anyhow::bail!("invalid --to {to}: must be greater than --from {from}");
     }
-    let sp = surge_point(&m).context("surge point")?;
-    let rows = stability_map(&m, a.from, a.to, a.points)?;
+    let sp = match surge_point(&m) {
+        Ok(sp) => Some(sp),
+        Err(surge::SurgeError::NoSurgePoint { .. }) => None,
+        Err(e) => return Err(anyhow::Error::from(e).context("surge point")),
+    };
+    let rows = stability_map(&m, from, to, a.points)?;
     // The discriminant's maximum on the range, refined on a fine grid.
-    let fine = stability_map(&m, a.from, a.to, 4001)?;
+    let fine = stability_map(&m, from, to, 4001)?;
     let (max_at, max) =
         fine.iter()
             .map(|r| (r.phi, r.discriminant))
@@ -38,7 +52,7 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
             );
     let negative =
         fine.iter().all(|r| r.discriminant < 0.0) && rows.iter().all(|r| r.discriminant < 0.0);
-    let changes = bendixson_sign_changes(&m, a.from, a.to, 4001)?;
+    let changes = bendixson_sign_changes(&m, from, to, 4001)?;
     if let Some(path) = &a.csv {
         let data: Vec<Vec<f64>> = rows
             .iter()
@@ -80,6 +94,7 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
         return print_json(&json!({
             "model": {"B": a.model.b, "psi_c0": a.model.psi_c0, "H": a.model.h, "W": a.model.w, "speed": a.model.speed},
             "surge_point": sp,
+            "flow_range": [from, to],
             "discriminant": {"max": max, "max_at_phi": max_at, "negative_on_range": negative},
             "bendixson": {"sign_changes": changes},
             "map": rows,
@@ -92,14 +107,24 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
         a.model.b, a.model.psi_c0, a.model.h, a.model.w, a.model.w
     )?;
     writeln!(s)?;
-    writeln!(
-        s,
-        "surge point      phi = {}   psi = {}   g = {}   (paper: about 0.43)",
-        num(sp.phi),
-        num(sp.psi),
-        num(sp.g)
-    )?;
-    writeln!(s, "                 left of it the equilibrium is an unstable focus; surge frequency {} rad/time", num(sp.frequency))?;
+    match &sp {
+        Some(sp) => {
+            writeln!(
+                s,
+                "surge point      phi = {}   psi = {}   g = {}{}",
+                num(sp.phi),
+                num(sp.psi),
+                num(sp.g),
+                if is_paper_model(&a.model) { "   (paper: about 0.43)" } else { "" }
+            )?;
+            writeln!(s, "                 left of it the equilibrium is unstable; surge frequency {} rad/time", num(sp.frequency))?;
+        }
+        None => writeln!(
+            s,
+            "surge point      none on 0 < phi < {}: the eigenvalue real part does not change sign, every equilibrium there is stable",
+            num(hi)
+        )?,
+    }
     writeln!(
         s,
         "discriminant     max {} at phi = {}: {}",

@@ -344,24 +344,40 @@ pub fn judge(r: &Results) -> Vec<Claim> {
         },
         reason: String::new(),
     });
-    let rest: Vec<(AntiWindup, f64)> = r
+    // Does the flow fall back below the line once it has reached it? From rest it starts above
+    // (y(0) = 0.6); from the zero start it rises through the line first.
+    let fallback: Vec<(AntiWindup, StartPreset, f64, f64)> = r
         .pid
         .iter()
-        .filter(|p| p.1 == StartPreset::Rest)
-        .map(|p| (p.0, p.2.metrics.min_y))
+        .filter_map(|p| {
+            let m = &p.2.metrics;
+            Some((p.0, p.1, m.min_y_after_line?, m.min_y_after_line_time?))
+        })
         .collect();
-    let zero_below: Vec<f64> = r
-        .pid
-        .iter()
-        .filter(|p| p.1 == StartPreset::Zero)
-        .map(|p| p.2.metrics.time_below_surge_line)
-        .collect();
-    let dips = rest.iter().any(|(_, m)| *m < 0.43);
+    let dips: Vec<&(AntiWindup, StartPreset, f64, f64)> =
+        fallback.iter().filter(|f| f.2 < sp).collect();
+    let show = |start: StartPreset| {
+        fallback
+            .iter()
+            .filter(|f| f.1 == start)
+            .map(|(a, _, m, _)| format!("{} {m:.4}", a.as_str()))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
     out.push(Claim {
         id: "C18", source: "Fig. 15", claim: "the PID Kp = 10, Ki = 24, Kd = 1 lets the flow fall below 0.43 with D = 0.35", paper: "below 0.43".into(),
-        ours: format!("rest start, min y: {}", rest.iter().map(|(a, m)| format!("{} {m:.4}", a.as_str())).collect::<Vec<_>>().join(", ")),
-        verdict: if dips { Verdict::Reproduced } else { Verdict::Differs },
-        reason: if dips { String::new() } else { format!("no anti-windup variant dips below the surge line {:.5} from rest (the fixed PD's minimum is {:.4}); from the zero start every controller, the MRAS included, is below the line for the first {:.2} s only because the upstream flow starts at 0", sp, r.gamma_sweep.iter().find(|g| g.0 == 0.0).map(|g| g.1.min_y).unwrap_or(f64::NAN), zero_below.iter().cloned().fold(0.0, f64::max)) },
+        ours: format!("min y once the line is reached — rest start: {}; zero start: {}", show(StartPreset::Rest), show(StartPreset::Zero)),
+        verdict: if dips.is_empty() { Verdict::Differs } else { Verdict::Reproduced },
+        reason: if dips.is_empty() {
+            format!("no anti-windup variant lets the flow fall back below the surge line {sp:.5} once it has reached it")
+        } else {
+            format!(
+                "only {}: the integrator, corrected by what the valve delivers (co − x) rather than by the clamped command, winds down so far during saturation that the flow falls back to {:.4} at t = {:.2} s; the paper's plain PID (no anti-windup) and the other variants stay above the line",
+                dips.iter().map(|d| format!("{} from the {} start", d.0.as_str(), match d.1 { StartPreset::Rest => "rest", StartPreset::Zero => "zero" })).collect::<Vec<_>>().join(", "),
+                dips[0].2,
+                dips[0].3
+            )
+        },
     });
     out
 }

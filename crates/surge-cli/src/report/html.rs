@@ -142,7 +142,7 @@ pub fn page(
         let m = &run.metrics;
         let _ = writeln!(h, "<tr><td>{}</td><td>{:?}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>", aw.as_str(), start, m.min_y, m.min_y_time, m.time_below_surge_line, m.final_y, m.ise);
     }
-    h.push_str("</tbody></table>\n<p class=\"note\">The paper's Fig. 15 shows the PID dipping below 0.43. In our simulation no anti-windup variant does from the rest start; from the zero start every controller (the MRAS too) starts below the line because d(0) = 0, which is a start-up artefact, not a property of the PID.</p>\n");
+    h.push_str("</tbody></table>\n<p class=\"note\">The paper's Fig. 15 shows the PID dipping below 0.43. The question is whether the flow falls back below the line once it has reached it. It does for one variant only: back-calculation that tracks the valve's output, I' = e + (co − x)/(K<sub>i</sub> T<sub>t</sub>) — the saturation sits after the valve lag in the paper's loop — from the zero start. Back-calculation on the clamped command (clamp(u) − u), conditional integration and the plain integrator stay above it; from the rest start none dips.</p>\n");
     h.push_str(&fig("fig15_pid", ""));
     h.push_str(&fig("fig15_pid_zero", ""));
     h.push_str("<h2>12. Beyond the paper</h2>\n<h3>Surge point vs B</h3>\n");

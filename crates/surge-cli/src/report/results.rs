@@ -286,6 +286,7 @@ impl Results {
                     AntiWindup::None,
                     AntiWindup::Clamp,
                     AntiWindup::BackCalculation,
+                    AntiWindup::BackCalculationValve,
                 ]
                 .map(|a| (a, s))
             })
@@ -902,7 +903,7 @@ impl Results {
                 .pid
                 .iter()
                 .filter(|p| p.1 == start)
-                .zip([RED, ORANGE, PURPLE])
+                .zip([RED, ORANGE, PURPLE, GREEN])
             {
                 let _ = (aw, st);
                 f = f.add(
