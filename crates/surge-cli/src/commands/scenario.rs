@@ -71,7 +71,7 @@ pub struct RunOptions {
 }
 
 /// The largest trajectory file written without `--force` (rows).
-const MAX_ROWS: f64 = 1e8;
+const MAX_ROWS: f64 = 2e7;
 
 /// Stream the trajectory to `path` (atomically: a temporary file, then rename), every `every`-th
 /// sample of spacing `dt`.
@@ -174,8 +174,6 @@ fn run_figure(title: &str, samples: &[surge::sim::LoopSample], line: f64, machin
             Kind::Solid,
         )
         .hline(line, "surge line")
-        .headroom(0.35)
-        .legend_at(plotters::prelude::SeriesLabelPosition::UpperRight)
 }
 
 pub fn run(a: RunArgs) -> Result<()> {

@@ -1,7 +1,7 @@
 //! The compressor map as engineers draw it: speed lines, surge line, extension, operating point
 //! and surge cycle, in the map's own units.
 
-use super::{Figure, Kind, BLUE, GREEN, GREY, INK, ORANGE, PURPLE, RED, SKY};
+use super::{Figure, Kind, BLUE, GREEN, GREY, INK, ORANGE, PURPLE, RED, SKY, SURGE};
 use crate::commands::machine::MapStudy;
 use anyhow::{bail, Result};
 use plotters::prelude::SeriesLabelPosition;
@@ -99,7 +99,7 @@ pub fn map_figure(st: &MapStudy, name: &str) -> Figure {
     } else {
         "surge line (peaks of the speed lines)"
     };
-    fig = fig.add(label, surge, RED, Kind::Solid);
+    fig = fig.add(label, surge, SURGE, Kind::Solid);
     if let Some(op) = &st.op {
         if let Some(c) = &op.cycle {
             fig = fig.add(

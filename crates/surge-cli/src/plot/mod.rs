@@ -41,6 +41,8 @@ pub const SKY: RGBColor = RGBColor(86, 180, 233);
 pub const INK: RGBColor = RGBColor(20, 20, 20);
 /// Grey.
 pub const GREY: RGBColor = RGBColor(120, 120, 120);
+/// Crimson: surge lines only (no data series uses it).
+pub const SURGE: RGBColor = RGBColor(150, 0, 40);
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -79,8 +81,8 @@ pub struct Figure {
     pub y_label: String,
     /// Series.
     pub series: Vec<Series>,
-    /// Horizontal reference lines `(y, label)`.
-    pub hlines: Vec<(f64, String)>,
+    /// Horizontal reference lines `(y, label, colour)`.
+    pub hlines: Vec<(f64, String, RGBColor)>,
     /// Vertical reference lines `(x, label)`.
     pub vlines: Vec<(f64, String)>,
     /// Fixed x range.
@@ -143,9 +145,20 @@ impl Figure {
         self
     }
 
-    /// Add a horizontal line.
+    /// Add a horizontal reference line (dashed). A surge line is drawn red, a reference or
+    /// setpoint black, anything else grey, so that no two reference lines look alike.
     pub fn hline(mut self, y: f64, label: &str) -> Self {
-        self.hlines.push((y, label.into()));
+        let l = label.to_ascii_lowercase();
+        let c = if l.contains("surge") {
+            SURGE
+        } else if l.contains("reference") || l.contains("r =") {
+            INK
+        } else if self.hlines.iter().any(|h| h.2 == GREY) {
+            PURPLE
+        } else {
+            GREY
+        };
+        self.hlines.push((y, label.into(), c));
         self
     }
 
@@ -203,7 +216,7 @@ impl Figure {
             y0 = y_in.iter().cloned().fold(f64::INFINITY, f64::min);
             y1 = y_in.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         }
-        for (y, _) in &self.hlines {
+        for (y, _, _) in &self.hlines {
             y0 = y0.min(*y);
             y1 = y1.max(*y);
         }
@@ -214,6 +227,23 @@ impl Figure {
         (xr, yr)
     }
 
+    /// Every legend entry: label, colour, how its swatch is drawn.
+    fn legend_entries(&self) -> Vec<(String, RGBColor, Kind)> {
+        let mut out = Vec::new();
+        for (_, label, c) in &self.hlines {
+            out.push((label.clone(), *c, Kind::Dashed));
+        }
+        for (_, label) in &self.vlines {
+            out.push((label.clone(), RGBColor(90, 90, 90), Kind::Dashed));
+        }
+        for s in &self.series {
+            if !s.label.is_empty() {
+                out.push((s.label.clone(), s.color, s.kind));
+            }
+        }
+        out
+    }
+
     fn draw<DB: DrawingBackend>(&self, root: &DrawingArea<DB, Shift>) -> Result<()>
     where
         DB::ErrorType: 'static,
@@ -221,43 +251,51 @@ impl Figure {
         let err = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow!("plot {}: {e:?}", self.name);
         root.fill(&WHITE).map_err(err)?;
         let ((x0, x1), (y0, y1)) = self.ranges();
-        let mut chart = ChartBuilder::on(root)
-            .caption(&self.title, ("sans-serif", 20))
+        // The legend sits in its own column right of the plot, never over the data.
+        let entries = self.legend_entries();
+        let body = root.titled(&self.title, ("sans-serif", 20)).map_err(err)?;
+        let (w, _) = body.dim_in_pixel();
+        let (plot, legend) = if entries.is_empty() {
+            (body.clone(), None)
+        } else {
+            let (a, b) = body.split_horizontally(w.saturating_sub(LEGEND_WIDTH));
+            (a, Some(b))
+        };
+        let mut chart = ChartBuilder::on(&plot)
             .margin(12)
-            .x_label_area_size(44)
-            .y_label_area_size(64)
+            .x_label_area_size(46)
+            .y_label_area_size(70)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
+        let (xs, ys) = (tick_decimals(x0, x1, 8), tick_decimals(y0, y1, 7));
+        let fx = move |v: &f64| tick(*v, xs);
+        let fy = move |v: &f64| tick(*v, ys);
         chart
             .configure_mesh()
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
-            .label_style(("sans-serif", 14))
+            .label_style(("sans-serif", 15))
             .axis_desc_style(("sans-serif", 16))
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(215, 215, 215))
             .x_labels(8)
             .y_labels(7)
+            .x_label_formatter(&fx)
+            .y_label_formatter(&fy)
             .draw()
             .map_err(err)?;
         let clip = |p: &(f64, f64)| p.0.is_finite() && p.1.is_finite();
-        for (y, label) in &self.hlines {
+        for (y, _, c) in &self.hlines {
             let style = ShapeStyle {
-                color: GREY.to_rgba(),
+                color: c.to_rgba(),
                 filled: false,
                 stroke_width: 2,
             };
             chart
                 .draw_series(DashedLineSeries::new(vec![(x0, *y), (x1, *y)], 8, 5, style))
-                .map_err(err)?
-                .label(label.as_str())
-                .legend(move |(x, y)| {
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (8, 0)], style)
-                        + PathElement::new(vec![(12, 0), (20, 0)], style)
-                });
+                .map_err(err)?;
         }
-        for (x, label) in &self.vlines {
+        for (x, _) in &self.vlines {
             let style = ShapeStyle {
                 color: RGBColor(90, 90, 90).to_rgba(),
                 filled: false,
@@ -265,13 +303,7 @@ impl Figure {
             };
             chart
                 .draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], 4, 4, style))
-                .map_err(err)?
-                .label(label.as_str())
-                .legend(move |(x, y)| {
-                    EmptyElement::at((x, y))
-                        + PathElement::new(vec![(0, 0), (8, 0)], style)
-                        + PathElement::new(vec![(12, 0), (20, 0)], style)
-                });
+                .map_err(err)?;
         }
         for s in &self.series {
             let pts: Vec<(f64, f64)> = s.points.iter().filter(|p| clip(p)).cloned().collect();
@@ -280,13 +312,17 @@ impl Figure {
                 filled: false,
                 stroke_width: 2,
             };
-            let anno = match s.kind {
-                Kind::Solid => chart
-                    .draw_series(LineSeries::new(pts, style))
-                    .map_err(err)?,
-                Kind::Dashed => chart
-                    .draw_series(DashedLineSeries::new(pts, 10, 6, style))
-                    .map_err(err)?,
+            match s.kind {
+                Kind::Solid => {
+                    chart
+                        .draw_series(LineSeries::new(pts, style))
+                        .map_err(err)?;
+                }
+                Kind::Dashed => {
+                    chart
+                        .draw_series(DashedLineSeries::new(pts, 10, 6, style))
+                        .map_err(err)?;
+                }
                 Kind::Markers => {
                     let filled = ShapeStyle {
                         filled: true,
@@ -294,33 +330,8 @@ impl Figure {
                     };
                     chart
                         .draw_series(pts.into_iter().map(move |p| Circle::new(p, 4, filled)))
-                        .map_err(err)?
+                        .map_err(err)?;
                 }
-            };
-            if !s.label.is_empty() {
-                let kind = s.kind;
-                let dashed = kind == Kind::Dashed;
-                let (radius, len) = if kind == Kind::Markers {
-                    (4, 0)
-                } else {
-                    (0, 20)
-                };
-                anno.label(s.label.as_str()).legend(move |(x, y)| {
-                    EmptyElement::at((x, y))
-                        + Circle::new(
-                            (10, 0),
-                            radius,
-                            ShapeStyle {
-                                filled: true,
-                                ..style
-                            },
-                        )
-                        + PathElement::new(vec![(0, 0), (if dashed { 8 } else { len }, 0)], style)
-                        + PathElement::new(
-                            vec![(if dashed { 12 } else { len }, 0), (len, 0)],
-                            style,
-                        )
-                });
             }
         }
         for (x, y, text) in &self.notes {
@@ -332,14 +343,49 @@ impl Figure {
                 )))
                 .map_err(err)?;
         }
-        chart
-            .configure_series_labels()
-            .position(self.legend.clone())
-            .background_style(WHITE.mix(0.85))
-            .border_style(RGBColor(180, 180, 180))
-            .label_font(("sans-serif", 14))
-            .draw()
-            .map_err(err)?;
+        if let Some(area) = legend {
+            let font = ("sans-serif", 13).into_font().color(&INK);
+            let mut y = 24i32;
+            for (label, c, kind) in &entries {
+                let style = ShapeStyle {
+                    color: c.to_rgba(),
+                    filled: false,
+                    stroke_width: 2,
+                };
+                match kind {
+                    Kind::Solid => area
+                        .draw(&PathElement::new(vec![(6, y), (30, y)], style))
+                        .map_err(err)?,
+                    Kind::Dashed => {
+                        area.draw(&PathElement::new(vec![(6, y), (14, y)], style))
+                            .map_err(err)?;
+                        area.draw(&PathElement::new(vec![(19, y), (26, y)], style))
+                            .map_err(err)?;
+                    }
+                    Kind::Markers => area
+                        .draw(&Circle::new(
+                            (18, y),
+                            4,
+                            ShapeStyle {
+                                filled: true,
+                                ..style
+                            },
+                        ))
+                        .map_err(err)?,
+                }
+                // Long labels wrap onto a second line.
+                let lines = wrap_label(label, 24);
+                for (k, l) in lines.iter().enumerate() {
+                    area.draw(&Text::new(
+                        l.clone(),
+                        (36, y - 7 + 16 * k as i32),
+                        font.clone(),
+                    ))
+                    .map_err(err)?;
+                }
+                y += 16 * lines.len() as i32 + 8;
+            }
+        }
         root.present().map_err(err)?;
         Ok(())
     }
@@ -349,7 +395,7 @@ impl Figure {
         register_font()?;
         let mut s = String::new();
         {
-            let root = SVGBackend::with_string(&mut s, (820, 480)).into_drawing_area();
+            let root = SVGBackend::with_string(&mut s, (900, 500)).into_drawing_area();
             self.draw(&root)?;
         }
         Ok(s)
@@ -358,7 +404,7 @@ impl Figure {
     /// Render to a PNG file.
     pub fn png(&self, path: &Path) -> Result<()> {
         register_font()?;
-        let root = BitMapBackend::new(path, (820, 480)).into_drawing_area();
+        let root = BitMapBackend::new(path, (900, 500)).into_drawing_area();
         self.draw(&root)
     }
 
@@ -379,6 +425,61 @@ impl Figure {
         }
         out
     }
+}
+
+/// Width of the legend column [px].
+const LEGEND_WIDTH: u32 = 200;
+
+/// Decimals for ticks over `[a, b]` with about `n` labels.
+fn tick_decimals(a: f64, b: f64, n: usize) -> usize {
+    let step = ((b - a) / n.max(1) as f64).abs();
+    if !(step > 0.0) || !step.is_finite() {
+        return 2;
+    }
+    // The step plotters picks: 1, 2 or 5 times a power of ten.
+    let p = 10f64.powf(step.log10().floor());
+    let m = step / p;
+    let nice = p * if m <= 1.0 {
+        1.0
+    } else if m <= 2.0 {
+        2.0
+    } else if m <= 5.0 {
+        5.0
+    } else {
+        10.0
+    };
+    (-(nice.log10().floor()) as i64).clamp(0, 8) as usize
+}
+
+/// A tick label: no "-0.0", no trailing noise.
+fn tick(v: f64, decimals: usize) -> String {
+    let s = format!("{v:.decimals$}");
+    if s.trim_start_matches('-')
+        .chars()
+        .all(|c| c == '0' || c == '.')
+    {
+        return format!("{:.decimals$}", 0.0);
+    }
+    s
+}
+
+/// Split a legend label into lines of at most `width` characters (at spaces).
+fn wrap_label(label: &str, width: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for word in label.split(' ') {
+        if !cur.is_empty() && cur.chars().count() + 1 + word.chars().count() > width {
+            lines.push(std::mem::take(&mut cur));
+        }
+        if !cur.is_empty() {
+            cur.push(' ');
+        }
+        cur.push_str(word);
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
 }
 
 fn csv_name(label: &str) -> String {

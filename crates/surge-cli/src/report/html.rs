@@ -23,9 +23,10 @@ td.num { font-family: "DejaVu Sans Mono", monospace; }
 .v-reproduced { background: #e3f4e8; } .v-reproduced-within-rounding { background: #eef7e3; }
 .v-differs { background: #fdebd8; } .v-paper-erratum { background: #fbe0e6; }
 figure { margin: 1.2em 0; page-break-inside: avoid; }
-figure svg { width: 100%; height: auto; max-width: 820px; display: block; }
+figure svg { width: 100%; height: auto; max-width: 900px; display: block; }
 figcaption { font-size: 0.9em; color: #333; margin-top: 0.3em; }
 .note { background: #f7f7f2; border-left: 4px solid #c9c28f; padding: 0.5em 0.8em; }
+span.note { display: block; margin: 0.6em 0; }
 .placeholder { background: #f4f4f4; border: 2px dashed #bbb; padding: 1em; color: #555; }
 code { background: #f3f3f3; padding: 0 0.2em; }
 @media print { body { max-width: none; } h2 { page-break-before: auto; } }

@@ -636,7 +636,7 @@ impl Results {
             Figure::new(
                 "fig3_flow",
                 "Fig. 3 — flow grows into surge from [0.41, 0.6746] (φ_eq = 0.40)",
-                "time (Helmholtz units)",
+                "time ξ = ω_H t (Helmholtz units)",
                 "flow φ (–)",
             )
             .add(
@@ -651,7 +651,7 @@ impl Results {
             Figure::new(
                 "fig4_pressure",
                 "Fig. 4 — pressure grows into surge from [0.41, 0.6746]",
-                "time (Helmholtz units)",
+                "time ξ = ω_H t (Helmholtz units)",
                 "pressure rise ψ (–)",
             )
             .add(
@@ -675,7 +675,7 @@ impl Results {
             Figure::new(
                 "fig7_transient",
                 "Fig. 7 (§IV.A) — from [0.63, 0.62] the state settles at [0.51, 0.7116]",
-                "time (Helmholtz units)",
+                "time ξ = ω_H t (Helmholtz units)",
                 "φ, ψ (–)",
             )
             .add(
@@ -783,7 +783,7 @@ impl Results {
                 let fig_no = match tag.as_str() {
                     "35" => "10",
                     "45" => "12",
-                    _ => "14",
+                    _ => "14 (flows)",
                 };
                 figs.push(
                     Figure::new(
@@ -826,38 +826,52 @@ impl Results {
                 let fig_no = match tag.as_str() {
                     "35" => "11",
                     "45" => "13",
-                    _ => "14",
+                    _ => "14 (gains)",
                 };
-                figs.push(
-                    Figure::new(
-                        &format!("gains_d0{tag}"),
-                        &format!(
-                            "Fig. {fig_no} — gain changes k_i(t) − k_i(0), D = {d}, γ = {}",
-                            self.report_gamma
-                        ),
-                        "time (s)",
-                        "gain change (–)",
-                    )
-                    .add(
-                        "k1 − 10",
-                        s.iter().map(|p| (p.t, p.k1 - 10.0)).collect(),
-                        BLUE,
-                        Kind::Solid,
-                    )
-                    .add(
-                        "k2 − 10",
-                        s.iter().map(|p| (p.t, p.k2 - 10.0)).collect(),
-                        RED,
-                        Kind::Solid,
-                    )
-                    .add(
-                        "k3 − 0.7",
-                        s.iter().map(|p| (p.t, p.k3 - 0.7)).collect(),
-                        GREEN,
-                        Kind::Solid,
-                    )
-                    .hline(0.0, "no change"),
+                let unchanged = s
+                    .iter()
+                    .all(|p| p.k1 == 10.0 && p.k2 == 10.0 && p.k3 == 0.7);
+                let f = Figure::new(
+                    &format!("gains_d0{tag}"),
+                    &format!(
+                        "Fig. {fig_no} — gain changes k_i(t) − k_i(0), D = {d}, γ = {}",
+                        self.report_gamma
+                    ),
+                    "time (s)",
+                    "gain change (–)",
+                )
+                .add(
+                    "k1 − 10",
+                    s.iter().map(|p| (p.t, p.k1 - 10.0)).collect(),
+                    BLUE,
+                    Kind::Solid,
+                )
+                .add(
+                    "k2 − 10",
+                    s.iter().map(|p| (p.t, p.k2 - 10.0)).collect(),
+                    RED,
+                    Kind::Solid,
+                )
+                .add(
+                    "k3 − 0.7",
+                    s.iter().map(|p| (p.t, p.k3 - 0.7)).collect(),
+                    GREEN,
+                    Kind::Dashed,
                 );
+                // With D = 0.6 the valve never leaves its minimum: the MIT-rule gate stays shut
+                // and the three changes are all exactly zero (drawn on top of each other).
+                let f = if unchanged {
+                    f.yr(-0.05, 0.05)
+                        .note(1.0, 0.036, "all three changes are exactly 0:")
+                        .note(
+                            1.0,
+                            0.029,
+                            "the valve stays at co = 0.05, the MIT-rule gate is shut",
+                        )
+                } else {
+                    f.hline(0.0, "no change")
+                };
+                figs.push(f);
             }
         }
         if let (Some(rest), Some(zero)) = (
@@ -903,7 +917,7 @@ impl Results {
                 .pid
                 .iter()
                 .filter(|p| p.1 == start)
-                .zip([RED, ORANGE, PURPLE, GREEN])
+                .zip([PURPLE, ORANGE, SKY, GREEN])
             {
                 let _ = (aw, st);
                 f = f.add(
@@ -1091,7 +1105,7 @@ impl Results {
         let mut cf = Figure::new(
             "coupled_phi",
             "Beyond the paper — the compressor in the loop, D = 0.35: compressor flow φ",
-            "time (s)",
+            "time (model units: ω_H t; the paper's loop reads them as s)",
             "compressor flow φ (–)",
         );
         for (run, color) in self.coupled.iter().take(3).zip([RED, BLUE, GREEN]) {
@@ -1110,7 +1124,7 @@ impl Results {
         let mut df = Figure::new(
             "coupled_duct",
             "Measuring the duct flow φ instead of the outflow (D = 0.35)",
-            "time (s)",
+            "time (model units: ω_H t; the paper's loop reads them as s)",
             "compressor flow φ (–)",
         );
         for (run, color) in self.coupled.iter().skip(1).zip([BLUE, GREEN, RED, ORANGE]) {
@@ -1199,7 +1213,7 @@ impl Results {
         let mut rf = Figure::new(
             "speed_ramp",
             "Compressor in the loop under a speed ramp 1.0 → 0.8 (5–10 s), D = 0.35",
-            "time (s)",
+            "time (model units: ω_H t; the paper's loop reads them as s)",
             "compressor flow φ / recycle flow co (–)",
         );
         for (run, color) in self.speed_ramp.iter().zip([RED, BLUE, GREEN]) {
