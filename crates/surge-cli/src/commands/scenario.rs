@@ -266,7 +266,7 @@ fn execute_named(
     let rows = case.config.t_end / dt / every as f64;
     if csv_path.is_some() && rows > MAX_ROWS && !opts.force {
         bail!(
-            "the CSV trajectory would have {rows:.3e} rows (about {:.0} GB; more than {MAX_ROWS:.0e}): raise output.dt (--output-dt), decimate with output.every (--output-every), or pass --force",
+            "the CSV trajectory would have {rows:.3e} rows (about {:.0} GB; more than {MAX_ROWS:.0e}): raise output.dt (--output-dt), decimate with output.every (--every), or pass --force",
             rows * 200.0 / 1e9
         );
     }
@@ -634,7 +634,7 @@ pub fn run_sweep(
     Ok(pool.install(|| cases.par_iter().with_min_len(8).map(one).collect()))
 }
 
-const SWEEP_COLUMNS: [&str; 16] = [
+const SWEEP_COLUMNS: [&str; 21] = [
     "final_y",
     "min_y",
     "min_y_time",
@@ -646,6 +646,11 @@ const SWEEP_COLUMNS: [&str; 16] = [
     "valve_saturated_fraction",
     "min_phi",
     "surge_detected",
+    "surge_count",
+    "flow_reversal_count",
+    "first_surge_time",
+    "min_surge_margin",
+    "min_surge_margin_api",
     "phi_oscillation_amplitude",
     "k1",
     "k2",

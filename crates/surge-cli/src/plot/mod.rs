@@ -253,7 +253,7 @@ impl Figure {
         let ((x0, x1), (y0, y1)) = self.ranges();
         // The legend sits in its own column right of the plot, never over the data.
         let entries = self.legend_entries();
-        let body = root.titled(&self.title, ("sans-serif", 20)).map_err(err)?;
+        let body = root.titled(&self.title, ("sans-serif", 22)).map_err(err)?;
         let (w, _) = body.dim_in_pixel();
         let (plot, legend) = if entries.is_empty() {
             (body.clone(), None)
@@ -263,8 +263,8 @@ impl Figure {
         };
         let mut chart = ChartBuilder::on(&plot)
             .margin(12)
-            .x_label_area_size(46)
-            .y_label_area_size(70)
+            .x_label_area_size(50)
+            .y_label_area_size(76)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(err)?;
         let (xs, ys) = (tick_decimals(x0, x1, 8), tick_decimals(y0, y1, 7));
@@ -274,8 +274,8 @@ impl Figure {
             .configure_mesh()
             .x_desc(&self.x_label)
             .y_desc(&self.y_label)
-            .label_style(("sans-serif", 15))
-            .axis_desc_style(("sans-serif", 16))
+            .label_style(("sans-serif", 17))
+            .axis_desc_style(("sans-serif", 18))
             .light_line_style(RGBColor(235, 235, 235))
             .bold_line_style(RGBColor(215, 215, 215))
             .x_labels(8)
@@ -339,12 +339,12 @@ impl Figure {
                 .draw_series(std::iter::once(Text::new(
                     text.clone(),
                     (*x, *y),
-                    ("sans-serif", 13).into_font().color(&INK),
+                    ("sans-serif", 15).into_font().color(&INK),
                 )))
                 .map_err(err)?;
         }
         if let Some(area) = legend {
-            let font = ("sans-serif", 13).into_font().color(&INK);
+            let font = ("sans-serif", 16).into_font().color(&INK);
             let mut y = 24i32;
             for (label, c, kind) in &entries {
                 let style = ShapeStyle {
@@ -428,7 +428,7 @@ impl Figure {
 }
 
 /// Width of the legend column [px].
-const LEGEND_WIDTH: u32 = 200;
+const LEGEND_WIDTH: u32 = 215;
 
 /// Decimals for ticks over `[a, b]` with about `n` labels.
 fn tick_decimals(a: f64, b: f64, n: usize) -> usize {
@@ -501,4 +501,51 @@ fn pad(a: f64, b: f64, frac: f64) -> (f64, f64) {
         return (a - d, b + d);
     }
     (a - frac * span, b + frac * span)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn text_x(svg: &str, label: &str) -> Vec<f64> {
+        // <text x="..." y="..." ...>label</text>
+        svg.match_indices(&format!(">\n{label}\n</text>"))
+            .filter_map(|(i, _)| {
+                let start = svg[..i].rfind("<text")?;
+                let tag = &svg[start..i];
+                let x = tag.split("x=\"").nth(1)?.split('"').next()?;
+                x.parse().ok()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn the_legend_stands_right_of_the_plot_and_ticks_have_no_negative_zero() {
+        let f = Figure::new("t", "title", "x (–)", "y (–)")
+            .add(
+                "a line that covers the top right",
+                (0..=10).map(|i| (i as f64, i as f64 * 0.1 - 0.5)).collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add("dashed", vec![(0.0, 0.0), (10.0, 0.4)], GREEN, Kind::Dashed)
+            .hline(0.2, "surge line");
+        let svg = f.svg().unwrap();
+        let plot_right = 900.0 - LEGEND_WIDTH as f64;
+        for label in ["dashed", "surge line"] {
+            let xs = text_x(&svg, label);
+            assert!(
+                !xs.is_empty() && xs.iter().all(|x| *x > plot_right),
+                "{label}: {xs:?}"
+            );
+        }
+        assert!(!svg.contains(">-0.0<") && !svg.contains(">-0<"));
+        assert_eq!(tick(-0.0, 1), "0.0");
+        assert_eq!(tick(-1e-17, 2), "0.00");
+        assert_eq!(tick_decimals(0.0, 0.8, 7), 1);
+        assert_eq!(
+            wrap_label("characteristic ψ_c(φ), eq. 1 of the paper", 24).len(),
+            2
+        );
+    }
 }

@@ -1,0 +1,429 @@
+//! A new user's first hour: one vocabulary, nothing silently ignored, ranges checked, honest
+//! labels, surge events, bounded memory, one JSON shape, plots. One test per trap found.
+
+use serde_json::Value;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Stdio};
+
+fn surge_in(args: &[&str], stdin: Option<&str>) -> (i32, String, String) {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_surge"))
+        .args(args)
+        .stdin(if stdin.is_some() {
+            Stdio::piped()
+        } else {
+            Stdio::null()
+        })
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    if let Some(text) = stdin {
+        child
+            .stdin
+            .take()
+            .unwrap()
+            .write_all(text.as_bytes())
+            .unwrap();
+    }
+    let out = child.wait_with_output().unwrap();
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn surge(args: &[&str]) -> (i32, String, String) {
+    surge_in(args, None)
+}
+
+fn json(args: &[&str]) -> Value {
+    let (code, out, err) = surge(args);
+    assert_eq!(code, 0, "{args:?}: {err}");
+    serde_json::from_str(&out).unwrap()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("surge-first-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const LOOP: &str = "[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"mras\"\ngamma = 5.0\n[valve]\ntau = 3.0\n";
+
+#[test]
+fn flags_are_scenario_keys_with_the_same_defaults() {
+    // The same case as flags and as a file (no disturbance.tau in either: both default to 1).
+    let d = tmp("vocab");
+    let f = d.join("s.toml");
+    std::fs::write(&f, LOOP).unwrap();
+    let file = json(&["run", f.to_str().unwrap(), "--json"]);
+    let flags = json(&[
+        "control",
+        "--controller-kind",
+        "mras",
+        "--controller-gamma",
+        "5",
+        "--disturbance-target",
+        "0.35",
+        "--valve-tau",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(file["metrics"], flags["metrics"]);
+    // The old names still work, with one deprecation line each, and the same numbers.
+    let (code, out, err) = surge(&[
+        "control",
+        "--controller",
+        "mras",
+        "--gamma",
+        "5",
+        "--disturbance",
+        "0.35",
+        "--tau-v",
+        "3",
+        "--json",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let old: Value = serde_json::from_str(&out).unwrap();
+    assert_eq!(old["metrics"], flags["metrics"]);
+    assert_eq!(
+        err.lines().filter(|l| l.contains("deprecated")).count(),
+        4,
+        "{err}"
+    );
+    assert!(err.contains("--tau-v is deprecated: use --valve-tau (the scenario key valve.tau)"));
+    // A ramp takes `target` like a lag; its old `to` is read with a deprecation line.
+    let ramp = d.join("ramp.toml");
+    std::fs::write(
+        &ramp,
+        "[disturbance]\nkind = \"ramp\"\nto = 0.4\nduration = 2.0\n[controller]\nkind = \"pd\"\n",
+    )
+    .unwrap();
+    let (code, _, err) = surge(&["run", ramp.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        err.contains("disturbance.to (line 3) is deprecated"),
+        "{err}"
+    );
+    // `equilibrium --phi` is `--equilibrium`, as in `limit-cycle`.
+    let a = json(&["equilibrium", "--equilibrium", "0.4", "--json"]);
+    let (_, out, err) = surge(&["equilibrium", "--phi", "0.4", "--json"]);
+    assert_eq!(serde_json::from_str::<Value>(&out).unwrap(), a);
+    assert!(err.contains("--phi is deprecated: use --equilibrium"));
+    // The model height is --model-h; the RK4 step is --solver-h: no more --H vs --h.
+    let b = json(&["analyze", "--model-h", "0.2", "--json"]);
+    assert_eq!(b["model"]["H"], 0.2);
+}
+
+#[test]
+fn nothing_given_is_silently_ignored() {
+    let d = tmp("ignored");
+    let bad = [
+        ("lag_duration.toml", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\nduration = 5.0\n[controller]\nkind = \"pd\"\n", "disturbance.duration"),
+        ("lag_t_start.toml", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\nt_start = 1.0\n[controller]\nkind = \"pd\"\n", "disturbance.t_start"),
+        ("ramp_tau.toml", "[disturbance]\nkind = \"ramp\"\ntarget = 0.35\nduration = 1.0\ntau = 2.0\n[controller]\nkind = \"pd\"\n", "disturbance.tau"),
+        ("none_gains.toml", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"none\"\nkp = 3.0\n", "controller.kp"),
+    ];
+    for (name, text, needle) in bad {
+        let p = d.join(name);
+        std::fs::write(&p, text).unwrap();
+        let (code, _, err) = surge(&["run", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{name}");
+        assert!(
+            err.contains(needle) && err.lines().count() == 1,
+            "{name}: {err}"
+        );
+    }
+    let (code, _, err) = surge(&[
+        "control",
+        "--controller-kind",
+        "pd",
+        "--disturbance-target",
+        "0.35",
+        "--controller-gamma",
+        "5",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("--controller-gamma") && err.contains("mras"),
+        "{err}"
+    );
+    // A sweep over disturbance.target on a ramp base now varies the case.
+    std::fs::write(d.join("base.toml"), "[disturbance]\nkind = \"ramp\"\ntarget = 0.4\nduration = 2.0\n[controller]\nkind = \"pd\"\n").unwrap();
+    let sweep = d.join("sweep.toml");
+    std::fs::write(
+        &sweep,
+        "base = \"base.toml\"\n[grid]\n\"disturbance.target\" = [0.3, 0.5]\n",
+    )
+    .unwrap();
+    let v = json(&["sweep", sweep.to_str().unwrap(), "--json"]);
+    let rows = v["rows"].as_array().unwrap();
+    assert_ne!(rows[0]["metrics"]["final_y"], rows[1]["metrics"]["final_y"]);
+}
+
+#[test]
+fn out_of_range_disturbances_are_refused() {
+    for d in ["-0.2", "1.5"] {
+        let (code, _, err) = surge(&[
+            "control",
+            "--controller-kind",
+            "pd",
+            "--disturbance-target",
+            d,
+        ]);
+        assert_eq!(code, 2, "{d}");
+        assert!(
+            err.contains("--disturbance-target") && err.contains(d) && err.contains("[0, 0.8]"),
+            "{err}"
+        );
+    }
+}
+
+#[test]
+fn labels_say_what_was_run_and_for_which_model() {
+    let v = json(&[
+        "control",
+        "--controller-kind",
+        "none",
+        "--disturbance-target",
+        "0.35",
+        "--json",
+    ]);
+    assert_eq!(v["controller"], "none");
+    let (_, out, _) = surge(&["analyze"]);
+    assert!(out.contains("(paper: about 0.43)"));
+    let (_, out, _) = surge(&["analyze", "--model-b", "1.2"]);
+    assert!(!out.contains("paper"), "{out}");
+    // Stable everywhere is a result, not an error.
+    let (code, out, err) = surge(&["analyze", "--model-b", "0.3"]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("surge point      none"), "{out}");
+    assert!(json(&["analyze", "--model-b", "0.3", "--json"])["surge_point"].is_null());
+    // The search covers the characteristic's own range: B = 3, W = 0.5, H = 0.3 surges near 0.98.
+    let v = json(&[
+        "analyze",
+        "--model-b",
+        "3",
+        "--model-w",
+        "0.5",
+        "--model-h",
+        "0.3",
+        "--json",
+    ]);
+    let phi = v["surge_point"]["phi"].as_f64().unwrap();
+    // Independently: the trace B psi_c' − phi/(2 B psi_c) on the equilibrium line, bisected.
+    let (b, h, w, c0) = (3.0f64, 0.3, 0.5, 0.352);
+    let trace = |p: f64| {
+        let x = p / w - 1.0;
+        let psi = c0 + h * (1.0 + 1.5 * x - 0.5 * x * x * x);
+        b * 1.5 * h / w * (1.0 - x * x) - p / (2.0 * b * psi)
+    };
+    let (mut lo, mut hi) = (0.6, 1.2);
+    for _ in 0..100 {
+        let m = 0.5 * (lo + hi);
+        if trace(m) > 0.0 {
+            lo = m
+        } else {
+            hi = m
+        }
+    }
+    assert!((phi - lo).abs() < 1e-9, "{phi} vs {lo}");
+}
+
+#[test]
+fn transient_surge_and_margins_are_in_every_run() {
+    let v = json(&[
+        "control",
+        "--controller-kind",
+        "pd",
+        "--disturbance-target",
+        "0.2",
+        "--valve-tau",
+        "8",
+        "--plant-kind",
+        "coupled",
+        "--plant-measure",
+        "duct",
+        "--json",
+    ]);
+    let m = &v["metrics"];
+    assert_eq!(m["surge_detected"], true);
+    assert!(m["surge_count"].as_u64().unwrap() >= 1);
+    assert!(m["min_surge_margin"].as_f64().unwrap() < 0.0);
+    let events = v["surge_events"].as_array().unwrap();
+    assert_eq!(events[0]["kind"], "surge");
+    assert_eq!(events[0]["t"], m["first_surge_time"]);
+    // [expect] takes the new metrics; a sweep writes them.
+    let d = tmp("margin");
+    let f = d.join("s.toml");
+    std::fs::write(
+        &f,
+        format!("{LOOP}[expect]\nsurge_count = [0, 0]\nmin_surge_margin = [0.1, 0.2]\n"),
+    )
+    .unwrap();
+    let (code, _, err) = surge(&["run", f.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    std::fs::write(
+        d.join("sweep.toml"),
+        "base = \"s.toml\"\n[grid]\n\"controller.gamma\" = [1.0, 5.0]\n",
+    )
+    .unwrap();
+    let csv = d.join("rows.csv");
+    let (code, _, err) = surge(&[
+        "sweep",
+        d.join("sweep.toml").to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let header = std::fs::read_to_string(&csv)
+        .unwrap()
+        .lines()
+        .next()
+        .unwrap()
+        .to_string();
+    assert!(
+        header.contains("min_surge_margin") && header.contains("surge_count"),
+        "{header}"
+    );
+}
+
+#[test]
+fn long_runs_stream_decimate_or_are_refused_up_front() {
+    let d = tmp("memory");
+    let csv = d.join("big.csv");
+    // 1e6 time units at dt 0.01 is 1e8 rows: refused before anything runs.
+    let t = std::time::Instant::now();
+    let (code, _, err) = surge(&[
+        "control",
+        "--controller-kind",
+        "mras",
+        "--disturbance-target",
+        "0.35",
+        "--run-t-end",
+        "1e6",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("rows") && err.contains("--every"), "{err}");
+    assert!(t.elapsed().as_secs_f64() < 5.0);
+    assert!(!csv.exists());
+    // Decimated: every 10th of 0.01-spaced rows over 100 time units.
+    let (code, _, err) = surge(&[
+        "control",
+        "--controller-kind",
+        "mras",
+        "--disturbance-target",
+        "0.35",
+        "--run-t-end",
+        "100",
+        "--every",
+        "10",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    assert_eq!(text.lines().count(), 1 + 1001);
+    let t1: f64 = text
+        .lines()
+        .nth(2)
+        .unwrap()
+        .split(',')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!((t1 - 0.1).abs() < 1e-12);
+}
+
+#[test]
+fn scripts_get_one_shape_stdin_and_json_errors() {
+    // `run -` reads the scenario from stdin, and prints the same shape as `control`.
+    let (code, out, err) = surge_in(&["run", "-", "--json"], Some(LOOP));
+    assert_eq!(code, 0, "{err}");
+    let v: Value = serde_json::from_str(&out).unwrap();
+    for k in [
+        "controller",
+        "metrics",
+        "surge_events",
+        "stats",
+        "expectations_failed",
+    ] {
+        assert!(!v[k].is_null(), "{k}");
+    }
+    // With --json, errors are JSON too (exit 2), whether from the flags or from the run.
+    for args in [
+        vec![
+            "control",
+            "--controller-kind",
+            "pd",
+            "--disturbance-target",
+            "5",
+            "--json",
+        ],
+        vec![
+            "control",
+            "--controller-kind",
+            "pd",
+            "--disturbance-target",
+            "x",
+            "--json",
+        ],
+    ] {
+        let (code, _, err) = surge(&args);
+        assert_eq!(code, 2);
+        let e: Value =
+            serde_json::from_str(err.trim()).unwrap_or_else(|_| panic!("not JSON: {err}"));
+        assert!(
+            e["error"].as_str().unwrap().contains("disturbance-target"),
+            "{e}"
+        );
+        assert_eq!(e["exit_code"], 2);
+    }
+}
+
+#[test]
+fn single_runs_plot_to_svg_and_png_with_units() {
+    let d = tmp("plot");
+    for ext in ["svg", "png"] {
+        let p = d.join(format!("run.{ext}"));
+        let (code, _, err) = surge(&[
+            "control",
+            "--controller-kind",
+            "mras",
+            "--disturbance-target",
+            "0.35",
+            "--plot",
+            p.to_str().unwrap(),
+        ]);
+        assert_eq!(code, 0, "{err}");
+        assert!(err.contains(&format!("wrote {}", p.display())), "{err}");
+        let bytes = std::fs::read(&p).unwrap();
+        if ext == "png" {
+            assert_eq!(&bytes[1..4], b"PNG");
+        } else {
+            let svg = String::from_utf8(bytes).unwrap();
+            assert!(svg.contains("time (s)") && svg.contains("flow (non-dimensional"));
+        }
+    }
+    let f = d.join("s.toml");
+    std::fs::write(
+        &f,
+        format!(
+            "{LOOP}[output]\nplot = \"{}\"\n",
+            d.join("from_file.png").display()
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = surge(&["run", f.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert_eq!(
+        &std::fs::read(d.join("from_file.png")).unwrap()[1..4],
+        b"PNG"
+    );
+}
