@@ -175,6 +175,29 @@ pub enum Command {
     /// Read a compressor map (CSV or GasTurb .map): speed lines, surge line, cubic fits; with a
     /// machine and --flow, the operating point's margins and its surge cycle in seconds and kg/s.
     Map(MapArgs),
+    /// Print the JSON Schema of scenario files (or sweep files), or the key reference as Markdown.
+    Schema(SchemaArgs),
+    /// Write the man page (roff) or a shell completion script to stdout.
+    Manual(ManualArgs),
+}
+
+/// `surge schema`.
+#[derive(Debug, Args)]
+pub struct SchemaArgs {
+    /// The schema of sweep files instead of scenario files.
+    #[arg(long)]
+    pub sweep: bool,
+    /// The key reference of both, as Markdown (what docs/scenarios.md holds).
+    #[arg(long, conflicts_with = "sweep")]
+    pub markdown: bool,
+}
+
+/// `surge manual`.
+#[derive(Debug, Args)]
+pub struct ManualArgs {
+    /// A completion script for this shell instead of the man page.
+    #[arg(long, value_enum)]
+    pub completions: Option<clap_complete::Shell>,
 }
 
 /// A machine's geometry, speed and gas (all in SI units).

@@ -17,7 +17,7 @@ use surge::sim::*;
 pub const MAX_FILE_BYTES: u64 = 1 << 20;
 
 /// A whole case.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Name shown in outputs.
@@ -63,24 +63,26 @@ pub struct Scenario {
     /// A compressor map in the loop (coupled plant; needs `[machine]`).
     #[serde(default)]
     pub map: Option<MapSection>,
-    /// Expected results, checked after the run: `metric = [lo, hi]` or `metric = true|false`.
+    /// Expected results, checked after the run: `metric = [lo, hi]` or `metric = true|false`,
+    /// for any metric of the run's JSON summary.
     #[serde(default)]
+    #[schemars(with = "BTreeMap<String, serde_json::Value>")]
     pub expect: BTreeMap<String, toml::Value>,
 }
 
 /// `[model]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelSection {
-    /// psi_c0.
+    /// Shut-off head `psi_c0` of the cubic characteristic (finite; `--model-psi-c0`).
     pub psi_c0: f64,
-    /// H.
+    /// Semi-height `H` of the cubic (> 0; `--model-h`).
     #[serde(rename = "H")]
     pub h: f64,
-    /// W.
+    /// Semi-width `W` of the cubic (> 0; its peak is at `phi = 2W`; `--model-w`).
     #[serde(rename = "W")]
     pub w: f64,
-    /// Greitzer's B.
+    /// Greitzer's `B` (> 0; set by `[machine]` when there is one; `--model-b`).
     #[serde(rename = "B")]
     pub b: f64,
 }
@@ -97,7 +99,7 @@ impl Default for ModelSection {
 }
 
 /// `[machine]`: geometry and gas in SI units.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MachineSection {
     /// Tip speed at design speed [m/s] (or `rpm` and `tip_diameter`).
@@ -123,7 +125,7 @@ pub struct MachineSection {
 }
 
 /// `[map]`: a file or an inline table of speed lines.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MapSection {
     /// A `.map` (GasTurb) or CSV file, relative to the scenario file.
@@ -141,7 +143,7 @@ pub struct MapSection {
 }
 
 /// One inline speed line.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct InlineSpeedLine {
     /// Speed (fraction of design).
@@ -155,12 +157,12 @@ pub struct InlineSpeedLine {
 }
 
 /// `[plant]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantSection {
-    /// `paper` (y = d + co) or `coupled` (the compressor in the loop).
+    /// `paper`: the paper's loop `y = d + co`; `coupled`: the compressor in the loop (`--plant-kind`).
     pub kind: PlantKindKey,
-    /// `outflow` or `duct` (coupled plant).
+    /// What the coupled plant's sensor measures: `outflow` (plenum outflow `phi_T + co`) or `duct` (`phi`) (`--plant-measure`).
     pub measure: Measurement,
 }
 
@@ -174,7 +176,7 @@ impl Default for PlantSection {
 }
 
 /// Plant kinds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum PlantKindKey {
     /// The paper's loop.
@@ -184,24 +186,24 @@ pub enum PlantKindKey {
 }
 
 /// A profile (disturbance or speed).
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ProfileSection {
-    /// `lag`, `ramp`, `table` or `constant`.
+    /// `lag` (first-order lag to `target`), `ramp` (linear to `target`), `table` (`points`, linear between) or `constant` (at `start`). A key the kind does not use is an error.
     pub kind: ProfileKind,
     /// Value at t = 0 (disturbance default: `r` for the rest start, 0 for the zero start; speed: 1).
     #[serde(default)]
     pub start: Option<f64>,
-    /// Lag and ramp: final value (`to` is its old name on a ramp, still read, deprecated).
+    /// Lag and ramp: final value; for the disturbance within the compressor's flow range, `[0, 0.8]` for the paper (`--disturbance-target`; `to` is its deprecated old name).
     #[serde(default, alias = "to")]
     pub target: Option<f64>,
-    /// Lag: time constant [default 1].
+    /// Lag: time constant (> 0, default 1) (`--disturbance-tau`).
     #[serde(default)]
     pub tau: Option<f64>,
     /// Ramp: start time [default 0].
     #[serde(default)]
     pub t_start: Option<f64>,
-    /// Ramp: duration.
+    /// Ramp: duration (> 0).
     #[serde(default)]
     pub duration: Option<f64>,
     /// Table: `[[t, value], ...]`.
@@ -210,7 +212,7 @@ pub struct ProfileSection {
 }
 
 /// Profile kinds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ProfileKind {
     /// First-order lag.
@@ -224,16 +226,16 @@ pub enum ProfileKind {
 }
 
 /// `[reference]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ReferenceSection {
-    /// Reference flow.
+    /// Reference flow `r` (`--reference-r`).
     pub r: f64,
-    /// Steps `[[t, r], ...]`.
+    /// Reference steps `[[t, r], ...]`, times increasing.
     pub steps: Vec<[f64; 2]>,
-    /// Reference model `wn²`.
+    /// MRAS reference model `wn²` of `wn²/(s² + 2ζwn s + wn²)` (> 0).
     pub wn2: f64,
-    /// Reference model `2ζωn`.
+    /// MRAS reference model `2ζwn` (> 0).
     pub two_zeta_wn: f64,
 }
 
@@ -249,14 +251,14 @@ impl Default for ReferenceSection {
 }
 
 /// `[valve]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ValveSection {
-    /// Time constant.
+    /// Valve time constant `tau_v` of `x' = (u − x)/tau_v` (> 0; `--valve-tau`).
     pub tau: f64,
-    /// Minimum recycle flow.
+    /// Smallest recycle flow, the valve's closed end (`co = clamp(x, co_min, co_max)`).
     pub co_min: f64,
-    /// Maximum recycle flow.
+    /// Largest recycle flow (> `co_min`).
     pub co_max: f64,
 }
 
@@ -271,36 +273,36 @@ impl Default for ValveSection {
 }
 
 /// `[controller]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ControllerSection {
-    /// `pd`, `pid`, `mras` or `none`.
+    /// `pd` (Kp 10, Kd 0.7), `pid` (Kp 10, Ki 24, Kd 1), `mras` (adaptive PD, MIT rule) or `none` (valve at its minimum) (`--controller-kind`).
     pub kind: ControllerKey,
-    /// Proportional gain (MRAS: initial k1 = k2).
+    /// Proportional gain (pd/pid; default by kind); for `mras` the initial `k1 = k2` (default 10) (`--controller-kp`).
     #[serde(default)]
     pub kp: Option<f64>,
-    /// Integral gain.
+    /// Integral gain (pid only, >= 0) (`--controller-ki`).
     #[serde(default)]
     pub ki: Option<f64>,
-    /// Derivative gain (MRAS: initial k3).
+    /// Derivative gain (>= 0); for `mras` the initial `k3` (default 0.7) (`--controller-kd`).
     #[serde(default)]
     pub kd: Option<f64>,
-    /// `none`, `clamp` or `back_calculation`.
+    /// PID anti-windup: `none` (the paper), `clamp` (conditional integration), `back_calculation` (tracks clamp(u) − u), `back_calculation_valve` (tracks the valve output co − x) (`--controller-anti-windup`).
     #[serde(default)]
     pub anti_windup: Option<AntiWindup>,
-    /// Derivative filter N.
+    /// Derivative filter `N` of `Kd s/(1 + s Td/N)` (pd/pid, > 0) (`--controller-filter`).
     #[serde(default)]
     pub filter: Option<f64>,
-    /// MRAS adaptation gain.
+    /// MRAS adaptation gain `gamma` (mras only, >= 0, default 1) (`--controller-gamma`).
     #[serde(default)]
     pub gamma: Option<f64>,
-    /// MRAS initial gains `[k1, k2, k3]`.
+    /// MRAS initial gains `[k1, k2, k3]` (mras only; default `[kp, kp, kd]`).
     #[serde(default)]
     pub k0: Option<[f64; 3]>,
 }
 
 /// Controller kinds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ControllerKey {
     /// Fixed PD.
@@ -314,16 +316,16 @@ pub enum ControllerKey {
 }
 
 /// `[run]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RunSection {
-    /// `rest` or `zero`.
+    /// Start preset: `rest` (at rest at the design point) or `zero` (every state 0) (`--run-start`).
     pub start: StartPreset,
-    /// End time.
+    /// End time (> 0, at most 1e7) (`--run-t-end`).
     pub t_end: f64,
-    /// Scan time (0: continuous).
+    /// Controller scan time with a zero-order hold on `u` (0: continuous) (`--run-sample-time`).
     pub sample_time: f64,
-    /// Surge line for the metrics (default: the model's surge point).
+    /// Surge line for the metrics (default: the model's surge point; the characteristic's peak where there is none).
     pub surge_line: Option<f64>,
 }
 
@@ -339,18 +341,18 @@ impl Default for RunSection {
 }
 
 /// `[solver]`.
-#[derive(Debug, Clone, Serialize, Deserialize)]
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSection {
-    /// `dopri5` or `rk4`.
+    /// `dopri5` (adaptive, valve switches located as events) or `rk4` (fixed step) (`--solver-method`).
     pub method: SolverKey,
-    /// Relative tolerance.
+    /// DOPRI5 relative tolerance (> 0) (`--solver-rtol`).
     pub rtol: f64,
-    /// Absolute tolerance.
+    /// DOPRI5 absolute tolerance (> 0) (`--solver-atol`).
     pub atol: f64,
-    /// RK4 step.
+    /// RK4 step (> 0) (`--solver-h`).
     pub h: f64,
-    /// Step budget.
+    /// Step budget of one integration (a run also stops, with a named error, past 2e6 stored steps).
     pub max_steps: usize,
 }
 
@@ -367,7 +369,7 @@ impl Default for SolverSection {
 }
 
 /// Solver kinds.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum SolverKey {
     /// Adaptive DOPRI5 with events.
@@ -377,22 +379,22 @@ pub enum SolverKey {
 }
 
 /// `[output]`.
-#[derive(Debug, Clone, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct OutputSection {
-    /// JSON summary file.
+    /// Write the JSON summary here.
     #[serde(default)]
     pub json: Option<String>,
-    /// CSV trajectory file.
+    /// Stream the trajectory `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi` here (`--csv`).
     #[serde(default)]
     pub csv: Option<String>,
-    /// Trajectory spacing.
+    /// Spacing of the trajectory and plot samples (> 0, default 0.01) (`--output-dt`).
     #[serde(default)]
     pub dt: Option<f64>,
-    /// Plot of the run (`.svg` or `.png`).
+    /// Plot the run: flows against time (`.svg` or `.png`) (`--plot`).
     #[serde(default)]
     pub plot: Option<String>,
-    /// Write every N-th trajectory row (decimation, at least 1).
+    /// Write every N-th trajectory row (decimation, at least 1, default 1) (`--every`).
     #[serde(default)]
     pub every: Option<u64>,
 }

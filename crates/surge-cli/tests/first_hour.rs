@@ -427,3 +427,101 @@ fn single_runs_plot_to_svg_and_png_with_units() {
         b"PNG"
     );
 }
+
+fn schema_has(schema: &Value, root: &Value, path: &[&str]) -> bool {
+    let resolve = |v: &Value| -> Value {
+        let mut v = v.clone();
+        for _ in 0..4 {
+            if let Some(r) = v.get("$ref").and_then(Value::as_str) {
+                v = root["$defs"][r.trim_start_matches("#/$defs/")].clone();
+            } else if let Some(alts) = v.get("anyOf").and_then(Value::as_array) {
+                v = alts
+                    .iter()
+                    .find(|a| a.get("type") != Some(&Value::from("null")))
+                    .cloned()
+                    .unwrap_or(Value::Null);
+            } else if let Some(items) = v.get("items") {
+                v = items.clone();
+            }
+        }
+        v
+    };
+    let mut cur = resolve(schema);
+    for p in path {
+        match cur.get("properties").and_then(|ps| ps.get(*p)) {
+            Some(next) => cur = resolve(next),
+            None => {
+                return cur
+                    .get("additionalProperties")
+                    .is_some_and(|a| a != &Value::Bool(false))
+            }
+        }
+    }
+    true
+}
+
+fn keys(v: &toml::Value, prefix: Vec<String>, out: &mut Vec<Vec<String>>) {
+    if let Some(t) = v.as_table() {
+        for (k, v) in t {
+            let mut p = prefix.clone();
+            p.push(k.clone());
+            out.push(p.clone());
+            keys(v, p, out);
+        }
+    } else if let Some(a) = v.as_array() {
+        for item in a.iter().filter(|i| i.is_table()) {
+            keys(item, prefix.clone(), out);
+        }
+    }
+}
+
+#[test]
+fn the_schema_covers_every_example_and_docs_follow_it() {
+    let schema = json(&["schema"]);
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for entry in std::fs::read_dir(root.join("examples/scenarios")).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if !name.ends_with(".toml") || name.starts_with("sweep") {
+            continue;
+        }
+        let v: toml::Value = toml::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let mut ks = Vec::new();
+        keys(&v, vec![], &mut ks);
+        for k in ks.iter().filter(|k| k[0] != "expect") {
+            let parts: Vec<&str> = k.iter().map(String::as_str).collect();
+            assert!(
+                schema_has(&schema, &schema, &parts),
+                "{name}: {parts:?} not in the schema"
+            );
+        }
+    }
+    assert!(
+        !schema_has(&schema, &schema, &["valve", "tua"]),
+        "a misspelt key must not validate"
+    );
+    let sweep = json(&["schema", "--sweep"]);
+    assert!(schema_has(&sweep, &sweep, &["random", "seed"]));
+    // docs/scenarios.md is the generated reference, word for word.
+    let (code, md, _) = surge(&["schema", "--markdown"]);
+    assert_eq!(code, 0);
+    let doc = std::fs::read_to_string(root.join("docs/scenarios.md")).unwrap();
+    assert_eq!(
+        doc, md,
+        "docs/scenarios.md is stale: run `surge schema --markdown > docs/scenarios.md`"
+    );
+    assert!(md.contains("| `valve.tau` | number | `2.0` |") && md.contains("`--valve-tau`"));
+}
+
+#[test]
+fn man_page_and_completions_come_from_the_same_definitions() {
+    let (code, man, _) = surge(&["manual"]);
+    assert_eq!(code, 0);
+    assert!(man.contains(".TH surge 1") && man.contains("control"));
+    let (code, bash, _) = surge(&["manual", "--completions", "bash"]);
+    assert_eq!(code, 0);
+    assert!(bash.contains("--valve-tau") && bash.contains("_surge"));
+    let (code, _, err) = surge(&["manual", "--completions", "tcsh"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("tcsh"));
+}

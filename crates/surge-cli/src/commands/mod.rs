@@ -5,6 +5,7 @@ pub mod control;
 mod core;
 pub mod machine;
 pub mod scenario;
+pub mod schema;
 
 use crate::cli::{Cli, Command, ModelArgs, ThrottleArgs};
 use anyhow::Result;
@@ -28,6 +29,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Bench(a) => bench::bench(a),
         Command::Machine(a) => machine::machine(a),
         Command::Map(a) => machine::map(a),
+        Command::Schema(a) => schema::schema(a),
+        Command::Manual(a) => manual(a),
     }
 }
 
@@ -90,4 +93,15 @@ pub fn check_rows(rows: f64, force: bool, what: &str) -> Result<()> {
         );
     }
     Ok(())
+}
+
+fn manual(a: crate::cli::ManualArgs) -> Result<()> {
+    use clap::CommandFactory;
+    let mut cmd = crate::cli::Cli::command();
+    let mut out = Vec::new();
+    match a.completions {
+        Some(shell) => clap_complete::generate(shell, &mut cmd, "surge", &mut out),
+        None => clap_mangen::Man::new(cmd).render(&mut out)?,
+    }
+    crate::output::print(&String::from_utf8_lossy(&out))
 }

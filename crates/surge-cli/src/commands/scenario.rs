@@ -437,56 +437,77 @@ impl crate::scenario::Case {
     }
 }
 
-/// A grid axis: a list or an evenly spaced range.
-#[derive(Debug, Clone, Deserialize)]
+/// A grid axis: a list of values, or an evenly spaced range.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(untagged)]
-enum GridSpec {
+pub(crate) enum GridSpec {
+    /// The values, e.g. `[0.3, 0.35, 0.4]`.
     List(Vec<f64>),
+    /// `{ from = 0.3, to = 0.6, points = 7 }`.
     Range(RangeSpec),
 }
 
-#[derive(Debug, Clone, Deserialize)]
+/// An evenly spaced range, ends included.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct RangeSpec {
+pub(crate) struct RangeSpec {
+    /// First value.
     from: f64,
+    /// Last value.
     to: f64,
+    /// Number of values (at least 2).
     points: usize,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+/// The distribution of one Monte-Carlo parameter: exactly one of `uniform` or `normal`.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct Dist {
+pub(crate) struct Dist {
+    /// `[lo, hi]`.
     #[serde(default)]
     uniform: Option<[f64; 2]>,
+    /// `[mean, standard deviation]`.
     #[serde(default)]
     normal: Option<[f64; 2]>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+/// A seeded Monte-Carlo sample of the base scenario's parameters.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct RandomSpec {
+pub(crate) struct RandomSpec {
+    /// Seed (the same seed gives the same cases on any machine and thread count).
     seed: u64,
+    /// Number of cases.
     samples: usize,
+    /// Parameter (dotted scenario key, e.g. `"controller.gamma"`) → distribution.
     parameters: BTreeMap<String, Dist>,
 }
 
-#[derive(Debug, Clone, Default, Deserialize)]
+/// `[output]` of a sweep file.
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct SweepOutput {
+pub(crate) struct SweepOutput {
+    /// One CSV row per case.
     #[serde(default)]
     csv: Option<String>,
+    /// All rows as JSON.
     #[serde(default)]
     json: Option<String>,
 }
 
-#[derive(Debug, Clone, Deserialize)]
+/// A sweep file: a base scenario varied over a grid (every combination) or a random sample.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
-struct SweepFile {
+pub(crate) struct SweepFile {
+    /// The base scenario file, relative to the sweep file.
     base: String,
+    /// Parameter (dotted scenario key, e.g. `"disturbance.target"`) → values.
     #[serde(default)]
     grid: BTreeMap<String, GridSpec>,
+    /// A seeded Monte-Carlo sample instead of (or besides) the grid.
     #[serde(default)]
     random: Option<RandomSpec>,
+    /// Outputs.
     #[serde(default)]
     output: SweepOutput,
 }

@@ -6,6 +6,7 @@ use crate::error::{require_finite, require_non_negative, require_positive, Resul
 /// How the PID integrator is kept from winding up while the valve saturates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum AntiWindup {
     /// Plain integrator (the paper).
     None,

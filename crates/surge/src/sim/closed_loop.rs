@@ -37,6 +37,7 @@ pub fn paper_surge_line() -> f64 {
 /// Which flow the coupled plant's sensor measures.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum Measurement {
     /// The plenum outflow `phi_T + co` (steady state: the paper's `y = d + co`).
     Outflow,
@@ -108,6 +109,7 @@ pub enum Plant {
 /// Initial state of the loop (docs/model.md §4).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum StartPreset {
     /// At rest at the design point: `d0 = r`, `x = 0`, reference model and filters at steady state.
     Rest,

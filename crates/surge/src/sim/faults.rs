@@ -12,6 +12,7 @@ use crate::error::{require_finite, require_non_negative, require_positive, Resul
 /// What goes wrong with the flow sensor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub enum SensorFaultKind {
     /// The measurement reads NaN (a broken transmitter).
     NotFinite,
@@ -22,6 +23,7 @@ pub enum SensorFaultKind {
 /// A sensor fault during `[t_start, t_start + duration)`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct SensorFault {
     /// Kind.
     pub kind: SensorFaultKind,
@@ -40,6 +42,7 @@ pub struct SensorFault {
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields, default)]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
 pub struct FaultConfig {
     /// A sensor fault.
     pub sensor: Option<SensorFault>,
