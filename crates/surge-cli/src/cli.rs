@@ -320,9 +320,13 @@ pub struct RunArgs {
 
 /// `surge sweep`.
 #[derive(Debug, Args)]
+#[command(args_conflicts_with_subcommands = true)]
 pub struct SweepArgs {
+    /// `merge`: join shards' CSV files.
+    #[command(subcommand)]
+    pub command: Option<SweepCommand>,
     /// The sweep file.
-    pub file: PathBuf,
+    pub file: Option<PathBuf>,
     /// Print all rows as JSON.
     #[arg(long)]
     pub json: bool,
@@ -335,9 +339,52 @@ pub struct SweepArgs {
     /// Worker threads (0: one per core).
     #[arg(long, default_value = "0")]
     pub threads: usize,
+    /// Run only shard K of N (1-based; a contiguous block of cases, the same on every machine),
+    /// e.g. `--shard 3/8`; join the shards' CSV files with `surge sweep merge`.
+    #[arg(long, value_name = "K/N", value_parser = shard)]
+    pub shard: Option<(usize, usize)>,
     /// Allow more than 1e7 cases.
     #[arg(long)]
     pub force: bool,
+}
+
+/// `surge sweep` subcommands.
+#[derive(Debug, Subcommand)]
+pub enum SweepCommand {
+    /// Merge shards' CSV files into the file one run writes: `surge sweep merge OUT.csv PARTS...`.
+    Merge(MergeArgs),
+}
+
+/// `surge sweep merge`.
+#[derive(Debug, Args)]
+pub struct MergeArgs {
+    /// The merged CSV file.
+    pub out: PathBuf,
+    /// The shards' CSV files (any order).
+    #[arg(required = true)]
+    pub parts: Vec<PathBuf>,
+    /// Check that the shards hold exactly this many cases (a missing last shard is caught).
+    #[arg(long)]
+    pub cases: Option<usize>,
+}
+
+/// Parse `K/N` with `1 <= K <= N`.
+pub fn shard(s: &str) -> Result<(usize, usize), String> {
+    let (k, n) = s
+        .split_once('/')
+        .ok_or_else(|| format!("'{s}' is not K/N (e.g. 3/8)"))?;
+    let k: usize = k
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{k}' is not a shard number"))?;
+    let n: usize = n
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{n}' is not a shard count"))?;
+    if n == 0 || k == 0 || k > n {
+        return Err(format!("shard {k}/{n}: need 1 <= K <= N"));
+    }
+    Ok((k, n))
 }
 
 /// `surge reproduce`.

@@ -242,3 +242,87 @@ fn malformed_sweeps_are_named_errors() {
     assert!(v["rows"][1]["error"].as_str().unwrap().contains("tau"));
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn sharded_sweeps_merge_to_the_single_run_byte_for_byte() {
+    let d = tmp("shards");
+    let sweep = examples().join("sweep_gamma.toml");
+    let whole = d.join("whole.csv");
+    let (code, _, err) = surge(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--csv",
+        whole.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let want = std::fs::read(&whole).unwrap();
+    for n in [1usize, 3, 7] {
+        let mut parts = Vec::new();
+        // Run the shards in reverse order, on 1 thread: neither order nor threads matter.
+        for k in (1..=n).rev() {
+            let p = d.join(format!("part-{k}-of-{n}.csv"));
+            let (code, _, err) = surge(&[
+                "sweep",
+                sweep.to_str().unwrap(),
+                "--shard",
+                &format!("{k}/{n}"),
+                "--threads",
+                "1",
+                "--csv",
+                p.to_str().unwrap(),
+            ]);
+            assert_eq!(code, 0, "{k}/{n}: {err}");
+            parts.push(p.to_string_lossy().into_owned());
+        }
+        let merged = d.join(format!("merged-{n}.csv"));
+        let mut args = vec![
+            "sweep".to_string(),
+            "merge".into(),
+            merged.to_string_lossy().into_owned(),
+            "--cases".into(),
+            "30".into(),
+        ];
+        args.extend(parts.iter().cloned());
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let (code, _, err) = surge(&args);
+        assert_eq!(code, 0, "merge {n}: {err}");
+        assert_eq!(std::fs::read(&merged).unwrap(), want, "N = {n}");
+        if n == 7 {
+            // A missing shard is named, whether in the middle or at the end.
+            let (code, _, err) = surge(&[
+                "sweep",
+                "merge",
+                d.join("m.csv").to_str().unwrap(),
+                &parts[0],
+                &parts[1],
+                &parts[3],
+                &parts[4],
+                &parts[5],
+                &parts[6],
+            ]);
+            assert_eq!(code, 2);
+            assert!(err.contains("missing"), "{err}");
+            let (code, _, err) = surge(&[
+                "sweep",
+                "merge",
+                d.join("m.csv").to_str().unwrap(),
+                "--cases",
+                "30",
+                &parts[1],
+                &parts[2],
+                &parts[3],
+                &parts[4],
+                &parts[5],
+                &parts[6],
+            ]);
+            assert_eq!(code, 2);
+            assert!(err.contains("30 expected"), "{err}");
+        }
+    }
+    for bad in ["0/3", "4/3", "x/2", "3"] {
+        let (code, _, err) = surge(&["sweep", sweep.to_str().unwrap(), "--shard", bad]);
+        assert_eq!(code, 2, "{bad}");
+        assert!(err.contains("--shard"), "{bad}: {err}");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}

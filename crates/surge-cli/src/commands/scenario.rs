@@ -614,25 +614,29 @@ fn cases(src: &str, s: &SweepFile, force: bool) -> Result<(Vec<String>, Vec<Vec<
 
 /// Outcome of one sweep case.
 pub struct CaseResult {
+    /// The case's index in the whole sweep (a shard keeps the global index).
+    pub index: usize,
     /// Parameter values.
     pub params: Vec<f64>,
     /// Metrics, or the error.
     pub outcome: std::result::Result<serde_json::Value, String>,
 }
 
-/// Run every case on `threads` threads (0: all). Results are in case order, independent of the thread count.
+/// Run every case on `threads` threads (0: all). Results are in case order, independent of the
+/// thread count; `first` is the global index of `cases[0]` (a shard's offset).
 pub fn run_sweep(
     base: &toml::Value,
     base_dir: &Path,
     names: &[String],
     cases: &[Vec<f64>],
+    first: usize,
     threads: usize,
     progress: &ProgressBar,
 ) -> Result<Vec<CaseResult>> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
-    let one = |params: &Vec<f64>| -> CaseResult {
+    let one = |(k, params): (usize, &Vec<f64>)| -> CaseResult {
         let outcome = (|| -> Result<serde_json::Value> {
             let mut v = base.clone();
             for (n, x) in names.iter().zip(params) {
@@ -648,11 +652,19 @@ pub fn run_sweep(
         .map_err(|e| format!("{e:#}"));
         progress.inc(1);
         CaseResult {
+            index: first + k,
             params: params.clone(),
             outcome,
         }
     };
-    Ok(pool.install(|| cases.par_iter().with_min_len(8).map(one).collect()))
+    Ok(pool.install(|| {
+        cases
+            .par_iter()
+            .enumerate()
+            .with_min_len(8)
+            .map(one)
+            .collect()
+    }))
 }
 
 const SWEEP_COLUMNS: [&str; 21] = [
@@ -691,8 +703,8 @@ pub fn sweep_csv(names: &[String], results: &[CaseResult]) -> String {
         out.push_str(c);
     }
     out.push_str(",error\n");
-    for (i, r) in results.iter().enumerate() {
-        out.push_str(&i.to_string());
+    for r in results {
+        out.push_str(&r.index.to_string());
         for p in &r.params {
             out.push_str(&format!(",{p}"));
         }
@@ -720,22 +732,124 @@ pub fn sweep_csv(names: &[String], results: &[CaseResult]) -> String {
     out
 }
 
+/// The cases of shard `k` of `n` (1-based): a contiguous block, the same on every machine.
+///
+/// ```
+/// let (a, b) = surge_cli::commands::scenario::shard_range(10, 2, 3);
+/// assert_eq!((a, b), (3, 6));
+/// ```
+pub fn shard_range(total: usize, k: usize, n: usize) -> (usize, usize) {
+    (total * (k - 1) / n, total * k / n)
+}
+
+/// `surge sweep merge OUT.csv PARTS...`: the shards' CSV files joined, rows in case order, into
+/// the file a single run writes (byte for byte).
+pub fn merge(out: &Path, parts: &[PathBuf], cases: Option<usize>) -> Result<()> {
+    if parts.is_empty() {
+        bail!(
+            "sweep merge: give the shards' CSV files after {}",
+            out.display()
+        );
+    }
+    let mut header: Option<String> = None;
+    let mut rows: Vec<(usize, String)> = Vec::new();
+    for p in parts {
+        let text = read_text(p).with_context(|| format!("sweep merge: shard {}", p.display()))?;
+        let mut lines = text.lines();
+        let h = lines
+            .next()
+            .with_context(|| format!("sweep merge: {} is empty", p.display()))?;
+        if !h.starts_with("case,") {
+            bail!(
+                "sweep merge: {} is not a sweep CSV (its header does not start with 'case,')",
+                p.display()
+            );
+        }
+        match &header {
+            None => header = Some(h.to_string()),
+            Some(first) if first != h => bail!(
+                "sweep merge: {} has other columns than {} (a shard of another sweep?)",
+                p.display(),
+                parts[0].display()
+            ),
+            _ => {}
+        }
+        for (i, l) in lines.enumerate() {
+            let idx: usize = l
+                .split(',')
+                .next()
+                .and_then(|c| c.parse().ok())
+                .with_context(|| {
+                    format!(
+                        "sweep merge: {} line {}: no case number",
+                        p.display(),
+                        i + 2
+                    )
+                })?;
+            rows.push((idx, l.to_string()));
+        }
+    }
+    rows.sort_by_key(|r| r.0);
+    for (i, r) in rows.iter().enumerate() {
+        if r.0 != i {
+            bail!(
+                "sweep merge: case {} is {} (a shard missing or given twice)",
+                i,
+                if r.0 > i { "missing" } else { "there twice" }
+            );
+        }
+    }
+    if let Some(n) = cases {
+        if rows.len() != n {
+            bail!(
+                "sweep merge: {} cases in the shards, {n} expected (a shard missing?)",
+                rows.len()
+            );
+        }
+    }
+    let mut text = header.unwrap_or_default();
+    text.push('\n');
+    for (_, r) in &rows {
+        text.push_str(r);
+        text.push('\n');
+    }
+    write_atomic(out, text.as_bytes())?;
+    eprintln!(
+        "wrote {} ({} cases from {} shards)",
+        out.display(),
+        rows.len(),
+        parts.len()
+    );
+    Ok(())
+}
+
 pub fn sweep(a: SweepArgs) -> Result<()> {
-    let src = read_text(&a.file)?;
+    if let Some(crate::cli::SweepCommand::Merge(m)) = &a.command {
+        return merge(&m.out, &m.parts, m.cases);
+    }
+    let Some(file) = a.file.clone() else {
+        bail!("give the sweep file: surge sweep FILE (or surge sweep merge OUT.csv PARTS...)");
+    };
+    let a = SweepArgs {
+        file: Some(file),
+        ..a
+    };
+    let file = a.file.clone().unwrap_or_default();
+    let src = read_text(&file)?;
     if src.trim().is_empty() {
         bail!(
             "sweep {} is empty: it needs base = \"scenario.toml\" and a [grid] or [random] section",
-            a.file.display()
+            file.display()
         );
     }
     let spec: SweepFile = toml::from_str(&src)
-        .map_err(|e| anyhow!("sweep {}: {}", a.file.display(), e.to_string().trim_end()))?;
-    let dir = a.file.parent().map(Path::to_path_buf).unwrap_or_default();
+        .map_err(|e| anyhow!("sweep {}: {}", file.display(), e.to_string().trim_end()))?;
+    let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
     let base_path = dir.join(&spec.base);
     let base_src = read_text(&base_path).with_context(|| {
         format!(
             "sweep {}: base (line {})",
-            a.file.display(),
+            file.display(),
             line_of(&src, "base").unwrap_or(1)
         )
     })?;
@@ -752,7 +866,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     let base: toml::Value = toml::from_str(&base_src)
         .map_err(|e| anyhow!("base scenario {}: {e}", base_path.display()))?;
     let (names, cases) =
-        cases(&src, &spec, a.force).with_context(|| format!("sweep {}", a.file.display()))?;
+        cases(&src, &spec, a.force).with_context(|| format!("sweep {}", file.display()))?;
     // A parameter the machine or the map sets would be overwritten: refuse it.
     for n in &names {
         let by_machine = base_scenario.machine.is_some() && n == "model.B";
@@ -761,7 +875,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         if by_machine || by_map {
             bail!(
                 "sweep {}: parameter {n} is set by the base's [{}]; vary the machine or the map instead",
-                a.file.display(),
+                file.display(),
                 if by_machine { "machine" } else { "map" }
             );
         }
@@ -775,7 +889,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         let _: Scenario = v.try_into().map_err(|e: toml::de::Error| {
             anyhow!(
                 "sweep {}: parameter not in the scenario schema: {}",
-                a.file.display(),
+                file.display(),
                 e.to_string().trim_end()
             )
         })?;
@@ -792,8 +906,14 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
     } else {
         ProgressBar::hidden()
     };
+    let total = cases.len();
+    let (lo, hi) = match a.shard {
+        Some((k, n)) => shard_range(total, k, n),
+        None => (0, total),
+    };
+    let cases = &cases[lo..hi];
     let start = std::time::Instant::now();
-    let results = run_sweep(&base, &base_dir, &names, &cases, a.threads, &progress)?;
+    let results = run_sweep(&base, &base_dir, &names, cases, lo, a.threads, &progress)?;
     progress.finish_and_clear();
     let elapsed = start.elapsed().as_secs_f64();
     let failed = results.iter().filter(|r| r.outcome.is_err()).count();
@@ -818,7 +938,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             }
         })
         .collect();
-    let summary = json!({"sweep": a.file.display().to_string(), "cases": results.len(), "failed": failed, "seconds": elapsed, "parameters": names, "rows": rows});
+    let summary = json!({"sweep": file.display().to_string(), "cases": results.len(), "failed": failed, "seconds": elapsed, "parameters": names, "rows": rows});
     if let Some(p) = &spec.output.json {
         write_atomic(
             &out_path(&a.out_dir, p),
