@@ -207,6 +207,34 @@ pub fn run(a: RunArgs) -> Result<()> {
     execute_named(&scenario, &src, &dir, &opts, &label)
 }
 
+/// Run a scenario and return its case, the run and the JSON summary that `surge run --json`
+/// prints (for library users: the Python package calls this).
+pub fn run_scenario(
+    scenario: &Scenario,
+    src: &str,
+    dir: &Path,
+) -> Result<(crate::scenario::Case, LoopResponse, serde_json::Value)> {
+    let case = scenario.to_case_in(src, dir)?;
+    let run = simulate_loop(&case.config, &case.controller)?;
+    let metrics = metrics_value(&run.metrics, &run);
+    let failed = scenario.check_expectations(&metrics)?;
+    let mut summary = json!({
+        "name": scenario.name, "controller": case.controller_name(),
+        "metrics": metrics, "surge_events": run.surge_events, "expectations_failed": failed,
+        "stats": run.stats, "warnings": case.warnings,
+    });
+    if let Some(m) = &case.machine {
+        summary["machine"] = super::machine::machine_json(m);
+        summary["physical"] = physical_metrics(m, &run.metrics, case.config.t_end);
+    }
+    Ok((case, run, summary))
+}
+
+/// The metric columns of a sweep row (the CSV's columns after the parameters).
+pub fn sweep_columns() -> &'static [&'static str] {
+    &SWEEP_COLUMNS
+}
+
 /// Run one case and report it: the same for `run` and `control`.
 pub fn execute(scenario: &Scenario, src: &str, dir: &Path, opts: &RunOptions) -> Result<()> {
     execute_named(scenario, src, dir, opts, "surge control")
@@ -431,7 +459,8 @@ fn summary_text(
 }
 
 impl crate::scenario::Case {
-    fn controller_name(&self) -> &'static str {
+    /// The controller's name (`pd`, `pid`, `mras`, `none`).
+    pub fn controller_name(&self) -> &'static str {
         use surge::control::Controller;
         self.controller.name()
     }

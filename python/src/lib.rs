@@ -1,0 +1,952 @@
+//! `import surge`: a thin PyO3 layer over the `surge` library and the scenario vocabulary of the
+//! `surge` command line. Every run releases the GIL; arrays come back as numpy arrays; errors are
+//! Python exceptions that name the field.
+
+use numpy::{PyArray1, PyArray2, PyReadonlyArray1};
+use pyo3::create_exception;
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBool, PyDict, PyFloat, PyInt, PyList, PyString, PyTuple};
+use std::path::Path;
+use surge::analysis::{
+    find_limit_cycle, linearize_at_flow, surge_point as lib_surge_point, throttle_for,
+    LimitCycleOptions, LimitCycleOutcome,
+};
+use surge::model::{Characteristic, Cubic, Greitzer};
+use surge::SurgeError;
+use surge_cli::scenario::Scenario;
+
+create_exception!(
+    _surge,
+    InvalidParameter,
+    PyValueError,
+    "A parameter is not finite or out of its range; the message names it and the value."
+);
+create_exception!(
+    _surge,
+    ScenarioError,
+    InvalidParameter,
+    "A scenario (dict or TOML text) is malformed: an unknown key, a wrong type, a key its kind does not use."
+);
+create_exception!(
+    _surge,
+    MapError,
+    InvalidParameter,
+    "A compressor map cannot be used; the message names the file, table and line."
+);
+create_exception!(
+    _surge,
+    SimulationError,
+    PyRuntimeError,
+    "A run failed numerically (step-size underflow, too many steps, non-finite state, ...)."
+);
+
+fn surge_err(e: &SurgeError) -> PyErr {
+    let msg = e.to_string();
+    match e {
+        SurgeError::InvalidParameter { .. } | SurgeError::InvalidData { .. } => {
+            InvalidParameter::new_err(msg)
+        }
+        SurgeError::InvalidMap { .. } => MapError::new_err(msg),
+        SurgeError::NoEquilibrium { .. }
+        | SurgeError::MultipleEquilibria { .. }
+        | SurgeError::DegenerateTuning { .. } => InvalidParameter::new_err(msg),
+        _ => SimulationError::new_err(msg),
+    }
+}
+
+/// Classify an error from the scenario path: the library's typed error where there is one.
+fn any_err(e: anyhow::Error) -> PyErr {
+    let msg = format!("{e:#}");
+    for cause in e.chain() {
+        if let Some(s) = cause.downcast_ref::<SurgeError>() {
+            let err = surge_err(s);
+            return Python::attach(|py| {
+                let t = err.get_type(py);
+                PyErr::from_type(t, msg.clone())
+            });
+        }
+    }
+    ScenarioError::new_err(msg)
+}
+
+fn lib<T>(r: surge::Result<T>) -> PyResult<T> {
+    r.map_err(|e| surge_err(&e))
+}
+
+/// A Python value (dict, list, number, bool, str) as TOML, naming the key on failure.
+fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+    if obj.is_instance_of::<PyBool>() {
+        return Ok(toml::Value::Boolean(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyInt>() {
+        return Ok(toml::Value::Integer(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyFloat>() {
+        return Ok(toml::Value::Float(obj.extract()?));
+    }
+    if obj.is_instance_of::<PyString>() {
+        return Ok(toml::Value::String(obj.extract()?));
+    }
+    if let Ok(d) = obj.cast::<PyDict>() {
+        let mut t = toml::map::Map::new();
+        for (k, v) in d.iter() {
+            let key: String = k
+                .extract()
+                .map_err(|_| ScenarioError::new_err(format!("{path}: keys must be strings")))?;
+            let sub = if path.is_empty() {
+                key.clone()
+            } else {
+                format!("{path}.{key}")
+            };
+            if v.is_none() {
+                continue;
+            }
+            t.insert(key, to_toml(&v, &sub)?);
+        }
+        return Ok(toml::Value::Table(t));
+    }
+    if obj.is_instance_of::<PyList>() || obj.is_instance_of::<PyTuple>() {
+        let items: Vec<Bound<'_, PyAny>> = obj.try_iter()?.collect::<PyResult<_>>()?;
+        return Ok(toml::Value::Array(
+            items
+                .iter()
+                .map(|i| to_toml(i, path))
+                .collect::<PyResult<_>>()?,
+        ));
+    }
+    // numpy scalars and anything else that is a number
+    if let Ok(v) = obj.extract::<f64>() {
+        return Ok(toml::Value::Float(v));
+    }
+    Err(ScenarioError::new_err(format!(
+        "{path}: cannot use a value of type {} in a scenario",
+        obj.get_type().name()?
+    )))
+}
+
+/// JSON as Python objects.
+fn to_py(py: Python<'_>, v: &serde_json::Value) -> PyResult<Py<PyAny>> {
+    Ok(match v {
+        serde_json::Value::Null => py.None(),
+        serde_json::Value::Bool(b) => PyBool::new(py, *b).to_owned().into_any().unbind(),
+        serde_json::Value::Number(n) => match (n.as_i64(), n.as_f64()) {
+            (Some(i), _) if n.is_i64() || n.is_u64() => i.into_pyobject(py)?.into_any().unbind(),
+            (_, Some(f)) => f.into_pyobject(py)?.into_any().unbind(),
+            _ => py.None(),
+        },
+        serde_json::Value::String(s) => s.into_pyobject(py)?.into_any().unbind(),
+        serde_json::Value::Array(a) => {
+            let l = PyList::empty(py);
+            for x in a {
+                l.append(to_py(py, x)?)?;
+            }
+            l.into_any().unbind()
+        }
+        serde_json::Value::Object(o) => {
+            let d = PyDict::new(py);
+            for (k, x) in o {
+                d.set_item(k, to_py(py, x)?)?;
+            }
+            d.into_any().unbind()
+        }
+    })
+}
+
+fn arr<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_vec(py, v)
+}
+
+/// One closed-loop run: its signals as numpy arrays, its metrics and its summary.
+#[pyclass(module = "surge._surge", frozen)]
+pub struct Run {
+    t: Vec<f64>,
+    y: Vec<f64>,
+    u: Vec<f64>,
+    co: Vec<f64>,
+    d: Vec<f64>,
+    x: Vec<f64>,
+    ym: Vec<f64>,
+    phi: Vec<f64>,
+    psi: Vec<f64>,
+    k: Vec<[f64; 3]>,
+    summary: serde_json::Value,
+}
+
+#[pymethods]
+impl Run {
+    /// Time.
+    #[getter]
+    fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.t.clone())
+    }
+    /// Measured flow.
+    #[getter]
+    fn y<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.y.clone())
+    }
+    /// Controller output (valve command).
+    #[getter]
+    fn u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.u.clone())
+    }
+    /// Recycle flow.
+    #[getter]
+    fn co<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.co.clone())
+    }
+    /// Upstream flow (the disturbance).
+    #[getter]
+    fn d<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.d.clone())
+    }
+    /// Valve state.
+    #[getter]
+    fn x<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.x.clone())
+    }
+    /// Reference-model output.
+    #[getter]
+    fn ym<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.ym.clone())
+    }
+    /// Compressor flow (the coupled plant; `y` for the paper's loop).
+    #[getter]
+    fn phi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.phi.clone())
+    }
+    /// Plenum pressure rise (the coupled plant; 0 for the paper's loop).
+    #[getter]
+    fn psi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.psi.clone())
+    }
+    /// Gains `(k1, k2, k3)`, one row per sample.
+    #[getter]
+    fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let rows: Vec<Vec<f64>> = self.k.iter().map(|r| r.to_vec()).collect();
+        PyArray2::from_vec2(py, &rows).map_err(|e| SimulationError::new_err(e.to_string()))
+    }
+    /// Every metric of the run (the same keys as `surge run --json`).
+    #[getter]
+    fn metrics(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        to_py(py, &self.summary["metrics"])
+    }
+    /// The final state: `t`, `y`, `u`, `co`, `k`.
+    #[getter]
+    fn r#final(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let n = self.t.len() - 1;
+        let v = serde_json::json!({"t": self.t[n], "y": self.y[n], "u": self.u[n], "co": self.co[n], "phi": self.phi[n], "k": self.k[n]});
+        to_py(py, &v)
+    }
+    /// Surge and flow-reversal events: `[{"t": ..., "kind": "surge" | "flow_reversal"}, ...]`.
+    #[getter]
+    fn surge_events(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        to_py(py, &self.summary["surge_events"])
+    }
+    /// The controller's name.
+    #[getter]
+    fn controller(&self) -> String {
+        self.summary["controller"]
+            .as_str()
+            .unwrap_or("")
+            .to_string()
+    }
+    /// The whole summary (what `surge run --json` prints).
+    #[getter]
+    fn summary(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        to_py(py, &self.summary)
+    }
+    fn __repr__(&self) -> String {
+        let m = &self.summary["metrics"];
+        format!(
+            "Run(controller={:?}, final_y={}, min_y={}, surge_detected={}, samples={})",
+            self.controller(),
+            m["final_y"],
+            m["min_y"],
+            m["surge_detected"],
+            self.t.len()
+        )
+    }
+}
+
+fn execute(py: Python<'_>, value: toml::Value, dt: f64) -> PyResult<Run> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(InvalidParameter::new_err(format!(
+            "invalid dt = {dt}: must be positive"
+        )));
+    }
+    // The scenario's text is only for the checks that look for a key; line numbers in messages
+    // would point into text the caller never saw, so they are removed.
+    let src = toml::to_string(&value).map_err(|e| ScenarioError::new_err(e.to_string()))?;
+    let scenario: Scenario = value
+        .try_into()
+        .map_err(|e: toml::de::Error| ScenarioError::new_err(without_lines(e.message())))?;
+    execute_scenario(py, scenario, src, dt, Path::new(".")).map_err(|e| {
+        Python::attach(|py| {
+            let msg = without_lines(&e.value(py).to_string());
+            PyErr::from_type(e.get_type(py), msg)
+        })
+    })
+}
+
+/// A message without " (line N)" / "line N, " references.
+fn without_lines(msg: &str) -> String {
+    let mut out = String::with_capacity(msg.len());
+    let mut rest = msg;
+    while let Some(i) = rest.find("line ") {
+        let after = &rest[i + 5..];
+        let digits = after.chars().take_while(|c| c.is_ascii_digit()).count();
+        if digits == 0 {
+            out.push_str(&rest[..i + 5]);
+            rest = after;
+            continue;
+        }
+        let mut head = &rest[..i];
+        let mut tail = &after[digits..];
+        if head.ends_with(" (") && tail.starts_with(')') {
+            head = &head[..head.len() - 2];
+            tail = &tail[1..];
+        } else if tail.starts_with(", ") {
+            tail = &tail[2..];
+        }
+        out.push_str(head);
+        rest = tail;
+    }
+    out.push_str(rest);
+    out
+}
+
+fn execute_scenario(
+    py: Python<'_>,
+    scenario: Scenario,
+    src: String,
+    dt: f64,
+    dir: &Path,
+) -> PyResult<Run> {
+    let dir = dir.to_path_buf();
+    let out = py.detach(move || -> anyhow::Result<Run> {
+        let (case, run, summary) =
+            surge_cli::commands::scenario::run_scenario(&scenario, &src, &dir)?;
+        let t_end = case.config.t_end;
+        if t_end / dt > 5e7 {
+            anyhow::bail!(
+                "dt = {dt} gives {:.2e} samples over t_end = {t_end}: raise dt",
+                t_end / dt
+            );
+        }
+        let n = (t_end / dt) as usize + 2;
+        let mut r = Run {
+            t: Vec::with_capacity(n),
+            y: Vec::with_capacity(n),
+            u: Vec::with_capacity(n),
+            co: Vec::with_capacity(n),
+            d: Vec::with_capacity(n),
+            x: Vec::with_capacity(n),
+            ym: Vec::with_capacity(n),
+            phi: Vec::with_capacity(n),
+            psi: Vec::with_capacity(n),
+            k: Vec::with_capacity(n),
+            summary,
+        };
+        run.for_each_sample(&case.config, &case.controller, dt, |s| {
+            r.t.push(s.t);
+            r.y.push(s.y);
+            r.u.push(s.u);
+            r.co.push(s.co);
+            r.d.push(s.d);
+            r.x.push(s.x);
+            r.ym.push(s.ym);
+            r.phi.push(s.phi);
+            r.psi.push(s.psi);
+            r.k.push([s.k1, s.k2, s.k3]);
+            Ok(())
+        })?;
+        Ok(r)
+    });
+    out.map_err(any_err)
+}
+
+/// Run a scenario: TOML text, or a dict with the same sections and keys.
+#[pyfunction]
+#[pyo3(signature = (scenario, dt = 0.01))]
+fn run_scenario(py: Python<'_>, scenario: &Bound<'_, PyAny>, dt: f64) -> PyResult<Run> {
+    if let Ok(text) = scenario.extract::<String>() {
+        let s = Scenario::parse(&text).map_err(any_err)?;
+        return execute_scenario(py, s, text, dt, Path::new("."));
+    }
+    execute(py, to_toml(scenario, "")?, dt)
+}
+
+fn table(pairs: &[(&str, Option<toml::Value>)]) -> toml::Value {
+    let mut t = toml::map::Map::new();
+    for (k, v) in pairs {
+        if let Some(v) = v {
+            t.insert((*k).to_string(), v.clone());
+        }
+    }
+    toml::Value::Table(t)
+}
+
+fn f(v: Option<f64>) -> Option<toml::Value> {
+    v.map(toml::Value::Float)
+}
+
+fn s(v: Option<&str>) -> Option<toml::Value> {
+    v.map(|x| toml::Value::String(x.to_string()))
+}
+
+/// The anti-surge loop, with the command line's names and defaults (each keyword is the leaf of a
+/// scenario key: `gamma` is `controller.gamma`, `tau_v` is `valve.tau`, `t_end` is `run.t_end`).
+#[pyfunction]
+#[pyo3(signature = (controller = "mras", disturbance = 0.35, *, gamma = None, kp = None, ki = None, kd = None,
+    anti_windup = None, filter = None, start = None, t_end = None, sample_time = None, tau_d = None, d0 = None,
+    r = None, tau_v = None, plant = None, measure = None, b = None, solver = None, h = None, rtol = None,
+    atol = None, dt = 0.01))]
+#[allow(clippy::too_many_arguments)]
+fn control(
+    py: Python<'_>,
+    controller: &str,
+    disturbance: f64,
+    gamma: Option<f64>,
+    kp: Option<f64>,
+    ki: Option<f64>,
+    kd: Option<f64>,
+    anti_windup: Option<&str>,
+    filter: Option<f64>,
+    start: Option<&str>,
+    t_end: Option<f64>,
+    sample_time: Option<f64>,
+    tau_d: Option<f64>,
+    d0: Option<f64>,
+    r: Option<f64>,
+    tau_v: Option<f64>,
+    plant: Option<&str>,
+    measure: Option<&str>,
+    b: Option<f64>,
+    solver: Option<&str>,
+    h: Option<f64>,
+    rtol: Option<f64>,
+    atol: Option<f64>,
+    dt: f64,
+) -> PyResult<Run> {
+    let mut root = toml::map::Map::new();
+    let mut put = |k: &str, v: toml::Value| {
+        if v.as_table().is_some_and(|t| !t.is_empty()) {
+            root.insert(k.to_string(), v);
+        }
+    };
+    put(
+        "controller",
+        table(&[
+            ("kind", s(Some(controller))),
+            ("gamma", f(gamma)),
+            ("kp", f(kp)),
+            ("ki", f(ki)),
+            ("kd", f(kd)),
+            ("anti_windup", s(anti_windup)),
+            ("filter", f(filter)),
+        ]),
+    );
+    put(
+        "disturbance",
+        table(&[
+            ("kind", s(Some("lag"))),
+            ("target", f(Some(disturbance))),
+            ("tau", f(tau_d)),
+            ("start", f(d0)),
+        ]),
+    );
+    put(
+        "run",
+        table(&[
+            ("start", s(start)),
+            ("t_end", f(t_end)),
+            ("sample_time", f(sample_time)),
+        ]),
+    );
+    put("reference", table(&[("r", f(r))]));
+    put("valve", table(&[("tau", f(tau_v))]));
+    put(
+        "plant",
+        table(&[("kind", s(plant)), ("measure", s(measure))]),
+    );
+    put("model", table(&[("B", f(b))]));
+    put(
+        "solver",
+        table(&[
+            ("method", s(solver)),
+            ("h", f(h)),
+            ("rtol", f(rtol)),
+            ("atol", f(atol)),
+        ]),
+    );
+    execute(py, toml::Value::Table(root), dt)
+}
+
+fn model(b: f64, psi_c0: f64, h: f64, w: f64, g: f64) -> PyResult<Greitzer> {
+    lib(Cubic::new(psi_c0, h, w).and_then(|c| Greitzer::new(c, b, g)))
+}
+
+/// The surge point `phi` of the cubic model (`None` where every equilibrium is stable).
+#[pyfunction]
+#[pyo3(signature = (b = 0.8, psi_c0 = 0.352, h = 0.18, w = 0.25))]
+fn surge_point(b: f64, psi_c0: f64, h: f64, w: f64) -> PyResult<Option<f64>> {
+    let m = model(b, psi_c0, h, w, 1.0)?;
+    match lib_surge_point(&m) {
+        Ok(sp) => Ok(Some(sp.phi)),
+        Err(SurgeError::NoSurgePoint { .. }) => Ok(None),
+        Err(e) => Err(surge_err(&e)),
+    }
+}
+
+/// The stability map at the equilibria of the given flows: `phi`, `psi`, `g`, `trace`,
+/// `determinant`, `discriminant`, `real_part`, `imag_part` (arrays) and `stable` (bool array).
+#[pyfunction]
+#[pyo3(signature = (phi, b = 0.8, psi_c0 = 0.352, h = 0.18, w = 0.25))]
+fn stability_map<'py>(
+    py: Python<'py>,
+    phi: PyReadonlyArray1<'py, f64>,
+    b: f64,
+    psi_c0: f64,
+    h: f64,
+    w: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let m = model(b, psi_c0, h, w, 1.0)?;
+    let phis: Vec<f64> = phi
+        .as_slice()
+        .map(|s| s.to_vec())
+        .unwrap_or_else(|_| phi.as_array().iter().copied().collect());
+    let rows = py
+        .detach(|| {
+            phis.iter()
+                .map(|&p| linearize_at_flow(&m, p))
+                .collect::<surge::Result<Vec<_>>>()
+        })
+        .map_err(|e| surge_err(&e))?;
+    let d = PyDict::new(py);
+    let col = |f: &dyn Fn(&surge::analysis::Linearization) -> f64| {
+        rows.iter().map(f).collect::<Vec<f64>>()
+    };
+    d.set_item("phi", arr(py, col(&|r| r.point.phi)))?;
+    d.set_item("psi", arr(py, col(&|r| r.point.psi)))?;
+    d.set_item("g", arr(py, col(&|r| r.point.g)))?;
+    d.set_item("trace", arr(py, col(&|r| r.trace)))?;
+    d.set_item("determinant", arr(py, col(&|r| r.determinant)))?;
+    d.set_item("discriminant", arr(py, col(&|r| r.discriminant)))?;
+    d.set_item("real_part", arr(py, col(&|r| r.eigenvalues[0].re)))?;
+    d.set_item("imag_part", arr(py, col(&|r| r.eigenvalues[0].im.abs())))?;
+    let stable: Vec<bool> = rows.iter().map(|r| r.classification.is_stable()).collect();
+    d.set_item("stable", PyArray1::from_vec(py, stable))?;
+    Ok(d)
+}
+
+/// The surge limit cycle through the equilibrium `phi_eq = equilibrium` (or throttle `g`).
+#[pyfunction]
+#[pyo3(signature = (equilibrium = 0.4, *, g = None, b = 0.8, psi_c0 = 0.352, h = 0.18, w = 0.25, phi0 = None, psi0 = None, t_max = 5000.0))]
+#[allow(clippy::too_many_arguments)]
+fn limit_cycle<'py>(
+    py: Python<'py>,
+    equilibrium: f64,
+    g: Option<f64>,
+    b: f64,
+    psi_c0: f64,
+    h: f64,
+    w: f64,
+    phi0: Option<f64>,
+    psi0: Option<f64>,
+    t_max: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let c = lib(Cubic::new(psi_c0, h, w))?;
+    let g = match g {
+        Some(g) => g,
+        None => lib(throttle_for(&c, equilibrium))?.g,
+    };
+    let m = model(b, psi_c0, h, w, g)?;
+    let eq = lib(surge::analysis::equilibrium(&c, g))?;
+    let y0 = [
+        phi0.unwrap_or(eq.phi + 0.01),
+        psi0.unwrap_or(c.psi_c(eq.phi)),
+    ];
+    let opts = LimitCycleOptions {
+        t_max,
+        ..Default::default()
+    };
+    let out = py
+        .detach(|| find_limit_cycle(&m, y0, &opts))
+        .map_err(|e| surge_err(&e))?;
+    let d = PyDict::new(py);
+    d.set_item("g", g)?;
+    d.set_item("phi_eq", eq.phi)?;
+    d.set_item("psi_eq", eq.psi)?;
+    match out {
+        LimitCycleOutcome::LimitCycle { cycle, .. } => {
+            d.set_item("converged", true)?;
+            d.set_item("outcome", "limit_cycle")?;
+            for (k, v) in [
+                ("period", cycle.period),
+                ("phi_min", cycle.phi_min),
+                ("phi_max", cycle.phi_max),
+                ("psi_min", cycle.psi_min),
+                ("psi_max", cycle.psi_max),
+                ("phi_amplitude", cycle.phi_amplitude),
+                ("psi_amplitude", cycle.psi_amplitude),
+            ] {
+                d.set_item(k, v)?;
+            }
+            d.set_item("flow_reversal", cycle.flow_reversal)?;
+        }
+        LimitCycleOutcome::Equilibrium { t, .. } => {
+            d.set_item("converged", false)?;
+            d.set_item("outcome", "equilibrium")?;
+            d.set_item("t_reached", t)?;
+            d.set_item("period", py.None())?;
+        }
+    }
+    Ok(d)
+}
+
+/// A trajectory of the compressor model from `(phi0, psi0)`: `t`, `phi`, `psi` arrays.
+#[pyfunction]
+#[pyo3(signature = (phi0, psi0, *, g = None, equilibrium = None, t_end = 100.0, dt = 0.05, b = 0.8, psi_c0 = 0.352, h = 0.18, w = 0.25, rtol = 1e-9, atol = 1e-11))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    phi0: f64,
+    psi0: f64,
+    g: Option<f64>,
+    equilibrium: Option<f64>,
+    t_end: f64,
+    dt: f64,
+    b: f64,
+    psi_c0: f64,
+    h: f64,
+    w: f64,
+    rtol: f64,
+    atol: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    use surge::ode::{sample_uniform, Dopri5Options, Integrator};
+    let c = lib(Cubic::new(psi_c0, h, w))?;
+    let g = match (g, equilibrium) {
+        (Some(g), None) => g,
+        (None, Some(e)) => lib(throttle_for(&c, e))?.g,
+        _ => {
+            return Err(InvalidParameter::new_err(
+                "give exactly one of g or equilibrium",
+            ))
+        }
+    };
+    for (n, v) in [("t_end", t_end), ("dt", dt)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(InvalidParameter::new_err(format!(
+                "invalid {n} = {v}: must be positive"
+            )));
+        }
+    }
+    if t_end / dt > 5e7 {
+        return Err(InvalidParameter::new_err(format!(
+            "invalid dt = {dt}: more than 5e7 samples"
+        )));
+    }
+    let m = model(b, psi_c0, h, w, g)?;
+    let opts = Dopri5Options::tolerances(rtol, atol);
+    let pts = py
+        .detach(|| -> surge::Result<Vec<(f64, [f64; 2])>> {
+            lib_validate(&opts)?;
+            let mut segs = Vec::new();
+            opts.integrate(&m, 0.0, [phi0, psi0], t_end, &mut [], &mut |s| {
+                segs.push(*s)
+            })?;
+            Ok(sample_uniform(&segs, dt))
+        })
+        .map_err(|e| surge_err(&e))?;
+    let d = PyDict::new(py);
+    d.set_item("t", arr(py, pts.iter().map(|p| p.0).collect()))?;
+    d.set_item("phi", arr(py, pts.iter().map(|p| p.1[0]).collect()))?;
+    d.set_item("psi", arr(py, pts.iter().map(|p| p.1[1]).collect()))?;
+    Ok(d)
+}
+
+fn lib_validate(o: &surge::ode::Dopri5Options) -> surge::Result<()> {
+    o.validate()
+}
+
+/// A base scenario (TOML text or dict) over a grid `{ "dotted.key": [values...] }`, every
+/// combination, in parallel: a dict of columns (`case`, each parameter, each metric, `error`).
+#[pyfunction]
+#[pyo3(signature = (base, grid, threads = 0))]
+fn sweep<'py>(
+    py: Python<'py>,
+    base: &Bound<'py, PyAny>,
+    grid: &Bound<'py, PyDict>,
+    threads: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let base_value: toml::Value = match base.extract::<String>() {
+        Ok(text) => toml::from_str(&text).map_err(|e| ScenarioError::new_err(e.to_string()))?,
+        Err(_) => to_toml(base, "")?,
+    };
+    let mut names = Vec::new();
+    let mut axes: Vec<Vec<f64>> = Vec::new();
+    for (k, v) in grid.iter() {
+        let name: String = k.extract()?;
+        let vals: Vec<f64> = v.extract().map_err(|_| {
+            InvalidParameter::new_err(format!("grid {name}: give a list of numbers"))
+        })?;
+        if vals.is_empty() {
+            return Err(InvalidParameter::new_err(format!(
+                "grid {name}: the list is empty"
+            )));
+        }
+        names.push(name);
+        axes.push(vals);
+    }
+    let mut cases: Vec<Vec<f64>> = vec![vec![]];
+    for axis in &axes {
+        cases = cases
+            .into_iter()
+            .flat_map(|c| axis.iter().map(move |v| [c.clone(), vec![*v]].concat()))
+            .collect();
+    }
+    if cases.len() > 10_000_000 {
+        return Err(InvalidParameter::new_err(format!(
+            "the grid has {} cases (more than 1e7)",
+            cases.len()
+        )));
+    }
+    // The base alone must be a valid scenario; and every parameter must be a scenario key.
+    let s: Scenario = base_value
+        .clone()
+        .try_into()
+        .map_err(|e: toml::de::Error| {
+            ScenarioError::new_err(e.to_string().trim_end().to_string())
+        })?;
+    s.to_case_in("", Path::new(".")).map_err(any_err)?;
+    if let Some(first) = cases.first() {
+        let mut v = base_value.clone();
+        for (n, x) in names.iter().zip(first) {
+            v = surge_cli::scenario::with_parameter(&v, n, *x).map_err(any_err)?;
+        }
+        let _: Scenario = v.try_into().map_err(|e: toml::de::Error| {
+            ScenarioError::new_err(format!(
+                "a grid parameter is not a scenario key: {}",
+                e.to_string().trim_end()
+            ))
+        })?;
+    }
+    let results = py
+        .detach(|| {
+            surge_cli::commands::scenario::run_sweep(
+                &base_value,
+                Path::new("."),
+                &names,
+                &cases,
+                0,
+                threads,
+                &indicatif::ProgressBar::hidden(),
+            )
+        })
+        .map_err(any_err)?;
+    let d = PyDict::new(py);
+    d.set_item(
+        "case",
+        PyArray1::from_vec(py, results.iter().map(|r| r.index as u64).collect()),
+    )?;
+    for (i, n) in names.iter().enumerate() {
+        d.set_item(n, arr(py, results.iter().map(|r| r.params[i]).collect()))?;
+    }
+    for c in surge_cli::commands::scenario::sweep_columns() {
+        let col: Vec<f64> = results
+            .iter()
+            .map(|r| match &r.outcome {
+                Ok(m) => match &m[*c] {
+                    serde_json::Value::Bool(b) => f64::from(u8::from(*b)),
+                    serde_json::Value::Number(x) => x.as_f64().unwrap_or(f64::NAN),
+                    _ => f64::NAN,
+                },
+                Err(_) => f64::NAN,
+            })
+            .collect();
+        d.set_item(*c, arr(py, col))?;
+    }
+    let errors: Vec<Option<String>> = results
+        .iter()
+        .map(|r| r.outcome.as_ref().err().cloned())
+        .collect();
+    d.set_item("error", errors)?;
+    Ok(d)
+}
+
+fn machine_from(kw: &Bound<'_, PyDict>) -> PyResult<surge::machine::Machine> {
+    let v = to_toml(kw, "machine")?;
+    let section: surge_cli::scenario::MachineSection =
+        v.try_into().map_err(|e: toml::de::Error| {
+            ScenarioError::new_err(format!("machine: {}", e.to_string().trim_end()))
+        })?;
+    section.build("").map_err(any_err)
+}
+
+/// A machine's `B`, Helmholtz frequency and unit scales, from the `[machine]` keys:
+/// `tip_speed` (or `rpm` and `tip_diameter`), `plenum_volume`, `duct_area`, `duct_length`,
+/// optional `sound_speed`, `p1`, `t1`, `gas`.
+#[pyfunction]
+#[pyo3(signature = (**kwargs))]
+fn machine(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Py<PyAny>> {
+    let kw = kwargs.cloned().unwrap_or_else(|| PyDict::new(py));
+    let m = machine_from(&kw)?;
+    to_py(py, &surge_cli::commands::machine::machine_json(&m))
+}
+
+/// A compressor map (CSV or GasTurb `.map`), interpolated into a characteristic.
+#[pyclass(module = "surge._surge", frozen)]
+pub struct Map {
+    inner: surge::map::MapCharacteristic,
+    machine: Option<surge::machine::Machine>,
+}
+
+#[pymethods]
+impl Map {
+    /// Read a map file; with `machine` (a dict of `[machine]` keys) in Greitzer units.
+    #[staticmethod]
+    #[pyo3(signature = (path, machine = None, shut_off = None))]
+    fn from_file(
+        path: &str,
+        machine: Option<&Bound<'_, PyDict>>,
+        shut_off: Option<f64>,
+    ) -> PyResult<Map> {
+        let raw = lib(surge::map::read_map_file(Path::new(path)))?;
+        let mach = machine.map(machine_from).transpose()?;
+        let so = shut_off.map(|p| match &mach {
+            Some(m) => surge::map::Scaling::greitzer(&raw, m).psi(p),
+            None => surge::map::Scaling::map_units(&raw).psi(p),
+        });
+        let inner = lib(surge::map::MapCharacteristic::new(
+            raw,
+            mach.as_ref(),
+            surge::map::MapOptions { shut_off: so },
+        ))?;
+        Ok(Map {
+            inner,
+            machine: mach,
+        })
+    }
+
+    /// Speeds of the speed lines.
+    #[getter]
+    fn speeds(&self) -> Vec<f64> {
+        self.inner.lines().iter().map(|l| l.speed).collect()
+    }
+
+    /// `"map"` (the map's own units) or `"greitzer"` (with a machine).
+    #[getter]
+    fn units(&self) -> &'static str {
+        self.inner.scaling.units
+    }
+
+    /// Each speed line: `speed`, `flow`, `pressure`, `efficiency` (arrays, map units), `surge`
+    /// (`(flow, pressure)`), `surge_source`, `fit` (`psi_c0`, `h`, `w`, `rms`, or `None`).
+    #[getter]
+    fn speed_lines(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let sc = self.inner.scaling;
+        let l = PyList::empty(py);
+        for (c, raw) in self.inner.lines().iter().zip(&self.inner.map.lines) {
+            let d = PyDict::new(py);
+            d.set_item("speed", c.speed)?;
+            d.set_item("flow", arr(py, raw.flow.clone()))?;
+            d.set_item("pressure", arr(py, raw.pressure.clone()))?;
+            d.set_item("efficiency", raw.efficiency.clone().map(|e| arr(py, e)))?;
+            d.set_item("surge", (sc.flow(c.surge.0), sc.pressure(c.surge.1)))?;
+            d.set_item(
+                "surge_source",
+                match c.surge_source {
+                    surge::map::SurgeSource::SurgeLine => "surge_line",
+                    surge::map::SurgeSource::Peak => "peak",
+                },
+            )?;
+            match &c.fit {
+                Some(f) => {
+                    let fd = PyDict::new(py);
+                    fd.set_item("psi_c0", f.cubic.psi_c0)?;
+                    fd.set_item("h", f.cubic.h)?;
+                    fd.set_item("w", f.cubic.w)?;
+                    fd.set_item("rms", f.rms)?;
+                    d.set_item("fit", fd)?;
+                }
+                None => d.set_item("fit", py.None())?,
+            }
+            l.append(d)?;
+        }
+        Ok(l.into_any().unbind())
+    }
+
+    /// The characteristic `psi_c(phi)` at a speed (in the map's scaling units).
+    #[pyo3(signature = (phi, speed = 1.0))]
+    fn psi_c<'py>(
+        &self,
+        py: Python<'py>,
+        phi: PyReadonlyArray1<'py, f64>,
+        speed: f64,
+    ) -> Bound<'py, PyArray1<f64>> {
+        let line = self.inner.at_speed(speed);
+        arr(py, phi.as_array().iter().map(|&p| line.psi_c(p)).collect())
+    }
+
+    /// Surge margins of the operating point `(flow, pressure)` (map units) at `speed`.
+    fn surge_margins(
+        &self,
+        py: Python<'_>,
+        speed: f64,
+        flow: f64,
+        pressure: f64,
+    ) -> PyResult<Py<PyAny>> {
+        let m = surge::map::surge_margins(&self.inner, speed, flow, pressure);
+        to_py(
+            py,
+            &serde_json::to_value(m).map_err(|e| SimulationError::new_err(e.to_string()))?,
+        )
+    }
+
+    /// The operating point at `flow` on the speed line `speed`: margins, stability, and its surge
+    /// cycle in seconds and kg/s (needs the map built with a machine).
+    #[pyo3(signature = (flow, speed = 1.0))]
+    fn operating_point(&self, py: Python<'_>, flow: f64, speed: f64) -> PyResult<Py<PyAny>> {
+        let m = self.machine.as_ref().ok_or_else(|| {
+            InvalidParameter::new_err("operating_point needs the map read with a machine (Map.from_file(path, machine={...}))")
+        })?;
+        let op = py
+            .detach(|| surge::map::operating_point(&self.inner, m, speed, flow))
+            .map_err(|e| surge_err(&e))?;
+        let mut v =
+            serde_json::to_value(&op).map_err(|e| SimulationError::new_err(e.to_string()))?;
+        v["classification"] = serde_json::Value::String(op.classification.as_str().into());
+        to_py(py, &v)
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Map({:?}, speeds={:?}, units={:?})",
+            self.inner.map.source,
+            self.speeds(),
+            self.units()
+        )
+    }
+}
+
+/// The native module; `surge/__init__.py` re-exports it.
+#[pymodule]
+fn _surge(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("InvalidParameter", m.py().get_type::<InvalidParameter>())?;
+    m.add("ScenarioError", m.py().get_type::<ScenarioError>())?;
+    m.add("MapError", m.py().get_type::<MapError>())?;
+    m.add("SimulationError", m.py().get_type::<SimulationError>())?;
+    m.add_class::<Run>()?;
+    m.add_class::<Map>()?;
+    m.add_function(wrap_pyfunction!(surge_point, m)?)?;
+    m.add_function(wrap_pyfunction!(stability_map, m)?)?;
+    m.add_function(wrap_pyfunction!(limit_cycle, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(control, m)?)?;
+    m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
+    m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(machine, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,349 @@
+"""The Python package against the Rust library's results, analytic values and the CLI."""
+
+import json
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+
+import numpy as np
+import pytest
+
+import surge
+
+ROOT = pathlib.Path(__file__).resolve().parents[2]
+MAP = ROOT / "examples" / "maps" / "synthetic_centrifugal.map"
+CSV = ROOT / "examples" / "maps" / "synthetic_centrifugal.csv"
+MACHINE = dict(tip_speed=350.0, plenum_volume=4.0, duct_area=0.05, duct_length=3.0)
+
+
+def cli():
+    """The surge binary built by `cargo test`/`cargo build`, if there is one."""
+    for p in [ROOT / "target" / "debug" / "surge", ROOT / "target" / "release" / "surge", shutil.which("surge")]:
+        if p and os.path.exists(p):
+            return str(p)
+    return None
+
+
+def cli_json(*args):
+    exe = cli()
+    if exe is None:
+        pytest.skip("the surge binary is not built")
+    out = subprocess.run([exe, *args, "--json"], capture_output=True, text=True, check=True)
+    return json.loads(out.stdout)
+
+
+# --- the model --------------------------------------------------------------------------------
+
+
+def test_surge_point_of_the_paper():
+    assert abs(surge.surge_point() - 0.43498) < 1e-5
+
+
+def test_surge_point_matches_an_independent_bisection():
+    b, h, w, c0 = 3.0, 0.3, 0.5, 0.352
+
+    def trace(p):
+        x = p / w - 1
+        psi = c0 + h * (1 + 1.5 * x - 0.5 * x ** 3)
+        return b * 1.5 * h / w * (1 - x * x) - p / (2 * b * psi)
+
+    lo, hi = 0.6, 1.2
+    for _ in range(100):
+        m = 0.5 * (lo + hi)
+        lo, hi = (m, hi) if trace(m) > 0 else (lo, m)
+    assert abs(surge.surge_point(b=3.0, h=0.3, w=0.5) - lo) < 1e-9
+
+
+def test_stable_everywhere_has_no_surge_point():
+    assert surge.surge_point(b=0.3) is None
+
+
+def test_surge_point_equals_the_cli():
+    assert surge.surge_point() == cli_json("analyze")["surge_point"]["phi"]
+
+
+def test_stability_map_real_part_is_half_the_trace():
+    phi = np.linspace(0.05, 0.75, 50)
+    m = surge.stability_map(phi)
+    assert m["phi"].shape == (50,)
+    np.testing.assert_allclose(m["real_part"], 0.5 * m["trace"], rtol=0, atol=1e-15)
+    assert (m["discriminant"] < 0).all()
+    assert m["stable"].dtype == bool
+    # unstable left of the surge point, stable right of it
+    sp = surge.surge_point()
+    assert (m["stable"] == (phi > sp)).all()
+
+
+def test_stability_map_characteristic_at_0_4():
+    m = surge.stability_map(np.array([0.4]))
+    assert abs(m["psi"][0] - 0.67456) < 1e-12
+    assert abs(m["g"][0] - 0.4 / math.sqrt(0.67456)) < 1e-12
+
+
+def test_limit_cycle_of_the_paper():
+    c = surge.limit_cycle(0.4)
+    assert c["converged"] and c["outcome"] == "limit_cycle"
+    assert abs(c["period"] - 7.2453) < 1e-3
+    assert abs(c["phi_min"] - 0.0949) < 1e-3 and abs(c["phi_max"] - 0.6301) < 1e-3
+    assert c["flow_reversal"] is False
+
+
+def test_limit_cycle_right_of_the_surge_point_converges_to_the_equilibrium():
+    c = surge.limit_cycle(0.45)
+    assert c["converged"] is False and c["outcome"] == "equilibrium" and c["period"] is None
+
+
+def test_limit_cycle_equals_the_cli():
+    v = cli_json("limit-cycle", "--equilibrium", "0.4")
+    assert surge.limit_cycle(0.4)["period"] == v["period"]
+
+
+def test_simulate_spirals_into_the_stable_point():
+    g = surge.stability_map(np.array([0.51]))["g"][0]
+    tr = surge.simulate(0.63, 0.62, g=g, t_end=200.0)
+    assert abs(tr["phi"][-1] - 0.51) < 1e-4 and abs(tr["psi"][-1] - 0.71156) < 1e-4
+    assert tr["t"][0] == 0.0 and abs(tr["t"][-1] - 200.0) < 1e-9
+
+
+def test_simulate_needs_exactly_one_throttle():
+    with pytest.raises(surge.InvalidParameter, match="exactly one"):
+        surge.simulate(0.4, 0.6)
+    with pytest.raises(surge.InvalidParameter, match="exactly one"):
+        surge.simulate(0.4, 0.6, g=0.5, equilibrium=0.4)
+
+
+# --- the loop ---------------------------------------------------------------------------------
+
+
+def test_control_returns_arrays_and_metrics():
+    r = surge.control(controller="mras", disturbance=0.35, gamma=1.0, start="rest", t_end=30.0)
+    assert isinstance(r, surge.Run)
+    n = len(r.t)
+    assert n == 3001
+    for a in [r.y, r.u, r.co, r.d, r.x, r.ym, r.phi, r.psi]:
+        assert isinstance(a, np.ndarray) and a.shape == (n,)
+    assert r.k.shape == (n, 3)
+    assert r.controller == "mras"
+    assert abs(r.metrics["final_y"] - r.y[-1]) < 1e-15
+    assert r.final["t"] == 30.0
+
+
+def test_control_matches_the_cli_exactly():
+    v = cli_json("control", "--controller-kind", "mras", "--disturbance-target", "0.35", "--controller-gamma", "5")
+    r = surge.control("mras", 0.35, gamma=5.0)
+    assert r.metrics == v["metrics"]
+
+
+def test_pd_steady_state_is_analytic():
+    # y = d + co, co = u = 10 (0.55 - y) in the valve's linear range: y = (5.5 + 0.35)/11.
+    r = surge.control("pd", 0.35)
+    assert abs(r.metrics["final_y"] - 5.85 / 11.0) < 1e-8
+
+
+def test_d_0_6_from_rest_leaves_the_gains_unchanged():
+    r = surge.control("mras", 0.6, gamma=5.0)
+    assert r.metrics["final_k"] == [10.0, 10.0, 0.7]
+    assert (r.k == np.array([10.0, 10.0, 0.7])).all()
+    assert abs(r.metrics["final_y"] - 0.65) < 1e-9
+
+
+def test_none_is_named_none_and_the_valve_stays_shut():
+    r = surge.control("none", 0.35)
+    assert r.controller == "none"
+    assert (r.u == 0.0).all() and abs(r.co[-1] - 0.05) < 1e-15
+
+
+def test_larger_gamma_converges_faster():
+    errs = [abs(0.55 - surge.control("mras", 0.35, gamma=g).metrics["final_y"]) for g in [0.5, 1.0, 2.0, 5.0]]
+    assert all(b < a for a, b in zip(errs, errs[1:]))
+
+
+def test_coupled_plant_surges_without_control_with_events():
+    r = surge.control("none", 0.35, plant="coupled", t_end=80.0)
+    m = r.metrics
+    assert m["surge_detected"] and m["sustained_surge"] and m["surge_count"] >= 5
+    assert r.surge_events[0]["kind"] == "surge"
+    assert abs(m["phi_oscillation_amplitude"] - 0.26) < 0.02
+
+
+def test_back_calculation_on_the_valve_output_falls_back_below_the_line():
+    r = surge.control("pid", 0.35, start="zero", anti_windup="back_calculation_valve")
+    assert abs(r.metrics["min_y_after_line"] - 0.389) < 3e-3
+
+
+def test_run_scenario_from_text_and_from_a_dict_agree():
+    text = '[disturbance]\nkind = "lag"\ntarget = 0.35\n[controller]\nkind = "mras"\ngamma = 5.0\n'
+    d = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "mras", "gamma": 5.0}}
+    a, b = surge.run_scenario(text), surge.run_scenario(d)
+    assert a.metrics == b.metrics
+    assert a.metrics == surge.control("mras", 0.35, gamma=5.0).metrics
+
+
+def test_run_scenario_with_expectations():
+    d = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "pd"}, "expect": {"final_y": [0.549, 0.551]}}
+    r = surge.run_scenario(d)
+    assert len(r.summary["expectations_failed"]) == 1
+
+
+def test_example_scenarios_run_from_python():
+    for name in ["paper_mras_d035.toml", "coupled_pd.toml"]:
+        r = surge.run_scenario((ROOT / "examples" / "scenarios" / name).read_text())
+        assert r.summary["expectations_failed"] == [], name
+
+
+def test_dt_sets_the_sampling():
+    r = surge.control("pd", 0.35, dt=0.1)
+    assert len(r.t) == 301 and abs(r.t[1] - 0.1) < 1e-15
+
+
+# --- sweeps -----------------------------------------------------------------------------------
+
+
+def test_sweep_rows_equal_single_runs():
+    base = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "mras"}}
+    cols = surge.sweep(base, {"controller.gamma": [1.0, 5.0], "disturbance.target": [0.3, 0.4]}, frame=False)
+    assert list(cols["case"]) == [0, 1, 2, 3]
+    for i in range(4):
+        g, dtg = cols["controller.gamma"][i], cols["disturbance.target"][i]
+        assert cols["final_y"][i] == surge.control("mras", dtg, gamma=g).metrics["final_y"]
+    assert all(e is None for e in cols["error"])
+
+
+def test_sweep_gives_a_dataframe_when_pandas_is_there():
+    pd = pytest.importorskip("pandas")
+    df = surge.sweep({"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "pd"}}, {"valve.tau": [1.0, 2.0, 3.0]})
+    assert isinstance(df, pd.DataFrame) and len(df) == 3
+
+
+def test_sweep_rejects_a_key_not_in_the_schema():
+    with pytest.raises(surge.ScenarioError, match="gama"):
+        surge.sweep({"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "mras"}}, {"controller.gama": [1.0]})
+
+
+# --- machines and maps ------------------------------------------------------------------------
+
+
+def test_machine_example_values():
+    m = surge.machine(tip_speed=300, sound_speed=340, plenum_volume=2, duct_area=0.1, duct_length=5)
+    assert abs(m["b"] - 0.88235) < 5e-6
+    assert abs(m["helmholtz_hz"] - 5.4113) < 5e-5
+
+
+def test_machine_bad_input_names_the_key():
+    with pytest.raises(surge.InvalidParameter, match="machine.duct_area"):
+        surge.machine(tip_speed=300, plenum_volume=2, duct_area=-0.1, duct_length=5)
+    with pytest.raises(surge.ScenarioError, match="duct_lenght"):
+        surge.machine(tip_speed=300, plenum_volume=2, duct_area=0.1, duct_lenght=5)
+
+
+def test_map_reads_both_formats_alike():
+    a, b = surge.Map.from_file(str(MAP)), surge.Map.from_file(str(CSV))
+    assert a.speeds == b.speeds == [0.7, 0.8, 0.9, 1.0, 1.05]
+    for la, lb in zip(a.speed_lines, b.speed_lines):
+        assert abs(la["surge"][0] - lb["surge"][0]) < 1e-9
+        assert la["surge_source"] == "surge_line"
+        assert la["efficiency"] is not None
+
+
+def test_map_operating_point_cycle_in_seconds():
+    m = surge.Map.from_file(str(MAP), machine=MACHINE)
+    assert m.units == "greitzer"
+    op = m.operating_point(8.0)
+    a = math.sqrt(1.4 * 287.05 * 288.15)
+    omega = a * math.sqrt(0.05 / (4.0 * 3.0))
+    c = op["cycle"]
+    assert abs(c["period_s"] - c["cycle"]["period"] / omega) < 1e-12
+    assert c["cycle"]["flow_reversal"] is True
+    assert "unstable" in op["classification"]
+
+
+def test_map_errors_are_map_errors(tmp_path):
+    bad = tmp_path / "bad.map"
+    bad.write_text("99 x\nMass Flow\n3.004 0 0.5 1\n1.0 1 2 3\n1.1 1.1 2.2\n")
+    with pytest.raises(surge.MapError, match="Mass Flow"):
+        surge.Map.from_file(str(bad))
+    with pytest.raises(surge.MapError):
+        surge.Map.from_file(str(tmp_path / "missing.csv"))
+
+
+def test_map_characteristic_follows_the_data():
+    m = surge.Map.from_file(str(CSV))
+    line = m.speed_lines[3]
+    # Right of the surge point the curve passes through the data (map units: psi = PR - 1);
+    # left of it the extension takes over.
+    q = np.asarray(line["flow"])
+    keep = q >= line["surge"][0]
+    assert 0 < keep.sum() < len(q)
+    v = m.psi_c(q[keep], 1.0)
+    np.testing.assert_allclose(v, np.asarray(line["pressure"])[keep] - 1.0, rtol=0, atol=1e-12)
+
+
+def test_operating_point_needs_a_machine():
+    with pytest.raises(surge.InvalidParameter, match="machine"):
+        surge.Map.from_file(str(MAP)).operating_point(8.0)
+
+
+# --- bad input --------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "kwargs, needle",
+    [
+        (dict(disturbance=-0.2), "disturbance.target"),
+        (dict(disturbance=1.5), "disturbance.target"),
+        (dict(disturbance=float("nan")), "disturbance.target"),
+        (dict(tau_v=-1.0), "valve.tau"),
+        (dict(controller="lqr"), "lqr"),
+        (dict(controller="pd", gamma=5.0), "gamma"),
+        (dict(controller="pid", anti_windup="magic"), "magic"),
+        (dict(start="hot"), "hot"),
+        (dict(t_end=-1.0), "run.t_end"),
+        (dict(dt=0.0), "dt"),
+    ],
+)
+def test_bad_control_input_is_a_value_error_naming_the_field(kwargs, needle):
+    with pytest.raises(ValueError, match=needle):
+        surge.control(**kwargs)
+
+
+def test_exception_classes():
+    assert issubclass(surge.InvalidParameter, ValueError)
+    assert issubclass(surge.ScenarioError, surge.InvalidParameter)
+    assert issubclass(surge.MapError, ValueError)
+    assert issubclass(surge.SimulationError, RuntimeError)
+
+
+def test_scenario_errors_name_the_key_without_foreign_line_numbers():
+    with pytest.raises(surge.ScenarioError, match="colour") as e:
+        surge.run_scenario({"disturbance": {"kind": "lag", "target": 0.35, "colour": 1}, "controller": {"kind": "pd"}})
+    assert "line" not in str(e.value)
+    with pytest.raises(surge.ScenarioError, match="line 3"):
+        surge.run_scenario('[disturbance]\nkind = "lag"\ntarget = "deep"\n[controller]\nkind = "pd"\n')
+
+
+def test_bad_model_parameters():
+    with pytest.raises(surge.InvalidParameter, match="B"):
+        surge.surge_point(b=0.0)
+    with pytest.raises(surge.InvalidParameter, match="W"):
+        surge.limit_cycle(0.4, w=-1.0)
+
+
+def test_the_gil_is_released_during_runs():
+    import threading
+    import time
+
+    t0 = time.perf_counter()
+    ts = [threading.Thread(target=lambda: surge.control("mras", 0.35, t_end=3000.0, dt=1.0)) for _ in range(2)]
+    for t in ts:
+        t.start()
+    for t in ts:
+        t.join()
+    two = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    surge.control("mras", 0.35, t_end=3000.0, dt=1.0)
+    one = time.perf_counter() - t0
+    # Two threads in parallel take well under twice one run when the GIL is free (2 cores).
+    if (os.cpu_count() or 1) >= 2:
+        assert two < 1.8 * one + 0.05, (one, two)
