@@ -11,6 +11,8 @@ if [ ! -x "$venv/bin/python" ]; then
   "$venv/bin/pip" install -q numpy scipy control numba
 fi
 py="$PWD/$venv/bin/python"
+# The Python package, for the from-Python rows (rebuilt each run: it must be this checkout's).
+"$venv/bin/pip" install -q ./python
 bin=target/release/surge
 [ -x "$bin" ] || cargo build --release -p surge-cli
 out=$(mktemp -d)
@@ -19,6 +21,7 @@ out=$(mktemp -d)
 (cd bench/peers && "$py" scipy_peer.py 5) > "$out/scipy.json"
 (cd bench/peers && "$py" numba_peer.py "$repeat") > "$out/numba.json"
 (cd bench/peers && "$py" control_peer.py 3) > "$out/control.json"
+"$py" bench/python_speed.py "$bin" "$repeat" > "$out/python.json"
 "$bin" bench --json --repeat "$repeat" > "$out/ours2.json"
 bench/sweep_threads.sh > /dev/null
 "$py" bench/make_table.py "$out" "bench/compare.sh $repeat" > BENCHMARKS.md.new

@@ -13,6 +13,7 @@ ours = {k: (o1[k] if o1[k]["min_s"] <= o2[k]["min_s"] else o2[k]) for k in o1}
 peers = {}
 for n in ["scipy.json", "numba.json", "control.json"]:
     peers.update(load(n))
+pyj = load("python.json") if os.path.exists(os.path.join(d, "python.json")) else {}
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
 nproc = os.cpu_count()
 
@@ -58,6 +59,9 @@ row("W2b fixed-step RK4", "numba @njit RK4", "W2b_numba", "W2b", "same 30,000 st
 row("W3 map, 10^6 points", "numpy closed form", "W3_numpy", "W3", "one thread")
 row("W3 map, 10^6 points", "numba @njit loop", "W3_numba", "W3", "one thread")
 row("W3 map, 10^6 points", "numpy closed form", "W3_numpy", "W3", f"ours on {ours['W3']['threads_all']['threads']} threads", par=True)
+if pyj:
+    p, q = peers["W2_python_control"], pyj["W2_python"]
+    rows.append(f"| W2 MRAS loop, called from Python | python-control input_output_response | {ms(p['min_s'])} | {err(p.get('error'))} | {ms(q['min_s'])} | — | **{p['min_s'] / q['min_s']:.3g}×** | `surge.control(...)`: the whole run with its metrics, events and a Run object |")
 
 print(f"""# Benchmarks
 
@@ -102,6 +106,7 @@ extension left of the peak): {ms(ours['W6']['min_s'])}, {ours['W6']['min_s'] / o
 | W3 ≥ 1.8× more on 2 threads | {ours['W3']['min_s'] / ours['W3']['threads_all']['min_s']:.2f}× | {verdict(ours['W3']['min_s'] / ours['W3']['threads_all']['min_s'] >= 1.8)} |
 | W4 < 1 s on 2 cores | {ours['W4']['min_s']:.3f} s | {verdict(ours['W4']['min_s'] < 1)} |
 | W5 < 1 s | {ours['W5']['min_s']:.3f} s | {verdict(ours['W5']['min_s'] < 1)} |
+| 1,000 `surge.control` calls from Python within 1.5× of `surge sweep --threads 1` on the same cases | {pyj['control_x1000_python']['min_s'] / pyj['sweep_1000_threads1']['min_s']:.2f}× ({ms(pyj['control_x1000_python']['min_s'])} vs {ms(pyj['sweep_1000_threads1']['min_s'])}) | {verdict(pyj['control_x1000_python']['min_s'] / pyj['sweep_1000_threads1']['min_s'] <= 1.5)} |
 | W6 (W1 on the cubic sampled as a map) ≤ 2× W1 | {ours['W6']['min_s'] / ours['W1']['min_s']:.2f}× | {verdict(ours['W6']['min_s'] / ours['W1']['min_s'] <= 2)} |
 """)
 print(open("bench/NOTES.md").read())
