@@ -287,3 +287,179 @@ fn divergence_single_sign_right_of_peak_and_mixed_around_the_cycle() {
     assert!(!t.single_sign);
     assert!(divergence_test(&m, (0.5, 0.4), (0.3, 0.9), 60).is_err());
 }
+
+// --- beyond two states: the Moore–Greitzer model with rotating stall, and bifurcations ---------
+
+use surge::model::MooreGreitzer3;
+use surge::ode::OdeSystem;
+
+#[test]
+fn mg3_with_j_zero_is_the_two_state_model() {
+    let m = MooreGreitzer3::xiao(0.72061, 0.572).unwrap();
+    let two = m.two_state().unwrap();
+    for &(phi, psi) in &[
+        (0.1, 0.3),
+        (0.4, 0.6),
+        (0.55, 0.7),
+        (-0.1, 0.2),
+        (0.3, -0.05),
+    ] {
+        let (mut a, mut b) = ([0.0; 3], [0.0; 2]);
+        m.rhs(0.0, &[phi, psi, 0.0], &mut a);
+        two.rhs(0.0, &[phi, psi], &mut b);
+        assert!((a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12 && a[2] == 0.0);
+    }
+}
+
+#[test]
+fn stall_equilibrium_has_the_analytic_amplitude_and_is_an_equilibrium() {
+    let m = MooreGreitzer3::xiao(0.5, 0.572).unwrap();
+    let e = stall_equilibrium(&m)
+        .unwrap()
+        .expect("a stall equilibrium left of the peak");
+    let x = e.state[0] / 0.25 - 1.0;
+    assert!((e.state[2] - 4.0 * (1.0 - x * x)).abs() < 1e-14);
+    let mut d = [0.0; 3];
+    m.rhs(0.0, &e.state, &mut d);
+    assert!(d.iter().all(|v| v.abs() < 1e-12), "{d:?}");
+    // The simulation from the literature's start ends there.
+    let o = classify_end_state(&m, [0.51, 0.66, 0.1], 4000.0).unwrap();
+    assert_eq!(o.state, EndState::RotatingStall);
+    for k in 0..3 {
+        assert!(
+            (o.last[k] - e.state[k]).abs() < 1e-6,
+            "{:?} vs {:?}",
+            o.last,
+            e.state
+        );
+    }
+    assert!(e.stable);
+    // Without stall the same throttle's equilibrium is unstable in J: lambda_J = k (1 − x²) > 0.
+    let u = unstalled_equilibrium(&m).unwrap();
+    let xu = u.state[0] / 0.25 - 1.0;
+    let lj = m.stall_rate() * (1.0 - xu * xu);
+    assert!(lj > 0.0 && !u.stable);
+    assert!(u
+        .eigenvalues
+        .iter()
+        .any(|z| (z.re - lj).abs() < 1e-10 && z.im == 0.0));
+}
+
+#[test]
+fn literature_parameter_sets_end_in_stall_or_surge_as_b_says() {
+    let y0 = [0.51, 0.66, 0.1];
+    let end = |b: f64, g: f64| {
+        classify_end_state(&MooreGreitzer3::xiao(b, g).unwrap(), y0, 4000.0).unwrap()
+    };
+    assert_eq!(end(0.5, 0.572).state, EndState::RotatingStall);
+    assert_eq!(end(0.72061, 0.572).state, EndState::RotatingStall);
+    let s = end(2.0, 0.6);
+    assert_eq!(s.state, EndState::Surge);
+    assert!(s.j_max < 1e-6);
+    // An open throttle (operating point right of the peak) is simply stable.
+    let open = end(0.5, 0.66);
+    assert_eq!(open.state, EndState::Stable);
+    let eq = equilibrium(&MooreGreitzer3::xiao(0.5, 0.66).unwrap().cubic, 0.66).unwrap();
+    assert!((open.last[0] - eq.phi).abs() < 1e-6);
+    // The critical B between them, bracketed; runs at both ends of the bracket show the switch.
+    let m = MooreGreitzer3::xiao(1.0, 0.572).unwrap();
+    let (lo, hi) = critical_b(&m, y0, 0.5, 2.0, 4000.0, 1e-3).unwrap();
+    assert!(hi - lo <= 1e-3 && lo > 0.72061 && hi < 2.0);
+    assert_eq!(end(lo, 0.572).state, EndState::RotatingStall);
+    assert!(matches!(
+        end(hi, 0.572).state,
+        EndState::Surge | EndState::SurgeAndStall
+    ));
+}
+
+#[test]
+fn hopf_point_is_where_the_trace_crosses_zero() {
+    let m = paper(1.0);
+    let h = hopf_point(&m).unwrap();
+    assert!((h.phi - 0.43498).abs() < 1e-5);
+    let trace = |g: f64| {
+        let eq = equilibrium(&m.characteristic, g).unwrap();
+        linearize(&m.with_throttle(g).unwrap(), eq).unwrap().trace
+    };
+    assert!(trace(h.g - 1e-8) > 0.0 && trace(h.g + 1e-8) < 0.0);
+    // The cycle born there turns at omega = sqrt(det J) of the Hopf equilibrium.
+    let eq = equilibrium(&m.characteristic, h.g).unwrap();
+    let lin = linearize(&m.with_throttle(h.g).unwrap(), eq).unwrap();
+    assert!((h.omega - lin.determinant.sqrt()).abs() < 1e-6);
+}
+
+#[test]
+fn continued_branch_matches_direct_simulation_and_ends_at_the_hopf_point() {
+    let m = paper(1.0);
+    let c = Cubic::default();
+    let g0 = throttle_for(&c, 0.4).unwrap().g;
+    let start = periodic_orbit(&m, g0, 0.3, &ContinuationOptions::default()).unwrap();
+    let branch =
+        continue_cycles(&m, g0, start.psi_section, &ContinuationOptions::default()).unwrap();
+    assert!(branch.len() > 10);
+    let h = hopf_point(&m).unwrap();
+    let last = branch.last().unwrap();
+    // It ends at the Hopf point: vanishing amplitude, period 2 pi / omega.
+    assert!((last.g - h.g).abs() < 1e-5 && last.phi_amplitude < 5e-3);
+    assert!((last.period - 2.0 * std::f64::consts::PI / h.omega).abs() < 1e-3);
+    // Floquet multipliers by two methods; supercritical: the whole branch is stable.
+    for p in &branch {
+        assert!(
+            (p.multiplier - p.multiplier_liouville).abs() < 1e-6,
+            "{p:?}"
+        );
+        assert!(p.stable);
+    }
+    // Five throttles against the brute-force limit-cycle search (return-map convergence).
+    let opts = LimitCycleOptions {
+        tol: 1e-12,
+        solver: Dopri5Options::tolerances(1e-12, 1e-14),
+        ..LimitCycleOptions::default()
+    };
+    for &phi_eq in &[0.25, 0.32, 0.38, 0.41, 0.425] {
+        let g = throttle_for(&c, phi_eq).unwrap().g;
+        let o = periodic_orbit(&m, g, 0.3, &ContinuationOptions::default()).unwrap();
+        let LimitCycleOutcome::LimitCycle { cycle, .. } = find_limit_cycle(
+            &m.with_throttle(g).unwrap(),
+            [phi_eq + 0.01, c.psi_c(phi_eq)],
+            &opts,
+        )
+        .unwrap() else {
+            panic!("no cycle at {phi_eq}")
+        };
+        assert!(
+            (o.period - cycle.period).abs() < 1e-6,
+            "{phi_eq}: {} vs {}",
+            o.period,
+            cycle.period
+        );
+        assert!(
+            (o.phi_amplitude - cycle.phi_amplitude).abs() < 1e-6,
+            "{phi_eq}"
+        );
+        assert!(
+            (o.psi_amplitude - cycle.psi_amplitude).abs() < 1e-6,
+            "{phi_eq}"
+        );
+    }
+}
+
+#[test]
+fn surge_cycles_of_the_stall_model_are_unstable_to_stall_for_small_b() {
+    // In the 3-state model the J = 0 plane holds the 2-state cycles; their multiplier in J is
+    // exp(k ∮ (1 − x²) dt): above 1 they shed into rotating stall.
+    let m = MooreGreitzer3::xiao(0.5, 0.572).unwrap();
+    let two = m.two_state().unwrap();
+    let g = m.throttle.g;
+    let o = periodic_orbit(&two, g, 0.2, &ContinuationOptions::default());
+    if let Ok(o) = o {
+        assert!(stall_multiplier(&m, &o).unwrap() > 1.0);
+    }
+    let big = MooreGreitzer3::xiao(2.0, 0.6).unwrap();
+    let two = big.two_state().unwrap();
+    let o = periodic_orbit(&two, 0.6, 0.3, &ContinuationOptions::default()).unwrap();
+    assert!(o.stable);
+    let mu = stall_multiplier(&big, &o).unwrap();
+    assert!(mu < 1.0, "{mu}");
+    // Consistent with the simulation: B = 2 ends in surge with J -> 0.
+}

@@ -2,11 +2,13 @@
 
 mod characteristic;
 mod greitzer;
+mod moore_greitzer3;
 mod speed_family;
 mod throttle;
 
 pub use characteristic::{Characteristic, Cubic};
 pub use greitzer::Greitzer;
+pub use moore_greitzer3::MooreGreitzer3;
 pub(crate) use speed_family::scaled_cubic;
 pub use speed_family::SpeedFamily;
 pub use throttle::Throttle;
