@@ -177,6 +177,11 @@ pub enum Command {
     Map(MapArgs),
     /// Print the JSON Schema of scenario files (or sweep files), or the key reference as Markdown.
     Schema(SchemaArgs),
+    /// Hopf points and the branch of surge cycles along the throttle (continuation), with
+    /// Floquet multipliers; for mg3 also the stall equilibria and the cycles' stall multipliers.
+    Bifurcation(BifurcationArgs),
+    /// Published cases from the literature, recomputed, each with its tolerance and verdict.
+    Validate(ValidateArgs),
     /// Write the man page (roff) or a shell completion script to stdout.
     Manual(ManualArgs),
 }
@@ -503,12 +508,74 @@ pub struct SimulateArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-    /// Write the trajectory t,phi,psi as CSV.
+    /// Write the trajectory t,phi,psi (and J for mg3) as CSV.
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// Allow very large outputs.
     #[arg(long)]
     pub force: bool,
+    /// The 3-state model's options (`--model mg3`).
+    #[command(flatten)]
+    pub stall: StallArgs,
+}
+
+/// Which compressor model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum, Default)]
+pub enum ModelKind {
+    /// Two states (phi, psi): Greitzer's model, the paper's.
+    #[default]
+    Mg2,
+    /// Three states (phi, psi, J): Moore–Greitzer with the first rotating-stall mode.
+    Mg3,
+}
+
+/// The 3-state model's options. With `--model mg3`, `--model-b` is the Moore–Greitzer B of
+/// `psi' = (phi − Phi_T)/(4 B² l_c)`.
+#[derive(Debug, Args, Clone)]
+pub struct StallArgs {
+    /// Model: mg2 (the paper's two states) or mg3 (with rotating stall).
+    #[arg(long, value_enum, default_value = "mg2")]
+    pub model: ModelKind,
+    /// mg3: initial stall amplitude J0 (>= 0) [default 0.1].
+    #[arg(long, value_parser = non_negative)]
+    pub j0: Option<f64>,
+    /// mg3: duct length l_c [default 8].
+    #[arg(long, value_parser = positive)]
+    pub lc: Option<f64>,
+    /// mg3: inlet-duct parameter m [default 1.75].
+    #[arg(long = "mg-m", value_parser = positive)]
+    pub mg_m: Option<f64>,
+    /// mg3: rotor-lag parameter a [default 1/3.5].
+    #[arg(long = "mg-a", value_parser = positive)]
+    pub mg_a: Option<f64>,
+    /// mg3: a close-coupled valve of gain gamma_v (pressure drop phi|phi|/gamma_v²).
+    #[arg(long, value_parser = positive)]
+    pub ccv: Option<f64>,
+}
+
+/// `surge bifurcation`.
+#[derive(Debug, Args)]
+pub struct BifurcationArgs {
+    /// mg2: the paper's model (B-form B); mg3: the rotating-stall set (Moore–Greitzer B).
+    #[arg(long, value_enum, default_value = "mg2")]
+    pub model: ModelKind,
+    /// Greitzer's B [default 0.8 for mg2, 2 for mg3].
+    #[arg(long = "model-b", alias = "b", value_parser = positive)]
+    pub b: Option<f64>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Draw amplitude vs throttle (.svg or .png).
+    #[arg(long, value_name = "FILE")]
+    pub plot: Option<PathBuf>,
+}
+
+/// `surge validate`.
+#[derive(Debug, Args)]
+pub struct ValidateArgs {
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
 }
 
 /// `surge limit-cycle`.

@@ -525,3 +525,71 @@ fn man_page_and_completions_come_from_the_same_definitions() {
     assert_eq!(code, 2);
     assert!(err.contains("tcsh"));
 }
+
+#[test]
+fn beyond_two_states_commands() {
+    let v = json(&["bifurcation", "--json"]);
+    let g_h = v["hopf"]["g"].as_f64().unwrap();
+    assert!((v["hopf"]["phi"].as_f64().unwrap() - 0.434978).abs() < 1e-6);
+    let branch = v["branch"].as_array().unwrap();
+    assert!(branch.len() > 10);
+    let last = branch.last().unwrap();
+    assert!((last["g"].as_f64().unwrap() - g_h).abs() < 1e-5);
+    // Every direct-simulation check lies on the branch (interpolated in g).
+    let pts: Vec<(f64, f64)> = branch
+        .iter()
+        .map(|p| {
+            (
+                p["g"].as_f64().unwrap(),
+                p["phi_amplitude"].as_f64().unwrap(),
+            )
+        })
+        .collect();
+    for d in v["direct_simulation"].as_array().unwrap() {
+        let (g, amp) = (
+            d["g"].as_f64().unwrap(),
+            d["phi_amplitude"].as_f64().unwrap(),
+        );
+        let k = pts
+            .windows(2)
+            .position(|w| w[0].0 <= g && g <= w[1].0)
+            .unwrap();
+        let (a, b) = (pts[k], pts[k + 1]);
+        let interp = a.1 + (b.1 - a.1) * (g - a.0) / (b.0 - a.0);
+        assert!((interp - amp).abs() < 5e-3, "{g}: {interp} vs {amp}");
+    }
+    let v = json(&["bifurcation", "--model", "mg3", "--json"]);
+    assert!(v["stall_hopf"]["g"].as_f64().unwrap() > 0.5);
+    assert!(v["stall_multipliers"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .all(|m| m.as_f64().unwrap() < 1.0));
+    let v = json(&["validate", "--json"]);
+    assert_eq!(v["failed"], 0);
+    assert!(v["cases"].as_array().unwrap().len() >= 10);
+    let v = json(&[
+        "simulate",
+        "--model",
+        "mg3",
+        "--model-b",
+        "0.5",
+        "--g",
+        "0.572",
+        "--phi0",
+        "0.51",
+        "--psi0",
+        "0.66",
+        "--model-psi-c0",
+        "0.3006",
+        "--t-end",
+        "3000",
+        "--json",
+    ]);
+    assert_eq!(v["end_state"], "rotating_stall");
+    let (code, _, err) = surge(&[
+        "simulate", "--g", "0.5", "--phi0", "0.4", "--psi0", "0.6", "--j0", "0.1",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--j0") && err.contains("mg3"), "{err}");
+}

@@ -29,5 +29,6 @@ pub mod map;
 pub mod model;
 pub mod ode;
 pub mod sim;
+pub mod validation;
 
 pub use error::{Result, SurgeError};

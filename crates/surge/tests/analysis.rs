@@ -463,3 +463,122 @@ fn surge_cycles_of_the_stall_model_are_unstable_to_stall_for_small_b() {
     assert!(mu < 1.0, "{mu}");
     // Consistent with the simulation: B = 2 ends in surge with J -> 0.
 }
+
+#[test]
+fn mg3_jacobian_matches_finite_differences_with_and_without_a_close_coupled_valve() {
+    for m in [
+        MooreGreitzer3::xiao(0.5, 0.572).unwrap(),
+        MooreGreitzer3::xiao(2.0, 0.6)
+            .unwrap()
+            .with_close_coupled_valve(0.9)
+            .unwrap(),
+    ] {
+        for y in [[0.3, 0.5, 1.2], [0.45, 0.66, 0.1], [0.6, 0.4, 2.0]] {
+            let j = m.jacobian(&y);
+            for col in 0..3 {
+                let h = 1e-6;
+                let (mut a, mut b) = (y, y);
+                a[col] += h;
+                b[col] -= h;
+                let (mut fa, mut fb) = ([0.0; 3], [0.0; 3]);
+                m.rhs(0.0, &a, &mut fa);
+                m.rhs(0.0, &b, &mut fb);
+                for row in 0..3 {
+                    let fd = (fa[row] - fb[row]) / (2.0 * h);
+                    assert!(
+                        (j[row][col] - fd).abs() < 1e-7,
+                        "{row},{col}: {} vs {fd}",
+                        j[row][col]
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// The close-coupled valve of Gravdahl & Egeland stabilises an operating point left of the
+/// compressor's peak against both surge and rotating stall once the equivalent characteristic
+/// `psi_c − psi_v` has a negative slope there: the stall eigenvalue is proportional to that slope.
+#[test]
+fn close_coupled_valve_suppresses_stall_and_surge_where_the_equivalent_slope_is_negative() {
+    let y0 = [0.51, 0.66, 0.1];
+    for (b, g) in [(0.5, 0.572), (2.0, 0.6)] {
+        let m = MooreGreitzer3::xiao(b, g).unwrap();
+        // The analytic threshold: the gain at which psi_e' = 0 at the valve-shifted equilibrium.
+        let slope_at_eq = |gv: f64| {
+            let mv = m.with_close_coupled_valve(gv).unwrap();
+            let e = unstalled_equilibrium(&mv).unwrap();
+            mv.equivalent().slope(e.state[0])
+        };
+        let (mut lo, mut hi) = (0.05, 10.0);
+        assert!(slope_at_eq(lo) < 0.0 && slope_at_eq(hi) > 0.0);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if slope_at_eq(mid) < 0.0 {
+                lo = mid
+            } else {
+                hi = mid
+            }
+        }
+        let gv = lo;
+        // Just inside: the equilibrium is stable in all three directions and the run ends there.
+        let inside = m.with_close_coupled_valve(0.8 * gv).unwrap();
+        let e = unstalled_equilibrium(&inside).unwrap();
+        assert!(e.stable, "{b}: {:?}", e.eigenvalues);
+        let o = classify_end_state(&inside, y0, 4000.0).unwrap();
+        assert_eq!(o.state, EndState::Stable, "B = {b}");
+        assert!(
+            o.last[2] < 1e-6 && (o.last[0] - e.state[0]).abs() < 1e-6,
+            "{:?} vs {:?}",
+            o.last,
+            e.state
+        );
+        // Just outside: stall grows at the equilibrium (lambda_J > 0).
+        let outside = m.with_close_coupled_valve(1.03 * gv).unwrap();
+        let e = unstalled_equilibrium(&outside).unwrap();
+        let lj = e
+            .eigenvalues
+            .iter()
+            .filter(|z| z.im == 0.0)
+            .map(|z| z.re)
+            .fold(f64::MIN, f64::max);
+        assert!(!e.stable && lj > 0.0, "B = {b}: {:?}", e.eigenvalues);
+        // Without the valve the same start ends in stall (small B) or surge (large B).
+        let open = classify_end_state(&m, y0, 4000.0).unwrap();
+        assert_ne!(open.state, EndState::Stable);
+    }
+}
+
+#[test]
+fn stall_branch_hopf_point_is_located_to_1e_8_in_the_throttle() {
+    let m = MooreGreitzer3::xiao(2.0, 0.6).unwrap();
+    let (g, _) = stall_hopf_point(&m, 0.45, 0.62)
+        .unwrap()
+        .expect("a Hopf point on the stall branch");
+    let re = |g: f64| {
+        let e = stall_equilibrium(&m.with_throttle(g).unwrap())
+            .unwrap()
+            .unwrap();
+        e.eigenvalues
+            .iter()
+            .filter(|z| z.im != 0.0)
+            .map(|z| z.re)
+            .fold(f64::MIN, f64::max)
+    };
+    assert!(
+        re(g - 1e-8) < 0.0 && re(g + 1e-8) > 0.0,
+        "{} {}",
+        re(g - 1e-8),
+        re(g + 1e-8)
+    );
+}
+
+#[test]
+fn published_cases_all_agree() {
+    let cases = surge::validation::published_cases().unwrap();
+    assert!(cases.len() >= 10);
+    for c in &cases {
+        assert!(c.agrees, "{c:?}");
+        assert!(!c.source.is_empty() && !c.reference.is_empty());
+    }
+}

@@ -240,6 +240,10 @@ pub fn equilibrium(a: EquilibriumArgs) -> Result<()> {
 
 pub fn simulate(a: SimulateArgs) -> Result<()> {
     let g = throttle(&a.model, &a.throttle)?;
+    if a.stall.model == crate::cli::ModelKind::Mg3 {
+        return super::beyond::simulate_mg3(&a, g);
+    }
+    super::beyond::check_mg2(&a)?;
     let m = model(&a.model, g)?;
     let eq = surge::analysis::equilibrium(&m.characteristic, g).ok();
     if a.csv.is_some() {

@@ -1,6 +1,7 @@
 //! One function per top-level command.
 
 mod bench;
+mod beyond;
 pub mod control;
 mod core;
 pub mod machine;
@@ -30,6 +31,8 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Machine(a) => machine::machine(a),
         Command::Map(a) => machine::map(a),
         Command::Schema(a) => schema::schema(a),
+        Command::Bifurcation(a) => beyond::bifurcation(a),
+        Command::Validate(a) => beyond::validate(a),
         Command::Manual(a) => manual(a),
     }
 }

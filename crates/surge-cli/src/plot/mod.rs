@@ -6,7 +6,9 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
+mod bifurcation_figure;
 mod map_figure;
+pub use bifurcation_figure::bifurcation_figure;
 pub use map_figure::{map_figure, write_figure};
 
 /// The bundled font (DejaVu Sans, Bitstream Vera licence).

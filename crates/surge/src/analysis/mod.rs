@@ -24,7 +24,8 @@ pub use stability::{
 };
 pub use stability_map::{stability_map, surge_point_vs_b, StabilityRow, SurgePointVsB};
 pub use stall_branch::{
-    eigenvalues3, stall_equilibrium, stall_multiplier, unstalled_equilibrium, Mg3Equilibrium,
+    eigenvalues3, stall_equilibrium, stall_hopf_point, stall_multiplier, unstalled_equilibrium,
+    Mg3Equilibrium,
 };
 pub use stall_or_surge::{classify_end_state, critical_b, EndState, Mg3Outcome};
 pub use surge_point::{surge_point, trace_on_equilibrium_line, SurgePoint};

@@ -83,7 +83,7 @@ fn with_eigenvalues(m: &MooreGreitzer3, state: [f64; 3]) -> Mg3Equilibrium {
 
 /// The equilibrium without stall (`J = 0`) of the model's throttle.
 pub fn unstalled_equilibrium(m: &MooreGreitzer3) -> Result<Mg3Equilibrium> {
-    let eq = super::equilibrium(&m.cubic, m.throttle.g)?;
+    let eq = super::equilibrium(&m.equivalent(), m.throttle.g)?;
     Ok(with_eigenvalues(m, [eq.phi, eq.psi, 0.0]))
 }
 
@@ -149,4 +149,54 @@ pub fn stall_multiplier(m: &MooreGreitzer3, cycle: &BranchPoint) -> Result<f64> 
         &mut |_| {},
     )?;
     Ok(sol.y[2].exp())
+}
+
+/// A Hopf point on the stall branch: the throttle in `(g_lo, g_hi)` where the stall
+/// equilibrium's complex pair of eigenvalues crosses the imaginary axis, by bisection to `1e-12`;
+/// `None` if the branch's stability does not change there through a complex pair.
+pub fn stall_hopf_point(
+    m: &MooreGreitzer3,
+    g_lo: f64,
+    g_hi: f64,
+) -> Result<Option<(f64, Mg3Equilibrium)>> {
+    let re = |g: f64| -> Result<Option<f64>> {
+        Ok(stall_equilibrium(&m.with_throttle(g)?)?.and_then(|e| {
+            e.eigenvalues
+                .iter()
+                .filter(|z| z.im != 0.0)
+                .map(|z| z.re)
+                .reduce(f64::max)
+        }))
+    };
+    // The first sign change of the complex pair's real part on a grid, then bisection.
+    const N: usize = 200;
+    let mut found = None;
+    let mut prev: Option<(f64, f64)> = None;
+    for i in 0..=N {
+        let g = g_lo + (g_hi - g_lo) * i as f64 / N as f64;
+        let r = re(g)?;
+        if let (Some((gp, rp)), Some(r)) = (prev, r) {
+            if rp * r < 0.0 {
+                found = Some((gp, g, rp));
+                break;
+            }
+        }
+        prev = r.map(|r| (g, r));
+    }
+    let Some((mut lo, mut hi, mut flo)) = found else {
+        return Ok(None);
+    };
+    while hi - lo > 1e-12 {
+        let mid = 0.5 * (lo + hi);
+        match re(mid)? {
+            Some(v) if v * flo > 0.0 => {
+                lo = mid;
+                flo = v;
+            }
+            Some(_) => hi = mid,
+            None => return Ok(None),
+        }
+    }
+    let g = 0.5 * (lo + hi);
+    Ok(stall_equilibrium(&m.with_throttle(g)?)?.map(|e| (g, e)))
 }

@@ -8,7 +8,7 @@ mod throttle;
 
 pub use characteristic::{Characteristic, Cubic};
 pub use greitzer::Greitzer;
-pub use moore_greitzer3::MooreGreitzer3;
+pub use moore_greitzer3::{MooreGreitzer3, WithCloseCoupledValve};
 pub(crate) use speed_family::scaled_cubic;
 pub use speed_family::SpeedFamily;
 pub use throttle::Throttle;

@@ -40,6 +40,31 @@ pub struct MooreGreitzer3 {
     pub a: f64,
     /// The throttle `Phi_T = g sign(psi) sqrt|psi|`.
     pub throttle: Throttle,
+    /// A close-coupled valve (Gravdahl & Egeland) with pressure drop `psi_v = phi|phi|/gamma_v²`,
+    /// `Some(gamma_v)`; `None`: no valve.
+    pub ccv: Option<f64>,
+}
+
+/// The compressor and a close-coupled valve as one characteristic, `psi_c(phi) − phi|phi|/gamma_v²`
+/// (what the throttle sees in steady state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WithCloseCoupledValve {
+    /// The compressor.
+    pub cubic: Cubic,
+    /// The valve gain `gamma_v`.
+    pub gamma_v: f64,
+}
+
+impl Characteristic for WithCloseCoupledValve {
+    fn psi_c(&self, phi: f64) -> f64 {
+        self.cubic.psi_c(phi) - phi * phi.abs() / (self.gamma_v * self.gamma_v)
+    }
+    fn slope(&self, phi: f64) -> f64 {
+        self.cubic.slope(phi) - 2.0 * phi.abs() / (self.gamma_v * self.gamma_v)
+    }
+    fn flow_range(&self) -> (f64, f64) {
+        self.cubic.flow_range()
+    }
 }
 
 impl MooreGreitzer3 {
@@ -57,6 +82,7 @@ impl MooreGreitzer3 {
             m,
             a,
             throttle: Throttle::new(g)?,
+            ccv: None,
         })
     }
 
@@ -91,7 +117,28 @@ impl MooreGreitzer3 {
         Ok(MooreGreitzer3 { b, ..*self })
     }
 
-    /// The two-state model it reduces to at `J = 0`.
+    /// The same model with a close-coupled valve of gain `gamma_v` (Gravdahl & Egeland): its
+    /// pressure drop `phi|phi|/gamma_v²` is in series with the compressor, so the flow equation
+    /// sees `psi_e = psi_c − psi_v` and the stall mode's growth rate becomes
+    /// `k (1 − x² − 4 W phi/(3 H gamma_v²) − J/4)` — the Galerkin projection of `psi_e`, whose slope
+    /// `psi_e'` it is proportional to: the valve suppresses stall exactly where `psi_e' < 0`.
+    pub fn with_close_coupled_valve(&self, gamma_v: f64) -> Result<Self> {
+        require_positive("gamma_v", gamma_v)?;
+        Ok(MooreGreitzer3 {
+            ccv: Some(gamma_v),
+            ..*self
+        })
+    }
+
+    /// The characteristic the throttle sees: the cubic, or the cubic with the valve.
+    pub fn equivalent(&self) -> WithCloseCoupledValve {
+        WithCloseCoupledValve {
+            cubic: self.cubic,
+            gamma_v: self.ccv.unwrap_or(f64::INFINITY),
+        }
+    }
+
+    /// The two-state model it reduces to at `J = 0` (without a close-coupled valve).
     pub fn two_state(&self) -> Result<Greitzer> {
         Greitzer::moore_greitzer(self.cubic, self.l_c, self.b, self.throttle.g)
     }
@@ -115,14 +162,20 @@ impl MooreGreitzer3 {
         let kp = 1.0 / (4.0 * self.b * self.b * self.l_c);
         let k = self.stall_rate();
         let j = y[2];
+        let iv = self.ccv.map_or(0.0, |g| 1.0 / (g * g));
+        let sgn = if y[0] >= 0.0 { 1.0 } else { -1.0 };
         [
             [
-                lc * c.h / w * (1.5 * (1.0 - j / 2.0) - 1.5 * x * x),
+                lc * (c.h / w * (1.5 * (1.0 - j / 2.0) - 1.5 * x * x) - 2.0 * y[0].abs() * iv),
                 -lc,
-                lc * c.h * (-0.75 * x),
+                lc * (c.h * (-0.75 * x) - 0.5 * w * w * iv * sgn),
             ],
             [kp, -kp * self.throttle.slope(y[1]), 0.0],
-            [j * k * (-2.0 * x / w), 0.0, k * (1.0 - x * x - j / 2.0)],
+            [
+                j * k * (-2.0 * x / w - 4.0 * w * iv * sgn / (3.0 * c.h)),
+                0.0,
+                k * (1.0 - x * x - 4.0 * w * y[0].abs() * iv / (3.0 * c.h) - j / 2.0),
+            ],
         ]
     }
 }
@@ -133,9 +186,21 @@ impl OdeSystem<3> for MooreGreitzer3 {
         let c = &self.cubic;
         let x = y[0] / c.w - 1.0;
         let j = y[2];
-        // psi_c(phi) − (3/4) H x J: the cubic, then the stall mode's projection.
-        dy[0] = (c.psi_c(y[0]) - 0.75 * c.h * x * j - y[1]) / self.l_c;
+        // psi_c(phi) − (3/4) H x J: the cubic, then the stall mode's projection; with a
+        // close-coupled valve its drop and the drop's projection (psi_v'' = 2/gamma_v²).
+        let (drop, drop_j, drop_rate) = match self.ccv {
+            None => (0.0, 0.0, 0.0),
+            Some(g) => {
+                let iv = 1.0 / (g * g);
+                (
+                    y[0] * y[0].abs() * iv,
+                    0.5 * c.w * c.w * iv * j * y[0].signum(),
+                    4.0 * c.w * y[0].abs() * iv / (3.0 * c.h),
+                )
+            }
+        };
+        dy[0] = (c.psi_c(y[0]) - 0.75 * c.h * x * j - drop - drop_j - y[1]) / self.l_c;
         dy[1] = (y[0] - self.throttle.flow(y[1])) / (4.0 * self.b * self.b * self.l_c);
-        dy[2] = j * (1.0 - x * x - 0.25 * j) * self.stall_rate();
+        dy[2] = j * (1.0 - x * x - drop_rate - 0.25 * j) * self.stall_rate();
     }
 }

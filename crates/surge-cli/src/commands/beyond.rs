@@ -1,0 +1,347 @@
+//! Beyond two states: `surge bifurcation`, `surge validate`, and `surge simulate --model mg3`.
+
+use crate::cli::{BifurcationArgs, ModelKind, SimulateArgs, ValidateArgs};
+use crate::output::{num, print, print_json, write_csv};
+use anyhow::{bail, Result};
+use serde_json::json;
+use std::fmt::Write;
+use surge::analysis::*;
+use surge::model::{Characteristic, Cubic, Greitzer, MooreGreitzer3};
+
+/// Everything `surge bifurcation` computes.
+pub struct Bifurcation {
+    /// The Hopf point.
+    pub hopf: HopfPoint,
+    /// The branch of cycles.
+    pub branch: Vec<BranchPoint>,
+    /// Stall multipliers of the branch's cycles (mg3).
+    pub stall: Option<Vec<f64>>,
+    /// Direct-simulation checks `(g, amplitude)`.
+    pub direct: Vec<(f64, f64)>,
+    /// Stall equilibria along the throttle (mg3): `(g, equilibrium)`.
+    pub stall_equilibria: Vec<(f64, Mg3Equilibrium)>,
+    /// The throttle range drawn.
+    pub g_range: (f64, f64),
+    /// The Hopf point of the stall branch (mg3), where its complex pair crosses.
+    pub stall_hopf: Option<(f64, Mg3Equilibrium)>,
+}
+
+/// Compute the diagram of `kind` with Greitzer's `b`.
+pub fn compute(kind: ModelKind, b: Option<f64>) -> Result<Bifurcation> {
+    let (two, mg3) = match kind {
+        ModelKind::Mg2 => (
+            Greitzer::new(Cubic::default(), b.unwrap_or(0.8), 1.0)?,
+            None,
+        ),
+        ModelKind::Mg3 => {
+            let m = MooreGreitzer3::xiao(b.unwrap_or(2.0), 0.6)?;
+            (m.two_state()?, Some(m))
+        }
+    };
+    let hopf = hopf_point(&two)?;
+    let c = two.characteristic;
+    // Start on the unstable side, half-way to the peak of the range.
+    let phi0 = 0.92 * hopf.phi;
+    let g0 = throttle_for(&c, phi0)?.g;
+    let opts = ContinuationOptions::default();
+    let start = periodic_orbit(&two, g0, 0.6 * c.psi_c(phi0), &opts)?;
+    let branch = continue_cycles(&two, g0, start.psi_section, &opts)?;
+    let stall = match &mg3 {
+        Some(m) => Some(
+            branch
+                .iter()
+                .map(|p| stall_multiplier(m, p))
+                .collect::<surge::Result<Vec<_>>>()?,
+        ),
+        None => None,
+    };
+    let g_lo = branch.iter().map(|p| p.g).fold(hopf.g, f64::min);
+    let g_range = (g_lo, hopf.g + 0.5 * (hopf.g - g_lo).max(0.02) * 0.3);
+    // Direct simulation at a few throttles on the branch.
+    let mut direct = Vec::new();
+    for k in 0..6 {
+        let phi_eq = hopf.phi * (0.5 + 0.07 * k as f64);
+        let eq = throttle_for(&c, phi_eq)?;
+        if eq.g < g_lo {
+            continue;
+        }
+        if let LimitCycleOutcome::LimitCycle { cycle, .. } = find_limit_cycle(
+            &two.with_throttle(eq.g)?,
+            [phi_eq + 0.01, eq.psi],
+            &LimitCycleOptions::default(),
+        )? {
+            direct.push((eq.g, cycle.phi_amplitude));
+        }
+    }
+    let mut stall_equilibria = Vec::new();
+    let mut stall_hopf = None;
+    if let Some(m) = &mg3 {
+        stall_hopf = stall_hopf_point(m, g_range.0, g_range.1)?;
+        for k in 0..=10 {
+            let g = g_range.0 + (g_range.1 - g_range.0) * k as f64 / 10.0;
+            if let Some(e) = stall_equilibrium(&m.with_throttle(g)?)? {
+                stall_equilibria.push((g, e));
+            }
+        }
+    }
+    Ok(Bifurcation {
+        hopf,
+        branch,
+        stall,
+        direct,
+        stall_equilibria,
+        g_range,
+        stall_hopf,
+    })
+}
+
+/// `surge bifurcation`.
+pub fn bifurcation(a: BifurcationArgs) -> Result<()> {
+    let bf = compute(a.model, a.b)?;
+    if let Some(p) = &a.plot {
+        let title = match a.model {
+            ModelKind::Mg2 => format!(
+                "Surge cycles born at the Hopf point (B = {})",
+                a.b.unwrap_or(0.8)
+            ),
+            ModelKind::Mg3 => format!(
+                "3-state model, J = 0 plane: surge cycles (B = {})",
+                a.b.unwrap_or(2.0)
+            ),
+        };
+        let fig = crate::plot::bifurcation_figure(
+            "bifurcation",
+            &title,
+            &bf.branch,
+            &bf.hopf,
+            &bf.direct,
+            bf.g_range,
+        );
+        crate::plot::write_figure(&fig, p)?;
+        eprintln!("wrote {}", p.display());
+    }
+    if a.json {
+        return print_json(&json!({
+            "model": match a.model { ModelKind::Mg2 => "mg2", ModelKind::Mg3 => "mg3" },
+            "hopf": bf.hopf, "branch": bf.branch, "stall_multipliers": bf.stall,
+            "direct_simulation": bf.direct.iter().map(|(g, amp)| json!({"g": g, "phi_amplitude": amp})).collect::<Vec<_>>(),
+            "stall_hopf": bf.stall_hopf.map(|(g, e)| json!({"g": g, "state": e.state, "eigenvalues": e.eigenvalues})),
+            "stall_equilibria": bf.stall_equilibria.iter().map(|(g, e)| json!({"g": g, "state": e.state, "eigenvalues": e.eigenvalues, "stable": e.stable})).collect::<Vec<_>>(),
+        }));
+    }
+    let mut s = String::new();
+    let h = &bf.hopf;
+    writeln!(
+        s,
+        "Hopf point       g = {:.10}   phi = {}   psi = {}   omega = {} (period 2π/ω = {})",
+        h.g,
+        num(h.phi),
+        num(h.psi),
+        num(h.omega),
+        num(2.0 * std::f64::consts::PI / h.omega)
+    )?;
+    writeln!(
+        s,
+        "branch           {} cycles from g = {} to the Hopf point, continued by pseudo-arclength",
+        bf.branch.len(),
+        num(bf.branch.first().map(|p| p.g).unwrap_or(h.g))
+    )?;
+    writeln!(
+        s,
+        "{:>10} {:>9} {:>10} {:>11} {:>11} {:>10}{}",
+        "g",
+        "phi_eq",
+        "period",
+        "phi ampl.",
+        "multiplier",
+        "stable",
+        if bf.stall.is_some() {
+            "  stall mult."
+        } else {
+            ""
+        }
+    )?;
+    let step = (bf.branch.len() / 15).max(1);
+    for (i, p) in bf.branch.iter().enumerate() {
+        if i % step != 0 && i + 1 != bf.branch.len() {
+            continue;
+        }
+        write!(
+            s,
+            "{:>10} {:>9} {:>10} {:>11} {:>11} {:>10}",
+            num(p.g),
+            num(p.phi_eq),
+            num(p.period),
+            num(p.phi_amplitude),
+            num(p.multiplier),
+            if p.stable { "yes" } else { "no" }
+        )?;
+        if let Some(st) = &bf.stall {
+            write!(s, "  {}", num(st[i]))?;
+        }
+        s.push('\n');
+    }
+    for (g, amp) in &bf.direct {
+        writeln!(
+            s,
+            "direct           g = {}: flow amplitude {} (return-map search)",
+            num(*g),
+            num(*amp)
+        )?;
+    }
+    if let Some((g, e)) = &bf.stall_hopf {
+        let w = e.eigenvalues.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
+        writeln!(s, "stall Hopf point g = {g:.10}: the stall equilibrium ({}, {}, J = {}) loses stability through ±{}i", num(e.state[0]), num(e.state[1]), num(e.state[2]), num(w))?;
+    }
+    for (g, e) in &bf.stall_equilibria {
+        writeln!(
+            s,
+            "stall equilibrium g = {}: (phi, psi, J) = ({}, {}, {}) {}",
+            num(*g),
+            num(e.state[0]),
+            num(e.state[1]),
+            num(e.state[2]),
+            if e.stable { "stable" } else { "unstable" }
+        )?;
+    }
+    print(&s)
+}
+
+/// `surge validate`: exit 1 if a case is outside its tolerance.
+pub fn validate(a: ValidateArgs) -> Result<()> {
+    let cases = surge::validation::published_cases()?;
+    let failed = cases.iter().filter(|c| !c.agrees).count();
+    if a.json {
+        print_json(&json!({"cases": cases, "failed": failed}))?;
+    } else {
+        let mut s = String::new();
+        for c in &cases {
+            writeln!(
+                s,
+                "{:<4} {:<9} {}",
+                c.id,
+                if c.agrees { "agrees" } else { "DIFFERS" },
+                c.quantity
+            )?;
+            writeln!(s, "     reference  {} ({})", c.reference, c.reference_kind)?;
+            writeln!(s, "     ours       {}   tolerance {}", c.ours, c.tolerance)?;
+        }
+        writeln!(s, "{} of {} cases agree", cases.len() - failed, cases.len())?;
+        print(&s)?;
+    }
+    if failed > 0 {
+        return Err(crate::output::CheckFailed(format!(
+            "{failed} validation case(s) outside their tolerance"
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// `surge simulate --model mg3`.
+pub fn simulate_mg3(a: &SimulateArgs, g: f64) -> Result<()> {
+    let st = &a.stall;
+    let m = MooreGreitzer3::new(
+        Cubic::new(a.model.psi_c0, a.model.h, a.model.w)?,
+        st.lc.unwrap_or(8.0),
+        a.model.b,
+        st.mg_m.unwrap_or(1.75),
+        st.mg_a.unwrap_or(1.0 / 3.5),
+        g,
+    )?;
+    let m = match st.ccv {
+        Some(gv) => m.with_close_coupled_valve(gv)?,
+        None => m,
+    };
+    let y0 = [a.phi0, a.psi0, st.j0.unwrap_or(0.1)];
+    let o = classify_end_state(&m, y0, a.t_end)?;
+    if let Some(path) = &a.csv {
+        super::check_rows(a.t_end / a.dt, a.force, "the CSV trajectory")?;
+        let mut segs = Vec::new();
+        use surge::ode::Integrator;
+        surge::ode::Dopri5Options::tolerances(a.rtol, a.atol).integrate(
+            &m,
+            0.0,
+            y0,
+            a.t_end,
+            &mut [],
+            &mut |s| segs.push(*s),
+        )?;
+        let rows: Vec<Vec<f64>> = surge::ode::sample_uniform(&segs, a.dt)
+            .into_iter()
+            .map(|(t, y)| vec![t, y[0], y[1], y[2]])
+            .collect();
+        write_csv(path, &["t", "phi", "psi", "J"], &rows)?;
+    }
+    let stall_eq = stall_equilibrium(&m)?;
+    if a.json {
+        return print_json(&json!({
+            "model": "mg3", "g": g, "initial": y0, "end_state": o.state, "final": o.last,
+            "phi_amplitude": o.phi_amplitude, "j_mean": o.j_mean, "j_max": o.j_max,
+            "stall_equilibrium": stall_eq.map(|e| json!({"state": e.state, "stable": e.stable})),
+        }));
+    }
+    let mut s = String::new();
+    writeln!(
+        s,
+        "3-state Moore–Greitzer  B = {}  l_c = {}  m = {}  a = {}  throttle g = {}{}",
+        num(m.b),
+        num(m.l_c),
+        num(m.m),
+        num(m.a),
+        num(g),
+        st.ccv
+            .map(|v| format!("  close-coupled valve γ_v = {}", num(v)))
+            .unwrap_or_default()
+    )?;
+    writeln!(
+        s,
+        "from             (phi, psi, J) = ({}, {}, {})",
+        num(y0[0]),
+        num(y0[1]),
+        num(y0[2])
+    )?;
+    writeln!(
+        s,
+        "end state        {} (last third: flow amplitude {}, mean J {})",
+        o.state.as_str(),
+        num(o.phi_amplitude),
+        num(o.j_mean)
+    )?;
+    writeln!(
+        s,
+        "final            (phi, psi, J) = ({}, {}, {}) at t = {}",
+        num(o.last[0]),
+        num(o.last[1]),
+        num(o.last[2]),
+        num(a.t_end)
+    )?;
+    if let Some(e) = stall_eq {
+        writeln!(
+            s,
+            "stall equilibrium ({}, {}, J = 4(1 − x²) = {}): {}",
+            num(e.state[0]),
+            num(e.state[1]),
+            num(e.state[2]),
+            if e.stable { "stable" } else { "unstable" }
+        )?;
+    }
+    print(&s)
+}
+
+/// Refuse mg3 options on the 2-state model (nothing silently ignored).
+pub fn check_mg2(a: &SimulateArgs) -> Result<()> {
+    let st = &a.stall;
+    for (flag, given) in [
+        ("--j0", st.j0.is_some()),
+        ("--lc", st.lc.is_some()),
+        ("--mg-m", st.mg_m.is_some()),
+        ("--mg-a", st.mg_a.is_some()),
+        ("--ccv", st.ccv.is_some()),
+    ] {
+        if given {
+            bail!("{flag} belongs to the 3-state model: add --model mg3");
+        }
+    }
+    Ok(())
+}
