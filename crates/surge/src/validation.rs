@@ -175,14 +175,14 @@ pub fn published_cases() -> Result<Vec<ValidationCase>> {
     ));
     // V3: the jet-engine benchmark, two integrators.
     let a = jet_engine_hull(100, None)?;
-    let b = jet_engine_hull(100, Some(5e-3))?;
+    let b = jet_engine_hull(100, Some(1e-2))?;
     let dh = (0..4).map(|k| (a[k] - b[k]).abs()).fold(0.0, f64::max);
     out.push(case(
         "V3",
         JET,
         "hull at t = 10 of 10⁴ trajectories from [0.8, 1.2]²: [x] × [y]",
         format!(
-            "[{:.6}, {:.6}] × [{:.6}, {:.6}] (fixed-step RK4, h = 5e-3)",
+            "[{:.6}, {:.6}] × [{:.6}, {:.6}] (fixed-step RK4, h = 1e-2)",
             b[0], b[1], b[2], b[3]
         ),
         "computed (a second integrator; published enclosures contain it)",

@@ -1,7 +1,7 @@
 //! One function per top-level command.
 
 mod bench;
-mod beyond;
+pub mod beyond;
 pub mod control;
 mod core;
 pub mod machine;

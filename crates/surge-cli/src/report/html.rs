@@ -194,6 +194,19 @@ pub fn page(
     }
     h.push_str("</tbody></table>\n<p>Without control the compressor surges until the speed is down, then settles (the lower B is stable). Both loops keep it out of surge throughout; the MRAS holds y = 0.55 by recycling almost the valve's maximum, the PD accepts a lower flow with less recycle: the fixed reference r = 0.55 is expensive at low speed, where the surge line is far lower.</p>\n");
     h.push_str(&fig("speed_ramp", ""));
+    h.push_str("<h2>13. Beyond two states: rotating stall, bifurcations, published cases</h2>\n<p>The paper's model has two states and can only surge. With the squared amplitude J of the first rotating-stall mode as a third state (Moore–Greitzer), small B ends in rotating stall and large B in surge. How the operating point loses stability as the throttle closes: a Hopf point where the trace of the Jacobian crosses zero, and from it a branch of surge cycles, continued by pseudo-arclength on a Poincaré return map; each cycle's Floquet multiplier (the return map's slope, checked against Liouville's formula) says whether it is stable. In the 3-state model the J = 0 plane holds the same cycles; their multiplier in J says whether stall grows on them.</p>\n");
+    let bf = &r.bifurcation;
+    let _ = writeln!(h, "<p>Hopf point of the paper's model: g = {:.10}, φ = {:.6}, ω = {:.6}; the branch's smallest cycle has period {:.6} (2π/ω = {:.6}).</p>", bf.hopf.g, bf.hopf.phi, bf.hopf.omega, bf.branch.last().map(|p| p.period).unwrap_or(f64::NAN), 2.0 * std::f64::consts::PI / bf.hopf.omega);
+    h.push_str(&fig("bifurcation", "The continued branch agrees with the direct return-map search (black markers) and with the brute-force amplitude-vs-throttle figure above; it ends at the Hopf point with vanishing amplitude (supercritical: every cycle is stable)."));
+    if let Some((g, e)) = &r.bifurcation_mg3.stall_hopf {
+        let _ = writeln!(h, "<p>In the 3-state model (l<sub>c</sub> = 8, m = 1.75, a = 1/3.5, B = 2) the stall equilibrium J = 4(1 − x²) loses stability at a Hopf point of its own, g = {g:.10} (φ = {:.6}, J = {:.6}); the surge cycles of the J = 0 plane have stall multipliers far below 1 at this B, so they are stable in the full model.</p>", e.state[0], e.state[2]);
+    }
+    h.push_str(&fig("bifurcation_mg3", "Relaxation-type surge cycles of the slow (l_c = 8) 3-state model: large amplitude right up to the Hopf point."));
+    h.push_str("<h3>Published cases, reproduced (<code>surge validate</code>)</h3>\n<table id=\"validation\"><thead><tr><th>#</th><th>case</th><th>reference</th><th>ours</th><th>tolerance</th><th>verdict</th></tr></thead><tbody>\n");
+    for c in &r.validation {
+        let _ = writeln!(h, "<tr class=\"{}\"><td>{}</td><td>{}<br><small>{}</small></td><td class=\"num\">{}<br><small>{}</small></td><td class=\"num\">{}</td><td>{}</td><td><b>{}</b></td></tr>", if c.agrees { "v-reproduced" } else { "v-differs" }, c.id, esc(&c.quantity), esc(c.source), esc(&c.reference), esc(c.reference_kind), esc(&c.ours), esc(&c.tolerance), if c.agrees { "agrees" } else { "differs" });
+    }
+    h.push_str("</tbody></table>\n<p class=\"note\">V3 (the reachability tools' jet-engine benchmark): the published enclosures are over-approximations and are not reproduced here; two integrators on 10⁴ sampled trajectories give the hull they must contain.</p>\n");
     let _ = writeln!(h, "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>", r.mras.iter().filter(|m| m.start == StartPreset::Rest).count(), r.mras.len());
     h.push_str(CHECK_SCRIPT);
     h.push_str("\n</body></html>\n");

@@ -112,6 +112,12 @@ pub struct Results {
     pub speed_ramp: Vec<Run>,
     /// The paper's cubic sampled on three speed lines (fan laws) and read back as a map.
     pub paper_map: surge::map::MapCharacteristic,
+    /// The bifurcation diagram of the paper's model.
+    pub bifurcation: crate::commands::beyond::Bifurcation,
+    /// The 3-state model's diagram (B = 2) with stall multipliers.
+    pub bifurcation_mg3: crate::commands::beyond::Bifurcation,
+    /// Published cases, recomputed.
+    pub validation: Vec<surge::validation::ValidationCase>,
 }
 
 /// The paper's cubic on the speed lines N = 0.8, 0.9, 1 by the fan laws, sampled right of each
@@ -466,6 +472,16 @@ impl Results {
             })
             .collect::<Result<Vec<_>>>()?;
 
+        // Beyond two states: independent of the rest, in parallel.
+        let (validation, (bifurcation, bifurcation_mg3)) =
+            rayon::join(surge::validation::published_cases, || {
+                rayon::join(
+                    || crate::commands::beyond::compute(crate::cli::ModelKind::Mg2, None),
+                    || crate::commands::beyond::compute(crate::cli::ModelKind::Mg3, None),
+                )
+            });
+        let (validation, bifurcation, bifurcation_mg3) =
+            (validation?, bifurcation?, bifurcation_mg3?);
         Ok(Results {
             sampled: sampled_runs,
             surge_vs_speed,
@@ -499,6 +515,9 @@ impl Results {
             lc_vs_throttle,
             coupled,
             paper_map: paper_cubic_map()?,
+            bifurcation,
+            bifurcation_mg3,
+            validation,
         })
     }
 
@@ -1233,6 +1252,26 @@ impl Results {
             );
         }
         figs.push(rf.yr(0.0, 0.8).legend_at(SeriesLabelPosition::LowerRight));
+        {
+            let b = &self.bifurcation;
+            figs.push(crate::plot::bifurcation_figure(
+                "bifurcation",
+                "Beyond the paper — surge cycles born at the Hopf point, continued (B = 0.8)",
+                &b.branch,
+                &b.hopf,
+                &b.direct,
+                b.g_range,
+            ));
+            let b = &self.bifurcation_mg3;
+            figs.push(crate::plot::bifurcation_figure(
+                "bifurcation_mg3",
+                "3-state model (rotating stall), B = 2: surge cycles in the J = 0 plane",
+                &b.branch,
+                &b.hopf,
+                &b.direct,
+                b.g_range,
+            ));
+        }
         {
             let st = crate::commands::machine::MapStudy {
                 speeds: self.paper_map.lines().iter().map(|l| l.speed).collect(),
