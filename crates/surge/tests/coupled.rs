@@ -302,3 +302,47 @@ fn no_control_is_named_none() {
     let b = simulate_loop(&cfg, &no_control()).unwrap().last;
     assert_eq!(a, b);
 }
+
+#[test]
+fn the_papers_controllers_keep_the_3_state_compressor_out_of_stall_and_surge() {
+    use surge::analysis::EndState;
+    use surge::model::MooreGreitzer3;
+    for (b, open_state) in [(0.5, EndState::RotatingStall), (2.0, EndState::Surge)] {
+        let lp = StallLoop::new(MooreGreitzer3::xiao(b, 0.6).unwrap(), 0.35, 600.0).unwrap();
+        let open = run_stall_loop(&lp, &AnyController::Off).unwrap();
+        assert_eq!(open.state, open_state, "B = {b}");
+        // Without control the valve stays at its minimum and the compressor stalls or surges.
+        let mras = run_stall_loop(&lp, &Mras::new(5.0).unwrap()).unwrap();
+        assert_eq!(mras.state, EndState::Stable, "B = {b}");
+        assert!(
+            (mras.final_y - 0.55).abs() < 1e-6 && mras.last[2] < 1e-12,
+            "{mras:?}"
+        );
+        let pd = run_stall_loop(&lp, &Pid::pd(10.0, 0.7).unwrap()).unwrap();
+        assert_eq!(pd.state, EndState::Stable);
+        // A close-coupled valve instead of recycle control (Gravdahl & Egeland): stable where
+        // the equivalent characteristic falls at the operating point.
+        let mv = lp.model.with_close_coupled_valve(0.6).unwrap();
+        let ccv = run_stall_loop(
+            &StallLoop {
+                model: mv,
+                ..lp.clone()
+            },
+            &AnyController::Off,
+        )
+        .unwrap();
+        assert_eq!(ccv.state, EndState::Stable, "B = {b}");
+        use surge::model::Characteristic;
+        assert!(mv.equivalent().slope(ccv.last[0]) < 0.0);
+        // With J = 0 the loop is the two-state coupled plant in its Moore–Greitzer form: the
+        // stall state stays exactly 0 when it starts there.
+        let lp0 = StallLoop {
+            j0: 0.0,
+            ..lp.clone()
+        };
+        assert_eq!(
+            run_stall_loop(&lp0, &AnyController::Off).unwrap().last[2],
+            0.0
+        );
+    }
+}

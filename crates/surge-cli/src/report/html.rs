@@ -202,6 +202,11 @@ pub fn page(
         let _ = writeln!(h, "<p>In the 3-state model (l<sub>c</sub> = 8, m = 1.75, a = 1/3.5, B = 2) the stall equilibrium J = 4(1 − x²) loses stability at a Hopf point of its own, g = {g:.10} (φ = {:.6}, J = {:.6}); the surge cycles of the J = 0 plane have stall multipliers far below 1 at this B, so they are stable in the full model.</p>", e.state[0], e.state[2]);
     }
     h.push_str(&fig("bifurcation_mg3", "Relaxation-type surge cycles of the slow (l_c = 8) 3-state model: large amplitude right up to the Hopf point."));
+    h.push_str("<h3>Controllers on the 3-state model</h3>\n<p>The paper's loop around the 3-state compressor (the process throttle follows the disturbance D = 0.35 from r, the recycle flow enters the plenum balance, the sensor measures the plenum outflow), beside a close-coupled valve (Gravdahl &amp; Egeland) with no recycle control. Without control the compressor stalls (B = 0.5) or surges (B = 2); the PD and the MRAS keep it out of both through the recycle valve, the MRAS at y = r; the close-coupled valve does it by making the slope of the equivalent characteristic negative, at a lower flow and pressure.</p>\n<table><thead><tr><th>B</th><th>controller</th><th>end state</th><th>y at the end</th><th>φ, ψ, J at the end</th><th>recycle flow</th></tr></thead><tbody>\n");
+    for (b, name, res) in &r.stall_loop {
+        let _ = writeln!(h, "<tr><td>{b}</td><td>{}</td><td><b>{}</b></td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}, {:.4}, {:.2e}</td><td class=\"num\">{:.4}</td></tr>", esc(name), res.state.as_str(), res.final_y, res.last[0], res.last[1], res.last[2], res.final_co);
+    }
+    h.push_str("</tbody></table>\n");
     h.push_str("<h3>Published cases, reproduced (<code>surge validate</code>)</h3>\n<table id=\"validation\"><thead><tr><th>#</th><th>case</th><th>reference</th><th>ours</th><th>tolerance</th><th>verdict</th></tr></thead><tbody>\n");
     for c in &r.validation {
         let _ = writeln!(h, "<tr class=\"{}\"><td>{}</td><td>{}<br><small>{}</small></td><td class=\"num\">{}<br><small>{}</small></td><td class=\"num\">{}</td><td>{}</td><td><b>{}</b></td></tr>", if c.agrees { "v-reproduced" } else { "v-differs" }, c.id, esc(&c.quantity), esc(c.source), esc(&c.reference), esc(c.reference_kind), esc(&c.ours), esc(&c.tolerance), if c.agrees { "agrees" } else { "differs" });

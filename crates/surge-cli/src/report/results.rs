@@ -118,6 +118,38 @@ pub struct Results {
     pub bifurcation_mg3: crate::commands::beyond::Bifurcation,
     /// Published cases, recomputed.
     pub validation: Vec<surge::validation::ValidationCase>,
+    /// The 3-state model in the loop: (B, controller, result).
+    pub stall_loop: Vec<(f64, &'static str, StallLoopResult)>,
+}
+
+/// The paper's controllers and a close-coupled valve on the 3-state model, D = 0.35.
+fn stall_loop_runs() -> Result<Vec<(f64, &'static str, StallLoopResult)>> {
+    use surge::model::MooreGreitzer3;
+    let mut specs: Vec<(f64, &'static str)> = Vec::new();
+    for b in [0.5, 2.0] {
+        for name in ["none", "PD", "MRAS γ = 5", "close-coupled valve γ_v = 0.6"] {
+            specs.push((b, name));
+        }
+    }
+    specs
+        .par_iter()
+        .map(
+            |&(b, name)| -> Result<(f64, &'static str, StallLoopResult)> {
+                let m = MooreGreitzer3::xiao(b, 0.6)?;
+                let (m, c) = match name {
+                    "none" => (m, AnyController::Off),
+                    "PD" => (m, AnyController::Pid(Pid::pd(10.0, 0.7)?)),
+                    "MRAS γ = 5" => (m, AnyController::Mras(Mras::new(5.0)?)),
+                    _ => (m.with_close_coupled_valve(0.6)?, AnyController::Off),
+                };
+                Ok((
+                    b,
+                    name,
+                    run_stall_loop(&StallLoop::new(m, 0.35, 600.0)?, &c)?,
+                ))
+            },
+        )
+        .collect()
 }
 
 /// The paper's cubic on the speed lines N = 0.8, 0.9, 1 by the fan laws, sampled right of each
@@ -473,15 +505,18 @@ impl Results {
             .collect::<Result<Vec<_>>>()?;
 
         // Beyond two states: independent of the rest, in parallel.
-        let (validation, (bifurcation, bifurcation_mg3)) =
-            rayon::join(surge::validation::published_cases, || {
+        let ((validation, stall_loop), (bifurcation, bifurcation_mg3)) = rayon::join(
+            || rayon::join(surge::validation::published_cases, stall_loop_runs),
+            || {
                 rayon::join(
                     || crate::commands::beyond::compute(crate::cli::ModelKind::Mg2, None),
                     || crate::commands::beyond::compute(crate::cli::ModelKind::Mg3, None),
                 )
-            });
+            },
+        );
         let (validation, bifurcation, bifurcation_mg3) =
             (validation?, bifurcation?, bifurcation_mg3?);
+        let stall_loop = stall_loop?;
         Ok(Results {
             sampled: sampled_runs,
             surge_vs_speed,
@@ -518,6 +553,7 @@ impl Results {
             bifurcation,
             bifurcation_mg3,
             validation,
+            stall_loop,
         })
     }
 

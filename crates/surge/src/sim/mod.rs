@@ -4,6 +4,7 @@
 mod closed_loop;
 mod faults;
 mod metrics;
+mod stall_loop;
 
 pub use closed_loop::FaultState;
 pub use closed_loop::{
@@ -13,3 +14,4 @@ pub use closed_loop::{
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
+pub use stall_loop::{run_stall_loop, StallLoop, StallLoopResult, STALL_LOOP_STATES};
