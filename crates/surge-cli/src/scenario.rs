@@ -63,8 +63,8 @@ pub struct Scenario {
     /// A compressor map in the loop (coupled plant; needs `[machine]`).
     #[serde(default)]
     pub map: Option<MapSection>,
-    /// Expected results, checked after the run: `metric = [lo, hi]` or `metric = true|false`,
-    /// for any metric of the run's JSON summary.
+    /// Expected results, checked after the run: `metric = [lo, hi]`, `metric = true|false` or
+    /// `metric = "text"` (e.g. `end_state = "stable"`), for any metric of the run's JSON summary.
     #[serde(default)]
     #[schemars(with = "BTreeMap<String, serde_json::Value>")]
     pub expect: BTreeMap<String, toml::Value>,
@@ -74,6 +74,19 @@ pub struct Scenario {
 #[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct ModelSection {
+    /// `mg2`: the two-state model (the paper's); `mg3`: the 3-state Moore–Greitzer model with
+    /// rotating stall (then `B` is the Moore–Greitzer B and the plant must be `coupled`).
+    pub kind: ModelKindKey,
+    /// mg3: duct length `l_c` (> 0, default 8).
+    pub l_c: Option<f64>,
+    /// mg3: inlet-duct parameter `m` (> 0, default 1.75).
+    pub m: Option<f64>,
+    /// mg3: rotor-lag parameter `a` (> 0, default 1/3.5).
+    pub a: Option<f64>,
+    /// mg3: initial stall amplitude `J0` (>= 0, default 0.01).
+    pub j0: Option<f64>,
+    /// mg3: a close-coupled valve of gain `gamma_v` (pressure drop `phi|phi|/gamma_v²`).
+    pub ccv: Option<f64>,
     /// Shut-off head `psi_c0` of the cubic characteristic (finite; `--model-psi-c0`).
     pub psi_c0: f64,
     /// Semi-height `H` of the cubic (> 0; `--model-h`).
@@ -90,6 +103,12 @@ pub struct ModelSection {
 impl Default for ModelSection {
     fn default() -> Self {
         ModelSection {
+            kind: ModelKindKey::Mg2,
+            l_c: None,
+            m: None,
+            a: None,
+            j0: None,
+            ccv: None,
             psi_c0: 0.352,
             h: 0.18,
             w: 0.25,
@@ -154,6 +173,16 @@ pub struct InlineSpeedLine {
     pub pressure: Vec<f64>,
     /// Efficiencies (fraction), one per flow.
     pub efficiency: Option<Vec<f64>>,
+}
+
+/// Compressor models.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKindKey {
+    /// Two states (phi, psi).
+    Mg2,
+    /// Three states (phi, psi, J): rotating stall.
+    Mg3,
 }
 
 /// `[plant]`.
@@ -587,6 +616,8 @@ pub struct Case {
     pub machine: Option<surge::machine::Machine>,
     /// Deprecated keys that were read (one line each, for stderr).
     pub warnings: Vec<String>,
+    /// `model.kind = "mg3"`: the loop around the 3-state model.
+    pub stall: Option<surge::sim::StallLoop>,
 }
 
 fn at_line(src: &str, key: &str) -> String {
@@ -958,6 +989,7 @@ impl Scenario {
                 AnyController::Mras(m)
             }
         };
+        let stall = self.stall_loop(src, &config, &controller)?;
         let mut warnings = Vec::new();
         for section in ["disturbance", "speed"] {
             if let Some(l) = line_of(src, &format!("{section}.to")) {
@@ -971,7 +1003,101 @@ impl Scenario {
             controller,
             machine,
             warnings,
+            stall,
         })
+    }
+
+    /// The 3-state loop of `model.kind = "mg3"` (checked: what it does not support is an error).
+    fn stall_loop(
+        &self,
+        src: &str,
+        config: &LoopConfig,
+        _controller: &AnyController,
+    ) -> Result<Option<surge::sim::StallLoop>> {
+        let m = &self.model;
+        if m.kind == ModelKindKey::Mg2 {
+            for (k, given) in [
+                ("l_c", m.l_c.is_some()),
+                ("m", m.m.is_some()),
+                ("a", m.a.is_some()),
+                ("j0", m.j0.is_some()),
+                ("ccv", m.ccv.is_some()),
+            ] {
+                if given {
+                    bail!(
+                        "model.{k}{}: belongs to the 3-state model (model.kind = \"mg3\")",
+                        at_line(src, &format!("model.{k}"))
+                    );
+                }
+            }
+            return Ok(None);
+        }
+        let refuse = |what: &str, key: &str| -> Result<()> {
+            bail!(
+                "{key}{}: the 3-state loop does not support {what}",
+                at_line(src, key)
+            )
+        };
+        if self.plant.kind != PlantKindKey::Coupled {
+            refuse(
+                "the paper's loop (it needs the compressor: plant.kind = \"coupled\")",
+                "plant.kind",
+            )?;
+        }
+        if self.machine.is_some() || self.map.is_some() {
+            refuse("[machine] or [map] (the cubic only)", "model.kind")?;
+        }
+        if self.speed.is_some() {
+            refuse("a speed profile", "speed")?;
+        }
+        if !matches!(self.disturbance.kind, ProfileKind::Lag) || self.disturbance.start.is_some() {
+            refuse("other disturbances than a lag from r", "disturbance.kind")?;
+        }
+        if !self.reference.steps.is_empty()
+            || self.run.start != StartPreset::Rest
+            || self.run.sample_time != 0.0
+            || self.faults != FaultConfig::default()
+        {
+            refuse(
+                "reference steps, the zero start, sampled-data control or faults",
+                "model.kind",
+            )?;
+        }
+        let (Disturbance::Lag { target, tau }, Reference::Constant(r)) =
+            (&config.disturbance, &config.reference)
+        else {
+            bail!("model.kind = \"mg3\" needs a lag disturbance and a constant reference");
+        };
+        let mg = surge::model::MooreGreitzer3::new(
+            Cubic::new(m.psi_c0, m.h, m.w).map_err(|e| locate_error(src, e))?,
+            m.l_c.unwrap_or(8.0),
+            m.b,
+            m.m.unwrap_or(1.75),
+            m.a.unwrap_or(1.0 / 3.5),
+            1.0,
+        )
+        .map_err(|e| locate_error(src, e))?;
+        let mg = match m.ccv {
+            Some(g) => mg
+                .with_close_coupled_valve(g)
+                .map_err(|e| locate_error(src, e))?,
+            None => mg,
+        };
+        let j0 = m.j0.unwrap_or(0.01);
+        if !(j0 >= 0.0 && j0.is_finite()) {
+            return Err(key_error(src, "model.j0", j0, "must be >= 0"));
+        }
+        Ok(Some(surge::sim::StallLoop {
+            model: mg,
+            disturbance: *target,
+            tau_d: *tau,
+            r: *r,
+            valve: config.valve,
+            reference_model: config.reference_model,
+            measure: self.plant.measure,
+            j0,
+            t_end: config.t_end,
+        }))
     }
 
     /// Check `[expect]` against the metrics; returns one line per failed expectation.
@@ -1004,7 +1130,12 @@ impl Scenario {
                         _ => failed.push(format!("{key} = {got}, expected in [{lo}, {hi}]")),
                     }
                 }
-                _ => bail!("expect.{key}: give [lo, hi] or true/false"),
+                toml::Value::String(want) => {
+                    if got.as_str() != Some(want.as_str()) {
+                        failed.push(format!("{key} = {got}, expected \"{want}\""));
+                    }
+                }
+                _ => bail!("expect.{key}: give [lo, hi], true/false or a \"text\""),
             }
         }
         Ok(failed)

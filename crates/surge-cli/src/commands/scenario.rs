@@ -215,6 +215,9 @@ pub fn run_scenario(
     dir: &Path,
 ) -> Result<(crate::scenario::Case, LoopResponse, serde_json::Value)> {
     let case = scenario.to_case_in(src, dir)?;
+    if case.stall.is_some() {
+        bail!("model.kind = \"mg3\": the 3-state loop is run by `surge run`, not through this entry point yet");
+    }
     let run = simulate_loop(&case.config, &case.controller)?;
     let metrics = metrics_value(&run.metrics, &run);
     let failed = scenario.check_expectations(&metrics)?;
@@ -257,6 +260,9 @@ fn execute_named(
         .with_context(|| context.clone())?;
     for w in &case.warnings {
         eprintln!("surge: warning: {w}");
+    }
+    if let Some(lp) = &case.stall {
+        return execute_stall(scenario, &case, lp, opts, label, &context);
     }
     let dt = scenario.output.dt.unwrap_or(0.01);
     if !(dt > 0.0 && dt.is_finite()) {
@@ -345,6 +351,92 @@ fn execute_named(
         print_json(&summary)?;
     } else {
         print(&summary_text(scenario, &case, &run, &failed, label)?)?;
+    }
+    if !failed.is_empty() {
+        return Err(crate::output::CheckFailed(format!(
+            "{} expectation(s) of {label} not met: {}",
+            failed.len(),
+            failed.join("; ")
+        ))
+        .into());
+    }
+    Ok(())
+}
+
+/// A `model.kind = "mg3"` case: the loop around the 3-state model.
+fn execute_stall(
+    scenario: &Scenario,
+    case: &crate::scenario::Case,
+    lp: &surge::sim::StallLoop,
+    opts: &RunOptions,
+    label: &str,
+    context: &str,
+) -> Result<()> {
+    if opts.csv.is_some()
+        || opts.plot.is_some()
+        || scenario.output.csv.is_some()
+        || scenario.output.plot.is_some()
+        || scenario.output.every.is_some()
+        || scenario.output.dt.is_some()
+    {
+        bail!("{context}: trajectories and plots of the 3-state loop are not written yet (remove output.csv/plot/dt/every, --csv, --plot)");
+    }
+    let r = surge::sim::run_stall_loop(lp, &case.controller)
+        .with_context(|| format!("running {label}"))?;
+    let metrics = json!({
+        "end_state": r.state, "final_y": r.final_y, "final_co": r.final_co,
+        "final_phi": r.last[0], "final_psi": r.last[1], "final_j": r.last[2],
+        "phi_amplitude": r.phi_amplitude, "j_mean": r.j_mean,
+        "rotating_stall": matches!(r.state, surge::analysis::EndState::RotatingStall | surge::analysis::EndState::SurgeAndStall),
+        "surge_detected": matches!(r.state, surge::analysis::EndState::Surge | surge::analysis::EndState::SurgeAndStall),
+    });
+    let failed = scenario
+        .check_expectations(&metrics)
+        .with_context(|| context.to_string())?;
+    let summary = json!({"scenario": label, "name": scenario.name, "model": "mg3", "controller": case.controller_name(), "metrics": metrics, "expectations_failed": failed});
+    if let Some(p) = &scenario.output.json {
+        write_atomic(
+            &out_path(&opts.out_dir, p),
+            (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+        )?;
+    }
+    if opts.json {
+        print_json(&summary)?;
+    } else {
+        let mut s = String::new();
+        writeln!(
+            s,
+            "{} — 3-state model, {} controller, t = 0..{}",
+            scenario.name.as_deref().unwrap_or(label),
+            case.controller_name(),
+            num(lp.t_end)
+        )?;
+        writeln!(
+            s,
+            "end state            {}   (last third: flow amplitude {}, mean J {})",
+            r.state.as_str(),
+            num(r.phi_amplitude),
+            num(r.j_mean)
+        )?;
+        writeln!(
+            s,
+            "final                y = {}   (phi, psi, J) = ({}, {}, {})   recycle flow {}",
+            num(r.final_y),
+            num(r.last[0]),
+            num(r.last[1]),
+            num(r.last[2]),
+            num(r.final_co)
+        )?;
+        if !scenario.expect.is_empty() {
+            if failed.is_empty() {
+                writeln!(s, "expectations: all {} met", scenario.expect.len())?;
+            } else {
+                for f in &failed {
+                    writeln!(s, "expectation FAILED: {f}")?;
+                }
+            }
+        }
+        print(&s)?;
     }
     if !failed.is_empty() {
         return Err(crate::output::CheckFailed(format!(
@@ -896,6 +988,12 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         .map_err(|e| anyhow!("base scenario {}: {e}", base_path.display()))?;
     let (names, cases) =
         cases(&src, &spec, a.force).with_context(|| format!("sweep {}", file.display()))?;
+    if base_scenario.model.kind == crate::scenario::ModelKindKey::Mg3 {
+        bail!(
+            "sweep {}: sweeps over 3-state (model.kind = \"mg3\") scenarios are not supported yet",
+            file.display()
+        );
+    }
     // A parameter the machine or the map sets would be overwritten: refuse it.
     for n in &names {
         let by_machine = base_scenario.machine.is_some() && n == "model.B";
