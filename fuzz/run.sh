@@ -2,7 +2,7 @@
 # Run every fuzz target for SECONDS each (default 60), one after another, with a seed corpus
 # from the example scenarios. Needs the nightly toolchain and `cargo install cargo-fuzz`.
 # Crashes land in fuzz/artifacts/<target>/; copy each into fuzz/regressions/<target>/ once
-# fixed, so that `cargo test` replays it (crates/surge-cli/tests/fuzz_regressions.rs).
+# fixed, so that `cargo test` replays it (crates/surge-cli/tests/suite/fuzz_regressions.rs).
 set -euo pipefail
 cd "$(dirname "$0")"
 secs=${1:-60}

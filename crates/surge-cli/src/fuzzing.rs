@@ -4,7 +4,7 @@
 use crate::cli::{finite, finite_list, non_negative, positive};
 use crate::commands::control::parse_step_csv;
 use crate::scenario::Scenario;
-use surge::sim::{simulate_loop, Solver};
+use surge::sim::{Solver, simulate_loop};
 
 /// Scenario parser: parse, validate, and run a short simulation of whatever is valid.
 pub fn scenario(data: &[u8]) {

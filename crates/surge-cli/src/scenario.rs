@@ -4,7 +4,7 @@
 //! Parsing is strict: unknown keys and wrong types are errors naming the key and its line
 //! (from the TOML parser), out-of-range values are errors naming the key and its line.
 
-use anyhow::{anyhow, bail, Context, Result};
+use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -629,7 +629,7 @@ fn at_line(src: &str, key: &str) -> String {
 impl MachineSection {
     /// The checked machine.
     pub fn build(&self, src: &str) -> Result<surge::machine::Machine> {
-        use surge::machine::{tip_speed_from_rpm, Gas, Machine};
+        use surge::machine::{Gas, Machine, tip_speed_from_rpm};
         let u = match (self.tip_speed, self.rpm, self.tip_diameter) {
             (Some(u), None, None) => u,
             (None, Some(rpm), Some(d)) => {
@@ -674,7 +674,10 @@ impl MapSection {
             (Some(f), None) => {
                 if self.flow_unit.is_some() || self.pressure.is_some() || self.surge_line.is_some()
                 {
-                    bail!("map.flow_unit, map.pressure and map.surge_line are for an inline map; the file {f} has its own{}", at_line(src, "map.file"));
+                    bail!(
+                        "map.flow_unit, map.pressure and map.surge_line are for an inline map; the file {f} has its own{}",
+                        at_line(src, "map.file")
+                    );
                 }
                 Ok(read_map_file(&base_dir.join(f))?)
             }
@@ -802,11 +805,17 @@ impl Scenario {
             ),
             (Some(ms), Some(mach)) => {
                 if self.plant.kind != PlantKindKey::Coupled {
-                    bail!("[map]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)", at_line(src, "map"));
+                    bail!(
+                        "[map]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
+                        at_line(src, "map")
+                    );
                 }
                 for k in ["model.psi_c0", "model.H", "model.W"] {
                     if line_of(src, k).is_some() {
-                        bail!("{k}{}: the characteristic comes from [map]; remove the cubic's parameters", at_line(src, k));
+                        bail!(
+                            "{k}{}: the characteristic comes from [map]; remove the cubic's parameters",
+                            at_line(src, k)
+                        );
                     }
                 }
                 Some(cached_map(ms, mach, src, base_dir)?)
@@ -851,7 +860,12 @@ impl Scenario {
         let speed = match &self.speed {
             Some(p) => {
                 if self.plant.kind != PlantKindKey::Coupled {
-                    bail!("[speed] needs plant.kind = \"coupled\" (the paper's loop has no compressor){}", line_of(src, "plant.kind").map(|l| format!(" (line {l})")).unwrap_or_default());
+                    bail!(
+                        "[speed] needs plant.kind = \"coupled\" (the paper's loop has no compressor){}",
+                        line_of(src, "plant.kind")
+                            .map(|l| format!(" (line {l})"))
+                            .unwrap_or_default()
+                    );
                 }
                 Some((p.start.unwrap_or(1.0), profile(src, "speed", p)?))
             }
@@ -977,7 +991,9 @@ impl Scenario {
             }
             ControllerKey::Mras => {
                 if c.ki.is_some() || c.anti_windup.is_some() || c.filter.is_some() {
-                    bail!("controller.ki, anti_windup and filter belong to the fixed PD/PID, not kind = \"mras\"");
+                    bail!(
+                        "controller.ki, anti_windup and filter belong to the fixed PD/PID, not kind = \"mras\""
+                    );
                 }
                 let kp = c.kp.unwrap_or(10.0);
                 let k0 = c.k0.unwrap_or([kp, kp, c.kd.unwrap_or(0.7)]);

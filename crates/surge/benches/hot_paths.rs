@@ -5,8 +5,8 @@ use divan::black_box;
 use surge::analysis::{equilibrium, throttle_for};
 use surge::control::Mras;
 use surge::model::{Cubic, Greitzer};
-use surge::ode::{find_root, Dopri5, Dopri5Options, Integrator, OdeSystem};
-use surge::sim::{simulate_loop, LoopConfig, StartPreset};
+use surge::ode::{Dopri5, Dopri5Options, Integrator, OdeSystem, find_root};
+use surge::sim::{LoopConfig, StartPreset, simulate_loop};
 
 fn main() {
     divan::main();

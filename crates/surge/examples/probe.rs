@@ -32,7 +32,17 @@ fn main() {
         ] {
             for sp in [None, Some(ramp.clone())] {
                 let r = simulate_loop(&mk(sp.clone()), &c).unwrap();
-                println!("D={d} {name} ramp={} min_phi {:.4} amp {:.4} surge {} final co {:.4} y {:.4} phi {:.4} k {:?}", sp.is_some(), r.metrics.min_phi, r.metrics.phi_oscillation_amplitude, r.metrics.surge_detected, r.last.co, r.last.y, r.last.phi, r.metrics.final_k);
+                println!(
+                    "D={d} {name} ramp={} min_phi {:.4} amp {:.4} surge {} final co {:.4} y {:.4} phi {:.4} k {:?}",
+                    sp.is_some(),
+                    r.metrics.min_phi,
+                    r.metrics.phi_oscillation_amplitude,
+                    r.metrics.surge_detected,
+                    r.last.co,
+                    r.last.y,
+                    r.last.phi,
+                    r.metrics.final_k
+                );
             }
         }
     }

@@ -23,7 +23,9 @@ pub enum SurgeError {
         reason: String,
     },
     /// The throttle line does not cross the characteristic in the search range.
-    #[error("no equilibrium for throttle g = {g} on {phi_lo} < phi < {phi_hi} (the throttle line does not cross the characteristic there)")]
+    #[error(
+        "no equilibrium for throttle g = {g} on {phi_lo} < phi < {phi_hi} (the throttle line does not cross the characteristic there)"
+    )]
     NoEquilibrium {
         /// Throttle setting.
         g: f64,
@@ -69,7 +71,9 @@ pub enum SurgeError {
         t: f64,
     },
     /// The trace never changes sign along the equilibrium line: no surge point.
-    #[error("no surge point on {phi_lo} < phi < {phi_hi}: the eigenvalue real part does not change sign there")]
+    #[error(
+        "no surge point on {phi_lo} < phi < {phi_hi}: the eigenvalue real part does not change sign there"
+    )]
     NoSurgePoint {
         /// Lower end of the search range.
         phi_lo: f64,
@@ -77,7 +81,9 @@ pub enum SurgeError {
         phi_hi: f64,
     },
     /// A limit-cycle search ran out of time before the return map converged.
-    #[error("limit cycle not converged by t = {t}: {crossings} section crossings, last return-map change {residual:e}")]
+    #[error(
+        "limit cycle not converged by t = {t}: {crossings} section crossings, last return-map change {residual:e}"
+    )]
     LimitCycleNotConverged {
         /// Time reached.
         t: f64,

@@ -6,7 +6,7 @@
 //! model time `xi = omega_H t`, flow `phi = m / (rho_1 A_c U)`, pressure rise
 //! `psi = (p_2 − p_1) / (½ rho_1 U²)` (for a head map `psi = h / (½ U²)`).
 
-use crate::error::{require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_positive};
 
 /// A perfect gas.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -44,7 +44,7 @@ impl Gas {
                 return Err(SurgeError::InvalidData {
                     name: "gas".into(),
                     reason: format!("'{name}' is not one of air, nitrogen, methane, co2, hydrogen"),
-                })
+                });
             }
         };
         Ok(Gas { name: n, r, gamma })

@@ -2,8 +2,8 @@
 //! independently computed) value, a tolerance, our value and the verdict.
 
 use crate::analysis::{
-    classify_end_state, equilibrium, find_limit_cycle, hopf_point, linearize, stall_equilibrium,
-    unstalled_equilibrium, EndState, LimitCycleOptions, LimitCycleOutcome,
+    EndState, LimitCycleOptions, LimitCycleOutcome, classify_end_state, equilibrium,
+    find_limit_cycle, hopf_point, linearize, stall_equilibrium, unstalled_equilibrium,
 };
 use crate::error::Result;
 use crate::model::{Characteristic, Cubic, Greitzer, MooreGreitzer3};
@@ -347,11 +347,7 @@ pub fn published_cases() -> Result<Vec<ValidationCase>> {
     let (mut a, mut b) = (0.05, 10.0);
     for _ in 0..60 {
         let mid = 0.5 * (a + b);
-        if stable_at(mid)? {
-            a = mid
-        } else {
-            b = mid
-        }
+        if stable_at(mid)? { a = mid } else { b = mid }
     }
     let run = classify_end_state(&mg.with_close_coupled_valve(0.8 * lo)?, y0, 4000.0)?;
     out.push(case("V10", GE, "largest valve gain γ_v that stabilises (B = 0.5, throttle 0.572): where (ψ_c − ψ_v)' = 0 at the equilibrium",

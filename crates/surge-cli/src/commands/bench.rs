@@ -3,9 +3,9 @@
 
 use crate::cli::BenchArgs;
 use crate::output::{num, print, print_json};
-use anyhow::{bail, Result};
+use anyhow::{Result, bail};
 use rayon::prelude::*;
-use serde_json::{json, Map, Value};
+use serde_json::{Map, Value, json};
 use std::fmt::Write;
 use std::hint::black_box;
 use std::time::Instant;
@@ -13,7 +13,7 @@ use surge::analysis::throttle_for;
 use surge::control::Mras;
 use surge::model::{Cubic, Greitzer};
 use surge::ode::{Dopri5Options, Integrator};
-use surge::sim::{simulate_loop, simulate_loop_final, LoopConfig, Solver, StartPreset};
+use surge::sim::{LoopConfig, Solver, StartPreset, simulate_loop, simulate_loop_final};
 
 /// W3: the eigenvalue real part `trace/2` at the equilibrium of each flow, as polynomials in
 /// `phi` with coefficients computed once (exact algebra on the cubic:

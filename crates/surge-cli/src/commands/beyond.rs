@@ -2,7 +2,7 @@
 
 use crate::cli::{BifurcationArgs, ModelKind, SimulateArgs, ValidateArgs};
 use crate::output::{num, print, print_json, write_csv};
-use anyhow::{bail, Result};
+use anyhow::{Result, bail};
 use serde_json::json;
 use std::fmt::Write;
 use surge::analysis::*;
@@ -191,7 +191,14 @@ pub fn bifurcation(a: BifurcationArgs) -> Result<()> {
     }
     if let Some((g, e)) = &bf.stall_hopf {
         let w = e.eigenvalues.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
-        writeln!(s, "stall Hopf point g = {g:.10}: the stall equilibrium ({}, {}, J = {}) loses stability through ±{}i", num(e.state[0]), num(e.state[1]), num(e.state[2]), num(w))?;
+        writeln!(
+            s,
+            "stall Hopf point g = {g:.10}: the stall equilibrium ({}, {}, J = {}) loses stability through ±{}i",
+            num(e.state[0]),
+            num(e.state[1]),
+            num(e.state[2]),
+            num(w)
+        )?;
     }
     for (g, e) in &bf.stall_equilibria {
         writeln!(

@@ -307,7 +307,10 @@ pub fn tune(a: TuneArgs) -> Result<()> {
         }
         Err(e) => {
             writeln!(s, "Table 1 does not apply: {e}")?;
-            writeln!(s, "(the paper reports T = 1.79, L = 0.213 -> Kp = 10, Kd = 1 for its valve; 1/(2s+1) itself gives L = 0, T = 2)")?;
+            writeln!(
+                s,
+                "(the paper reports T = 1.79, L = 0.213 -> Kp = 10, Kd = 1 for its valve; 1/(2s+1) itself gives L = 0, T = 2)"
+            )?;
         }
     }
     print(&s)

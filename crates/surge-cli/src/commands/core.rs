@@ -8,7 +8,7 @@ use serde_json::json;
 use std::fmt::Write;
 use surge::analysis::*;
 use surge::model::Characteristic;
-use surge::ode::{sample_uniform, Dopri5Options, Integrator};
+use surge::ode::{Dopri5Options, Integrator, sample_uniform};
 
 /// Whether the model flags are the paper's (for "(paper: …)" notes).
 fn is_paper_model(m: &crate::cli::ModelArgs) -> bool {
@@ -115,9 +115,17 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
                 num(sp.phi),
                 num(sp.psi),
                 num(sp.g),
-                if is_paper_model(&a.model) { "   (paper: about 0.43)" } else { "" }
+                if is_paper_model(&a.model) {
+                    "   (paper: about 0.43)"
+                } else {
+                    ""
+                }
             )?;
-            writeln!(s, "                 left of it the equilibrium is unstable; surge frequency {} rad/time", num(sp.frequency))?;
+            writeln!(
+                s,
+                "                 left of it the equilibrium is unstable; surge frequency {} rad/time",
+                num(sp.frequency)
+            )?;
         }
         None => writeln!(
             s,
@@ -219,7 +227,11 @@ pub fn equilibrium(a: EquilibriumArgs) -> Result<()> {
             num(l.im.abs())
         )?;
     }
-    writeln!(s, "trace           {}   (paper eq. 11 prints this as the real part; the real part is trace/2)", num(lin.trace))?;
+    writeln!(
+        s,
+        "trace           {}   (paper eq. 11 prints this as the real part; the real part is trace/2)",
+        num(lin.trace)
+    )?;
     writeln!(s, "determinant     {}", num(lin.determinant))?;
     writeln!(s, "discriminant    {}", num(lin.discriminant))?;
     writeln!(s, "classification  {}", lin.classification)?;
@@ -373,7 +385,13 @@ pub fn limit_cycle(a: LimitCycleArgs) -> Result<()> {
     )?;
     match out {
         LimitCycleOutcome::LimitCycle { cycle: c, .. } => {
-            writeln!(s, "limit cycle      converged at t = {} ({} section crossings, return-map change {:.1e})", num(c.t_converged), c.crossings, c.residual)?;
+            writeln!(
+                s,
+                "limit cycle      converged at t = {} ({} section crossings, return-map change {:.1e})",
+                num(c.t_converged),
+                c.crossings,
+                c.residual
+            )?;
             writeln!(s, "period           {}", num(c.period))?;
             writeln!(
                 s,
@@ -400,7 +418,11 @@ pub fn limit_cycle(a: LimitCycleArgs) -> Result<()> {
             )?;
         }
         LimitCycleOutcome::Equilibrium { t, .. } => {
-            writeln!(s, "no limit cycle   the trajectory converges to the equilibrium (within 1e-7 by t = {})", num(t))?;
+            writeln!(
+                s,
+                "no limit cycle   the trajectory converges to the equilibrium (within 1e-7 by t = {})",
+                num(t)
+            )?;
         }
     }
     print(&s)

@@ -2,13 +2,13 @@
 
 use crate::cli::{MachineArgs, MachineCmdArgs, MapArgs};
 use crate::output::{num, print, print_json};
-use anyhow::{bail, Context, Result};
-use serde_json::{json, Value};
+use anyhow::{Context, Result, bail};
+use serde_json::{Value, json};
 use std::fmt::Write;
-use surge::machine::{tip_speed_from_rpm, Gas, Machine};
+use surge::machine::{Gas, Machine, tip_speed_from_rpm};
 use surge::map::{
-    operating_point, read_map_file, surge_margins, MapCharacteristic, MapOptions, OperatingPoint,
-    PressureQuantity,
+    MapCharacteristic, MapOptions, OperatingPoint, PressureQuantity, operating_point,
+    read_map_file, surge_margins,
 };
 
 /// The machine given on the command line: `None` when no geometry flag is given at all.
@@ -347,17 +347,47 @@ pub fn map(a: MapArgs) -> Result<()> {
         )?;
         match &st.op {
             Some(op) => {
-                writeln!(s, "equilibrium      {} (B = {})", op.classification, num(opj["b_at_speed"].as_f64().unwrap_or(f64::NAN)))?;
+                writeln!(
+                    s,
+                    "equilibrium      {} (B = {})",
+                    op.classification,
+                    num(opj["b_at_speed"].as_f64().unwrap_or(f64::NAN))
+                )?;
                 match &op.cycle {
                     Some(c) => {
-                        writeln!(s, "surge cycle      period {} s ({} Hz; {} model units)", num(c.period_s), num(c.frequency_hz), num(c.cycle.period))?;
-                        writeln!(s, "mass flow        [{}, {}] kg/s   amplitude {} kg/s{}", num(c.mass_flow_range.0), num(c.mass_flow_range.1), num(c.mass_flow_amplitude), if c.cycle.flow_reversal { "   flow reverses (deep surge)" } else { "" })?;
-                        writeln!(s, "{pname:<16} [{}, {}]", num(c.pressure_range.0), num(c.pressure_range.1))?;
+                        writeln!(
+                            s,
+                            "surge cycle      period {} s ({} Hz; {} model units)",
+                            num(c.period_s),
+                            num(c.frequency_hz),
+                            num(c.cycle.period)
+                        )?;
+                        writeln!(
+                            s,
+                            "mass flow        [{}, {}] kg/s   amplitude {} kg/s{}",
+                            num(c.mass_flow_range.0),
+                            num(c.mass_flow_range.1),
+                            num(c.mass_flow_amplitude),
+                            if c.cycle.flow_reversal {
+                                "   flow reverses (deep surge)"
+                            } else {
+                                ""
+                            }
+                        )?;
+                        writeln!(
+                            s,
+                            "{pname:<16} [{}, {}]",
+                            num(c.pressure_range.0),
+                            num(c.pressure_range.1)
+                        )?;
                     }
                     None => writeln!(s, "surge cycle      none: the operating point is stable")?,
                 }
             }
-            None => writeln!(s, "dynamics         give the machine (--tip-speed, --plenum-volume, --duct-area, --duct-length) for stability and the surge cycle")?,
+            None => writeln!(
+                s,
+                "dynamics         give the machine (--tip-speed, --plenum-volume, --duct-area, --duct-length) for stability and the surge cycle"
+            )?,
         }
     }
     print(&s)

@@ -2,9 +2,9 @@
 
 use crate::cli::{RunArgs, SweepArgs};
 use crate::output::{num, print, print_json, write_atomic};
-use crate::plot::{Figure, Kind, BLUE, GREEN, GREY, ORANGE};
-use crate::scenario::{line_of, read_text, with_parameter, Scenario};
-use anyhow::{anyhow, bail, Context, Result};
+use crate::plot::{BLUE, Figure, GREEN, GREY, Kind, ORANGE};
+use crate::scenario::{Scenario, line_of, read_text, with_parameter};
+use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde::Deserialize;
@@ -13,7 +13,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use surge::sim::{simulate_loop, LoopMetrics, LoopResponse};
+use surge::sim::{LoopMetrics, LoopResponse, simulate_loop};
 
 fn metrics_value(m: &LoopMetrics, run: &LoopResponse) -> serde_json::Value {
     json!({
@@ -216,7 +216,9 @@ pub fn run_scenario(
 ) -> Result<(crate::scenario::Case, LoopResponse, serde_json::Value)> {
     let case = scenario.to_case_in(src, dir)?;
     if case.stall.is_some() {
-        bail!("model.kind = \"mg3\": the 3-state loop is run by `surge run`, not through this entry point yet");
+        bail!(
+            "model.kind = \"mg3\": the 3-state loop is run by `surge run`, not through this entry point yet"
+        );
     }
     let run = simulate_loop(&case.config, &case.controller)?;
     let metrics = metrics_value(&run.metrics, &run);
@@ -379,7 +381,9 @@ fn execute_stall(
         || scenario.output.every.is_some()
         || scenario.output.dt.is_some()
     {
-        bail!("{context}: trajectories and plots of the 3-state loop are not written yet (remove output.csv/plot/dt/every, --csv, --plot)");
+        bail!(
+            "{context}: trajectories and plots of the 3-state loop are not written yet (remove output.csv/plot/dt/every, --csv, --plot)"
+        );
     }
     let r = surge::sim::run_stall_loop(lp, &case.controller)
         .with_context(|| format!("running {label}"))?;
@@ -521,14 +525,25 @@ fn summary_text(
         "surge                {}   ({} fall(s) through the surge line{}, {} flow reversal(s); oscillation amplitude {} over the last third{})",
         if m.surge_detected { "DETECTED" } else { "no" },
         m.surge_count,
-        m.first_surge_time.map(|t| format!(", first at t = {}", num(t))).unwrap_or_default(),
+        m.first_surge_time
+            .map(|t| format!(", first at t = {}", num(t)))
+            .unwrap_or_default(),
         m.flow_reversal_count,
         num(m.phi_oscillation_amplitude),
-        m.phi_oscillation_period.map(|p| format!(", period {}", num(p))).unwrap_or_default()
+        m.phi_oscillation_period
+            .map(|p| format!(", period {}", num(p)))
+            .unwrap_or_default()
     )?;
     if let Some(mach) = &case.machine {
-        writeln!(s, "machine              B = {}, 1 time unit = {} s, φ = 1 is {} kg/s: final y {} kg/s, min φ {} kg/s",
-            num(mach.b()), num(mach.time_scale()), num(mach.reference_flow()), num(mach.phi_to_mass_flow(m.final_y)), num(mach.phi_to_mass_flow(m.min_phi)))?;
+        writeln!(
+            s,
+            "machine              B = {}, 1 time unit = {} s, φ = 1 is {} kg/s: final y {} kg/s, min φ {} kg/s",
+            num(mach.b()),
+            num(mach.time_scale()),
+            num(mach.reference_flow()),
+            num(mach.phi_to_mass_flow(m.final_y)),
+            num(mach.phi_to_mass_flow(m.min_phi))
+        )?;
     }
     for f in &run.faults {
         writeln!(s, "FAULT at t = {}: {:?}", num(f.t), f.cause)?;
@@ -719,10 +734,15 @@ fn cases(src: &str, s: &SweepFile, force: bool) -> Result<(Vec<String>, Vec<Vec<
                     let v = match (d.uniform, d.normal) {
                         (Some([a, b]), None) => a + (b - a) * unit(r.seed, i, j as u64, 0),
                         (None, Some([mu, sigma])) => {
-                            let (u1, u2) = (unit(r.seed, i, j as u64, 0), unit(r.seed, i, j as u64, 1));
-                            mu + sigma * (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos()
+                            let (u1, u2) =
+                                (unit(r.seed, i, j as u64, 0), unit(r.seed, i, j as u64, 1));
+                            mu + sigma
+                                * (-2.0 * u1.ln()).sqrt()
+                                * (2.0 * std::f64::consts::PI * u2).cos()
                         }
-                        _ => bail!("random.parameters.{name}: give exactly one of uniform = [lo, hi] or normal = [mean, sd]"),
+                        _ => bail!(
+                            "random.parameters.{name}: give exactly one of uniform = [lo, hi] or normal = [mean, sd]"
+                        ),
                     };
                     row.push(v);
                 }

@@ -1,7 +1,7 @@
 //! Amplitude of the surge cycles against the throttle: the continued branch (stable solid,
 //! unstable dashed), the equilibria (amplitude 0), the Hopf point, and brute-force checks.
 
-use super::{Figure, Kind, BLUE, GREY, INK, ORANGE, RED};
+use super::{BLUE, Figure, GREY, INK, Kind, ORANGE, RED};
 use surge::analysis::{BranchPoint, HopfPoint};
 
 /// The bifurcation diagram; `direct` are `(g, amplitude)` from direct simulation.

@@ -1,9 +1,9 @@
 //! The compressor map as engineers draw it: speed lines, surge line, extension, operating point
 //! and surge cycle, in the map's own units.
 
-use super::{Figure, Kind, BLUE, GREEN, GREY, INK, ORANGE, PURPLE, RED, SKY, SURGE};
+use super::{BLUE, Figure, GREEN, GREY, INK, Kind, ORANGE, PURPLE, RED, SKY, SURGE};
 use crate::commands::machine::MapStudy;
-use anyhow::{bail, Result};
+use anyhow::{Result, bail};
 use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
 
@@ -38,11 +38,7 @@ pub fn map_figure(st: &MapStudy, name: &str) -> Figure {
         let (a, b) = ys.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), y| {
             (a.min(y), b.max(y))
         });
-        if b > a {
-            b - a
-        } else {
-            1.0
-        }
+        if b > a { b - a } else { 1.0 }
     };
     for (k, l) in shown.iter().enumerate() {
         let c = LINE_COLOURS[k % LINE_COLOURS.len()];

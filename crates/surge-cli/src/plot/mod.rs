@@ -1,7 +1,7 @@
 //! Figures: a small description of a line plot, rendered to SVG (inline in the report) and PNG
 //! (plotters' bitmap backend with the bundled DejaVu Sans, so no system font is needed).
 
-use anyhow::{anyhow, Result};
+use anyhow::{Result, anyhow};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

@@ -68,10 +68,24 @@ pub fn page(
         )
     };
     let mut h = String::new();
-    let _ = writeln!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>surge — reproduction report</title><style>{STYLE}</style></head><body>");
-    let _ = writeln!(h, "<h1>Compressor surge and anti-surge control — the paper, recomputed</h1>\n<p class=\"sub\">Every figure and claim of Hosseindokht, <i>Stability analysis for nonlinear compressor system and active adaptive controller against surge with antisurge valve</i>, recomputed by <code>surge reproduce</code> (surge {}). Verdicts are computed from the numbers at run time. Where the paper is wrong (docs/model.md), both values are shown.</p>", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>surge — reproduction report</title><style>{STYLE}</style></head><body>"
+    );
+    let _ = writeln!(
+        h,
+        "<h1>Compressor surge and anti-surge control — the paper, recomputed</h1>\n<p class=\"sub\">Every figure and claim of Hosseindokht, <i>Stability analysis for nonlinear compressor system and active adaptive controller against surge with antisurge valve</i>, recomputed by <code>surge reproduce</code> (surge {}). Verdicts are computed from the numbers at run time. Where the paper is wrong (docs/model.md), both values are shown.</p>",
+        env!("CARGO_PKG_VERSION")
+    );
     let counts = |v: Verdict| claims.iter().filter(|c| c.verdict == v).count();
-    let _ = writeln!(h, "<h2 id=\"claims-heading\">Claims</h2>\n<p>{} reproduced, {} within rounding, {} differ, {} paper errata.</p>", counts(Verdict::Reproduced), counts(Verdict::WithinRounding), counts(Verdict::Differs), counts(Verdict::Erratum));
+    let _ = writeln!(
+        h,
+        "<h2 id=\"claims-heading\">Claims</h2>\n<p>{} reproduced, {} within rounding, {} differ, {} paper errata.</p>",
+        counts(Verdict::Reproduced),
+        counts(Verdict::WithinRounding),
+        counts(Verdict::Differs),
+        counts(Verdict::Erratum)
+    );
     h.push_str("<table id=\"claims\"><thead><tr><th>#</th><th>claim (paper)</th><th>paper</th><th>ours</th><th>verdict</th></tr></thead><tbody>\n");
     for c in claims {
         let cls = format!("v-{}", c.verdict.as_str().replace(' ', "-"));
@@ -80,16 +94,33 @@ pub fn page(
         } else {
             format!("<br><small>{}</small>", esc(&c.reason))
         };
-        let _ = writeln!(h, "<tr class=\"{cls}\"><td>{}</td><td>{} <small>({})</small></td><td>{}</td><td class=\"num\">{}</td><td><b>{}</b>{reason}</td></tr>", c.id, esc(c.claim), esc(c.source), esc(&c.paper), esc(&c.ours), c.verdict.as_str());
+        let _ = writeln!(
+            h,
+            "<tr class=\"{cls}\"><td>{}</td><td>{} <small>({})</small></td><td>{}</td><td class=\"num\">{}</td><td><b>{}</b>{reason}</td></tr>",
+            c.id,
+            esc(c.claim),
+            esc(c.source),
+            esc(&c.paper),
+            esc(&c.ours),
+            c.verdict.as_str()
+        );
     }
     h.push_str("</tbody></table>\n");
 
     let sp = &r.surge_point;
     h.push_str("<h2>1. The model and its map (§II)</h2>\n");
-    let _ = writeln!(h, "<p>Greitzer's model with B = 0.8: φ' = 0.8 (ψ_c(φ) − ψ), ψ' = 1.25 (φ − g√ψ), the cubic ψ_c(φ) = 0.352 + 0.18 (1 + 1.5 (4φ − 1) − 0.5 (4φ − 1)³) (eq. 1), ψ_c(0.4) = {:.5}. The throttle uses sign(ψ)√|ψ| so deep surge (ψ &lt; 0) stays defined. The surge point is at φ = <b>{:.5}</b> (ψ = {:.5}, g = {:.5}); left of it the equilibrium is an unstable focus and the state settles on the surge limit cycle.</p>", r.psi_c_04, sp.phi, sp.psi, sp.g);
+    let _ = writeln!(
+        h,
+        "<p>Greitzer's model with B = 0.8: φ' = 0.8 (ψ_c(φ) − ψ), ψ' = 1.25 (φ − g√ψ), the cubic ψ_c(φ) = 0.352 + 0.18 (1 + 1.5 (4φ − 1) − 0.5 (4φ − 1)³) (eq. 1), ψ_c(0.4) = {:.5}. The throttle uses sign(ψ)√|ψ| so deep surge (ψ &lt; 0) stays defined. The surge point is at φ = <b>{:.5}</b> (ψ = {:.5}, g = {:.5}); left of it the equilibrium is an unstable focus and the state settles on the surge limit cycle.</p>",
+        r.psi_c_04, sp.phi, sp.psi, sp.g
+    );
     h.push_str(&fig("limit_cycle_map", "The characteristic, the throttle line through the unstable equilibrium φ = 0.40, and the limit cycle the trajectory settles on."));
     h.push_str("<h2>2. Stability along the equilibrium line (Figs. 1, 2, 5)</h2>\n");
-    let _ = writeln!(h, "<p>Jacobian (eq. 6) [[0.8 ψ_c'(φ), −0.8], [1.25, −1.25 g/(2√ψ)]], checked against finite differences in the tests. The discriminant stays negative (max {:.4} at φ = {:.4}), so the eigenvalues are complex everywhere. <span class=\"note\">Paper eq. 11 prints the trace as the real part; the real part is half of it. Same sign, same verdict.</span></p>", r.disc_max.1, r.disc_max.0);
+    let _ = writeln!(
+        h,
+        "<p>Jacobian (eq. 6) [[0.8 ψ_c'(φ), −0.8], [1.25, −1.25 g/(2√ψ)]], checked against finite differences in the tests. The discriminant stays negative (max {:.4} at φ = {:.4}), so the eigenvalues are complex everywhere. <span class=\"note\">Paper eq. 11 prints the trace as the real part; the real part is half of it. Same sign, same verdict.</span></p>",
+        r.disc_max.1, r.disc_max.0
+    );
     h.push_str(&fig(
         "fig1_discriminant",
         "Ours (exact coefficients) and eq. 10 as printed (0.39 for 0.390625) overlap.",
@@ -98,42 +129,131 @@ pub fn page(
     h.push_str(&fig("fig5_bendixson", "R equals the trace on the equilibrium line: negative right of the surge point, so no closed orbit there; it changes sign at the surge point."));
     h.push_str("<h2>3. The unstable region and the limit cycle (Figs. 3, 4, 6)</h2>\n");
     let c = &r.cycle;
-    let _ = writeln!(h, "<p>From [0.41, 0.6746] with the throttle whose equilibrium is φ = 0.40, the oscillation grows and the return map through the section φ = 0.40 converges (change {:.1e} after {} crossings): period <b>{:.4}</b>, φ ∈ [{:.4}, {:.4}], ψ ∈ [{:.4}, {:.4}], {}.</p>", c.residual, c.crossings, c.period, c.phi_min, c.phi_max, c.psi_min, c.psi_max, if c.flow_reversal { "the flow reverses (deep surge)" } else { "the flow does not reverse (mild surge, B = 0.8)" });
+    let _ = writeln!(
+        h,
+        "<p>From [0.41, 0.6746] with the throttle whose equilibrium is φ = 0.40, the oscillation grows and the return map through the section φ = 0.40 converges (change {:.1e} after {} crossings): period <b>{:.4}</b>, φ ∈ [{:.4}, {:.4}], ψ ∈ [{:.4}, {:.4}], {}.</p>",
+        c.residual,
+        c.crossings,
+        c.period,
+        c.phi_min,
+        c.phi_max,
+        c.psi_min,
+        c.psi_max,
+        if c.flow_reversal {
+            "the flow reverses (deep surge)"
+        } else {
+            "the flow does not reverse (mild surge, B = 0.8)"
+        }
+    );
     h.push_str(&fig("fig3_flow", ""));
     h.push_str(&fig("fig4_pressure", ""));
     h.push_str(&fig("fig6_phase", ""));
     h.push_str("<h2>4. Validation against Koff (§III)</h2>\n");
-    let _ = writeln!(h, "<p>Koff's measured unstalled performance ends at Φ = 0.48; the model's instability begins at φ = {:.5}, {:.3} lower, consistent with the paper's \"about 0.43\" and its explanation (the lumped model merges surge and stall inception; the true stall point lies left of the measured one).</p>", sp.phi, 0.48 - sp.phi);
+    let _ = writeln!(
+        h,
+        "<p>Koff's measured unstalled performance ends at Φ = 0.48; the model's instability begins at φ = {:.5}, {:.3} lower, consistent with the paper's \"about 0.43\" and its explanation (the lumped model merges surge and stall inception; the true stall point lies left of the measured one).</p>",
+        sp.phi,
+        0.48 - sp.phi
+    );
     h.push_str("<h2>5. Transient convergence (§IV.A)</h2>\n");
-    let _ = writeln!(h, "<p>From [0.63, 0.62] with the throttle of φ_eq = 0.51 the state spirals into [{:.5}, {:.5}] (paper: [0.51, 0.71]).</p>", r.stable_final[0], r.stable_final[1]);
+    let _ = writeln!(
+        h,
+        "<p>From [0.63, 0.62] with the throttle of φ_eq = 0.51 the state spirals into [{:.5}, {:.5}] (paper: [0.51, 0.71]).</p>",
+        r.stable_final[0], r.stable_final[1]
+    );
     h.push_str(&fig("fig7_transient", ""));
     h.push_str(&fig("fig7_transient_phase", ""));
     h.push_str("<h2>6. The control loop (§IV.B)</h2>\n<p>Reference r = 0.55; upstream flow d(t) a first-order lag (τ_d = 1 s) from d0 to D; valve x = u/(2s + 1) (eq. 13) with recycle flow co = clamp(x, 0.05, 0.25) (eq. 21); measured flow y = d + co (eq. 22). The paper gives no initial states: the <b>rest</b> start (docs/model.md §4: d0 = r, x = 0, reference model and filters at steady state) is the default; the <b>zero</b> start (all states 0) is shown where it differs. The valve's switches at x = 0.05 and 0.25 are located as events and y' is solved exactly with the control law in the valve's linear region.</p>\n");
     h.push_str("<h2>7. Ziegler–Nichols (Table 1, eq. 15, Fig. 8)</h2>\n");
     let zc = &r.zn_curve;
     let zp = &r.zn_paper;
-    let _ = writeln!(h, "<p class=\"note\">For the valve 1/(2s + 1) the steepest slope of the step response is at t = 0: L = {:.3}, T = {:.3}, and Table 1 degenerates (Kp = 1.2 T/L is infinite). The paper's T = 1.79, L = 0.213 cannot be read off its own valve (docs/model.md §5). Applied to them, Table 1 gives Kp = {:.3}, Ti = {:.3}, Td = {:.4}, i.e. Ki = {:.2}, Kd = {:.3} — the paper's Kp = 10, Kd = 1 (and the §VI PID's Ki = 24).</p>", zc.l, zc.t, zp.pid.kp, zp.pid.ti.unwrap_or(0.0), zp.pid.td, zp.pid.ki, zp.pid.kd);
+    let _ = writeln!(
+        h,
+        "<p class=\"note\">For the valve 1/(2s + 1) the steepest slope of the step response is at t = 0: L = {:.3}, T = {:.3}, and Table 1 degenerates (Kp = 1.2 T/L is infinite). The paper's T = 1.79, L = 0.213 cannot be read off its own valve (docs/model.md §5). Applied to them, Table 1 gives Kp = {:.3}, Ti = {:.3}, Td = {:.4}, i.e. Ki = {:.2}, Kd = {:.3} — the paper's Kp = 10, Kd = 1 (and the §VI PID's Ki = 24).</p>",
+        zc.l,
+        zc.t,
+        zp.pid.kp,
+        zp.pid.ti.unwrap_or(0.0),
+        zp.pid.td,
+        zp.pid.ki,
+        zp.pid.kd
+    );
     h.push_str(&fig("fig8_zn", ""));
     h.push_str("<h2>8. The fixed PD (§IV.C)</h2>\n");
     let pl = &r.pd_linear;
-    let _ = writeln!(h, "<p>With Kp = 10, Kd = 0.7 on the linear valve, y = 10/(2.7s + 11) r: rise time (10–90 %) <b>{:.3} s</b> (paper 0.5), 2 % settling <b>{:.3} s</b> (5 %: {:.3} s; paper 0.9), steady-state error <b>{:.4}</b> (paper 0.09).</p>", pl.rise, pl.settle, pl.settle5, pl.ess);
+    let _ = writeln!(
+        h,
+        "<p>With Kp = 10, Kd = 0.7 on the linear valve, y = 10/(2.7s + 11) r: rise time (10–90 %) <b>{:.3} s</b> (paper 0.5), 2 % settling <b>{:.3} s</b> (5 %: {:.3} s; paper 0.9), steady-state error <b>{:.4}</b> (paper 0.09).</p>",
+        pl.rise, pl.settle, pl.settle5, pl.ess
+    );
     h.push_str(&fig("pd_linear", ""));
     h.push_str("<h2>9. The adaptive PD: MRAS with the MIT rule (§V, Figs. 10–14)</h2>\n");
-    let _ = writeln!(h, "<p>u = k1 r − k2 y − k3 y' (eq. 17), reference model 25/(s² + 8.5 s + 25) (eq. 16), k_i' = −γ (y − y_m) s_i with the sensitivity filters s1 = r/(2s+1), s2 = −y/(2s+1), s3 = −y'/(2s+1), gated off while the valve saturates (eqs. 24–26). The paper does not give γ; the figures use γ = {}.</p>", r.report_gamma);
+    let _ = writeln!(
+        h,
+        "<p>u = k1 r − k2 y − k3 y' (eq. 17), reference model 25/(s² + 8.5 s + 25) (eq. 16), k_i' = −γ (y − y_m) s_i with the sensitivity filters s1 = r/(2s+1), s2 = −y/(2s+1), s3 = −y'/(2s+1), gated off while the valve saturates (eqs. 24–26). The paper does not give γ; the figures use γ = {}.</p>",
+        r.report_gamma
+    );
     h.push_str("<table><thead><tr><th>case</th><th>y(30 s)</th><th>min y</th><th>below surge line (s)</th><th>2 % settling (s)</th><th>max |Δk|</th><th>k(30 s)</th><th>valve saturated</th></tr></thead><tbody>\n");
     for m in &r.mras {
         let x = &m.run.metrics;
-        let _ = writeln!(h, "<tr><td>D = {}, γ = {}, {:?} start</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{}</td><td class=\"num\">{:.4}</td><td class=\"num\">({:.4}, {:.4}, {:.4})</td><td class=\"num\">{:.1} %</td></tr>", m.d, m.gamma, m.start, x.final_y, x.min_y, x.time_below_surge_line, x.settling_time.map(|t| format!("{t:.2}")).unwrap_or_else(|| "—".into()), x.max_gain_change, x.final_k[0], x.final_k[1], x.final_k[2], 100.0 * x.valve_saturated_fraction);
+        let _ = writeln!(
+            h,
+            "<tr><td>D = {}, γ = {}, {:?} start</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{}</td><td class=\"num\">{:.4}</td><td class=\"num\">({:.4}, {:.4}, {:.4})</td><td class=\"num\">{:.1} %</td></tr>",
+            m.d,
+            m.gamma,
+            m.start,
+            x.final_y,
+            x.min_y,
+            x.time_below_surge_line,
+            x.settling_time
+                .map(|t| format!("{t:.2}"))
+                .unwrap_or_else(|| "—".into()),
+            x.max_gain_change,
+            x.final_k[0],
+            x.final_k[1],
+            x.final_k[2],
+            100.0 * x.valve_saturated_fraction
+        );
     }
     h.push_str("</tbody></table>\n");
-    for (name, cap) in [("mras_d035", "D = 0.35 lies left of the surge line: the valve opens and y returns to 0.55."), ("gains_d035", ""), ("mras_d045", ""), ("gains_d045", "Smaller changes than for D = 0.35."), ("mras_d060", "D = 0.6: y exceeds r, u is negative, the valve stays at its minimum 0.05 and the gate keeps the gains fixed."), ("gains_d060", "Exactly zero from the rest start."), ("mras_start_presets", "The zero start begins with d = 0: y is below the surge line until the valve and the upstream flow rise.")] {
+    for (name, cap) in [
+        (
+            "mras_d035",
+            "D = 0.35 lies left of the surge line: the valve opens and y returns to 0.55.",
+        ),
+        ("gains_d035", ""),
+        ("mras_d045", ""),
+        ("gains_d045", "Smaller changes than for D = 0.35."),
+        (
+            "mras_d060",
+            "D = 0.6: y exceeds r, u is negative, the valve stays at its minimum 0.05 and the gate keeps the gains fixed.",
+        ),
+        ("gains_d060", "Exactly zero from the rest start."),
+        (
+            "mras_start_presets",
+            "The zero start begins with d = 0: y is below the surge line until the valve and the upstream flow rise.",
+        ),
+    ] {
         h.push_str(&fig(name, cap));
     }
     h.push_str("<h2>10. Averaging analysis (§V.C, eqs. 32–36)</h2>\n");
-    let _ = writeln!(h, "<p>With s = 0 and q = k1/(1 + k2): k1' = −γr²(q − 1), k2' = γr²(q − 1)q, k3' = 0. The Jacobian (eq. 35) has a zero determinant in its (k1, k2) block; its eigenvalues are 0, 0 and −γr²((1 + k2)² − k1(1 + k2) + 2k1²)/(1 + k2)³ = −γr²((1 + k2 − k1/2)² + 7k1²/4)/(1 + k2)³ &lt; 0. <span class=\"note\">Paper erratum: eq. 36 as printed does not match its own matrix; its conclusion holds.</span> The equilibria are the line k1 = 1 + k2.</p>");
+    let _ = writeln!(
+        h,
+        "<p>With s = 0 and q = k1/(1 + k2): k1' = −γr²(q − 1), k2' = γr²(q − 1)q, k3' = 0. The Jacobian (eq. 35) has a zero determinant in its (k1, k2) block; its eigenvalues are 0, 0 and −γr²((1 + k2)² − k1(1 + k2) + 2k1²)/(1 + k2)³ = −γr²((1 + k2 − k1/2)² + 7k1²/4)/(1 + k2)³ &lt; 0. <span class=\"note\">Paper erratum: eq. 36 as printed does not match its own matrix; its conclusion holds.</span> The equilibria are the line k1 = 1 + k2.</p>"
+    );
     h.push_str("<table><thead><tr><th>k1</th><th>k2</th><th>eigenvalue (ours, γ = 1, r = 0.55)</th><th>paper eq. 36</th><th>on k1 = 1 + k2</th></tr></thead><tbody>\n");
     for a in &r.averaging {
-        let _ = writeln!(h, "<tr><td>{}</td><td>{}</td><td class=\"num\">{:.6}</td><td class=\"num\">{}</td><td>{}</td></tr>", a.k1, a.k2, a.eigenvalues[2], a.paper_eq36.map(|p| format!("{p:.6}")).unwrap_or_else(|| "—".into()), if a.on_equilibrium_line { "yes" } else { "no" });
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td class=\"num\">{:.6}</td><td class=\"num\">{}</td><td>{}</td></tr>",
+            a.k1,
+            a.k2,
+            a.eigenvalues[2],
+            a.paper_eq36
+                .map(|p| format!("{p:.6}"))
+                .unwrap_or_else(|| "—".into()),
+            if a.on_equilibrium_line { "yes" } else { "no" }
+        );
     }
     h.push_str("</tbody></table>\n");
     h.push_str(&fig("averaging", ""));
@@ -141,7 +261,17 @@ pub fn page(
     h.push_str("<table><thead><tr><th>anti-windup</th><th>start</th><th>min y</th><th>at t (s)</th><th>below surge line (s)</th><th>y(30 s)</th><th>ISE</th></tr></thead><tbody>\n");
     for (aw, start, run) in &r.pid {
         let m = &run.metrics;
-        let _ = writeln!(h, "<tr><td>{}</td><td>{:?}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>", aw.as_str(), start, m.min_y, m.min_y_time, m.time_below_surge_line, m.final_y, m.ise);
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{:?}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>",
+            aw.as_str(),
+            start,
+            m.min_y,
+            m.min_y_time,
+            m.time_below_surge_line,
+            m.final_y,
+            m.ise
+        );
     }
     h.push_str("</tbody></table>\n<p class=\"note\">The paper's Fig. 15 shows the PID dipping below 0.43. The question is whether the flow falls back below the line once it has reached it. It does for one variant only: back-calculation that tracks the valve's output, I' = e + (co − x)/(K<sub>i</sub> T<sub>t</sub>) — the saturation sits after the valve lag in the paper's loop — from the zero start. Back-calculation on the clamped command (clamp(u) − u), conditional integration and the plain integrator stay above it; from the rest start none dips.</p>\n");
     h.push_str(&fig("fig15_pid", ""));
@@ -161,7 +291,14 @@ pub fn page(
     ));
     h.push_str("<h3>The adaptation gain</h3>\n<p>The paper claims that a larger γ converges faster. It does, over the whole range tried:</p>\n<table><thead><tr><th>γ</th><th>y(30 s)</th><th>|r − y(30 s)|</th><th>ISE</th><th>max |Δk|</th></tr></thead><tbody>\n");
     for (g, m) in &r.gamma_sweep {
-        let _ = writeln!(h, "<tr><td>{g}</td><td class=\"num\">{:.6}</td><td class=\"num\">{:.2e}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}</td></tr>", m.final_y, (0.55 - m.final_y).abs(), m.ise, m.max_gain_change);
+        let _ = writeln!(
+            h,
+            "<tr><td>{g}</td><td class=\"num\">{:.6}</td><td class=\"num\">{:.2e}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}</td></tr>",
+            m.final_y,
+            (0.55 - m.final_y).abs(),
+            m.ise,
+            m.max_gain_change
+        );
     }
     h.push_str("</tbody></table>\n");
     h.push_str(&fig("gamma_sweep", ""));
@@ -169,7 +306,18 @@ pub fn page(
     h.push_str("<h3>The compressor back in the loop (docs/model.md §7)</h3>\n<p>The paper leaves the compressor out of the loop. Here the recycle flow enters the plenum balance, ψ' = (φ − φ_T(ψ) − co)/B, and the process throttle follows the disturbance, g(t) = d(t)/√ψ_c(d(t)).</p>\n<table><thead><tr><th>case (D = 0.35, 80 s)</th><th>min φ</th><th>φ oscillation amplitude (last third)</th><th>period</th><th>surge</th><th>y(80 s)</th></tr></thead><tbody>\n");
     for run in &r.coupled {
         let m = &run.metrics;
-        let _ = writeln!(h, "<tr><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.5}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{:.4}</td></tr>", esc(&run.label), m.min_phi, m.phi_oscillation_amplitude, m.phi_oscillation_period.map(|p| format!("{p:.3}")).unwrap_or_else(|| "—".into()), if m.surge_detected { "<b>yes</b>" } else { "no" }, m.final_y);
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.5}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{:.4}</td></tr>",
+            esc(&run.label),
+            m.min_phi,
+            m.phi_oscillation_amplitude,
+            m.phi_oscillation_period
+                .map(|p| format!("{p:.3}"))
+                .unwrap_or_else(|| "—".into()),
+            if m.surge_detected { "<b>yes</b>" } else { "no" },
+            m.final_y
+        );
     }
     h.push_str("</tbody></table>\n");
     h.push_str(&fig("coupled_phi", "Without control the compressor surges; with the PD or the MRAS measuring the plenum outflow it settles."));
@@ -177,7 +325,15 @@ pub fn page(
     h.push_str("<h3>Sampled-data control</h3>\n<p>The controller runs at a scan time T_s: its output is held (zero-order hold) while the plant is integrated continuously, stopping exactly at every scan; the derivative term uses the backward difference over one scan; the controller's own states (integrator, MIT-rule filters and gains) integrate the continuous signals.</p>\n<table><thead><tr><th>controller</th><th>T_s (ms)</th><th>min y</th><th>below surge line (s)</th><th>ISE</th><th>y(30 s)</th></tr></thead><tbody>\n");
     for (name, ts, run) in &r.sampled {
         let m = &run.metrics;
-        let _ = writeln!(h, "<tr><td>{name}</td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>", (ts * 1000.0).round(), m.min_y, m.time_below_surge_line, m.ise, m.final_y);
+        let _ = writeln!(
+            h,
+            "<tr><td>{name}</td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>",
+            (ts * 1000.0).round(),
+            m.min_y,
+            m.time_below_surge_line,
+            m.ise,
+            m.final_y
+        );
     }
     h.push_str("</tbody></table>\n");
     h.push_str(&fig("sampled_y", ""));
@@ -190,29 +346,83 @@ pub fn page(
     h.push_str("<table><thead><tr><th>speed ramp 1.0 → 0.8, D = 0.35</th><th>min φ</th><th>surge at the end</th><th>y(60 s)</th><th>recycle flow co(60 s)</th></tr></thead><tbody>\n");
     for run in &r.speed_ramp {
         let m = &run.metrics;
-        let _ = writeln!(h, "<tr><td>{}</td><td class=\"num\">{:.4}</td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.4}</td></tr>", esc(&run.label), m.min_phi, if m.surge_detected { "yes" } else { "no" }, m.final_y, run.samples.last().map(|s| s.co).unwrap_or(0.0));
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td class=\"num\">{:.4}</td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.4}</td></tr>",
+            esc(&run.label),
+            m.min_phi,
+            if m.surge_detected { "yes" } else { "no" },
+            m.final_y,
+            run.samples.last().map(|s| s.co).unwrap_or(0.0)
+        );
     }
     h.push_str("</tbody></table>\n<p>Without control the compressor surges until the speed is down, then settles (the lower B is stable). Both loops keep it out of surge throughout; the MRAS holds y = 0.55 by recycling almost the valve's maximum, the PD accepts a lower flow with less recycle: the fixed reference r = 0.55 is expensive at low speed, where the surge line is far lower.</p>\n");
     h.push_str(&fig("speed_ramp", ""));
     h.push_str("<h2>13. Beyond two states: rotating stall, bifurcations, published cases</h2>\n<p>The paper's model has two states and can only surge. With the squared amplitude J of the first rotating-stall mode as a third state (Moore–Greitzer), small B ends in rotating stall and large B in surge. How the operating point loses stability as the throttle closes: a Hopf point where the trace of the Jacobian crosses zero, and from it a branch of surge cycles, continued by pseudo-arclength on a Poincaré return map; each cycle's Floquet multiplier (the return map's slope, checked against Liouville's formula) says whether it is stable. In the 3-state model the J = 0 plane holds the same cycles; their multiplier in J says whether stall grows on them.</p>\n");
     let bf = &r.bifurcation;
-    let _ = writeln!(h, "<p>Hopf point of the paper's model: g = {:.10}, φ = {:.6}, ω = {:.6}; the branch's smallest cycle has period {:.6} (2π/ω = {:.6}).</p>", bf.hopf.g, bf.hopf.phi, bf.hopf.omega, bf.branch.last().map(|p| p.period).unwrap_or(f64::NAN), 2.0 * std::f64::consts::PI / bf.hopf.omega);
+    let _ = writeln!(
+        h,
+        "<p>Hopf point of the paper's model: g = {:.10}, φ = {:.6}, ω = {:.6}; the branch's smallest cycle has period {:.6} (2π/ω = {:.6}).</p>",
+        bf.hopf.g,
+        bf.hopf.phi,
+        bf.hopf.omega,
+        bf.branch.last().map(|p| p.period).unwrap_or(f64::NAN),
+        2.0 * std::f64::consts::PI / bf.hopf.omega
+    );
     h.push_str(&fig("bifurcation", "The continued branch agrees with the direct return-map search (black markers) and with the brute-force amplitude-vs-throttle figure above; it ends at the Hopf point with vanishing amplitude (supercritical: every cycle is stable)."));
     if let Some((g, e)) = &r.bifurcation_mg3.stall_hopf {
-        let _ = writeln!(h, "<p>In the 3-state model (l<sub>c</sub> = 8, m = 1.75, a = 1/3.5, B = 2) the stall equilibrium J = 4(1 − x²) loses stability at a Hopf point of its own, g = {g:.10} (φ = {:.6}, J = {:.6}); the surge cycles of the J = 0 plane have stall multipliers far below 1 at this B, so they are stable in the full model.</p>", e.state[0], e.state[2]);
+        let _ = writeln!(
+            h,
+            "<p>In the 3-state model (l<sub>c</sub> = 8, m = 1.75, a = 1/3.5, B = 2) the stall equilibrium J = 4(1 − x²) loses stability at a Hopf point of its own, g = {g:.10} (φ = {:.6}, J = {:.6}); the surge cycles of the J = 0 plane have stall multipliers far below 1 at this B, so they are stable in the full model.</p>",
+            e.state[0], e.state[2]
+        );
     }
     h.push_str(&fig("bifurcation_mg3", "Relaxation-type surge cycles of the slow (l_c = 8) 3-state model: large amplitude right up to the Hopf point."));
     h.push_str("<h3>Controllers on the 3-state model</h3>\n<p>The paper's loop around the 3-state compressor (the process throttle follows the disturbance D = 0.35 from r, the recycle flow enters the plenum balance, the sensor measures the plenum outflow), beside a close-coupled valve (Gravdahl &amp; Egeland) with no recycle control. Without control the compressor stalls (B = 0.5) or surges (B = 2); the PD and the MRAS keep it out of both through the recycle valve, the MRAS at y = r; the close-coupled valve does it by making the slope of the equivalent characteristic negative, at a lower flow and pressure.</p>\n<table><thead><tr><th>B</th><th>controller</th><th>end state</th><th>y at the end</th><th>φ, ψ, J at the end</th><th>recycle flow</th></tr></thead><tbody>\n");
     for (b, name, res) in &r.stall_loop {
-        let _ = writeln!(h, "<tr><td>{b}</td><td>{}</td><td><b>{}</b></td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}, {:.4}, {:.2e}</td><td class=\"num\">{:.4}</td></tr>", esc(name), res.state.as_str(), res.final_y, res.last[0], res.last[1], res.last[2], res.final_co);
+        let _ = writeln!(
+            h,
+            "<tr><td>{b}</td><td>{}</td><td><b>{}</b></td><td class=\"num\">{:.5}</td><td class=\"num\">{:.4}, {:.4}, {:.2e}</td><td class=\"num\">{:.4}</td></tr>",
+            esc(name),
+            res.state.as_str(),
+            res.final_y,
+            res.last[0],
+            res.last[1],
+            res.last[2],
+            res.final_co
+        );
     }
     h.push_str("</tbody></table>\n");
     h.push_str("<h3>Published cases, reproduced (<code>surge validate</code>)</h3>\n<table id=\"validation\"><thead><tr><th>#</th><th>case</th><th>reference</th><th>ours</th><th>tolerance</th><th>verdict</th></tr></thead><tbody>\n");
     for c in &r.validation {
-        let _ = writeln!(h, "<tr class=\"{}\"><td>{}</td><td>{}<br><small>{}</small></td><td class=\"num\">{}<br><small>{}</small></td><td class=\"num\">{}</td><td>{}</td><td><b>{}</b></td></tr>", if c.agrees { "v-reproduced" } else { "v-differs" }, c.id, esc(&c.quantity), esc(c.source), esc(&c.reference), esc(c.reference_kind), esc(&c.ours), esc(&c.tolerance), if c.agrees { "agrees" } else { "differs" });
+        let _ = writeln!(
+            h,
+            "<tr class=\"{}\"><td>{}</td><td>{}<br><small>{}</small></td><td class=\"num\">{}<br><small>{}</small></td><td class=\"num\">{}</td><td>{}</td><td><b>{}</b></td></tr>",
+            if c.agrees {
+                "v-reproduced"
+            } else {
+                "v-differs"
+            },
+            c.id,
+            esc(&c.quantity),
+            esc(c.source),
+            esc(&c.reference),
+            esc(c.reference_kind),
+            esc(&c.ours),
+            esc(&c.tolerance),
+            if c.agrees { "agrees" } else { "differs" }
+        );
     }
     h.push_str("</tbody></table>\n<p class=\"note\">V3 (the reachability tools' jet-engine benchmark): the published enclosures are over-approximations and are not reproduced here; two integrators on 10⁴ sampled trajectories give the hull they must contain.</p>\n");
-    let _ = writeln!(h, "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>", r.mras.iter().filter(|m| m.start == StartPreset::Rest).count(), r.mras.len());
+    let _ = writeln!(
+        h,
+        "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>",
+        r.mras
+            .iter()
+            .filter(|m| m.start == StartPreset::Rest)
+            .count(),
+        r.mras.len()
+    );
     h.push_str(CHECK_SCRIPT);
     h.push_str("\n</body></html>\n");
     h

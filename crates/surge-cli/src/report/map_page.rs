@@ -1,7 +1,7 @@
 //! `surge map FILE --report DIR`: one self-contained page for a map and its machine.
 
-use super::html::{esc, STYLE};
-use crate::commands::machine::{pressure_key, MapStudy};
+use super::html::{STYLE, esc};
+use crate::commands::machine::{MapStudy, pressure_key};
 use crate::output::{num, write_atomic};
 use anyhow::{Context, Result};
 use std::fmt::Write;
@@ -25,12 +25,37 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
     let pk = pressure_key(m.map.pressure);
     let unit = m.map.flow_unit.as_str();
     let mut h = String::new();
-    writeln!(h, "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>surge — {}</title><style>{STYLE}</style></head><body>", esc(&m.map.source))?;
-    writeln!(h, "<h1>Compressor map</h1><p class=\"sub\">{} — {} speed lines, flow in {unit}, {}; surge line {}.</p>", esc(&m.map.source), m.lines().len(), esc(pk),
-        if m.map.surge_line.is_some() { "from the map" } else { "through each speed line's peak" })?;
-    writeln!(h, "<figure>{svg}<figcaption>Speed lines (PCHIP through the points, markers), the extension left of each surge point to shut-off (dashed: a Moore–Greitzer cubic joining the data with its slope), the surge line{}.</figcaption></figure>",
-        if st.op.as_ref().is_some_and(|o| o.cycle.is_some()) { ", the operating point and its surge cycle" } else { "" })?;
-    writeln!(h, "<h2>Speed lines</h2><table><thead><tr><th>speed</th><th>points</th><th>surge flow ({unit})</th><th>surge {pk}</th><th>from</th><th>shut-off {pk}</th><th>cubic fit ψc0, H, W ({})</th><th>fit rms</th></tr></thead><tbody>", sc.units)?;
+    writeln!(
+        h,
+        "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>surge — {}</title><style>{STYLE}</style></head><body>",
+        esc(&m.map.source)
+    )?;
+    writeln!(
+        h,
+        "<h1>Compressor map</h1><p class=\"sub\">{} — {} speed lines, flow in {unit}, {}; surge line {}.</p>",
+        esc(&m.map.source),
+        m.lines().len(),
+        esc(pk),
+        if m.map.surge_line.is_some() {
+            "from the map"
+        } else {
+            "through each speed line's peak"
+        }
+    )?;
+    writeln!(
+        h,
+        "<figure>{svg}<figcaption>Speed lines (PCHIP through the points, markers), the extension left of each surge point to shut-off (dashed: a Moore–Greitzer cubic joining the data with its slope), the surge line{}.</figcaption></figure>",
+        if st.op.as_ref().is_some_and(|o| o.cycle.is_some()) {
+            ", the operating point and its surge cycle"
+        } else {
+            ""
+        }
+    )?;
+    writeln!(
+        h,
+        "<h2>Speed lines</h2><table><thead><tr><th>speed</th><th>points</th><th>surge flow ({unit})</th><th>surge {pk}</th><th>from</th><th>shut-off {pk}</th><th>cubic fit ψc0, H, W ({})</th><th>fit rms</th></tr></thead><tbody>",
+        sc.units
+    )?;
     for (l, raw) in m.lines().iter().zip(&m.map.lines) {
         let fit = match &l.fit {
             Some(f) => (
@@ -44,10 +69,21 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
             ),
             None => ("no Moore–Greitzer peak".into(), "–".into()),
         };
-        writeln!(h, "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
-            l.speed, raw.flow.len(), num(sc.flow(l.surge.0)), num(sc.pressure(l.surge.1)),
-            match l.surge_source { surge::map::SurgeSource::SurgeLine => "surge line", surge::map::SurgeSource::Peak => "peak" },
-            num(sc.pressure(l.extension[0])), fit.0, fit.1)?;
+        writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
+            l.speed,
+            raw.flow.len(),
+            num(sc.flow(l.surge.0)),
+            num(sc.pressure(l.surge.1)),
+            match l.surge_source {
+                surge::map::SurgeSource::SurgeLine => "surge line",
+                surge::map::SurgeSource::Peak => "peak",
+            },
+            num(sc.pressure(l.extension[0])),
+            fit.0,
+            fit.1
+        )?;
     }
     writeln!(h, "</tbody></table>")?;
     if let Some(mach) = &st.machine {
@@ -91,8 +127,16 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
             num(opj["flow"].as_f64().unwrap_or(f64::NAN)),
             num(opj[pk].as_f64().unwrap_or(f64::NAN))
         )?;
-        writeln!(h, "<tr><th>flow margin (Q − Q<sub>s</sub>)/Q (API 617 style)</th><td class=\"num\">{}</td></tr>", pct("flow_margin_of_operating"))?;
-        writeln!(h, "<tr><th>flow margin (Q − Q<sub>s</sub>)/Q<sub>s</sub></th><td class=\"num\">{}</td></tr>", pct("flow_margin_of_surge"))?;
+        writeln!(
+            h,
+            "<tr><th>flow margin (Q − Q<sub>s</sub>)/Q (API 617 style)</th><td class=\"num\">{}</td></tr>",
+            pct("flow_margin_of_operating")
+        )?;
+        writeln!(
+            h,
+            "<tr><th>flow margin (Q − Q<sub>s</sub>)/Q<sub>s</sub></th><td class=\"num\">{}</td></tr>",
+            pct("flow_margin_of_surge")
+        )?;
         writeln!(
             h,
             "<tr><th>pressure margin at constant flow</th><td class=\"num\">{}</td></tr>",
@@ -105,13 +149,33 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
                 op.classification
             )?;
             if let Some(c) = &op.cycle {
-                writeln!(h, "<tr><th>surge cycle period</th><td class=\"num\">{} s ({} Hz; {} model units)</td></tr>", num(c.period_s), num(c.frequency_hz), num(c.cycle.period))?;
-                writeln!(h, "<tr><th>mass flow on the cycle</th><td class=\"num\">{} to {} kg/s, amplitude {} kg/s{}</td></tr>", num(c.mass_flow_range.0), num(c.mass_flow_range.1), num(c.mass_flow_amplitude), if c.cycle.flow_reversal { " — the flow reverses (deep surge)" } else { "" })?;
+                writeln!(
+                    h,
+                    "<tr><th>surge cycle period</th><td class=\"num\">{} s ({} Hz; {} model units)</td></tr>",
+                    num(c.period_s),
+                    num(c.frequency_hz),
+                    num(c.cycle.period)
+                )?;
+                writeln!(
+                    h,
+                    "<tr><th>mass flow on the cycle</th><td class=\"num\">{} to {} kg/s, amplitude {} kg/s{}</td></tr>",
+                    num(c.mass_flow_range.0),
+                    num(c.mass_flow_range.1),
+                    num(c.mass_flow_amplitude),
+                    if c.cycle.flow_reversal {
+                        " — the flow reverses (deep surge)"
+                    } else {
+                        ""
+                    }
+                )?;
             }
         }
         writeln!(h, "</tbody></table>")?;
     }
-    writeln!(h, "<p class=\"note\">Written by <code>surge map</code>. The data of this page are in <code>map.json</code>; the figure in <code>map.svg</code> and <code>map.png</code>.</p></body></html>")?;
+    writeln!(
+        h,
+        "<p class=\"note\">Written by <code>surge map</code>. The data of this page are in <code>map.json</code>; the figure in <code>map.svg</code> and <code>map.png</code>.</p></body></html>"
+    )?;
     let index = dir.join("index.html");
     write_atomic(&index, h.as_bytes())?;
     Ok(index)

@@ -6,9 +6,9 @@ mod html;
 mod map_page;
 mod results;
 
-pub use claims::{to_json as claims_json, Claim};
+pub use claims::{Claim, to_json as claims_json};
 pub use map_page::map_page;
-pub use results::{paper_cubic_map, Results};
+pub use results::{Results, paper_cubic_map};
 
 use crate::output::write_atomic;
 use crate::plot::Figure;

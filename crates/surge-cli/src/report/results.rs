@@ -1,13 +1,13 @@
 //! Every number and curve the report shows, computed from the library.
 
-use crate::plot::{Figure, Kind, BLUE, GREEN, GREY, INK, ORANGE, PURPLE, RED, SKY};
+use crate::plot::{BLUE, Figure, GREEN, GREY, INK, Kind, ORANGE, PURPLE, RED, SKY};
 use anyhow::Result;
 use plotters::prelude::SeriesLabelPosition;
 use rayon::prelude::*;
 use surge::analysis::*;
 use surge::control::*;
 use surge::model::{Characteristic, Cubic, Greitzer};
-use surge::ode::{sample_uniform, DenseSegment, Dopri5Options, Integrator};
+use surge::ode::{DenseSegment, Dopri5Options, Integrator, sample_uniform};
 use surge::sim::*;
 
 /// A closed-loop run, sampled.

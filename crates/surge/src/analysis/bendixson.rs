@@ -1,6 +1,6 @@
 //! Bendixson's criterion over a region of the phase plane (paper eq. 12).
 
-use crate::error::{require_finite, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_finite};
 use crate::model::{Characteristic, Greitzer};
 
 /// The divergence `df1/dphi + df2/dpsi` sampled over a `(phi, psi)` box.

@@ -1,6 +1,6 @@
 //! Equilibria: the crossing of the throttle line with the characteristic (paper eqs. 3–5).
 
-use crate::error::{require_finite, require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_finite, require_positive};
 use crate::model::Characteristic;
 use crate::ode::find_root;
 

@@ -1,7 +1,7 @@
 //! Limit cycles by a Poincaré section: the surge cycle's period, amplitude and flow reversal.
 
-use super::equilibrium::{equilibrium, Equilibrium};
-use crate::error::{require_finite, require_positive, Result, SurgeError};
+use super::equilibrium::{Equilibrium, equilibrium};
+use crate::error::{Result, SurgeError, require_finite, require_positive};
 use crate::model::{Characteristic, Greitzer};
 use crate::ode::{
     Direction, Dopri5, Dopri5Options, Event, EventDetector, Integrator, OdeSystem, Stats,

@@ -10,22 +10,22 @@ mod stall_branch;
 mod stall_or_surge;
 mod surge_point;
 
-pub use bendixson::{bendixson_sign_changes, divergence_test, DivergenceTest};
+pub use bendixson::{DivergenceTest, bendixson_sign_changes, divergence_test};
 pub use bifurcation::{
-    continue_cycles, hopf_point, periodic_orbit, BranchPoint, ContinuationOptions, HopfPoint,
+    BranchPoint, ContinuationOptions, HopfPoint, continue_cycles, hopf_point, periodic_orbit,
 };
-pub use equilibrium::{equilibria, equilibrium, throttle_for, Equilibrium, PHI_RANGE};
+pub use equilibrium::{Equilibrium, PHI_RANGE, equilibria, equilibrium, throttle_for};
 pub use limit_cycle::{
-    cycle_orbit, find_limit_cycle, LimitCycle, LimitCycleOptions, LimitCycleOutcome,
+    LimitCycle, LimitCycleOptions, LimitCycleOutcome, cycle_orbit, find_limit_cycle,
 };
 pub use stability::{
-    jacobian, linearize, linearize_at_flow, paper_discriminant_eq10, paper_real_part_eq11,
-    Classification, Complex, Linearization,
+    Classification, Complex, Linearization, jacobian, linearize, linearize_at_flow,
+    paper_discriminant_eq10, paper_real_part_eq11,
 };
-pub use stability_map::{stability_map, surge_point_vs_b, StabilityRow, SurgePointVsB};
+pub use stability_map::{StabilityRow, SurgePointVsB, stability_map, surge_point_vs_b};
 pub use stall_branch::{
-    eigenvalues3, stall_equilibrium, stall_hopf_point, stall_multiplier, unstalled_equilibrium,
-    Mg3Equilibrium,
+    Mg3Equilibrium, eigenvalues3, stall_equilibrium, stall_hopf_point, stall_multiplier,
+    unstalled_equilibrium,
 };
-pub use stall_or_surge::{classify_end_state, critical_b, EndState, Mg3Outcome};
-pub use surge_point::{surge_point, trace_on_equilibrium_line, SurgePoint};
+pub use stall_or_surge::{EndState, Mg3Outcome, classify_end_state, critical_b};
+pub use surge_point::{SurgePoint, surge_point, trace_on_equilibrium_line};

@@ -1,7 +1,7 @@
 //! Linearisation at a point: Jacobian, eigenvalues, trace, determinant, discriminant (paper eqs. 6–11).
 
-use super::equilibrium::{throttle_for, Equilibrium};
-use crate::error::{require_finite, Result, SurgeError};
+use super::equilibrium::{Equilibrium, throttle_for};
+use crate::error::{Result, SurgeError, require_finite};
 use crate::model::{Characteristic, Greitzer};
 
 /// A complex number (eigenvalue).

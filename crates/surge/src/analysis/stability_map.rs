@@ -1,7 +1,7 @@
 //! The stability map: every linear quantity sampled over `phi`, and the surge point over `B`.
 
-use super::{linearize_at_flow, surge_point, Classification};
-use crate::error::{require_finite, Result, SurgeError};
+use super::{Classification, linearize_at_flow, surge_point};
+use crate::error::{Result, SurgeError, require_finite};
 use crate::model::{Characteristic, Greitzer};
 use rayon::prelude::*;
 

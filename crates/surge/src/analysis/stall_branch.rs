@@ -5,7 +5,7 @@ use super::bifurcation::BranchPoint;
 use super::stability::Complex;
 use crate::error::{Result, SurgeError};
 use crate::model::{Characteristic, MooreGreitzer3};
-use crate::ode::{find_root, Dopri5Options, Integrator, OdeSystem};
+use crate::ode::{Dopri5Options, Integrator, OdeSystem, find_root};
 
 /// An equilibrium of the 3-state model and its eigenvalues.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]

@@ -1,7 +1,7 @@
 //! Where the 3-state model ends: at the equilibrium, in rotating stall, in surge, or both; and
 //! the critical `B` between stall and surge.
 
-use crate::error::{require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_positive};
 use crate::model::MooreGreitzer3;
 use crate::ode::{Dopri5Options, Integrator};
 

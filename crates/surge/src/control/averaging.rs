@@ -1,6 +1,6 @@
 //! Averaging analysis of the MIT-rule adaptation (paper §V.C, eqs. 32–36, docs/model.md §6).
 
-use crate::error::{require_finite, require_non_negative, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_finite, require_non_negative};
 
 /// The averaged parameter dynamics at `s = 0` (eqs. 32–34), `q = k1/(1 + k2)`:
 /// `k1' = −γ r² (q − 1)`, `k2' = γ r² (q − 1) q`, `k3' = 0`.

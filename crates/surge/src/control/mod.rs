@@ -10,13 +10,13 @@ mod parts;
 mod pid;
 mod tuning;
 
-pub use averaging::{averaged_dynamics, averaging_analysis, AveragingAnalysis};
+pub use averaging::{AveragingAnalysis, averaged_dynamics, averaging_analysis};
 pub use mras::{Mras, ReferenceModel};
 pub use parts::{Disturbance, Reference, Valve, ValveMode};
 pub use pid::{AntiWindup, Pid};
 pub use tuning::{
-    reaction_curve, reaction_curve_from_samples, step_response_tf, ziegler_nichols, ReactionCurve,
-    TransferFunction, ZieglerNichols, ZnGains,
+    ReactionCurve, TransferFunction, ZieglerNichols, ZnGains, reaction_curve,
+    reaction_curve_from_samples, step_response_tf, ziegler_nichols,
 };
 
 /// Number of controller states the loop carries (enough for every controller here).

@@ -1,7 +1,7 @@
 //! The adaptive PD of paper §V: MRAS with the MIT rule (eqs. 16–26).
 
-use super::{AffineLaw, Controller, LoopStart, Signals, ValveMode, CONTROLLER_STATES};
-use crate::error::{require_finite, require_non_negative, require_positive, Result};
+use super::{AffineLaw, CONTROLLER_STATES, Controller, LoopStart, Signals, ValveMode};
+use crate::error::{Result, require_finite, require_non_negative, require_positive};
 
 /// The reference model `y_m = wn² / (s² + 2ζωn s + wn²) r`; the paper's is `25/(s² + 8.5 s + 25)` (eq. 16).
 ///

@@ -1,6 +1,6 @@
 //! Disturbance, reference and valve (paper §IV.B, eqs. 13, 21, 22).
 
-use crate::error::{require_finite, require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_finite, require_positive};
 
 /// The upstream flow `d(t)`, the loop's disturbance.
 ///

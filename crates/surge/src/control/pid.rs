@@ -1,7 +1,7 @@
 //! Fixed PD / PID (paper eq. 14) with optional anti-windup and derivative filter.
 
-use super::{AffineLaw, Controller, LoopStart, Signals, ValveMode, CONTROLLER_STATES};
-use crate::error::{require_finite, require_non_negative, require_positive, Result, SurgeError};
+use super::{AffineLaw, CONTROLLER_STATES, Controller, LoopStart, Signals, ValveMode};
+use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
 
 /// How the PID integrator is kept from winding up while the valve saturates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -131,11 +131,7 @@ impl Pid {
 
 impl Controller for Pid {
     fn name(&self) -> &'static str {
-        if self.ki == 0.0 {
-            "pd"
-        } else {
-            "pid"
-        }
+        if self.ki == 0.0 { "pd" } else { "pid" }
     }
 
     fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
@@ -180,11 +176,7 @@ impl Controller for Pid {
             AntiWindup::Clamp => {
                 let pushing_out =
                     (s.mode == ValveMode::High && e > 0.0) || (s.mode == ValveMode::Low && e < 0.0);
-                if pushing_out {
-                    0.0
-                } else {
-                    e
-                }
+                if pushing_out { 0.0 } else { e }
             }
             AntiWindup::BackCalculation => {
                 if self.ki > 0.0 {

@@ -1,6 +1,6 @@
 //! Ziegler–Nichols reaction-curve tuning (paper §IV.C, Table 1, eq. 15; docs/model.md §5).
 
-use crate::error::{require_finite, require_non_negative, require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
 use crate::ode::{DenseSegment, Dopri5Options, Integrator};
 
 /// Largest transfer-function order supported.

@@ -2,7 +2,7 @@
 //! with a Moore–Greitzer-shaped cubic, and the lines blended across speed by the fan laws.
 
 use super::compressor_map::CompressorMap;
-use super::fit::{fit_cubic, CubicFit};
+use super::fit::{CubicFit, fit_cubic};
 use super::pchip::Pchip;
 use super::units::{FlowUnit, PressureQuantity};
 use crate::error::{Result, SurgeError};

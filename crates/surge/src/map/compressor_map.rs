@@ -74,7 +74,10 @@ impl CompressorMap {
             {
                 return Err(err(
                     table,
-                    format!("needs at least 3 points with one pressure (and efficiency) each, has {n} flows and {} pressures", l.pressure.len()),
+                    format!(
+                        "needs at least 3 points with one pressure (and efficiency) each, has {n} flows and {} pressures",
+                        l.pressure.len()
+                    ),
                 ));
             }
             let mut idx: Vec<usize> = (0..n).collect();

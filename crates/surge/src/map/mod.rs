@@ -28,9 +28,9 @@ mod write;
 
 pub use characteristic::{LineCurve, MapCharacteristic, MapLine, MapOptions, Scaling, SurgeSource};
 pub use compressor_map::{CompressorMap, SpeedLine};
-pub use fit::{fit_cubic, CubicFit};
-pub use margin::{surge_margins, SurgeMargins};
-pub use operating_point::{operating_point, OperatingPoint, PhysicalCycle};
+pub use fit::{CubicFit, fit_cubic};
+pub use margin::{SurgeMargins, surge_margins};
+pub use operating_point::{OperatingPoint, PhysicalCycle, operating_point};
 pub use pchip::Pchip;
 pub use read_csv::read_csv_map;
 pub use read_gasturb::read_gasturb_map;

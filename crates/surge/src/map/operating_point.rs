@@ -2,10 +2,10 @@
 //! physical units.
 
 use super::characteristic::MapCharacteristic;
-use super::margin::{surge_margins, SurgeMargins};
+use super::margin::{SurgeMargins, surge_margins};
 use crate::analysis::{
-    cycle_orbit, find_limit_cycle, linearize, throttle_for, Classification, Equilibrium,
-    LimitCycle, LimitCycleOptions, LimitCycleOutcome,
+    Classification, Equilibrium, LimitCycle, LimitCycleOptions, LimitCycleOutcome, cycle_orbit,
+    find_limit_cycle, linearize, throttle_for,
 };
 use crate::error::{Result, SurgeError};
 use crate::machine::Machine;

@@ -93,7 +93,7 @@ pub fn read_csv_map(text: &str, source: &str) -> Result<CompressorMap> {
         return Err(err(
             hline,
             "header",
-            &extra.1 .0,
+            &extra.1.0,
             "unknown column (expected speed, flow, pressure_ratio|head|psi, efficiency)".into(),
         ));
     }

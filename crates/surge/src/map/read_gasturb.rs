@@ -118,7 +118,7 @@ pub fn read_gasturb_map(text: &str, source: &str) -> Result<CompressorMap> {
                     "header",
                     l.trim(),
                     "numbers before the first table name".into(),
-                ))
+                ));
             }
         }
     }
@@ -144,7 +144,14 @@ pub fn read_gasturb_map(text: &str, source: &str) -> Result<CompressorMap> {
         let need = 1 + cols + rows * (1 + cols);
         if nums.len() != need {
             let (ln, _) = nums[nums.len().min(need) - 1];
-            return Err(err(ln, t.name(), &format!("{} numbers", nums.len()), format!("R.C = {rc} says {rows} rows × {cols} columns, which is {need} numbers (ragged or truncated table)")));
+            return Err(err(
+                ln,
+                t.name(),
+                &format!("{} numbers", nums.len()),
+                format!(
+                    "R.C = {rc} says {rows} rows × {cols} columns, which is {need} numbers (ragged or truncated table)"
+                ),
+            ));
         }
         let betas: Vec<f64> = nums[1..1 + cols].iter().map(|p| p.1).collect();
         let mut speeds = Vec::with_capacity(rows);

@@ -1,6 +1,6 @@
 //! Compressor characteristics `psi_c(phi)`.
 
-use crate::error::{require_finite, require_positive, Result};
+use crate::error::{Result, require_finite, require_positive};
 
 /// A compressor characteristic: pressure rise `psi_c` as a function of flow `phi`, and its slope.
 pub trait Characteristic: Send + Sync {

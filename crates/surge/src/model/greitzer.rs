@@ -1,7 +1,7 @@
 //! Greitzer's lumped compression-system model.
 
 use super::{Characteristic, Cubic, Throttle};
-use crate::error::{require_positive, Result};
+use crate::error::{Result, require_positive};
 use crate::ode::OdeSystem;
 
 /// Greitzer's two-state model (paper eq. 2):

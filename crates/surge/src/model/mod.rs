@@ -9,6 +9,6 @@ mod throttle;
 pub use characteristic::{Characteristic, Cubic};
 pub use greitzer::Greitzer;
 pub use moore_greitzer3::{MooreGreitzer3, WithCloseCoupledValve};
-pub(crate) use speed_family::scaled_cubic;
 pub use speed_family::SpeedFamily;
+pub(crate) use speed_family::scaled_cubic;
 pub use throttle::Throttle;

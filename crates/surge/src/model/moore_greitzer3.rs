@@ -2,7 +2,7 @@
 //! first rotating-stall mode.
 
 use super::{Characteristic, Cubic, Greitzer, Throttle};
-use crate::error::{require_finite, require_positive, Result};
+use crate::error::{Result, require_finite, require_positive};
 use crate::ode::OdeSystem;
 
 /// Moore and Greitzer's three-state model with the cubic characteristic:

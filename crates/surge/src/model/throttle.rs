@@ -1,6 +1,6 @@
 //! The throttle `phi_T = g sqrt(psi)`.
 
-use crate::error::{require_positive, Result};
+use crate::error::{Result, require_positive};
 
 /// Throttle line `phi_T(psi) = g · sign(psi) · sqrt(|psi|)` (paper eq. 2, docs/model.md §1).
 ///

@@ -3,7 +3,7 @@
 use super::{
     DenseSegment, Event, EventDetector, Integrator, OdeSystem, Solution, Stats, StopReason,
 };
-use crate::error::{require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_positive};
 
 const C2: f64 = 1.0 / 5.0;
 const C3: f64 = 3.0 / 10.0;

@@ -8,7 +8,7 @@ mod event;
 mod rk4;
 
 pub use dopri5::{Dopri5, Dopri5Options};
-pub use event::{find_root, Direction, Event, EventDetector, EventHit};
+pub use event::{Direction, Event, EventDetector, EventHit, find_root};
 pub use rk4::Rk4;
 
 use crate::error::Result;

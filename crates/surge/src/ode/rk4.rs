@@ -3,7 +3,7 @@
 use super::{
     DenseSegment, Event, EventDetector, Integrator, OdeSystem, Solution, Stats, StopReason,
 };
-use crate::error::{require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_positive};
 
 /// Fixed-step RK4 with step `h` (the last step is shortened to land on the end time).
 ///

@@ -1,16 +1,16 @@
 //! The anti-surge loop as a hybrid ODE.
 
 use super::faults::{FaultCause, FaultConfig, FaultRecord};
-use super::metrics::{compute_metrics, LoopMetrics, SurgeEvent};
+use super::metrics::{LoopMetrics, SurgeEvent, compute_metrics};
 use crate::control::ReferenceModel;
 use crate::control::{
-    Controller, Disturbance, LoopStart, Reference, Signals, Valve, ValveMode, CONTROLLER_STATES,
+    CONTROLLER_STATES, Controller, Disturbance, LoopStart, Reference, Signals, Valve, ValveMode,
 };
-use crate::error::{require_finite, require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_finite, require_positive};
 use crate::model::{Characteristic, Cubic, SpeedFamily};
 use crate::ode::{
-    find_root, DenseSegment, Direction, Dopri5, Dopri5Options, Event, EventDetector, Integrator,
-    OdeSystem, Rk4, Stats,
+    DenseSegment, Direction, Dopri5, Dopri5Options, Event, EventDetector, Integrator, OdeSystem,
+    Rk4, Stats, find_root,
 };
 
 /// Number of loop states: `[x, y_m, y_m', ∫e², c0..c5, phi, psi]`.

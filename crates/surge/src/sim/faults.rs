@@ -7,7 +7,7 @@
 //! A stuck valve cannot be helped by the controller; it is detected when command and position
 //! disagree by more than `disagreement` for longer than `detect_time`, and recorded.
 
-use crate::error::{require_finite, require_non_negative, require_positive, Result};
+use crate::error::{Result, require_finite, require_non_negative, require_positive};
 
 /// What goes wrong with the flow sensor.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]

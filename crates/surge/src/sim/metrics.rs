@@ -248,22 +248,14 @@ pub(crate) fn compute_metrics(
     let min_phi_time = pts
         .iter()
         .fold((f64::INFINITY, 0.0), |acc, s| {
-            if s.phi < acc.0 {
-                (s.phi, s.t)
-            } else {
-                acc
-            }
+            if s.phi < acc.0 { (s.phi, s.t) } else { acc }
         })
         .1;
     let after = pts.iter().position(|s| s.y >= line);
     let (min_y_after_line, min_y_after_line_time) = match after {
         Some(i) => {
             let m = pts[i..].iter().fold((f64::INFINITY, 0.0), |acc, s| {
-                if s.y < acc.0 {
-                    (s.y, s.t)
-                } else {
-                    acc
-                }
+                if s.y < acc.0 { (s.y, s.t) } else { acc }
             });
             (Some(m.0), Some(m.1))
         }

@@ -8,10 +8,10 @@ mod stall_loop;
 
 pub use closed_loop::FaultState;
 pub use closed_loop::{
-    paper_surge_line, scaled_characteristic, simulate_loop, simulate_loop_final, CoupledPlant,
-    LoopConfig, LoopFinal, LoopResponse, LoopSample, LoopSegment, Measurement, Plant, Solver,
-    StartPreset, SwitchEvent, LOOP_STATES,
+    CoupledPlant, LOOP_STATES, LoopConfig, LoopFinal, LoopResponse, LoopSample, LoopSegment,
+    Measurement, Plant, Solver, StartPreset, SwitchEvent, paper_surge_line, scaled_characteristic,
+    simulate_loop, simulate_loop_final,
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
-pub use stall_loop::{run_stall_loop, StallLoop, StallLoopResult, STALL_LOOP_STATES};
+pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};

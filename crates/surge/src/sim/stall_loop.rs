@@ -4,11 +4,11 @@
 use super::closed_loop::Measurement;
 use crate::analysis::EndState;
 use crate::control::{
-    Controller, LoopStart, ReferenceModel, Signals, Valve, ValveMode, CONTROLLER_STATES,
+    CONTROLLER_STATES, Controller, LoopStart, ReferenceModel, Signals, Valve, ValveMode,
 };
-use crate::error::{require_positive, Result, SurgeError};
+use crate::error::{Result, SurgeError, require_positive};
 use crate::model::{Characteristic, MooreGreitzer3};
-use crate::ode::{find_root, Dopri5Options, Integrator, OdeSystem};
+use crate::ode::{Dopri5Options, Integrator, OdeSystem, find_root};
 
 const PHI: usize = 0;
 const PSI: usize = 1;

@@ -65,9 +65,11 @@ fn scenario_outputs_are_written_where_asked() {
     assert_eq!(code, 0, "{err}");
     let csv = std::fs::read_to_string(d.join("traj.csv")).unwrap();
     assert_eq!(csv.lines().count(), 302);
-    assert!(std::fs::read_to_string(d.join("run.svg"))
-        .unwrap()
-        .contains("<svg"));
+    assert!(
+        std::fs::read_to_string(d.join("run.svg"))
+            .unwrap()
+            .contains("<svg")
+    );
     let j: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("summary.json")).unwrap()).unwrap();
     assert!((j["metrics"]["final_y"].as_f64().unwrap() - 0.5466).abs() < 1e-3);
@@ -214,12 +216,32 @@ fn malformed_sweeps_are_named_errors() {
     let base = examples().join("paper_mras_d035.toml");
     std::fs::copy(&base, d.join("base.toml")).unwrap();
     let cases = [
-        ("typo_param", "base = \"base.toml\"\n[grid]\n\"controller.gama\" = [1.0, 2.0]\n", "gama"),
+        (
+            "typo_param",
+            "base = \"base.toml\"\n[grid]\n\"controller.gama\" = [1.0, 2.0]\n",
+            "gama",
+        ),
         ("no_axes", "base = \"base.toml\"\n", "nothing to vary"),
-        ("missing_base", "base = \"missing.toml\"\n[grid]\n\"controller.gamma\" = [1.0]\n", "missing.toml"),
-        ("both", "base = \"base.toml\"\n[grid]\n\"controller.gamma\" = [1.0]\n[random]\nseed = 1\nsamples = 2\n[random.parameters]\n\"valve.tau\" = { uniform = [1, 2] }\n", "not both"),
-        ("too_many", "base = \"base.toml\"\n[grid]\n\"controller.gamma\" = { from = 0, to = 1, points = 10000 }\n\"valve.tau\" = { from = 1, to = 2, points = 10000 }\n", "--force"),
-        ("bad_dist", "base = \"base.toml\"\n[random]\nseed = 1\nsamples = 3\n[random.parameters]\n\"valve.tau\" = { uniform = [1, 2], normal = [1, 2] }\n", "exactly one"),
+        (
+            "missing_base",
+            "base = \"missing.toml\"\n[grid]\n\"controller.gamma\" = [1.0]\n",
+            "missing.toml",
+        ),
+        (
+            "both",
+            "base = \"base.toml\"\n[grid]\n\"controller.gamma\" = [1.0]\n[random]\nseed = 1\nsamples = 2\n[random.parameters]\n\"valve.tau\" = { uniform = [1, 2] }\n",
+            "not both",
+        ),
+        (
+            "too_many",
+            "base = \"base.toml\"\n[grid]\n\"controller.gamma\" = { from = 0, to = 1, points = 10000 }\n\"valve.tau\" = { from = 1, to = 2, points = 10000 }\n",
+            "--force",
+        ),
+        (
+            "bad_dist",
+            "base = \"base.toml\"\n[random]\nseed = 1\nsamples = 3\n[random.parameters]\n\"valve.tau\" = { uniform = [1, 2], normal = [1, 2] }\n",
+            "exactly one",
+        ),
     ];
     for (name, text, needle) in cases {
         let p = d.join(format!("{name}.toml"));

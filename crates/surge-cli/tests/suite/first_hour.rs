@@ -122,10 +122,26 @@ fn flags_are_scenario_keys_with_the_same_defaults() {
 fn nothing_given_is_silently_ignored() {
     let d = tmp("ignored");
     let bad = [
-        ("lag_duration.toml", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\nduration = 5.0\n[controller]\nkind = \"pd\"\n", "disturbance.duration"),
-        ("lag_t_start.toml", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\nt_start = 1.0\n[controller]\nkind = \"pd\"\n", "disturbance.t_start"),
-        ("ramp_tau.toml", "[disturbance]\nkind = \"ramp\"\ntarget = 0.35\nduration = 1.0\ntau = 2.0\n[controller]\nkind = \"pd\"\n", "disturbance.tau"),
-        ("none_gains.toml", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"none\"\nkp = 3.0\n", "controller.kp"),
+        (
+            "lag_duration.toml",
+            "[disturbance]\nkind = \"lag\"\ntarget = 0.35\nduration = 5.0\n[controller]\nkind = \"pd\"\n",
+            "disturbance.duration",
+        ),
+        (
+            "lag_t_start.toml",
+            "[disturbance]\nkind = \"lag\"\ntarget = 0.35\nt_start = 1.0\n[controller]\nkind = \"pd\"\n",
+            "disturbance.t_start",
+        ),
+        (
+            "ramp_tau.toml",
+            "[disturbance]\nkind = \"ramp\"\ntarget = 0.35\nduration = 1.0\ntau = 2.0\n[controller]\nkind = \"pd\"\n",
+            "disturbance.tau",
+        ),
+        (
+            "none_gains.toml",
+            "[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"none\"\nkp = 3.0\n",
+            "controller.kp",
+        ),
     ];
     for (name, text, needle) in bad {
         let p = d.join(name);
@@ -224,11 +240,7 @@ fn labels_say_what_was_run_and_for_which_model() {
     let (mut lo, mut hi) = (0.6, 1.2);
     for _ in 0..100 {
         let m = 0.5 * (lo + hi);
-        if trace(m) > 0.0 {
-            lo = m
-        } else {
-            hi = m
-        }
+        if trace(m) > 0.0 { lo = m } else { hi = m }
     }
     assert!((phi - lo).abs() < 1e-9, "{phi} vs {lo}");
 }
@@ -453,7 +465,7 @@ fn schema_has(schema: &Value, root: &Value, path: &[&str]) -> bool {
             None => {
                 return cur
                     .get("additionalProperties")
-                    .is_some_and(|a| a != &Value::Bool(false))
+                    .is_some_and(|a| a != &Value::Bool(false));
             }
         }
     }
@@ -560,11 +572,13 @@ fn beyond_two_states_commands() {
     }
     let v = json(&["bifurcation", "--model", "mg3", "--json"]);
     assert!(v["stall_hopf"]["g"].as_f64().unwrap() > 0.5);
-    assert!(v["stall_multipliers"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .all(|m| m.as_f64().unwrap() < 1.0));
+    assert!(
+        v["stall_multipliers"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|m| m.as_f64().unwrap() < 1.0)
+    );
     let v = json(&["validate", "--json"]);
     assert_eq!(v["failed"], 0);
     assert!(v["cases"].as_array().unwrap().len() >= 10);

@@ -87,10 +87,11 @@ fn a_stuck_valve_is_detected_when_command_and_position_disagree() {
     assert_eq!(stuck.len(), 1);
     // The valve never moved: x stays at its start, y follows d + 0.05 below the surge line.
     let s = run.sample(&cfg, &m, 1.0).unwrap();
-    assert!(s
-        .iter()
-        .filter(|p| p.t >= 0.2)
-        .all(|p| (p.x - s[0].x).abs() < 0.02));
+    assert!(
+        s.iter()
+            .filter(|p| p.t >= 0.2)
+            .all(|p| (p.x - s[0].x).abs() < 0.02)
+    );
     assert!(run.metrics.time_below_surge_line > 20.0);
     assert!(stuck[0].t > 1.2 && stuck[0].t < 3.0, "{}", stuck[0].t);
 }
@@ -129,15 +130,19 @@ fn bad_fault_settings_are_named() {
         hold_time: -1.0,
         ..FaultConfig::default()
     });
-    assert!(simulate_loop(&cfg, &Mras::new(1.0).unwrap())
-        .unwrap_err()
-        .to_string()
-        .contains("faults.hold_time"));
+    assert!(
+        simulate_loop(&cfg, &Mras::new(1.0).unwrap())
+            .unwrap_err()
+            .to_string()
+            .contains("faults.hold_time")
+    );
     let cfg = with_faults(sensor(SensorFaultKind::Missing, 1.0, f64::NAN));
-    assert!(simulate_loop(&cfg, &Mras::new(1.0).unwrap())
-        .unwrap_err()
-        .to_string()
-        .contains("faults.sensor.duration"));
+    assert!(
+        simulate_loop(&cfg, &Mras::new(1.0).unwrap())
+            .unwrap_err()
+            .to_string()
+            .contains("faults.sensor.duration")
+    );
 }
 
 /// A controller whose "adaptation" grows without bound: k' = k.
@@ -199,7 +204,7 @@ fn diverging_gains_are_a_typed_error() {
 
 #[test]
 fn a_limit_cycle_search_that_runs_out_of_time_says_so() {
-    use surge::analysis::{find_limit_cycle, throttle_for, LimitCycleOptions};
+    use surge::analysis::{LimitCycleOptions, find_limit_cycle, throttle_for};
     use surge::model::{Cubic, Greitzer};
     let eq = throttle_for(&Cubic::default(), 0.434).unwrap();
     let m = Greitzer::new(Cubic::default(), 0.8, eq.g).unwrap();

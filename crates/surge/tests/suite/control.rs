@@ -1,10 +1,10 @@
 //! The control loop against docs/model.md §4–6 and independent results.
 
 use approx::assert_relative_eq;
+use surge::SurgeError;
 use surge::control::*;
 use surge::ode::Dopri5Options;
 use surge::sim::*;
-use surge::SurgeError;
 
 fn mras(gamma: f64) -> Mras {
     Mras::new(gamma).unwrap()
@@ -346,10 +346,12 @@ fn bad_loop_input_is_a_named_error() {
     let e = simulate_loop(&bad_tau, &mras(1.0)).unwrap_err();
     assert!(e.to_string().contains("tau_v"), "{e}");
     let bad_d = LoopConfig::paper(f64::NAN);
-    assert!(simulate_loop(&bad_d, &mras(1.0))
-        .unwrap_err()
-        .to_string()
-        .contains("disturbance.target"));
+    assert!(
+        simulate_loop(&bad_d, &mras(1.0))
+            .unwrap_err()
+            .to_string()
+            .contains("disturbance.target")
+    );
     assert!(Mras::new(-0.1).unwrap_err().to_string().contains("gamma"));
 }
 

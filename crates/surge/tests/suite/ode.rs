@@ -2,8 +2,8 @@
 //! independent solver crate (differential-equations) on a nonlinear problem.
 
 use approx::assert_relative_eq;
-use surge::ode::*;
 use surge::SurgeError;
+use surge::ode::*;
 
 /// Harmonic oscillator y'' = -y: y = (cos t, -sin t).
 fn oscillator(_t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
@@ -157,12 +157,16 @@ fn typed_errors_instead_of_garbage() {
         .integrate(&f, 0.0, [1.0], 2.0, &mut [], &mut |_| {})
         .unwrap_err();
     assert!(matches!(err, SurgeError::NonFiniteState { .. }));
-    assert!(Rk4 { h: -1.0 }
-        .integrate(&oscillator, 0.0, [1.0, 0.0], 1.0, &mut [], &mut |_| {})
-        .is_err());
-    assert!(Dopri5Options::tolerances(f64::NAN, 1e-6)
-        .integrate(&oscillator, 0.0, [1.0, 0.0], 1.0, &mut [], &mut |_| {})
-        .is_err());
+    assert!(
+        Rk4 { h: -1.0 }
+            .integrate(&oscillator, 0.0, [1.0, 0.0], 1.0, &mut [], &mut |_| {})
+            .is_err()
+    );
+    assert!(
+        Dopri5Options::tolerances(f64::NAN, 1e-6)
+            .integrate(&oscillator, 0.0, [1.0, 0.0], 1.0, &mut [], &mut |_| {})
+            .is_err()
+    );
 }
 
 /// Van der Pol, mu = 1: a nonlinear problem with no closed form.

@@ -1,10 +1,10 @@
 //! Analysis results against docs/model.md §1–3 and independent methods.
 
 use approx::assert_relative_eq;
+use surge::SurgeError;
 use surge::analysis::*;
 use surge::model::{Characteristic, Cubic, Greitzer};
 use surge::ode::{Dopri5Options, Integrator};
-use surge::SurgeError;
 
 fn paper(g: f64) -> Greitzer {
     Greitzer::new(Cubic::default(), 0.8, g).unwrap()
@@ -339,10 +339,11 @@ fn stall_equilibrium_has_the_analytic_amplitude_and_is_an_equilibrium() {
     let xu = u.state[0] / 0.25 - 1.0;
     let lj = m.stall_rate() * (1.0 - xu * xu);
     assert!(lj > 0.0 && !u.stable);
-    assert!(u
-        .eigenvalues
-        .iter()
-        .any(|z| (z.re - lj).abs() < 1e-10 && z.im == 0.0));
+    assert!(
+        u.eigenvalues
+            .iter()
+            .any(|z| (z.re - lj).abs() < 1e-10 && z.im == 0.0)
+    );
 }
 
 #[test]

@@ -26,6 +26,12 @@ fn reproduce_into(name: &str) -> PathBuf {
     dir
 }
 
+/// One report for the tests that only read it (each `reproduce` in a debug build costs seconds).
+fn shared_report() -> PathBuf {
+    static DIR: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    DIR.get_or_init(|| reproduce_into("shared")).clone()
+}
+
 fn claims(dir: &Path) -> Vec<Value> {
     let v: Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("claims.json")).unwrap()).unwrap();
@@ -34,7 +40,7 @@ fn claims(dir: &Path) -> Vec<Value> {
 
 #[test]
 fn claims_json_agrees_with_the_library_and_spec() {
-    let dir = reproduce_into("claims");
+    let dir = shared_report();
     let c = claims(&dir);
     assert_eq!(c.len(), 18);
     for (i, claim) in c.iter().enumerate() {
@@ -48,8 +54,8 @@ fn claims_json_agrees_with_the_library_and_spec() {
     assert_eq!(verdict(11), "differs"); // L not reproducible from 1/(2s+1)
     assert_eq!(verdict(5), "reproduced within rounding"); // 0.43498 vs 0.43
     assert_eq!(verdict(15), "reproduced"); // D = 0.6 gains unchanged (rest start)
-                                           // Fig. 15: the flow falls back below the line only with back-calculation on the valve's
-                                           // output, from the zero start; the verdict follows what was computed.
+    // Fig. 15: the flow falls back below the line only with back-calculation on the valve's
+    // output, from the zero start; the verdict follows what was computed.
     assert_eq!(verdict(18), "reproduced");
     let c18 = c[17]["reason"].as_str().unwrap();
     assert!(
@@ -63,25 +69,31 @@ fn claims_json_agrees_with_the_library_and_spec() {
     use surge::analysis::surge_point;
     use surge::model::{Cubic, Greitzer};
     let sp = surge_point(&Greitzer::new(Cubic::default(), 0.8, 1.0).unwrap()).unwrap();
-    assert!(c[4]["ours"]
-        .as_str()
-        .unwrap()
-        .contains(&format!("{:.5}", sp.phi)));
+    assert!(
+        c[4]["ours"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("{:.5}", sp.phi))
+    );
     let zn = surge::control::ziegler_nichols(0.213, 1.79, 1.0).unwrap();
-    assert!(c[10]["ours"]
-        .as_str()
-        .unwrap()
-        .contains(&format!("{:.2}", zn.pid.kp)));
+    assert!(
+        c[10]["ours"]
+            .as_str()
+            .unwrap()
+            .contains(&format!("{:.2}", zn.pid.kp))
+    );
     let run = surge::sim::simulate_loop(
         &surge::sim::LoopConfig::paper(0.6),
         &surge::control::Mras::new(5.0).unwrap(),
     )
     .unwrap();
     assert_eq!(run.metrics.final_k, [10.0, 10.0, 0.7]);
-    assert!(c[14]["ours"]
-        .as_str()
-        .unwrap()
-        .contains("k = (10, 10, 0.7)"));
+    assert!(
+        c[14]["ours"]
+            .as_str()
+            .unwrap()
+            .contains("k = (10, 10, 0.7)")
+    );
     // Every figure has its SVG, PNG and data.
     let figs: Vec<_> = std::fs::read_dir(dir.join("figures"))
         .unwrap()
@@ -106,7 +118,6 @@ fn claims_json_agrees_with_the_library_and_spec() {
         !html.contains("src=\"http") && !html.contains("<script src"),
         "the page must be self-contained"
     );
-    std::fs::remove_dir_all(&dir).ok();
 }
 
 #[test]
@@ -166,7 +177,7 @@ fn the_report_renders_in_headless_chromium() {
         );
         return;
     };
-    let dir = reproduce_into("browser");
+    let dir = shared_report();
     let profile = dir.join(".profile");
     let url = format!("file://{}", dir.join("index.html").display());
     let out = Command::new(&chromium)
@@ -205,5 +216,4 @@ fn the_report_renders_in_headless_chromium() {
         "every figure must render with a size"
     );
     assert_eq!(attr("data-claims"), Some(18));
-    std::fs::remove_dir_all(&dir).ok();
 }

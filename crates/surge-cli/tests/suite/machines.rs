@@ -224,7 +224,9 @@ fn malformed_map_files_exit_2_with_the_line() {
 fn scenario_sections_machine_and_map_are_checked() {
     let d = tmp("scn");
     let mf = map_file("map");
-    let base = format!("[machine]\ntip_speed = 350.0\nplenum_volume = 4.0\nduct_area = 0.05\nduct_length = 3.0\n[map]\nfile = \"{mf}\"\n[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.3\ntau = 1.0\n[controller]\nkind = \"pd\"\n[run]\nt_end = 20.0\n");
+    let base = format!(
+        "[machine]\ntip_speed = 350.0\nplenum_volume = 4.0\nduct_area = 0.05\nduct_length = 3.0\n[map]\nfile = \"{mf}\"\n[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.3\ntau = 1.0\n[controller]\nkind = \"pd\"\n[run]\nt_end = 20.0\n"
+    );
     let write = |name: &str, text: &str| {
         let p = d.join(name);
         std::fs::write(&p, text).unwrap();
@@ -256,7 +258,10 @@ fn scenario_sections_machine_and_map_are_checked() {
         assert!(err.contains(want), "{name}: {err}");
     }
     // An inline map: the paper's cubic sampled right of its peak, in Greitzer units.
-    let inline = format!("{}\n[map]\nflow_unit = \"-\"\npressure = \"psi\"\n[[map.line]]\nspeed = 1.0\nflow = [0.5, 0.55, 0.6, 0.7, 0.8]\npressure = [0.712, 0.70048, 0.66304, 0.49312, 0.16768]\n", base.split("[map]").next().unwrap());
+    let inline = format!(
+        "{}\n[map]\nflow_unit = \"-\"\npressure = \"psi\"\n[[map.line]]\nspeed = 1.0\nflow = [0.5, 0.55, 0.6, 0.7, 0.8]\npressure = [0.712, 0.70048, 0.66304, 0.49312, 0.16768]\n",
+        base.split("[map]").next().unwrap()
+    );
     let inline = inline.replace(&format!("file = \"{mf}\"\n"), "");
     let p = write(
         "inline.toml",

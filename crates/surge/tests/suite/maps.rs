@@ -3,7 +3,7 @@
 
 use proptest::prelude::*;
 use surge::analysis::{
-    equilibrium, find_limit_cycle, surge_point, throttle_for, LimitCycleOptions, LimitCycleOutcome,
+    LimitCycleOptions, LimitCycleOutcome, equilibrium, find_limit_cycle, surge_point, throttle_for,
 };
 use surge::machine::Machine;
 use surge::map::*;
@@ -245,11 +245,13 @@ fn machine_example_values() {
     let d = Machine::builder(300.0, 2.0, 0.1, 5.0).build().unwrap();
     assert!((d.sound_speed - (1.4f64 * 287.05 * 288.15).sqrt()).abs() < 1e-12);
     assert!((d.density() - 101_325.0 / (287.05 * 288.15)).abs() < 1e-12);
-    assert!(Machine::builder(-1.0, 2.0, 0.1, 5.0)
-        .build()
-        .unwrap_err()
-        .to_string()
-        .contains("machine.tip_speed"));
+    assert!(
+        Machine::builder(-1.0, 2.0, 0.1, 5.0)
+            .build()
+            .unwrap_err()
+            .to_string()
+            .contains("machine.tip_speed")
+    );
 }
 
 /// The Greitzer system in SI units: `m' = (A/L)(Δp_c(m) − Δp)`, `Δp' = (a²/V)(m − k_T sqrt(Δp))`.
@@ -346,16 +348,20 @@ fn malformed_maps_are_named() {
         "n.csv",
     ));
     assert!(nan.contains("line 2") && nan.contains("NaN"), "{nan}");
-    assert!(e(read_csv_map(
-        "speed,flow[furlong/s],pressure_ratio\n",
-        "u.csv"
-    ))
-    .contains("unknown flow unit"));
-    assert!(e(read_csv_map(
-        "speed,flow[kg/s],pressure_ratio,colour\n",
-        "c.csv"
-    ))
-    .contains("colour"));
+    assert!(
+        e(read_csv_map(
+            "speed,flow[furlong/s],pressure_ratio\n",
+            "u.csv"
+        ))
+        .contains("unknown flow unit")
+    );
+    assert!(
+        e(read_csv_map(
+            "speed,flow[kg/s],pressure_ratio,colour\n",
+            "c.csv"
+        ))
+        .contains("colour")
+    );
     assert!(e(read_csv_map("speed,pressure_ratio\n", "m.csv")).contains("flow"));
     let dup = e(read_csv_map(
         "speed,flow[kg/s],pressure_ratio\n1,1,1.5\n1,1,1.4\n1,2,1.3\n",
@@ -368,11 +374,13 @@ fn malformed_maps_are_named() {
     // .map: header, ragged table, non-monotone speeds, NaN, missing table, surge line off the map.
     let good_flow = "Mass Flow\n3.004 0 0.5 1\n1.0 1 2 3\n1.1 1.1 2.2 3.3\n";
     let good_pr = "Pressure Ratio\n3.004 0 0.5 1\n1.0 1.5 1.45 1.3\n1.1 1.6 1.55 1.4\n";
-    assert!(e(read_gasturb_map(
-        &format!("98 x\n{good_flow}{good_pr}"),
-        "h.map"
-    ))
-    .contains("'99"));
+    assert!(
+        e(read_gasturb_map(
+            &format!("98 x\n{good_flow}{good_pr}"),
+            "h.map"
+        ))
+        .contains("'99")
+    );
     let ragged = e(read_gasturb_map(
         &format!("99 x\nMass Flow\n3.004 0 0.5 1\n1.0 1 2 3\n1.1 1.1 2.2\n{good_pr}"),
         "r.map",
@@ -399,8 +407,10 @@ fn malformed_maps_are_named() {
         nan.contains("Pressure Ratio") && nan.contains("line 8") && nan.contains("nan"),
         "{nan}"
     );
-    assert!(e(read_gasturb_map(&format!("99 x\n{good_flow}"), "m.map"))
-        .contains("Pressure Ratio: the table is missing"));
+    assert!(
+        e(read_gasturb_map(&format!("99 x\n{good_flow}"), "m.map"))
+            .contains("Pressure Ratio: the table is missing")
+    );
     let off = read_gasturb_map(
         &format!("99 x\n{good_flow}{good_pr}Surge Line\n2.003 10 11\n1.0 1.5 1.6\n"),
         "s.map",

@@ -1,0 +1,8 @@
+//! All integration tests of this crate in one binary (one link instead of one per file).
+
+mod cli;
+mod first_hour;
+mod fuzz_regressions;
+mod machines;
+mod report;
+mod scenarios;

@@ -1,0 +1,9 @@
+//! All integration tests of this crate in one binary (one link instead of one per file).
+
+mod analysis;
+mod control;
+mod coupled;
+mod faults;
+mod maps;
+mod ode;
+mod properties;
