@@ -97,68 +97,54 @@ fn w2_config(solver: Solver) -> LoopConfig {
     }
 }
 
+/// W1 and W6: 1000 time units of the limit cycle from `[0.41, 0.6746]` (rtol 1e-6, atol 1e-9),
+/// timed, with the error against a tight (rtol 1e-12) run.
+fn limit_cycle_workload<C: surge::model::Characteristic + Clone>(
+    m: &Greitzer<C>,
+    repeat: usize,
+) -> Result<Value> {
+    let opts = Dopri5Options::tolerances(1e-6, 1e-9);
+    let y0 = [0.41, 0.6746];
+    let sol = opts.integrate(m, 0.0, y0, 1000.0, &mut [], &mut |_| {})?;
+    let reference = Dopri5Options::tolerances(1e-12, 1e-15).integrate(
+        m,
+        0.0,
+        y0,
+        1000.0,
+        &mut [],
+        &mut |_| {},
+    )?;
+    let err = (sol.y[0] - reference.y[0])
+        .abs()
+        .max((sol.y[1] - reference.y[1]).abs());
+    let t = time(repeat, || {
+        let s = opts.integrate(
+            black_box(m),
+            0.0,
+            black_box(y0),
+            1000.0,
+            &mut [],
+            &mut |_| {},
+        );
+        black_box(s.ok());
+    });
+    Ok(
+        json!({"median_s": t.median, "min_s": t.min, "rhs_evals": sol.stats.rhs_evals, "steps": sol.stats.accepted_steps, "rejected": sol.stats.rejected_steps, "error": err, "ns_per_eval": t.min * 1e9 / sol.stats.rhs_evals as f64, "final": sol.y}),
+    )
+}
+
 /// Run the chosen workloads; one JSON object per workload.
 pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value>> {
     let want = |w: &str| only.is_empty() || only.iter().any(|o| o.eq_ignore_ascii_case(w));
     let mut out = Map::new();
     if want("W1") {
-        let m = w1_model()?;
-        let opts = Dopri5Options::tolerances(1e-6, 1e-9);
-        let sol = opts.integrate(&m, 0.0, [0.41, 0.6746], 1000.0, &mut [], &mut |_| {})?;
-        let reference = Dopri5Options::tolerances(1e-12, 1e-15).integrate(
-            &m,
-            0.0,
-            [0.41, 0.6746],
-            1000.0,
-            &mut [],
-            &mut |_| {},
-        )?;
-        let err = (sol.y[0] - reference.y[0])
-            .abs()
-            .max((sol.y[1] - reference.y[1]).abs());
-        let t = time(repeat, || {
-            let s = opts.integrate(
-                black_box(&m),
-                0.0,
-                black_box([0.41, 0.6746]),
-                1000.0,
-                &mut [],
-                &mut |_| {},
-            );
-            black_box(s.ok());
-        });
-        out.insert("W1".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": sol.stats.rhs_evals, "steps": sol.stats.accepted_steps, "rejected": sol.stats.rejected_steps, "error": err, "ns_per_eval": t.min * 1e9 / sol.stats.rhs_evals as f64, "final": sol.y}));
+        out.insert("W1".into(), limit_cycle_workload(&w1_model()?, repeat)?);
     }
     if want("W6") {
         // W1 on the paper's cubic sampled as a map (N = 0.8, 0.9, 1; the cycle runs at N = 1).
         let mc = crate::report::paper_cubic_map()?;
         let m = Greitzer::new(mc.at_speed(1.0), 0.8, w1_model()?.throttle.g)?;
-        let opts = Dopri5Options::tolerances(1e-6, 1e-9);
-        let y0 = [0.41, 0.6746];
-        let sol = opts.integrate(&m, 0.0, y0, 1000.0, &mut [], &mut |_| {})?;
-        let reference = Dopri5Options::tolerances(1e-12, 1e-15).integrate(
-            &m,
-            0.0,
-            y0,
-            1000.0,
-            &mut [],
-            &mut |_| {},
-        )?;
-        let err = (sol.y[0] - reference.y[0])
-            .abs()
-            .max((sol.y[1] - reference.y[1]).abs());
-        let t = time(repeat, || {
-            let s = opts.integrate(
-                black_box(&m),
-                0.0,
-                black_box(y0),
-                1000.0,
-                &mut [],
-                &mut |_| {},
-            );
-            black_box(s.ok());
-        });
-        out.insert("W6".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": sol.stats.rhs_evals, "steps": sol.stats.accepted_steps, "rejected": sol.stats.rejected_steps, "error": err, "ns_per_eval": t.min * 1e9 / sol.stats.rhs_evals as f64, "final": sol.y}));
+        out.insert("W6".into(), limit_cycle_workload(&m, repeat)?);
     }
     // The W2/W2b reference (rtol 1e-12) is computed once, and only if either is asked for.
     let reference = if want("W2") || want("W2b") {
