@@ -595,9 +595,13 @@ fn model_surge_line(c: Cubic, b: f64) -> surge::Result<f64> {
         }
     }
     let model = surge::model::Greitzer::new(c, b, 1.0)?;
-    let v = surge::analysis::surge_point(&model)
-        .map(|s| s.phi)
-        .unwrap_or_else(|_| paper_surge_line());
+    // Where every equilibrium is stable there is no dynamic surge point: the static surge line,
+    // the characteristic's peak, is the conservative line for the metrics.
+    let v = match surge::analysis::surge_point(&model) {
+        Ok(s) => s.phi,
+        Err(surge::SurgeError::NoSurgePoint { .. }) => c.peak_flow(),
+        Err(e) => return Err(e),
+    };
     if let Ok(mut cache) = CACHE.lock() {
         if cache.len() < 4096 {
             cache.push((key, v));

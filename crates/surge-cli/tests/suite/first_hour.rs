@@ -607,3 +607,13 @@ fn beyond_two_states_commands() {
     assert_eq!(code, 2);
     assert!(err.contains("--j0") && err.contains("mg3"), "{err}");
 }
+
+#[test]
+fn a_model_without_a_surge_point_measures_against_the_peak_not_the_papers_line() {
+    let d = tmp("nosurge");
+    let f = d.join("b03.toml");
+    std::fs::write(&f, "[model]\nB = 0.3\n[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.4\n[controller]\nkind = \"pd\"\n").unwrap();
+    let v = json(&["run", f.to_str().unwrap(), "--json"]);
+    // No dynamic surge point at B = 0.3: the static surge line is the cubic's peak 2W.
+    assert_eq!(v["metrics"]["surge_line"], 0.5);
+}
