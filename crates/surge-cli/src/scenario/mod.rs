@@ -872,8 +872,11 @@ impl Scenario {
                 "plant.kind",
             )?;
         }
-        if self.machine.is_some() || self.map.is_some() {
-            refuse("[machine] or [map] (the cubic only)", "model.kind")?;
+        if self.map.is_some() && self.machine.is_none() {
+            refuse(
+                "[map] without [machine] (B and the units come from the machine)",
+                "map",
+            )?;
         }
         if self.speed.is_some() {
             refuse("a speed profile", "speed")?;
@@ -896,15 +899,31 @@ impl Scenario {
         else {
             bail!("model.kind = \"mg3\" needs a lag disturbance and a constant reference");
         };
-        let mg = surge::model::MooreGreitzer3::new(
-            Cubic::new(m.psi_c0, m.h, m.w).map_err(|e| locate_error(src, e))?,
+        let (l_c, mm, aa) = (
             m.l_c.unwrap_or(8.0),
-            m.b,
             m.m.unwrap_or(1.75),
             m.a.unwrap_or(1.0 / 3.5),
-            1.0,
-        )
-        .map_err(|e| locate_error(src, e))?;
+        );
+        let mg = match &config.plant {
+            // A map enters through its speed line's least-squares cubic (in Greitzer units), B
+            // from the machine.
+            Plant::Coupled(CoupledPlant {
+                characteristic: surge::model::SpeedFamily::Map(mc),
+                b,
+                speed0,
+                ..
+            }) => surge::model::MooreGreitzer3::from_map(mc, *speed0, l_c, *b, mm, aa, 1.0)
+                .map_err(|e| locate_error(src, e))?,
+            _ => surge::model::MooreGreitzer3::new(
+                Cubic::new(m.psi_c0, m.h, m.w).map_err(|e| locate_error(src, e))?,
+                l_c,
+                m.b,
+                mm,
+                aa,
+                1.0,
+            )
+            .map_err(|e| locate_error(src, e))?,
+        };
         let mg = match m.ccv {
             Some(g) => mg
                 .with_close_coupled_valve(g)

@@ -617,3 +617,47 @@ fn a_model_without_a_surge_point_measures_against_the_peak_not_the_papers_line()
     // No dynamic surge point at B = 0.3: the static surge line is the cubic's peak 2W.
     assert_eq!(v["metrics"]["surge_line"], 0.5);
 }
+
+#[test]
+fn the_3_state_loop_takes_a_map_through_its_cubic_fit() {
+    let d = tmp("mg3map");
+    let tail = "[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"mras\"\ngamma = 5.0\n[run]\nt_end = 300.0\n";
+    let machine =
+        "[machine]\ntip_speed = 350.0\nplenum_volume = 4.0\nduct_area = 0.05\nduct_length = 3.0\n";
+    // The paper's cubic sampled right of its peak, non-dimensional.
+    let map = "[map]\nflow_unit = \"-\"\npressure = \"psi\"\n[[map.line]]\nspeed = 1.0\nflow = [0.5, 0.55, 0.6, 0.7, 0.8]\npressure = [0.712, 0.70048, 0.66304, 0.49312, 0.16768]\n";
+    let with_map = d.join("map.toml");
+    std::fs::write(
+        &with_map,
+        format!("[model]\nkind = \"mg3\"\n{machine}{map}{tail}"),
+    )
+    .unwrap();
+    let b = json(&[
+        "machine",
+        "--tip-speed",
+        "350",
+        "--plenum-volume",
+        "4",
+        "--duct-area",
+        "0.05",
+        "--duct-length",
+        "3",
+        "--json",
+    ])["b"]
+        .as_f64()
+        .unwrap();
+    let with_cubic = d.join("cubic.toml");
+    std::fs::write(
+        &with_cubic,
+        format!("[model]\nkind = \"mg3\"\nB = {b}\n{tail}"),
+    )
+    .unwrap();
+    let a = json(&["run", with_map.to_str().unwrap(), "--json"]);
+    let c = json(&["run", with_cubic.to_str().unwrap(), "--json"]);
+    assert_eq!(a["metrics"]["end_state"], c["metrics"]["end_state"]);
+    let (ya, yc) = (
+        a["metrics"]["final_y"].as_f64().unwrap(),
+        c["metrics"]["final_y"].as_f64().unwrap(),
+    );
+    assert!((ya - yc).abs() < 1e-6, "{ya} vs {yc}");
+}
