@@ -4,7 +4,6 @@
 use super::{BLUE, Figure, GREEN, GREY, INK, Kind, ORANGE, PURPLE, RED, SKY, SURGE};
 use crate::commands::machine::MapStudy;
 use anyhow::{Result, bail};
-use plotters::prelude::SeriesLabelPosition;
 use std::path::Path;
 
 const LINE_COLOURS: [plotters::style::RGBColor; 6] = [BLUE, GREEN, PURPLE, SKY, ORANGE, GREY];
@@ -23,9 +22,7 @@ pub fn map_figure(st: &MapStudy, name: &str) -> Figure {
         &format!("Compressor map: {}", short(&m.map.source)),
         &format!("flow ({unit})"),
         &y_label,
-    )
-    .legend_at(SeriesLabelPosition::UpperLeft)
-    .headroom(0.45);
+    );
     let shown: Vec<_> = m
         .lines()
         .iter()
