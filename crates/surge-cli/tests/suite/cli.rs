@@ -1,25 +1,8 @@
 //! The built `surge` binary: JSON keys and values against the library and docs/model.md, and exit codes.
 
+use super::common::{json, surge};
 use serde_json::Value;
 use std::process::Command;
-
-fn surge(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_surge"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn json(args: &[&str]) -> Value {
-    let (code, out, err) = surge(args);
-    assert_eq!(code, 0, "{args:?}: {err}");
-    serde_json::from_str(&out).unwrap()
-}
 
 #[test]
 fn analyze_json_has_the_surge_point_and_signs() {

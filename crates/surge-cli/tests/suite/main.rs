@@ -1,6 +1,7 @@
 //! All integration tests of this crate in one binary (one link instead of one per file).
 
 mod cli;
+mod common;
 mod first_hour;
 mod fuzz_regressions;
 mod machines;

@@ -1,30 +1,15 @@
 //! Scenario and sweep files: every shipped example runs and meets its `[expect]`; malformed
 //! files give named errors with line numbers; sweeps do not depend on the thread count.
 
+use super::common::surge;
 use std::path::{Path, PathBuf};
-use std::process::Command;
+
+fn tmp(name: &str) -> PathBuf {
+    super::common::tmp("scn", name)
+}
 
 fn examples() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../examples/scenarios")
-}
-
-fn surge(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_surge"))
-        .args(args)
-        .output()
-        .unwrap();
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
-
-fn tmp(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("surge-scn-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
 }
 
 #[test]
