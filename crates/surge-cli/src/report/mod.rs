@@ -2,6 +2,7 @@
 //! self-contained HTML report with SVG/PNG figures, CSV data and `claims.json`.
 
 mod claims;
+mod figures;
 mod html;
 mod map_page;
 mod results;
