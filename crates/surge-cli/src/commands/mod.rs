@@ -7,6 +7,7 @@ mod core;
 pub mod machine;
 pub mod scenario;
 pub mod schema;
+pub mod sweep;
 
 use crate::cli::{Cli, Command, ModelArgs, ThrottleArgs};
 use anyhow::Result;
