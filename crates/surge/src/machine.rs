@@ -278,4 +278,25 @@ impl Machine {
     pub fn psi_to_head(&self, psi: f64) -> f64 {
         psi * self.reference_head()
     }
+
+    /// The shaft's non-dimensional inertia `I = J omega_0 omega_H / tau_0` for a rotor of
+    /// inertia `j` [kg m²] and tip radius `r_tip` [m] (`omega_0 = U/r_tip`, torque scale
+    /// `tau_0 = ½ rho_1 A_c U³/omega_0`), the inverse of [`Machine::inertia_kg_m2`].
+    ///
+    /// ```
+    /// use surge::machine::Machine;
+    /// let m = Machine::builder(300.0, 2.0, 0.1, 5.0).sound_speed(340.0).build().unwrap();
+    /// let i = m.shaft_inertia(20.0, 0.25);
+    /// assert!((m.inertia_kg_m2(i, 0.25) - 20.0).abs() < 1e-12);
+    /// ```
+    pub fn shaft_inertia(&self, j: f64, r_tip: f64) -> f64 {
+        let omega0 = self.tip_speed / r_tip;
+        let tau0 = 0.5 * self.density() * self.duct_area * self.tip_speed.powi(3) / omega0;
+        j * omega0 * self.helmholtz_rad_s() / tau0
+    }
+
+    /// The rotor inertia [kg m²] of the non-dimensional inertia `i` (tip radius `r_tip` [m]).
+    pub fn inertia_kg_m2(&self, i: f64, r_tip: f64) -> f64 {
+        i / self.shaft_inertia(1.0, r_tip)
+    }
 }

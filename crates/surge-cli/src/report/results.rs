@@ -249,6 +249,7 @@ impl Results {
                 tau: 2.0,
                 co_min: -1e6,
                 co_max: 1e6,
+                ..Valve::default()
             },
             start: StartPreset::Zero,
             t_end: 4.0,

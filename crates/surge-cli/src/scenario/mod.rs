@@ -695,6 +695,7 @@ impl Scenario {
                 measure: self.plant.measure,
                 speed0: speed.as_ref().map(|s| s.0).unwrap_or(1.0),
                 speed: speed.map(|s| s.1),
+                ..Default::default()
             }),
         };
         let reference = if self.reference.steps.is_empty() {
@@ -735,6 +736,7 @@ impl Scenario {
                 tau: self.valve.tau,
                 co_min: self.valve.co_min,
                 co_max: self.valve.co_max,
+                ..Valve::default()
             },
             reference_model: ReferenceModel {
                 wn2: self.reference.wn2,
@@ -747,6 +749,7 @@ impl Scenario {
             solver,
             sample_time: self.run.sample_time,
             faults: self.faults,
+            detector: None,
         };
         config.validate().map_err(|e| locate_error(src, e))?;
         let c = &self.controller;

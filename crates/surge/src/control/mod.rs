@@ -4,20 +4,26 @@
 //! ([`AffineLaw`]: `u = offset + slope · y'`). The loop knows `y' = p + q u` (in the valve's
 //! linear region `q = 1/tau_v`, else 0) and solves the algebraic loop exactly (docs/model.md §4).
 
+mod antisurge;
 mod averaging;
 mod mras;
 mod parts;
 mod pid;
+mod surge_lines;
 mod tuning;
+mod valve;
 
+pub use antisurge::AntiSurgePi;
 pub use averaging::{AveragingAnalysis, averaged_dynamics, averaging_analysis};
 pub use mras::{Mras, ReferenceModel};
-pub use parts::{Disturbance, Reference, Valve, ValveMode};
+pub use parts::{Disturbance, Reference};
 pub use pid::{AntiWindup, Pid};
+pub use surge_lines::{MarginConvention, SurgeLines};
 pub use tuning::{
     ReactionCurve, TransferFunction, ZieglerNichols, ZnGains, reaction_curve,
     reaction_curve_from_samples, step_response_tf, ziegler_nichols,
 };
+pub use valve::{Valve, ValveCharacteristic, ValveMode};
 
 /// Number of controller states the loop carries (enough for every controller here).
 pub const CONTROLLER_STATES: usize = 6;
@@ -45,6 +51,14 @@ pub struct Signals {
     pub limits: (f64, f64),
     /// The loop is fail-safe: controllers freeze their states (adaptation, integrators).
     pub frozen: bool,
+    /// Plenum pressure rise `psi` (coupled plant; 0 for the paper's loop).
+    pub psi: f64,
+    /// Normalised rotor speed `N` (1 for the paper's loop).
+    pub n: f64,
+    /// Surges the loop's surge detector has counted so far (0 without one).
+    pub surges: u32,
+    /// Controller scan time (0: continuous control).
+    pub scan: f64,
 }
 
 /// `u = offset + slope · y'`.
@@ -65,6 +79,8 @@ pub struct LoopStart {
     pub y: f64,
     /// Whether every state starts at zero (the `zero` preset) rather than at rest.
     pub zero: bool,
+    /// The valve's range `(min, max)`.
+    pub limits: (f64, f64),
 }
 
 /// A controller of the anti-surge loop. Interchangeable: the loop is generic over it.
@@ -91,10 +107,13 @@ pub trait Controller: Send + Sync {
     fn ydot_slope(&self, _c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
         None
     }
+    /// A discrete update of its states at each scan of a sampled controller, before the scan's
+    /// command is computed (the industrial controller's recycle trip; nothing for the others).
+    fn on_scan(&self, _s: &Signals, _c: &mut [f64; CONTROLLER_STATES]) {}
 }
 
 /// Any of the built-in controllers (for command lines and scenario files).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub enum AnyController {
     /// Fixed PD/PID.
     Pid(Pid),
@@ -102,6 +121,8 @@ pub enum AnyController {
     Mras(Mras),
     /// No control: the valve command held at 0 (the valve at its minimum).
     Off,
+    /// The industrial anti-surge PI on the deviation from the surge control line.
+    AntiSurge(AntiSurgePi),
 }
 
 /// The controller of [`AnyController::Off`]: every gain zero.
@@ -119,6 +140,7 @@ impl Controller for AnyController {
             AnyController::Pid(c) => c.name(),
             AnyController::Mras(c) => c.name(),
             AnyController::Off => "none",
+            AnyController::AntiSurge(c) => c.name(),
         }
     }
     fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
@@ -126,6 +148,7 @@ impl Controller for AnyController {
             AnyController::Pid(c) => c.initial_state(start),
             AnyController::Mras(c) => c.initial_state(start),
             AnyController::Off => OFF.initial_state(start),
+            AnyController::AntiSurge(c) => c.initial_state(start),
         }
     }
     #[inline]
@@ -134,6 +157,7 @@ impl Controller for AnyController {
             AnyController::Pid(k) => k.law(s, c),
             AnyController::Mras(k) => k.law(s, c),
             AnyController::Off => OFF.law(s, c),
+            AnyController::AntiSurge(k) => k.law(s, c),
         }
     }
     #[inline]
@@ -149,6 +173,7 @@ impl Controller for AnyController {
             AnyController::Pid(k) => k.derivatives(s, ydot, u, c, dc),
             AnyController::Mras(k) => k.derivatives(s, ydot, u, c, dc),
             AnyController::Off => OFF.derivatives(s, ydot, u, c, dc),
+            AnyController::AntiSurge(k) => k.derivatives(s, ydot, u, c, dc),
         }
     }
     fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
@@ -156,6 +181,7 @@ impl Controller for AnyController {
             AnyController::Pid(k) => k.gains(c),
             AnyController::Mras(k) => k.gains(c),
             AnyController::Off => OFF.gains(c),
+            AnyController::AntiSurge(k) => k.gains(c),
         }
     }
     fn ydot_slope(&self, c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
@@ -163,6 +189,12 @@ impl Controller for AnyController {
             AnyController::Pid(k) => k.ydot_slope(c),
             AnyController::Mras(k) => k.ydot_slope(c),
             AnyController::Off => OFF.ydot_slope(c),
+            AnyController::AntiSurge(k) => k.ydot_slope(c),
+        }
+    }
+    fn on_scan(&self, s: &Signals, c: &mut [f64; CONTROLLER_STATES]) {
+        if let AnyController::AntiSurge(k) = self {
+            k.on_scan(s, c)
         }
     }
 }

@@ -1,4 +1,4 @@
-//! Disturbance, reference and valve (paper §IV.B, eqs. 13, 21, 22).
+//! Disturbance and reference profiles (paper §IV.B, eq. 22).
 
 use crate::error::{Result, SurgeError, require_finite, require_positive};
 
@@ -204,83 +204,6 @@ impl Reference {
         match self {
             Reference::Constant(_) => vec![],
             Reference::Steps { steps, .. } => steps.iter().map(|s| s.0).collect(),
-        }
-    }
-}
-
-/// Which side of the valve's saturation the loop is on.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum ValveMode {
-    /// `x < co_min`: recycle flow held at its minimum.
-    Low,
-    /// `co_min <= x <= co_max`: `co = x`.
-    Linear,
-    /// `x > co_max`: recycle flow held at its maximum.
-    High,
-}
-
-/// The anti-surge valve: `x = u/(tau_v s + 1)` (eq. 13), `co = clamp(x, co_min, co_max)` (eq. 21).
-///
-/// ```
-/// use surge::control::Valve;
-/// let v = Valve::default();
-/// assert_eq!((v.tau, v.co_min, v.co_max), (2.0, 0.05, 0.25));
-/// assert_eq!(v.recycle_flow(0.0), 0.05);
-/// assert_eq!(v.recycle_flow(0.1), 0.1);
-/// ```
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Valve {
-    /// Time constant `tau_v`.
-    pub tau: f64,
-    /// Minimum recycle flow.
-    pub co_min: f64,
-    /// Maximum recycle flow.
-    pub co_max: f64,
-}
-
-impl Default for Valve {
-    fn default() -> Self {
-        Valve {
-            tau: 2.0,
-            co_min: 0.05,
-            co_max: 0.25,
-        }
-    }
-}
-
-impl Valve {
-    /// Check the fields.
-    pub fn validate(&self) -> Result<()> {
-        require_positive("tau_v", self.tau)?;
-        require_finite("co_min", self.co_min)?;
-        require_finite("co_max", self.co_max)?;
-        if self.co_max <= self.co_min {
-            return Err(SurgeError::invalid(
-                "co_max",
-                self.co_max,
-                "must exceed co_min",
-            ));
-        }
-        Ok(())
-    }
-
-    /// `co = clamp(x, co_min, co_max)` (eq. 21).
-    #[inline]
-    pub fn recycle_flow(&self, x: f64) -> f64 {
-        x.clamp(self.co_min, self.co_max)
-    }
-
-    /// The mode that the state `x` alone implies.
-    #[inline]
-    pub fn mode_of(&self, x: f64) -> ValveMode {
-        if x < self.co_min {
-            ValveMode::Low
-        } else if x > self.co_max {
-            ValveMode::High
-        } else {
-            ValveMode::Linear
         }
     }
 }

@@ -3,12 +3,14 @@
 mod characteristic;
 mod greitzer;
 mod moore_greitzer3;
+mod shaft;
 mod speed_family;
 mod throttle;
 
 pub use characteristic::{Characteristic, Cubic};
 pub use greitzer::Greitzer;
 pub use moore_greitzer3::{MooreGreitzer3, WithCloseCoupledValve};
+pub use shaft::{CompressorTorque, Drive, Shaft};
 pub use speed_family::SpeedFamily;
 pub(crate) use speed_family::scaled_cubic;
 pub use throttle::Throttle;

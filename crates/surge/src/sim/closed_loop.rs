@@ -2,26 +2,32 @@
 
 use super::faults::{FaultCause, FaultConfig, FaultRecord};
 use super::metrics::{LoopMetrics, SurgeEvent, compute_metrics};
+use super::surge_detector::{DetectedSurge, SurgeDetector, SurgeDetectorState};
 use crate::control::ReferenceModel;
 use crate::control::{
     CONTROLLER_STATES, Controller, Disturbance, LoopStart, Reference, Signals, Valve, ValveMode,
 };
-use crate::error::{Result, SurgeError, require_finite, require_positive};
-use crate::model::{Characteristic, Cubic, SpeedFamily};
+use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
+use crate::model::{Characteristic, Cubic, Shaft, SpeedFamily};
 use crate::ode::{
     DenseSegment, Direction, Dopri5, Dopri5Options, Event, EventDetector, Integrator, OdeSystem,
     Rk4, Stats, find_root,
 };
 
-/// Number of loop states: `[x, y_m, y_m', ∫e², c0..c5, phi, psi]`.
-pub const LOOP_STATES: usize = 6 + CONTROLLER_STATES;
-const X: usize = 0;
-const YM: usize = 1;
+/// Number of loop states a run stores: `[x, y_m, y_m', ∫e², c0..c5, phi, psi, N, ∫(N_0 − N)]`
+/// (a run without a shaft integrates the first 12 and stores the last two as zero).
+pub const LOOP_STATES: usize = CORE_STATES + 2;
+/// The states of a loop without a shaft.
+pub(crate) const CORE_STATES: usize = 6 + CONTROLLER_STATES;
+pub(crate) const X: usize = 0;
+pub(crate) const YM: usize = 1;
 const YMD: usize = 2;
 const ISE: usize = 3;
-const C0: usize = 4;
-const PHI: usize = C0 + CONTROLLER_STATES;
-const PSI: usize = PHI + 1;
+pub(crate) const C0: usize = 4;
+pub(crate) const PHI: usize = C0 + CONTROLLER_STATES;
+pub(crate) const PSI: usize = PHI + 1;
+pub(crate) const SPEED: usize = PSI + 1;
+pub(crate) const GOV: usize = SPEED + 1;
 
 /// The surge point of the paper's model (0.43498), computed once: the default surge line.
 pub fn paper_surge_line() -> f64 {
@@ -59,6 +65,11 @@ pub struct CoupledPlant {
     /// Speed profile `N(t)` from `speed0` (`None`: constant). The characteristic follows the
     /// fan laws, `psi_c(phi; N) = N² psi_c(phi/N)`, and `B ∝ N` (tip speed).
     pub speed: Option<Disturbance>,
+    /// The rotor speed as a state (inertia, torques, drive, trip) instead of a profile.
+    pub shaft: Option<Shaft>,
+    /// Process back pressure `psi_out`: the process outflow passes a check valve,
+    /// `phi_T = g sqrt(max(psi − psi_out, 0))` (0: the paper's throttle to ambient).
+    pub back_pressure: f64,
 }
 
 impl Default for CoupledPlant {
@@ -69,6 +80,8 @@ impl Default for CoupledPlant {
             measure: Measurement::Outflow,
             speed0: 1.0,
             speed: None,
+            shaft: None,
+            back_pressure: 0.0,
         }
     }
 }
@@ -156,6 +169,9 @@ pub struct LoopConfig {
     pub sample_time: f64,
     /// Injected faults and fail-safe settings.
     pub faults: FaultConfig,
+    /// A surge detector and counter (API 670 style) scanning the compressor flow; its count
+    /// drives a controller's safety-on shift.
+    pub detector: Option<SurgeDetector>,
 }
 
 impl Default for LoopConfig {
@@ -176,6 +192,7 @@ impl Default for LoopConfig {
             solver: Solver::Dopri5(Dopri5Options::tolerances(1e-9, 1e-11)),
             sample_time: 0.0,
             faults: FaultConfig::default(),
+            detector: None,
         }
     }
 }
@@ -272,6 +289,47 @@ impl LoopConfig {
             if let SpeedFamily::Cubic(c) = &p.characteristic {
                 Cubic::new(c.psi_c0, c.h, c.w)?;
             }
+            if let Some(sh) = &p.shaft {
+                sh.validate()?;
+                if p.speed.is_some() {
+                    return Err(SurgeError::invalid(
+                        "speed",
+                        p.speed0,
+                        "with a shaft the speed is a state: give the drive, not a speed profile",
+                    ));
+                }
+            }
+            require_non_negative("plant.back_pressure", p.back_pressure)?;
+            if self.is_industrial() && p.measure != Measurement::Duct {
+                return Err(SurgeError::InvalidData {
+                    name: "plant.measure".into(),
+                    reason: "a shaft, a back pressure or an industrial valve needs measure = \"duct\" (the compressor's flow)".into(),
+                });
+            }
+        }
+        if let (Plant::Paper, Some((key, v))) = (&self.plant, self.valve.industrial_key()) {
+            return Err(SurgeError::invalid(
+                key,
+                v,
+                "the paper's loop takes the valve as a flow (co = x): stroke times, characteristic, capacity and dead time need the coupled plant",
+            ));
+        }
+        if self.valve.dead_time > 0.0 && self.sample_time == 0.0 {
+            return Err(SurgeError::invalid(
+                "valve.dead_time",
+                self.valve.dead_time,
+                "a dead time needs a scanned controller (sample_time > 0)",
+            ));
+        }
+        if let Some(d) = &self.detector {
+            d.validate()?;
+            if self.t_end / d.scan > 1e7 {
+                return Err(SurgeError::invalid(
+                    "surge_detector.scan",
+                    d.scan,
+                    "gives more than 1e7 scans",
+                ));
+            }
         }
         match self.solver {
             Solver::Dopri5(o) => o.validate()?,
@@ -285,7 +343,18 @@ impl LoopConfig {
         Ok(())
     }
 
-    fn d0(&self) -> f64 {
+    /// Whether the loop runs the industrial plant path (a shaft, a back pressure or an industrial
+    /// valve on the coupled plant).
+    pub fn is_industrial(&self) -> bool {
+        match &self.plant {
+            Plant::Paper => false,
+            Plant::Coupled(p) => {
+                p.shaft.is_some() || p.back_pressure != 0.0 || !self.valve.is_paper()
+            }
+        }
+    }
+
+    pub(crate) fn d0(&self) -> f64 {
         self.d0.unwrap_or(match self.start {
             StartPreset::Rest => self.reference.value(0.0),
             StartPreset::Zero => 0.0,
@@ -322,6 +391,8 @@ pub struct LoopSample {
     pub psi: f64,
     /// Reference.
     pub r: f64,
+    /// Normalised rotor speed.
+    pub n: f64,
 }
 
 /// One accepted step of a run and the valve mode it ran in (`None`: read off the state).
@@ -335,6 +406,8 @@ pub struct LoopSegment {
     pub u_held: Option<f64>,
     /// The fault state.
     pub faults: FaultState,
+    /// Surges the detector had counted when the step was taken.
+    pub surges: u32,
 }
 
 /// A located valve switch.
@@ -365,17 +438,38 @@ pub struct LoopResponse {
     pub surge_events: Vec<SurgeEvent>,
     /// The final sample.
     pub last: LoopSample,
+    /// Surges the loop's detector found (empty without one).
+    pub detections: Vec<DetectedSurge>,
+    /// When the detector's counter latched.
+    pub latched_at: Option<f64>,
+    /// The drive torque that holds the start at rest (0 without a shaft).
+    pub drive_torque0: f64,
 }
 
 /// The loop's right-hand side for one valve mode (or the state-determined mode).
-pub(crate) struct LoopSystem<'a, K> {
+pub(crate) struct LoopSystem<'a, K, const N: usize> {
     pub cfg: &'a LoopConfig,
     pub controller: &'a K,
     pub mode: Option<ValveMode>,
     pub d0: f64,
     pub u_held: Option<f64>,
     pub faults: FaultState,
+    /// Surges counted by the detector (for the safety-on shift).
+    pub surges: u32,
+    /// The industrial plant path ([`LoopConfig::is_industrial`]).
+    pub industrial: bool,
+    /// Steady drive torque (shaft runs).
+    pub td0: f64,
 }
+
+impl<K, const N: usize> Clone for LoopSystem<'_, K, N> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+// Every field is a reference or plain data, whatever `K` is.
+impl<K, const N: usize> Copy for LoopSystem<'_, K, N> {}
 
 /// The loop's fault state over one segment.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -395,12 +489,19 @@ pub(crate) struct Evaluated {
     pub dphi: f64,
     pub dpsi: f64,
     pub signals: Signals,
+    /// Industrial path: the valve's rate, the speed's rate and the governor error.
+    pub xdot: f64,
+    pub dn: f64,
+    pub dgov: f64,
 }
 
-impl<K: Controller> LoopSystem<'_, K> {
+impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
     // Always inlined into the right-hand side, so that the signals it does not need are never built.
     #[inline(always)]
-    pub fn evaluate(&self, t: f64, s: &[f64; LOOP_STATES]) -> Evaluated {
+    pub fn evaluate(&self, t: f64, s: &[f64; N]) -> Evaluated {
+        if self.industrial {
+            return self.evaluate_industrial(t, s);
+        }
         let cfg = self.cfg;
         let valve = &cfg.valve;
         let (d, dd) = cfg.disturbance.value(self.d0, t);
@@ -473,6 +574,13 @@ impl<K: Controller> LoopSystem<'_, K> {
             inv_tau_v: inv_tau,
             limits: (valve.co_min, valve.co_max),
             frozen: self.faults.failsafe,
+            psi,
+            n: match &cfg.plant {
+                Plant::Paper => 1.0,
+                Plant::Coupled(p) => p.speed_at(t).0,
+            },
+            surges: self.surges,
+            scan: cfg.sample_time,
         };
         let held = if self.faults.failsafe {
             Some(cfg.faults.failsafe_command)
@@ -504,19 +612,23 @@ impl<K: Controller> LoopSystem<'_, K> {
                 phi,
                 psi,
                 r,
+                n: signals.n,
             },
             ydot,
             denominator,
             dphi,
             dpsi,
             signals,
+            xdot: 0.0,
+            dn: 0.0,
+            dgov: 0.0,
         }
     }
 }
 
-impl<K: Controller> OdeSystem<LOOP_STATES> for LoopSystem<'_, K> {
+impl<K: Controller, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
     #[inline]
-    fn rhs(&self, t: f64, s: &[f64; LOOP_STATES], ds: &mut [f64; LOOP_STATES]) {
+    fn rhs(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
         let ev = self.evaluate(t, s);
         let u = if ev.denominator.abs() < 1e-9 {
             f64::NAN
@@ -526,6 +638,8 @@ impl<K: Controller> OdeSystem<LOOP_STATES> for LoopSystem<'_, K> {
         let rm = &self.cfg.reference_model;
         ds[X] = if self.faults.stuck {
             0.0
+        } else if self.industrial {
+            ev.xdot
         } else {
             (u - s[X]) * ev.signals.inv_tau_v
         };
@@ -542,6 +656,10 @@ impl<K: Controller> OdeSystem<LOOP_STATES> for LoopSystem<'_, K> {
         ds[C0..C0 + CONTROLLER_STATES].copy_from_slice(&dc);
         ds[PHI] = ev.dphi;
         ds[PSI] = ev.dpsi;
+        if N > GOV {
+            ds[SPEED] = ev.dn;
+            ds[GOV] = ev.dgov;
+        }
     }
 }
 
@@ -556,57 +674,93 @@ fn check_stored(n: usize, t: f64) -> Result<()> {
     Ok(())
 }
 
-/// The initial loop state for a preset.
-fn initial_state<K: Controller>(
+/// The initial loop state for a preset, and the steady drive torque (0 without a shaft).
+fn initial_state<K: Controller, const N: usize>(
     cfg: &LoopConfig,
     controller: &K,
     d0: f64,
-) -> Result<[f64; LOOP_STATES]> {
-    let mut s = [0.0; LOOP_STATES];
+) -> Result<([f64; N], f64)> {
+    let mut s = [0.0; N];
     let zero = cfg.start == StartPreset::Zero;
     let r0 = cfg.reference.value(0.0);
     s[X] = 0.0;
     s[YM] = if zero { 0.0 } else { r0 };
     let co0 = cfg.valve.recycle_flow(0.0);
+    let industrial = cfg.is_industrial();
+    let mut td0 = 0.0;
     let y0 = match &cfg.plant {
         Plant::Paper => d0 + co0,
         Plant::Coupled(p) => {
+            let n0 = p.speed0;
+            if N > GOV {
+                s[SPEED] = n0;
+            }
             // At rest: psi = psi_c(phi), phi = g(d0) sqrt(psi) + co. Zero start: phi = psi = 0.
             if zero {
                 0.0
             } else {
-                let n0 = p.speed0;
                 let psi_at = |phi: f64| p.characteristic.eval(phi, n0).0;
                 let psi_d = psi_at(d0);
-                if !(psi_d > 0.0) || !(d0 > 0.0) {
+                let pb = p.back_pressure;
+                if !(psi_d > pb) || !(d0 > 0.0) {
                     return Err(SurgeError::invalid(
                         "d0",
                         d0,
-                        "the coupled plant needs a positive start flow on the characteristic",
+                        "the coupled plant needs a positive start flow on the characteristic (above the back pressure)",
                     ));
                 }
-                let g = d0 / psi_d.sqrt();
-                let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
                 let (a, b) = (1e-6, p.characteristic.rest_search_limit(n0));
-                let (fa, fb) = (f(a), f(b));
-                if fa > 0.0 || fb < 0.0 {
-                    return Err(SurgeError::invalid(
-                        "d0",
-                        d0,
-                        "no rest point of the coupled plant",
-                    ));
-                }
-                let phi = find_root(&f, a, fa, b, fb, 1e-15);
+                let phi = if industrial {
+                    let g = d0 / (psi_d - pb).sqrt();
+                    let f = |phi: f64| {
+                        let psi = psi_at(phi);
+                        phi - g * (psi - pb).max(0.0).sqrt() - cfg.valve.flow(0.0, psi)
+                    };
+                    let (fa, fb) = (f(a), f(b));
+                    if fa > 0.0 || fb < 0.0 {
+                        return Err(SurgeError::invalid(
+                            "d0",
+                            d0,
+                            "no rest point of the coupled plant",
+                        ));
+                    }
+                    find_root(&f, a, fa, b, fb, 1e-15)
+                } else {
+                    let g = d0 / psi_d.sqrt();
+                    let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
+                    let (fa, fb) = (f(a), f(b));
+                    if fa > 0.0 || fb < 0.0 {
+                        return Err(SurgeError::invalid(
+                            "d0",
+                            d0,
+                            "no rest point of the coupled plant",
+                        ));
+                    }
+                    find_root(&f, a, fa, b, fb, 1e-15)
+                };
                 s[PHI] = phi;
                 s[PSI] = psi_at(phi);
-                g * s[PSI].sqrt() + co0
+                if let Some(sh) = &p.shaft {
+                    td0 = sh.compressor_torque(phi, s[PSI], n0) + sh.load_torque(n0);
+                }
+                if industrial {
+                    phi
+                } else {
+                    let g = d0 / psi_d.sqrt();
+                    g * s[PSI].sqrt() + co0
+                }
             }
         }
     };
-    let start = LoopStart { r: r0, y: y0, zero };
+    let start = LoopStart {
+        r: r0,
+        y: y0,
+        zero,
+        limits: (cfg.valve.co_min, cfg.valve.co_max),
+    };
     let c = controller.initial_state(&start);
     s[C0..C0 + CONTROLLER_STATES].copy_from_slice(&c);
-    Ok(s)
+    Ok((s, td0))
 }
 
 fn check_gains(t: f64, k: [f64; 3]) -> Result<()> {
@@ -621,6 +775,53 @@ fn check_gains(t: f64, k: [f64; 3]) -> Result<()> {
     Ok(())
 }
 
+/// A stored segment widened to [`LOOP_STATES`] (a run without a shaft integrates fewer).
+fn widen<const N: usize>(seg: &DenseSegment<N>) -> DenseSegment<LOOP_STATES> {
+    let w = |a: &[f64; N]| {
+        let mut o = [0.0; LOOP_STATES];
+        o[..N].copy_from_slice(a);
+        o
+    };
+    DenseSegment {
+        t0: seg.t0,
+        t1: seg.t1,
+        h: seg.h,
+        y0: w(&seg.y0),
+        y1: w(&seg.y1),
+        r: [
+            w(&seg.r[0]),
+            w(&seg.r[1]),
+            w(&seg.r[2]),
+            w(&seg.r[3]),
+            w(&seg.r[4]),
+        ],
+    }
+}
+
+/// The system a stored segment ran under (for reading signals off it).
+fn stored_system<'a, K: Controller>(
+    cfg: &'a LoopConfig,
+    controller: &'a K,
+    ls: &LoopSegment,
+    td0: f64,
+) -> LoopSystem<'a, K, LOOP_STATES> {
+    LoopSystem {
+        cfg,
+        controller,
+        mode: ls.mode,
+        d0: cfg.d0(),
+        u_held: ls.u_held,
+        faults: ls.faults,
+        surges: ls.surges,
+        industrial: cfg.is_industrial(),
+        td0,
+    }
+}
+
+fn has_shaft(cfg: &LoopConfig) -> bool {
+    matches!(&cfg.plant, Plant::Coupled(p) if p.shaft.is_some())
+}
+
 /// Run the loop `cfg` with `controller`.
 ///
 /// ```
@@ -630,20 +831,17 @@ fn check_gains(t: f64, k: [f64; 3]) -> Result<()> {
 /// assert!((run.metrics.final_y - 0.55).abs() < 0.01);
 /// ```
 pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<LoopResponse> {
-    let raw = run_loop(cfg, controller, true)?;
-    let d0 = cfg.d0();
+    let raw = if has_shaft(cfg) {
+        run_loop::<K, LOOP_STATES>(cfg, controller, true)?
+    } else {
+        run_loop::<K, CORE_STATES>(cfg, controller, true)?
+    };
+    let td0 = raw.td0;
     let segments = raw.segments;
     let mode_at = |ls: &LoopSegment, t: f64| {
-        LoopSystem {
-            cfg,
-            controller,
-            mode: ls.mode,
-            d0,
-            u_held: ls.u_held,
-            faults: ls.faults,
-        }
-        .evaluate(t, &ls.seg.eval(t))
-        .sample
+        stored_system(cfg, controller, ls, td0)
+            .evaluate(t, &ls.seg.eval(t))
+            .sample
     };
     let last_seg = segments.last().ok_or(SurgeError::InvalidData {
         name: "run".into(),
@@ -664,6 +862,9 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
         metrics,
         surge_events,
         last,
+        detections: raw.detections,
+        latched_at: raw.latched_at,
+        drive_torque0: td0,
     })
 }
 
@@ -671,7 +872,7 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
 /// that need only the final state): the same integration as [`simulate_loop`].
 #[derive(Debug, Clone)]
 pub struct LoopFinal {
-    /// Final state `[x, y_m, y_m', ∫e², c0..c5, phi, psi]`.
+    /// Final state `[x, y_m, y_m', ∫e², c0..c5, phi, psi, N, ∫(N_0 − N)]`.
     pub state: [f64; LOOP_STATES],
     /// Final signals.
     pub sample: LoopSample,
@@ -692,21 +893,18 @@ pub struct LoopFinal {
 /// assert_eq!(a.sample.y, b.last.y);
 /// ```
 pub fn simulate_loop_final<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<LoopFinal> {
-    let raw = run_loop(cfg, controller, false)?;
+    let raw = if has_shaft(cfg) {
+        run_loop::<K, LOOP_STATES>(cfg, controller, false)?
+    } else {
+        run_loop::<K, CORE_STATES>(cfg, controller, false)?
+    };
     let ls = raw.segments.last().ok_or(SurgeError::InvalidData {
         name: "run".into(),
         reason: "no steps taken".into(),
     })?;
-    let sample = LoopSystem {
-        cfg,
-        controller,
-        mode: ls.mode,
-        d0: cfg.d0(),
-        u_held: ls.u_held,
-        faults: ls.faults,
-    }
-    .evaluate(ls.seg.t1, &ls.seg.y1)
-    .sample;
+    let sample = stored_system(cfg, controller, ls, raw.td0)
+        .evaluate(ls.seg.t1, &ls.seg.y1)
+        .sample;
     Ok(LoopFinal {
         state: ls.seg.y1,
         sample,
@@ -720,14 +918,111 @@ struct RawRun {
     switches: Vec<SwitchEvent>,
     stats: Stats,
     faults: Vec<FaultRecord>,
+    detections: Vec<DetectedSurge>,
+    latched_at: Option<f64>,
+    td0: f64,
 }
 
-fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Result<RawRun> {
+/// Breakpoint flags: a controller scan, a detector scan.
+const SAMPLE: u8 = 1;
+const DETECT: u8 = 2;
+
+/// What happens at a scan: the detector reads the flow, the controller updates its discrete
+/// states and computes the command, which a dead time delays by whole scans.
+struct Scans {
+    ts: f64,
+    y_prev: f64,
+    delay: usize,
+    queue: std::collections::VecDeque<f64>,
+    detector: Option<SurgeDetectorState>,
+}
+
+impl Scans {
+    fn new(cfg: &LoopConfig) -> Self {
+        let ts = cfg.sample_time;
+        Scans {
+            ts,
+            y_prev: 0.0,
+            delay: if ts > 0.0 {
+                (cfg.valve.dead_time / ts).round() as usize
+            } else {
+                0
+            },
+            queue: std::collections::VecDeque::new(),
+            detector: cfg.detector.map(SurgeDetectorState::new),
+        }
+    }
+
+    /// A sampled-data command from the state at a scan, derivative by backward difference.
+    fn command<K: Controller, const N: usize>(
+        &self,
+        sys: &LoopSystem<'_, K, N>,
+        t: f64,
+        s: &[f64; N],
+    ) -> f64 {
+        let free = LoopSystem {
+            u_held: None,
+            ..*sys
+        };
+        let ev = free.evaluate(t, s);
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let law = sys.controller.law(&ev.signals, c);
+        law.offset + law.slope * (ev.signals.y - self.y_prev) / self.ts
+    }
+
+    fn at<K: Controller, const N: usize>(
+        &mut self,
+        sys: &mut LoopSystem<'_, K, N>,
+        t: f64,
+        s: &mut [f64; N],
+        flags: u8,
+        first: bool,
+    ) {
+        if flags & DETECT != 0
+            && let Some(det) = &mut self.detector
+        {
+            let phi = sys.evaluate(t, s).sample.phi;
+            if det.update(t, phi).is_some() {
+                sys.surges += 1;
+            }
+        }
+        if flags & SAMPLE != 0 {
+            if first {
+                self.y_prev = sys.evaluate(t, s).signals.y;
+            }
+            let signals = sys.evaluate(t, s).signals;
+            let mut c: [f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+                .try_into()
+                .unwrap_or([0.0; CONTROLLER_STATES]);
+            sys.controller.on_scan(&signals, &mut c);
+            s[C0..C0 + CONTROLLER_STATES].copy_from_slice(&c);
+            let mut u = self.command(sys, t, s);
+            if self.delay > 0 {
+                if first {
+                    self.queue.extend(std::iter::repeat_n(u, self.delay));
+                }
+                self.queue.push_back(u);
+                u = self.queue.pop_front().unwrap_or(u);
+            }
+            sys.u_held = Some(u);
+            self.y_prev = sys.evaluate(t, s).signals.y;
+        }
+    }
+}
+
+fn run_loop<K: Controller, const N: usize>(
+    cfg: &LoopConfig,
+    controller: &K,
+    keep: bool,
+) -> Result<RawRun> {
     cfg.validate()?;
     let d0 = cfg.d0();
-    let s0 = initial_state(cfg, controller, d0)?;
-    // Breakpoints: profile kinks, reference steps, fault changes and (sampled-data) scan instants.
-    let mut breaks: Vec<(f64, bool)> = cfg
+    let (mut s0, td0) = initial_state::<K, N>(cfg, controller, d0)?;
+    // Breakpoints: profile kinks, reference steps, fault changes, (sampled-data) scan instants and
+    // the detector's scans.
+    let mut breaks: Vec<(f64, u8)> = cfg
         .disturbance
         .breakpoints()
         .into_iter()
@@ -740,18 +1035,32 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
                 .unwrap_or_default(),
             Plant::Paper => vec![],
         })
+        .chain(match &cfg.plant {
+            Plant::Coupled(p) => p
+                .shaft
+                .as_ref()
+                .and_then(|s| s.drive.trip_time)
+                .into_iter()
+                .collect(),
+            Plant::Paper => vec![],
+        })
         .chain(cfg.faults.breakpoints())
         .filter(|&t| t > 0.0 && t < cfg.t_end)
-        .map(|t| (t, false))
+        .map(|t| (t, 0))
         .collect();
     let ts = cfg.sample_time;
-    if ts > 0.0 {
-        let n = (cfg.t_end / ts).floor() as usize;
-        breaks.extend(
-            (1..=n)
-                .map(|k| (k as f64 * ts, true))
-                .filter(|&(t, _)| t < cfg.t_end),
-        );
+    for (period, flag) in [
+        (ts, SAMPLE),
+        (cfg.detector.map(|d| d.scan).unwrap_or(0.0), DETECT),
+    ] {
+        if period > 0.0 {
+            let n = (cfg.t_end / period).floor() as usize;
+            breaks.extend(
+                (1..=n)
+                    .map(|k| (k as f64 * period, flag))
+                    .filter(|&(t, _)| t < cfg.t_end),
+            );
+        }
     }
     breaks.sort_by(|a, b| a.0.total_cmp(&b.0));
     breaks.dedup_by(|b, a| {
@@ -762,28 +1071,15 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
             false
         }
     });
-    breaks.push((cfg.t_end, false));
+    breaks.push((cfg.t_end, 0));
     let mut segments: Vec<LoopSegment> = Vec::new();
     let mut switches = Vec::new();
     let mut faults: Vec<FaultRecord> = Vec::new();
     let mut stats = Stats::default();
-    // Sampled-data: a command from the state at a scan, derivative by backward difference.
-    let held = |sys: &LoopSystem<'_, K>, t: f64, s: &[f64; LOOP_STATES], y_prev: f64| -> f64 {
-        let free = LoopSystem {
-            u_held: None,
-            ..*sys
-        };
-        let ev = free.evaluate(t, s);
-        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
-            .try_into()
-            .unwrap_or(&[0.0; CONTROLLER_STATES]);
-        let law = controller.law(&ev.signals, c);
-        law.offset + law.slope * (ev.signals.y - y_prev) / ts
-    };
     // The fault state from `t` on (a function of time, plus the value held at the dropout).
     let fault_state = |t: f64,
-                       s: &[f64; LOOP_STATES],
-                       sys: &LoopSystem<'_, K>,
+                       s: &[f64; N],
+                       sys: &LoopSystem<'_, K, N>,
                        faults: &mut Vec<FaultRecord>|
      -> FaultState {
         let f = &cfg.faults;
@@ -822,19 +1118,22 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
         }
         st
     };
-    let mut sys = LoopSystem {
+    let mut sys = LoopSystem::<K, N> {
         cfg,
         controller,
         mode: None,
         d0,
         u_held: None,
         faults: FaultState::default(),
+        surges: 0,
+        industrial: cfg.is_industrial(),
+        td0,
     };
     sys.faults = fault_state(0.0, &s0, &sys, &mut faults);
-    let mut y_prev = sys.evaluate(0.0, &s0).signals.y;
-    if ts > 0.0 {
-        sys.u_held = Some(held(&sys, 0.0, &s0, y_prev));
-    }
+    let mut scans = Scans::new(cfg);
+    let flags0 =
+        (if ts > 0.0 { SAMPLE } else { 0 }) | (if cfg.detector.is_some() { DETECT } else { 0 });
+    scans.at(&mut sys, 0.0, &mut s0, flags0, true);
     // Stuck-valve detection: command and position disagree for longer than detect_time.
     let mut disagree_since: Option<f64> = None;
     let mut stuck_declared = false;
@@ -859,97 +1158,72 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
             disagree_since = None;
         }
     };
+    let gains_of = |y: &[f64; N]| {
+        controller.gains(
+            y[C0..C0 + CONTROLLER_STATES]
+                .try_into()
+                .unwrap_or(&[0.0; CONTROLLER_STATES]),
+        )
+    };
+    let segment = |seg: &DenseSegment<N>, sys: &LoopSystem<'_, K, N>, mode| LoopSegment {
+        seg: widen(seg),
+        mode,
+        u_held: sys.u_held,
+        faults: sys.faults,
+        surges: sys.surges,
+    };
     match cfg.solver {
         Solver::Rk4 { h } => {
             let mut t = 0.0;
             let mut s = s0;
-            for &(tb, is_sample) in &breaks {
+            for &(tb, flags) in &breaks {
                 if !keep {
                     // Final-state-only path: no dense output, gains checked at the breakpoints.
                     let (y, st) = Rk4 { h }.integrate_final(&sys, t, s, tb)?;
                     stats += st;
-                    let k = controller.gains(
-                        y[C0..C0 + CONTROLLER_STATES]
-                            .try_into()
-                            .unwrap_or(&[0.0; CONTROLLER_STATES]),
-                    );
-                    check_gains(tb, k)?;
+                    check_gains(tb, gains_of(&y))?;
                     let seg = DenseSegment {
                         t0: t,
                         t1: tb,
                         h: tb - t,
                         y0: s,
                         y1: y,
-                        r: [
-                            y,
-                            [0.0; LOOP_STATES],
-                            [0.0; LOOP_STATES],
-                            [0.0; LOOP_STATES],
-                            [0.0; LOOP_STATES],
-                        ],
+                        r: [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
                     };
                     segments.clear();
-                    segments.push(LoopSegment {
-                        seg,
-                        mode: None,
-                        u_held: sys.u_held,
-                        faults: sys.faults,
-                    });
+                    segments.push(segment(&seg, &sys, None));
                     t = tb;
                     s = y;
-                    let ev = sys.evaluate(t, &s);
-                    watch(t, &ev, &mut faults);
-                    sys.faults = fault_state(t, &s, &sys, &mut faults);
-                    if is_sample {
-                        sys.u_held = Some(held(&sys, t, &s, y_prev));
-                        y_prev = sys.evaluate(t, &s).signals.y;
+                } else {
+                    let mut err = None;
+                    let frozen = sys;
+                    let sol = Rk4 { h }.integrate(&sys, t, s, tb, &mut [], &mut |seg| {
+                        if err.is_none() {
+                            err = check_gains(seg.t1, gains_of(&seg.y1)).err();
+                        }
+                        segments.push(segment(seg, &frozen, None));
+                        if err.is_none() {
+                            err = check_stored(segments.len(), seg.t1).err();
+                        }
+                    })?;
+                    if let Some(e) = err {
+                        return Err(e);
                     }
-                    continue;
+                    stats += sol.stats;
+                    t = sol.t;
+                    s = sol.y;
                 }
-                let mut err = None;
-                let (u_held, fstate) = (sys.u_held, sys.faults);
-                let sol = Rk4 { h }.integrate(&sys, t, s, tb, &mut [], &mut |seg| {
-                    let k = controller.gains(
-                        seg.y1[C0..C0 + CONTROLLER_STATES]
-                            .try_into()
-                            .unwrap_or(&[0.0; CONTROLLER_STATES]),
-                    );
-                    if err.is_none() {
-                        err = check_gains(seg.t1, k).err();
-                    }
-                    if !keep {
-                        segments.clear();
-                    }
-                    segments.push(LoopSegment {
-                        seg: *seg,
-                        mode: None,
-                        u_held,
-                        faults: fstate,
-                    });
-                    if err.is_none() {
-                        err = check_stored(segments.len(), seg.t1).err();
-                    }
-                })?;
-                if let Some(e) = err {
-                    return Err(e);
-                }
-                stats += sol.stats;
-                t = sol.t;
-                s = sol.y;
                 let ev = sys.evaluate(t, &s);
                 watch(t, &ev, &mut faults);
                 sys.faults = fault_state(t, &s, &sys, &mut faults);
-                if is_sample {
-                    sys.u_held = Some(held(&sys, t, &s, y_prev));
-                    y_prev = sys.evaluate(t, &s).signals.y;
-                }
+                scans.at(&mut sys, t, &mut s, flags, false);
             }
         }
         Solver::Dopri5(opts) => {
             let lo = cfg.valve.co_min;
             let hi = cfg.valve.co_max;
-            let g_lo = move |_t: f64, s: &[f64; LOOP_STATES]| s[X] - lo;
-            let g_hi = move |_t: f64, s: &[f64; LOOP_STATES]| s[X] - hi;
+            let g_lo = move |_t: f64, s: &[f64; N]| s[X] - lo;
+            let g_hi = move |_t: f64, s: &[f64; N]| s[X] - hi;
             let events = [
                 Event::new(&g_lo, Direction::Either, true),
                 Event::new(&g_hi, Direction::Either, true),
@@ -968,7 +1242,7 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
             let mut hits = Vec::new();
             let mut bi = 0;
             while stepper.t() < cfg.t_end {
-                let (tb, is_sample) = breaks[bi];
+                let (tb, flags) = breaks[bi];
                 let seg = *stepper.step(&sys, tb)?;
                 let c_end: &[f64; CONTROLLER_STATES] = seg.y1[C0..C0 + CONTROLLER_STATES]
                     .try_into()
@@ -1000,12 +1274,7 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
                     if !keep {
                         segments.clear();
                     }
-                    segments.push(LoopSegment {
-                        seg: seg.truncated(hit.t),
-                        mode: Some(mode),
-                        u_held: sys.u_held,
-                        faults: sys.faults,
-                    });
+                    segments.push(segment(&seg.truncated(hit.t), &sys, Some(mode)));
                     let new_mode = match (hit.index, mode) {
                         (0, ValveMode::Low) => ValveMode::Linear,
                         (0, _) => ValveMode::Low,
@@ -1034,34 +1303,34 @@ fn run_loop<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Resu
                 if !keep {
                     segments.clear();
                 }
-                segments.push(LoopSegment {
-                    seg,
-                    mode: Some(mode),
-                    u_held: sys.u_held,
-                    faults: sys.faults,
-                });
+                segments.push(segment(&seg, &sys, Some(mode)));
                 check_stored(segments.len(), seg.t1)?;
                 if cfg.faults.valve_stuck_at.is_some() {
                     watch(seg.t1, &sys.evaluate(seg.t1, &seg.y1), &mut faults);
                 }
                 if seg.t1 >= tb && bi + 1 < breaks.len() {
                     bi += 1;
-                    sys.faults = fault_state(seg.t1, &seg.y1, &sys, &mut faults);
-                    if is_sample {
-                        sys.u_held = Some(held(&sys, seg.t1, &seg.y1, y_prev));
-                        y_prev = sys.evaluate(seg.t1, &seg.y1).signals.y;
-                    }
-                    stepper.restart(&sys, seg.t1, seg.y1, cfg.t_end)?;
+                    let mut y = seg.y1;
+                    sys.faults = fault_state(seg.t1, &y, &sys, &mut faults);
+                    scans.at(&mut sys, seg.t1, &mut y, flags, false);
+                    stepper.restart(&sys, seg.t1, y, cfg.t_end)?;
                 }
             }
             stats = stepper.stats();
         }
     }
+    let (detections, latched_at) = match scans.detector {
+        Some(d) => (d.detections, d.latched_at),
+        None => (vec![], None),
+    };
     Ok(RawRun {
         segments,
         switches,
         stats,
         faults,
+        detections,
+        latched_at,
+        td0,
     })
 }
 
@@ -1092,7 +1361,6 @@ impl LoopResponse {
         mut f: impl FnMut(&LoopSample) -> Result<()>,
     ) -> Result<()> {
         require_positive("dt", dt)?;
-        let d0 = cfg.d0();
         let t_end = self.segments.last().map(|s| s.seg.t1).unwrap_or(0.0);
         let n = (t_end / dt + 1e-9).floor() as usize;
         let mut k = 0;
@@ -1103,14 +1371,7 @@ impl LoopResponse {
                 k += 1;
             }
             let ls = &self.segments[k];
-            let sys = LoopSystem {
-                cfg,
-                controller,
-                mode: ls.mode,
-                d0,
-                u_held: ls.u_held,
-                faults: ls.faults,
-            };
+            let sys = stored_system(cfg, controller, ls, self.drive_torque0);
             f(&sys.evaluate(t, &ls.seg.eval(t)).sample)?;
             last_t = t;
         }
@@ -1137,14 +1398,7 @@ impl LoopResponse {
             reason: "no steps".into(),
         })?;
         let t = t.clamp(ls.seg.t0, ls.seg.t1);
-        let sys = LoopSystem {
-            cfg,
-            controller,
-            mode: ls.mode,
-            d0: cfg.d0(),
-            u_held: ls.u_held,
-            faults: ls.faults,
-        };
+        let sys = stored_system(cfg, controller, ls, self.drive_torque0);
         Ok(sys.evaluate(t, &ls.seg.eval(t)).sample)
     }
 }

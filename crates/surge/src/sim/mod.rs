@@ -3,8 +3,10 @@
 
 mod closed_loop;
 mod faults;
+mod industrial_plant;
 mod metrics;
 mod stall_loop;
+mod surge_detector;
 
 pub use closed_loop::FaultState;
 pub use closed_loop::{
@@ -15,3 +17,4 @@ pub use closed_loop::{
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};
+pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};

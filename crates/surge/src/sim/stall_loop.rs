@@ -142,6 +142,10 @@ impl<K: Controller> System<'_, K> {
             inv_tau_v: inv_tau,
             limits: (lp.valve.co_min, lp.valve.co_max),
             frozen: false,
+            psi,
+            n: 1.0,
+            surges: 0,
+            scan: 0.0,
         };
         let law = self.controller.law(&sig, &cs);
         let den = 1.0 - law.slope * q;
@@ -214,6 +218,7 @@ pub fn run_stall_loop<K: Controller>(lp: &StallLoop, controller: &K) -> Result<S
         r: lp.r,
         y: y0,
         zero: false,
+        limits: (lp.valve.co_min, lp.valve.co_max),
     });
     s[C0..].copy_from_slice(&c0);
     let sys = System { lp, controller };

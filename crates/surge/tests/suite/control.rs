@@ -26,6 +26,7 @@ fn linear_pd_loop_rise_settling_and_steady_state_error() {
             tau: 2.0,
             co_min: -1e6,
             co_max: 1e6,
+            ..Valve::default()
         },
         start: StartPreset::Zero,
         t_end: 5.0,

@@ -1,0 +1,131 @@
+//! The coupled plant's industrial path (docs/model.md §11–12): the rotor speed as a state, the
+//! process outflow through a check valve against a back pressure, and the industrial recycle
+//! valve (stroke rates, characteristic, capacity). The sensor measures the compressor flow.
+
+use super::closed_loop::{
+    C0, Evaluated, GOV, LoopSample, LoopSystem, PHI, PSI, Plant, SPEED, X, YM,
+};
+use crate::control::{CONTROLLER_STATES, Controller, Signals, ValveMode};
+
+impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
+    /// Every signal and rate of the industrial plant at `(t, s)`.
+    #[inline(always)]
+    pub(crate) fn evaluate_industrial(&self, t: f64, s: &[f64; N]) -> Evaluated {
+        let cfg = self.cfg;
+        let valve = &cfg.valve;
+        let (d, _) = cfg.disturbance.value(self.d0, t);
+        let r = cfg.reference.value(t);
+        let x = s[X];
+        let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
+        let (phi, psi) = (s[PHI], s[PSI]);
+        let Plant::Coupled(plant) = &cfg.plant else {
+            // The industrial path is only taken on the coupled plant (LoopConfig::is_industrial).
+            return self.unreachable_paper(t, s);
+        };
+        // With a shaft the speed is a state and the process throttle keeps the opening it had
+        // at the start speed; otherwise the speed follows its profile.
+        let (n, n_throttle) = match &plant.shaft {
+            Some(_) => (s.get(SPEED).copied().unwrap_or(plant.speed0), plant.speed0),
+            None => {
+                let n = plant.speed_at(t).0;
+                (n, n)
+            }
+        };
+        let family = &plant.characteristic;
+        let b = plant.b * n;
+        let psi_c = family.eval(phi, n).0;
+        let pb = plant.back_pressure;
+        let psi_d = family.eval(d, n_throttle).0;
+        let g = d / (psi_d - pb).max(1e-12).sqrt();
+        let phi_t = g * (psi - pb).max(0.0).sqrt();
+        let co = match mode {
+            ValveMode::Low => valve.flow(valve.co_min, psi),
+            ValveMode::High => valve.flow(valve.co_max, psi),
+            ValveMode::Linear => valve.flow(x, psi),
+        };
+        let dphi = b * (psi_c - psi);
+        let dpsi = (phi - phi_t - co) / b;
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let (y_meas, p) = match self.faults.hold {
+            Some(v) => (v, 0.0),
+            None => (phi, dphi),
+        };
+        let inv_tau = 1.0 / valve.tau;
+        let signals = Signals {
+            t,
+            r,
+            y: y_meas,
+            ym: s[YM],
+            x,
+            mode,
+            tau_v: valve.tau,
+            inv_tau_v: inv_tau,
+            limits: (valve.co_min, valve.co_max),
+            frozen: self.faults.failsafe,
+            psi,
+            n,
+            surges: self.surges,
+            scan: cfg.sample_time,
+        };
+        let u = if self.faults.failsafe {
+            cfg.faults.failsafe_command
+        } else {
+            match self.u_held {
+                Some(u) => u,
+                None => {
+                    let law = self.controller.law(&signals, c);
+                    law.offset + law.slope * p
+                }
+            }
+        };
+        let xdot = valve.rate(u, x).0;
+        let (dn, dgov) = match &plant.shaft {
+            Some(sh) => {
+                let gov = s.get(GOV).copied().unwrap_or(0.0);
+                let tc = sh.compressor_torque(phi, psi_c, n);
+                let td = sh.drive_torque(t, n, plant.speed0, gov, self.td0);
+                (sh.speed_rate(td, tc, n), plant.speed0 - n)
+            }
+            None => (0.0, 0.0),
+        };
+        let k = self.controller.gains(c);
+        Evaluated {
+            sample: LoopSample {
+                t,
+                d,
+                x,
+                co,
+                y: phi,
+                ym: s[YM],
+                u,
+                k1: k[0],
+                k2: k[1],
+                k3: k[2],
+                phi,
+                psi,
+                r,
+                n,
+            },
+            ydot: dphi,
+            denominator: 1.0,
+            dphi,
+            dpsi,
+            signals,
+            xdot,
+            dn,
+            dgov,
+        }
+    }
+
+    /// The paper's path, for a configuration that is not industrial after all.
+    #[cold]
+    fn unreachable_paper(&self, t: f64, s: &[f64; N]) -> Evaluated {
+        LoopSystem {
+            industrial: false,
+            ..*self
+        }
+        .evaluate(t, s)
+    }
+}
