@@ -129,6 +129,19 @@ pub fn finite_list(s: &str) -> Result<Vec<f64>, String> {
     parts.iter().map(|p| finite(p)).collect()
 }
 
+/// A search range `LO,HI` with `0 < LO < HI`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SearchRange(pub f64, pub f64);
+
+/// Parse `LO,HI` (positive, increasing).
+pub fn search_range(s: &str) -> Result<SearchRange, String> {
+    let v = finite_list(s)?;
+    match v[..] {
+        [lo, hi] if lo > 0.0 && hi > lo => Ok(SearchRange(lo, hi)),
+        _ => Err(format!("`{s}`: give LO,HI with 0 < LO < HI")),
+    }
+}
+
 /// surge — Moore–Greitzer compressor surge analysis and anti-surge control.
 ///
 /// Find where a compression system surges (equilibria, eigenvalues, the surge point),
@@ -182,6 +195,9 @@ pub enum Command {
     Bifurcation(BifurcationArgs),
     /// Published cases from the literature, recomputed, each with its tolerance and verdict.
     Validate(ValidateArgs),
+    /// Engineering studies on a scenario: `surge study trip FILE` (emergency shutdown).
+    #[command(subcommand)]
+    Study(StudyCommand),
     /// Write the man page (roff) or a shell completion script to stdout.
     Manual(ManualArgs),
 }
@@ -570,6 +586,40 @@ pub struct BifurcationArgs {
     pub plot: Option<PathBuf>,
 }
 
+/// `surge study …`.
+#[derive(Debug, Subcommand)]
+pub enum StudyCommand {
+    /// After the drive trips, does the compressor surge? The slowest valve opening stroke, the
+    /// smallest valve capacity and the smallest inertia that keep it out (bisection, brackets
+    /// shown with the runs at both ends), the minimum surge margin and when, the path on the map.
+    Trip(TripArgs),
+}
+
+/// `surge study trip`.
+#[derive(Debug, Args)]
+pub struct TripArgs {
+    /// The scenario (TOML) with `[shaft]` (`trip_time`) and a valve `capacity`.
+    pub file: PathBuf,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+    /// Plot the operating point's path on the map with the SLL and SCL (`.svg` or `.png`).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Opening-time range searched `LO,HI` (default: a tenth to ten times the scenario's).
+    #[arg(long, value_parser = search_range)]
+    pub open_time: Option<SearchRange>,
+    /// Capacity range `LO,HI` (default: a tenth to three times the scenario's).
+    #[arg(long, value_parser = search_range)]
+    pub capacity: Option<SearchRange>,
+    /// Inertia range `LO,HI` (default: a tenth to ten times the scenario's).
+    #[arg(long, value_parser = search_range)]
+    pub inertia: Option<SearchRange>,
+    /// Bisection steps per parameter (1–30).
+    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=30))]
+    pub iterations: u32,
+}
+
 /// `surge validate`.
 #[derive(Debug, Args)]
 pub struct ValidateArgs {
@@ -613,6 +663,9 @@ pub enum ControllerKind {
     Mras,
     /// No control: the valve held at its minimum (u = 0).
     None,
+    /// Industrial anti-surge PI on DEV (coupled plant, --run-sample-time > 0; Kp 2, Ki 0.2).
+    #[value(name = "antisurge_pi", alias = "antisurge-pi")]
+    AntisurgePi,
 }
 
 /// Anti-windup choices.

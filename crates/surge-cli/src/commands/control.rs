@@ -39,6 +39,9 @@ pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scena
         output: OutputSection::default(),
         machine: None,
         map: None,
+        shaft: None,
+        antisurge: None,
+        surge_detector: None,
         expect: Default::default(),
     };
     if let Some(v) = a.r {
@@ -112,6 +115,7 @@ pub fn controller_from_flags(a: &ControlArgs) -> crate::scenario::ControllerSect
             ControllerKind::Pid => ControllerKey::Pid,
             ControllerKind::Mras => ControllerKey::Mras,
             ControllerKind::None => ControllerKey::None,
+            ControllerKind::AntisurgePi => ControllerKey::AntisurgePi,
         },
         kp: a.kp,
         ki: a.ki,
@@ -125,6 +129,10 @@ pub fn controller_from_flags(a: &ControlArgs) -> crate::scenario::ControllerSect
         filter: a.filter,
         gamma: a.gamma,
         k0: None,
+        closed_bias: None,
+        trip_step: None,
+        trip_rate: None,
+        trip_decay: None,
     }
 }
 
@@ -374,6 +382,10 @@ pub fn gamma_sweep(a: GammaSweepArgs) -> Result<()> {
         filter: None,
         gamma: None,
         k0: None,
+        closed_bias: None,
+        trip_step: None,
+        trip_rate: None,
+        trip_decay: None,
     };
     let scenario = scenario_from_flags(&a.loop_args, ctrl);
     let case = scenario

@@ -4,6 +4,7 @@ mod bench;
 pub mod beyond;
 pub mod control;
 mod core;
+mod industrial;
 pub mod machine;
 pub mod scenario;
 pub mod schema;
@@ -34,6 +35,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Schema(a) => schema::schema(a),
         Command::Bifurcation(a) => beyond::bifurcation(a),
         Command::Validate(a) => beyond::validate(a),
+        Command::Study(crate::cli::StudyCommand::Trip(a)) => industrial::trip(a),
         Command::Manual(a) => manual(a),
     }
 }

@@ -30,6 +30,35 @@ pub(super) fn metrics_value(m: &LoopMetrics, run: &LoopResponse) -> serde_json::
     })
 }
 
+/// The anti-surge layer's metrics of a run (where the case has lines on the map), merged into
+/// the run's metrics: the detector's surges, margins from the SLL and the SCL, the speed.
+pub(super) fn add_antisurge_metrics(
+    metrics: &mut serde_json::Value,
+    case: &crate::scenario::Case,
+    run: &LoopResponse,
+) -> Result<Option<surge::sim::AntiSurgeMetrics>> {
+    metrics["detected_surges"] = json!(run.detections.len());
+    metrics["first_detection_time"] = json!(run.detections.first().map(|d| d.t));
+    metrics["latched"] = json!(run.latched_at.is_some());
+    metrics["latched_at"] = json!(run.latched_at);
+    let Some(lines) = &case.lines else {
+        return Ok(None);
+    };
+    let am = surge::sim::AntiSurgeMetrics::of(run, &case.config, &case.controller, lines, 4000)?;
+    metrics["min_sll_margin"] = json!(am.min_sll_margin);
+    metrics["min_sll_margin_time"] = json!(am.min_sll_margin_time);
+    metrics["min_dev"] = json!(am.min_dev);
+    metrics["min_dev_time"] = json!(am.min_dev_time);
+    metrics["min_speed"] = json!(am.min_speed);
+    metrics["final_speed"] = json!(am.final_speed);
+    metrics["scl_margin_final"] = json!(lines.control_margin(run.detections.len() as u32));
+    if let surge::control::AnyController::AntiSurge(_) = &case.controller {
+        metrics["recycle_trips"] =
+            json!(surge::control::AntiSurgePi::trips(&run.final_controller_state()));
+    }
+    Ok(Some(am))
+}
+
 /// The metrics of a run on a real machine in seconds and kg/s (model time is `omega_H t`).
 fn physical_metrics(m: &surge::machine::Machine, r: &LoopMetrics, t_end: f64) -> serde_json::Value {
     let s = |xi: f64| m.model_time_to_seconds(xi);
@@ -216,7 +245,8 @@ pub fn run_scenario(
         );
     }
     let run = simulate_loop(&case.config, &case.controller)?;
-    let metrics = metrics_value(&run.metrics, &run);
+    let mut metrics = metrics_value(&run.metrics, &run);
+    add_antisurge_metrics(&mut metrics, &case, &run)?;
     let failed = scenario.check_expectations(&metrics)?;
     let mut summary = json!({
         "name": scenario.name, "controller": case.controller_name(),
@@ -305,7 +335,8 @@ fn execute_named(
     }
     let run = simulate_loop(&case.config, &case.controller)
         .with_context(|| format!("running {label}"))?;
-    let metrics = metrics_value(&run.metrics, &run);
+    let mut metrics = metrics_value(&run.metrics, &run);
+    add_antisurge_metrics(&mut metrics, &case, &run)?;
     let failed = scenario
         .check_expectations(&metrics)
         .with_context(|| context.clone())?;

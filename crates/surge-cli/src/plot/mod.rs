@@ -6,8 +6,10 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
 
+mod antisurge_figure;
 mod bifurcation_figure;
 mod map_figure;
+pub use antisurge_figure::map_paths_figure;
 pub use bifurcation_figure::bifurcation_figure;
 pub use map_figure::{map_figure, write_figure};
 

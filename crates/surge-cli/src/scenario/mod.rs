@@ -13,7 +13,9 @@ use surge::model::Cubic;
 use surge::ode::Dopri5Options;
 use surge::sim::*;
 
+mod industrial;
 mod machine_map;
+pub use industrial::{AntisurgeSection, ShaftSection, TorqueKey};
 use machine_map::cached_map;
 pub use machine_map::{InlineSpeedLine, MachineSection, MapSection};
 
@@ -67,6 +69,15 @@ pub struct Scenario {
     /// A compressor map in the loop (coupled plant; needs `[machine]`).
     #[serde(default)]
     pub map: Option<MapSection>,
+    /// The rotor speed as a state: inertia, torques, drive and trip (coupled plant, duct measurement).
+    #[serde(default)]
+    pub shaft: Option<ShaftSection>,
+    /// Lines on the map for industrial anti-surge control (SLL, SCL, trip line, safety-on).
+    #[serde(default)]
+    pub antisurge: Option<AntisurgeSection>,
+    /// A surge detector and counter (API 670 style) scanning the compressor flow.
+    #[serde(default)]
+    pub surge_detector: Option<SurgeDetector>,
     /// Expected results, checked after the run: `metric = [lo, hi]`, `metric = true|false` or
     /// `metric = "text"` (e.g. `end_state = "stable"`), for any metric of the run's JSON summary.
     #[serde(default)]
@@ -139,6 +150,9 @@ pub struct PlantSection {
     pub kind: PlantKindKey,
     /// What the coupled plant's sensor measures: `outflow` (plenum outflow `phi_T + co`) or `duct` (`phi`) (`--plant-measure`).
     pub measure: Measurement,
+    /// Process back pressure `psi_out` (>= 0): the outflow passes a check valve,
+    /// `phi_T = g sqrt(max(psi − psi_out, 0))` (needs `measure = "duct"`).
+    pub back_pressure: f64,
 }
 
 impl Default for PlantSection {
@@ -146,6 +160,7 @@ impl Default for PlantSection {
         PlantSection {
             kind: PlantKindKey::Paper,
             measure: Measurement::Outflow,
+            back_pressure: 0.0,
         }
     }
 }
@@ -235,6 +250,18 @@ pub struct ValveSection {
     pub co_min: f64,
     /// Largest recycle flow (> `co_min`).
     pub co_max: f64,
+    /// Full-stroke opening time (> 0): a rate limit the lag cannot exceed (coupled plant, duct).
+    pub open_time: Option<f64>,
+    /// Full-stroke closing time (> 0).
+    pub close_time: Option<f64>,
+    /// Inherent characteristic: `linear` (default) or `equal_percentage` (`R^(z−1)`).
+    pub characteristic: ValveCharacteristic,
+    /// Rangeability `R` of the equal-percentage characteristic (> 1, default 30).
+    pub rangeability: Option<f64>,
+    /// Flow capacity `C`: `co = C f(z) sqrt(psi)`; then `co_min`/`co_max` are the opening range (default 0 and 1).
+    pub capacity: Option<f64>,
+    /// Dead time (>= 0; whole scans of `run.sample_time`).
+    pub dead_time: f64,
 }
 
 impl Default for ValveSection {
@@ -243,6 +270,12 @@ impl Default for ValveSection {
             tau: 2.0,
             co_min: 0.05,
             co_max: 0.25,
+            open_time: None,
+            close_time: None,
+            characteristic: ValveCharacteristic::Linear,
+            rangeability: None,
+            capacity: None,
+            dead_time: 0.0,
         }
     }
 }
@@ -274,6 +307,18 @@ pub struct ControllerSection {
     /// MRAS initial gains `[k1, k2, k3]` (mras only; default `[kp, kp, kd]`).
     #[serde(default)]
     pub k0: Option<[f64; 3]>,
+    /// antisurge_pi: how far below closed the command is clamped, in fractions of the valve range (>= 0, default 0.01).
+    #[serde(default)]
+    pub closed_bias: Option<f64>,
+    /// antisurge_pi: open-loop step of a recycle trip, fraction of the valve range (default 0.3).
+    #[serde(default)]
+    pub trip_step: Option<f64>,
+    /// antisurge_pi: trip when `DEV` falls faster than this per time unit (> 0; default: no rate trip).
+    #[serde(default)]
+    pub trip_rate: Option<f64>,
+    /// antisurge_pi: time constant of the trip step's decay (> 0, default 10).
+    #[serde(default)]
+    pub trip_decay: Option<f64>,
 }
 
 /// Controller kinds.
@@ -288,6 +333,9 @@ pub enum ControllerKey {
     Mras,
     /// Valve held at its minimum.
     None,
+    /// Industrial anti-surge PI on the deviation from the surge control line (coupled plant,
+    /// `run.sample_time > 0`; lines from `[antisurge]`). Kp 2, Ki 0.2 by default.
+    AntisurgePi,
 }
 
 /// `[run]`.
@@ -568,6 +616,9 @@ pub struct Case {
     pub warnings: Vec<String>,
     /// `model.kind = "mg3"`: the loop around the 3-state model.
     pub stall: Option<surge::sim::StallLoop>,
+    /// The lines on the map (where the scenario has `[antisurge]`, a shaft, a detector or the
+    /// anti-surge controller).
+    pub lines: Option<std::sync::Arc<SurgeLines>>,
 }
 
 fn at_line(src: &str, key: &str) -> String {
@@ -684,6 +735,23 @@ impl Scenario {
             None => None,
         };
         let speed0 = speed.as_ref().map(|s| s.0).unwrap_or(1.0);
+        let coupled = self.plant.kind == PlantKindKey::Coupled;
+        let shaft = match &self.shaft {
+            Some(sh) if coupled => Some(sh.build(src, machine.as_ref())?),
+            Some(_) => bail!(
+                "[shaft]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
+                at_line(src, "shaft")
+            ),
+            None => None,
+        };
+        if !coupled && self.plant.back_pressure != 0.0 {
+            return Err(key_error(
+                src,
+                "plant.back_pressure",
+                self.plant.back_pressure,
+                "the paper's loop has no compressor: use plant.kind = \"coupled\"",
+            ));
+        }
         let plant = match self.plant.kind {
             PlantKindKey::Paper => Plant::Paper,
             PlantKindKey::Coupled => Plant::Coupled(CoupledPlant {
@@ -695,7 +763,8 @@ impl Scenario {
                 measure: self.plant.measure,
                 speed0: speed.as_ref().map(|s| s.0).unwrap_or(1.0),
                 speed: speed.map(|s| s.1),
-                ..Default::default()
+                shaft,
+                back_pressure: self.plant.back_pressure,
             }),
         };
         let reference = if self.reference.steps.is_empty() {
@@ -734,9 +803,14 @@ impl Scenario {
             d0: self.disturbance.start,
             valve: Valve {
                 tau: self.valve.tau,
-                co_min: self.valve.co_min,
-                co_max: self.valve.co_max,
-                ..Valve::default()
+                co_min: self.valve_limit(src, "co_min", self.valve.co_min, 0.0),
+                co_max: self.valve_limit(src, "co_max", self.valve.co_max, 1.0),
+                open_time: self.valve.open_time,
+                close_time: self.valve.close_time,
+                characteristic: self.valve.characteristic,
+                rangeability: self.valve.rangeability.unwrap_or(30.0),
+                capacity: self.valve.capacity,
+                dead_time: self.valve.dead_time,
             },
             reference_model: ReferenceModel {
                 wn2: self.reference.wn2,
@@ -749,11 +823,74 @@ impl Scenario {
             solver,
             sample_time: self.run.sample_time,
             faults: self.faults,
-            detector: None,
+            detector: self.surge_detector,
         };
+        if self.valve.rangeability.is_some()
+            && self.valve.characteristic != ValveCharacteristic::EqualPercentage
+        {
+            bail!(
+                "valve.rangeability{} belongs to characteristic = \"equal_percentage\"",
+                at_line(src, "valve.rangeability")
+            );
+        }
         config.validate().map_err(|e| locate_error(src, e))?;
         let c = &self.controller;
+        let lines = self.lines(src, &config)?;
+        if c.kind != ControllerKey::AntisurgePi
+            && let Some(k) = [
+                ("closed_bias", c.closed_bias.is_some()),
+                ("trip_step", c.trip_step.is_some()),
+                ("trip_rate", c.trip_rate.is_some()),
+                ("trip_decay", c.trip_decay.is_some()),
+            ]
+            .iter()
+            .find(|g| g.1)
+        {
+            bail!(
+                "controller.{}{} belongs to kind = \"antisurge_pi\"",
+                k.0,
+                at_line(src, &format!("controller.{}", k.0))
+            );
+        }
         let controller = match c.kind {
+            ControllerKey::AntisurgePi => {
+                let given = [
+                    ("kd", c.kd.is_some()),
+                    ("anti_windup", c.anti_windup.is_some()),
+                    ("filter", c.filter.is_some()),
+                    ("gamma", c.gamma.is_some()),
+                    ("k0", c.k0.is_some()),
+                ];
+                if let Some((k, _)) = given.iter().find(|g| g.1) {
+                    bail!(
+                        "controller.{k}{}: kind = \"antisurge_pi\" is a PI on DEV (kp, ki, closed_bias, trip_step, trip_rate, trip_decay)",
+                        at_line(src, &format!("controller.{k}"))
+                    );
+                }
+                let Some(lines) = lines.clone() else {
+                    bail!(
+                        "controller.kind = \"antisurge_pi\"{} needs plant.kind = \"coupled\" (it works on the compressor's map)",
+                        at_line(src, "controller.kind")
+                    );
+                };
+                if !(config.sample_time > 0.0) {
+                    bail!(
+                        "controller.kind = \"antisurge_pi\"{} is a scanned controller: set run.sample_time (e.g. 0.1)",
+                        at_line(src, "controller.kind")
+                    );
+                }
+                let k = AntiSurgePi {
+                    lines,
+                    kp: c.kp.unwrap_or(2.0),
+                    ki: c.ki.unwrap_or(0.2),
+                    closed_bias: c.closed_bias.unwrap_or(0.01),
+                    trip_step: c.trip_step.unwrap_or(0.3),
+                    trip_rate: c.trip_rate,
+                    trip_decay: c.trip_decay.unwrap_or(10.0),
+                };
+                k.validate().map_err(|e| locate_error(src, e))?;
+                AnyController::AntiSurge(k)
+            }
             ControllerKey::None => {
                 let given = [
                     ("kp", c.kp.is_some()),
@@ -835,7 +972,38 @@ impl Scenario {
             machine,
             warnings,
             stall,
+            lines,
         })
+    }
+
+    /// A valve limit: with a capacity and no value in the file, the opening's end `default`.
+    fn valve_limit(&self, src: &str, key: &str, v: f64, default: f64) -> f64 {
+        if self.valve.capacity.is_some() && line_of(src, &format!("valve.{key}")).is_none() {
+            default
+        } else {
+            v
+        }
+    }
+
+    /// The lines on the map, where the scenario uses them.
+    fn lines(&self, src: &str, config: &LoopConfig) -> Result<Option<std::sync::Arc<SurgeLines>>> {
+        let wanted = self.antisurge.is_some()
+            || self.shaft.is_some()
+            || self.surge_detector.is_some()
+            || self.controller.kind == ControllerKey::AntisurgePi;
+        match &config.plant {
+            Plant::Coupled(p) if wanted => Ok(Some(
+                self.antisurge
+                    .clone()
+                    .unwrap_or_default()
+                    .build(src, &p.characteristic, p.b)?,
+            )),
+            Plant::Paper if self.antisurge.is_some() => bail!(
+                "[antisurge]{} needs plant.kind = \"coupled\" (the lines are on the compressor's map)",
+                at_line(src, "antisurge")
+            ),
+            _ => Ok(None),
+        }
     }
 
     /// The 3-state loop of `model.kind = "mg3"` (checked: what it does not support is an error).

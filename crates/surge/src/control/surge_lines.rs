@@ -72,33 +72,46 @@ pub struct SurgeLines {
 }
 
 impl SurgeLines {
-    /// The SLL of a characteristic family: at each speed of a grid (0.3 to 1.2 of design), the
-    /// model's surge point (where the equilibrium's trace changes sign, for Greitzer's `B N`),
-    /// else the characteristic's peak; a map's own surge points where it has data.
+    /// The SLL of a characteristic family: at each speed of a grid (0.3 to 1.2 of design) where
+    /// the model has a surge point (where the equilibrium's trace changes sign, for Greitzer's
+    /// `B N`), that point (the peaks of the speed lines where fewer than two speeds have one); a
+    /// map's own surge points (its surge line, else each line's peak).
     pub fn from_family(family: &SpeedFamily, b: f64, margin: f64) -> Result<SurgeLines> {
         let speeds: Vec<f64> = match family {
             SpeedFamily::Map(m) => m.lines().iter().map(|l| l.speed).collect(),
             SpeedFamily::Cubic(_) => (0..=18).map(|i| 0.3 + 0.05 * i as f64).collect(),
         };
         let mut pts = Vec::with_capacity(speeds.len());
+        let mut used = Vec::with_capacity(speeds.len());
         for &n in &speeds {
             let p = match family {
-                SpeedFamily::Map(m) => m.surge_point_at(n),
+                SpeedFamily::Map(m) => Some(m.surge_point_at(n)),
                 SpeedFamily::Cubic(c) => {
                     let cn = crate::model::scaled_cubic(c, n);
-                    match Greitzer::new(cn, b * n, 1.0)
+                    Greitzer::new(cn, b * n, 1.0)
                         .and_then(|g| crate::analysis::surge_point(&g))
-                    {
-                        Ok(sp) => (sp.phi, cn.psi_c(sp.phi)),
-                        Err(_) => {
-                            let peak = 2.0 * cn.w;
-                            (peak, cn.psi_c(peak))
-                        }
-                    }
+                        .ok()
+                        .map(|sp| (sp.phi, cn.psi_c(sp.phi)))
                 }
             };
-            pts.push((p.1, p.0));
+            if let Some(p) = p {
+                pts.push((p.1, p.0));
+                used.push(n);
+            }
         }
+        // Where B N is too small for a surge point at most speeds, the peaks of the speed lines.
+        if pts.len() < 2
+            && let SpeedFamily::Cubic(c) = family
+        {
+            pts.clear();
+            used.clear();
+            for &n in &speeds {
+                let cn = crate::model::scaled_cubic(c, n);
+                pts.push((cn.psi_c(2.0 * cn.w), 2.0 * cn.w));
+                used.push(n);
+            }
+        }
+        let speeds = used;
         let mut order: Vec<usize> = (0..pts.len()).collect();
         order.sort_by(|&a, &b| pts[a].0.total_cmp(&pts[b].0));
         let lines = SurgeLines {

@@ -38,6 +38,16 @@ pub struct Drive {
     pub trip_time: Option<f64>,
     /// Time constant of the torque's fall after the trip (0: at once).
     pub trip_decay: f64,
+    /// The shutdown logic commands the recycle valve fully open this long after the trip
+    /// (`None`: the valve stays with its controller).
+    pub recycle_open_delay: Option<f64>,
+}
+
+impl Drive {
+    /// When the recycle valve is commanded open, if ever.
+    pub fn recycle_open_time(&self) -> Option<f64> {
+        Some(self.trip_time? + self.recycle_open_delay?)
+    }
 }
 
 /// A rotor with its inertia, loads and drive.
@@ -46,7 +56,8 @@ pub struct Drive {
 /// use surge::model::{CompressorTorque, Drive, Shaft};
 /// let s = Shaft { inertia: 50.0, torque: CompressorTorque::Head { efficiency: 0.8 },
 ///     load: 0.0, windage: 0.0,
-///     drive: Drive { torque: None, governor: None, trip_time: Some(5.0), trip_decay: 0.0 } };
+///     drive: Drive { torque: None, governor: None, trip_time: Some(5.0), trip_decay: 0.0,
+///         recycle_open_delay: Some(0.0) } };
 /// s.validate().unwrap();
 /// // T_c = phi psi_c / (eta N)
 /// assert!((s.compressor_torque(0.5, 0.66, 1.0) - 0.5 * 0.66 / 0.8).abs() < 1e-15);
@@ -95,6 +106,9 @@ impl Shaft {
             require_non_negative("shaft.trip_time", t)?;
         }
         require_non_negative("shaft.trip_decay", self.drive.trip_decay)?;
+        if let Some(d) = self.drive.recycle_open_delay {
+            require_non_negative("shaft.recycle_open_delay", d)?;
+        }
         Ok(())
     }
 

@@ -711,12 +711,14 @@ fn initial_state<K: Controller, const N: usize>(
                 }
                 let (a, b) = (1e-6, p.characteristic.rest_search_limit(n0));
                 let phi = if industrial {
+                    // The rest point with the recycle shut is phi = d0; an open recycle moves it
+                    // right (f(d0) = −co <= 0).
                     let g = d0 / (psi_d - pb).sqrt();
                     let f = |phi: f64| {
                         let psi = psi_at(phi);
                         phi - g * (psi - pb).max(0.0).sqrt() - cfg.valve.flow(0.0, psi)
                     };
-                    let (fa, fb) = (f(a), f(b));
+                    let (fa, fb) = (f(d0), f(b));
                     if fa > 0.0 || fb < 0.0 {
                         return Err(SurgeError::invalid(
                             "d0",
@@ -724,7 +726,11 @@ fn initial_state<K: Controller, const N: usize>(
                             "no rest point of the coupled plant",
                         ));
                     }
-                    find_root(&f, a, fa, b, fb, 1e-15)
+                    if fa == 0.0 {
+                        d0
+                    } else {
+                        find_root(&f, d0, fa, b, fb, 1e-15)
+                    }
                 } else {
                     let g = d0 / psi_d.sqrt();
                     let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
@@ -1039,8 +1045,10 @@ fn run_loop<K: Controller, const N: usize>(
             Plant::Coupled(p) => p
                 .shaft
                 .as_ref()
-                .and_then(|s| s.drive.trip_time)
+                .map(|s| [s.drive.trip_time, s.drive.recycle_open_time()])
                 .into_iter()
+                .flatten()
+                .flatten()
                 .collect(),
             Plant::Paper => vec![],
         })
@@ -1335,6 +1343,18 @@ fn run_loop<K: Controller, const N: usize>(
 }
 
 impl LoopResponse {
+    /// The controller's states at the end of the run.
+    pub fn final_controller_state(&self) -> [f64; CONTROLLER_STATES] {
+        self.segments
+            .last()
+            .map(|s| {
+                s.seg.y1[C0..C0 + CONTROLLER_STATES]
+                    .try_into()
+                    .unwrap_or([0.0; CONTROLLER_STATES])
+            })
+            .unwrap_or([0.0; CONTROLLER_STATES])
+    }
+
     /// Every signal on a uniform grid of spacing `dt` (plus the final time).
     pub fn sample<K: Controller>(
         &self,

@@ -69,8 +69,15 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
             surges: self.surges,
             scan: cfg.sample_time,
         };
+        let esd_open = plant
+            .shaft
+            .as_ref()
+            .and_then(|sh| sh.drive.recycle_open_time())
+            .is_some_and(|t_open| t >= t_open);
         let u = if self.faults.failsafe {
             cfg.faults.failsafe_command
+        } else if esd_open {
+            valve.co_max
         } else {
             match self.u_held {
                 Some(u) => u,

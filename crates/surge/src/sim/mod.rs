@@ -1,13 +1,16 @@
 //! Closed-loop simulation of the anti-surge loop (hybrid: the valve's saturation switches are
 //! located as events) and the metrics of a run.
 
+mod antisurge_metrics;
 mod closed_loop;
 mod faults;
 mod industrial_plant;
 mod metrics;
 mod stall_loop;
 mod surge_detector;
+mod trip_study;
 
+pub use antisurge_metrics::{AntiSurgeMetrics, PathPoint};
 pub use closed_loop::FaultState;
 pub use closed_loop::{
     CoupledPlant, LOOP_STATES, LoopConfig, LoopFinal, LoopResponse, LoopSample, LoopSegment,
@@ -16,5 +19,6 @@ pub use closed_loop::{
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
+pub use trip_study::{TripBracket, TripOutcome, TripStudy, TripStudyOptions, trip_study};
 pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};

@@ -26,7 +26,7 @@ pub struct SurgeDetector {
     /// The relative drop of flow from its largest value in the window that counts as a surge
     /// (in (0, 1], default 0.25).
     pub drop: f64,
-    /// The window (> 0, default 0.5).
+    /// The window (> 0, default 2: about a quarter of a surge cycle at B = 0.8).
     pub window: f64,
     /// Latch after this many surges… (default 3)
     pub latch_count: u32,
@@ -39,7 +39,7 @@ impl Default for SurgeDetector {
         SurgeDetector {
             scan: 0.1,
             drop: 0.25,
-            window: 0.5,
+            window: 2.0,
             latch_count: 3,
             latch_window: 60.0,
         }

@@ -1,0 +1,135 @@
+//! `surge study trip`: the emergency-shutdown study of a scenario.
+
+use crate::cli::TripArgs;
+use crate::output::{num, print, print_json};
+use crate::plot::{BLUE, GREEN, ORANGE};
+use crate::scenario::Scenario;
+use anyhow::{Context, Result, anyhow};
+use serde_json::json;
+use std::fmt::Write;
+use surge::sim::{TripBracket, TripStudyOptions, trip_study};
+
+fn bracket_text(what: &str, b: &TripBracket) -> String {
+    match (b.bracket, &b.note) {
+        (Some((safe, surges)), _) => format!(
+            "{what} ({}): between {} (safe) and {} (surges), searched {}..{} in {} runs",
+            b.parameter,
+            num(safe),
+            num(surges),
+            num(b.range.0),
+            num(b.range.1),
+            b.runs
+        ),
+        (None, Some(note)) => format!(
+            "{what} ({}): none in {}..{}: {note}",
+            b.parameter,
+            num(b.range.0),
+            num(b.range.1)
+        ),
+        (None, None) => format!("{what} ({}): no result", b.parameter),
+    }
+}
+
+/// The margin convention in words.
+pub fn convention_name(c: surge::control::MarginConvention) -> &'static str {
+    match c {
+        surge::control::MarginConvention::OfSurgeFlow => "(Q − Q_s)/Q_s",
+        surge::control::MarginConvention::OfOperatingFlow => "(Q − Q_s)/Q",
+    }
+}
+
+/// `surge study trip FILE`.
+pub fn trip(a: TripArgs) -> Result<()> {
+    let (scenario, src) = Scenario::read(&a.file)?;
+    let label = a.file.display().to_string();
+    let dir = a.file.parent().unwrap_or(std::path::Path::new("."));
+    let case = scenario
+        .to_case_in(&src, dir)
+        .with_context(|| format!("scenario {label}"))?;
+    let lines = case
+        .lines
+        .clone()
+        .ok_or_else(|| anyhow!("scenario {label}: a trip study needs [shaft] on the coupled plant"))?;
+    let pair = |r: Option<crate::cli::SearchRange>| r.map(|r| (r.0, r.1));
+    let opts = TripStudyOptions {
+        open_time: pair(a.open_time),
+        capacity: pair(a.capacity),
+        inertia: pair(a.inertia),
+        iterations: a.iterations as usize,
+    };
+    let study = trip_study(&case.config, &case.controller, &lines, &opts)
+        .map_err(|e| crate::scenario::locate_error(&src, e))
+        .with_context(|| format!("trip study of {label}"))?;
+    if let Some(p) = &a.plot {
+        let mut paths = vec![("the case as given", &study.baseline.path[..], BLUE)];
+        let ends;
+        if let Some((safe, surges)) = &study.open_time.ends {
+            ends = (
+                format!("opening stroke {} (safe)", num(safe.value)),
+                format!("opening stroke {} (surges)", num(surges.value)),
+            );
+            paths.push((&ends.0, &safe.path[..], GREEN));
+            paths.push((&ends.1, &surges.path[..], ORANGE));
+        }
+        let fig = crate::plot::map_paths_figure(
+            "trip",
+            &format!(
+                "Trip study: {}",
+                scenario.name.clone().unwrap_or_else(|| label.clone())
+            ),
+            &lines,
+            &paths,
+        );
+        crate::plot::write_figure(&fig, p)?;
+        eprintln!("wrote {}", p.display());
+    }
+    if a.json {
+        let strip = |b: &TripBracket| {
+            json!({
+                "parameter": b.parameter, "range": b.range, "bracket": b.bracket,
+                "note": b.note, "runs": b.runs,
+                "ends": b.ends.as_ref().map(|(s, u)| json!({
+                    "safe": {"value": s.value, "surged": s.surged, "min_sll_margin": s.min_sll_margin},
+                    "surges": {"value": u.value, "surged": u.surged, "detected_surges": u.detected_surges, "first_detection_time": u.first_detection_time},
+                })),
+            })
+        };
+        let b = &study.baseline;
+        return print_json(&json!({
+            "scenario": label, "name": scenario.name, "runs": study.runs,
+            "baseline": {
+                "surged": b.surged, "detected_surges": b.detected_surges,
+                "first_detection_time": b.first_detection_time,
+                "min_sll_margin": b.min_sll_margin, "min_sll_margin_time": b.min_sll_margin_time,
+                "min_speed": b.min_speed, "margin_convention": lines.convention,
+            },
+            "open_time": strip(&study.open_time),
+            "capacity": strip(&study.capacity),
+            "inertia": strip(&study.inertia),
+        }));
+    }
+    let b = &study.baseline;
+    let mut out = String::new();
+    writeln!(
+        out,
+        "trip study of {label} ({} runs)",
+        study.runs
+    )?;
+    writeln!(
+        out,
+        "the case as given: {}; {} detected surge(s){}; smallest margin from the SLL {} ({}) at t = {}; smallest speed {}",
+        if b.surged { "SURGES" } else { "stays out of surge" },
+        b.detected_surges,
+        b.first_detection_time
+            .map(|t| format!(", the first at t = {}", num(t)))
+            .unwrap_or_default(),
+        num(b.min_sll_margin),
+        convention_name(lines.convention),
+        num(b.min_sll_margin_time),
+        num(b.min_speed)
+    )?;
+    writeln!(out, "{}", bracket_text("slowest opening stroke that keeps it out", &study.open_time))?;
+    writeln!(out, "{}", bracket_text("smallest valve capacity", &study.capacity))?;
+    writeln!(out, "{}", bracket_text("smallest rotor inertia", &study.inertia))?;
+    print(&out)
+}

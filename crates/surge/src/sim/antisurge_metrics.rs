@@ -1,0 +1,117 @@
+//! What a run did on the map: margins from the surge limit and control lines, the detector's
+//! surges, the rotor speed, and the operating point's path (docs/model.md §11).
+
+use super::closed_loop::{LoopConfig, LoopResponse};
+use crate::control::{Controller, SurgeLines};
+use crate::error::Result;
+
+/// One point of the operating point's path.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct PathPoint {
+    /// Time.
+    pub t: f64,
+    /// Compressor flow.
+    pub phi: f64,
+    /// Plenum pressure rise.
+    pub psi: f64,
+    /// Rotor speed.
+    pub n: f64,
+    /// Recycle flow.
+    pub co: f64,
+}
+
+/// A run on the map, in numbers (read on a uniform grid of `sample_dt`).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct AntiSurgeMetrics {
+    /// Surges the detector counted.
+    pub detected_surges: usize,
+    /// The first one.
+    pub first_detection_time: Option<f64>,
+    /// When the counter latched.
+    pub latched_at: Option<f64>,
+    /// Smallest surge margin from the SLL (in the lines' convention; negative: past the SLL).
+    pub min_sll_margin: f64,
+    /// When.
+    pub min_sll_margin_time: f64,
+    /// Smallest `DEV` from the SCL (with the safety-on shift at that time).
+    pub min_dev: f64,
+    /// When.
+    pub min_dev_time: f64,
+    /// Smallest rotor speed.
+    pub min_speed: f64,
+    /// Rotor speed at the end.
+    pub final_speed: f64,
+    /// The grid spacing of the path and the minima.
+    pub sample_dt: f64,
+    /// The operating point's path.
+    pub path: Vec<PathPoint>,
+}
+
+impl AntiSurgeMetrics {
+    /// Read a run against `lines` on a grid of `points` intervals.
+    ///
+    /// ```
+    /// use surge::control::{Mras, SurgeLines};
+    /// use surge::sim::{simulate_loop, AntiSurgeMetrics, CoupledPlant, LoopConfig, Plant};
+    /// let cfg = LoopConfig { plant: Plant::Coupled(CoupledPlant::default()), ..LoopConfig::paper(0.35) };
+    /// let k = Mras::new(1.0).unwrap();
+    /// let run = simulate_loop(&cfg, &k).unwrap();
+    /// let lines = SurgeLines::from_family(&Default::default(), 0.8, 0.1).unwrap();
+    /// let m = AntiSurgeMetrics::of(&run, &cfg, &k, &lines, 3000).unwrap();
+    /// assert_eq!(m.path.len(), 3001);
+    /// assert!(m.min_sll_margin < m.path.iter().map(|p| lines.surge_margin(p.phi, p.psi)).fold(f64::MAX, f64::min) + 1e-15);
+    /// ```
+    pub fn of<K: Controller>(
+        run: &LoopResponse,
+        cfg: &LoopConfig,
+        controller: &K,
+        lines: &SurgeLines,
+        points: usize,
+    ) -> Result<AntiSurgeMetrics> {
+        let t_end = run.last.t;
+        let dt = t_end / points.max(1) as f64;
+        let mut path = Vec::with_capacity(points + 2);
+        let mut m = AntiSurgeMetrics {
+            detected_surges: run.detections.len(),
+            first_detection_time: run.detections.first().map(|d| d.t),
+            latched_at: run.latched_at,
+            min_sll_margin: f64::INFINITY,
+            min_sll_margin_time: 0.0,
+            min_dev: f64::INFINITY,
+            min_dev_time: 0.0,
+            min_speed: f64::INFINITY,
+            final_speed: run.last.n,
+            sample_dt: dt,
+            path: vec![],
+        };
+        run.for_each_sample(cfg, controller, dt, |s| {
+            let margin = lines.surge_margin(s.phi, s.psi);
+            if margin < m.min_sll_margin {
+                m.min_sll_margin = margin;
+                m.min_sll_margin_time = s.t;
+            }
+            let surges = run.detections.iter().filter(|d| d.t <= s.t).count() as u32;
+            let dev = lines.dev(s.phi, s.psi, surges);
+            if dev < m.min_dev {
+                m.min_dev = dev;
+                m.min_dev_time = s.t;
+            }
+            m.min_speed = m.min_speed.min(s.n);
+            path.push(PathPoint {
+                t: s.t,
+                phi: s.phi,
+                psi: s.psi,
+                n: s.n,
+                co: s.co,
+            });
+            Ok(())
+        })?;
+        m.path = path;
+        Ok(m)
+    }
+
+    /// Whether the run surged: the detector counted a surge.
+    pub fn surged(&self) -> bool {
+        self.detected_surges > 0
+    }
+}

@@ -1,0 +1,304 @@
+//! The trip (emergency shutdown) study (docs/model.md §12): after the drive trips, does the
+//! compressor surge? And the slowest valve opening stroke, the smallest valve capacity and the
+//! smallest rotor inertia that keep it out, each bracketed by bisection.
+
+use super::antisurge_metrics::{AntiSurgeMetrics, PathPoint};
+use super::closed_loop::{LoopConfig, Plant, simulate_loop};
+use super::surge_detector::SurgeDetector;
+use crate::control::{Controller, SurgeLines};
+use crate::error::{Result, SurgeError};
+use rayon::prelude::*;
+
+/// One run of the study.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TripOutcome {
+    /// The parameter's value (the baseline's own for the baseline).
+    pub value: f64,
+    /// Whether the detector counted a surge.
+    pub surged: bool,
+    /// Surges counted.
+    pub detected_surges: usize,
+    /// The first one.
+    pub first_detection_time: Option<f64>,
+    /// Smallest margin from the SLL, and when.
+    pub min_sll_margin: f64,
+    /// When.
+    pub min_sll_margin_time: f64,
+    /// Smallest speed.
+    pub min_speed: f64,
+    /// The operating point's path (every `sample_dt`).
+    pub path: Vec<PathPoint>,
+}
+
+/// What a bisection found for one parameter.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TripBracket {
+    /// `valve.open_time`, `valve.capacity` or `shaft.inertia`.
+    pub parameter: &'static str,
+    /// The range searched.
+    pub range: (f64, f64),
+    /// The bracket `(safe, surges)`: the switch lies between (`None` when the whole range is
+    /// on one side).
+    pub bracket: Option<(f64, f64)>,
+    /// The run at the safe end of the bracket and the one at its surging end.
+    pub ends: Option<(TripOutcome, TripOutcome)>,
+    /// What the range showed when there is no bracket.
+    pub note: Option<String>,
+    /// Runs spent.
+    pub runs: usize,
+}
+
+/// The whole study.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct TripStudy {
+    /// The case as given.
+    pub baseline: TripOutcome,
+    /// Slowest full-stroke opening time that keeps it out of surge.
+    pub open_time: TripBracket,
+    /// Smallest valve capacity.
+    pub capacity: TripBracket,
+    /// Smallest inertia.
+    pub inertia: TripBracket,
+    /// Runs in all.
+    pub runs: usize,
+}
+
+/// Ranges and depth of the study.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct TripStudyOptions {
+    /// Opening-time range (default: a tenth to ten times the case's, or 1 to 1000).
+    pub open_time: Option<(f64, f64)>,
+    /// Capacity range (default: a tenth to three times the case's).
+    pub capacity: Option<(f64, f64)>,
+    /// Inertia range (default: a tenth to ten times the case's).
+    pub inertia: Option<(f64, f64)>,
+    /// Bisection steps per parameter (geometric midpoints; default 5).
+    pub iterations: usize,
+}
+
+impl Default for TripStudyOptions {
+    fn default() -> Self {
+        TripStudyOptions {
+            open_time: None,
+            capacity: None,
+            inertia: None,
+            iterations: 5,
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+enum Knob {
+    OpenTime,
+    Capacity,
+    Inertia,
+}
+
+impl Knob {
+    fn name(self) -> &'static str {
+        match self {
+            Knob::OpenTime => "valve.open_time",
+            Knob::Capacity => "valve.capacity",
+            Knob::Inertia => "shaft.inertia",
+        }
+    }
+    /// Larger values are safer (capacity, inertia) or riskier (opening time).
+    fn larger_is_safer(self) -> bool {
+        !matches!(self, Knob::OpenTime)
+    }
+    fn set(self, cfg: &mut LoopConfig, v: f64) {
+        match self {
+            Knob::OpenTime => cfg.valve.open_time = Some(v),
+            Knob::Capacity => cfg.valve.capacity = Some(v),
+            Knob::Inertia => {
+                if let Plant::Coupled(p) = &mut cfg.plant
+                    && let Some(s) = &mut p.shaft
+                {
+                    s.inertia = v;
+                }
+            }
+        }
+    }
+}
+
+fn outcome<K: Controller>(
+    cfg: &LoopConfig,
+    controller: &K,
+    lines: &SurgeLines,
+    value: f64,
+) -> Result<TripOutcome> {
+    let run = simulate_loop(cfg, controller)?;
+    let m = AntiSurgeMetrics::of(&run, cfg, controller, lines, 1000)?;
+    Ok(TripOutcome {
+        value,
+        surged: m.surged(),
+        detected_surges: m.detected_surges,
+        first_detection_time: m.first_detection_time,
+        min_sll_margin: m.min_sll_margin,
+        min_sll_margin_time: m.min_sll_margin_time,
+        min_speed: m.min_speed,
+        path: m.path,
+    })
+}
+
+fn bisect<K: Controller>(
+    base: &LoopConfig,
+    controller: &K,
+    lines: &SurgeLines,
+    knob: Knob,
+    (lo, hi): (f64, f64),
+    iterations: usize,
+) -> Result<TripBracket> {
+    let run_at = |v: f64| {
+        let mut cfg = base.clone();
+        knob.set(&mut cfg, v);
+        outcome(&cfg, controller, lines, v)
+    };
+    let (safe_end, risky_end) = if knob.larger_is_safer() {
+        (hi, lo)
+    } else {
+        (lo, hi)
+    };
+    let mut safe = run_at(safe_end)?;
+    let mut risky = run_at(risky_end)?;
+    let mut runs = 2;
+    let mut bracket = TripBracket {
+        parameter: knob.name(),
+        range: (lo, hi),
+        bracket: None,
+        ends: None,
+        note: None,
+        runs,
+    };
+    if safe.surged {
+        bracket.note = Some(format!("surges even at {} = {safe_end}", knob.name()));
+        return Ok(bracket);
+    }
+    if !risky.surged {
+        bracket.note = Some(format!(
+            "no surge over the whole range (even at {} = {risky_end})",
+            knob.name()
+        ));
+        return Ok(bracket);
+    }
+    for _ in 0..iterations {
+        let mid = (safe.value * risky.value).sqrt();
+        let o = run_at(mid)?;
+        runs += 1;
+        if o.surged {
+            risky = o;
+        } else {
+            safe = o;
+        }
+    }
+    bracket.bracket = Some((safe.value, risky.value));
+    bracket.ends = Some((safe, risky));
+    bracket.runs = runs;
+    Ok(bracket)
+}
+
+/// Run the study on a case with a shaft that trips. Without a detector the default one is used.
+///
+/// ```
+/// use surge::control::{AnyController, SurgeLines, Valve};
+/// use surge::model::{CompressorTorque, Drive, Shaft};
+/// use surge::sim::{trip_study, CoupledPlant, LoopConfig, Measurement, Plant, TripStudyOptions};
+/// use surge::control::Disturbance;
+/// let shaft = Shaft { inertia: 50.0, torque: CompressorTorque::Head { efficiency: 0.8 },
+///     load: 0.0, windage: 0.0, drive: Drive { torque: None, governor: None,
+///     trip_time: Some(5.0), trip_decay: 0.0, recycle_open_delay: Some(0.0) } };
+/// let cfg = LoopConfig {
+///     plant: Plant::Coupled(CoupledPlant { measure: Measurement::Duct, back_pressure: 0.5,
+///         shaft: Some(shaft), ..Default::default() }),
+///     disturbance: Disturbance::Lag { target: 0.6, tau: 1.0 }, d0: Some(0.6),
+///     valve: Valve { tau: 0.5, co_min: 0.0, co_max: 1.0, capacity: Some(0.7),
+///         open_time: Some(20.0), close_time: Some(600.0), ..Valve::default() },
+///     t_end: 150.0, ..LoopConfig::default() };
+/// let lines = SurgeLines::from_family(&Default::default(), 0.8, 0.1).unwrap();
+/// let opts = TripStudyOptions { iterations: 2, ..Default::default() };
+/// let s = trip_study(&cfg, &AnyController::Off, &lines, &opts).unwrap();
+/// assert!(!s.baseline.surged);
+/// let (safe, surges) = s.open_time.bracket.unwrap();
+/// assert!(safe < surges);
+/// ```
+pub fn trip_study<K: Controller>(
+    cfg: &LoopConfig,
+    controller: &K,
+    lines: &SurgeLines,
+    opts: &TripStudyOptions,
+) -> Result<TripStudy> {
+    let shaft = match &cfg.plant {
+        Plant::Coupled(p) => p.shaft,
+        Plant::Paper => None,
+    };
+    let Some(shaft) = shaft.filter(|s| s.drive.trip_time.is_some()) else {
+        return Err(SurgeError::InvalidData {
+            name: "shaft.trip_time".into(),
+            reason: "a trip study needs a shaft that trips ([shaft] with trip_time)".into(),
+        });
+    };
+    let Some(capacity) = cfg.valve.capacity else {
+        return Err(SurgeError::InvalidData {
+            name: "valve.capacity".into(),
+            reason: "a trip study sizes the recycle valve: give it a capacity".into(),
+        });
+    };
+    let mut base = cfg.clone();
+    if base.detector.is_none() {
+        base.detector = Some(SurgeDetector::default());
+    }
+    base.validate()?;
+    let open = cfg.valve.open_time;
+    let ranges = [
+        (
+            Knob::OpenTime,
+            opts.open_time
+                .unwrap_or(open.map(|t| (t / 10.0, t * 10.0)).unwrap_or((1.0, 1000.0))),
+        ),
+        (
+            Knob::Capacity,
+            opts.capacity.unwrap_or((capacity / 10.0, capacity * 3.0)),
+        ),
+        (
+            Knob::Inertia,
+            opts.inertia
+                .unwrap_or((shaft.inertia / 10.0, shaft.inertia * 10.0)),
+        ),
+    ];
+    for (knob, (lo, hi)) in ranges {
+        if !(lo > 0.0 && hi > lo && hi.is_finite()) {
+            return Err(SurgeError::invalid(
+                knob.name(),
+                lo,
+                format!("the study's range must be 0 < lo < hi (got {lo}..{hi})"),
+            ));
+        }
+    }
+    let base_value = open.unwrap_or(0.0);
+    let (baseline, brackets) = rayon::join(
+        || outcome(&base, controller, lines, base_value),
+        || {
+            ranges
+                .par_iter()
+                .map(|&(knob, r)| bisect(&base, controller, lines, knob, r, opts.iterations))
+                .collect::<Result<Vec<_>>>()
+        },
+    );
+    let mut brackets = brackets?.into_iter();
+    let (Some(open_time), Some(capacity), Some(inertia)) =
+        (brackets.next(), brackets.next(), brackets.next())
+    else {
+        return Err(SurgeError::InvalidData {
+            name: "trip study".into(),
+            reason: "a bracket is missing".into(),
+        });
+    };
+    let runs = 1 + open_time.runs + capacity.runs + inertia.runs;
+    Ok(TripStudy {
+        baseline: baseline?,
+        open_time,
+        capacity,
+        inertia,
+        runs,
+    })
+}
