@@ -46,10 +46,9 @@ pub fn trip(a: TripArgs) -> Result<()> {
     let case = scenario
         .to_case_in(&src, dir)
         .with_context(|| format!("scenario {label}"))?;
-    let lines = case
-        .lines
-        .clone()
-        .ok_or_else(|| anyhow!("scenario {label}: a trip study needs [shaft] on the coupled plant"))?;
+    let lines = case.lines.clone().ok_or_else(|| {
+        anyhow!("scenario {label}: a trip study needs [shaft] on the coupled plant")
+    })?;
     let pair = |r: Option<crate::cli::SearchRange>| r.map(|r| (r.0, r.1));
     let opts = TripStudyOptions {
         open_time: pair(a.open_time),
@@ -110,15 +109,15 @@ pub fn trip(a: TripArgs) -> Result<()> {
     }
     let b = &study.baseline;
     let mut out = String::new();
-    writeln!(
-        out,
-        "trip study of {label} ({} runs)",
-        study.runs
-    )?;
+    writeln!(out, "trip study of {label} ({} runs)", study.runs)?;
     writeln!(
         out,
         "the case as given: {}; {} detected surge(s){}; smallest margin from the SLL {} ({}) at t = {}; smallest speed {}",
-        if b.surged { "SURGES" } else { "stays out of surge" },
+        if b.surged {
+            "SURGES"
+        } else {
+            "stays out of surge"
+        },
         b.detected_surges,
         b.first_detection_time
             .map(|t| format!(", the first at t = {}", num(t)))
@@ -128,8 +127,20 @@ pub fn trip(a: TripArgs) -> Result<()> {
         num(b.min_sll_margin_time),
         num(b.min_speed)
     )?;
-    writeln!(out, "{}", bracket_text("slowest opening stroke that keeps it out", &study.open_time))?;
-    writeln!(out, "{}", bracket_text("smallest valve capacity", &study.capacity))?;
-    writeln!(out, "{}", bracket_text("smallest rotor inertia", &study.inertia))?;
+    writeln!(
+        out,
+        "{}",
+        bracket_text("slowest opening stroke that keeps it out", &study.open_time)
+    )?;
+    writeln!(
+        out,
+        "{}",
+        bracket_text("smallest valve capacity", &study.capacity)
+    )?;
+    writeln!(
+        out,
+        "{}",
+        bracket_text("smallest rotor inertia", &study.inertia)
+    )?;
     print(&out)
 }

@@ -53,8 +53,9 @@ pub(super) fn add_antisurge_metrics(
     metrics["final_speed"] = json!(am.final_speed);
     metrics["scl_margin_final"] = json!(lines.control_margin(run.detections.len() as u32));
     if let surge::control::AnyController::AntiSurge(_) = &case.controller {
-        metrics["recycle_trips"] =
-            json!(surge::control::AntiSurgePi::trips(&run.final_controller_state()));
+        metrics["recycle_trips"] = json!(surge::control::AntiSurgePi::trips(
+            &run.final_controller_state()
+        ));
     }
     Ok(Some(am))
 }

@@ -236,7 +236,9 @@ pub fn run_sweep(
                 .map_err(|e: toml::de::Error| anyhow!("{}", e.to_string().trim_end()))?;
             let case = s.to_case_in("", base_dir)?;
             let run = simulate_loop(&case.config, &case.controller)?;
-            Ok(metrics_value(&run.metrics, &run))
+            let mut m = metrics_value(&run.metrics, &run);
+            super::scenario::add_antisurge_metrics(&mut m, &case, &run)?;
+            Ok(m)
         })()
         .map_err(|e| format!("{e:#}"));
         progress.inc(1);

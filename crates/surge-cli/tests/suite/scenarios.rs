@@ -333,3 +333,84 @@ fn sharded_sweeps_merge_to_the_single_run_byte_for_byte() {
     }
     std::fs::remove_dir_all(&d).ok();
 }
+
+#[test]
+fn the_trip_study_brackets_each_parameter_and_says_how() {
+    let f = super::common::root().join("examples/scenarios/trip_fast_valve.toml");
+    let v = super::common::json(&["study", "trip", f.to_str().unwrap(), "--json"]);
+    assert_eq!(v["baseline"]["surged"], false);
+    assert_eq!(v["runs"], 22);
+    for k in ["open_time", "capacity", "inertia"] {
+        let b = &v[k]["bracket"];
+        let (safe, surges) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
+        assert_eq!(v[k]["ends"]["safe"]["surged"], false, "{k}");
+        assert_eq!(v[k]["ends"]["surges"]["surged"], true, "{k}");
+        assert_eq!(v[k]["ends"]["safe"]["value"].as_f64(), Some(safe));
+        assert_eq!(v[k]["ends"]["surges"]["value"].as_f64(), Some(surges));
+    }
+    // Opening slower is worse, a smaller valve or rotor is worse.
+    let b = |k: &str, i: usize| v[k]["bracket"][i].as_f64().unwrap();
+    assert!(b("open_time", 0) < b("open_time", 1));
+    assert!(b("capacity", 0) > b("capacity", 1));
+    assert!(b("inertia", 0) > b("inertia", 1));
+    // The case without a recycle command surges whatever the valve.
+    let f = super::common::root().join("examples/scenarios/trip_no_recycle.toml");
+    let v = super::common::json(&["study", "trip", f.to_str().unwrap(), "--json"]);
+    assert_eq!(v["baseline"]["surged"], true);
+    assert!(v["open_time"]["bracket"].is_null());
+    assert!(
+        v["open_time"]["note"]
+            .as_str()
+            .unwrap()
+            .contains("surges even at")
+    );
+}
+
+#[test]
+fn the_industrial_layer_refuses_what_it_cannot_do_naming_the_key() {
+    let dir = super::common::tmp("scenarios", "industrial_errors");
+    let cases = [
+        (
+            "[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[valve]\nopen_time = 2.0\n[controller]\nkind = \"pd\"\n",
+            "valve.open_time",
+        ),
+        (
+            "[plant]\nkind = \"coupled\"\nmeasure = \"duct\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"antisurge_pi\"\n",
+            "run.sample_time",
+        ),
+        (
+            "[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[shaft]\ninertia = 10.0\n[controller]\nkind = \"none\"\n",
+            "plant.measure",
+        ),
+        (
+            "[plant]\nkind = \"coupled\"\nmeasure = \"duct\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[shaft]\ninertia = -1.0\n[controller]\nkind = \"none\"\n",
+            "shaft.inertia",
+        ),
+        (
+            "[plant]\nkind = \"coupled\"\nmeasure = \"duct\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"pd\"\ntrip_step = 0.2\n",
+            "controller.trip_step",
+        ),
+        (
+            "[plant]\nkind = \"coupled\"\nmeasure = \"duct\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[antisurge]\nmargin = 0.1\ntrip_margin = 0.2\n[controller]\nkind = \"none\"\n",
+            "antisurge.trip_margin",
+        ),
+    ];
+    for (i, (text, key)) in cases.iter().enumerate() {
+        let p = dir.join(format!("bad{i}.toml"));
+        std::fs::write(&p, text).unwrap();
+        let (code, _, err) = super::common::surge(&["run", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{text}");
+        assert!(err.contains(key), "{key} not named in: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{err}");
+    }
+    // A study needs a tripping shaft.
+    let f = super::common::root().join("examples/scenarios/antisurge_pi_d035.toml");
+    let (code, _, err) = super::common::surge(&["study", "trip", f.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("[shaft]"), "{err}");
+    let f = super::common::root().join("examples/scenarios/trip_fast_valve.toml");
+    let (code, _, err) =
+        super::common::surge(&["study", "trip", f.to_str().unwrap(), "--capacity", "2,1"]);
+    assert_eq!(code, 2);
+    assert!(err.contains("--capacity"), "{err}");
+}

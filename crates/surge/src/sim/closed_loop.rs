@@ -112,6 +112,9 @@ pub fn scaled_characteristic(c: &Cubic, n: f64) -> Cubic {
 
 /// The process the controller acts on.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
+// One per run and read by reference in the right-hand side: its size costs nothing, a box would
+// cost an indirection on the hot path.
+#[allow(clippy::large_enum_variant)]
 pub enum Plant {
     /// The paper's loop: `y = d + co` (the compressor left out, §IV).
     Paper,
@@ -1232,12 +1235,16 @@ fn run_loop<K: Controller, const N: usize>(
             let hi = cfg.valve.co_max;
             let g_lo = move |_t: f64, s: &[f64; N]| s[X] - lo;
             let g_hi = move |_t: f64, s: &[f64; N]| s[X] - hi;
-            let events = [
+            let all_events = [
                 Event::new(&g_lo, Direction::Either, true),
                 Event::new(&g_hi, Direction::Either, true),
             ];
+            // A stroke-limited valve's command is clamped to its range, so its position never
+            // crosses the ends: no switches to locate, the mode is read off the state.
+            let stroked = cfg.valve.open_time.is_some() || cfg.valve.close_time.is_some();
+            let events: &[Event<'_, N>] = if stroked { &[] } else { &all_events };
             let mut mode = cfg.valve.mode_of(s0[X]);
-            sys.mode = Some(mode);
+            sys.mode = if stroked { None } else { Some(mode) };
             let duct = matches!(
                 cfg.plant,
                 Plant::Coupled(CoupledPlant {
@@ -1246,7 +1253,7 @@ fn run_loop<K: Controller, const N: usize>(
                 })
             );
             let mut stepper = Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?;
-            let mut detector = EventDetector::new(&events, 0.0, &s0);
+            let mut detector = EventDetector::new(events, 0.0, &s0);
             let mut hits = Vec::new();
             let mut bi = 0;
             while stepper.t() < cfg.t_end {
@@ -1278,7 +1285,7 @@ fn run_loop<K: Controller, const N: usize>(
                     }
                 }
                 hits.clear();
-                if let Some(hit) = detector.process(&events, &seg, &mut hits) {
+                if let Some(hit) = detector.process(events, &seg, &mut hits) {
                     if !keep {
                         segments.clear();
                     }
@@ -1300,7 +1307,7 @@ fn run_loop<K: Controller, const N: usize>(
                     // Put x exactly on the boundary it crossed.
                     y[X] = if hit.index == 0 { lo } else { hi };
                     stepper.restart(&sys, hit.t, y, cfg.t_end)?;
-                    detector = EventDetector::new(&events, hit.t, &y);
+                    detector = EventDetector::new(events, hit.t, &y);
                     let side = match (hit.index, mode) {
                         (0, ValveMode::Low) | (1, ValveMode::Linear) => -f64::MIN_POSITIVE,
                         _ => f64::MIN_POSITIVE,

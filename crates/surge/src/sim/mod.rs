@@ -19,6 +19,6 @@ pub use closed_loop::{
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
-pub use trip_study::{TripBracket, TripOutcome, TripStudy, TripStudyOptions, trip_study};
 pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};
+pub use trip_study::{TripBracket, TripOutcome, TripStudy, TripStudyOptions, trip_study};

@@ -1,6 +1,7 @@
 //! All integration tests of this crate in one binary (one link instead of one per file).
 
 mod analysis;
+mod antisurge;
 mod control;
 mod coupled;
 mod faults;
