@@ -144,17 +144,13 @@ fn the_pi_opens_within_one_scan_of_crossing_the_scl_and_does_not_wind_up_while_s
         .expect("the disturbance crosses the SCL");
     assert!(k > 5, "the run starts right of the SCL");
     // Shut (command at its floor, below closed) before the crossing: no windup.
-    for j in 1..k {
+    for q in &s[1..k] {
         assert!(
-            s[j].u <= 0.0,
+            q.u <= 0.0,
             "commanded open at t = {} before the crossing",
-            s[j].t
+            q.t
         );
-        assert!(
-            s[j].u >= -0.01 - 1e-12,
-            "wound below the floor at t = {}",
-            s[j].t
-        );
+        assert!(q.u >= -0.01 - 1e-12, "wound below the floor at t = {}", q.t);
     }
     // Open at the next scan after the crossing.
     assert!(
