@@ -13,12 +13,18 @@ pub fn map_paths_figure(
     lines: &SurgeLines,
     paths: &[(&str, &[PathPoint], RGBColor)],
 ) -> Figure {
-    let psi_max = paths
-        .iter()
-        .flat_map(|p| p.1.iter().map(|q| q.psi))
-        .chain(lines.sll.iter().map(|p| p.0))
-        .fold(0.0f64, f64::max)
-        * 1.05;
+    // Frame the paths (the lines run on beyond them, up to the frame's top).
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for p in paths.iter().flat_map(|p| p.1.iter()) {
+        (x0, x1, y0, y1) = (x0.min(p.phi), x1.max(p.phi), y0.min(p.psi), y1.max(p.psi));
+    }
+    let framed = x1 > x0 && y1 > y0;
+    let (dx, dy) = (0.08 * (x1 - x0), 0.08 * (y1 - y0));
+    let psi_max = if framed {
+        y1 + dy
+    } else {
+        lines.sll.iter().map(|p| p.0).fold(0.0f64, f64::max) * 1.05
+    };
     let grid: Vec<f64> = (1..=200).map(|i| psi_max * i as f64 / 200.0).collect();
     let curve = |f: &dyn Fn(f64) -> f64| grid.iter().map(|&p| (f(p), p)).collect::<Vec<_>>();
     let mut fig = Figure::new(name, title, "compressor flow φ", "plenum pressure rise ψ")
@@ -41,6 +47,9 @@ pub fn map_paths_figure(
             SURGE,
             Kind::Dashed,
         );
+    }
+    if framed {
+        fig = fig.xr(x0 - dx, x1 + dx).yr(y0 - dy, y1 + dy);
     }
     for (label, pts, color) in paths {
         fig = fig.add(

@@ -786,6 +786,44 @@ impl Results {
                 .yr(0.0, 0.8)
                 .legend_at(SeriesLabelPosition::LowerRight),
         );
+        // Industrial anti-surge control: the PI and the MRAS on the same disturbance, the trips.
+        let ind = |file: &str| self.industrial.iter().find(|r| r.file == file);
+        let mut paths = vec![];
+        for (file, label, color) in [
+            ("antisurge_pi_d035.toml", "anti-surge PI on DEV", BLUE),
+            (
+                "antisurge_pi_mras_d035.toml",
+                "the paper's MRAS (r = 0.55)",
+                ORANGE,
+            ),
+            ("safety_on.toml", "slow PI with safety-on", GREEN),
+        ] {
+            if let Some(r) = ind(file) {
+                paths.push((label, &r.map.path[..], color));
+            }
+        }
+        figs.push(crate::plot::map_paths_figure(
+            "industrial_pi_vs_mras",
+            "Industrial anti-surge control — the paper's disturbance on the map",
+            &self.industrial_lines,
+            &paths,
+        ));
+        let mut trips = vec![];
+        for (file, label, color) in [
+            ("trip_no_recycle.toml", "trip, recycle left shut", PURPLE),
+            ("trip_slow_valve.toml", "trip, valve opens in 300", ORANGE),
+            ("trip_fast_valve.toml", "trip, valve opens in 20", GREEN),
+        ] {
+            if let Some(r) = ind(file) {
+                trips.push((label, &r.map.path[..], color));
+            }
+        }
+        figs.push(crate::plot::map_paths_figure(
+            "industrial_trip",
+            "Industrial anti-surge control — a drive trip with and without a fast valve",
+            &self.industrial_lines,
+            &trips,
+        ));
         figs
     }
 }

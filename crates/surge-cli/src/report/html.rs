@@ -414,6 +414,25 @@ pub fn page(
         );
     }
     h.push_str("</tbody></table>\n<p class=\"note\">V3 (the reachability tools' jet-engine benchmark): the published enclosures are over-approximations and are not reproduced here; two integrators on 10⁴ sampled trajectories give the hull they must contain.</p>\n");
+    h.push_str("<h2>14. Industrial anti-surge control</h2>\n<p>Plants do not regulate a flow to a setpoint: they keep the operating point right of a surge control line (SCL) drawn at a margin from the surge limit line (SLL). The industrial controller is a PI on the deviation DEV from the SCL, its output clamped just below closed so that it opens the moment the line is crossed, with an open-loop recycle trip on a trip line or a fast fall of DEV; a detector counts surges (a fast drop of flow within a window, or a reversal) and each one moves the SCL further right (safety-on). The plant here is the compressor in the loop with a recycle valve that has a capacity (flow ∝ opening × √ψ), opens in 2 and closes in 60 time units. The cases below are the shipped scenarios in <code>examples/scenarios</code>, run now.</p>\n<table><thead><tr><th>scenario</th><th>controller</th><th>smallest margin from the SLL</th><th>at t</th><th>smallest φ</th><th>surges detected</th><th>falls through the surge line</th><th>smallest speed</th></tr></thead><tbody>\n");
+    for run in &r.industrial {
+        let _ = writeln!(
+            h,
+            "<tr><td>{}<br><small>{}</small></td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.2}</td><td class=\"num\">{:.4}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{:.4}</td></tr>",
+            esc(&run.name),
+            esc(run.file),
+            run.controller,
+            run.map.min_sll_margin,
+            run.map.min_sll_margin_time,
+            run.metrics.min_phi,
+            run.map.detected_surges,
+            run.metrics.surge_count,
+            run.map.min_speed
+        );
+    }
+    h.push_str("</tbody></table>\n<p class=\"note\">Margins are (Q − Q_SLL)/Q_SLL at the operating point's pressure, read every 1/2000 of the run. The MRAS regulates the flow to r = 0.55 and so recycles more than the PI, which only holds the SCL.</p>\n");
+    h.push_str(&fig("industrial_pi_vs_mras", "The paper's disturbance (to 0.35, τ 1) on the map: the PI holds the operating point at the SCL; the MRAS brings it back to r = 0.55; the slow PI surges once, after which the safety-on shift moves the SCL from 10 % to 20 % and the surge does not return."));
+    h.push_str(&fig("industrial_trip", "A drive trip at t = 5 against a process back pressure: with the recycle shut the compressor surges; a valve commanded open at the trip but stroking in 300 time units is too slow; stroking in 20 it keeps the compressor out of surge while the rotor runs down. <code>surge study trip examples/scenarios/trip_fast_valve.toml</code> brackets the slowest safe stroke, the smallest capacity and the smallest inertia."));
     let _ = writeln!(
         h,
         "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>",

@@ -118,6 +118,10 @@ pub struct Results {
     pub validation: Vec<surge::validation::ValidationCase>,
     /// The 3-state model in the loop: (B, controller, result).
     pub stall_loop: Vec<(f64, &'static str, StallLoopResult)>,
+    /// Industrial anti-surge control: the shipped example scenarios, run.
+    pub industrial: Vec<IndustrialRun>,
+    /// The lines on the map those runs share.
+    pub industrial_lines: std::sync::Arc<SurgeLines>,
 }
 
 /// The paper's controllers and a close-coupled valve on the 3-state model, D = 0.35.
@@ -177,6 +181,7 @@ fn trajectory(m: &Greitzer, y0: [f64; 2], t_end: f64) -> Result<Vec<(f64, [f64; 
 impl Results {
     /// Compute everything (in parallel where independent).
     pub fn compute() -> Result<Results> {
+        let (industrial, industrial_lines) = industrial_runs()?;
         let c = Cubic::default();
         let model = Greitzer::new(c, 0.8, 1.0)?;
         let surge_point = surge_point(&model)?;
@@ -553,6 +558,8 @@ impl Results {
             bifurcation_mg3,
             validation,
             stall_loop,
+            industrial,
+            industrial_lines,
         })
     }
 
@@ -562,4 +569,80 @@ impl Results {
             .iter()
             .find(|m| m.d == d && m.gamma == gamma && m.start == start)
     }
+}
+
+/// One shipped industrial scenario, run: its loop metrics and its path on the map.
+pub struct IndustrialRun {
+    /// The scenario's file name.
+    pub file: &'static str,
+    /// Its name.
+    pub name: String,
+    /// The controller.
+    pub controller: &'static str,
+    /// Loop metrics.
+    pub metrics: LoopMetrics,
+    /// Metrics on the map.
+    pub map: surge::sim::AntiSurgeMetrics,
+}
+
+/// The scenarios of the report's industrial section (the files in `examples/scenarios`).
+const INDUSTRIAL: [(&str, &str); 6] = [
+    (
+        "antisurge_pi_d035.toml",
+        include_str!("../../../../examples/scenarios/antisurge_pi_d035.toml"),
+    ),
+    (
+        "antisurge_pi_mras_d035.toml",
+        include_str!("../../../../examples/scenarios/antisurge_pi_mras_d035.toml"),
+    ),
+    (
+        "safety_on.toml",
+        include_str!("../../../../examples/scenarios/safety_on.toml"),
+    ),
+    (
+        "trip_no_recycle.toml",
+        include_str!("../../../../examples/scenarios/trip_no_recycle.toml"),
+    ),
+    (
+        "trip_fast_valve.toml",
+        include_str!("../../../../examples/scenarios/trip_fast_valve.toml"),
+    ),
+    (
+        "trip_slow_valve.toml",
+        include_str!("../../../../examples/scenarios/trip_slow_valve.toml"),
+    ),
+];
+
+fn industrial_runs() -> Result<(Vec<IndustrialRun>, std::sync::Arc<SurgeLines>)> {
+    let runs = INDUSTRIAL
+        .par_iter()
+        .map(|&(file, src)| -> Result<(IndustrialRun, _)> {
+            let scenario = crate::scenario::Scenario::parse(src)?;
+            let case = scenario.to_case(src)?;
+            let lines = case
+                .lines
+                .clone()
+                .ok_or_else(|| anyhow::anyhow!("{file}: no lines on the map"))?;
+            let run = simulate_loop(&case.config, &case.controller)?;
+            let map = surge::sim::AntiSurgeMetrics::of(
+                &run,
+                &case.config,
+                &case.controller,
+                &lines,
+                2000,
+            )?;
+            Ok((
+                IndustrialRun {
+                    file,
+                    name: scenario.name.clone().unwrap_or_default(),
+                    controller: case.controller_name(),
+                    metrics: run.metrics,
+                    map,
+                },
+                lines,
+            ))
+        })
+        .collect::<Result<Vec<_>>>()?;
+    let lines = runs[0].1.clone();
+    Ok((runs.into_iter().map(|r| r.0).collect(), lines))
 }

@@ -119,8 +119,8 @@ impl SurgeDetectorState {
     }
 
     /// Feed one scan `(t, flow)`; a new detection is returned (and kept). After a detection the
-    /// detector re-arms once the flow has recovered to within half the drop of the level it fell
-    /// from, so one surge cycle counts once.
+    /// detector re-arms once the flow is positive and has risen by the drop from its lowest
+    /// value since, so one surge cycle counts once and each cycle of a deep surge counts.
     pub fn update(&mut self, t: f64, flow: f64) -> Option<DetectedSurge> {
         let s = self.settings;
         self.history.push_back((t, flow));
@@ -137,11 +137,15 @@ impl SurgeDetectorState {
             .map(|h| h.1)
             .fold(f64::NEG_INFINITY, f64::max);
         if !self.armed {
-            if flow > 0.0 && flow >= self.level * (1.0 - 0.5 * s.drop) {
+            // `level` is the lowest flow since the detection: re-arm once the flow is positive
+            // and has risen from it by the drop (each cycle of a deep surge counts).
+            self.level = self.level.min(flow);
+            if flow > 0.0 && (flow - self.level) >= s.drop * flow {
                 self.armed = true;
-            } else {
-                return None;
+                self.history.clear();
+                self.history.push_back((t, flow));
             }
+            return None;
         }
         let kind = if flow < 0.0 {
             DetectionKind::Reversal
@@ -151,7 +155,7 @@ impl SurgeDetectorState {
             return None;
         };
         self.armed = false;
-        self.level = peak;
+        self.level = flow;
         let det = DetectedSurge {
             t,
             kind,

@@ -9,7 +9,7 @@ use surge::control::{
 };
 use surge::model::{CompressorTorque, Drive, Shaft, SpeedFamily};
 use surge::sim::{
-    CoupledPlant, LoopConfig, Measurement, Plant, SurgeDetector, SurgeDetectorState,
+    CoupledPlant, LoopConfig, Measurement, Plant, Solver, SurgeDetector, SurgeDetectorState,
     TripStudyOptions, simulate_loop, trip_study,
 };
 
@@ -117,14 +117,15 @@ proptest! {
         cfg.valve.open_time = Some(t_open);
         cfg.valve.close_time = Some(t_close);
         cfg.t_end = 30.0;
+        // RK4's weights are positive, so over each step the position moves by a convex
+        // combination of stage rates, each within the stroke's limits: exact at the step ends.
+        cfg.solver = Solver::Rk4 { h: 0.01 };
         let run = simulate_loop(&cfg, &pi).unwrap();
         let s = run.sample(&cfg, &pi, 0.01).unwrap();
-        // The right-hand side never exceeds the rate; the interpolant across the kink where the
-        // limit takes over may, by the integrator's error (here below 1e-3 relative).
         for w in s.windows(2) {
             let v = (w[1].x - w[0].x) / (w[1].t - w[0].t);
-            prop_assert!(v <= 1.0 / t_open * (1.0 + 1e-3), "opening at {v} at t = {}", w[0].t);
-            prop_assert!(v >= -1.0 / t_close * (1.0 + 1e-3), "closing at {v} at t = {}", w[0].t);
+            prop_assert!(v <= 1.0 / t_open * (1.0 + 1e-6), "opening at {v} at t = {}", w[0].t);
+            prop_assert!(v >= -1.0 / t_close * (1.0 + 1e-6), "closing at {v} at t = {}", w[0].t);
         }
     }
 }
