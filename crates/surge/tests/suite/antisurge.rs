@@ -378,3 +378,31 @@ fn an_equal_percentage_valve_passes_r_to_the_z_minus_one_of_its_capacity() {
     }
     assert_eq!(v.flow(0.0, 0.49), 0.0);
 }
+
+#[test]
+fn a_dead_time_delays_the_command_by_whole_scans() {
+    // With the valve stuck from the start the plant does not see the command, so the command
+    // sequence is the controller's alone: a dead time of 3 scans shifts it by exactly 3 scans.
+    let (mut cfg, pi) = pi_case();
+    cfg.t_end = 10.0;
+    cfg.faults.valve_stuck_at = Some(0.0);
+    let free = simulate_loop(&cfg, &pi).unwrap();
+    cfg.valve.dead_time = 0.3;
+    let late = simulate_loop(&cfg, &pi).unwrap();
+    let ts = cfg.sample_time;
+    // Just after each scan (the held command of that scan).
+    let u = |run: &surge::sim::LoopResponse, k: usize| {
+        run.sample_at(&cfg, &pi, k as f64 * ts + 0.5 * ts)
+            .unwrap()
+            .u
+    };
+    let mut moved = false;
+    for k in 3..95 {
+        assert_eq!(u(&late, k), u(&free, k - 3), "scan {k}");
+        moved |= u(&free, k) != u(&free, 0);
+    }
+    assert!(moved, "the command changes over the run");
+    for k in 0..3 {
+        assert_eq!(u(&late, k), u(&free, 0));
+    }
+}
