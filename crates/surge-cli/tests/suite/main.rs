@@ -4,6 +4,7 @@ mod cli;
 mod common;
 mod first_hour;
 mod fuzz_regressions;
+mod golden;
 mod machines;
 mod report;
 mod scenarios;
