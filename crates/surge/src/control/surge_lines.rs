@@ -79,15 +79,17 @@ impl SurgeLines {
     pub fn from_family(family: &SpeedFamily, b: f64, margin: f64) -> Result<SurgeLines> {
         let speeds: Vec<f64> = match family {
             SpeedFamily::Map(m) => m.lines().iter().map(|l| l.speed).collect(),
-            SpeedFamily::Cubic(_) => (0..=18).map(|i| 0.3 + 0.05 * i as f64).collect(),
+            SpeedFamily::Cubic(_) | SpeedFamily::Custom(_) => {
+                (0..=18).map(|i| 0.3 + 0.05 * i as f64).collect()
+            }
         };
         let mut pts = Vec::with_capacity(speeds.len());
         let mut used = Vec::with_capacity(speeds.len());
         for &n in &speeds {
             let p = match family {
                 SpeedFamily::Map(m) => Some(m.surge_point_at(n)),
-                SpeedFamily::Cubic(c) => {
-                    let cn = crate::model::scaled_cubic(c, n);
+                SpeedFamily::Cubic(_) | SpeedFamily::Custom(_) => {
+                    let cn = family.at(n);
                     Greitzer::new(cn, b * n, 1.0)
                         .and_then(|g| crate::analysis::surge_point(&g))
                         .ok()
@@ -100,14 +102,18 @@ impl SurgeLines {
             }
         }
         // Where B N is too small for a surge point at most speeds, the peaks of the speed lines.
-        if pts.len() < 2
-            && let SpeedFamily::Cubic(c) = family
-        {
+        if pts.len() < 2 && !matches!(family, SpeedFamily::Map(_)) {
             pts.clear();
             used.clear();
             for &n in &speeds {
-                let cn = crate::model::scaled_cubic(c, n);
-                pts.push((cn.psi_c(2.0 * cn.w), 2.0 * cn.w));
+                let cn = family.at(n);
+                // The peak on a fine grid of the flow range.
+                let (lo, hi) = cn.flow_range();
+                let peak = (0..=2000)
+                    .map(|i| lo + (hi - lo) * i as f64 / 2000.0)
+                    .max_by(|a, b| cn.psi_c(*a).total_cmp(&cn.psi_c(*b)))
+                    .unwrap_or(hi);
+                pts.push((cn.psi_c(peak), peak));
                 used.push(n);
             }
         }

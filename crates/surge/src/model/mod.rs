@@ -11,6 +11,6 @@ pub use characteristic::{Characteristic, Cubic};
 pub use greitzer::Greitzer;
 pub use moore_greitzer3::{MooreGreitzer3, WithCloseCoupledValve};
 pub use shaft::{CompressorTorque, Drive, Shaft};
-pub use speed_family::SpeedFamily;
 pub(crate) use speed_family::scaled_cubic;
+pub use speed_family::{FamilyAt, SpeedFamily};
 pub use throttle::Throttle;

@@ -21,6 +21,16 @@ pub enum SpeedFamily {
     Cubic(Cubic),
     /// A compressor map (its speed lines; in Greitzer units when built with a machine).
     Map(Arc<MapCharacteristic>),
+    /// Any characteristic of your own at design speed, scaled by the fan laws
+    /// `N² psi_c(phi/N)`.
+    Custom(Arc<dyn Characteristic>),
+}
+
+impl std::fmt::Debug for dyn Characteristic {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (lo, hi) = self.flow_range();
+        write!(f, "Characteristic {{ flow_range: ({lo}, {hi}) }}")
+    }
 }
 
 impl Default for SpeedFamily {
@@ -34,6 +44,7 @@ impl PartialEq for SpeedFamily {
         match (self, o) {
             (SpeedFamily::Cubic(a), SpeedFamily::Cubic(b)) => a == b,
             (SpeedFamily::Map(a), SpeedFamily::Map(b)) => Arc::ptr_eq(a, b),
+            (SpeedFamily::Custom(a), SpeedFamily::Custom(b)) => Arc::ptr_eq(a, b),
             _ => false,
         }
     }
@@ -44,6 +55,7 @@ impl serde::Serialize for SpeedFamily {
         match self {
             SpeedFamily::Cubic(c) => c.serialize(s),
             SpeedFamily::Map(m) => s.serialize_str(&format!("map {}", m.map.source)),
+            SpeedFamily::Custom(_) => s.serialize_str("custom characteristic"),
         }
     }
 }
@@ -58,6 +70,7 @@ impl SpeedFamily {
                 (s.psi_c(phi), s.slope(phi))
             }
             SpeedFamily::Map(m) => m.eval(phi, n),
+            SpeedFamily::Custom(c) => (n * n * c.psi_c(phi / n), n * c.slope(phi / n)),
         }
     }
 
@@ -66,6 +79,7 @@ impl SpeedFamily {
         match self {
             SpeedFamily::Cubic(_) => 2.0,
             SpeedFamily::Map(m) => 2.0 * m.at_speed(n).flow_range().1,
+            SpeedFamily::Custom(c) => 2.0 * n * c.flow_range().1,
         }
     }
 
@@ -75,6 +89,7 @@ impl SpeedFamily {
     pub fn speed_derivative(&self, phi: f64, n: f64) -> f64 {
         match self {
             SpeedFamily::Cubic(c) => 2.0 * n * c.psi_c(phi / n) - phi * c.slope(phi / n),
+            SpeedFamily::Custom(c) => 2.0 * n * c.psi_c(phi / n) - phi * c.slope(phi / n),
             SpeedFamily::Map(m) => {
                 let h = 1e-6;
                 (m.eval(phi, n + h).0 - m.eval(phi, n - h).0) / (2.0 * h)
@@ -90,5 +105,45 @@ pub(crate) fn scaled_cubic(c: &Cubic, n: f64) -> Cubic {
         psi_c0: c.psi_c0 * n * n,
         h: c.h * n * n,
         w: c.w * n,
+    }
+}
+
+/// A family at one speed, as a [`Characteristic`] (for the analyses that take one).
+///
+/// ```
+/// use surge::model::{Characteristic, Cubic, SpeedFamily};
+/// let f = SpeedFamily::Cubic(Cubic::default());
+/// let c = f.at(0.9);
+/// assert_eq!(c.psi_c(0.3), f.eval(0.3, 0.9).0);
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct FamilyAt<'a> {
+    family: &'a SpeedFamily,
+    n: f64,
+}
+
+impl Characteristic for FamilyAt<'_> {
+    fn psi_c(&self, phi: f64) -> f64 {
+        self.family.eval(phi, self.n).0
+    }
+    fn slope(&self, phi: f64) -> f64 {
+        self.family.eval(phi, self.n).1
+    }
+    fn flow_range(&self) -> (f64, f64) {
+        match self.family {
+            SpeedFamily::Cubic(c) => scaled_cubic(c, self.n).flow_range(),
+            SpeedFamily::Map(m) => m.at_speed(self.n).flow_range(),
+            SpeedFamily::Custom(c) => {
+                let (lo, hi) = c.flow_range();
+                (lo * self.n, hi * self.n)
+            }
+        }
+    }
+}
+
+impl SpeedFamily {
+    /// The characteristic at speed `n`.
+    pub fn at(&self, n: f64) -> FamilyAt<'_> {
+        FamilyAt { family: self, n }
     }
 }

@@ -120,6 +120,8 @@ pub enum Plant {
     Paper,
     /// The Greitzer compressor with the recycle flow in the plenum balance.
     Coupled(CoupledPlant),
+    /// A plant of your own ([`LoopPlant`](super::LoopPlant)); the sensor reads its first state.
+    Custom(super::UserPlant),
 }
 
 /// Initial state of the loop (docs/model.md §4).
@@ -225,9 +227,11 @@ impl LoopConfig {
         // characteristic's flow range (0.8 for the paper's cubic).
         let hi = match &self.plant {
             Plant::Paper => Cubic::default().flow_range().1,
+            Plant::Custom(u) => u.0.flow_range().1,
             Plant::Coupled(p) => match &p.characteristic {
                 SpeedFamily::Cubic(c) => crate::model::scaled_cubic(c, p.speed0).flow_range().1,
                 SpeedFamily::Map(m) => m.at_speed(p.speed0).flow_range().1,
+                SpeedFamily::Custom(c) => c.flow_range().1 * p.speed0,
             },
         };
         let check = |name: &str, v: f64| -> Result<()> {
@@ -351,6 +355,7 @@ impl LoopConfig {
     pub fn is_industrial(&self) -> bool {
         match &self.plant {
             Plant::Paper => false,
+            Plant::Custom(_) => true,
             Plant::Coupled(p) => {
                 p.shaft.is_some() || p.back_pressure != 0.0 || !self.valve.is_paper()
             }
@@ -525,7 +530,7 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
         };
         // y' = p + q u
         let (y, p, phi, psi, dphi, dpsi) = match &cfg.plant {
-            Plant::Paper => (d + co, dd + x_term, d + co, 0.0, 0.0, 0.0),
+            Plant::Paper | Plant::Custom(_) => (d + co, dd + x_term, d + co, 0.0, 0.0, 0.0),
             Plant::Coupled(plant) => {
                 let (n, dn) = plant.speed_at(t);
                 let family = &plant.characteristic;
@@ -579,7 +584,7 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
             frozen: self.faults.failsafe,
             psi,
             n: match &cfg.plant {
-                Plant::Paper => 1.0,
+                Plant::Paper | Plant::Custom(_) => 1.0,
                 Plant::Coupled(p) => p.speed_at(t).0,
             },
             surges: self.surges,
@@ -693,6 +698,16 @@ fn initial_state<K: Controller, const N: usize>(
     let mut td0 = 0.0;
     let y0 = match &cfg.plant {
         Plant::Paper => d0 + co0,
+        Plant::Custom(u) => {
+            let rest = if zero {
+                [0.0; 2]
+            } else {
+                u.0.rest(d0, &cfg.valve)?
+            };
+            s[PHI] = rest[0];
+            s[PSI] = rest[1];
+            rest[0]
+        }
         Plant::Coupled(p) => {
             let n0 = p.speed0;
             if N > GOV {
@@ -1042,7 +1057,7 @@ fn run_loop<K: Controller, const N: usize>(
                 .as_ref()
                 .map(|s| s.breakpoints())
                 .unwrap_or_default(),
-            Plant::Paper => vec![],
+            Plant::Paper | Plant::Custom(_) => vec![],
         })
         .chain(match &cfg.plant {
             Plant::Coupled(p) => p
@@ -1053,7 +1068,7 @@ fn run_loop<K: Controller, const N: usize>(
                 .flatten()
                 .flatten()
                 .collect(),
-            Plant::Paper => vec![],
+            Plant::Paper | Plant::Custom(_) => vec![],
         })
         .chain(cfg.faults.breakpoints())
         .filter(|&t| t > 0.0 && t < cfg.t_end)
@@ -1245,12 +1260,13 @@ fn run_loop<K: Controller, const N: usize>(
             let events: &[Event<'_, N>] = if stroked { &[] } else { &all_events };
             let mut mode = cfg.valve.mode_of(s0[X]);
             sys.mode = if stroked { None } else { Some(mode) };
+            // No algebraic loop where the sensor reads a state (the duct flow, a user's plant).
             let duct = matches!(
                 cfg.plant,
                 Plant::Coupled(CoupledPlant {
                     measure: Measurement::Duct,
                     ..
-                })
+                }) | Plant::Custom(_)
             );
             let mut stepper = Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?;
             let mut detector = EventDetector::new(events, 0.0, &s0);

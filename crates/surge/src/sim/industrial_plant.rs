@@ -18,9 +18,11 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
         let x = s[X];
         let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
         let (phi, psi) = (s[PHI], s[PSI]);
-        let Plant::Coupled(plant) = &cfg.plant else {
-            // The industrial path is only taken on the coupled plant (LoopConfig::is_industrial).
-            return self.unreachable_paper(t, s);
+        let plant = match &cfg.plant {
+            Plant::Coupled(p) => p,
+            Plant::Custom(u) => return self.evaluate_user(t, s, u),
+            // The industrial path is not taken on the paper's loop (LoopConfig::is_industrial).
+            Plant::Paper => return self.unreachable_paper(t, s),
         };
         // With a shaft the speed is a state and the process throttle keeps the opening it had
         // at the start speed; otherwise the speed follows its profile.
@@ -123,6 +125,85 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
             xdot,
             dn,
             dgov,
+        }
+    }
+
+    /// A plant of your own: its first state is measured, its second is the valve's pressure.
+    #[inline(always)]
+    fn evaluate_user(&self, t: f64, s: &[f64; N], u: &super::UserPlant) -> Evaluated {
+        let cfg = self.cfg;
+        let valve = &cfg.valve;
+        let (d, _) = cfg.disturbance.value(self.d0, t);
+        let r = cfg.reference.value(t);
+        let x = s[X];
+        let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
+        let state = [s[PHI], s[PSI]];
+        let co = match mode {
+            ValveMode::Low => valve.flow(valve.co_min, state[1]),
+            ValveMode::High => valve.flow(valve.co_max, state[1]),
+            ValveMode::Linear => valve.flow(x, state[1]),
+        };
+        let rates = u.0.rates(t, state, d, co);
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let (y_meas, p) = match self.faults.hold {
+            Some(v) => (v, 0.0),
+            None => (state[0], rates[0]),
+        };
+        let signals = Signals {
+            t,
+            r,
+            y: y_meas,
+            ym: s[YM],
+            x,
+            mode,
+            tau_v: valve.tau,
+            inv_tau_v: 1.0 / valve.tau,
+            limits: (valve.co_min, valve.co_max),
+            frozen: self.faults.failsafe,
+            psi: state[1],
+            n: 1.0,
+            surges: self.surges,
+            scan: cfg.sample_time,
+        };
+        let command = if self.faults.failsafe {
+            cfg.faults.failsafe_command
+        } else {
+            match self.u_held {
+                Some(u) => u,
+                None => {
+                    let law = self.controller.law(&signals, c);
+                    law.offset + law.slope * p
+                }
+            }
+        };
+        let k = self.controller.gains(c);
+        Evaluated {
+            sample: LoopSample {
+                t,
+                d,
+                x,
+                co,
+                y: state[0],
+                ym: s[YM],
+                u: command,
+                k1: k[0],
+                k2: k[1],
+                k3: k[2],
+                phi: state[0],
+                psi: state[1],
+                r,
+                n: 1.0,
+            },
+            ydot: rates[0],
+            denominator: 1.0,
+            dphi: rates[0],
+            dpsi: rates[1],
+            signals,
+            xdot: valve.rate(command, x).0,
+            dn: 0.0,
+            dgov: 0.0,
         }
     }
 

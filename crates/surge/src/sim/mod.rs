@@ -9,6 +9,7 @@ mod metrics;
 mod stall_loop;
 mod surge_detector;
 mod trip_study;
+mod user_plant;
 
 pub use antisurge_metrics::{AntiSurgeMetrics, PathPoint};
 pub use closed_loop::FaultState;
@@ -22,3 +23,4 @@ pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};
 pub use trip_study::{TripBracket, TripOutcome, TripStudy, TripStudyOptions, trip_study};
+pub use user_plant::{LoopPlant, UserPlant};

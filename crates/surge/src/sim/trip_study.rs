@@ -229,7 +229,7 @@ pub fn trip_study<K: Controller>(
 ) -> Result<TripStudy> {
     let shaft = match &cfg.plant {
         Plant::Coupled(p) => p.shaft,
-        Plant::Paper => None,
+        Plant::Paper | Plant::Custom(_) => None,
     };
     let Some(shaft) = shaft.filter(|s| s.drive.trip_time.is_some()) else {
         return Err(SurgeError::InvalidData {

@@ -1,0 +1,53 @@
+//! A plant of your own in the loop: two states (the measured flow and the pressure the recycle
+//! valve sees), driven by the upstream flow and the recycle flow.
+
+use crate::control::Valve;
+use crate::error::Result;
+use std::sync::Arc;
+
+/// What the loop needs of a plant. The sensor reads `state[0]` (a flow, so the controller's
+/// `y' = rates[0]` does not depend on the command directly: no algebraic loop); the valve sees
+/// `state[1]` as its pressure (`co = C f(z) sqrt(psi)` for a valve with a capacity).
+///
+/// ```
+/// use surge::control::Valve;
+/// use surge::sim::LoopPlant;
+/// /// A flow that follows `d + co` with a lag of 0.5.
+/// #[derive(Debug)]
+/// struct Lagged;
+/// impl LoopPlant for Lagged {
+///     fn rest(&self, d0: f64, valve: &Valve) -> surge::Result<[f64; 2]> {
+///         Ok([d0 + valve.flow(0.0, 0.0), 0.0])
+///     }
+///     fn rates(&self, _t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
+///         [(d + co - s[0]) / 0.5, 0.0]
+///     }
+/// }
+/// assert_eq!(Lagged.rates(0.0, [0.4, 0.0], 0.35, 0.05), [0.0, 0.0]);
+/// ```
+pub trait LoopPlant: Send + Sync + std::fmt::Debug {
+    /// The states at rest for the upstream flow `d0` with the valve at `x = 0`.
+    fn rest(&self, d0: f64, valve: &Valve) -> Result<[f64; 2]>;
+    /// The rates of the states at `t` for the upstream flow `d` and the recycle flow `co`.
+    fn rates(&self, t: f64, state: [f64; 2], d: f64, co: f64) -> [f64; 2];
+    /// The upstream flows it accepts (checked when the loop is built).
+    fn flow_range(&self) -> (f64, f64) {
+        (0.0, f64::INFINITY)
+    }
+}
+
+/// A shared [`LoopPlant`] (compared by identity).
+#[derive(Debug, Clone)]
+pub struct UserPlant(pub Arc<dyn LoopPlant>);
+
+impl PartialEq for UserPlant {
+    fn eq(&self, o: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &o.0)
+    }
+}
+
+impl serde::Serialize for UserPlant {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&format!("{:?}", self.0))
+    }
+}
