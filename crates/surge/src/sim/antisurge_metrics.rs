@@ -1,7 +1,8 @@
 //! What a run did on the map: margins from the surge limit and control lines, the detector's
 //! surges, the rotor speed, and the operating point's path (docs/model.md §11).
 
-use super::closed_loop::{LoopConfig, LoopResponse};
+use super::config::LoopConfig;
+use super::trajectory::LoopResponse;
 use crate::control::{Controller, SurgeLines};
 use crate::error::Result;
 

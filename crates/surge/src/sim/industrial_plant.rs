@@ -2,9 +2,9 @@
 //! process outflow through a check valve against a back pressure, and the industrial recycle
 //! valve (stroke rates, characteristic, capacity). The sensor measures the compressor flow.
 
-use super::closed_loop::{
-    C0, Evaluated, GOV, LoopSample, LoopSystem, PHI, PSI, Plant, SPEED, X, YM,
-};
+use super::config::Plant;
+use super::system::{C0, Evaluated, GOV, LoopSystem, PHI, PSI, SPEED, X, YM};
+use super::trajectory::LoopSample;
 use crate::control::{CONTROLLER_STATES, Controller, Signals, ValveMode};
 
 impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {

@@ -1,6 +1,7 @@
 //! Metrics of a closed-loop run, read off the dense output (crossings located by root finding).
 
-use super::closed_loop::{LoopConfig, LoopSample, LoopSegment};
+use super::config::LoopConfig;
+use super::trajectory::{LoopSample, LoopSegment};
 use crate::control::ValveMode;
 use crate::error::{Result, SurgeError};
 use crate::ode::find_root;

@@ -2,25 +2,30 @@
 //! located as events) and the metrics of a run.
 
 mod antisurge_metrics;
-mod closed_loop;
+mod config;
+mod driver;
 mod faults;
 mod industrial_plant;
 mod metrics;
+mod scans;
 mod stall_loop;
 mod surge_detector;
+mod system;
+mod trajectory;
 mod trip_study;
 mod user_plant;
 
 pub use antisurge_metrics::{AntiSurgeMetrics, PathPoint};
-pub use closed_loop::FaultState;
-pub use closed_loop::{
-    CoupledPlant, LOOP_STATES, LoopConfig, LoopFinal, LoopResponse, LoopSample, LoopSegment,
-    Measurement, Plant, Solver, StartPreset, SwitchEvent, paper_surge_line, scaled_characteristic,
-    simulate_loop, simulate_loop_final,
+pub use config::{
+    CoupledPlant, LoopConfig, Measurement, Plant, Solver, StartPreset, paper_surge_line,
+    scaled_characteristic,
 };
+pub use driver::{MAX_STORED_STEPS, simulate_loop, simulate_loop_final};
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};
+pub use system::{FaultState, LOOP_STATES};
+pub use trajectory::{LoopFinal, LoopResponse, LoopSample, LoopSegment, SwitchEvent};
 pub use trip_study::{TripBracket, TripOutcome, TripStudy, TripStudyOptions, trip_study};
 pub use user_plant::{LoopPlant, UserPlant};

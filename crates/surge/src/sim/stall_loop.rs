@@ -1,7 +1,7 @@
 //! The anti-surge loop around the 3-state model: the paper's recycle valve and any
 //! [`Controller`] (PD, PID, MRAS) acting on a compressor that can also go into rotating stall.
 
-use super::closed_loop::Measurement;
+use super::config::Measurement;
 use crate::analysis::EndState;
 use crate::control::{
     CONTROLLER_STATES, Controller, LoopStart, ReferenceModel, Signals, Valve, ValveMode,

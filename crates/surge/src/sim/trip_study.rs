@@ -3,7 +3,8 @@
 //! smallest rotor inertia that keep it out, each bracketed by bisection.
 
 use super::antisurge_metrics::{AntiSurgeMetrics, PathPoint};
-use super::closed_loop::{LoopConfig, Plant, simulate_loop};
+use super::config::{LoopConfig, Plant};
+use super::driver::simulate_loop;
 use super::surge_detector::SurgeDetector;
 use crate::control::{Controller, SurgeLines};
 use crate::error::{Result, SurgeError};

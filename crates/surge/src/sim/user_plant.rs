@@ -23,7 +23,7 @@ use std::sync::Arc;
 ///         [(d + co - s[0]) / 0.5, 0.0]
 ///     }
 /// }
-/// assert_eq!(Lagged.rates(0.0, [0.4, 0.0], 0.35, 0.05), [0.0, 0.0]);
+/// assert_eq!(Lagged.rates(0.0, [0.5, 0.0], 0.25, 0.25), [0.0, 0.0]);
 /// ```
 pub trait LoopPlant: Send + Sync + std::fmt::Debug {
     /// The states at rest for the upstream flow `d0` with the valve at `x = 0`.

@@ -1,0 +1,350 @@
+//! A closed-loop case: the plant, the valve, the profiles, the solver, checked when run.
+
+use super::faults::FaultConfig;
+use super::surge_detector::SurgeDetector;
+use crate::control::ReferenceModel;
+use crate::control::{Disturbance, Reference, Valve};
+use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
+use crate::model::{Characteristic, Cubic, Shaft, SpeedFamily};
+use crate::ode::Dopri5Options;
+
+/// The surge point of the paper's model (0.43498), computed once: the default surge line.
+pub fn paper_surge_line() -> f64 {
+    static LINE: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    *LINE.get_or_init(|| {
+        crate::model::Greitzer::new(Cubic::default(), 0.8, 1.0)
+            .and_then(|m| crate::analysis::surge_point(&m))
+            .map(|sp| sp.phi)
+            .unwrap_or(0.43)
+    })
+}
+
+/// Which flow the coupled plant's sensor measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub enum Measurement {
+    /// The plenum outflow `phi_T + co` (steady state: the paper's `y = d + co`).
+    Outflow,
+    /// The compressor duct flow `phi`.
+    Duct,
+}
+
+/// The compressor put back into the loop (docs/model.md §7).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct CoupledPlant {
+    /// Characteristic: the cubic (fan laws over speed) or a map (its speed lines).
+    pub characteristic: SpeedFamily,
+    /// Greitzer's B.
+    pub b: f64,
+    /// What the sensor measures.
+    pub measure: Measurement,
+    /// Normalised rotor speed at t = 0 (1 = design speed).
+    pub speed0: f64,
+    /// Speed profile `N(t)` from `speed0` (`None`: constant). The characteristic follows the
+    /// fan laws, `psi_c(phi; N) = N² psi_c(phi/N)`, and `B ∝ N` (tip speed).
+    pub speed: Option<Disturbance>,
+    /// The rotor speed as a state (inertia, torques, drive, trip) instead of a profile.
+    pub shaft: Option<Shaft>,
+    /// Process back pressure `psi_out`: the process outflow passes a check valve,
+    /// `phi_T = g sqrt(max(psi − psi_out, 0))` (0: the paper's throttle to ambient).
+    pub back_pressure: f64,
+}
+
+impl Default for CoupledPlant {
+    fn default() -> Self {
+        CoupledPlant {
+            characteristic: SpeedFamily::default(),
+            b: 0.8,
+            measure: Measurement::Outflow,
+            speed0: 1.0,
+            speed: None,
+            shaft: None,
+            back_pressure: 0.0,
+        }
+    }
+}
+
+impl CoupledPlant {
+    /// The speed and its rate at `t`.
+    #[inline]
+    pub fn speed_at(&self, t: f64) -> (f64, f64) {
+        match &self.speed {
+            Some(p) => p.value(self.speed0, t),
+            None => (self.speed0, 0.0),
+        }
+    }
+}
+
+/// The characteristic at normalised speed `n` by the fan laws: `N² psi_c(phi/N)`, which for the
+/// cubic is the cubic with `psi_c0·N²`, `H·N²`, `W·N`.
+///
+/// ```
+/// use surge::model::{Characteristic, Cubic};
+/// let c = Cubic::default();
+/// let c8 = surge::sim::scaled_characteristic(&c, 0.8);
+/// assert!((c8.psi_c(0.4) - 0.64 * c.psi_c(0.5)).abs() < 1e-15);
+/// ```
+pub fn scaled_characteristic(c: &Cubic, n: f64) -> Cubic {
+    crate::model::scaled_cubic(c, n)
+}
+
+/// The process the controller acts on.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+// One per run and read by reference in the right-hand side: its size costs nothing, a box would
+// cost an indirection on the hot path.
+#[allow(clippy::large_enum_variant)]
+pub enum Plant {
+    /// The paper's loop: `y = d + co` (the compressor left out, §IV).
+    Paper,
+    /// The Greitzer compressor with the recycle flow in the plenum balance.
+    Coupled(CoupledPlant),
+    /// A plant of your own ([`LoopPlant`](super::LoopPlant)); the sensor reads its first state.
+    Custom(super::UserPlant),
+}
+
+/// Initial state of the loop (docs/model.md §4).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+#[cfg_attr(feature = "schema", derive(schemars::JsonSchema))]
+pub enum StartPreset {
+    /// At rest at the design point: `d0 = r`, `x = 0`, reference model and filters at steady state.
+    Rest,
+    /// Every state zero, `d0 = 0` (a block diagram started from zero). Gains start at their initial values.
+    Zero,
+}
+
+/// Which integrator runs the loop.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub enum Solver {
+    /// Adaptive DOPRI5; valve switches located as events.
+    Dopri5(Dopri5Options),
+    /// Fixed-step RK4; the valve mode is read off the state at every evaluation (no events).
+    Rk4 {
+        /// Step.
+        h: f64,
+    },
+}
+
+/// A whole closed-loop case.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct LoopConfig {
+    /// Reference `r`.
+    pub reference: Reference,
+    /// Disturbance `d(t)`.
+    pub disturbance: Disturbance,
+    /// Start value of the disturbance (default: `r` for `Rest`, 0 for `Zero`).
+    pub d0: Option<f64>,
+    /// The valve.
+    pub valve: Valve,
+    /// The reference model `y_m = G_m r`.
+    pub reference_model: ReferenceModel,
+    /// The plant.
+    pub plant: Plant,
+    /// Start preset.
+    pub start: StartPreset,
+    /// Surge line for the metrics (default: the model's surge point, 0.43498).
+    pub surge_line: f64,
+    /// End time.
+    pub t_end: f64,
+    /// Integrator.
+    pub solver: Solver,
+    /// Controller scan time with a zero-order hold on `u` (0: continuous).
+    pub sample_time: f64,
+    /// Injected faults and fail-safe settings.
+    pub faults: FaultConfig,
+    /// A surge detector and counter (API 670 style) scanning the compressor flow; its count
+    /// drives a controller's safety-on shift.
+    pub detector: Option<SurgeDetector>,
+}
+
+impl Default for LoopConfig {
+    fn default() -> Self {
+        LoopConfig {
+            reference: Reference::Constant(0.55),
+            disturbance: Disturbance::Lag {
+                target: 0.35,
+                tau: 1.0,
+            },
+            d0: None,
+            valve: Valve::default(),
+            reference_model: ReferenceModel::default(),
+            plant: Plant::Paper,
+            start: StartPreset::Rest,
+            surge_line: paper_surge_line(),
+            t_end: 30.0,
+            solver: Solver::Dopri5(Dopri5Options::tolerances(1e-9, 1e-11)),
+            sample_time: 0.0,
+            faults: FaultConfig::default(),
+            detector: None,
+        }
+    }
+}
+
+impl LoopConfig {
+    /// The paper loop with a lag disturbance to `target`.
+    ///
+    /// ```
+    /// let cfg = surge::sim::LoopConfig::paper(0.6);
+    /// assert_eq!(cfg.t_end, 30.0);
+    /// ```
+    pub fn paper(target: f64) -> Self {
+        LoopConfig {
+            disturbance: Disturbance::Lag { target, tau: 1.0 },
+            ..Default::default()
+        }
+    }
+
+    /// Check every field; errors name the field.
+    pub fn validate(&self) -> Result<()> {
+        self.reference.validate()?;
+        self.disturbance.validate()?;
+        if let Some(d0) = self.d0 {
+            require_finite("disturbance.start", d0)?;
+        }
+        // The upstream flow is a flow the compressor passes: 0 <= d <= the top of the
+        // characteristic's flow range (0.8 for the paper's cubic).
+        let hi = match &self.plant {
+            Plant::Paper => Cubic::default().flow_range().1,
+            Plant::Custom(u) => u.0.flow_range().1,
+            Plant::Coupled(p) => match &p.characteristic {
+                SpeedFamily::Cubic(c) => crate::model::scaled_cubic(c, p.speed0).flow_range().1,
+                SpeedFamily::Map(m) => m.at_speed(p.speed0).flow_range().1,
+                SpeedFamily::Custom(c) => c.flow_range().1 * p.speed0,
+            },
+        };
+        let check = |name: &str, v: f64| -> Result<()> {
+            if !(0.0..=hi).contains(&v) {
+                return Err(SurgeError::invalid(
+                    name,
+                    v,
+                    format!("the upstream flow must be in [0, {hi}] (the compressor's flow range)"),
+                ));
+            }
+            Ok(())
+        };
+        if let Some(d0) = self.d0 {
+            check("disturbance.start", d0)?;
+        }
+        match &self.disturbance {
+            Disturbance::Lag { target, .. } | Disturbance::Ramp { to: target, .. } => {
+                check("disturbance.target", *target)?
+            }
+            Disturbance::Table { points } => {
+                for (i, p) in points.iter().enumerate() {
+                    check(&format!("disturbance.points[{i}]"), p.1)?;
+                }
+            }
+        }
+        self.valve.validate()?;
+        self.reference_model.validate()?;
+        require_finite("surge_line", self.surge_line)?;
+        require_positive("t_end", self.t_end)?;
+        self.faults.validate()?;
+        if !(self.sample_time.is_finite() && self.sample_time >= 0.0) {
+            return Err(SurgeError::invalid(
+                "sample_time",
+                self.sample_time,
+                "must be >= 0",
+            ));
+        }
+        if self.sample_time > 0.0 && self.t_end / self.sample_time > 1e7 {
+            return Err(SurgeError::invalid(
+                "sample_time",
+                self.sample_time,
+                "gives more than 1e7 samples",
+            ));
+        }
+        if let Plant::Coupled(p) = &self.plant {
+            require_positive("B", p.b)?;
+            require_positive("speed0", p.speed0)?;
+            if let Some(sp) = &p.speed {
+                sp.validate().map_err(|e| match e {
+                    SurgeError::InvalidParameter {
+                        name,
+                        value,
+                        reason,
+                    } => SurgeError::InvalidParameter {
+                        name: name.replace("disturbance", "speed"),
+                        value,
+                        reason,
+                    },
+                    other => other,
+                })?;
+            }
+            if let SpeedFamily::Cubic(c) = &p.characteristic {
+                Cubic::new(c.psi_c0, c.h, c.w)?;
+            }
+            if let Some(sh) = &p.shaft {
+                sh.validate()?;
+                if p.speed.is_some() {
+                    return Err(SurgeError::invalid(
+                        "speed",
+                        p.speed0,
+                        "with a shaft the speed is a state: give the drive, not a speed profile",
+                    ));
+                }
+            }
+            require_non_negative("plant.back_pressure", p.back_pressure)?;
+            if self.is_industrial() && p.measure != Measurement::Duct {
+                return Err(SurgeError::InvalidData {
+                    name: "plant.measure".into(),
+                    reason: "a shaft, a back pressure or an industrial valve needs measure = \"duct\" (the compressor's flow)".into(),
+                });
+            }
+        }
+        if let (Plant::Paper, Some((key, v))) = (&self.plant, self.valve.industrial_key()) {
+            return Err(SurgeError::invalid(
+                key,
+                v,
+                "the paper's loop takes the valve as a flow (co = x): stroke times, characteristic, capacity and dead time need the coupled plant",
+            ));
+        }
+        if self.valve.dead_time > 0.0 && self.sample_time == 0.0 {
+            return Err(SurgeError::invalid(
+                "valve.dead_time",
+                self.valve.dead_time,
+                "a dead time needs a scanned controller (sample_time > 0)",
+            ));
+        }
+        if let Some(d) = &self.detector {
+            d.validate()?;
+            if self.t_end / d.scan > 1e7 {
+                return Err(SurgeError::invalid(
+                    "surge_detector.scan",
+                    d.scan,
+                    "gives more than 1e7 scans",
+                ));
+            }
+        }
+        match self.solver {
+            Solver::Dopri5(o) => o.validate()?,
+            Solver::Rk4 { h } => {
+                require_positive("h", h)?;
+                if self.t_end / h > 1e9 {
+                    return Err(SurgeError::invalid("h", h, "gives more than 1e9 steps"));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Whether the loop runs the industrial plant path (a shaft, a back pressure or an industrial
+    /// valve on the coupled plant).
+    pub fn is_industrial(&self) -> bool {
+        match &self.plant {
+            Plant::Paper => false,
+            Plant::Custom(_) => true,
+            Plant::Coupled(p) => {
+                p.shaft.is_some() || p.back_pressure != 0.0 || !self.valve.is_paper()
+            }
+        }
+    }
+
+    pub(crate) fn d0(&self) -> f64 {
+        self.d0.unwrap_or(match self.start {
+            StartPreset::Rest => self.reference.value(0.0),
+            StartPreset::Zero => 0.0,
+        })
+    }
+}

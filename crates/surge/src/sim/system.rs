@@ -1,0 +1,345 @@
+//! The loop's right-hand side: the state layout, the paper's and the coupled plant's
+//! equations, the control law solved in the loop, and the initial state.
+
+use super::config::*;
+use super::trajectory::*;
+use crate::control::{CONTROLLER_STATES, Controller, LoopStart, Signals, ValveMode};
+use crate::error::{Result, SurgeError};
+use crate::ode::{OdeSystem, find_root};
+
+/// Number of loop states a run stores: `[x, y_m, y_m', ∫e², c0..c5, phi, psi, N, ∫(N_0 − N)]`
+/// (a run without a shaft integrates the first 12 and stores the last two as zero).
+pub const LOOP_STATES: usize = CORE_STATES + 2;
+/// The states of a loop without a shaft.
+pub(crate) const CORE_STATES: usize = 6 + CONTROLLER_STATES;
+pub(crate) const X: usize = 0;
+pub(crate) const YM: usize = 1;
+pub(crate) const YMD: usize = 2;
+pub(crate) const ISE: usize = 3;
+pub(crate) const C0: usize = 4;
+pub(crate) const PHI: usize = C0 + CONTROLLER_STATES;
+pub(crate) const PSI: usize = PHI + 1;
+pub(crate) const SPEED: usize = PSI + 1;
+pub(crate) const GOV: usize = SPEED + 1;
+
+/// The loop's right-hand side for one valve mode (or the state-determined mode).
+pub(crate) struct LoopSystem<'a, K, const N: usize> {
+    pub cfg: &'a LoopConfig,
+    pub controller: &'a K,
+    pub mode: Option<ValveMode>,
+    pub d0: f64,
+    pub u_held: Option<f64>,
+    pub faults: FaultState,
+    /// Surges counted by the detector (for the safety-on shift).
+    pub surges: u32,
+    /// The industrial plant path ([`LoopConfig::is_industrial`]).
+    pub industrial: bool,
+    /// Steady drive torque (shaft runs).
+    pub td0: f64,
+}
+
+impl<K, const N: usize> Clone for LoopSystem<'_, K, N> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+
+// Every field is a reference or plain data, whatever `K` is.
+impl<K, const N: usize> Copy for LoopSystem<'_, K, N> {}
+
+/// The loop's fault state over one segment.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FaultState {
+    /// The measurement held at this value (a missing measurement, bridged).
+    pub hold: Option<f64>,
+    /// Fail-safe: valve commanded fully open, controller frozen.
+    pub failsafe: bool,
+    /// The valve is stuck.
+    pub stuck: bool,
+}
+
+pub(crate) struct Evaluated {
+    pub sample: LoopSample,
+    pub ydot: f64,
+    pub denominator: f64,
+    pub dphi: f64,
+    pub dpsi: f64,
+    pub signals: Signals,
+    /// Industrial path: the valve's rate, the speed's rate and the governor error.
+    pub xdot: f64,
+    pub dn: f64,
+    pub dgov: f64,
+}
+
+impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
+    // Always inlined into the right-hand side, so that the signals it does not need are never built.
+    #[inline(always)]
+    pub fn evaluate(&self, t: f64, s: &[f64; N]) -> Evaluated {
+        if self.industrial {
+            return self.evaluate_industrial(t, s);
+        }
+        let cfg = self.cfg;
+        let valve = &cfg.valve;
+        let (d, dd) = cfg.disturbance.value(self.d0, t);
+        let r = cfg.reference.value(t);
+        let x = s[X];
+        let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
+        let linear = mode == ValveMode::Linear;
+        let co = match mode {
+            ValveMode::Low => valve.co_min,
+            ValveMode::High => valve.co_max,
+            ValveMode::Linear => x,
+        };
+        let inv_tau = 1.0 / valve.tau;
+        let (q, x_term) = if linear {
+            (inv_tau, -x * inv_tau)
+        } else {
+            (0.0, 0.0)
+        };
+        // y' = p + q u
+        let (y, p, phi, psi, dphi, dpsi) = match &cfg.plant {
+            Plant::Paper | Plant::Custom(_) => (d + co, dd + x_term, d + co, 0.0, 0.0, 0.0),
+            Plant::Coupled(plant) => {
+                let (n, dn) = plant.speed_at(t);
+                let family = &plant.characteristic;
+                let b = plant.b * n;
+                let (phi, psi) = (s[PHI], s[PSI]);
+                // Process throttle g(t) = d / sqrt(psi_c(d; N)); its rate through d and N.
+                let (psi_d, slope_d) = family.eval(d, n);
+                let psi_d = psi_d.max(1e-12);
+                let g = d / psi_d.sqrt();
+                let dpsi_dn = family.speed_derivative(d, n);
+                let dpsi_d = slope_d * dd + dpsi_dn * dn;
+                let dg = dd / psi_d.sqrt() - d * dpsi_d / (2.0 * psi_d * psi_d.sqrt());
+                let sq = psi.abs().sqrt();
+                let phi_t = g * sq.copysign(psi);
+                let dphi = b * (family.eval(phi, n).0 - psi);
+                let dpsi = (phi - phi_t - co) / b;
+                match plant.measure {
+                    Measurement::Outflow => {
+                        let p = dg * sq.copysign(psi) + g * dpsi / (2.0 * sq.max(1e-12)) + x_term;
+                        (phi_t + co, p, phi, psi, dphi, dpsi)
+                    }
+                    Measurement::Duct => (phi, dphi, phi, psi, dphi, dpsi),
+                }
+            }
+        };
+        let q = match &cfg.plant {
+            Plant::Coupled(CoupledPlant {
+                measure: Measurement::Duct,
+                ..
+            }) => 0.0,
+            _ => q,
+        };
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        // What the controller sees: the measurement, or the held last good value.
+        let (y_meas, p, q) = match self.faults.hold {
+            Some(v) => (v, 0.0, 0.0),
+            None => (y, p, q),
+        };
+        let signals = Signals {
+            t,
+            r,
+            y: y_meas,
+            ym: s[YM],
+            x,
+            mode,
+            tau_v: valve.tau,
+            inv_tau_v: inv_tau,
+            limits: (valve.co_min, valve.co_max),
+            frozen: self.faults.failsafe,
+            psi,
+            n: match &cfg.plant {
+                Plant::Paper | Plant::Custom(_) => 1.0,
+                Plant::Coupled(p) => p.speed_at(t).0,
+            },
+            surges: self.surges,
+            scan: cfg.sample_time,
+        };
+        let held = if self.faults.failsafe {
+            Some(cfg.faults.failsafe_command)
+        } else {
+            self.u_held
+        };
+        let (u, denominator) = match held {
+            Some(u) => (u, 1.0),
+            None => {
+                let law = self.controller.law(&signals, c);
+                let denominator = 1.0 - law.slope * q;
+                ((law.offset + law.slope * p) / denominator, denominator)
+            }
+        };
+        let ydot = p + q * u;
+        let k = self.controller.gains(c);
+        Evaluated {
+            sample: LoopSample {
+                t,
+                d,
+                x,
+                co,
+                y,
+                ym: s[YM],
+                u,
+                k1: k[0],
+                k2: k[1],
+                k3: k[2],
+                phi,
+                psi,
+                r,
+                n: signals.n,
+            },
+            ydot,
+            denominator,
+            dphi,
+            dpsi,
+            signals,
+            xdot: 0.0,
+            dn: 0.0,
+            dgov: 0.0,
+        }
+    }
+}
+
+impl<K: Controller, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
+    #[inline]
+    fn rhs(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
+        let ev = self.evaluate(t, s);
+        let u = if ev.denominator.abs() < 1e-9 {
+            f64::NAN
+        } else {
+            ev.sample.u
+        };
+        let rm = &self.cfg.reference_model;
+        ds[X] = if self.faults.stuck {
+            0.0
+        } else if self.industrial {
+            ev.xdot
+        } else {
+            (u - s[X]) * ev.signals.inv_tau_v
+        };
+        ds[YM] = s[YMD];
+        ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
+        let e = ev.sample.r - ev.sample.y;
+        ds[ISE] = e * e;
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let mut dc = [0.0; CONTROLLER_STATES];
+        self.controller
+            .derivatives(&ev.signals, ev.ydot, u, c, &mut dc);
+        ds[C0..C0 + CONTROLLER_STATES].copy_from_slice(&dc);
+        ds[PHI] = ev.dphi;
+        ds[PSI] = ev.dpsi;
+        if N > GOV {
+            ds[SPEED] = ev.dn;
+            ds[GOV] = ev.dgov;
+        }
+    }
+}
+
+/// The initial loop state for a preset, and the steady drive torque (0 without a shaft).
+pub(crate) fn initial_state<K: Controller, const N: usize>(
+    cfg: &LoopConfig,
+    controller: &K,
+    d0: f64,
+) -> Result<([f64; N], f64)> {
+    let mut s = [0.0; N];
+    let zero = cfg.start == StartPreset::Zero;
+    let r0 = cfg.reference.value(0.0);
+    s[X] = 0.0;
+    s[YM] = if zero { 0.0 } else { r0 };
+    let co0 = cfg.valve.recycle_flow(0.0);
+    let industrial = cfg.is_industrial();
+    let mut td0 = 0.0;
+    let y0 = match &cfg.plant {
+        Plant::Paper => d0 + co0,
+        Plant::Custom(u) => {
+            let rest = if zero {
+                [0.0; 2]
+            } else {
+                u.0.rest(d0, &cfg.valve)?
+            };
+            s[PHI] = rest[0];
+            s[PSI] = rest[1];
+            rest[0]
+        }
+        Plant::Coupled(p) => {
+            let n0 = p.speed0;
+            if N > GOV {
+                s[SPEED] = n0;
+            }
+            // At rest: psi = psi_c(phi), phi = g(d0) sqrt(psi) + co. Zero start: phi = psi = 0.
+            if zero {
+                0.0
+            } else {
+                let psi_at = |phi: f64| p.characteristic.eval(phi, n0).0;
+                let psi_d = psi_at(d0);
+                let pb = p.back_pressure;
+                if !(psi_d > pb) || !(d0 > 0.0) {
+                    return Err(SurgeError::invalid(
+                        "d0",
+                        d0,
+                        "the coupled plant needs a positive start flow on the characteristic (above the back pressure)",
+                    ));
+                }
+                let (a, b) = (1e-6, p.characteristic.rest_search_limit(n0));
+                let phi = if industrial {
+                    // The rest point with the recycle shut is phi = d0; an open recycle moves it
+                    // right (f(d0) = −co <= 0).
+                    let g = d0 / (psi_d - pb).sqrt();
+                    let f = |phi: f64| {
+                        let psi = psi_at(phi);
+                        phi - g * (psi - pb).max(0.0).sqrt() - cfg.valve.flow(0.0, psi)
+                    };
+                    let (fa, fb) = (f(d0), f(b));
+                    if fa > 0.0 || fb < 0.0 {
+                        return Err(SurgeError::invalid(
+                            "d0",
+                            d0,
+                            "no rest point of the coupled plant",
+                        ));
+                    }
+                    if fa == 0.0 {
+                        d0
+                    } else {
+                        find_root(&f, d0, fa, b, fb, 1e-15)
+                    }
+                } else {
+                    let g = d0 / psi_d.sqrt();
+                    let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
+                    let (fa, fb) = (f(a), f(b));
+                    if fa > 0.0 || fb < 0.0 {
+                        return Err(SurgeError::invalid(
+                            "d0",
+                            d0,
+                            "no rest point of the coupled plant",
+                        ));
+                    }
+                    find_root(&f, a, fa, b, fb, 1e-15)
+                };
+                s[PHI] = phi;
+                s[PSI] = psi_at(phi);
+                if let Some(sh) = &p.shaft {
+                    td0 = sh.compressor_torque(phi, s[PSI], n0) + sh.load_torque(n0);
+                }
+                if industrial {
+                    phi
+                } else {
+                    let g = d0 / psi_d.sqrt();
+                    g * s[PSI].sqrt() + co0
+                }
+            }
+        }
+    };
+    let start = LoopStart {
+        r: r0,
+        y: y0,
+        zero,
+        limits: (cfg.valve.co_min, cfg.valve.co_max),
+    };
+    let c = controller.initial_state(&start);
+    s[C0..C0 + CONTROLLER_STATES].copy_from_slice(&c);
+    Ok((s, td0))
+}

@@ -1,0 +1,237 @@
+//! What a run returns: its segments with the valve mode and discrete state they ran in, its
+//! events, and every named signal read off them.
+
+use super::config::*;
+use super::faults::FaultRecord;
+use super::metrics::{LoopMetrics, SurgeEvent};
+use super::surge_detector::DetectedSurge;
+use super::system::*;
+use crate::control::{CONTROLLER_STATES, Controller, ValveMode};
+use crate::error::{Result, SurgeError, require_finite, require_positive};
+use crate::ode::{DenseSegment, Stats};
+
+/// One instant of a run, every named signal.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct LoopSample {
+    /// Time.
+    pub t: f64,
+    /// Disturbance (upstream flow).
+    pub d: f64,
+    /// Valve linear state.
+    pub x: f64,
+    /// Recycle flow.
+    pub co: f64,
+    /// Measured flow.
+    pub y: f64,
+    /// Reference-model output.
+    pub ym: f64,
+    /// Controller output.
+    pub u: f64,
+    /// Gain k1.
+    pub k1: f64,
+    /// Gain k2.
+    pub k2: f64,
+    /// Gain k3.
+    pub k3: f64,
+    /// Compressor flow (coupled plant; `y` for the paper loop).
+    pub phi: f64,
+    /// Plenum pressure (coupled plant; 0 for the paper loop).
+    pub psi: f64,
+    /// Reference.
+    pub r: f64,
+    /// Normalised rotor speed.
+    pub n: f64,
+}
+
+/// One accepted step of a run and the valve mode it ran in (`None`: read off the state).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopSegment {
+    /// The interpolant.
+    pub seg: DenseSegment<LOOP_STATES>,
+    /// The mode.
+    pub mode: Option<ValveMode>,
+    /// The held controller output (sampled-data control), if any.
+    pub u_held: Option<f64>,
+    /// The fault state.
+    pub faults: FaultState,
+    /// Surges the detector had counted when the step was taken.
+    pub surges: u32,
+}
+
+/// A located valve switch.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct SwitchEvent {
+    /// Time.
+    pub t: f64,
+    /// Mode before.
+    pub from: ValveMode,
+    /// Mode after.
+    pub to: ValveMode,
+}
+
+/// The result of a run.
+#[derive(Debug, Clone)]
+pub struct LoopResponse {
+    /// Every step.
+    pub segments: Vec<LoopSegment>,
+    /// Valve switches (DOPRI5 runs only).
+    pub switches: Vec<SwitchEvent>,
+    /// Integrator counters.
+    pub stats: Stats,
+    /// Faults declared during the run.
+    pub faults: Vec<FaultRecord>,
+    /// Metrics.
+    pub metrics: LoopMetrics,
+    /// Surge and flow-reversal events of the compressor flow, in time order.
+    pub surge_events: Vec<SurgeEvent>,
+    /// The final sample.
+    pub last: LoopSample,
+    /// Surges the loop's detector found (empty without one).
+    pub detections: Vec<DetectedSurge>,
+    /// When the detector's counter latched.
+    pub latched_at: Option<f64>,
+    /// The drive torque that holds the start at rest (0 without a shaft).
+    pub drive_torque0: f64,
+}
+
+/// A stored segment widened to [`LOOP_STATES`] (a run without a shaft integrates fewer).
+pub(crate) fn widen<const N: usize>(seg: &DenseSegment<N>) -> DenseSegment<LOOP_STATES> {
+    let w = |a: &[f64; N]| {
+        let mut o = [0.0; LOOP_STATES];
+        o[..N].copy_from_slice(a);
+        o
+    };
+    DenseSegment {
+        t0: seg.t0,
+        t1: seg.t1,
+        h: seg.h,
+        y0: w(&seg.y0),
+        y1: w(&seg.y1),
+        r: [
+            w(&seg.r[0]),
+            w(&seg.r[1]),
+            w(&seg.r[2]),
+            w(&seg.r[3]),
+            w(&seg.r[4]),
+        ],
+    }
+}
+
+/// The system a stored segment ran under (for reading signals off it).
+pub(crate) fn stored_system<'a, K: Controller>(
+    cfg: &'a LoopConfig,
+    controller: &'a K,
+    ls: &LoopSegment,
+    td0: f64,
+) -> LoopSystem<'a, K, LOOP_STATES> {
+    LoopSystem {
+        cfg,
+        controller,
+        mode: ls.mode,
+        d0: cfg.d0(),
+        u_held: ls.u_held,
+        faults: ls.faults,
+        surges: ls.surges,
+        industrial: cfg.is_industrial(),
+        td0,
+    }
+}
+
+pub(crate) fn has_shaft(cfg: &LoopConfig) -> bool {
+    matches!(&cfg.plant, Plant::Coupled(p) if p.shaft.is_some())
+}
+
+/// The end of a run without its trajectory or metrics (the fast path of benchmarks and sweeps
+/// that need only the final state): the same integration as [`simulate_loop`].
+#[derive(Debug, Clone)]
+pub struct LoopFinal {
+    /// Final state `[x, y_m, y_m', ∫e², c0..c5, phi, psi, N, ∫(N_0 − N)]`.
+    pub state: [f64; LOOP_STATES],
+    /// Final signals.
+    pub sample: LoopSample,
+    /// Counters.
+    pub stats: Stats,
+    /// Number of located valve switches.
+    pub switches: usize,
+}
+
+impl LoopResponse {
+    /// The controller's states at the end of the run.
+    pub fn final_controller_state(&self) -> [f64; CONTROLLER_STATES] {
+        self.segments
+            .last()
+            .map(|s| {
+                s.seg.y1[C0..C0 + CONTROLLER_STATES]
+                    .try_into()
+                    .unwrap_or([0.0; CONTROLLER_STATES])
+            })
+            .unwrap_or([0.0; CONTROLLER_STATES])
+    }
+
+    /// Every signal on a uniform grid of spacing `dt` (plus the final time).
+    pub fn sample<K: Controller>(
+        &self,
+        cfg: &LoopConfig,
+        controller: &K,
+        dt: f64,
+    ) -> Result<Vec<LoopSample>> {
+        let mut out = Vec::new();
+        self.for_each_sample(cfg, controller, dt, |s| {
+            out.push(*s);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
+    /// Visit every signal on a uniform grid of spacing `dt` (plus the final time) without
+    /// collecting them (for streaming a long trajectory to a file). `f` may stop the walk with
+    /// an error.
+    pub fn for_each_sample<K: Controller>(
+        &self,
+        cfg: &LoopConfig,
+        controller: &K,
+        dt: f64,
+        mut f: impl FnMut(&LoopSample) -> Result<()>,
+    ) -> Result<()> {
+        require_positive("dt", dt)?;
+        let t_end = self.segments.last().map(|s| s.seg.t1).unwrap_or(0.0);
+        let n = (t_end / dt + 1e-9).floor() as usize;
+        let mut k = 0;
+        let mut last_t = f64::NEG_INFINITY;
+        for i in 0..=n {
+            let t = (i as f64 * dt).min(t_end);
+            while k + 1 < self.segments.len() && self.segments[k].seg.t1 < t {
+                k += 1;
+            }
+            let ls = &self.segments[k];
+            let sys = stored_system(cfg, controller, ls, self.drive_torque0);
+            f(&sys.evaluate(t, &ls.seg.eval(t)).sample)?;
+            last_t = t;
+        }
+        if t_end - last_t > 1e-9 * dt {
+            f(&self.last)?;
+        }
+        Ok(())
+    }
+
+    /// Every signal at one time `t` of the run (clamped to the run).
+    pub fn sample_at<K: Controller>(
+        &self,
+        cfg: &LoopConfig,
+        controller: &K,
+        t: f64,
+    ) -> Result<LoopSample> {
+        require_finite("t", t)?;
+        let k = self
+            .segments
+            .partition_point(|s| s.seg.t1 < t)
+            .min(self.segments.len().saturating_sub(1));
+        let ls = self.segments.get(k).ok_or(SurgeError::InvalidData {
+            name: "run".into(),
+            reason: "no steps".into(),
+        })?;
+        let t = t.clamp(ls.seg.t0, ls.seg.t1);
+        let sys = stored_system(cfg, controller, ls, self.drive_torque0);
+        Ok(sys.evaluate(t, &ls.seg.eval(t)).sample)
+    }
+}
