@@ -125,6 +125,7 @@ pub struct Dopri5<const N: usize> {
     ln_facold: f64,
     last_rejected: bool,
     segment: DenseSegment<N>,
+    t_end: f64,
 }
 
 #[inline]
@@ -176,6 +177,7 @@ impl<const N: usize> Dopri5<N> {
                 y1: y0,
                 r: [[0.0; N]; 5],
             },
+            t_end,
         };
         s.restart(sys, t0, y0, t_end)?;
         Ok(s)
@@ -190,6 +192,7 @@ impl<const N: usize> Dopri5<N> {
         y: [f64; N],
         t_end: f64,
     ) -> Result<()> {
+        self.t_end = t_end;
         self.t = t;
         self.y = y;
         sys.rhs(t, &y, &mut self.k1);
@@ -277,6 +280,11 @@ impl<const N: usize> Dopri5<N> {
     pub fn segment(&self) -> &DenseSegment<N> {
         &self.segment
     }
+    /// The end time it heads for (the bound of its first-step guess).
+    pub fn t_end(&self) -> f64 {
+        self.t_end
+    }
+
     /// The step size the controller proposes next.
     pub fn step_size(&self) -> f64 {
         self.h

@@ -6,10 +6,12 @@
 mod dopri5;
 mod event;
 mod rk4;
+mod stepper;
 
 pub use dopri5::{Dopri5, Dopri5Options};
 pub use event::{Direction, Event, EventDetector, EventHit, find_root};
 pub use rk4::Rk4;
+pub use stepper::{Rk4Stepper, Stepper};
 
 use crate::error::Result;
 

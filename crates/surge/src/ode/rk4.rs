@@ -57,7 +57,7 @@ impl Rk4 {
 
 impl Rk4 {
     /// The number of steps from `t0` to `t_end` (the last one shortened), with the checks.
-    fn step_count(&self, t0: f64, t_end: f64) -> Result<usize> {
+    pub(crate) fn step_count(&self, t0: f64, t_end: f64) -> Result<usize> {
         require_positive("h", self.h)?;
         if !t0.is_finite() || !t_end.is_finite() || t_end <= t0 {
             return Err(SurgeError::invalid(

@@ -2,7 +2,7 @@
 //! scans, for RK4 and DOPRI5.
 
 use super::config::*;
-use super::faults::{FaultCause, FaultRecord};
+use super::faults::FaultRecord;
 use super::metrics::compute_metrics;
 use super::scans::*;
 use super::surge_detector::DetectedSurge;
@@ -10,7 +10,11 @@ use super::system::*;
 use super::trajectory::*;
 use crate::control::{CONTROLLER_STATES, Controller, ValveMode};
 use crate::error::{Result, SurgeError};
-use crate::ode::{DenseSegment, Direction, Dopri5, Event, EventDetector, Integrator, Rk4, Stats};
+use super::monitors::{FaultMonitor, SensorMonitor, StuckValveMonitor};
+use crate::ode::{
+    DenseSegment, Direction, Dopri5, Event, EventDetector, OdeSystem, Rk4, Rk4Stepper, Stats,
+    Stepper,
+};
 
 /// The most steps a run keeps (each ~1 KB with its metrics samples, so about 2 GB): a run that
 /// needs more stops with a named error instead of exhausting memory.
@@ -187,46 +191,26 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let mut segments: Vec<LoopSegment> = Vec::new();
     let mut switches = Vec::new();
     let mut faults: Vec<FaultRecord> = Vec::new();
-    let mut stats = Stats::default();
-    // The fault state from `t` on (a function of time, plus the value held at the dropout).
-    let fault_state = |t: f64,
-                       s: &[f64; N],
-                       sys: &LoopSystem<'_, K, N>,
-                       faults: &mut Vec<FaultRecord>|
+    // The fault monitors, in the order they act at a breakpoint.
+    let mut sensor = SensorMonitor {
+        faults: &cfg.faults,
+    };
+    let mut valve_monitor = StuckValveMonitor {
+        faults: &cfg.faults,
+        valve: &cfg.valve,
+        disagree_since: None,
+        declared: false,
+    };
+    let mut monitors: [&mut dyn FaultMonitor<K, N>; 2] = [&mut sensor, &mut valve_monitor];
+    let at_breakpoint = |monitors: &mut [&mut dyn FaultMonitor<K, N>; 2],
+                         sys: &LoopSystem<'_, K, N>,
+                         t: f64,
+                         s: &[f64; N],
+                         faults: &mut Vec<FaultRecord>|
      -> FaultState {
-        let f = &cfg.faults;
         let mut st = sys.faults;
-        let eps = 1e-12 * t.abs().max(1.0);
-        if let Some((t_fail, cause)) = f.failsafe_time() {
-            let reading = f.sensor_reading(t, sys.evaluate(t, s).sample.y);
-            let detected = match cause {
-                FaultCause::SensorNotFinite => !reading.is_finite(),
-                _ => t + eps >= t_fail,
-            };
-            if detected && !st.failsafe {
-                st.failsafe = true;
-                st.hold = None;
-                faults.push(FaultRecord { t, cause });
-            }
-        }
-        match f.hold_interval() {
-            Some((a, b)) if t + eps >= a && t + eps < b && !st.failsafe => {
-                if st.hold.is_none() {
-                    st.hold = Some(
-                        LoopSystem {
-                            faults: FaultState::default(),
-                            ..*sys
-                        }
-                        .evaluate(t, s)
-                        .signals
-                        .y,
-                    );
-                }
-            }
-            _ => st.hold = None,
-        }
-        if let Some(t_stuck) = f.valve_stuck_at {
-            st.stuck = t + eps >= t_stuck;
+        for m in monitors.iter_mut() {
+            m.at_breakpoint(sys, t, s, &mut st, faults);
         }
         st
     };
@@ -241,35 +225,11 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         industrial: cfg.is_industrial(),
         td0,
     };
-    sys.faults = fault_state(0.0, &s0, &sys, &mut faults);
+    sys.faults = at_breakpoint(&mut monitors, &sys, 0.0, &s0, &mut faults);
     let mut scans = Scans::new(cfg);
-    let flags0 =
-        (if ts > 0.0 { SAMPLE } else { 0 }) | (if cfg.detector.is_some() { DETECT } else { 0 });
+    let flags0 = (if ts > 0.0 { SAMPLE } else { 0 })
+        | (if cfg.detector.is_some() { DETECT } else { 0 });
     scans.at(&mut sys, 0.0, &mut s0, flags0, true);
-    // Stuck-valve detection: command and position disagree for longer than detect_time.
-    let mut disagree_since: Option<f64> = None;
-    let mut stuck_declared = false;
-    let mut watch = |t: f64, ev: &Evaluated, faults: &mut Vec<FaultRecord>| {
-        if stuck_declared {
-            return;
-        }
-        let target = ev.sample.u.clamp(cfg.valve.co_min, cfg.valve.co_max);
-        let position = ev.sample.x.clamp(cfg.valve.co_min, cfg.valve.co_max);
-        if (target - position).abs() > cfg.faults.disagreement
-            && cfg.faults.valve_stuck_at.is_some_and(|ts| t >= ts)
-        {
-            let since = *disagree_since.get_or_insert(t);
-            if t - since >= cfg.faults.detect_time {
-                faults.push(FaultRecord {
-                    t,
-                    cause: FaultCause::ValveStuck,
-                });
-                stuck_declared = true;
-            }
-        } else {
-            disagree_since = None;
-        }
-    };
     let gains_of = |y: &[f64; N]| {
         controller.gains(
             y[C0..C0 + CONTROLLER_STATES]
@@ -284,158 +244,144 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         faults: sys.faults,
         surges: sys.surges,
     };
-    match cfg.solver {
-        Solver::Rk4 { h } => {
-            let mut t = 0.0;
-            let mut s = s0;
-            for &(tb, flags) in &breaks {
-                if !keep {
-                    // Final-state-only path: no dense output, gains checked at the breakpoints.
-                    let (y, st) = Rk4 { h }.integrate_final(&sys, t, s, tb)?;
-                    stats += st;
-                    check_gains(tb, gains_of(&y))?;
-                    let seg = DenseSegment {
-                        t0: t,
-                        t1: tb,
-                        h: tb - t,
-                        y0: s,
-                        y1: y,
-                        r: [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
-                    };
-                    segments.clear();
-                    segments.push(segment(&seg, &sys, None));
-                    t = tb;
-                    s = y;
-                } else {
-                    let mut err = None;
-                    let frozen = sys;
-                    let sol = Rk4 { h }.integrate(&sys, t, s, tb, &mut [], &mut |seg| {
-                        if err.is_none() {
-                            err = check_gains(seg.t1, gains_of(&seg.y1)).err();
-                        }
-                        segments.push(segment(seg, &frozen, None));
-                        if err.is_none() {
-                            err = check_stored(segments.len(), seg.t1).err();
-                        }
-                    })?;
-                    if let Some(e) = err {
-                        return Err(e);
-                    }
-                    stats += sol.stats;
-                    t = sol.t;
-                    s = sol.y;
-                }
-                let ev = sys.evaluate(t, &s);
-                watch(t, &ev, &mut faults);
-                sys.faults = fault_state(t, &s, &sys, &mut faults);
-                scans.at(&mut sys, t, &mut s, flags, false);
-            }
-        }
-        Solver::Dopri5(opts) => {
-            let lo = cfg.valve.co_min;
-            let hi = cfg.valve.co_max;
-            let g_lo = move |_t: f64, s: &[f64; N]| s[X] - lo;
-            let g_hi = move |_t: f64, s: &[f64; N]| s[X] - hi;
-            let all_events = [
-                Event::new(&g_lo, Direction::Either, true),
-                Event::new(&g_hi, Direction::Either, true),
-            ];
-            // A stroke-limited valve's command is clamped to its range, so its position never
-            // crosses the ends: no switches to locate, the mode is read off the state.
-            let stroked = cfg.valve.open_time.is_some() || cfg.valve.close_time.is_some();
-            let events: &[Event<'_, N>] = if stroked { &[] } else { &all_events };
-            let mut mode = cfg.valve.mode_of(s0[X]);
-            sys.mode = if stroked { None } else { Some(mode) };
-            // No algebraic loop where the sensor reads a state (the duct flow, a user's plant).
-            let duct = matches!(
-                cfg.plant,
-                Plant::Coupled(CoupledPlant {
-                    measure: Measurement::Duct,
-                    ..
-                }) | Plant::Custom(_)
-            );
-            let mut stepper = Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?;
-            let mut detector = EventDetector::new(events, 0.0, &s0);
-            let mut hits = Vec::new();
-            let mut bi = 0;
-            while stepper.t() < cfg.t_end {
-                let (tb, flags) = breaks[bi];
-                let seg = *stepper.step(&sys, tb)?;
+    // The valve's switches at co_min and co_max are located as events on DOPRI5's interpolant
+    // (the mode is carried); RK4, and a stroke-limited valve whose command is clamped to its
+    // range, read the mode off the state.
+    let lo = cfg.valve.co_min;
+    let hi = cfg.valve.co_max;
+    let g_lo = move |_t: f64, s: &[f64; N]| s[X] - lo;
+    let g_hi = move |_t: f64, s: &[f64; N]| s[X] - hi;
+    let all_events = [
+        Event::new(&g_lo, Direction::Either, true),
+        Event::new(&g_hi, Direction::Either, true),
+    ];
+    let stroked = cfg.valve.open_time.is_some() || cfg.valve.close_time.is_some();
+    let located = matches!(cfg.solver, Solver::Dopri5(_)) && !stroked;
+    let events: &[Event<'_, N>] = if located { &all_events } else { &[] };
+    let mut mode = cfg.valve.mode_of(s0[X]);
+    sys.mode = if located { Some(mode) } else { None };
+    // No algebraic loop where the sensor reads a state (the duct flow, a user's plant).
+    let duct = matches!(
+        cfg.plant,
+        Plant::Coupled(CoupledPlant {
+            measure: Measurement::Duct,
+            ..
+        }) | Plant::Custom(_)
+    );
+    let mut stepper: AnyStepper<N> = match cfg.solver {
+        Solver::Rk4 { h } => AnyStepper::Rk4(Rk4Stepper::new(Rk4 { h }, 0.0, s0)),
+        Solver::Dopri5(opts) => AnyStepper::Dopri5(Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?),
+    };
+    let mut detector = EventDetector::new(events, 0.0, &s0);
+    let mut hits = Vec::new();
+    let mut bi = 0;
+    // The state the driver last stood at, and when.
+    let (mut t_at, mut y_at) = (0.0, s0);
+    while stepper.t() < cfg.t_end {
+        let (tb, flags) = breaks[bi];
+        let jumped = if keep { None } else { stepper.jump(&sys, tb) };
+        if let Some(y) = jumped {
+            // Final-state-only path: no dense output, gains checked at the breakpoints.
+            let y = y?;
+            check_gains(tb, gains_of(&y))?;
+            let seg = DenseSegment {
+                t0: t_at,
+                t1: tb,
+                h: tb - t_at,
+                y0: y_at,
+                y1: y,
+                r: [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
+            };
+            segments.clear();
+            segments.push(segment(&seg, &sys, sys.mode));
+            (t_at, y_at) = (tb, y);
+        } else {
+            let seg = stepper.step(&sys, tb)?;
+            let k_end = gains_of(&seg.y1);
+            check_gains(seg.t1, k_end)?;
+            // The algebraic loop u (1 − slope q) = …: only in the valve's linear region with a
+            // live measurement; cheap when the controller tells its slope.
+            let in_loop = located
+                && mode == ValveMode::Linear
+                && sys.u_held.is_none()
+                && !sys.faults.failsafe
+                && sys.faults.hold.is_none()
+                && !duct;
+            if in_loop {
                 let c_end: &[f64; CONTROLLER_STATES] = seg.y1[C0..C0 + CONTROLLER_STATES]
                     .try_into()
                     .unwrap_or(&[0.0; CONTROLLER_STATES]);
-                let k_end = controller.gains(c_end);
-                check_gains(seg.t1, k_end)?;
-                // The algebraic loop u (1 − slope q) = …: only in the valve's linear region with a
-                // live measurement; cheap when the controller tells its slope.
-                let in_loop = mode == ValveMode::Linear
-                    && sys.u_held.is_none()
-                    && !sys.faults.failsafe
-                    && sys.faults.hold.is_none()
-                    && !duct;
-                if in_loop {
-                    let denominator = match controller.ydot_slope(c_end) {
-                        Some(slope) => 1.0 - slope / cfg.valve.tau,
-                        None => sys.evaluate(seg.t1, &seg.y1).denominator,
-                    };
-                    if denominator.abs() < 1e-6 {
-                        return Err(SurgeError::SingularAlgebraicLoop {
-                            t: seg.t1,
-                            denominator,
-                            k3: k_end[2],
-                        });
-                    }
-                }
-                hits.clear();
-                if let Some(hit) = detector.process(events, &seg, &mut hits) {
-                    if !keep {
-                        segments.clear();
-                    }
-                    segments.push(segment(&seg.truncated(hit.t), &sys, Some(mode)));
-                    let new_mode = match (hit.index, mode) {
-                        (0, ValveMode::Low) => ValveMode::Linear,
-                        (0, _) => ValveMode::Low,
-                        (_, ValveMode::High) => ValveMode::Linear,
-                        (_, _) => ValveMode::High,
-                    };
-                    switches.push(SwitchEvent {
-                        t: hit.t,
-                        from: mode,
-                        to: new_mode,
+                let denominator = match controller.ydot_slope(c_end) {
+                    Some(slope) => 1.0 - slope / cfg.valve.tau,
+                    None => sys.evaluate(seg.t1, &seg.y1).denominator,
+                };
+                if denominator.abs() < 1e-6 {
+                    return Err(SurgeError::SingularAlgebraicLoop {
+                        t: seg.t1,
+                        denominator,
+                        k3: k_end[2],
                     });
-                    mode = new_mode;
-                    sys.mode = Some(mode);
-                    let mut y = hit.y;
-                    // Put x exactly on the boundary it crossed.
-                    y[X] = if hit.index == 0 { lo } else { hi };
-                    stepper.restart(&sys, hit.t, y, cfg.t_end)?;
-                    detector = EventDetector::new(events, hit.t, &y);
-                    let side = match (hit.index, mode) {
-                        (0, ValveMode::Low) | (1, ValveMode::Linear) => -f64::MIN_POSITIVE,
-                        _ => f64::MIN_POSITIVE,
-                    };
-                    detector.set_last(hit.index, side);
-                    continue;
                 }
+            }
+            hits.clear();
+            if let Some(hit) = detector.process(events, &seg, &mut hits) {
                 if !keep {
                     segments.clear();
                 }
-                segments.push(segment(&seg, &sys, Some(mode)));
-                check_stored(segments.len(), seg.t1)?;
-                if cfg.faults.valve_stuck_at.is_some() {
-                    watch(seg.t1, &sys.evaluate(seg.t1, &seg.y1), &mut faults);
-                }
-                if seg.t1 >= tb && bi + 1 < breaks.len() {
-                    bi += 1;
-                    let mut y = seg.y1;
-                    sys.faults = fault_state(seg.t1, &y, &sys, &mut faults);
-                    scans.at(&mut sys, seg.t1, &mut y, flags, false);
-                    stepper.restart(&sys, seg.t1, y, cfg.t_end)?;
+                segments.push(segment(&seg.truncated(hit.t), &sys, Some(mode)));
+                let new_mode = match (hit.index, mode) {
+                    (0, ValveMode::Low) => ValveMode::Linear,
+                    (0, _) => ValveMode::Low,
+                    (_, ValveMode::High) => ValveMode::Linear,
+                    (_, _) => ValveMode::High,
+                };
+                switches.push(SwitchEvent {
+                    t: hit.t,
+                    from: mode,
+                    to: new_mode,
+                });
+                mode = new_mode;
+                sys.mode = Some(mode);
+                let mut y = hit.y;
+                // Put x exactly on the boundary it crossed.
+                y[X] = if hit.index == 0 { lo } else { hi };
+                stepper.restart(&sys, hit.t, y)?;
+                (t_at, y_at) = (hit.t, y);
+                detector = EventDetector::new(events, hit.t, &y);
+                let side = match (hit.index, mode) {
+                    (0, ValveMode::Low) | (1, ValveMode::Linear) => -f64::MIN_POSITIVE,
+                    _ => f64::MIN_POSITIVE,
+                };
+                detector.set_last(hit.index, side);
+                continue;
+            }
+            if !keep {
+                segments.clear();
+            }
+            segments.push(segment(&seg, &sys, sys.mode));
+            check_stored(segments.len(), seg.t1)?;
+            (t_at, y_at) = (seg.t1, seg.y1);
+            if cfg.faults.valve_stuck_at.is_some() {
+                let ev = sys.evaluate(seg.t1, &seg.y1);
+                for m in monitors.iter_mut() {
+                    m.after_step(seg.t1, &ev, &mut faults);
                 }
             }
-            stats = stepper.stats();
+            if seg.t1 < tb {
+                continue;
+            }
+        }
+        // At the breakpoint: the monitors, then the scans; the stepper restarts from there.
+        if bi + 1 < breaks.len() {
+            bi += 1;
+            let mut y = y_at;
+            sys.faults = at_breakpoint(&mut monitors, &sys, tb, &y, &mut faults);
+            scans.at(&mut sys, tb, &mut y, flags, false);
+            y_at = y;
+            stepper.restart(&sys, tb, y)?;
         }
     }
+    let stats = stepper.stats();
     let (detections, latched_at) = match scans.detector {
         Some(d) => (d.detections, d.latched_at),
         None => (vec![], None),
@@ -449,4 +395,44 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         latched_at,
         td0,
     })
+}
+
+/// The loop's integrator: RK4 or DOPRI5, both driven through [`Stepper`].
+enum AnyStepper<const N: usize> {
+    Rk4(Rk4Stepper<N>),
+    Dopri5(Dopri5<N>),
+}
+
+impl<const N: usize> Stepper<N> for AnyStepper<N> {
+    fn t(&self) -> f64 {
+        match self {
+            AnyStepper::Rk4(s) => s.t(),
+            AnyStepper::Dopri5(s) => Stepper::t(s),
+        }
+    }
+    #[inline]
+    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<DenseSegment<N>> {
+        match self {
+            AnyStepper::Rk4(s) => s.step(sys, t_bound),
+            AnyStepper::Dopri5(s) => Stepper::step(s, sys, t_bound),
+        }
+    }
+    fn restart<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: [f64; N]) -> Result<()> {
+        match self {
+            AnyStepper::Rk4(s) => s.restart(sys, t, y),
+            AnyStepper::Dopri5(s) => Stepper::restart(s, sys, t, y),
+        }
+    }
+    fn stats(&self) -> Stats {
+        match self {
+            AnyStepper::Rk4(s) => s.stats(),
+            AnyStepper::Dopri5(s) => Stepper::stats(s),
+        }
+    }
+    fn jump<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Option<Result<[f64; N]>> {
+        match self {
+            AnyStepper::Rk4(s) => s.jump(sys, t_bound),
+            AnyStepper::Dopri5(_) => None,
+        }
+    }
 }

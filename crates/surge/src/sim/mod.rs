@@ -7,6 +7,7 @@ mod driver;
 mod faults;
 mod industrial_plant;
 mod metrics;
+mod monitors;
 mod scans;
 mod stall_loop;
 mod surge_detector;
