@@ -237,12 +237,25 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 .unwrap_or(&[0.0; CONTROLLER_STATES]),
         )
     };
-    let segment = |seg: &DenseSegment<N>, sys: &LoopSystem<'_, K, N>, mode| LoopSegment {
-        seg: widen(seg),
-        mode,
-        u_held: sys.u_held,
-        faults: sys.faults,
-        surges: sys.surges,
+    // A run that keeps its trajectory stores every step (widened to the stored width); one
+    // that needs only its end keeps the last step as integrated and widens it once.
+    let mut last: Option<(DenseSegment<N>, Option<ValveMode>, Option<f64>, FaultState, u32)> =
+        None;
+    let mut store = |segments: &mut Vec<LoopSegment>,
+                     seg: &DenseSegment<N>,
+                     sys: &LoopSystem<'_, K, N>,
+                     mode: Option<ValveMode>| {
+        if keep {
+            segments.push(LoopSegment {
+                seg: widen(seg),
+                mode,
+                u_held: sys.u_held,
+                faults: sys.faults,
+                surges: sys.surges,
+            });
+        } else {
+            last = Some((*seg, mode, sys.u_held, sys.faults, sys.surges));
+        }
     };
     // The valve's switches at co_min and co_max are located as events on DOPRI5's interpolant
     // (the mode is carried); RK4, and a stroke-limited valve whose command is clamped to its
@@ -292,8 +305,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 y1: y,
                 r: [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
             };
-            segments.clear();
-            segments.push(segment(&seg, &sys, sys.mode));
+            store(&mut segments, &seg, &sys, sys.mode);
             (t_at, y_at) = (tb, y);
         } else {
             let seg = stepper.step(&sys, tb)?;
@@ -325,10 +337,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             }
             hits.clear();
             if let Some(hit) = detector.process(events, &seg, &mut hits) {
-                if !keep {
-                    segments.clear();
-                }
-                segments.push(segment(&seg.truncated(hit.t), &sys, Some(mode)));
+                store(&mut segments, &seg.truncated(hit.t), &sys, Some(mode));
                 let new_mode = match (hit.index, mode) {
                     (0, ValveMode::Low) => ValveMode::Linear,
                     (0, _) => ValveMode::Low,
@@ -355,10 +364,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 detector.set_last(hit.index, side);
                 continue;
             }
-            if !keep {
-                segments.clear();
-            }
-            segments.push(segment(&seg, &sys, sys.mode));
+            store(&mut segments, &seg, &sys, sys.mode);
             check_stored(segments.len(), seg.t1)?;
             (t_at, y_at) = (seg.t1, seg.y1);
             if cfg.faults.valve_stuck_at.is_some() {
@@ -382,6 +388,15 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         }
     }
     let stats = stepper.stats();
+    if let Some((seg, mode, u_held, faults, surges)) = last {
+        segments.push(LoopSegment {
+            seg: widen(&seg),
+            mode,
+            u_held,
+            faults,
+            surges,
+        });
+    }
     let (detections, latched_at) = match scans.detector {
         Some(d) => (d.detections, d.latched_at),
         None => (vec![], None),

@@ -8,8 +8,9 @@ use super::trajectory::LoopSample;
 use crate::control::{CONTROLLER_STATES, Controller, Signals, ValveMode};
 
 impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
-    /// Every signal and rate of the industrial plant at `(t, s)`.
-    #[inline(always)]
+    /// Every signal and rate of the industrial plant at `(t, s)` (out of line: the paper's
+    /// loop, the hot path of the benchmarks, stays small).
+    #[inline(never)]
     pub(crate) fn evaluate_industrial(&self, t: f64, s: &[f64; N]) -> Evaluated {
         let cfg = self.cfg;
         let valve = &cfg.valve;
@@ -129,7 +130,7 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
     }
 
     /// A plant of your own: its first state is measured, its second is the valve's pressure.
-    #[inline(always)]
+    #[inline(never)]
     fn evaluate_user(&self, t: f64, s: &[f64; N], u: &super::UserPlant) -> Evaluated {
         let cfg = self.cfg;
         let valve = &cfg.valve;
