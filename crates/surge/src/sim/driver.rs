@@ -4,13 +4,13 @@
 use super::config::*;
 use super::faults::FaultRecord;
 use super::metrics::compute_metrics;
+use super::monitors::{FaultMonitor, SensorMonitor, StuckValveMonitor};
 use super::scans::*;
 use super::surge_detector::DetectedSurge;
 use super::system::*;
 use super::trajectory::*;
 use crate::control::{CONTROLLER_STATES, Controller, ValveMode};
 use crate::error::{Result, SurgeError};
-use super::monitors::{FaultMonitor, SensorMonitor, StuckValveMonitor};
 use crate::ode::{
     DenseSegment, Direction, Dopri5, Event, EventDetector, OdeSystem, Rk4, Rk4Stepper, Stats,
     Stepper,
@@ -227,8 +227,8 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     };
     sys.faults = at_breakpoint(&mut monitors, &sys, 0.0, &s0, &mut faults);
     let mut scans = Scans::new(cfg);
-    let flags0 = (if ts > 0.0 { SAMPLE } else { 0 })
-        | (if cfg.detector.is_some() { DETECT } else { 0 });
+    let flags0 =
+        (if ts > 0.0 { SAMPLE } else { 0 }) | (if cfg.detector.is_some() { DETECT } else { 0 });
     scans.at(&mut sys, 0.0, &mut s0, flags0, true);
     let gains_of = |y: &[f64; N]| {
         controller.gains(
@@ -239,8 +239,13 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     };
     // A run that keeps its trajectory stores every step (widened to the stored width); one
     // that needs only its end keeps the last step as integrated and widens it once.
-    let mut last: Option<(DenseSegment<N>, Option<ValveMode>, Option<f64>, FaultState, u32)> =
-        None;
+    let mut last: Option<(
+        DenseSegment<N>,
+        Option<ValveMode>,
+        Option<f64>,
+        FaultState,
+        u32,
+    )> = None;
     let mut store = |segments: &mut Vec<LoopSegment>,
                      seg: &DenseSegment<N>,
                      sys: &LoopSystem<'_, K, N>,

@@ -78,6 +78,13 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
         if self.industrial {
             return self.evaluate_industrial(t, s);
         }
+        self.evaluate_core(t, s)
+    }
+
+    /// The paper's loop and the coupled plant (the benchmarks' hot path, kept free of the
+    /// industrial branches).
+    #[inline(always)]
+    fn evaluate_core(&self, t: f64, s: &[f64; N]) -> Evaluated {
         let cfg = self.cfg;
         let valve = &cfg.valve;
         let (d, dd) = cfg.disturbance.value(self.d0, t);
@@ -205,7 +212,10 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
 impl<K: Controller, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
     #[inline]
     fn rhs(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
-        let ev = self.evaluate(t, s);
+        if self.industrial {
+            return self.rhs_of(self.evaluate_industrial(t, s), s, ds);
+        }
+        let ev = self.evaluate_core(t, s);
         let u = if ev.denominator.abs() < 1e-9 {
             f64::NAN
         } else {
@@ -214,8 +224,6 @@ impl<K: Controller, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
         let rm = &self.cfg.reference_model;
         ds[X] = if self.faults.stuck {
             0.0
-        } else if self.industrial {
-            ev.xdot
         } else {
             (u - s[X]) * ev.signals.inv_tau_v
         };
@@ -229,6 +237,28 @@ impl<K: Controller, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
         let mut dc = [0.0; CONTROLLER_STATES];
         self.controller
             .derivatives(&ev.signals, ev.ydot, u, c, &mut dc);
+        ds[C0..C0 + CONTROLLER_STATES].copy_from_slice(&dc);
+        ds[PHI] = ev.dphi;
+        ds[PSI] = ev.dpsi;
+    }
+}
+
+impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
+    /// The rates of the industrial paths (the valve's own rate, the shaft's states).
+    #[inline(never)]
+    fn rhs_of(&self, ev: Evaluated, s: &[f64; N], ds: &mut [f64; N]) {
+        let rm = &self.cfg.reference_model;
+        ds[X] = if self.faults.stuck { 0.0 } else { ev.xdot };
+        ds[YM] = s[YMD];
+        ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
+        let e = ev.sample.r - ev.sample.y;
+        ds[ISE] = e * e;
+        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
+            .try_into()
+            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let mut dc = [0.0; CONTROLLER_STATES];
+        self.controller
+            .derivatives(&ev.signals, ev.ydot, ev.sample.u, c, &mut dc);
         ds[C0..C0 + CONTROLLER_STATES].copy_from_slice(&dc);
         ds[PHI] = ev.dphi;
         ds[PSI] = ev.dpsi;
