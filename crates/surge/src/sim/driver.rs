@@ -239,13 +239,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     };
     // A run that keeps its trajectory stores every step (widened to the stored width); one
     // that needs only its end keeps the last step as integrated and widens it once.
-    let mut last: Option<(
-        DenseSegment<N>,
-        Option<ValveMode>,
-        Option<f64>,
-        FaultState,
-        u32,
-    )> = None;
+    let mut last: Option<LastStep<N>> = None;
     let mut store = |segments: &mut Vec<LoopSegment>,
                      seg: &DenseSegment<N>,
                      sys: &LoopSystem<'_, K, N>,
@@ -259,7 +253,13 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 surges: sys.surges,
             });
         } else {
-            last = Some((*seg, mode, sys.u_held, sys.faults, sys.surges));
+            last = Some(LastStep {
+                seg: *seg,
+                mode,
+                u_held: sys.u_held,
+                faults: sys.faults,
+                surges: sys.surges,
+            });
         }
     };
     // The valve's switches at co_min and co_max are located as events on DOPRI5's interpolant
@@ -393,13 +393,13 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         }
     }
     let stats = stepper.stats();
-    if let Some((seg, mode, u_held, faults, surges)) = last {
+    if let Some(l) = last {
         segments.push(LoopSegment {
-            seg: widen(&seg),
-            mode,
-            u_held,
-            faults,
-            surges,
+            seg: widen(&l.seg),
+            mode: l.mode,
+            u_held: l.u_held,
+            faults: l.faults,
+            surges: l.surges,
         });
     }
     let (detections, latched_at) = match scans.detector {
@@ -455,4 +455,13 @@ impl<const N: usize> Stepper<N> for AnyStepper<N> {
             AnyStepper::Dopri5(_) => None,
         }
     }
+}
+
+/// The last step of a final-state run, at the width it was integrated.
+struct LastStep<const N: usize> {
+    seg: DenseSegment<N>,
+    mode: Option<ValveMode>,
+    u_held: Option<f64>,
+    faults: FaultState,
+    surges: u32,
 }
