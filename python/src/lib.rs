@@ -348,7 +348,7 @@ fn execute_scenario(
             k: Vec::with_capacity(n),
             summary,
         };
-        run.for_each_sample(&case.config, &case.controller, dt, |s| {
+        run.for_each_sample(dt, |s| {
             r.t.push(s.t);
             r.y.push(s.y);
             r.u.push(s.u);

@@ -9,6 +9,7 @@ use surge::control::{
 use surge::sim::{LoopConfig, simulate_loop};
 
 /// `u = ki ∫ (r − y)`, the integral held while the valve is saturated the way it pushes.
+#[derive(Clone)]
 struct Integral {
     ki: f64,
 }

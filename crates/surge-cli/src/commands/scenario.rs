@@ -44,7 +44,7 @@ pub(super) fn add_antisurge_metrics(
     let Some(lines) = &case.lines else {
         return Ok(None);
     };
-    let am = surge::sim::AntiSurgeMetrics::of(run, &case.config, &case.controller, lines, 4000)?;
+    let am = surge::sim::AntiSurgeMetrics::of(run, lines, 4000)?;
     metrics["min_sll_margin"] = json!(am.min_sll_margin);
     metrics["min_sll_margin_time"] = json!(am.min_sll_margin_time);
     metrics["min_dev"] = json!(am.min_dev);
@@ -100,13 +100,7 @@ const MAX_ROWS: f64 = 2e7;
 
 /// Stream the trajectory to `path` (atomically: a temporary file, then rename), every `every`-th
 /// sample of spacing `dt`.
-fn stream_trajectory_csv(
-    path: &Path,
-    run: &LoopResponse,
-    case: &crate::scenario::Case,
-    dt: f64,
-    every: u64,
-) -> Result<()> {
+fn stream_trajectory_csv(path: &Path, run: &LoopResponse, dt: f64, every: u64) -> Result<()> {
     use std::io::Write as _;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
@@ -130,7 +124,7 @@ fn stream_trajectory_csv(
         writeln!(w, "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi")?;
         let mut i: u64 = 0;
         let mut io_err: Option<std::io::Error> = None;
-        run.for_each_sample(&case.config, &case.controller, dt, |s| {
+        run.for_each_sample(dt, |s| {
             let keep = i % every == 0;
             i += 1;
             if !keep || io_err.is_some() {
@@ -342,11 +336,11 @@ fn execute_named(
         .check_expectations(&metrics)
         .with_context(|| context.clone())?;
     if let Some(path) = &csv_path {
-        stream_trajectory_csv(path, &run, &case, dt, every)?;
+        stream_trajectory_csv(path, &run, dt, every)?;
         eprintln!("wrote {}", path.display());
     }
     if let Some(path) = &plot_path {
-        let samples = run.sample(&case.config, &case.controller, dt)?;
+        let samples = run.sample(dt)?;
         let name = scenario.name.clone().unwrap_or_else(|| label.to_string());
         let fig = run_figure(
             &format!("{name} ({})", case.controller_name()),

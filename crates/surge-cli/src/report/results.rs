@@ -166,7 +166,7 @@ fn sampled(cfg: &LoopConfig, c: &AnyController, label: &str) -> Result<Run> {
     let r = simulate_loop(cfg, c)?;
     Ok(Run {
         label: label.to_string(),
-        samples: r.sample(cfg, c, 0.02)?,
+        samples: r.sample(0.02)?,
         metrics: r.metrics,
     })
 }
@@ -262,7 +262,7 @@ impl Results {
         };
         let pd = AnyController::Pid(Pid::pd(10.0, 0.7)?);
         let lin = simulate_loop(&lin_cfg, &pd)?;
-        let fine_lin = lin.sample(&lin_cfg, &pd, 1e-4)?;
+        let fine_lin = lin.sample(1e-4)?;
         let yf = lin.metrics.final_y;
         let cross = |level: f64| -> f64 {
             fine_lin
@@ -283,11 +283,7 @@ impl Results {
             settle: lin.metrics.settling_time.unwrap_or(f64::NAN),
             settle5: last_out(0.05),
             ess: 1.0 - yf,
-            samples: lin
-                .sample(&lin_cfg, &pd, 0.01)?
-                .iter()
-                .map(|s| (s.t, s.y))
-                .collect(),
+            samples: lin.sample(0.01)?.iter().map(|s| (s.t, s.y)).collect(),
         };
 
         let report_gamma = 5.0;
@@ -624,13 +620,7 @@ fn industrial_runs() -> Result<(Vec<IndustrialRun>, std::sync::Arc<SurgeLines>)>
                 .clone()
                 .ok_or_else(|| anyhow::anyhow!("{file}: no lines on the map"))?;
             let run = simulate_loop(&case.config, &case.controller)?;
-            let map = surge::sim::AntiSurgeMetrics::of(
-                &run,
-                &case.config,
-                &case.controller,
-                &lines,
-                2000,
-            )?;
+            let map = surge::sim::AntiSurgeMetrics::of(&run, &lines, 2000)?;
             Ok((
                 IndustrialRun {
                     file,

@@ -1,9 +1,8 @@
 //! What a run did on the map: margins from the surge limit and control lines, the detector's
 //! surges, the rotor speed, and the operating point's path (docs/model.md §11).
 
-use super::config::LoopConfig;
 use super::trajectory::LoopResponse;
-use crate::control::{Controller, SurgeLines};
+use crate::control::SurgeLines;
 use crate::error::Result;
 
 /// One point of the operating point's path.
@@ -58,17 +57,11 @@ impl AntiSurgeMetrics {
     /// let k = Mras::new(1.0).unwrap();
     /// let run = simulate_loop(&cfg, &k).unwrap();
     /// let lines = SurgeLines::from_family(&Default::default(), 0.8, 0.1).unwrap();
-    /// let m = AntiSurgeMetrics::of(&run, &cfg, &k, &lines, 3000).unwrap();
+    /// let m = AntiSurgeMetrics::of(&run, &lines, 3000).unwrap();
     /// assert_eq!(m.path.len(), 3001);
     /// assert!(m.min_sll_margin < m.path.iter().map(|p| lines.surge_margin(p.phi, p.psi)).fold(f64::MAX, f64::min) + 1e-15);
     /// ```
-    pub fn of<K: Controller>(
-        run: &LoopResponse,
-        cfg: &LoopConfig,
-        controller: &K,
-        lines: &SurgeLines,
-        points: usize,
-    ) -> Result<AntiSurgeMetrics> {
+    pub fn of(run: &LoopResponse, lines: &SurgeLines, points: usize) -> Result<AntiSurgeMetrics> {
         let t_end = run.last.t;
         let dt = t_end / points.max(1) as f64;
         let mut path = Vec::with_capacity(points + 2);
@@ -85,7 +78,7 @@ impl AntiSurgeMetrics {
             sample_dt: dt,
             path: vec![],
         };
-        run.for_each_sample(cfg, controller, dt, |s| {
+        run.for_each_sample(dt, |s| {
             let margin = lines.surge_margin(s.phi, s.psi);
             if margin < m.min_sll_margin {
                 m.min_sll_margin = margin;

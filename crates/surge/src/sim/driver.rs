@@ -47,7 +47,10 @@ pub(crate) fn check_gains(t: f64, k: [f64; 3]) -> Result<()> {
 /// let run = simulate_loop(&LoopConfig::paper(0.35), &Mras::new(1.0).unwrap()).unwrap();
 /// assert!((run.metrics.final_y - 0.55).abs() < 0.01);
 /// ```
-pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<LoopResponse> {
+pub fn simulate_loop<K: Controller + Clone + 'static>(
+    cfg: &LoopConfig,
+    controller: &K,
+) -> Result<LoopResponse> {
     let raw = if has_shaft(cfg) {
         run_loop::<K, LOOP_STATES>(cfg, controller, true)?
     } else {
@@ -72,6 +75,8 @@ pub fn simulate_loop<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<
         last_seg.seg.y1[ISE],
     )?;
     Ok(LoopResponse {
+        config: std::sync::Arc::new(cfg.clone()),
+        controller: std::sync::Arc::new(controller.clone()),
         segments,
         switches: raw.switches,
         stats: raw.stats,

@@ -7,7 +7,7 @@ use super::system::{C0, Evaluated, GOV, LoopSystem, PHI, PSI, SPEED, X, YM};
 use super::trajectory::LoopSample;
 use crate::control::{CONTROLLER_STATES, Controller, Signals, ValveMode};
 
-impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
+impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// Every signal and rate of the industrial plant at `(t, s)` (out of line: the paper's
     /// loop, the hot path of the benchmarks, stays small).
     #[inline(never)]

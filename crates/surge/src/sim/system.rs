@@ -23,7 +23,7 @@ pub(crate) const SPEED: usize = PSI + 1;
 pub(crate) const GOV: usize = SPEED + 1;
 
 /// The loop's right-hand side for one valve mode (or the state-determined mode).
-pub(crate) struct LoopSystem<'a, K, const N: usize> {
+pub(crate) struct LoopSystem<'a, K: ?Sized, const N: usize> {
     pub cfg: &'a LoopConfig,
     pub controller: &'a K,
     pub mode: Option<ValveMode>,
@@ -38,14 +38,14 @@ pub(crate) struct LoopSystem<'a, K, const N: usize> {
     pub td0: f64,
 }
 
-impl<K, const N: usize> Clone for LoopSystem<'_, K, N> {
+impl<K: ?Sized, const N: usize> Clone for LoopSystem<'_, K, N> {
     fn clone(&self) -> Self {
         *self
     }
 }
 
 // Every field is a reference or plain data, whatever `K` is.
-impl<K, const N: usize> Copy for LoopSystem<'_, K, N> {}
+impl<K: ?Sized, const N: usize> Copy for LoopSystem<'_, K, N> {}
 
 /// The loop's fault state over one segment.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -71,7 +71,7 @@ pub(crate) struct Evaluated {
     pub dgov: f64,
 }
 
-impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
+impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     // Always inlined into the right-hand side, so that the signals it does not need are never built.
     #[inline(always)]
     pub fn evaluate(&self, t: f64, s: &[f64; N]) -> Evaluated {
@@ -209,7 +209,7 @@ impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
     }
 }
 
-impl<K: Controller, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
+impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
     #[inline]
     fn rhs(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
         if self.industrial {
@@ -243,7 +243,7 @@ impl<K: Controller, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
     }
 }
 
-impl<K: Controller, const N: usize> LoopSystem<'_, K, N> {
+impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// The rates of the industrial paths (the valve's own rate, the shaft's states).
     #[inline(never)]
     fn rhs_of(&self, ev: Evaluated, s: &[f64; N], ds: &mut [f64; N]) {

@@ -9,6 +9,7 @@ use super::system::*;
 use crate::control::{CONTROLLER_STATES, Controller, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_positive};
 use crate::ode::{DenseSegment, Stats};
+use std::sync::Arc;
 
 /// One instant of a run, every named signal.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -69,9 +70,14 @@ pub struct SwitchEvent {
     pub to: ValveMode,
 }
 
-/// The result of a run.
-#[derive(Debug, Clone)]
+/// The result of a run: self-contained, it carries the case and the controller it ran, so every
+/// signal can be read off it at any time with nothing else at hand.
+#[derive(Clone)]
 pub struct LoopResponse {
+    /// The case that ran.
+    pub config: Arc<LoopConfig>,
+    /// The controller that ran it.
+    pub controller: Arc<dyn Controller>,
     /// Every step.
     pub segments: Vec<LoopSegment>,
     /// Valve switches (DOPRI5 runs only).
@@ -92,6 +98,18 @@ pub struct LoopResponse {
     pub latched_at: Option<f64>,
     /// The drive torque that holds the start at rest (0 without a shaft).
     pub drive_torque0: f64,
+}
+
+impl std::fmt::Debug for LoopResponse {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("LoopResponse")
+            .field("controller", &self.controller.name())
+            .field("steps", &self.segments.len())
+            .field("stats", &self.stats)
+            .field("metrics", &self.metrics)
+            .field("last", &self.last)
+            .finish_non_exhaustive()
+    }
 }
 
 /// A stored segment widened to [`LOOP_STATES`] (a run without a shaft integrates fewer).
@@ -118,7 +136,7 @@ pub(crate) fn widen<const N: usize>(seg: &DenseSegment<N>) -> DenseSegment<LOOP_
 }
 
 /// The system a stored segment ran under (for reading signals off it).
-pub(crate) fn stored_system<'a, K: Controller>(
+pub(crate) fn stored_system<'a, K: Controller + ?Sized>(
     cfg: &'a LoopConfig,
     controller: &'a K,
     ls: &LoopSegment,
@@ -169,14 +187,9 @@ impl LoopResponse {
     }
 
     /// Every signal on a uniform grid of spacing `dt` (plus the final time).
-    pub fn sample<K: Controller>(
-        &self,
-        cfg: &LoopConfig,
-        controller: &K,
-        dt: f64,
-    ) -> Result<Vec<LoopSample>> {
+    pub fn sample(&self, dt: f64) -> Result<Vec<LoopSample>> {
         let mut out = Vec::new();
-        self.for_each_sample(cfg, controller, dt, |s| {
+        self.for_each_sample(dt, |s| {
             out.push(*s);
             Ok(())
         })?;
@@ -186,13 +199,12 @@ impl LoopResponse {
     /// Visit every signal on a uniform grid of spacing `dt` (plus the final time) without
     /// collecting them (for streaming a long trajectory to a file). `f` may stop the walk with
     /// an error.
-    pub fn for_each_sample<K: Controller>(
+    pub fn for_each_sample(
         &self,
-        cfg: &LoopConfig,
-        controller: &K,
         dt: f64,
         mut f: impl FnMut(&LoopSample) -> Result<()>,
     ) -> Result<()> {
+        let (cfg, controller) = (&*self.config, &*self.controller);
         require_positive("dt", dt)?;
         let t_end = self.segments.last().map(|s| s.seg.t1).unwrap_or(0.0);
         let n = (t_end / dt + 1e-9).floor() as usize;
@@ -215,12 +227,8 @@ impl LoopResponse {
     }
 
     /// Every signal at one time `t` of the run (clamped to the run).
-    pub fn sample_at<K: Controller>(
-        &self,
-        cfg: &LoopConfig,
-        controller: &K,
-        t: f64,
-    ) -> Result<LoopSample> {
+    pub fn sample_at(&self, t: f64) -> Result<LoopSample> {
+        let (cfg, controller) = (&*self.config, &*self.controller);
         require_finite("t", t)?;
         let k = self
             .segments

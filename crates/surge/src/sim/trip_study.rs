@@ -122,14 +122,14 @@ impl Knob {
     }
 }
 
-fn outcome<K: Controller>(
+fn outcome<K: Controller + Clone + 'static>(
     cfg: &LoopConfig,
     controller: &K,
     lines: &SurgeLines,
     value: f64,
 ) -> Result<TripOutcome> {
     let run = simulate_loop(cfg, controller)?;
-    let m = AntiSurgeMetrics::of(&run, cfg, controller, lines, 1000)?;
+    let m = AntiSurgeMetrics::of(&run, lines, 1000)?;
     Ok(TripOutcome {
         value,
         surged: m.surged(),
@@ -142,7 +142,7 @@ fn outcome<K: Controller>(
     })
 }
 
-fn bisect<K: Controller>(
+fn bisect<K: Controller + Clone + 'static>(
     base: &LoopConfig,
     controller: &K,
     lines: &SurgeLines,
@@ -222,7 +222,7 @@ fn bisect<K: Controller>(
 /// let (safe, surges) = s.open_time.bracket.unwrap();
 /// assert!(safe < surges);
 /// ```
-pub fn trip_study<K: Controller>(
+pub fn trip_study<K: Controller + Clone + 'static>(
     cfg: &LoopConfig,
     controller: &K,
     lines: &SurgeLines,

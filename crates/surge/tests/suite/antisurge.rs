@@ -121,7 +121,7 @@ proptest! {
         // combination of stage rates, each within the stroke's limits: exact at the step ends.
         cfg.solver = Solver::Rk4 { h: 0.01 };
         let run = simulate_loop(&cfg, &pi).unwrap();
-        let s = run.sample(&cfg, &pi, 0.01).unwrap();
+        let s = run.sample(0.01).unwrap();
         for w in s.windows(2) {
             let v = (w[1].x - w[0].x) / (w[1].t - w[0].t);
             prop_assert!(v <= 1.0 / t_open * (1.0 + 1e-6), "opening at {v} at t = {}", w[0].t);
@@ -138,7 +138,7 @@ fn the_pi_opens_within_one_scan_of_crossing_the_scl_and_does_not_wind_up_while_s
     cfg.t_end = 20.0;
     let run = simulate_loop(&cfg, &pi).unwrap();
     let ts = cfg.sample_time;
-    let s = run.sample(&cfg, &pi, ts).unwrap();
+    let s = run.sample(ts).unwrap();
     let dev = |k: usize| pi.lines.dev(s[k].phi, s[k].psi, 0);
     let k = (0..s.len())
         .find(|&k| dev(k) < 0.0)
@@ -243,7 +243,7 @@ fn a_constant_drive_torque_at_the_design_point_holds_the_steady_state() {
         sh.torque = torque;
         let cfg = speed_case(sh, 200.0);
         let run = simulate_loop(&cfg, &AnyController::Off).unwrap();
-        let first = run.sample_at(&cfg, &AnyController::Off, 0.0).unwrap();
+        let first = run.sample_at(0.0).unwrap();
         // The rest point is solved to 1e-15 in flow; over 200 time units N drifts by < 1e-11.
         assert!(
             (run.last.n - 1.0).abs() < 1e-10,
@@ -392,9 +392,7 @@ fn a_dead_time_delays_the_command_by_whole_scans() {
     let ts = cfg.sample_time;
     // Just after each scan (the held command of that scan).
     let u = |run: &surge::sim::LoopResponse, k: usize| {
-        run.sample_at(&cfg, &pi, k as f64 * ts + 0.5 * ts)
-            .unwrap()
-            .u
+        run.sample_at(k as f64 * ts + 0.5 * ts).unwrap().u
     };
     let mut moved = false;
     for k in 3..95 {

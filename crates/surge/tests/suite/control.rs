@@ -34,7 +34,7 @@ fn linear_pd_loop_rise_settling_and_steady_state_error() {
     };
     let pd = Pid::pd(10.0, 0.7).unwrap();
     let run = simulate_loop(&cfg, &pd).unwrap();
-    let samples = run.sample(&cfg, &pd, 0.01).unwrap();
+    let samples = run.sample(0.01).unwrap();
     for s in &samples {
         let exact = 10.0 / 11.0 * (1.0 - (-11.0 * s.t / 2.7).exp());
         assert!(
@@ -110,8 +110,8 @@ fn pd_in_mras_form_equals_pd_in_kp_e_minus_kd_ydot_form() {
         let cfg = LoopConfig::paper(d);
         let a = simulate_loop(&cfg, &mras(0.0)).unwrap();
         let b = simulate_loop(&cfg, &Pid::pd(10.0, 0.7).unwrap()).unwrap();
-        let sa = a.sample(&cfg, &mras(0.0), 0.05).unwrap();
-        let sb = b.sample(&cfg, &Pid::pd(10.0, 0.7).unwrap(), 0.05).unwrap();
+        let sa = a.sample(0.05).unwrap();
+        let sb = b.sample(0.05).unwrap();
         for (x, y) in sa.iter().zip(&sb) {
             assert!(
                 (x.y - y.y).abs() < 1e-8 && (x.u - y.u).abs() < 1e-6,
@@ -142,8 +142,8 @@ fn event_located_run_agrees_with_fine_fixed_step_rk4() {
             &mras(1.0),
         )
         .unwrap();
-        let a = ev.sample(&base, &mras(1.0), 0.1).unwrap();
-        let b = rk.sample(&base, &mras(1.0), 0.1).unwrap();
+        let a = ev.sample(0.1).unwrap();
+        let b = rk.sample(0.1).unwrap();
         for (x, y) in a.iter().zip(&b) {
             assert!(
                 (x.y - y.y).abs() < 1e-5,
@@ -157,7 +157,7 @@ fn event_located_run_agrees_with_fine_fixed_step_rk4() {
         assert!(!ev.switches.is_empty());
         // Each switch is on the boundary to 1e-10.
         for sw in &ev.switches {
-            let s = ev.sample(&base, &mras(1.0), 1e9).unwrap(); // only endpoints
+            let s = ev.sample(1e9).unwrap(); // only endpoints
             assert!(!s.is_empty());
             let x = ev
                 .segments
@@ -233,7 +233,7 @@ fn zero_start_begins_below_the_surge_line_and_time_below_matches_a_sampled_count
             (&b, AnyController::Pid(pid)),
         ] {
             let r = simulate_loop(&rk, &ctrl).unwrap();
-            let s = r.sample(&rk, &ctrl, 1e-4).unwrap();
+            let s = r.sample(1e-4).unwrap();
             let count = s.iter().filter(|p| p.y < line).count() as f64 * 1e-4;
             assert!(
                 (run.metrics.time_below_surge_line - count).abs() < 1e-3,

@@ -35,7 +35,7 @@ fn coupled_rest_state_is_an_equilibrium() {
         ..cfg
     };
     let run = simulate_loop(&cfg, &no_control()).unwrap();
-    let s = run.sample(&cfg, &no_control(), 1.0).unwrap();
+    let s = run.sample(1.0).unwrap();
     for p in &s {
         assert!(
             (p.phi - s[0].phi).abs() < 1e-9 && (p.psi - s[0].psi).abs() < 1e-9,
@@ -107,8 +107,8 @@ fn coupled_event_run_agrees_with_rk4() {
         ..cfg.clone()
     };
     let b = simulate_loop(&rk, &m).unwrap();
-    let sa = a.sample(&cfg, &m, 0.5).unwrap();
-    let sb = b.sample(&rk, &m, 0.5).unwrap();
+    let sa = a.sample(0.5).unwrap();
+    let sb = b.sample(0.5).unwrap();
     for (x, y) in sa.iter().zip(&sb) {
         assert!(
             (x.phi - y.phi).abs() < 1e-5 && (x.y - y.y).abs() < 1e-5,
@@ -155,7 +155,7 @@ fn sampled_command_is_held_between_scans() {
         ..LoopConfig::paper(0.35)
     };
     let run = simulate_loop(&cfg, &pd).unwrap();
-    let s = run.sample(&cfg, &pd, 0.05).unwrap();
+    let s = run.sample(0.05).unwrap();
     for w in s.windows(2) {
         let same_scan = (w[0].t / 0.25 + 1e-9).floor() == (w[1].t / 0.25 - 1e-9).floor();
         let on_boundary = (w[0].t / 0.25 - (w[0].t / 0.25).round()).abs() < 1e-9;
@@ -266,7 +266,7 @@ fn transient_surge_and_flow_reversal_are_events() {
     assert_eq!(first.kind, SurgeEventKind::Surge);
     assert_eq!(m.first_surge_time, Some(first.t));
     // At the event phi is on the line, just before above it, just after below.
-    let at = |t: f64| run.sample_at(&cfg, &pd, t).unwrap().phi;
+    let at = |t: f64| run.sample_at(t).unwrap().phi;
     assert!((at(first.t) - line).abs() < 1e-7, "{}", at(first.t) - line);
     assert!(at(first.t - 1e-3) > line && at(first.t + 1e-3) < line);
     // The margin at the smallest flow, both conventions.
@@ -284,12 +284,12 @@ fn transient_surge_and_flow_reversal_are_events() {
         .iter()
         .filter(|e| e.kind == SurgeEventKind::FlowReversal);
     for e in reversals {
-        assert!(at_phi(&open, &cfg, e.t).abs() < 1e-7);
+        assert!(at_phi(&open, e.t).abs() < 1e-7);
     }
 }
 
-fn at_phi(run: &LoopResponse, cfg: &LoopConfig, t: f64) -> f64 {
-    run.sample_at(cfg, &no_control(), t).unwrap().phi
+fn at_phi(run: &LoopResponse, t: f64) -> f64 {
+    run.sample_at(t).unwrap().phi
 }
 
 #[test]

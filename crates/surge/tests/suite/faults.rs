@@ -29,7 +29,7 @@ fn non_finite_measurement_opens_the_valve_and_freezes_adaptation() {
     assert_eq!(run.faults.len(), 1);
     assert_eq!(run.faults[0].cause, FaultCause::SensorNotFinite);
     assert!((run.faults[0].t - 5.0).abs() < 1e-12);
-    let s = run.sample(&cfg, &m, 0.5).unwrap();
+    let s = run.sample(0.5).unwrap();
     let at5 = s.iter().find(|p| (p.t - 5.0).abs() < 1e-9).unwrap();
     for p in s.iter().filter(|p| p.t > 5.0) {
         assert_eq!(
@@ -86,7 +86,7 @@ fn a_stuck_valve_is_detected_when_command_and_position_disagree() {
         .collect();
     assert_eq!(stuck.len(), 1);
     // The valve never moved: x stays at its start, y follows d + 0.05 below the surge line.
-    let s = run.sample(&cfg, &m, 1.0).unwrap();
+    let s = run.sample(1.0).unwrap();
     assert!(
         s.iter()
             .filter(|p| p.t >= 0.2)
@@ -146,6 +146,7 @@ fn bad_fault_settings_are_named() {
 }
 
 /// A controller whose "adaptation" grows without bound: k' = k.
+#[derive(Clone)]
 struct Runaway;
 impl Controller for Runaway {
     fn name(&self) -> &'static str {

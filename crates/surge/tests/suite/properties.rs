@@ -60,7 +60,7 @@ proptest! {
         let m = Mras::new(gamma).unwrap();
         match simulate_loop(&cfg, &m) {
             Ok(run) => {
-                for s in run.sample(&cfg, &m, 0.05).unwrap() {
+                for s in run.sample(0.05).unwrap() {
                     prop_assert!([s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi].iter().all(|v| v.is_finite()));
                 }
                 let mm = run.metrics;
@@ -91,8 +91,8 @@ proptest! {
         let a = simulate_loop(&cfg, &m).unwrap();
         let b = simulate_loop(&cfg, &m).unwrap();
         prop_assert_eq!(a.metrics, b.metrics);
-        let coarse = a.sample(&cfg, &m, 0.1).unwrap();
-        let fine = b.sample(&cfg, &m, 0.05).unwrap();
+        let coarse = a.sample(0.1).unwrap();
+        let fine = b.sample(0.05).unwrap();
         for (i, s) in coarse.iter().enumerate() {
             let f = &fine[2 * i];
             prop_assert_eq!(s.y.to_bits(), f.y.to_bits());
