@@ -4,6 +4,8 @@
 // `!(x > 0.0)` is deliberate: it is also true for NaN, which must be rejected.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![forbid(unsafe_code)]
+// The clap definitions' doc comments are the --help text, where `[m]`, `[Pa]` are units, not links.
+#![allow(rustdoc::broken_intra_doc_links)]
 
 pub mod cli;
 pub mod commands;

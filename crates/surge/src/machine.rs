@@ -86,15 +86,15 @@ pub struct Machine {
     pub tip_speed: f64,
     /// Speed of sound `a` [m/s] (given, or `sqrt(gamma R T_1)`).
     pub sound_speed: f64,
-    /// Plenum volume `V_p` [m³].
+    /// Plenum volume `V_p` \[m³\].
     pub plenum_volume: f64,
-    /// Duct (compressor) flow area `A_c` [m²].
+    /// Duct (compressor) flow area `A_c` \[m²\].
     pub duct_area: f64,
-    /// Duct length `L_c` [m].
+    /// Duct length `L_c` \[m\].
     pub duct_length: f64,
-    /// Inlet pressure `p_1` [Pa].
+    /// Inlet pressure `p_1` \[Pa\].
     pub p1: f64,
-    /// Inlet temperature `T_1` [K].
+    /// Inlet temperature `T_1` \[K\].
     pub t1: f64,
     /// The gas.
     pub gas: Gas,
@@ -120,12 +120,12 @@ impl MachineBuilder {
         self.sound_speed = Some(a);
         self
     }
-    /// Inlet pressure [Pa].
+    /// Inlet pressure \[Pa\].
     pub fn p1(mut self, p1: f64) -> Self {
         self.p1 = p1;
         self
     }
-    /// Inlet temperature [K].
+    /// Inlet temperature \[K\].
     pub fn t1(mut self, t1: f64) -> Self {
         self.t1 = t1;
         self
@@ -174,7 +174,7 @@ pub fn tip_speed_from_rpm(rpm: f64, tip_diameter: f64) -> f64 {
 }
 
 impl Machine {
-    /// Start a machine from tip speed [m/s], plenum volume [m³], duct area [m²], duct length [m].
+    /// Start a machine from tip speed [m/s], plenum volume \[m³\], duct area \[m²\], duct length \[m\].
     pub fn builder(
         tip_speed: f64,
         plenum_volume: f64,
@@ -224,7 +224,7 @@ impl Machine {
         self.density() * self.duct_area * self.tip_speed
     }
 
-    /// The pressure rise of `psi = 1`: `½ rho_1 U²` [Pa].
+    /// The pressure rise of `psi = 1`: `½ rho_1 U²` \[Pa\].
     pub fn reference_pressure(&self) -> f64 {
         0.5 * self.density() * self.tip_speed * self.tip_speed
     }
@@ -254,7 +254,7 @@ impl Machine {
         m / self.reference_flow()
     }
 
-    /// `psi` → pressure rise `p_2 − p_1` [Pa].
+    /// `psi` → pressure rise `p_2 − p_1` \[Pa\].
     pub fn psi_to_pressure_rise(&self, psi: f64) -> f64 {
         psi * self.reference_pressure()
     }
@@ -280,7 +280,7 @@ impl Machine {
     }
 
     /// The shaft's non-dimensional inertia `I = J omega_0 omega_H / tau_0` for a rotor of
-    /// inertia `j` [kg m²] and tip radius `r_tip` [m] (`omega_0 = U/r_tip`, torque scale
+    /// inertia `j` [kg m²] and tip radius `r_tip` \[m\] (`omega_0 = U/r_tip`, torque scale
     /// `tau_0 = ½ rho_1 A_c U³/omega_0`), the inverse of [`Machine::inertia_kg_m2`].
     ///
     /// ```
@@ -295,7 +295,7 @@ impl Machine {
         j * omega0 * self.helmholtz_rad_s() / tau0
     }
 
-    /// The rotor inertia [kg m²] of the non-dimensional inertia `i` (tip radius `r_tip` [m]).
+    /// The rotor inertia [kg m²] of the non-dimensional inertia `i` (tip radius `r_tip` \[m\]).
     pub fn inertia_kg_m2(&self, i: f64, r_tip: f64) -> f64 {
         i / self.shaft_inertia(1.0, r_tip)
     }

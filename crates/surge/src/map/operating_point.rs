@@ -16,9 +16,9 @@ use crate::model::Greitzer;
 pub struct PhysicalCycle {
     /// The cycle in model units.
     pub cycle: LimitCycle,
-    /// Period [s].
+    /// Period \[s\].
     pub period_s: f64,
-    /// Frequency [Hz].
+    /// Frequency \[Hz\].
     pub frequency_hz: f64,
     /// Half the peak-to-peak mass flow swing [kg/s].
     pub mass_flow_amplitude: f64,

@@ -160,7 +160,7 @@ pub(crate) fn has_shaft(cfg: &LoopConfig) -> bool {
 }
 
 /// The end of a run without its trajectory or metrics (the fast path of benchmarks and sweeps
-/// that need only the final state): the same integration as [`simulate_loop`].
+/// that need only the final state): the same integration as [`simulate_loop`](crate::sim::simulate_loop).
 #[derive(Debug, Clone)]
 pub struct LoopFinal {
     /// Final state `[x, y_m, y_m', ∫e², c0..c5, phi, psi, N, ∫(N_0 − N)]`.
