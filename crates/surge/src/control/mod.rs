@@ -16,7 +16,7 @@ mod valve;
 pub use antisurge::AntiSurgePi;
 pub use averaging::{AveragingAnalysis, averaged_dynamics, averaging_analysis};
 pub use mras::{Mras, ReferenceModel};
-pub use parts::{Disturbance, Reference};
+pub use parts::{Disturbance, Profile, Reference};
 pub use pid::{AntiWindup, Pid};
 pub use surge_lines::{MarginConvention, SurgeLines};
 pub use tuning::{

@@ -2,7 +2,8 @@
 
 use crate::error::{Result, SurgeError, require_finite, require_positive};
 
-/// The upstream flow `d(t)`, the loop's disturbance.
+/// A profile in time: the upstream flow `d(t)` (the loop's disturbance) and the rotor speed
+/// `N(t)` are both one of these.
 ///
 /// ```
 /// use surge::control::Disturbance;
@@ -13,7 +14,7 @@ use crate::error::{Result, SurgeError, require_finite, require_positive};
 /// ```
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
-pub enum Disturbance {
+pub enum Profile {
     /// First-order lag from the start value `d0` towards `target`: `d' = (target − d)/tau`.
     Lag {
         /// Final value `D`.
@@ -37,36 +38,43 @@ pub enum Disturbance {
     },
 }
 
-impl Disturbance {
+impl Profile {
     /// Check the fields; errors name them.
     pub fn validate(&self) -> Result<()> {
+        self.validate_as("disturbance")
+    }
+
+    /// Check the fields of this profile used as `section` (`"disturbance"`, `"speed"`); errors
+    /// name `section.key`.
+    pub fn validate_as(&self, section: &str) -> Result<()> {
+        let key = |k: &str| format!("{section}.{k}");
         match self {
             Disturbance::Lag { target, tau } => {
-                require_finite("disturbance.target", *target)?;
-                require_positive("disturbance.tau", *tau)?;
+                require_finite(&key("target"), *target)?;
+                require_positive(&key("tau"), *tau)?;
             }
             Disturbance::Ramp {
                 to,
                 t_start,
                 duration,
             } => {
-                require_finite("disturbance.target", *to)?;
-                require_finite("disturbance.t_start", *t_start)?;
-                require_positive("disturbance.duration", *duration)?;
+                require_finite(&key("target"), *to)?;
+                require_finite(&key("t_start"), *t_start)?;
+                require_positive(&key("duration"), *duration)?;
             }
             Disturbance::Table { points } => {
                 if points.is_empty() {
                     return Err(SurgeError::InvalidData {
-                        name: "disturbance.points".into(),
+                        name: key("points"),
                         reason: "the table is empty".into(),
                     });
                 }
                 for (i, &(t, d)) in points.iter().enumerate() {
-                    require_finite(&format!("disturbance.points[{i}].t"), t)?;
-                    require_finite(&format!("disturbance.points[{i}].d"), d)?;
+                    require_finite(&format!("{section}.points[{i}].t"), t)?;
+                    require_finite(&format!("{section}.points[{i}].d"), d)?;
                     if i > 0 && t <= points[i - 1].0 {
                         return Err(SurgeError::InvalidData {
-                            name: "disturbance.points".into(),
+                            name: key("points"),
                             reason: format!("time is not increasing at row {i} (t = {t})"),
                         });
                     }
@@ -207,3 +215,6 @@ impl Reference {
         }
     }
 }
+
+/// The disturbance profile (the name the paper's loop uses for its [`Profile`]).
+pub type Disturbance = Profile;

@@ -259,18 +259,7 @@ impl LoopConfig {
             require_positive("B", p.b)?;
             require_positive("speed0", p.speed0)?;
             if let Some(sp) = &p.speed {
-                sp.validate().map_err(|e| match e {
-                    SurgeError::InvalidParameter {
-                        name,
-                        value,
-                        reason,
-                    } => SurgeError::InvalidParameter {
-                        name: name.replace("disturbance", "speed"),
-                        value,
-                        reason,
-                    },
-                    other => other,
-                })?;
+                sp.validate_as("speed")?;
             }
             if let SpeedFamily::Cubic(c) = &p.characteristic {
                 Cubic::new(c.psi_c0, c.h, c.w)?;
