@@ -140,7 +140,7 @@ fn stall_loop_runs() -> Result<Vec<(f64, &'static str, StallLoopResult)>> {
                 let m = MooreGreitzer3::xiao(b, 0.6)?;
                 let (m, c) = match name {
                     "none" => (m, AnyController::Off),
-                    "PD" => (m, AnyController::Pid(Pid::pd(10.0, 0.7)?)),
+                    "PD" => (m, AnyController::Pid(Pid::paper_pd())),
                     "MRAS γ = 5" => (m, AnyController::Mras(Mras::new(5.0)?)),
                     _ => (m.with_close_coupled_valve(0.6)?, AnyController::Off),
                 };
@@ -210,12 +210,7 @@ impl Results {
         let y0 = [0.41, 0.6746];
         let unstable_traj = trajectory(&m04, y0, 150.0)?;
         // Growth: distance from the equilibrium at successive upward crossings of phi = 0.4.
-        let mut growth = Vec::new();
-        for w in unstable_traj.windows(2) {
-            if w[0].1[0] < eq04.phi && w[1].1[0] >= eq04.phi {
-                growth.push((w[1].1[1] - eq04.psi).abs());
-            }
-        }
+        let growth = section_returns(&unstable_traj, eq04.phi, eq04.psi);
         let LimitCycleOutcome::LimitCycle { cycle, .. } =
             find_limit_cycle(&m04, y0, &LimitCycleOptions::default())?
         else {
@@ -260,29 +255,14 @@ impl Results {
             t_end: 4.0,
             ..LoopConfig::default()
         };
-        let pd = AnyController::Pid(Pid::pd(10.0, 0.7)?);
+        let pd = AnyController::Pid(Pid::paper_pd());
         let lin = simulate_loop(&lin_cfg, &pd)?;
-        let fine_lin = lin.sample(1e-4)?;
-        let yf = lin.metrics.final_y;
-        let cross = |level: f64| -> f64 {
-            fine_lin
-                .windows(2)
-                .find(|w| w[0].y < level && w[1].y >= level)
-                .map(|w| w[0].t + (w[1].t - w[0].t) * (level - w[0].y) / (w[1].y - w[0].y))
-                .unwrap_or(f64::NAN)
-        };
-        let last_out = |band: f64| -> f64 {
-            fine_lin
-                .iter()
-                .rposition(|s| (s.y - yf).abs() > band * yf)
-                .map(|i| fine_lin[(i + 1).min(fine_lin.len() - 1)].t)
-                .unwrap_or(0.0)
-        };
+        let step = StepResponse::of(&lin, 1e-4)?;
         let pd_linear = PdLinear {
-            rise: cross(0.9 * yf) - cross(0.1 * yf),
-            settle: lin.metrics.settling_time.unwrap_or(f64::NAN),
-            settle5: last_out(0.05),
-            ess: 1.0 - yf,
+            rise: step.rise_time,
+            settle: step.settling_time_2.unwrap_or(f64::NAN),
+            settle5: step.settling_time_5,
+            ess: step.steady_state_error,
             samples: lin.sample(0.01)?.iter().map(|s| (s.t, s.y)).collect(),
         };
 
@@ -338,7 +318,7 @@ impl Results {
                 };
                 let c = AnyController::Pid(Pid {
                     anti_windup: aw,
-                    ..Pid::pid(10.0, 24.0, 1.0)?
+                    ..Pid::paper_pid()
                 });
                 Ok((
                     aw,
@@ -410,7 +390,7 @@ impl Results {
             ),
             (
                 "PD, measuring outflow φ_T + co",
-                AnyController::Pid(Pid::pd(10.0, 0.7)?),
+                AnyController::Pid(Pid::paper_pd()),
                 Measurement::Outflow,
             ),
             (
@@ -420,7 +400,7 @@ impl Results {
             ),
             (
                 "PD, measuring duct flow φ",
-                AnyController::Pid(Pid::pd(10.0, 0.7)?),
+                AnyController::Pid(Pid::paper_pd()),
                 Measurement::Duct,
             ),
             (
@@ -457,7 +437,7 @@ impl Results {
                     ..LoopConfig::paper(0.35)
                 };
                 let ctrl = if name == "PD" {
-                    AnyController::Pid(Pid::pd(10.0, 0.7)?)
+                    AnyController::Pid(Pid::paper_pd())
                 } else {
                     AnyController::Mras(Mras::new(5.0)?)
                 };
@@ -472,13 +452,9 @@ impl Results {
                 ))
             })
             .collect::<Result<Vec<_>>>()?;
-        let surge_vs_speed = (0..=16)
-            .map(|i| {
-                let n = 0.8 + 0.025 * i as f64;
-                let m = Greitzer::new(scaled_characteristic(&c, n), 0.8 * n, 1.0)?;
-                Ok((n, surge::analysis::surge_point(&m).ok().map(|s| s.phi)))
-            })
-            .collect::<surge::Result<Vec<_>>>()?;
+        let speeds: Vec<f64> = (0..=16).map(|i| 0.8 + 0.025 * i as f64).collect();
+        let surge_vs_speed =
+            surge_point_vs_speed(&surge::model::SpeedFamily::Cubic(c), 0.8, &speeds)?;
         let ramp = Disturbance::Ramp {
             to: 0.8,
             t_start: 5.0,
@@ -486,7 +462,7 @@ impl Results {
         };
         let ramp_specs: Vec<(&str, AnyController)> = vec![
             ("valve at minimum (no control)", AnyController::Off),
-            ("PD", AnyController::Pid(Pid::pd(10.0, 0.7)?)),
+            ("PD", AnyController::Pid(Pid::paper_pd())),
             ("MRAS γ = 5", AnyController::Mras(Mras::new(5.0)?)),
         ];
         let speed_ramp = ramp_specs

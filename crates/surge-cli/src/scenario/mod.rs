@@ -911,8 +911,14 @@ impl Scenario {
             }
             ControllerKey::Pd | ControllerKey::Pid => {
                 let (kp0, ki0, kd0) = match c.kind {
-                    ControllerKey::Pd => (10.0, 0.0, 0.7),
-                    _ => (10.0, 24.0, 1.0),
+                    ControllerKey::Pd => {
+                        let p = Pid::paper_pd();
+                        (p.kp, p.ki, p.kd)
+                    }
+                    _ => {
+                        let p = Pid::paper_pid();
+                        (p.kp, p.ki, p.kd)
+                    }
                 };
                 if c.gamma.is_some() || c.k0.is_some() {
                     bail!(

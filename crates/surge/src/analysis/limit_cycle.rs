@@ -269,3 +269,25 @@ pub fn cycle_orbit<C: Characteristic + Clone>(
     out.truncate(points + 1);
     Ok(out)
 }
+
+/// How an oscillation grows or decays: at each upward crossing of `phi = phi_eq` along a sampled
+/// trajectory `(t, [phi, psi])`, the distance `|psi − psi_eq|` from the equilibrium (growing
+/// returns: an unstable focus spiralling out to its limit cycle).
+///
+/// ```
+/// use surge::analysis::section_returns;
+/// // A spiral out of (0, 0): r = e^{0.1 t}, one turn per 2π.
+/// let traj: Vec<(f64, [f64; 2])> = (0..4000).map(|k| {
+///     let t = k as f64 * 0.01;
+///     let r = (0.1 * t).exp();
+///     (t, [r * (t - 1.5).cos(), r * (t - 1.5).sin()])
+/// }).collect();
+/// let g = section_returns(&traj, 0.0, 0.0);
+/// assert!(g.len() >= 5 && g.windows(2).all(|w| w[1] > w[0]));
+/// ```
+pub fn section_returns(traj: &[(f64, [f64; 2])], phi_eq: f64, psi_eq: f64) -> Vec<f64> {
+    traj.windows(2)
+        .filter(|w| w[0].1[0] < phi_eq && w[1].1[0] >= phi_eq)
+        .map(|w| (w[1].1[1] - psi_eq).abs())
+        .collect()
+}

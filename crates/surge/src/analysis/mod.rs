@@ -17,12 +17,15 @@ pub use bifurcation::{
 pub use equilibrium::{Equilibrium, PHI_RANGE, equilibria, equilibrium, throttle_for};
 pub use limit_cycle::{
     LimitCycle, LimitCycleOptions, LimitCycleOutcome, cycle_orbit, find_limit_cycle,
+    section_returns,
 };
 pub use stability::{
     Classification, Complex, Linearization, jacobian, linearize, linearize_at_flow,
     paper_discriminant_eq10, paper_real_part_eq11,
 };
-pub use stability_map::{StabilityRow, SurgePointVsB, stability_map, surge_point_vs_b};
+pub use stability_map::{
+    StabilityRow, SurgePointVsB, stability_map, surge_point_vs_b, surge_point_vs_speed,
+};
 pub use stall_branch::{
     Mg3Equilibrium, eigenvalues3, stall_equilibrium, stall_hopf_point, stall_multiplier,
     unstalled_equilibrium,

@@ -123,3 +123,26 @@ pub fn surge_point_vs_b<C: Characteristic + Clone>(
         })
         .collect()
 }
+
+/// The surge point at each normalised speed `n` of `speeds`: the family at that speed with
+/// Greitzer's `B n` (the tip speed scales `B`); `None` where every equilibrium is stable.
+///
+/// ```
+/// use surge::analysis::surge_point_vs_speed;
+/// use surge::model::SpeedFamily;
+/// let rows = surge_point_vs_speed(&SpeedFamily::default(), 0.8, &[1.0]).unwrap();
+/// assert!((rows[0].1.unwrap() - 0.43498).abs() < 1e-5);
+/// ```
+pub fn surge_point_vs_speed(
+    family: &crate::model::SpeedFamily,
+    b: f64,
+    speeds: &[f64],
+) -> Result<Vec<(f64, Option<f64>)>> {
+    speeds
+        .iter()
+        .map(|&n| {
+            let m = Greitzer::new(family.at(n), b * n, 1.0)?;
+            Ok((n, surge_point(&m).ok().map(|s| s.phi)))
+        })
+        .collect()
+}

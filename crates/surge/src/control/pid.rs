@@ -75,6 +75,36 @@ pub struct Pid {
 }
 
 impl Pid {
+    /// The paper's PD (§IV.C): `Kp = 10`, `Kd = 0.7`, from its Ziegler–Nichols table rounded.
+    ///
+    /// ```
+    /// let pd = surge::control::Pid::paper_pd();
+    /// assert_eq!((pd.kp, pd.ki, pd.kd), (10.0, 0.0, 0.7));
+    /// ```
+    pub fn paper_pd() -> Self {
+        Pid {
+            kp: 10.0,
+            ki: 0.0,
+            kd: 0.7,
+            anti_windup: AntiWindup::None,
+            derivative_filter: None,
+        }
+    }
+
+    /// The paper's PID (§VI): `Kp = 10`, `Ki = 24`, `Kd = 1`, no anti-windup.
+    ///
+    /// ```
+    /// let pid = surge::control::Pid::paper_pid();
+    /// assert_eq!((pid.kp, pid.ki, pid.kd), (10.0, 24.0, 1.0));
+    /// ```
+    pub fn paper_pid() -> Self {
+        Pid {
+            ki: 24.0,
+            kd: 1.0,
+            ..Self::paper_pd()
+        }
+    }
+
     /// A PD controller.
     pub fn pd(kp: f64, kd: f64) -> Result<Self> {
         Self::pid(kp, 0.0, kd)

@@ -15,7 +15,8 @@ pub fn paper_surge_line() -> f64 {
         crate::model::Greitzer::new(Cubic::default(), 0.8, 1.0)
             .and_then(|m| crate::analysis::surge_point(&m))
             .map(|sp| sp.phi)
-            .unwrap_or(0.43)
+            // Where a model has no surge point the line is the characteristic's peak (2W).
+            .unwrap_or(2.0 * Cubic::default().w)
     })
 }
 
