@@ -6,6 +6,7 @@ mod config;
 mod driver;
 mod faults;
 mod industrial_plant;
+mod loop_metrics;
 mod metrics;
 mod monitors;
 mod scans;
@@ -24,7 +25,7 @@ pub use config::{
 };
 pub use driver::{MAX_STORED_STEPS, simulate_loop, simulate_loop_final};
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
-pub use metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
+pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};
 pub use step_response::StepResponse;
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};

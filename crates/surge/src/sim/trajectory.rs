@@ -3,7 +3,7 @@
 
 use super::config::*;
 use super::faults::FaultRecord;
-use super::metrics::{LoopMetrics, SurgeEvent};
+use super::loop_metrics::{LoopMetrics, SurgeEvent};
 use super::surge_detector::DetectedSurge;
 use super::system::*;
 use crate::control::{CONTROLLER_STATES, Controller, ValveMode};
