@@ -193,6 +193,18 @@ def test_example_scenarios_run_from_python():
         assert r.summary["expectations_failed"] == [], name
 
 
+def test_industrial_scenarios_run_from_python_with_their_map_metrics():
+    fast = surge.run_scenario((ROOT / "examples" / "scenarios" / "trip_fast_valve.toml").read_text())
+    none = surge.run_scenario((ROOT / "examples" / "scenarios" / "trip_no_recycle.toml").read_text())
+    assert fast.summary["expectations_failed"] == [] and none.summary["expectations_failed"] == []
+    assert fast.metrics["detected_surges"] == 0 and none.metrics["detected_surges"] > 0
+    # The rotor runs down after the trip at t = 5 (the speed is a state).
+    assert fast.metrics["min_speed"] < 0.5 < 1.0
+    pi = surge.run_scenario((ROOT / "examples" / "scenarios" / "antisurge_pi_d035.toml").read_text())
+    assert pi.summary["controller"] == "antisurge_pi"
+    assert pi.metrics["min_sll_margin"] > 0.0 and pi.metrics["recycle_trips"] >= 1
+
+
 def test_dt_sets_the_sampling():
     r = surge.control("pd", 0.35, dt=0.1)
     assert len(r.t) == 301 and abs(r.t[1] - 0.1) < 1e-15
