@@ -9,13 +9,21 @@ use serde_json::json;
 use std::fmt::Write;
 use surge::sim::{TripBracket, TripStudyOptions, trip_study};
 
-fn bracket_text(what: &str, b: &TripBracket) -> String {
+/// A bracket's ends in physical units, where the scenario has a machine: the stroke in seconds,
+/// the inertia in kg m² (with `shaft.tip_radius`).
+type Physical<'a> = &'a dyn Fn(&str, f64) -> Option<(f64, &'static str)>;
+
+fn bracket_text(what: &str, b: &TripBracket, phys: Physical<'_>) -> String {
     match (b.bracket, &b.note) {
         (Some((safe, surges)), _) => format!(
-            "{what} ({}): between {} (safe) and {} (surges), searched {}..{} in {} runs",
+            "{what} ({}): between {} (safe) and {} (surges){}, searched {}..{} in {} runs",
             b.parameter,
             num(safe),
             num(surges),
+            match (phys(b.parameter, safe), phys(b.parameter, surges)) {
+                (Some((a, unit)), Some((c, _))) => format!(" = {} and {} {unit}", num(a), num(c)),
+                _ => String::new(),
+            },
             num(b.range.0),
             num(b.range.1),
             b.runs
@@ -56,6 +64,15 @@ pub fn trip(a: TripArgs) -> Result<()> {
         inertia: pair(a.inertia),
         iterations: a.iterations as usize,
     };
+    let tip_radius = scenario.shaft.as_ref().and_then(|s| s.tip_radius);
+    let phys = |parameter: &str, v: f64| -> Option<(f64, &'static str)> {
+        let m = case.machine.as_ref()?;
+        match parameter {
+            "valve.open_time" => Some((m.model_time_to_seconds(v), "s")),
+            "shaft.inertia" => Some((m.inertia_kg_m2(v, tip_radius?), "kg m²")),
+            _ => None,
+        }
+    };
     let study = trip_study(&case.config, &case.controller, &lines, &opts)
         .map_err(|e| crate::scenario::locate_error(&src, e))
         .with_context(|| format!("trip study of {label}"))?;
@@ -84,8 +101,13 @@ pub fn trip(a: TripArgs) -> Result<()> {
     }
     if a.json {
         let strip = |b: &TripBracket| {
+            let physical = b.bracket.and_then(|(safe, surges)| {
+                let (a, unit) = phys(b.parameter, safe)?;
+                Some(json!({"bracket": [a, phys(b.parameter, surges)?.0], "unit": unit}))
+            });
             json!({
                 "parameter": b.parameter, "range": b.range, "bracket": b.bracket,
+                "physical": physical,
                 "note": b.note, "runs": b.runs,
                 "ends": b.ends.as_ref().map(|(s, u)| json!({
                     "safe": {"value": s.value, "surged": s.surged, "min_sll_margin": s.min_sll_margin},
@@ -112,7 +134,7 @@ pub fn trip(a: TripArgs) -> Result<()> {
     writeln!(out, "trip study of {label} ({} runs)", study.runs)?;
     writeln!(
         out,
-        "the case as given: {}; {} detected surge(s){}; smallest margin from the SLL {} ({}) at t = {}; smallest speed {}",
+        "the case as given: {}; {} detected surge(s){}; smallest margin from the SLL {} ({}) at t = {}{}; smallest speed {}",
         if b.surged {
             "SURGES"
         } else {
@@ -125,22 +147,21 @@ pub fn trip(a: TripArgs) -> Result<()> {
         num(b.min_sll_margin),
         convention_name(lines.convention),
         num(b.min_sll_margin_time),
+        case.machine
+            .as_ref()
+            .map(|m| format!(
+                " ({} s)",
+                num(m.model_time_to_seconds(b.min_sll_margin_time))
+            ))
+            .unwrap_or_default(),
         num(b.min_speed)
     )?;
-    writeln!(
-        out,
-        "{}",
-        bracket_text("slowest opening stroke that keeps it out", &study.open_time)
-    )?;
-    writeln!(
-        out,
-        "{}",
-        bracket_text("smallest valve capacity", &study.capacity)
-    )?;
-    writeln!(
-        out,
-        "{}",
-        bracket_text("smallest rotor inertia", &study.inertia)
-    )?;
+    for (what, b) in [
+        ("slowest opening stroke that keeps it out", &study.open_time),
+        ("smallest valve capacity", &study.capacity),
+        ("smallest rotor inertia", &study.inertia),
+    ] {
+        writeln!(out, "{}", bracket_text(what, b, &phys))?;
+    }
     print(&out)
 }

@@ -25,7 +25,10 @@ pub fn map_paths_figure(
     } else {
         lines.sll.iter().map(|p| p.0).fold(0.0f64, f64::max) * 1.05
     };
-    let grid: Vec<f64> = (1..=200).map(|i| psi_max * i as f64 / 200.0).collect();
+    let psi_min = if framed { (y0 - dy).max(0.0) } else { 0.0 };
+    let grid: Vec<f64> = (1..=200)
+        .map(|i| psi_min + (psi_max - psi_min) * i as f64 / 200.0)
+        .collect();
     let curve = |f: &dyn Fn(f64) -> f64| grid.iter().map(|&p| (f(p), p)).collect::<Vec<_>>();
     let mut fig = Figure::new(name, title, "compressor flow φ", "plenum pressure rise ψ")
         .add(

@@ -414,3 +414,41 @@ fn the_industrial_layer_refuses_what_it_cannot_do_naming_the_key() {
     assert_eq!(code, 2);
     assert!(err.contains("--capacity"), "{err}");
 }
+
+#[test]
+fn a_trip_study_on_a_machine_gives_the_stroke_in_seconds_and_the_inertia_in_kg_m2() {
+    let f = super::common::root().join("examples/scenarios/trip_map_machine.toml");
+    let f = f.to_str().unwrap();
+    let v = super::common::json(&["study", "trip", f, "--json"]);
+    let run = super::common::json(&["run", f, "--json"]);
+    let m = &run["machine"];
+    let ts = m["time_scale_s"].as_f64().unwrap();
+    let b = |k: &str, i: usize| v[k]["bracket"][i].as_f64().unwrap();
+    let p = |k: &str, i: usize| v[k]["physical"]["bracket"][i].as_f64().unwrap();
+    for i in 0..2 {
+        assert!((p("open_time", i) - b("open_time", i) * ts).abs() < 1e-12);
+    }
+    assert_eq!(v["open_time"]["physical"]["unit"], "s");
+    // I = J omega_0 omega_H / tau_0 with omega_0 = U/r, tau_0 = ½ rho A U³/omega_0 (by hand).
+    let (u, r, a, rho, wh) = (
+        m["tip_speed"].as_f64().unwrap(),
+        0.3,
+        m["duct_area"].as_f64().unwrap(),
+        m["density"].as_f64().unwrap(),
+        m["helmholtz_rad_s"].as_f64().unwrap(),
+    );
+    let omega0 = u / r;
+    let per_kg_m2 = omega0 * wh / (0.5 * rho * a * u.powi(3) / omega0);
+    for i in 0..2 {
+        let want = b("inertia", i) / per_kg_m2;
+        assert!(
+            (p("inertia", i) - want).abs() < 1e-9 * want,
+            "{} {want}",
+            p("inertia", i)
+        );
+    }
+    // The scenario's own 8 kg m² is the middle of the default range (a tenth to ten times).
+    let range = v["inertia"]["range"][0].as_f64().unwrap() * 10.0;
+    assert!((range / per_kg_m2 - 8.0).abs() < 1e-9);
+    assert!(v["capacity"]["physical"].is_null());
+}

@@ -129,7 +129,10 @@ fn outcome<K: Controller + Clone + 'static>(
     value: f64,
 ) -> Result<TripOutcome> {
     let run = simulate_loop(cfg, controller)?;
-    let m = AntiSurgeMetrics::of(&run, lines, 1000)?;
+    // The path every 0.05 time units (at least 1000 points): a surge cycle at large B is a few
+    // units long.
+    let points = ((cfg.t_end / 0.05) as usize).clamp(1000, 20_000);
+    let m = AntiSurgeMetrics::of(&run, lines, points)?;
     Ok(TripOutcome {
         value,
         surged: m.surged(),
