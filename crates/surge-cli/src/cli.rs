@@ -606,13 +606,15 @@ pub struct TripArgs {
     /// Plot the operating point's path on the map with the SLL and SCL (`.svg` or `.png`).
     #[arg(long)]
     pub plot: Option<PathBuf>,
-    /// Opening-time range searched `LO,HI` (default: a tenth to ten times the scenario's).
+    /// Opening-time range searched `LO,HI`, in model time (default: a tenth to ten times the
+    /// scenario's; with `[machine]` the bracket is also given in seconds).
     #[arg(long, value_parser = search_range)]
     pub open_time: Option<SearchRange>,
     /// Capacity range `LO,HI` (default: a tenth to three times the scenario's).
     #[arg(long, value_parser = search_range)]
     pub capacity: Option<SearchRange>,
-    /// Inertia range `LO,HI` (default: a tenth to ten times the scenario's).
+    /// Inertia range `LO,HI`, non-dimensional (default: a tenth to ten times the scenario's; with
+    /// `[machine]` and `shaft.tip_radius` the bracket is also given in kg m²).
     #[arg(long, value_parser = search_range)]
     pub inertia: Option<SearchRange>,
     /// Bisection steps per parameter (1–30).
