@@ -203,6 +203,16 @@ impl Valve {
         }
     }
 
+    /// The recycle flow in a located mode: at the end it is held at, or at `x` in between.
+    #[inline]
+    pub fn flow_in(&self, mode: ValveMode, x: f64, psi: f64) -> f64 {
+        match mode {
+            ValveMode::Low => self.flow(self.co_min, psi),
+            ValveMode::High => self.flow(self.co_max, psi),
+            ValveMode::Linear => self.flow(x, psi),
+        }
+    }
+
     /// `x'` for the command `u`, and whether `x'` follows `u` (false where the stroke rate or the
     /// stroke's end holds it). Without stroke times: `((u − x)/tau_v, true)`.
     #[inline]

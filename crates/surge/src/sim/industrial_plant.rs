@@ -41,56 +41,14 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let psi_d = family.eval(d, n_throttle).0;
         let g = d / (psi_d - pb).max(1e-12).sqrt();
         let phi_t = g * (psi - pb).max(0.0).sqrt();
-        let co = match mode {
-            ValveMode::Low => valve.flow(valve.co_min, psi),
-            ValveMode::High => valve.flow(valve.co_max, psi),
-            ValveMode::Linear => valve.flow(x, psi),
-        };
+        let co = valve.flow_in(mode, x, psi);
         let dphi = b * (psi_c - psi);
         let dpsi = (phi - phi_t - co) / b;
-        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
-            .try_into()
-            .unwrap_or(&[0.0; CONTROLLER_STATES]);
-        let (y_meas, p) = match self.faults.hold {
-            Some(v) => (v, 0.0),
-            None => (phi, dphi),
-        };
-        let inv_tau = 1.0 / valve.tau;
-        let signals = Signals {
-            t,
-            r,
-            y: y_meas,
-            ym: s[YM],
-            x,
-            mode,
-            tau_v: valve.tau,
-            inv_tau_v: inv_tau,
-            limits: (valve.co_min, valve.co_max),
-            frozen: self.faults.failsafe,
-            psi,
-            n,
-            surges: self.surges,
-            scan: cfg.sample_time,
-        };
         let esd_open = plant
             .shaft
             .as_ref()
             .and_then(|sh| sh.drive.recycle_open_time())
             .is_some_and(|t_open| t >= t_open);
-        let u = if self.faults.failsafe {
-            cfg.faults.failsafe_command
-        } else if esd_open {
-            valve.co_max
-        } else {
-            match self.u_held {
-                Some(u) => u,
-                None => {
-                    let law = self.controller.law(&signals, c);
-                    law.offset + law.slope * p
-                }
-            }
-        };
-        let xdot = valve.rate(u, x).0;
         let (dn, dgov) = match &plant.shaft {
             Some(sh) => {
                 let gov = s.get(GOV).copied().unwrap_or(0.0);
@@ -100,33 +58,21 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             }
             None => (0.0, 0.0),
         };
-        let k = self.controller.gains(c);
-        Evaluated {
-            sample: LoopSample {
-                t,
+        self.duct_measured(
+            t,
+            s,
+            DuctPoint {
                 d,
-                x,
+                r,
+                mode,
                 co,
-                y: phi,
-                ym: s[YM],
-                u,
-                k1: k[0],
-                k2: k[1],
-                k3: k[2],
                 phi,
                 psi,
-                r,
                 n,
+                rates: [dphi, dpsi, dn, dgov],
+                open_valve: esd_open,
             },
-            ydot: dphi,
-            denominator: 1.0,
-            dphi,
-            dpsi,
-            signals,
-            xdot,
-            dn,
-            dgov,
-        }
+        )
     }
 
     /// A plant of your own: its first state is measured, its second is the valve's pressure.
@@ -139,43 +85,67 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let x = s[X];
         let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
         let state = [s[PHI], s[PSI]];
-        let co = match mode {
-            ValveMode::Low => valve.flow(valve.co_min, state[1]),
-            ValveMode::High => valve.flow(valve.co_max, state[1]),
-            ValveMode::Linear => valve.flow(x, state[1]),
-        };
+        let co = valve.flow_in(mode, x, state[1]);
         let rates = u.0.rates(t, state, d, co);
+        self.duct_measured(
+            t,
+            s,
+            DuctPoint {
+                d,
+                r,
+                mode,
+                co,
+                phi: state[0],
+                psi: state[1],
+                n: 1.0,
+                rates: [rates[0], rates[1], 0.0, 0.0],
+                open_valve: false,
+            },
+        )
+    }
+
+    /// What follows a duct-measured plant's rates: what the controller sees (the measured flow,
+    /// or the value a dropout holds), the command (fail-safe, shutdown-open, held or the law),
+    /// the valve's rate, and every signal.
+    #[inline(always)]
+    fn duct_measured(&self, t: f64, s: &[f64; N], p: DuctPoint) -> Evaluated {
+        let cfg = self.cfg;
+        let valve = &cfg.valve;
+        let x = s[X];
+        let [dphi, dpsi, dn, dgov] = p.rates;
         let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
             .try_into()
             .unwrap_or(&[0.0; CONTROLLER_STATES]);
-        let (y_meas, p) = match self.faults.hold {
+        let (y_meas, ydot) = match self.faults.hold {
             Some(v) => (v, 0.0),
-            None => (state[0], rates[0]),
+            None => (p.phi, dphi),
         };
         let signals = Signals {
             t,
-            r,
+            r: p.r,
             y: y_meas,
             ym: s[YM],
             x,
-            mode,
+            mode: p.mode,
             tau_v: valve.tau,
             inv_tau_v: 1.0 / valve.tau,
             limits: (valve.co_min, valve.co_max),
             frozen: self.faults.failsafe,
-            psi: state[1],
-            n: 1.0,
+            psi: p.psi,
+            n: p.n,
             surges: self.surges,
             scan: cfg.sample_time,
         };
-        let command = if self.faults.failsafe {
+        let u = if self.faults.failsafe {
             cfg.faults.failsafe_command
+        } else if p.open_valve {
+            valve.co_max
         } else {
             match self.u_held {
                 Some(u) => u,
                 None => {
                     let law = self.controller.law(&signals, c);
-                    law.offset + law.slope * p
+                    law.offset + law.slope * ydot
                 }
             }
         };
@@ -183,28 +153,28 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         Evaluated {
             sample: LoopSample {
                 t,
-                d,
+                d: p.d,
                 x,
-                co,
-                y: state[0],
+                co: p.co,
+                y: p.phi,
                 ym: s[YM],
-                u: command,
+                u,
                 k1: k[0],
                 k2: k[1],
                 k3: k[2],
-                phi: state[0],
-                psi: state[1],
-                r,
-                n: 1.0,
+                phi: p.phi,
+                psi: p.psi,
+                r: p.r,
+                n: p.n,
             },
-            ydot: rates[0],
+            ydot: dphi,
             denominator: 1.0,
-            dphi: rates[0],
-            dpsi: rates[1],
+            dphi,
+            dpsi,
             signals,
-            xdot: valve.rate(command, x).0,
-            dn: 0.0,
-            dgov: 0.0,
+            xdot: valve.rate(u, x).0,
+            dn,
+            dgov,
         }
     }
 
@@ -217,4 +187,19 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         }
         .evaluate(t, s)
     }
+}
+
+/// A duct-measured plant at one instant: its flow, pressure, speed and rates.
+struct DuctPoint {
+    d: f64,
+    r: f64,
+    mode: ValveMode,
+    co: f64,
+    phi: f64,
+    psi: f64,
+    n: f64,
+    /// `[phi', psi', N', (N_0 − N)]`.
+    rates: [f64; 4],
+    /// The shutdown logic holds the valve open.
+    open_valve: bool,
 }
