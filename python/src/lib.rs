@@ -795,6 +795,40 @@ fn machine(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Py<Py
     to_py(py, &surge_cli::commands::machine::machine_json(&m))
 }
 
+/// The trip (emergency shutdown) study of a scenario with a tripping `[shaft]` and a valve
+/// `capacity`: does it surge, and the brackets of the slowest opening stroke, the smallest
+/// capacity and the smallest inertia that keep it out (the JSON of `surge study trip --json`).
+#[pyfunction]
+#[pyo3(signature = (scenario, iterations = 5))]
+fn trip_study(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    iterations: usize,
+) -> PyResult<Py<PyAny>> {
+    if !(1..=30).contains(&iterations) {
+        return Err(InvalidParameter::new_err(format!(
+            "invalid iterations = {iterations}: must be 1 to 30"
+        )));
+    }
+    let text = match scenario.extract::<String>() {
+        Ok(t) => t,
+        Err(_) => {
+            toml::to_string(&to_toml(scenario, "")?).map_err(|e| any_err(anyhow::anyhow!("{e}")))?
+        }
+    };
+    let sc = Scenario::parse(&text).map_err(any_err)?;
+    let opts = surge::sim::TripStudyOptions {
+        iterations,
+        ..Default::default()
+    };
+    let v = py
+        .detach(|| {
+            surge_cli::commands::industrial::trip_study_json(&sc, &text, Path::new("."), &opts)
+        })
+        .map_err(any_err)?;
+    to_py(py, &v)
+}
+
 /// A compressor map (CSV or GasTurb `.map`), interpolated into a characteristic.
 #[pyclass(module = "surge._surge", frozen)]
 pub struct Map {
@@ -940,6 +974,7 @@ fn _surge(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Run>()?;
     m.add_class::<Map>()?;
     m.add_function(wrap_pyfunction!(surge_point, m)?)?;
+    m.add_function(wrap_pyfunction!(trip_study, m)?)?;
     m.add_function(wrap_pyfunction!(stability_map, m)?)?;
     m.add_function(wrap_pyfunction!(limit_cycle, m)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;

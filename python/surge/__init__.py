@@ -26,6 +26,7 @@ from ._surge import (  # noqa: F401
     simulate,
     stability_map,
     surge_point,
+    trip_study,
 )
 from ._surge import sweep as _sweep
 
@@ -43,6 +44,7 @@ __all__ = [
     "simulate",
     "stability_map",
     "surge_point",
+    "trip_study",
     "sweep",
 ]
 

@@ -205,6 +205,21 @@ def test_industrial_scenarios_run_from_python_with_their_map_metrics():
     assert pi.metrics["min_sll_margin"] > 0.0 and pi.metrics["recycle_trips"] >= 1
 
 
+def test_the_trip_study_from_python_is_the_command_lines():
+    path = ROOT / "examples" / "scenarios" / "trip_fast_valve.toml"
+    study = surge.trip_study(path.read_text())
+    assert study["baseline"]["surged"] is False and study["runs"] == 22
+    safe, surges = study["open_time"]["bracket"]
+    assert safe < surges
+    assert study["open_time"]["ends"]["surges"]["surged"] is True
+    if cli() is not None:
+        assert cli_json("study", "trip", str(path))["open_time"]["bracket"] == [safe, surges]
+    with pytest.raises(surge.InvalidParameter):
+        surge.trip_study(path.read_text(), iterations=0)
+    with pytest.raises(ValueError, match="shaft"):
+        surge.trip_study((ROOT / "examples" / "scenarios" / "antisurge_pi_d035.toml").read_text())
+
+
 def test_dt_sets_the_sampling():
     r = surge.control("pd", 0.35, dt=0.1)
     assert len(r.t) == 301 and abs(r.t[1] - 0.1) < 1e-15

@@ -46,6 +46,49 @@ pub fn convention_name(c: surge::control::MarginConvention) -> &'static str {
     }
 }
 
+/// A bracket's ends in physical units, where the scenario has a machine: the stroke in seconds,
+/// the inertia in kg m² (with the shaft's tip radius).
+fn physical(
+    machine: Option<&surge::machine::Machine>,
+    tip_radius: Option<f64>,
+) -> impl Fn(&str, f64) -> Option<(f64, &'static str)> + '_ {
+    move |parameter, v| {
+        let m = machine?;
+        match parameter {
+            "valve.open_time" => Some((m.model_time_to_seconds(v), "s")),
+            "shaft.inertia" => Some((m.inertia_kg_m2(v, tip_radius?), "kg m²")),
+            _ => None,
+        }
+    }
+}
+
+/// Run the trip study of a scenario and return its JSON (for the Python package).
+pub fn trip_study_json(
+    scenario: &Scenario,
+    src: &str,
+    dir: &std::path::Path,
+    opts: &TripStudyOptions,
+) -> Result<serde_json::Value> {
+    let case = scenario.to_case_in(src, dir)?;
+    let lines = case
+        .lines
+        .clone()
+        .ok_or_else(|| anyhow!("a trip study needs [shaft] on the coupled plant"))?;
+    let phys = physical(
+        case.machine.as_ref(),
+        scenario.shaft.as_ref().and_then(|s| s.tip_radius),
+    );
+    let study = trip_study(&case.config, &case.controller, &lines, opts)
+        .map_err(|e| crate::scenario::locate_error(src, e))?;
+    Ok(trip_json(
+        &study,
+        &lines,
+        "scenario",
+        scenario.name.as_deref(),
+        &phys,
+    ))
+}
+
 /// `surge study trip FILE`.
 pub fn trip(a: TripArgs) -> Result<()> {
     let (scenario, src) = Scenario::read(&a.file)?;
@@ -64,15 +107,10 @@ pub fn trip(a: TripArgs) -> Result<()> {
         inertia: pair(a.inertia),
         iterations: a.iterations as usize,
     };
-    let tip_radius = scenario.shaft.as_ref().and_then(|s| s.tip_radius);
-    let phys = |parameter: &str, v: f64| -> Option<(f64, &'static str)> {
-        let m = case.machine.as_ref()?;
-        match parameter {
-            "valve.open_time" => Some((m.model_time_to_seconds(v), "s")),
-            "shaft.inertia" => Some((m.inertia_kg_m2(v, tip_radius?), "kg m²")),
-            _ => None,
-        }
-    };
+    let phys = physical(
+        case.machine.as_ref(),
+        scenario.shaft.as_ref().and_then(|s| s.tip_radius),
+    );
     let study = trip_study(&case.config, &case.controller, &lines, &opts)
         .map_err(|e| crate::scenario::locate_error(&src, e))
         .with_context(|| format!("trip study of {label}"))?;
@@ -100,34 +138,13 @@ pub fn trip(a: TripArgs) -> Result<()> {
         eprintln!("wrote {}", p.display());
     }
     if a.json {
-        let strip = |b: &TripBracket| {
-            let physical = b.bracket.and_then(|(safe, surges)| {
-                let (a, unit) = phys(b.parameter, safe)?;
-                Some(json!({"bracket": [a, phys(b.parameter, surges)?.0], "unit": unit}))
-            });
-            json!({
-                "parameter": b.parameter, "range": b.range, "bracket": b.bracket,
-                "physical": physical,
-                "note": b.note, "runs": b.runs,
-                "ends": b.ends.as_ref().map(|(s, u)| json!({
-                    "safe": {"value": s.value, "surged": s.surged, "min_sll_margin": s.min_sll_margin},
-                    "surges": {"value": u.value, "surged": u.surged, "detected_surges": u.detected_surges, "first_detection_time": u.first_detection_time},
-                })),
-            })
-        };
-        let b = &study.baseline;
-        return print_json(&json!({
-            "scenario": label, "name": scenario.name, "runs": study.runs,
-            "baseline": {
-                "surged": b.surged, "detected_surges": b.detected_surges,
-                "first_detection_time": b.first_detection_time,
-                "min_sll_margin": b.min_sll_margin, "min_sll_margin_time": b.min_sll_margin_time,
-                "min_speed": b.min_speed, "margin_convention": lines.convention,
-            },
-            "open_time": strip(&study.open_time),
-            "capacity": strip(&study.capacity),
-            "inertia": strip(&study.inertia),
-        }));
+        return print_json(&trip_json(
+            &study,
+            &lines,
+            &label,
+            scenario.name.as_deref(),
+            &phys,
+        ));
     }
     let b = &study.baseline;
     let mut out = String::new();
@@ -164,4 +181,43 @@ pub fn trip(a: TripArgs) -> Result<()> {
         writeln!(out, "{}", bracket_text(what, b, &phys))?;
     }
     print(&out)
+}
+
+/// The JSON of a trip study (what `surge study trip --json` prints and the Python package
+/// returns).
+pub fn trip_json(
+    study: &surge::sim::TripStudy,
+    lines: &surge::control::SurgeLines,
+    label: &str,
+    name: Option<&str>,
+    phys: Physical<'_>,
+) -> serde_json::Value {
+    let strip = |b: &TripBracket| {
+        let physical = b.bracket.and_then(|(safe, surges)| {
+            let (a, unit) = phys(b.parameter, safe)?;
+            Some(json!({"bracket": [a, phys(b.parameter, surges)?.0], "unit": unit}))
+        });
+        json!({
+            "parameter": b.parameter, "range": b.range, "bracket": b.bracket,
+            "physical": physical,
+            "note": b.note, "runs": b.runs,
+            "ends": b.ends.as_ref().map(|(s, u)| json!({
+                "safe": {"value": s.value, "surged": s.surged, "min_sll_margin": s.min_sll_margin},
+                "surges": {"value": u.value, "surged": u.surged, "detected_surges": u.detected_surges, "first_detection_time": u.first_detection_time},
+            })),
+        })
+    };
+    let b = &study.baseline;
+    json!({
+        "scenario": label, "name": name, "runs": study.runs,
+        "baseline": {
+            "surged": b.surged, "detected_surges": b.detected_surges,
+            "first_detection_time": b.first_detection_time,
+            "min_sll_margin": b.min_sll_margin, "min_sll_margin_time": b.min_sll_margin_time,
+            "min_speed": b.min_speed, "margin_convention": lines.convention,
+        },
+        "open_time": strip(&study.open_time),
+        "capacity": strip(&study.capacity),
+        "inertia": strip(&study.inertia),
+    })
 }

@@ -4,7 +4,7 @@ mod bench;
 pub mod beyond;
 pub mod control;
 mod core;
-mod industrial;
+pub mod industrial;
 pub mod machine;
 pub mod scenario;
 pub mod schema;
