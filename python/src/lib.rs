@@ -798,12 +798,15 @@ fn machine(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Py<Py
 /// The trip (emergency shutdown) study of a scenario with a tripping `[shaft]` and a valve
 /// `capacity`: does it surge, and the brackets of the slowest opening stroke, the smallest
 /// capacity and the smallest inertia that keep it out (the JSON of `surge study trip --json`).
+/// Relative paths in the scenario (a `[map]` file) are found from `dir` (default: the working
+/// directory).
 #[pyfunction]
-#[pyo3(signature = (scenario, iterations = 5))]
+#[pyo3(signature = (scenario, iterations = 5, dir = None))]
 fn trip_study(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     iterations: usize,
+    dir: Option<std::path::PathBuf>,
 ) -> PyResult<Py<PyAny>> {
     if !(1..=30).contains(&iterations) {
         return Err(InvalidParameter::new_err(format!(
@@ -821,10 +824,9 @@ fn trip_study(
         iterations,
         ..Default::default()
     };
+    let dir = dir.unwrap_or_else(|| std::path::PathBuf::from("."));
     let v = py
-        .detach(|| {
-            surge_cli::commands::industrial::trip_study_json(&sc, &text, Path::new("."), &opts)
-        })
+        .detach(|| surge_cli::commands::industrial::trip_study_json(&sc, &text, &dir, &opts))
         .map_err(any_err)?;
     to_py(py, &v)
 }

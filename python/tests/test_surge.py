@@ -218,6 +218,10 @@ def test_the_trip_study_from_python_is_the_command_lines():
         surge.trip_study(path.read_text(), iterations=0)
     with pytest.raises(ValueError, match="shaft"):
         surge.trip_study((ROOT / "examples" / "scenarios" / "antisurge_pi_d035.toml").read_text())
+    # A scenario with a map file found from its own folder; brackets also in seconds.
+    scenarios = ROOT / "examples" / "scenarios"
+    on_map = surge.trip_study((scenarios / "trip_map_machine.toml").read_text(), dir=str(scenarios))
+    assert on_map["open_time"]["physical"]["unit"] == "s"
 
 
 def test_dt_sets_the_sampling():
