@@ -321,6 +321,40 @@ pub struct ControllerSection {
     pub trip_decay: Option<f64>,
 }
 
+impl ControllerSection {
+    /// Every optional key, and whether the file gives it (in the order errors name them).
+    fn given(&self) -> [(&'static str, bool); 11] {
+        [
+            ("kp", self.kp.is_some()),
+            ("ki", self.ki.is_some()),
+            ("kd", self.kd.is_some()),
+            ("anti_windup", self.anti_windup.is_some()),
+            ("filter", self.filter.is_some()),
+            ("gamma", self.gamma.is_some()),
+            ("k0", self.k0.is_some()),
+            ("closed_bias", self.closed_bias.is_some()),
+            ("trip_step", self.trip_step.is_some()),
+            ("trip_rate", self.trip_rate.is_some()),
+            ("trip_decay", self.trip_decay.is_some()),
+        ]
+    }
+
+    /// An error naming the first given key outside `allowed` (and its line), `why` after it.
+    fn reject_keys(&self, src: &str, allowed: &[&str], why: &str) -> Result<()> {
+        match self
+            .given()
+            .iter()
+            .find(|(k, g)| *g && !allowed.contains(k))
+        {
+            Some((k, _)) => bail!(
+                "controller.{k}{}{why}",
+                at_line(src, &format!("controller.{k}"))
+            ),
+            None => Ok(()),
+        }
+    }
+}
+
 /// Controller kinds.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
@@ -836,37 +870,20 @@ impl Scenario {
         config.validate().map_err(|e| locate_error(src, e))?;
         let c = &self.controller;
         let lines = self.lines(src, &config)?;
-        if c.kind != ControllerKey::AntisurgePi
-            && let Some(k) = [
-                ("closed_bias", c.closed_bias.is_some()),
-                ("trip_step", c.trip_step.is_some()),
-                ("trip_rate", c.trip_rate.is_some()),
-                ("trip_decay", c.trip_decay.is_some()),
-            ]
-            .iter()
-            .find(|g| g.1)
-        {
-            bail!(
-                "controller.{}{} belongs to kind = \"antisurge_pi\"",
-                k.0,
-                at_line(src, &format!("controller.{}", k.0))
-            );
+        if c.kind != ControllerKey::AntisurgePi {
+            c.reject_keys(
+                src,
+                &["kp", "ki", "kd", "anti_windup", "filter", "gamma", "k0"],
+                " belongs to kind = \"antisurge_pi\"",
+            )?;
         }
         let controller = match c.kind {
             ControllerKey::AntisurgePi => {
-                let given = [
-                    ("kd", c.kd.is_some()),
-                    ("anti_windup", c.anti_windup.is_some()),
-                    ("filter", c.filter.is_some()),
-                    ("gamma", c.gamma.is_some()),
-                    ("k0", c.k0.is_some()),
-                ];
-                if let Some((k, _)) = given.iter().find(|g| g.1) {
-                    bail!(
-                        "controller.{k}{}: kind = \"antisurge_pi\" is a PI on DEV (kp, ki, closed_bias, trip_step, trip_rate, trip_decay)",
-                        at_line(src, &format!("controller.{k}"))
-                    );
-                }
+                c.reject_keys(
+                    src,
+                    &["kp", "ki", "closed_bias", "trip_step", "trip_rate", "trip_decay"],
+                    ": kind = \"antisurge_pi\" is a PI on DEV (kp, ki, closed_bias, trip_step, trip_rate, trip_decay)",
+                )?;
                 let Some(lines) = lines.clone() else {
                     bail!(
                         "controller.kind = \"antisurge_pi\"{} needs plant.kind = \"coupled\" (it works on the compressor's map)",
@@ -892,21 +909,11 @@ impl Scenario {
                 AnyController::AntiSurge(k)
             }
             ControllerKey::None => {
-                let given = [
-                    ("kp", c.kp.is_some()),
-                    ("ki", c.ki.is_some()),
-                    ("kd", c.kd.is_some()),
-                    ("anti_windup", c.anti_windup.is_some()),
-                    ("filter", c.filter.is_some()),
-                    ("gamma", c.gamma.is_some()),
-                    ("k0", c.k0.is_some()),
-                ];
-                if let Some((k, _)) = given.iter().find(|g| g.1) {
-                    bail!(
-                        "controller.{k}{}: kind = \"none\" has no gains (the valve is held at its minimum)",
-                        at_line(src, &format!("controller.{k}"))
-                    );
-                }
+                c.reject_keys(
+                    src,
+                    &[],
+                    ": kind = \"none\" has no gains (the valve is held at its minimum)",
+                )?;
                 AnyController::Off
             }
             ControllerKey::Pd | ControllerKey::Pid => {

@@ -156,23 +156,7 @@ impl Integrator for Rk4 {
             if y_new.iter().chain(k_new.iter()).any(|v| !v.is_finite()) {
                 return Err(SurgeError::NonFiniteState { t: t_next });
             }
-            let mut r = [[0.0; N]; 5];
-            for i in 0..N {
-                let ydiff = y_new[i] - y[i];
-                let bspl = h * k1[i] - ydiff;
-                r[0][i] = y[i];
-                r[1][i] = ydiff;
-                r[2][i] = bspl;
-                r[3][i] = ydiff - h * k_new[i] - bspl;
-            }
-            let seg = DenseSegment {
-                t0: t,
-                t1: t_next,
-                h,
-                y0: y,
-                y1: y_new,
-                r,
-            };
+            let seg = hermite_segment(t, t_next, &y, &y_new, &k1, &k_new);
             if let Some(stop) = detector.process(events, &seg, &mut hits) {
                 observer(&seg.truncated(stop.t));
                 return Ok(Solution {
@@ -198,5 +182,35 @@ impl Integrator for Rk4 {
             stop: StopReason::Finished,
             events: hits,
         })
+    }
+}
+
+/// A step's cubic Hermite interpolant from its end states and derivatives (RK4's dense output).
+#[inline]
+pub(crate) fn hermite_segment<const N: usize>(
+    t: f64,
+    t_next: f64,
+    y: &[f64; N],
+    y_new: &[f64; N],
+    k1: &[f64; N],
+    k_new: &[f64; N],
+) -> DenseSegment<N> {
+    let h = t_next - t;
+    let mut r = [[0.0; N]; 5];
+    for i in 0..N {
+        let ydiff = y_new[i] - y[i];
+        let bspl = h * k1[i] - ydiff;
+        r[0][i] = y[i];
+        r[1][i] = ydiff;
+        r[2][i] = bspl;
+        r[3][i] = ydiff - h * k_new[i] - bspl;
+    }
+    DenseSegment {
+        t0: t,
+        t1: t_next,
+        h,
+        y0: *y,
+        y1: *y_new,
+        r,
     }
 }

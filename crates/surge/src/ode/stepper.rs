@@ -124,27 +124,12 @@ impl<const N: usize> Stepper<N> for Rk4Stepper<N> {
         if y_new.iter().chain(k_new.iter()).any(|v| !v.is_finite()) {
             return Err(SurgeError::NonFiniteState { t: t_next });
         }
-        let mut r = [[0.0; N]; 5];
-        for i in 0..N {
-            let ydiff = y_new[i] - y[i];
-            let bspl = h * k1[i] - ydiff;
-            r[0][i] = y[i];
-            r[1][i] = ydiff;
-            r[2][i] = bspl;
-            r[3][i] = ydiff - h * k_new[i] - bspl;
-        }
+        let seg = super::rk4::hermite_segment(t, t_next, &y, &y_new, &k1, &k_new);
         self.n += 1;
         self.t = t_next;
         self.y = y_new;
         self.k1 = Some(k_new);
-        Ok(DenseSegment {
-            t0: t,
-            t1: t_next,
-            h,
-            y0: y,
-            y1: y_new,
-            r,
-        })
+        Ok(seg)
     }
 
     fn restart<S: OdeSystem<N>>(&mut self, _sys: &S, t: f64, y: [f64; N]) -> Result<()> {
