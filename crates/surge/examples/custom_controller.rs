@@ -3,9 +3,7 @@
 //!
 //! `cargo run -p surge --example custom_controller`
 
-use surge::control::{
-    AffineLaw, AntiWindup, CONTROLLER_STATES, Controller, LoopStart, Pid, Signals, ValveMode,
-};
+use surge::control::{AffineLaw, AntiWindup, Controller, LoopStart, Pid, Signals, ValveMode};
 use surge::sim::{LoopConfig, simulate_loop};
 
 /// `u = ki ∫ (r − y)`, the integral held while the valve is saturated the way it pushes.
@@ -18,32 +16,27 @@ impl Controller for Integral {
     fn name(&self) -> &'static str {
         "integral"
     }
-    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
-        // At rest the valve is at its minimum and the error is zero.
-        let _ = start;
-        [0.0; CONTROLLER_STATES]
+    /// One state: the integral of the error.
+    fn states(&self) -> usize {
+        1
     }
-    fn law(&self, _s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+    fn initial_state(&self, _start: &LoopStart, c: &mut [f64]) {
+        // At rest the valve is at its minimum and the error is zero.
+        c[0] = 0.0;
+    }
+    fn law(&self, _s: &Signals, c: &[f64]) -> AffineLaw {
         AffineLaw {
             offset: self.ki * c[0],
             slope: 0.0,
         }
     }
-    fn derivatives(
-        &self,
-        s: &Signals,
-        _ydot: f64,
-        _u: f64,
-        _c: &[f64; CONTROLLER_STATES],
-        dc: &mut [f64; CONTROLLER_STATES],
-    ) {
+    fn derivatives(&self, s: &Signals, _ydot: f64, _u: f64, _c: &[f64], dc: &mut [f64]) {
         let e = s.r - s.y;
         let pushing_out =
             (s.mode == ValveMode::High && e > 0.0) || (s.mode == ValveMode::Low && e < 0.0);
-        *dc = [0.0; CONTROLLER_STATES];
         dc[0] = if pushing_out || s.frozen { 0.0 } else { e };
     }
-    fn gains(&self, _c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+    fn gains(&self, _c: &[f64]) -> [f64; 3] {
         [0.0, self.ki, 0.0]
     }
 }

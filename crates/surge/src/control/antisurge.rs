@@ -2,7 +2,7 @@
 //! the surge control line, its output clamped near closed, with an open-loop recycle trip.
 
 use super::surge_lines::SurgeLines;
-use super::{AffineLaw, CONTROLLER_STATES, Controller, LoopStart, Signals};
+use super::{AffineLaw, Controller, LoopStart, Signals};
 use crate::error::{Result, SurgeError, require_non_negative, require_positive};
 use std::sync::Arc;
 
@@ -11,6 +11,8 @@ const TRIP: usize = 1;
 const LAST_DEV: usize = 2;
 const HAVE_LAST: usize = 3;
 const TRIPS: usize = 4;
+/// How many states it carries.
+const STATES: usize = TRIPS + 1;
 
 /// PI on `−DEV` (setpoint 0: the operating point on the SCL), acting on the recycle valve.
 ///
@@ -105,7 +107,7 @@ impl AntiSurgePi {
     }
 
     /// Recycle trips so far (a controller state).
-    pub fn trips(c: &[f64; CONTROLLER_STATES]) -> f64 {
+    pub fn trips(c: &[f64]) -> f64 {
         c[TRIPS]
     }
 }
@@ -115,17 +117,20 @@ impl Controller for AntiSurgePi {
         "antisurge_pi"
     }
 
-    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
-        let mut c = [0.0; CONTROLLER_STATES];
+    #[inline]
+    fn states(&self) -> usize {
+        STATES
+    }
+
+    fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
         if !start.zero {
             let (lo, hi) = start.limits;
             c[INTEGRAL] = lo - self.closed_bias * (hi - lo);
         }
-        c
     }
 
     #[inline]
-    fn law(&self, s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+    fn law(&self, s: &Signals, c: &[f64]) -> AffineLaw {
         let e = -self.dev(s);
         let u = (self.kp * e + c[INTEGRAL] + c[TRIP]).clamp(self.floor(s), s.limits.1);
         AffineLaw {
@@ -135,15 +140,8 @@ impl Controller for AntiSurgePi {
     }
 
     #[inline]
-    fn derivatives(
-        &self,
-        s: &Signals,
-        _ydot: f64,
-        _u: f64,
-        c: &[f64; CONTROLLER_STATES],
-        dc: &mut [f64; CONTROLLER_STATES],
-    ) {
-        *dc = [0.0; CONTROLLER_STATES];
+    fn derivatives(&self, s: &Signals, _ydot: f64, _u: f64, c: &[f64], dc: &mut [f64]) {
+        dc.fill(0.0);
         if s.frozen {
             return;
         }
@@ -154,15 +152,15 @@ impl Controller for AntiSurgePi {
         dc[TRIP] = -c[TRIP] / self.trip_decay;
     }
 
-    fn gains(&self, _c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+    fn gains(&self, _c: &[f64]) -> [f64; 3] {
         [self.kp, self.kp, 0.0]
     }
 
-    fn ydot_slope(&self, _c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+    fn ydot_slope(&self, _c: &[f64]) -> Option<f64> {
         Some(0.0)
     }
 
-    fn on_scan(&self, s: &Signals, c: &mut [f64; CONTROLLER_STATES]) {
+    fn on_scan(&self, s: &Signals, c: &mut [f64]) {
         if s.frozen {
             return;
         }

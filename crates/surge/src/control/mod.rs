@@ -25,8 +25,8 @@ pub use tuning::{
 };
 pub use valve::{Valve, ValveCharacteristic, ValveMode};
 
-/// Number of controller states the loop carries (enough for every controller here).
-pub const CONTROLLER_STATES: usize = 6;
+/// The most states a controller may carry in the loop ([`Controller::states`]).
+pub const MAX_CONTROLLER_STATES: usize = 16;
 
 /// What a controller sees at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -84,32 +84,32 @@ pub struct LoopStart {
 }
 
 /// A controller of the anti-surge loop. Interchangeable: the loop is generic over it.
+///
+/// A controller carries its own number of states ([`Controller::states`], at most
+/// [`MAX_CONTROLLER_STATES`]); every method that reads or writes them gets a slice of exactly
+/// that length.
 pub trait Controller: Send + Sync {
     /// Short name (`"pd"`, `"pid"`, `"mras"`).
     fn name(&self) -> &'static str;
-    /// Its states at t = 0.
-    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES];
+    /// How many states it carries (integrators, filters, adapted gains, ...).
+    fn states(&self) -> usize;
+    /// Its states at t = 0, written into `c` (length [`Controller::states`], zeroed before).
+    fn initial_state(&self, start: &LoopStart, c: &mut [f64]);
     /// The control law as an affine function of `y'`.
-    fn law(&self, s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw;
-    /// The derivatives of its states, given the solved `y'` and `u`.
-    fn derivatives(
-        &self,
-        s: &Signals,
-        ydot: f64,
-        u: f64,
-        c: &[f64; CONTROLLER_STATES],
-        dc: &mut [f64; CONTROLLER_STATES],
-    );
+    fn law(&self, s: &Signals, c: &[f64]) -> AffineLaw;
+    /// The derivatives of its states, given the solved `y'` and `u` (every entry of `dc` must be
+    /// written).
+    fn derivatives(&self, s: &Signals, ydot: f64, u: f64, c: &[f64], dc: &mut [f64]);
     /// The gains `(k1, k2, k3)` (the MRAS's current gains; `(Kp, Kp, Kd)` for a fixed PD/PID).
-    fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3];
+    fn gains(&self, c: &[f64]) -> [f64; 3];
     /// The factor of `y'` in the law when it does not depend on the signals (`−k3`, `−Kd`), so the
     /// loop can watch its algebraic-loop denominator cheaply; `None` means "evaluate the law".
-    fn ydot_slope(&self, _c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+    fn ydot_slope(&self, _c: &[f64]) -> Option<f64> {
         None
     }
     /// A discrete update of its states at each scan of a sampled controller, before the scan's
     /// command is computed (the industrial controller's recycle trip; nothing for the others).
-    fn on_scan(&self, _s: &Signals, _c: &mut [f64; CONTROLLER_STATES]) {}
+    fn on_scan(&self, _s: &Signals, _c: &mut [f64]) {}
 }
 
 /// Any of the built-in controllers (for command lines and scenario files).
@@ -143,16 +143,25 @@ impl Controller for AnyController {
             AnyController::AntiSurge(c) => c.name(),
         }
     }
-    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
+    #[inline]
+    fn states(&self) -> usize {
         match self {
-            AnyController::Pid(c) => c.initial_state(start),
-            AnyController::Mras(c) => c.initial_state(start),
-            AnyController::Off => OFF.initial_state(start),
-            AnyController::AntiSurge(c) => c.initial_state(start),
+            AnyController::Pid(c) => c.states(),
+            AnyController::Mras(c) => c.states(),
+            AnyController::Off => OFF.states(),
+            AnyController::AntiSurge(c) => c.states(),
+        }
+    }
+    fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
+        match self {
+            AnyController::Pid(k) => k.initial_state(start, c),
+            AnyController::Mras(k) => k.initial_state(start, c),
+            AnyController::Off => OFF.initial_state(start, c),
+            AnyController::AntiSurge(k) => k.initial_state(start, c),
         }
     }
     #[inline]
-    fn law(&self, s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+    fn law(&self, s: &Signals, c: &[f64]) -> AffineLaw {
         match self {
             AnyController::Pid(k) => k.law(s, c),
             AnyController::Mras(k) => k.law(s, c),
@@ -161,14 +170,7 @@ impl Controller for AnyController {
         }
     }
     #[inline]
-    fn derivatives(
-        &self,
-        s: &Signals,
-        ydot: f64,
-        u: f64,
-        c: &[f64; CONTROLLER_STATES],
-        dc: &mut [f64; CONTROLLER_STATES],
-    ) {
+    fn derivatives(&self, s: &Signals, ydot: f64, u: f64, c: &[f64], dc: &mut [f64]) {
         match self {
             AnyController::Pid(k) => k.derivatives(s, ydot, u, c, dc),
             AnyController::Mras(k) => k.derivatives(s, ydot, u, c, dc),
@@ -176,7 +178,7 @@ impl Controller for AnyController {
             AnyController::AntiSurge(k) => k.derivatives(s, ydot, u, c, dc),
         }
     }
-    fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+    fn gains(&self, c: &[f64]) -> [f64; 3] {
         match self {
             AnyController::Pid(k) => k.gains(c),
             AnyController::Mras(k) => k.gains(c),
@@ -184,7 +186,7 @@ impl Controller for AnyController {
             AnyController::AntiSurge(k) => k.gains(c),
         }
     }
-    fn ydot_slope(&self, c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+    fn ydot_slope(&self, c: &[f64]) -> Option<f64> {
         match self {
             AnyController::Pid(k) => k.ydot_slope(c),
             AnyController::Mras(k) => k.ydot_slope(c),
@@ -192,7 +194,7 @@ impl Controller for AnyController {
             AnyController::AntiSurge(k) => k.ydot_slope(c),
         }
     }
-    fn on_scan(&self, s: &Signals, c: &mut [f64; CONTROLLER_STATES]) {
+    fn on_scan(&self, s: &Signals, c: &mut [f64]) {
         if let AnyController::AntiSurge(k) = self {
             k.on_scan(s, c)
         }

@@ -1,6 +1,6 @@
 //! The adaptive PD of paper §V: MRAS with the MIT rule (eqs. 16–26).
 
-use super::{AffineLaw, CONTROLLER_STATES, Controller, LoopStart, Signals, ValveMode};
+use super::{AffineLaw, Controller, LoopStart, Signals, ValveMode};
 use crate::error::{Result, require_finite, require_non_negative, require_positive};
 
 /// The reference model `y_m = wn² / (s² + 2ζωn s + wn²) r`; the paper's is `25/(s² + 8.5 s + 25)` (eq. 16).
@@ -83,17 +83,23 @@ impl Controller for Mras {
         "mras"
     }
 
-    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
+    /// `[s1, s2, s3, k1, k2, k3]`: the three sensitivity filters and the three adapted gains.
+    #[inline]
+    fn states(&self) -> usize {
+        6
+    }
+
+    fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
         let (s1, s2) = if start.zero {
             (0.0, 0.0)
         } else {
             (start.r, -start.y)
         };
-        [s1, s2, 0.0, self.k0[0], self.k0[1], self.k0[2]]
+        c.copy_from_slice(&[s1, s2, 0.0, self.k0[0], self.k0[1], self.k0[2]]);
     }
 
     #[inline]
-    fn law(&self, s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+    fn law(&self, s: &Signals, c: &[f64]) -> AffineLaw {
         AffineLaw {
             offset: c[3] * s.r - c[4] * s.y,
             slope: -c[5],
@@ -101,16 +107,9 @@ impl Controller for Mras {
     }
 
     #[inline]
-    fn derivatives(
-        &self,
-        s: &Signals,
-        ydot: f64,
-        _u: f64,
-        c: &[f64; CONTROLLER_STATES],
-        dc: &mut [f64; CONTROLLER_STATES],
-    ) {
+    fn derivatives(&self, s: &Signals, ydot: f64, _u: f64, c: &[f64], dc: &mut [f64]) {
         if s.frozen {
-            *dc = [0.0; CONTROLLER_STATES];
+            dc.fill(0.0);
             return;
         }
         let inv_tau = s.inv_tau_v;
@@ -128,11 +127,11 @@ impl Controller for Mras {
         dc[5] = a * c[2];
     }
 
-    fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+    fn gains(&self, c: &[f64]) -> [f64; 3] {
         [c[3], c[4], c[5]]
     }
 
-    fn ydot_slope(&self, c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+    fn ydot_slope(&self, c: &[f64]) -> Option<f64> {
         Some(-c[5])
     }
 }

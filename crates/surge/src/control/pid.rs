@@ -1,6 +1,6 @@
 //! Fixed PD / PID (paper eq. 14) with optional anti-windup and derivative filter.
 
-use super::{AffineLaw, CONTROLLER_STATES, Controller, LoopStart, Signals, ValveMode};
+use super::{AffineLaw, Controller, LoopStart, Signals, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
 
 /// How the PID integrator is kept from winding up while the valve saturates.
@@ -164,15 +164,19 @@ impl Controller for Pid {
         if self.ki == 0.0 { "pd" } else { "pid" }
     }
 
-    fn initial_state(&self, start: &LoopStart) -> [f64; CONTROLLER_STATES] {
-        let mut c = [0.0; CONTROLLER_STATES];
+    /// `[∫e, derivative filter]`.
+    #[inline]
+    fn states(&self) -> usize {
+        2
+    }
+
+    fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
         // The derivative filter starts at the steady state of its input, −y.
         c[1] = if start.zero { 0.0 } else { -start.y };
-        c
     }
 
     #[inline]
-    fn law(&self, s: &Signals, c: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+    fn law(&self, s: &Signals, c: &[f64]) -> AffineLaw {
         let e = s.r - s.y;
         let pi = self.kp * e + self.ki * c[0];
         match self.filter_time() {
@@ -188,16 +192,9 @@ impl Controller for Pid {
     }
 
     #[inline]
-    fn derivatives(
-        &self,
-        s: &Signals,
-        _ydot: f64,
-        u: f64,
-        c: &[f64; CONTROLLER_STATES],
-        dc: &mut [f64; CONTROLLER_STATES],
-    ) {
+    fn derivatives(&self, s: &Signals, _ydot: f64, u: f64, c: &[f64], dc: &mut [f64]) {
         if s.frozen {
-            *dc = [0.0; CONTROLLER_STATES];
+            dc.fill(0.0);
             return;
         }
         let e = s.r - s.y;
@@ -229,16 +226,13 @@ impl Controller for Pid {
             Some(tf) if tf > 0.0 => (-s.y - c[1]) / tf,
             _ => 0.0,
         };
-        for v in dc.iter_mut().skip(2) {
-            *v = 0.0;
-        }
     }
 
-    fn gains(&self, _c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+    fn gains(&self, _c: &[f64]) -> [f64; 3] {
         [self.kp, self.kp, self.kd]
     }
 
-    fn ydot_slope(&self, _c: &[f64; CONTROLLER_STATES]) -> Option<f64> {
+    fn ydot_slope(&self, _c: &[f64]) -> Option<f64> {
         Some(match self.filter_time() {
             Some(tf) if tf > 0.0 => 0.0,
             _ => -self.kd,

@@ -9,16 +9,16 @@ use super::scans::*;
 use super::surge_detector::DetectedSurge;
 use super::system::*;
 use super::trajectory::*;
-use crate::control::{CONTROLLER_STATES, Controller, ValveMode};
+use crate::control::{Controller, ValveMode};
 use crate::error::{Result, SurgeError};
 use crate::ode::{
     DenseSegment, Direction, Dopri5, Event, EventDetector, OdeSystem, Rk4, Rk4Stepper, Stats,
     Stepper,
 };
 
-/// The most steps a run keeps (each ~1 KB with its metrics samples, so about 2 GB): a run that
+/// The most steps a run keeps (each ~1.4 KB in the stored layout, so about 2 GB): a run that
 /// needs more stops with a named error instead of exhausting memory.
-pub const MAX_STORED_STEPS: usize = 2_000_000;
+pub const MAX_STORED_STEPS: usize = 1_500_000;
 
 pub(crate) fn check_stored(n: usize, t: f64) -> Result<()> {
     if n > MAX_STORED_STEPS {
@@ -51,11 +51,7 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
     cfg: &LoopConfig,
     controller: &K,
 ) -> Result<LoopResponse> {
-    let raw = if has_shaft(cfg) {
-        run_loop::<K, LOOP_STATES>(cfg, controller, true)?
-    } else {
-        run_loop::<K, CORE_STATES>(cfg, controller, true)?
-    };
+    let raw = run_at_width(cfg, controller, true)?;
     let td0 = raw.td0;
     let segments = raw.segments;
     let mode_at = |ls: &LoopSegment, t: f64| {
@@ -101,11 +97,7 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
 /// assert_eq!(a.sample.y, b.last.y);
 /// ```
 pub fn simulate_loop_final<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<LoopFinal> {
-    let raw = if has_shaft(cfg) {
-        run_loop::<K, LOOP_STATES>(cfg, controller, false)?
-    } else {
-        run_loop::<K, CORE_STATES>(cfg, controller, false)?
-    };
+    let raw = run_at_width(cfg, controller, false)?;
     let ls = raw.segments.last().ok_or(SurgeError::InvalidData {
         name: "run".into(),
         reason: "no steps taken".into(),
@@ -129,6 +121,15 @@ pub(crate) struct RawRun {
     pub(crate) detections: Vec<DetectedSurge>,
     pub(crate) latched_at: Option<f64>,
     pub(crate) td0: f64,
+}
+
+/// Run the loop at the width its controller and plant need.
+fn run_at_width<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Result<RawRun> {
+    match loop_width(controller.states(), has_shaft(cfg))? {
+        CORE_STATES => run_loop::<K, CORE_STATES>(cfg, controller, keep),
+        SHAFT_STATES => run_loop::<K, SHAFT_STATES>(cfg, controller, keep),
+        _ => run_loop::<K, LOOP_STATES>(cfg, controller, keep),
+    }
 }
 
 pub(crate) fn run_loop<K: Controller, const N: usize>(
@@ -235,13 +236,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let flags0 =
         (if ts > 0.0 { SAMPLE } else { 0 }) | (if cfg.detector.is_some() { DETECT } else { 0 });
     scans.at(&mut sys, 0.0, &mut s0, flags0, true);
-    let gains_of = |y: &[f64; N]| {
-        controller.gains(
-            y[C0..C0 + CONTROLLER_STATES]
-                .try_into()
-                .unwrap_or(&[0.0; CONTROLLER_STATES]),
-        )
-    };
+    let gains_of = |y: &[f64; N]| controller.gains(controller_states(controller, y));
     // A run that keeps its trajectory stores every step (widened to the stored width); one
     // that needs only its end keeps the last step as integrated and widens it once.
     let mut last: Option<LastStep<N>> = None;
@@ -330,9 +325,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 && sys.faults.hold.is_none()
                 && !duct;
             if in_loop {
-                let c_end: &[f64; CONTROLLER_STATES] = seg.y1[C0..C0 + CONTROLLER_STATES]
-                    .try_into()
-                    .unwrap_or(&[0.0; CONTROLLER_STATES]);
+                let c_end = controller_states(controller, &seg.y1);
                 let denominator = match controller.ydot_slope(c_end) {
                     Some(slope) => 1.0 - slope / cfg.valve.tau,
                     None => sys.evaluate(seg.t1, &seg.y1).denominator,

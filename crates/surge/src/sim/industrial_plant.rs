@@ -3,9 +3,9 @@
 //! valve (stroke rates, characteristic, capacity). The sensor measures the compressor flow.
 
 use super::config::Plant;
-use super::system::{C0, Evaluated, GOV, LoopSystem, PHI, PSI, SPEED, X, YM};
+use super::system::{Evaluated, Layout, LoopSystem, X, YM, controller_states};
 use super::trajectory::LoopSample;
-use crate::control::{CONTROLLER_STATES, Controller, Signals, ValveMode};
+use crate::control::{Controller, Signals, ValveMode};
 
 impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// Every signal and rate of the industrial plant at `(t, s)` (out of line: the paper's
@@ -18,7 +18,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let r = cfg.reference.value(t);
         let x = s[X];
         let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
-        let (phi, psi) = (s[PHI], s[PSI]);
+        let (phi, psi) = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
         let plant = match &cfg.plant {
             Plant::Coupled(p) => p,
             Plant::Custom(u) => return self.evaluate_user(t, s, u),
@@ -28,7 +28,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         // With a shaft the speed is a state and the process throttle keeps the opening it had
         // at the start speed; otherwise the speed follows its profile.
         let (n, n_throttle) = match &plant.shaft {
-            Some(_) => (s.get(SPEED).copied().unwrap_or(plant.speed0), plant.speed0),
+            Some(_) => (
+                s.get(Layout::<N>::SPEED).copied().unwrap_or(plant.speed0),
+                plant.speed0,
+            ),
             None => {
                 let n = plant.speed_at(t).0;
                 (n, n)
@@ -51,7 +54,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             .is_some_and(|t_open| t >= t_open);
         let (dn, dgov) = match &plant.shaft {
             Some(sh) => {
-                let gov = s.get(GOV).copied().unwrap_or(0.0);
+                let gov = s.get(Layout::<N>::GOV).copied().unwrap_or(0.0);
                 let tc = sh.compressor_torque(phi, psi_c, n);
                 let td = sh.drive_torque(t, n, plant.speed0, gov, self.td0);
                 (sh.speed_rate(td, tc, n), plant.speed0 - n)
@@ -84,7 +87,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let r = cfg.reference.value(t);
         let x = s[X];
         let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
-        let state = [s[PHI], s[PSI]];
+        let state = [s[Layout::<N>::PHI], s[Layout::<N>::PSI]];
         let co = valve.flow_in(mode, x, state[1]);
         let rates = u.0.rates(t, state, d, co);
         self.duct_measured(
@@ -113,9 +116,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let valve = &cfg.valve;
         let x = s[X];
         let [dphi, dpsi, dn, dgov] = p.rates;
-        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
-            .try_into()
-            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let c = controller_states(self.controller, s);
         let (y_meas, ydot) = match self.faults.hold {
             Some(v) => (v, 0.0),
             None => (p.phi, dphi),

@@ -4,7 +4,7 @@
 use super::config::*;
 use super::surge_detector::SurgeDetectorState;
 use super::system::*;
-use crate::control::{CONTROLLER_STATES, Controller};
+use crate::control::Controller;
 
 /// Breakpoint flags: a controller scan, a detector scan.
 pub(crate) const SAMPLE: u8 = 1;
@@ -48,10 +48,9 @@ impl Scans {
             ..*sys
         };
         let ev = free.evaluate(t, s);
-        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
-            .try_into()
-            .unwrap_or(&[0.0; CONTROLLER_STATES]);
-        let law = sys.controller.law(&ev.signals, c);
+        let law = sys
+            .controller
+            .law(&ev.signals, controller_states(sys.controller, s));
         law.offset + law.slope * (ev.signals.y - self.y_prev) / self.ts
     }
 
@@ -76,11 +75,8 @@ impl Scans {
                 self.y_prev = sys.evaluate(t, s).signals.y;
             }
             let signals = sys.evaluate(t, s).signals;
-            let mut c: [f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
-                .try_into()
-                .unwrap_or([0.0; CONTROLLER_STATES]);
-            sys.controller.on_scan(&signals, &mut c);
-            s[C0..C0 + CONTROLLER_STATES].copy_from_slice(&c);
+            let k = sys.controller.states();
+            sys.controller.on_scan(&signals, &mut s[C0..C0 + k]);
             let mut u = self.command(sys, t, s);
             if self.delay > 0 {
                 if first {

@@ -3,9 +3,7 @@
 
 use super::config::Measurement;
 use crate::analysis::EndState;
-use crate::control::{
-    CONTROLLER_STATES, Controller, LoopStart, ReferenceModel, Signals, Valve, ValveMode,
-};
+use crate::control::{Controller, LoopStart, ReferenceModel, Signals, Valve, ValveMode};
 use crate::error::{Result, SurgeError, require_positive};
 use crate::model::{Characteristic, MooreGreitzer3};
 use crate::ode::{Dopri5Options, Integrator, OdeSystem, find_root};
@@ -17,8 +15,10 @@ const X: usize = 3;
 const YM: usize = 4;
 const YMD: usize = 5;
 const C0: usize = 6;
-/// States: `[phi, psi, J, x, y_m, y_m', c0..c5]`.
-pub const STALL_LOOP_STATES: usize = C0 + CONTROLLER_STATES;
+/// Controller slots of the stall loop (its controller may carry up to 6 states).
+const SLOTS: usize = 6;
+/// States: `[phi, psi, J, x, y_m, y_m', c_0..c_5]` (the controller's from `c_0`, at most 6).
+pub const STALL_LOOP_STATES: usize = C0 + SLOTS;
 
 /// A loop around the 3-state model: the process throttle follows the disturbance
 /// (`g(t) = d(t)/sqrt(psi_c(d(t)))`, as in the two-state coupled plant), the recycle flow enters
@@ -130,7 +130,8 @@ impl<K: Controller> System<'_, K> {
             ),
             Measurement::Duct => (phi, f[0], 0.0),
         };
-        let cs: [f64; CONTROLLER_STATES] = s[C0..].try_into().unwrap_or([0.0; CONTROLLER_STATES]);
+        let k = self.controller.states();
+        let cs = &s[C0..C0 + k];
         let sig = Signals {
             t,
             r: lp.r,
@@ -147,7 +148,7 @@ impl<K: Controller> System<'_, K> {
             surges: 0,
             scan: 0.0,
         };
-        let law = self.controller.law(&sig, &cs);
+        let law = self.controller.law(&sig, cs);
         let den = 1.0 - law.slope * q;
         let u = (law.offset + law.slope * p) / den;
         let ydot = p + q * u;
@@ -158,9 +159,9 @@ impl<K: Controller> System<'_, K> {
         let rm = &lp.reference_model;
         ds[YM] = s[YMD];
         ds[YMD] = rm.wn2 * (lp.r - s[YM]) - rm.two_zeta_wn * s[YMD];
-        let mut dc = [0.0; CONTROLLER_STATES];
-        self.controller.derivatives(&sig, ydot, u, &cs, &mut dc);
-        ds[C0..].copy_from_slice(&dc);
+        let (dc, unused) = ds[C0..].split_at_mut(k);
+        self.controller.derivatives(&sig, ydot, u, cs, dc);
+        unused.fill(0.0);
         (y, co)
     }
 }
@@ -214,13 +215,23 @@ pub fn run_stall_loop<K: Controller>(lp: &StallLoop, controller: &K) -> Result<S
     s[J] = lp.j0;
     s[YM] = lp.r;
     let y0 = g0 * s[PSI].sqrt() + co0;
-    let c0 = controller.initial_state(&LoopStart {
-        r: lp.r,
-        y: y0,
-        zero: false,
-        limits: (lp.valve.co_min, lp.valve.co_max),
-    });
-    s[C0..].copy_from_slice(&c0);
+    let k = controller.states();
+    if k > SLOTS {
+        return Err(SurgeError::invalid(
+            "controller states",
+            k as f64,
+            format!("the stall loop carries at most {SLOTS} controller states"),
+        ));
+    }
+    controller.initial_state(
+        &LoopStart {
+            r: lp.r,
+            y: y0,
+            zero: false,
+            limits: (lp.valve.co_min, lp.valve.co_max),
+        },
+        &mut s[C0..C0 + k],
+    );
     let sys = System { lp, controller };
     let from = 2.0 * lp.t_end / 3.0;
     let (mut pmin, mut pmax, mut jsum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);

@@ -3,24 +3,71 @@
 
 use super::config::*;
 use super::trajectory::*;
-use crate::control::{CONTROLLER_STATES, Controller, LoopStart, Signals, ValveMode};
+use crate::control::{Controller, LoopStart, MAX_CONTROLLER_STATES, Signals, ValveMode};
 use crate::error::{Result, SurgeError};
 use crate::ode::{OdeSystem, find_root};
 
-/// Number of loop states a run stores: `[x, y_m, y_m', ∫e², c0..c5, phi, psi, N, ∫(N_0 − N)]`
-/// (a run without a shaft integrates the first 12 and stores the last two as zero).
-pub const LOOP_STATES: usize = CORE_STATES + 2;
-/// The states of a loop without a shaft.
-pub(crate) const CORE_STATES: usize = 6 + CONTROLLER_STATES;
+/// The width of a stored loop state: `[x, y_m, y_m', ∫e², c_0..c_15, phi, psi, N, ∫(N_0 − N)]`
+/// (the controller's states from `c_0`, as many as it carries; unused entries are zero).
+pub const LOOP_STATES: usize = C0 + MAX_CONTROLLER_STATES + 4;
+/// The controller slots of a narrow loop (the built-in controllers carry at most 6).
+const NARROW_SLOTS: usize = 6;
+/// A narrow loop without a shaft: `[x, y_m, y_m', ∫e², c_0..c_5, phi, psi]`.
+pub(crate) const CORE_STATES: usize = C0 + NARROW_SLOTS + 2;
+/// A narrow loop with a shaft: `[.., phi, psi, N, ∫(N_0 − N)]`.
+pub(crate) const SHAFT_STATES: usize = CORE_STATES + 2;
 pub(crate) const X: usize = 0;
 pub(crate) const YM: usize = 1;
 pub(crate) const YMD: usize = 2;
 pub(crate) const ISE: usize = 3;
 pub(crate) const C0: usize = 4;
-pub(crate) const PHI: usize = C0 + CONTROLLER_STATES;
-pub(crate) const PSI: usize = PHI + 1;
-pub(crate) const SPEED: usize = PSI + 1;
-pub(crate) const GOV: usize = SPEED + 1;
+
+/// Where each state sits in a loop state of width `N` (a narrow loop, [`CORE_STATES`] or
+/// [`SHAFT_STATES`], or the wide one, [`LOOP_STATES`], for a controller with more than 6 states
+/// and for storage). A narrow loop keeps 6 controller slots whatever its controller carries:
+/// DOPRI5's error norm is an RMS over the states, so the slots fix the step sequences (and every
+/// number recorded from them) of the built-in controllers.
+pub(crate) struct Layout<const N: usize>;
+
+impl<const N: usize> Layout<N> {
+    /// Slots for the controller's states.
+    pub const SLOTS: usize = if N == LOOP_STATES {
+        MAX_CONTROLLER_STATES
+    } else {
+        NARROW_SLOTS
+    };
+    pub const PHI: usize = C0 + Self::SLOTS;
+    pub const PSI: usize = Self::PHI + 1;
+    pub const SPEED: usize = Self::PSI + 1;
+    pub const GOV: usize = Self::SPEED + 1;
+    /// Whether the layout has the shaft's two states.
+    pub const SHAFT: bool = N > Self::GOV;
+}
+
+/// The loop width for a controller with `states` states: narrow when it fits.
+pub(crate) fn loop_width(states: usize, shaft: bool) -> Result<usize> {
+    if states > MAX_CONTROLLER_STATES {
+        return Err(SurgeError::invalid(
+            "controller states",
+            states as f64,
+            format!("a controller may carry at most {MAX_CONTROLLER_STATES} states"),
+        ));
+    }
+    Ok(match (states <= NARROW_SLOTS, shaft) {
+        (true, false) => CORE_STATES,
+        (true, true) => SHAFT_STATES,
+        (false, _) => LOOP_STATES,
+    })
+}
+
+/// The controller's states in a loop state.
+#[inline(always)]
+pub(crate) fn controller_states<'s, K: Controller + ?Sized>(
+    controller: &K,
+    s: &'s [f64],
+) -> &'s [f64] {
+    &s[C0..C0 + controller.states()]
+}
 
 /// The loop's right-hand side for one valve mode (or the state-determined mode).
 pub(crate) struct LoopSystem<'a, K: ?Sized, const N: usize> {
@@ -110,7 +157,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 let (n, dn) = plant.speed_at(t);
                 let family = &plant.characteristic;
                 let b = plant.b * n;
-                let (phi, psi) = (s[PHI], s[PSI]);
+                let (phi, psi) = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
                 // Process throttle g(t) = d / sqrt(psi_c(d; N)); its rate through d and N.
                 let (psi_d, slope_d) = family.eval(d, n);
                 let psi_d = psi_d.max(1e-12);
@@ -138,9 +185,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             }) => 0.0,
             _ => q,
         };
-        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
-            .try_into()
-            .unwrap_or(&[0.0; CONTROLLER_STATES]);
+        let c = controller_states(self.controller, s);
         // What the controller sees: the measurement, or the held last good value.
         let (y_meas, p, q) = match self.faults.hold {
             Some(v) => (v, 0.0, 0.0),
@@ -231,15 +276,7 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
         ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
         let e = ev.sample.r - ev.sample.y;
         ds[ISE] = e * e;
-        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
-            .try_into()
-            .unwrap_or(&[0.0; CONTROLLER_STATES]);
-        let mut dc = [0.0; CONTROLLER_STATES];
-        self.controller
-            .derivatives(&ev.signals, ev.ydot, u, c, &mut dc);
-        ds[C0..C0 + CONTROLLER_STATES].copy_from_slice(&dc);
-        ds[PHI] = ev.dphi;
-        ds[PSI] = ev.dpsi;
+        self.controller_rates(&ev, u, s, ds);
     }
 }
 
@@ -253,19 +290,23 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
         let e = ev.sample.r - ev.sample.y;
         ds[ISE] = e * e;
-        let c: &[f64; CONTROLLER_STATES] = s[C0..C0 + CONTROLLER_STATES]
-            .try_into()
-            .unwrap_or(&[0.0; CONTROLLER_STATES]);
-        let mut dc = [0.0; CONTROLLER_STATES];
-        self.controller
-            .derivatives(&ev.signals, ev.ydot, ev.sample.u, c, &mut dc);
-        ds[C0..C0 + CONTROLLER_STATES].copy_from_slice(&dc);
-        ds[PHI] = ev.dphi;
-        ds[PSI] = ev.dpsi;
-        if N > GOV {
-            ds[SPEED] = ev.dn;
-            ds[GOV] = ev.dgov;
+        self.controller_rates(&ev, ev.sample.u, s, ds);
+        if Layout::<N>::SHAFT {
+            ds[Layout::<N>::SPEED] = ev.dn;
+            ds[Layout::<N>::GOV] = ev.dgov;
         }
+    }
+
+    /// The controller's rates (its unused slots at zero) and the plant's two.
+    #[inline(always)]
+    fn controller_rates(&self, ev: &Evaluated, u: f64, s: &[f64; N], ds: &mut [f64; N]) {
+        let k = self.controller.states();
+        let (c, dc) = (&s[C0..C0 + k], &mut ds[C0..C0 + Layout::<N>::SLOTS]);
+        let (dc, unused) = dc.split_at_mut(k);
+        self.controller.derivatives(&ev.signals, ev.ydot, u, c, dc);
+        unused.fill(0.0);
+        ds[Layout::<N>::PHI] = ev.dphi;
+        ds[Layout::<N>::PSI] = ev.dpsi;
     }
 }
 
@@ -291,14 +332,14 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
             } else {
                 u.0.rest(d0, &cfg.valve)?
             };
-            s[PHI] = rest[0];
-            s[PSI] = rest[1];
+            s[Layout::<N>::PHI] = rest[0];
+            s[Layout::<N>::PSI] = rest[1];
             rest[0]
         }
         Plant::Coupled(p) => {
             let n0 = p.speed0;
-            if N > GOV {
-                s[SPEED] = n0;
+            if Layout::<N>::SHAFT && p.shaft.is_some() {
+                s[Layout::<N>::SPEED] = n0;
             }
             // At rest: psi = psi_c(phi), phi = g(d0) sqrt(psi) + co. Zero start: phi = psi = 0.
             if zero {
@@ -349,16 +390,16 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
                     }
                     find_root(&f, a, fa, b, fb, 1e-15)
                 };
-                s[PHI] = phi;
-                s[PSI] = psi_at(phi);
+                s[Layout::<N>::PHI] = phi;
+                s[Layout::<N>::PSI] = psi_at(phi);
                 if let Some(sh) = &p.shaft {
-                    td0 = sh.compressor_torque(phi, s[PSI], n0) + sh.load_torque(n0);
+                    td0 = sh.compressor_torque(phi, s[Layout::<N>::PSI], n0) + sh.load_torque(n0);
                 }
                 if industrial {
                     phi
                 } else {
                     let g = d0 / psi_d.sqrt();
-                    g * s[PSI].sqrt() + co0
+                    g * s[Layout::<N>::PSI].sqrt() + co0
                 }
             }
         }
@@ -369,7 +410,7 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
         zero,
         limits: (cfg.valve.co_min, cfg.valve.co_max),
     };
-    let c = controller.initial_state(&start);
-    s[C0..C0 + CONTROLLER_STATES].copy_from_slice(&c);
+    let k = controller.states();
+    controller.initial_state(&start, &mut s[C0..C0 + k]);
     Ok((s, td0))
 }

@@ -6,7 +6,7 @@ use super::faults::FaultRecord;
 use super::loop_metrics::{LoopMetrics, SurgeEvent};
 use super::surge_detector::DetectedSurge;
 use super::system::*;
-use crate::control::{CONTROLLER_STATES, Controller, ValveMode};
+use crate::control::{Controller, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_positive};
 use crate::ode::{DenseSegment, Stats};
 use std::sync::Arc;
@@ -112,11 +112,23 @@ impl std::fmt::Debug for LoopResponse {
     }
 }
 
-/// A stored segment widened to [`LOOP_STATES`] (a run without a shaft integrates fewer).
+/// A stored segment widened to [`LOOP_STATES`] (a narrow loop's states moved to their places in
+/// the wide layout).
 pub(crate) fn widen<const N: usize>(seg: &DenseSegment<N>) -> DenseSegment<LOOP_STATES> {
+    type W = Layout<LOOP_STATES>;
     let w = |a: &[f64; N]| {
         let mut o = [0.0; LOOP_STATES];
-        o[..N].copy_from_slice(a);
+        if N == LOOP_STATES {
+            o.copy_from_slice(a);
+            return o;
+        }
+        o[..Layout::<N>::PHI].copy_from_slice(&a[..Layout::<N>::PHI]);
+        o[W::PHI] = a[Layout::<N>::PHI];
+        o[W::PSI] = a[Layout::<N>::PSI];
+        if Layout::<N>::SHAFT {
+            o[W::SPEED] = a[Layout::<N>::SPEED];
+            o[W::GOV] = a[Layout::<N>::GOV];
+        }
         o
     };
     DenseSegment {
@@ -163,7 +175,8 @@ pub(crate) fn has_shaft(cfg: &LoopConfig) -> bool {
 /// that need only the final state): the same integration as [`simulate_loop`](crate::sim::simulate_loop).
 #[derive(Debug, Clone)]
 pub struct LoopFinal {
-    /// Final state `[x, y_m, y_m', ∫e², c0..c5, phi, psi, N, ∫(N_0 − N)]`.
+    /// Final state `[x, y_m, y_m', ∫e², c_0..c_15, phi, psi, N, ∫(N_0 − N)]` (the controller's
+    /// states from `c_0`, as many as it carries; unused entries are zero).
     pub state: [f64; LOOP_STATES],
     /// Final signals.
     pub sample: LoopSample,
@@ -175,15 +188,11 @@ pub struct LoopFinal {
 
 impl LoopResponse {
     /// The controller's states at the end of the run.
-    pub fn final_controller_state(&self) -> [f64; CONTROLLER_STATES] {
+    pub fn final_controller_state(&self) -> Vec<f64> {
         self.segments
             .last()
-            .map(|s| {
-                s.seg.y1[C0..C0 + CONTROLLER_STATES]
-                    .try_into()
-                    .unwrap_or([0.0; CONTROLLER_STATES])
-            })
-            .unwrap_or([0.0; CONTROLLER_STATES])
+            .map(|s| controller_states(self.controller.as_ref(), &s.seg.y1).to_vec())
+            .unwrap_or_default()
     }
 
     /// Every signal on a uniform grid of spacing `dt` (plus the final time).

@@ -152,26 +152,22 @@ impl Controller for Runaway {
     fn name(&self) -> &'static str {
         "runaway"
     }
-    fn initial_state(&self, _: &LoopStart) -> [f64; CONTROLLER_STATES] {
-        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    fn states(&self) -> usize {
+        1
     }
-    fn law(&self, _: &Signals, _: &[f64; CONTROLLER_STATES]) -> AffineLaw {
+    fn initial_state(&self, _: &LoopStart, c: &mut [f64]) {
+        c[0] = 1.0;
+    }
+    fn law(&self, _: &Signals, _: &[f64]) -> AffineLaw {
         AffineLaw {
             offset: 0.0,
             slope: 0.0,
         }
     }
-    fn derivatives(
-        &self,
-        _: &Signals,
-        _: f64,
-        _: f64,
-        c: &[f64; CONTROLLER_STATES],
-        dc: &mut [f64; CONTROLLER_STATES],
-    ) {
-        *dc = [c[0], 0.0, 0.0, 0.0, 0.0, 0.0];
+    fn derivatives(&self, _: &Signals, _: f64, _: f64, c: &[f64], dc: &mut [f64]) {
+        dc[0] = c[0];
     }
-    fn gains(&self, c: &[f64; CONTROLLER_STATES]) -> [f64; 3] {
+    fn gains(&self, c: &[f64]) -> [f64; 3] {
         [c[0], 0.0, 0.0]
     }
 }

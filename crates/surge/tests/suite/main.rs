@@ -3,6 +3,7 @@
 mod analysis;
 mod antisurge;
 mod control;
+mod controller_states;
 mod coupled;
 mod faults;
 mod maps;

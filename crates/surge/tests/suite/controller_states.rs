@@ -1,0 +1,141 @@
+//! A controller carries its own number of states: the loop integrates every one of them and
+//! hands each method a slice of exactly that length.
+
+use surge::SurgeError;
+use surge::control::*;
+use surge::sim::*;
+
+/// `inner` plus `extra` first-order lags of the measurement (`c' = y − c`), which the law does
+/// not read: they must change nothing else, and each must follow `y`.
+#[derive(Clone)]
+struct WithLags<K> {
+    inner: K,
+    extra: usize,
+}
+
+impl<K: Controller> Controller for WithLags<K> {
+    fn name(&self) -> &'static str {
+        "with-lags"
+    }
+    fn states(&self) -> usize {
+        self.inner.states() + self.extra
+    }
+    fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
+        assert_eq!(c.len(), self.states());
+        let k = self.inner.states();
+        self.inner.initial_state(start, &mut c[..k]);
+        c[k..].fill(start.y);
+    }
+    fn law(&self, s: &Signals, c: &[f64]) -> AffineLaw {
+        assert_eq!(c.len(), self.states());
+        self.inner.law(s, &c[..self.inner.states()])
+    }
+    fn derivatives(&self, s: &Signals, ydot: f64, u: f64, c: &[f64], dc: &mut [f64]) {
+        assert_eq!(dc.len(), self.states());
+        let k = self.inner.states();
+        self.inner.derivatives(s, ydot, u, &c[..k], &mut dc[..k]);
+        for (d, v) in dc[k..].iter_mut().zip(&c[k..]) {
+            *d = s.y - v;
+        }
+    }
+    fn gains(&self, c: &[f64]) -> [f64; 3] {
+        self.inner.gains(&c[..self.inner.states()])
+    }
+    fn ydot_slope(&self, c: &[f64]) -> Option<f64> {
+        self.inner.ydot_slope(&c[..self.inner.states()])
+    }
+}
+
+fn rk4_case() -> LoopConfig {
+    LoopConfig {
+        solver: Solver::Rk4 { h: 1e-3 },
+        t_end: 20.0,
+        ..LoopConfig::paper(0.35)
+    }
+}
+
+#[test]
+fn a_controller_with_more_states_than_the_built_in_ones_runs_and_changes_nothing_else() {
+    // MRAS (6 states) + 7 lags = 13 states. RK4 is component-wise, so the loop's signals are the
+    // same to the last bit whatever the width the states are carried in.
+    let cfg = rk4_case();
+    let mras = Mras::new(1.0).unwrap();
+    let wide = WithLags {
+        inner: mras,
+        extra: 7,
+    };
+    let a = simulate_loop(&cfg, &mras).unwrap();
+    let b = simulate_loop(&cfg, &wide).unwrap();
+    let (sa, sb) = (a.sample(0.25).unwrap(), b.sample(0.25).unwrap());
+    assert_eq!(sa.len(), sb.len());
+    for (p, q) in sa.iter().zip(&sb) {
+        assert_eq!((p.y, p.u, p.k1, p.k2, p.k3), (q.y, q.u, q.k1, q.k2, q.k3));
+    }
+    assert_eq!(a.metrics.ise, b.metrics.ise);
+    // Each lag carries y through 1/(s + 1): at the end (y settled at r for many time
+    // constants) every one sits at the final y.
+    let c = b.final_controller_state();
+    assert_eq!(c.len(), 13);
+    assert_eq!(&c[..6], &a.final_controller_state()[..]);
+    for v in &c[6..] {
+        assert!(
+            (v - b.metrics.final_y).abs() < 1e-3,
+            "{v} vs {}",
+            b.metrics.final_y
+        );
+    }
+    // The same through the adaptive solver: another error norm, the same answer to its tolerance.
+    let dp = LoopConfig::paper(0.35);
+    let (a, b) = (
+        simulate_loop(&dp, &mras).unwrap(),
+        simulate_loop(&dp, &wide).unwrap(),
+    );
+    assert!((a.metrics.final_y - b.metrics.final_y).abs() < 1e-6);
+    assert!((a.metrics.min_y - b.metrics.min_y).abs() < 1e-6);
+}
+
+#[test]
+fn a_pid_with_two_states_and_the_narrow_loop_give_its_own_slice() {
+    // The PID carries 2 states; the loop hands it exactly 2 (the assertions inside WithLags).
+    let pid = Pid::paper_pd();
+    let run = simulate_loop(
+        &rk4_case(),
+        &WithLags {
+            inner: pid,
+            extra: 0,
+        },
+    )
+    .unwrap();
+    assert_eq!(run.final_controller_state().len(), 2);
+    let direct = simulate_loop(&rk4_case(), &pid).unwrap();
+    assert_eq!(run.metrics.final_y, direct.metrics.final_y);
+}
+
+#[test]
+fn more_states_than_the_loop_carries_is_a_named_error() {
+    let too_many = WithLags {
+        inner: Mras::new(1.0).unwrap(),
+        extra: MAX_CONTROLLER_STATES - 5,
+    };
+    match simulate_loop(&rk4_case(), &too_many) {
+        Err(SurgeError::InvalidParameter { name, value, .. }) => {
+            assert_eq!(name, "controller states");
+            assert_eq!(value, (MAX_CONTROLLER_STATES + 1) as f64);
+        }
+        other => panic!("expected a named error, got {other:?}"),
+    }
+    let lp = StallLoop::new(
+        surge::model::MooreGreitzer3::xiao(0.5, 0.6).unwrap(),
+        0.35,
+        10.0,
+    )
+    .unwrap();
+    let seven = WithLags {
+        inner: Mras::new(1.0).unwrap(),
+        extra: 1,
+    };
+    assert!(matches!(
+        run_stall_loop(&lp, &seven),
+        Err(SurgeError::InvalidParameter { name, .. }) if name == "controller states"
+    ));
+}
