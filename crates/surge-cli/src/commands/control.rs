@@ -42,6 +42,7 @@ pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scena
         shaft: None,
         antisurge: None,
         surge_detector: None,
+        sensor: None,
         expect: Default::default(),
     };
     if let Some(v) = a.r {

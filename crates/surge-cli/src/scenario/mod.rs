@@ -78,6 +78,9 @@ pub struct Scenario {
     /// A surge detector and counter (API 670 style) scanning the compressor flow.
     #[serde(default)]
     pub surge_detector: Option<SurgeDetector>,
+    /// A flow transmitter between the plant and the controller (a span or zero error).
+    #[serde(default)]
+    pub sensor: Option<SensorSection>,
     /// Expected results, checked after the run: `metric = [lo, hi]`, `metric = true|false` or
     /// `metric = "text"` (e.g. `end_state = "stable"`), for any metric of the run's JSON summary.
     #[serde(default)]
@@ -236,6 +239,26 @@ impl Default for ReferenceSection {
             steps: vec![],
             wn2: 25.0,
             two_zeta_wn: 8.5,
+        }
+    }
+}
+
+/// `[sensor]`: the controller reads `gain · y + offset` for the true flow `y` (runs record the
+/// true flow).
+#[derive(Debug, Clone, Copy, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields, default)]
+pub struct SensorSection {
+    /// Span factor (> 0; 1.03 reads 3 % high).
+    pub gain: f64,
+    /// Zero offset (a flow).
+    pub offset: f64,
+}
+
+impl Default for SensorSection {
+    fn default() -> Self {
+        SensorSection {
+            gain: 1.0,
+            offset: 0.0,
         }
     }
 }
@@ -858,6 +881,14 @@ impl Scenario {
             sample_time: self.run.sample_time,
             faults: self.faults,
             detector: self.surge_detector,
+            sensor: match self.sensor {
+                Some(sn) => Some(surge::control::UserSensor(std::sync::Arc::new(
+                    surge::control::Transmitter::new(sn.gain, sn.offset)
+                        .map_err(|e| locate_error(src, e))?,
+                ))),
+                None => None,
+            },
+            actuator: None,
         };
         if self.valve.rangeability.is_some()
             && self.valve.characteristic != ValveCharacteristic::EqualPercentage
@@ -1064,6 +1095,9 @@ impl Scenario {
         }
         if self.speed.is_some() {
             refuse("a speed profile", "speed")?;
+        }
+        if self.sensor.is_some() {
+            refuse("a transmitter ([sensor])", "sensor")?;
         }
         if !matches!(self.disturbance.kind, ProfileKind::Lag) || self.disturbance.start.is_some() {
             refuse("other disturbances than a lag from r", "disturbance.kind")?;

@@ -95,6 +95,9 @@ fn malformed_scenarios_name_the_key_and_line() {
         ("huge_t_end", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[run]\nt_end = 1e300\n"), vec!["run.t_end", "line 8"]),
         ("nonmonotone_table", format!("[disturbance]\nkind = \"table\"\npoints = [[0, 0.5], [2, 0.4], [1, 0.3]]\n{good_tail}"), vec!["not increasing"]),
         ("pd_with_gamma", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"pd\"\ngamma = 1.0\n".to_string(), vec!["gamma"]),
+        ("negative_sensor_gain", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[sensor]\ngain = -1.0\n"), vec!["sensor.gain", "line 8"]),
+        ("unknown_sensor_key", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[sensor]\nlag = 1.0\n"), vec!["lag", "gain"]),
+        ("sensor_on_mg3", format!("[model]\nkind = \"mg3\"\n[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[sensor]\ngain = 1.05\n"), vec!["sensor", "3-state loop"]),
         ("speed_on_paper_plant", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[speed]\nkind = \"ramp\"\ntarget = 0.8\nduration = 5\n"), vec!["coupled"]),
     ];
     for (name, text, needles) in &cases {

@@ -4,20 +4,24 @@
 //! ([`AffineLaw`]: `u = offset + slope · y'`). The loop knows `y' = p + q u` (in the valve's
 //! linear region `q = 1/tau_v`, else 0) and solves the algebraic loop exactly (docs/model.md §4).
 
+mod actuator;
 mod antisurge;
 mod averaging;
 mod mras;
 mod parts;
 mod pid;
+mod sensor;
 mod surge_lines;
 mod tuning;
 mod valve;
 
+pub use actuator::{Actuator, UserActuator};
 pub use antisurge::AntiSurgePi;
 pub use averaging::{AveragingAnalysis, averaged_dynamics, averaging_analysis};
 pub use mras::{Mras, ReferenceModel};
 pub use parts::{Disturbance, Profile, Reference};
 pub use pid::{AntiWindup, Pid};
+pub use sensor::{Sensor, Transmitter, UserSensor};
 pub use surge_lines::{MarginConvention, SurgeLines};
 pub use tuning::{
     ReactionCurve, TransferFunction, ZieglerNichols, ZnGains, reaction_curve,

@@ -3,7 +3,7 @@
 use super::faults::FaultConfig;
 use super::surge_detector::SurgeDetector;
 use crate::control::ReferenceModel;
-use crate::control::{Disturbance, Reference, Valve};
+use crate::control::{Disturbance, Reference, UserActuator, UserSensor, Valve, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
 use crate::model::{Characteristic, Cubic, Shaft, SpeedFamily};
 use crate::ode::Dopri5Options;
@@ -157,6 +157,11 @@ pub struct LoopConfig {
     /// A surge detector and counter (API 670 style) scanning the compressor flow; its count
     /// drives a controller's safety-on shift.
     pub detector: Option<SurgeDetector>,
+    /// A flow transmitter between the plant and the controller (`None`: the controller reads the
+    /// flow itself).
+    pub sensor: Option<UserSensor>,
+    /// A valve actuator of your own in place of [`Valve`]'s dynamics (duct-measured plants).
+    pub actuator: Option<UserActuator>,
 }
 
 impl Default for LoopConfig {
@@ -178,6 +183,8 @@ impl Default for LoopConfig {
             sample_time: 0.0,
             faults: FaultConfig::default(),
             detector: None,
+            sensor: None,
+            actuator: None,
         }
     }
 }
@@ -307,6 +314,19 @@ impl LoopConfig {
                 ));
             }
         }
+        if self.actuator.is_some() {
+            let duct = match &self.plant {
+                Plant::Paper => false,
+                Plant::Custom(_) => true,
+                Plant::Coupled(p) => p.measure == Measurement::Duct,
+            };
+            if !duct {
+                return Err(SurgeError::InvalidData {
+                    name: "actuator".into(),
+                    reason: "a valve actuator of your own needs a sensor that reads a state: the coupled plant with measure = duct, or a plant of your own".into(),
+                });
+            }
+        }
         match self.solver {
             Solver::Dopri5(o) => o.validate()?,
             Solver::Rk4 { h } => {
@@ -326,8 +346,29 @@ impl LoopConfig {
             Plant::Paper => false,
             Plant::Custom(_) => true,
             Plant::Coupled(p) => {
-                p.shaft.is_some() || p.back_pressure != 0.0 || !self.valve.is_paper()
+                p.shaft.is_some()
+                    || p.back_pressure != 0.0
+                    || !self.valve.is_paper()
+                    || self.actuator.is_some()
             }
+        }
+    }
+
+    /// The recycle flow of the valve in `mode` at position `x` with plenum pressure `psi`: the
+    /// case's actuator, or the crate's valve.
+    #[inline]
+    pub(crate) fn recycle_flow(&self, mode: ValveMode, x: f64, psi: f64) -> f64 {
+        let v = &self.valve;
+        match &self.actuator {
+            None => v.flow_in(mode, x, psi),
+            Some(a) => a.0.flow(
+                match mode {
+                    ValveMode::Low => v.co_min,
+                    ValveMode::High => v.co_max,
+                    ValveMode::Linear => x,
+                },
+                psi,
+            ),
         }
     }
 

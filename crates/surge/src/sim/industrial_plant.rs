@@ -44,7 +44,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let psi_d = family.eval(d, n_throttle).0;
         let g = d / (psi_d - pb).max(1e-12).sqrt();
         let phi_t = g * (psi - pb).max(0.0).sqrt();
-        let co = valve.flow_in(mode, x, psi);
+        let co = cfg.recycle_flow(mode, x, psi);
         let dphi = b * (psi_c - psi);
         let dpsi = (phi - phi_t - co) / b;
         let esd_open = plant
@@ -88,7 +88,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let x = s[X];
         let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
         let state = [s[Layout::<N>::PHI], s[Layout::<N>::PSI]];
-        let co = valve.flow_in(mode, x, state[1]);
+        let co = cfg.recycle_flow(mode, x, state[1]);
         let rates = u.0.rates(t, state, d, co);
         self.duct_measured(
             t,
@@ -117,9 +117,16 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let x = s[X];
         let [dphi, dpsi, dn, dgov] = p.rates;
         let c = controller_states(self.controller, s);
+        let (y_read, ydot_read) = match &cfg.sensor {
+            None => (p.phi, dphi),
+            Some(sensor) => (
+                sensor.0.measure(t, p.phi),
+                sensor.0.slope(t, p.phi) * dphi + sensor.0.time_rate(t, p.phi),
+            ),
+        };
         let (y_meas, ydot) = match self.faults.hold {
             Some(v) => (v, 0.0),
-            None => (p.phi, dphi),
+            None => (y_read, ydot_read),
         };
         let signals = Signals {
             t,
@@ -173,7 +180,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             dphi,
             dpsi,
             signals,
-            xdot: valve.rate(u, x).0,
+            xdot: match &cfg.actuator {
+                None => valve.rate(u, x).0,
+                Some(a) => a.0.rate(t, x, u),
+            },
             dn,
             dgov,
         }

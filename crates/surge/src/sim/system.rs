@@ -186,10 +186,22 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             _ => q,
         };
         let c = controller_states(self.controller, s);
-        // What the controller sees: the measurement, or the held last good value.
+        // What the controller sees: the transmitter's reading of y (its y' through the reading's
+        // slope), or the held last good value.
+        let (y_read, p, q) = match &cfg.sensor {
+            None => (y, p, q),
+            Some(sensor) => {
+                let k = sensor.0.slope(t, y);
+                (
+                    sensor.0.measure(t, y),
+                    k * p + sensor.0.time_rate(t, y),
+                    k * q,
+                )
+            }
+        };
         let (y_meas, p, q) = match self.faults.hold {
             Some(v) => (v, 0.0, 0.0),
-            None => (y, p, q),
+            None => (y_read, p, q),
         };
         let signals = Signals {
             t,
@@ -362,7 +374,8 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
                     let g = d0 / (psi_d - pb).sqrt();
                     let f = |phi: f64| {
                         let psi = psi_at(phi);
-                        phi - g * (psi - pb).max(0.0).sqrt() - cfg.valve.flow(0.0, psi)
+                        phi - g * (psi - pb).max(0.0).sqrt()
+                            - cfg.recycle_flow(cfg.valve.mode_of(0.0), 0.0, psi)
                     };
                     let (fa, fb) = (f(d0), f(b));
                     if fa > 0.0 || fb < 0.0 {

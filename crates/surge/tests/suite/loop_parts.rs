@@ -1,0 +1,174 @@
+//! A sensor and a valve actuator of your own in the loop, through the `Sensor` and `Actuator`
+//! traits: the identity parts change nothing, a biased transmitter moves the true flow to where
+//! the algebra says, and a sticky valve holds still inside its deadband.
+
+use std::sync::Arc;
+use surge::SurgeError;
+use surge::control::*;
+use surge::sim::*;
+
+fn transmitter(gain: f64, offset: f64) -> Option<UserSensor> {
+    Some(UserSensor(Arc::new(
+        Transmitter::new(gain, offset).unwrap(),
+    )))
+}
+
+/// The coupled plant measured in the duct at d = 0.45 (above the surge point), with a PI that
+/// settles it.
+fn duct_case() -> (LoopConfig, Pid) {
+    let cfg = LoopConfig {
+        plant: Plant::Coupled(CoupledPlant {
+            measure: Measurement::Duct,
+            ..Default::default()
+        }),
+        t_end: 80.0,
+        ..LoopConfig::paper(0.45)
+    };
+    (cfg, Pid::pid(0.5, 0.5, 0.0).unwrap())
+}
+
+#[test]
+fn an_exact_transmitter_changes_nothing() {
+    let cfg = LoopConfig::paper(0.35);
+    let mras = Mras::new(1.0).unwrap();
+    let a = simulate_loop(&cfg, &mras).unwrap();
+    let with = LoopConfig {
+        sensor: transmitter(1.0, 0.0),
+        ..cfg
+    };
+    let b = simulate_loop(&with, &mras).unwrap();
+    assert_eq!(a.stats, b.stats);
+    for (p, q) in a.sample(0.1).unwrap().iter().zip(&b.sample(0.1).unwrap()) {
+        assert_eq!((p.y, p.u, p.k3), (q.y, q.u, q.k3));
+    }
+}
+
+#[test]
+fn a_biased_transmitter_moves_the_true_flow_to_where_the_reading_is_r() {
+    // With integral action the reading settles at r = 0.55, so the true flow settles at
+    // (r − offset)/gain: 0.55/1.05 for a span error of +5 %, 0.53 for a zero error of +0.02.
+    for (base, pid) in [
+        (
+            LoopConfig {
+                t_end: 60.0,
+                ..LoopConfig::paper(0.35)
+            },
+            Pid::paper_pid(),
+        ),
+        duct_case(),
+    ] {
+        for (gain, offset) in [(1.05, 0.0), (1.0, 0.02)] {
+            let cfg = LoopConfig {
+                sensor: transmitter(gain, offset),
+                ..base.clone()
+            };
+            let run = simulate_loop(&cfg, &pid).unwrap();
+            let want = (0.55 - offset) / gain;
+            assert!(
+                (run.metrics.final_y - want).abs() < 1e-5,
+                "{:?} gain {gain} offset {offset}: final y {} vs {want}",
+                base.plant,
+                run.metrics.final_y
+            );
+        }
+    }
+}
+
+#[test]
+fn the_crates_valve_behind_the_actuator_trait_is_the_crates_valve() {
+    let cfg = LoopConfig {
+        valve: Valve {
+            tau: 0.5,
+            co_min: 0.0,
+            co_max: 1.0,
+            capacity: Some(0.5),
+            open_time: Some(2.0),
+            close_time: Some(60.0),
+            ..Valve::default()
+        },
+        ..duct_case().0
+    };
+    let pid = duct_case().1;
+    let a = simulate_loop(&cfg, &pid).unwrap();
+    let with = LoopConfig {
+        actuator: Some(UserActuator(Arc::new(cfg.valve))),
+        ..cfg
+    };
+    let b = simulate_loop(&with, &pid).unwrap();
+    assert_eq!(a.stats, b.stats);
+    for (p, q) in a.sample(0.1).unwrap().iter().zip(&b.sample(0.1).unwrap()) {
+        assert_eq!((p.y, p.x, p.co), (q.y, q.x, q.co));
+    }
+}
+
+/// A valve that does not move while the command is within `band` of its position.
+#[derive(Debug)]
+struct Sticky {
+    valve: Valve,
+    band: f64,
+}
+
+impl Actuator for Sticky {
+    fn rate(&self, _t: f64, x: f64, u: f64) -> f64 {
+        if (u - x).abs() < self.band {
+            0.0
+        } else {
+            (u - x) / self.valve.tau
+        }
+    }
+    fn flow(&self, x: f64, psi: f64) -> f64 {
+        self.valve.flow(x, psi)
+    }
+}
+
+#[test]
+fn a_sticky_valve_holds_still_inside_its_deadband_and_the_loop_still_settles_near_r() {
+    let band = 0.01;
+    let (cfg, pid) = duct_case();
+    let cfg = LoopConfig {
+        solver: Solver::Rk4 { h: 1e-3 },
+        ..cfg
+    };
+    let sticky = LoopConfig {
+        actuator: Some(UserActuator(Arc::new(Sticky {
+            valve: cfg.valve,
+            band,
+        }))),
+        ..cfg.clone()
+    };
+    let run = simulate_loop(&sticky, &pid).unwrap();
+    let s = run.sample(1e-3).unwrap();
+    let mut held = 0;
+    for w in s.windows(2) {
+        if (w[0].u - w[0].x).abs() < 0.9 * band && (w[1].u - w[1].x).abs() < 0.9 * band {
+            assert_eq!(
+                w[0].x, w[1].x,
+                "moved inside the deadband at t = {}",
+                w[0].t
+            );
+            held += 1;
+        }
+    }
+    assert!(
+        held > 1000,
+        "the deadband was never tested ({held} samples)"
+    );
+    // It ends within the deadband's worth of flow of where the free valve ends.
+    let free = simulate_loop(&cfg, &pid).unwrap();
+    assert!((run.metrics.final_y - free.metrics.final_y).abs() < band);
+}
+
+#[test]
+fn a_valve_of_your_own_on_the_papers_loop_is_a_named_error() {
+    let cfg = LoopConfig {
+        actuator: Some(UserActuator(Arc::new(Valve::default()))),
+        ..LoopConfig::paper(0.35)
+    };
+    match simulate_loop(&cfg, &Pid::paper_pd()) {
+        Err(SurgeError::InvalidData { name, reason }) => {
+            assert_eq!(name, "actuator");
+            assert!(reason.contains("measure = duct"), "{reason}");
+        }
+        other => panic!("expected a named error, got {other:?}"),
+    }
+}
