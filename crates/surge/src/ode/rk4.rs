@@ -23,7 +23,7 @@ pub struct Rk4 {
 
 impl Rk4 {
     /// One RK4 step of size `h` from `(t, y)`, given `k1 = f(t, y)`; returns the new state.
-    #[inline]
+    #[inline(always)]
     pub fn step<S: OdeSystem<N>, const N: usize>(
         sys: &S,
         t: f64,

@@ -267,8 +267,21 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
 }
 
 impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, N> {
-    #[inline]
+    // Inlined into the steppers: the paper's loop is small; the other paths stay out of line.
+    #[inline(always)]
     fn rhs(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
+        if !self.industrial && self.is_lean() {
+            self.rhs_paper(t, s, ds)
+        } else {
+            self.rhs_general(t, s, ds)
+        }
+    }
+}
+
+impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
+    /// Every path but [`LoopSystem::rhs_paper`]'s.
+    #[inline(never)]
+    fn rhs_general(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
         if self.industrial {
             return self.rhs_of(self.evaluate_industrial(t, s), s, ds);
         }
@@ -293,6 +306,85 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
 }
 
 impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
+    /// The paper's loop under continuous control with a live, direct measurement: the
+    /// benchmarks' hot path, which needs no signal but the rates.
+    #[inline(always)]
+    fn is_lean(&self) -> bool {
+        matches!(self.cfg.plant, Plant::Paper)
+            && self.cfg.sensor.is_none()
+            && self.u_held.is_none()
+            && self.faults.hold.is_none()
+            && !self.faults.failsafe
+    }
+
+    /// The rates of [`LoopSystem::is_lean`]'s loop: the same arithmetic as
+    /// [`LoopSystem::evaluate_core`] for the paper's plant, in the same order (so the same bits),
+    /// without the signals only a recorded sample needs.
+    #[inline(always)]
+    fn rhs_paper(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
+        let cfg = self.cfg;
+        let valve = &cfg.valve;
+        let (d, dd) = cfg.disturbance.value(self.d0, t);
+        let r = cfg.reference.value(t);
+        let x = s[X];
+        let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
+        let linear = mode == ValveMode::Linear;
+        let co = match mode {
+            ValveMode::Low => valve.co_min,
+            ValveMode::High => valve.co_max,
+            ValveMode::Linear => x,
+        };
+        let inv_tau = 1.0 / valve.tau;
+        let (q, x_term) = if linear {
+            (inv_tau, -x * inv_tau)
+        } else {
+            (0.0, 0.0)
+        };
+        let (y, p) = (d + co, dd + x_term);
+        let k = self.controller.states();
+        let c = &s[C0..C0 + k];
+        let signals = Signals {
+            t,
+            r,
+            y,
+            ym: s[YM],
+            x,
+            mode,
+            tau_v: valve.tau,
+            inv_tau_v: inv_tau,
+            limits: (valve.co_min, valve.co_max),
+            frozen: false,
+            psi: 0.0,
+            n: 1.0,
+            surges: self.surges,
+            scan: cfg.sample_time,
+        };
+        let law = self.controller.law(&signals, c);
+        let denominator = 1.0 - law.slope * q;
+        let u = (law.offset + law.slope * p) / denominator;
+        let ydot = p + q * u;
+        let u = if denominator.abs() < 1e-9 {
+            f64::NAN
+        } else {
+            u
+        };
+        ds[X] = if self.faults.stuck {
+            0.0
+        } else {
+            (u - x) * inv_tau
+        };
+        let rm = &cfg.reference_model;
+        ds[YM] = s[YMD];
+        ds[YMD] = rm.wn2 * (r - s[YM]) - rm.two_zeta_wn * s[YMD];
+        let e = r - y;
+        ds[ISE] = e * e;
+        let (dc, unused) = ds[C0..C0 + Layout::<N>::SLOTS].split_at_mut(k);
+        self.controller.derivatives(&signals, ydot, u, c, dc);
+        unused.fill(0.0);
+        ds[Layout::<N>::PHI] = 0.0;
+        ds[Layout::<N>::PSI] = 0.0;
+    }
+
     /// The rates of the industrial paths (the valve's own rate, the shaft's states).
     #[inline(never)]
     fn rhs_of(&self, ev: Evaluated, s: &[f64; N], ds: &mut [f64; N]) {
