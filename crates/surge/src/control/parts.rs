@@ -84,16 +84,19 @@ impl Profile {
         Ok(())
     }
 
+    /// The lag's value and rate at `t` from `d0`, given `1/tau`.
+    #[inline(always)]
+    pub(crate) fn lag_at(target: f64, inv_tau: f64, d0: f64, t: f64) -> (f64, f64) {
+        let e = (-t * inv_tau).exp();
+        let d = target + (d0 - target) * e;
+        (d, (target - d) * inv_tau)
+    }
+
     /// `(d(t), d'(t))` given the start value `d0`.
     #[inline(always)]
     pub fn value(&self, d0: f64, t: f64) -> (f64, f64) {
         match self {
-            Disturbance::Lag { target, tau } => {
-                let inv = 1.0 / tau;
-                let e = (-t * inv).exp();
-                let d = target + (d0 - target) * e;
-                (d, (target - d) * inv)
-            }
+            Disturbance::Lag { target, tau } => Self::lag_at(*target, 1.0 / tau, d0, t),
             Disturbance::Ramp {
                 to,
                 t_start,

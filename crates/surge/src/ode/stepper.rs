@@ -25,8 +25,9 @@ use crate::error::{Result, SurgeError};
 pub trait Stepper<const N: usize> {
     /// The time reached.
     fn t(&self) -> f64;
-    /// Take one accepted step, not beyond `t_bound`.
-    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<DenseSegment<N>>;
+    /// Take one accepted step, not beyond `t_bound` (the step's interpolant, kept by the stepper
+    /// until the next call).
+    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>>;
     /// Start again from `(t, y)`.
     fn restart<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: [f64; N]) -> Result<()>;
     /// Counters so far.
@@ -42,8 +43,8 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
     fn t(&self) -> f64 {
         Dopri5::t(self)
     }
-    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<DenseSegment<N>> {
-        Dopri5::step(self, sys, t_bound).copied()
+    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>> {
+        Dopri5::step(self, sys, t_bound)
     }
     fn restart<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: [f64; N]) -> Result<()> {
         let t_end = self.t_end();
@@ -67,6 +68,7 @@ pub struct Rk4Stepper<const N: usize> {
     y: [f64; N],
     k1: Option<[f64; N]>,
     stats: Stats,
+    segment: DenseSegment<N>,
 }
 
 impl<const N: usize> Rk4Stepper<N> {
@@ -81,6 +83,14 @@ impl<const N: usize> Rk4Stepper<N> {
             y: y0,
             k1: None,
             stats: Stats::default(),
+            segment: DenseSegment {
+                t0,
+                t1: t0,
+                h: 0.0,
+                y0,
+                y1: y0,
+                r: [y0, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
+            },
         }
     }
 }
@@ -90,7 +100,7 @@ impl<const N: usize> Stepper<N> for Rk4Stepper<N> {
         self.t
     }
 
-    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<DenseSegment<N>> {
+    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>> {
         let n_steps = match self.plan {
             Some((end, n)) if end == t_bound => n,
             _ => {
@@ -124,12 +134,12 @@ impl<const N: usize> Stepper<N> for Rk4Stepper<N> {
         if y_new.iter().chain(k_new.iter()).any(|v| !v.is_finite()) {
             return Err(SurgeError::NonFiniteState { t: t_next });
         }
-        let seg = super::rk4::hermite_segment(t, t_next, &y, &y_new, &k1, &k_new);
+        self.segment = super::rk4::hermite_segment(t, t_next, &y, &y_new, &k1, &k_new);
         self.n += 1;
         self.t = t_next;
         self.y = y_new;
         self.k1 = Some(k_new);
-        Ok(seg)
+        Ok(&self.segment)
     }
 
     fn restart<S: OdeSystem<N>>(&mut self, _sys: &S, t: f64, y: [f64; N]) -> Result<()> {

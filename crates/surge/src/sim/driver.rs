@@ -230,6 +230,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         surges: 0,
         industrial: cfg.is_industrial(),
         td0,
+        inv: Inverses::of(cfg),
     };
     sys.faults = at_breakpoint(&mut monitors, &sys, 0.0, &s0, &mut faults);
     let mut scans = Scans::new(cfg);
@@ -254,7 +255,8 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             });
         } else {
             last = Some(LastStep {
-                seg: *seg,
+                t1: seg.t1,
+                y1: seg.y1,
                 mode,
                 u_held: sys.u_held,
                 faults: sys.faults,
@@ -339,7 +341,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 }
             }
             hits.clear();
-            if let Some(hit) = detector.process(events, &seg, &mut hits) {
+            if let Some(hit) = detector.process(events, seg, &mut hits) {
                 store(&mut segments, &seg.truncated(hit.t), &sys, Some(mode));
                 let new_mode = match (hit.index, mode) {
                     (0, ValveMode::Low) => ValveMode::Linear,
@@ -367,7 +369,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 detector.set_last(hit.index, side);
                 continue;
             }
-            store(&mut segments, &seg, &sys, sys.mode);
+            store(&mut segments, seg, &sys, sys.mode);
             check_stored(segments.len(), seg.t1)?;
             (t_at, y_at) = (seg.t1, seg.y1);
             if cfg.faults.valve_stuck_at.is_some() {
@@ -392,8 +394,17 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     }
     let stats = stepper.stats();
     if let Some(l) = last {
+        // Only its end is read (the final state and the signals there).
+        let end = DenseSegment {
+            t0: l.t1,
+            t1: l.t1,
+            h: 0.0,
+            y0: l.y1,
+            y1: l.y1,
+            r: [l.y1, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
+        };
         segments.push(LoopSegment {
-            seg: widen(&l.seg),
+            seg: widen(&end),
             mode: l.mode,
             u_held: l.u_held,
             faults: l.faults,
@@ -429,7 +440,7 @@ impl<const N: usize> Stepper<N> for AnyStepper<N> {
         }
     }
     #[inline]
-    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<DenseSegment<N>> {
+    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>> {
         match self {
             AnyStepper::Rk4(s) => s.step(sys, t_bound),
             AnyStepper::Dopri5(s) => Stepper::step(s, sys, t_bound),
@@ -455,9 +466,10 @@ impl<const N: usize> Stepper<N> for AnyStepper<N> {
     }
 }
 
-/// The last step of a final-state run, at the width it was integrated.
+/// The end of the last step of a final-state run, at the width it was integrated.
 struct LastStep<const N: usize> {
-    seg: DenseSegment<N>,
+    t1: f64,
+    y1: [f64; N],
     mode: Option<ValveMode>,
     u_held: Option<f64>,
     faults: FaultState,

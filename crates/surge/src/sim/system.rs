@@ -83,6 +83,27 @@ pub(crate) struct LoopSystem<'a, K: ?Sized, const N: usize> {
     pub industrial: bool,
     /// Steady drive torque (shaft runs).
     pub td0: f64,
+    /// `1/tau_v`, and the lag disturbance's `(target, 1/tau)` (computed once per run).
+    pub inv: Inverses,
+}
+
+/// The loop's reciprocals, computed once when its system is built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Inverses {
+    pub tau_v: f64,
+    pub lag: Option<(f64, f64)>,
+}
+
+impl Inverses {
+    pub fn of(cfg: &LoopConfig) -> Self {
+        Inverses {
+            tau_v: 1.0 / cfg.valve.tau,
+            lag: match cfg.disturbance {
+                crate::control::Profile::Lag { target, tau } => Some((target, 1.0 / tau)),
+                _ => None,
+            },
+        }
+    }
 }
 
 impl<K: ?Sized, const N: usize> Clone for LoopSystem<'_, K, N> {
@@ -324,7 +345,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     fn rhs_paper(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
         let cfg = self.cfg;
         let valve = &cfg.valve;
-        let (d, dd) = cfg.disturbance.value(self.d0, t);
+        let (d, dd) = match self.inv.lag {
+            Some((target, inv)) => crate::control::Profile::lag_at(target, inv, self.d0, t),
+            None => cfg.disturbance.value(self.d0, t),
+        };
         let r = cfg.reference.value(t);
         let x = s[X];
         let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
@@ -334,7 +358,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             ValveMode::High => valve.co_max,
             ValveMode::Linear => x,
         };
-        let inv_tau = 1.0 / valve.tau;
+        let inv_tau = self.inv.tau_v;
         let (q, x_term) = if linear {
             (inv_tau, -x * inv_tau)
         } else {

@@ -164,6 +164,7 @@ pub(crate) fn stored_system<'a, K: Controller + ?Sized>(
         surges: ls.surges,
         industrial: cfg.is_industrial(),
         td0,
+        inv: Inverses::of(cfg),
     }
 }
 
