@@ -126,6 +126,20 @@ pub struct FaultState {
     pub stuck: bool,
 }
 
+/// The profiles and the valve at one instant; the valve's flow rate is `x_term + q u`.
+#[derive(Clone, Copy)]
+struct ValvePoint {
+    d: f64,
+    dd: f64,
+    r: f64,
+    x: f64,
+    mode: ValveMode,
+    co: f64,
+    inv_tau: f64,
+    q: f64,
+    x_term: f64,
+}
+
 pub(crate) struct Evaluated {
     pub sample: LoopSample,
     pub ydot: f64,
@@ -149,28 +163,87 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         self.evaluate_core(t, s)
     }
 
-    /// The paper's loop and the coupled plant (the benchmarks' hot path, kept free of the
-    /// industrial branches).
+    /// The profiles and the valve at `(t, s)`: what every non-industrial path starts from.
     #[inline(always)]
-    fn evaluate_core(&self, t: f64, s: &[f64; N]) -> Evaluated {
+    fn valve_point(&self, t: f64, s: &[f64; N]) -> ValvePoint {
         let cfg = self.cfg;
         let valve = &cfg.valve;
-        let (d, dd) = cfg.disturbance.value(self.d0, t);
-        let r = cfg.reference.value(t);
+        let (d, dd) = match self.inv.lag {
+            Some((target, inv)) => crate::control::Profile::lag_at(target, inv, self.d0, t),
+            None => cfg.disturbance.value(self.d0, t),
+        };
         let x = s[X];
         let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
-        let linear = mode == ValveMode::Linear;
-        let co = match mode {
-            ValveMode::Low => valve.co_min,
-            ValveMode::High => valve.co_max,
-            ValveMode::Linear => x,
-        };
-        let inv_tau = 1.0 / valve.tau;
-        let (q, x_term) = if linear {
+        let inv_tau = self.inv.tau_v;
+        let (q, x_term) = if mode == ValveMode::Linear {
             (inv_tau, -x * inv_tau)
         } else {
             (0.0, 0.0)
         };
+        ValvePoint {
+            d,
+            dd,
+            r: cfg.reference.value(t),
+            x,
+            mode,
+            co: match mode {
+                ValveMode::Low => valve.co_min,
+                ValveMode::High => valve.co_max,
+                ValveMode::Linear => x,
+            },
+            inv_tau,
+            q,
+            x_term,
+        }
+    }
+
+    /// What the controller sees at `(t, s)`, reading `y`.
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn signals(
+        &self,
+        t: f64,
+        s: &[f64; N],
+        vp: &ValvePoint,
+        y: f64,
+        psi: f64,
+        n: f64,
+        frozen: bool,
+    ) -> Signals {
+        let valve = &self.cfg.valve;
+        Signals {
+            t,
+            r: vp.r,
+            y,
+            ym: s[YM],
+            x: vp.x,
+            mode: vp.mode,
+            tau_v: valve.tau,
+            inv_tau_v: vp.inv_tau,
+            limits: (valve.co_min, valve.co_max),
+            frozen,
+            psi,
+            n,
+            surges: self.surges,
+            scan: self.cfg.sample_time,
+        }
+    }
+
+    /// The paper's loop and the coupled plant (kept free of the industrial branches).
+    #[inline(always)]
+    fn evaluate_core(&self, t: f64, s: &[f64; N]) -> Evaluated {
+        let cfg = self.cfg;
+        let vp = self.valve_point(t, s);
+        let ValvePoint {
+            d,
+            dd,
+            r,
+            x,
+            co,
+            q,
+            x_term,
+            ..
+        } = vp;
         // y' = p + q u
         let (y, p, phi, psi, dphi, dpsi) = match &cfg.plant {
             Plant::Paper | Plant::Custom(_) => (d + co, dd + x_term, d + co, 0.0, 0.0, 0.0),
@@ -224,25 +297,11 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             Some(v) => (v, 0.0, 0.0),
             None => (y_read, p, q),
         };
-        let signals = Signals {
-            t,
-            r,
-            y: y_meas,
-            ym: s[YM],
-            x,
-            mode,
-            tau_v: valve.tau,
-            inv_tau_v: inv_tau,
-            limits: (valve.co_min, valve.co_max),
-            frozen: self.faults.failsafe,
-            psi,
-            n: match &cfg.plant {
-                Plant::Paper | Plant::Custom(_) => 1.0,
-                Plant::Coupled(p) => p.speed_at(t).0,
-            },
-            surges: self.surges,
-            scan: cfg.sample_time,
+        let n = match &cfg.plant {
+            Plant::Paper | Plant::Custom(_) => 1.0,
+            Plant::Coupled(p) => p.speed_at(t).0,
         };
+        let signals = self.signals(t, s, &vp, y_meas, psi, n, self.faults.failsafe);
         let held = if self.faults.failsafe {
             Some(cfg.faults.failsafe_command)
         } else {
@@ -344,45 +403,22 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     #[inline(always)]
     fn rhs_paper(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
         let cfg = self.cfg;
-        let valve = &cfg.valve;
-        let (d, dd) = match self.inv.lag {
-            Some((target, inv)) => crate::control::Profile::lag_at(target, inv, self.d0, t),
-            None => cfg.disturbance.value(self.d0, t),
-        };
-        let r = cfg.reference.value(t);
-        let x = s[X];
-        let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
-        let linear = mode == ValveMode::Linear;
-        let co = match mode {
-            ValveMode::Low => valve.co_min,
-            ValveMode::High => valve.co_max,
-            ValveMode::Linear => x,
-        };
-        let inv_tau = self.inv.tau_v;
-        let (q, x_term) = if linear {
-            (inv_tau, -x * inv_tau)
-        } else {
-            (0.0, 0.0)
-        };
+        let vp = self.valve_point(t, s);
+        let ValvePoint {
+            d,
+            dd,
+            r,
+            x,
+            co,
+            inv_tau,
+            q,
+            x_term,
+            ..
+        } = vp;
         let (y, p) = (d + co, dd + x_term);
         let k = self.controller.states();
         let c = &s[C0..C0 + k];
-        let signals = Signals {
-            t,
-            r,
-            y,
-            ym: s[YM],
-            x,
-            mode,
-            tau_v: valve.tau,
-            inv_tau_v: inv_tau,
-            limits: (valve.co_min, valve.co_max),
-            frozen: false,
-            psi: 0.0,
-            n: 1.0,
-            surges: self.surges,
-            scan: cfg.sample_time,
-        };
+        let signals = self.signals(t, s, &vp, y, 0.0, 1.0, false);
         let law = self.controller.law(&signals, c);
         let denominator = 1.0 - law.slope * q;
         let u = (law.offset + law.slope * p) / denominator;
