@@ -1,0 +1,114 @@
+//! The loop's state at t = 0: at rest (the plant's equilibrium with the valve at its minimum,
+//! the controller's own start) or every state at zero.
+
+use super::config::*;
+use super::layout::*;
+use crate::control::{Controller, LoopStart};
+use crate::error::{Result, SurgeError};
+use crate::ode::find_root;
+
+/// The initial loop state for a preset, and the steady drive torque (0 without a shaft).
+pub(crate) fn initial_state<K: Controller, const N: usize>(
+    cfg: &LoopConfig,
+    controller: &K,
+    d0: f64,
+) -> Result<([f64; N], f64)> {
+    let mut s = [0.0; N];
+    let zero = cfg.start == StartPreset::Zero;
+    let r0 = cfg.reference.value(0.0);
+    s[X] = 0.0;
+    s[YM] = if zero { 0.0 } else { r0 };
+    let co0 = cfg.valve.recycle_flow(0.0);
+    let industrial = cfg.is_industrial();
+    let mut td0 = 0.0;
+    let y0 = match &cfg.plant {
+        Plant::Paper => d0 + co0,
+        Plant::Custom(u) => {
+            let rest = if zero {
+                [0.0; 2]
+            } else {
+                u.0.rest(d0, &cfg.valve)?
+            };
+            s[Layout::<N>::PHI] = rest[0];
+            s[Layout::<N>::PSI] = rest[1];
+            rest[0]
+        }
+        Plant::Coupled(p) => {
+            let n0 = p.speed0;
+            if Layout::<N>::SHAFT && p.shaft.is_some() {
+                s[Layout::<N>::SPEED] = n0;
+            }
+            // At rest: psi = psi_c(phi), phi = g(d0) sqrt(psi) + co. Zero start: phi = psi = 0.
+            if zero {
+                0.0
+            } else {
+                let psi_at = |phi: f64| p.characteristic.eval(phi, n0).0;
+                let psi_d = psi_at(d0);
+                let pb = p.back_pressure;
+                if !(psi_d > pb) || !(d0 > 0.0) {
+                    return Err(SurgeError::invalid(
+                        "d0",
+                        d0,
+                        "the coupled plant needs a positive start flow on the characteristic (above the back pressure)",
+                    ));
+                }
+                let (a, b) = (1e-6, p.characteristic.rest_search_limit(n0));
+                let phi = if industrial {
+                    // The rest point with the recycle shut is phi = d0; an open recycle moves it
+                    // right (f(d0) = −co <= 0).
+                    let g = d0 / (psi_d - pb).sqrt();
+                    let f = |phi: f64| {
+                        let psi = psi_at(phi);
+                        phi - g * (psi - pb).max(0.0).sqrt()
+                            - cfg.recycle_flow(cfg.valve.mode_of(0.0), 0.0, psi)
+                    };
+                    let (fa, fb) = (f(d0), f(b));
+                    if fa > 0.0 || fb < 0.0 {
+                        return Err(SurgeError::invalid(
+                            "d0",
+                            d0,
+                            "no rest point of the coupled plant",
+                        ));
+                    }
+                    if fa == 0.0 {
+                        d0
+                    } else {
+                        find_root(&f, d0, fa, b, fb, 1e-15)
+                    }
+                } else {
+                    let g = d0 / psi_d.sqrt();
+                    let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
+                    let (fa, fb) = (f(a), f(b));
+                    if fa > 0.0 || fb < 0.0 {
+                        return Err(SurgeError::invalid(
+                            "d0",
+                            d0,
+                            "no rest point of the coupled plant",
+                        ));
+                    }
+                    find_root(&f, a, fa, b, fb, 1e-15)
+                };
+                s[Layout::<N>::PHI] = phi;
+                s[Layout::<N>::PSI] = psi_at(phi);
+                if let Some(sh) = &p.shaft {
+                    td0 = sh.compressor_torque(phi, s[Layout::<N>::PSI], n0) + sh.load_torque(n0);
+                }
+                if industrial {
+                    phi
+                } else {
+                    let g = d0 / psi_d.sqrt();
+                    g * s[Layout::<N>::PSI].sqrt() + co0
+                }
+            }
+        }
+    };
+    let start = LoopStart {
+        r: r0,
+        y: y0,
+        zero,
+        limits: (cfg.valve.co_min, cfg.valve.co_max),
+    };
+    let k = controller.states();
+    controller.initial_state(&start, &mut s[C0..C0 + k]);
+    Ok((s, td0))
+}

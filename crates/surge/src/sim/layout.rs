@@ -1,0 +1,67 @@
+//! Where each state sits in the loop's state vector: the narrow layouts the built-in
+//! controllers run in, the wide one for larger controllers and for storage.
+
+use crate::control::{Controller, MAX_CONTROLLER_STATES};
+use crate::error::{Result, SurgeError};
+
+/// The width of a stored loop state: `[x, y_m, y_m', ∫e², c_0..c_15, phi, psi, N, ∫(N_0 − N)]`
+/// (the controller's states from `c_0`, as many as it carries; unused entries are zero).
+pub const LOOP_STATES: usize = C0 + MAX_CONTROLLER_STATES + 4;
+/// The controller slots of a narrow loop (the built-in controllers carry at most 6).
+const NARROW_SLOTS: usize = 6;
+/// A narrow loop without a shaft: `[x, y_m, y_m', ∫e², c_0..c_5, phi, psi]`.
+pub(crate) const CORE_STATES: usize = C0 + NARROW_SLOTS + 2;
+/// A narrow loop with a shaft: `[.., phi, psi, N, ∫(N_0 − N)]`.
+pub(crate) const SHAFT_STATES: usize = CORE_STATES + 2;
+pub(crate) const X: usize = 0;
+pub(crate) const YM: usize = 1;
+pub(crate) const YMD: usize = 2;
+pub(crate) const ISE: usize = 3;
+pub(crate) const C0: usize = 4;
+
+/// Where each state sits in a loop state of width `N` (a narrow loop, [`CORE_STATES`] or
+/// [`SHAFT_STATES`], or the wide one, [`LOOP_STATES`], for a controller with more than 6 states
+/// and for storage). A narrow loop keeps 6 controller slots whatever its controller carries:
+/// DOPRI5's error norm is an RMS over the states, so the slots fix the step sequences (and every
+/// number recorded from them) of the built-in controllers.
+pub(crate) struct Layout<const N: usize>;
+
+impl<const N: usize> Layout<N> {
+    /// Slots for the controller's states.
+    pub const SLOTS: usize = if N == LOOP_STATES {
+        MAX_CONTROLLER_STATES
+    } else {
+        NARROW_SLOTS
+    };
+    pub const PHI: usize = C0 + Self::SLOTS;
+    pub const PSI: usize = Self::PHI + 1;
+    pub const SPEED: usize = Self::PSI + 1;
+    pub const GOV: usize = Self::SPEED + 1;
+    /// Whether the layout has the shaft's two states.
+    pub const SHAFT: bool = N > Self::GOV;
+}
+
+/// The loop width for a controller with `states` states: narrow when it fits.
+pub(crate) fn loop_width(states: usize, shaft: bool) -> Result<usize> {
+    if states > MAX_CONTROLLER_STATES {
+        return Err(SurgeError::invalid(
+            "controller states",
+            states as f64,
+            format!("a controller may carry at most {MAX_CONTROLLER_STATES} states"),
+        ));
+    }
+    Ok(match (states <= NARROW_SLOTS, shaft) {
+        (true, false) => CORE_STATES,
+        (true, true) => SHAFT_STATES,
+        (false, _) => LOOP_STATES,
+    })
+}
+
+/// The controller's states in a loop state.
+#[inline(always)]
+pub(crate) fn controller_states<'s, K: Controller + ?Sized>(
+    controller: &K,
+    s: &'s [f64],
+) -> &'s [f64] {
+    &s[C0..C0 + controller.states()]
+}
