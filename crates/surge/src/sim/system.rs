@@ -310,16 +310,12 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         } else {
             ev.sample.u
         };
-        let rm = &self.cfg.reference_model;
         ds[X] = if self.faults.stuck {
             0.0
         } else {
             (u - s[X]) * ev.signals.inv_tau_v
         };
-        ds[YM] = s[YMD];
-        ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
-        let e = ev.sample.r - ev.sample.y;
-        ds[ISE] = e * e;
+        self.reference_and_error_rates(ev.sample.r, ev.sample.y, s, ds);
         self.controller_rates(&ev, u, s, ds);
     }
 }
@@ -341,7 +337,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// without the signals only a recorded sample needs.
     #[inline(always)]
     fn rhs_paper(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
-        let cfg = self.cfg;
         let vp = self.valve_point(t, s);
         let ValvePoint {
             d,
@@ -372,11 +367,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         } else {
             (u - x) * inv_tau
         };
-        let rm = &cfg.reference_model;
-        ds[YM] = s[YMD];
-        ds[YMD] = rm.wn2 * (r - s[YM]) - rm.two_zeta_wn * s[YMD];
-        let e = r - y;
-        ds[ISE] = e * e;
+        self.reference_and_error_rates(r, y, s, ds);
         let (dc, unused) = ds[C0..C0 + Layout::<N>::SLOTS].split_at_mut(k);
         self.controller.derivatives(&signals, ydot, u, c, dc);
         unused.fill(0.0);
@@ -387,17 +378,23 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// The rates of the industrial paths (the valve's own rate, the shaft's states).
     #[inline(never)]
     fn rhs_of(&self, ev: Evaluated, s: &[f64; N], ds: &mut [f64; N]) {
-        let rm = &self.cfg.reference_model;
         ds[X] = if self.faults.stuck { 0.0 } else { ev.xdot };
-        ds[YM] = s[YMD];
-        ds[YMD] = rm.wn2 * (ev.sample.r - s[YM]) - rm.two_zeta_wn * s[YMD];
-        let e = ev.sample.r - ev.sample.y;
-        ds[ISE] = e * e;
+        self.reference_and_error_rates(ev.sample.r, ev.sample.y, s, ds);
         self.controller_rates(&ev, ev.sample.u, s, ds);
         if Layout::<N>::SHAFT {
             ds[Layout::<N>::SPEED] = ev.dn;
             ds[Layout::<N>::GOV] = ev.dgov;
         }
+    }
+
+    /// The reference model's rates and the integrand of the ISE, `(r − y)²`.
+    #[inline(always)]
+    fn reference_and_error_rates(&self, r: f64, y: f64, s: &[f64; N], ds: &mut [f64; N]) {
+        let rm = &self.cfg.reference_model;
+        ds[YM] = s[YMD];
+        ds[YMD] = rm.wn2 * (r - s[YM]) - rm.two_zeta_wn * s[YMD];
+        let e = r - y;
+        ds[ISE] = e * e;
     }
 
     /// The controller's rates (its unused slots at zero) and the plant's two.
