@@ -224,6 +224,21 @@ def test_the_trip_study_from_python_is_the_command_lines():
     assert on_map["open_time"]["physical"]["unit"] == "s"
 
 
+def test_a_transmitter_reading_high_moves_the_true_flow_to_r_over_its_gain():
+    # With integral action the reading settles at r = 0.55: the true flow at 0.55 / 1.05.
+    d = {"disturbance": {"kind": "lag", "target": 0.35},
+         "controller": {"kind": "pid", "kp": 10.0, "ki": 24.0, "kd": 1.0},
+         "run": {"t_end": 60.0}, "sensor": {"gain": 1.05}}
+    r = surge.run_scenario(d)
+    assert abs(r.metrics["final_y"] - 0.55 / 1.05) < 1e-5
+    # A sweep over the transmitter's span, each row the single run's.
+    cols = surge.sweep(d, {"sensor.gain": [1.0, 1.05]}, frame=False)
+    assert cols["final_y"][1] == r.metrics["final_y"]
+    assert abs(cols["final_y"][0] - 0.55) < 1e-5
+    with pytest.raises(ValueError, match="sensor.gain"):
+        surge.run_scenario({**d, "sensor": {"gain": 0.0}})
+
+
 def test_dt_sets_the_sampling():
     r = surge.control("pd", 0.35, dt=0.1)
     assert len(r.t) == 301 and abs(r.t[1] - 0.1) < 1e-15
