@@ -778,6 +778,12 @@ pub struct LoopArgs {
     /// speed.duration: ...over this duration [default 5].
     #[arg(long = "speed-duration", value_parser = positive, requires = "speed_to")]
     pub speed_duration: Option<f64>,
+    /// sensor.gain: the flow transmitter's span factor; the controller reads gain · y + offset [default 1].
+    #[arg(long = "sensor-gain", value_parser = positive, value_name = "GAIN")]
+    pub sensor_gain: Option<f64>,
+    /// sensor.offset: the flow transmitter's zero offset [default 0].
+    #[arg(long = "sensor-offset", value_parser = finite, value_name = "OFFSET")]
+    pub sensor_offset: Option<f64>,
 }
 
 /// `surge control`.

@@ -93,6 +93,12 @@ pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scena
     if let Some(v) = a.atol {
         s.solver.atol = v;
     }
+    if a.sensor_gain.is_some() || a.sensor_offset.is_some() {
+        s.sensor = Some(SensorSection {
+            gain: a.sensor_gain.unwrap_or(1.0),
+            offset: a.sensor_offset.unwrap_or(0.0),
+        });
+    }
     if let Some(target) = a.speed_to {
         s.speed = Some(ProfileSection {
             kind: ProfileKind::Ramp,

@@ -48,6 +48,28 @@ fn flags_are_scenario_keys_with_the_same_defaults() {
     assert_eq!(code, 0, "{err}");
     let old: Value = serde_json::from_str(&out).unwrap();
     assert_eq!(old["metrics"], flags["metrics"]);
+    // The transmitter's flags are its section's keys.
+    let g = d.join("sensor.toml");
+    std::fs::write(&g, format!("{LOOP}[sensor]\ngain = 1.05\noffset = -0.01\n")).unwrap();
+    let file = json(&["run", g.to_str().unwrap(), "--json"]);
+    let flags = json(&[
+        "control",
+        "--controller-kind",
+        "mras",
+        "--controller-gamma",
+        "5",
+        "--disturbance-target",
+        "0.35",
+        "--valve-tau",
+        "3",
+        "--sensor-gain",
+        "1.05",
+        "--sensor-offset",
+        "-0.01",
+        "--json",
+    ]);
+    assert_eq!(file["metrics"], flags["metrics"]);
+    assert_ne!(file["metrics"]["final_y"], old["metrics"]["final_y"]);
     assert_eq!(
         err.lines().filter(|l| l.contains("deprecated")).count(),
         4,
