@@ -62,31 +62,11 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
                         phi - g * (psi - pb).max(0.0).sqrt()
                             - cfg.recycle_flow(cfg.valve.mode_of(0.0), 0.0, psi)
                     };
-                    let (fa, fb) = (f(d0), f(b));
-                    if fa > 0.0 || fb < 0.0 {
-                        return Err(SurgeError::invalid(
-                            "d0",
-                            d0,
-                            "no rest point of the coupled plant",
-                        ));
-                    }
-                    if fa == 0.0 {
-                        d0
-                    } else {
-                        find_root(&f, d0, fa, b, fb, 1e-15)
-                    }
+                    rest_flow(&f, d0, b, d0)?
                 } else {
                     let g = d0 / psi_d.sqrt();
                     let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
-                    let (fa, fb) = (f(a), f(b));
-                    if fa > 0.0 || fb < 0.0 {
-                        return Err(SurgeError::invalid(
-                            "d0",
-                            d0,
-                            "no rest point of the coupled plant",
-                        ));
-                    }
-                    find_root(&f, a, fa, b, fb, 1e-15)
+                    rest_flow(&f, a, b, d0)?
                 };
                 s[Layout::<N>::PHI] = phi;
                 s[Layout::<N>::PSI] = psi_at(phi);
@@ -111,4 +91,21 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
     let k = controller.states();
     controller.initial_state(&start, &mut s[C0..C0 + k]);
     Ok((s, td0))
+}
+
+/// The rest flow: the root of `f` (the plenum's flow balance, increasing) on `[a, b]`.
+fn rest_flow(f: &impl Fn(f64) -> f64, a: f64, b: f64, d0: f64) -> Result<f64> {
+    let (fa, fb) = (f(a), f(b));
+    if fa > 0.0 || fb < 0.0 {
+        return Err(SurgeError::invalid(
+            "d0",
+            d0,
+            "no rest point of the coupled plant",
+        ));
+    }
+    Ok(if fa == 0.0 {
+        a
+    } else {
+        find_root(f, a, fa, b, fb, 1e-15)
+    })
 }
