@@ -16,13 +16,17 @@ py="$PWD/$venv/bin/python"
 bin=target/release/surge
 [ -x "$bin" ] || cargo build --release -p surge-cli
 out=$(mktemp -d)
-# Alternate: ours, peers, ours again (the faster of our two runs is kept, per workload).
+# Alternate: ours, peers, ours, peers (the faster of each side's two runs is kept, per workload).
 "$bin" bench --json --repeat "$repeat" > "$out/ours1.json"
 (cd bench/peers && "$py" scipy_peer.py 5) > "$out/scipy.json"
 (cd bench/peers && "$py" numba_peer.py "$repeat") > "$out/numba.json"
 (cd bench/peers && "$py" control_peer.py 3) > "$out/control.json"
 "$py" bench/python_speed.py "$bin" "$repeat" > "$out/python.json"
 "$bin" bench --json --repeat "$repeat" > "$out/ours2.json"
+# The peers a second time, so that each side gets two rounds in alternation (the faster kept).
+(cd bench/peers && "$py" scipy_peer.py 5) > "$out/scipy2.json"
+(cd bench/peers && "$py" numba_peer.py "$repeat") > "$out/numba2.json"
+(cd bench/peers && "$py" control_peer.py 3) > "$out/control2.json"
 bench/sweep_threads.sh > /dev/null
 "$py" bench/make_table.py "$out" "bench/compare.sh $repeat" > BENCHMARKS.md.new
 mv BENCHMARKS.md.new BENCHMARKS.md

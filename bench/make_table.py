@@ -11,8 +11,15 @@ load = lambda n: json.load(open(os.path.join(d, n)))
 o1, o2 = load("ours1.json"), load("ours2.json")
 ours = {k: (o1[k] if o1[k]["min_s"] <= o2[k]["min_s"] else o2[k]) for k in o1}
 peers = {}
-for n in ["scipy.json", "numba.json", "control.json"]:
-    peers.update(load(n))
+for n in ["scipy", "numba", "control"]:
+    for k, v in load(n + ".json").items():
+        if k not in peers or v["min_s"] < peers[k]["min_s"]:
+            peers[k] = v
+    # The second round, where there is one (bench/compare.sh runs the peers twice).
+    if os.path.exists(os.path.join(d, n + "2.json")):
+        for k, v in load(n + "2.json").items():
+            if v["min_s"] < peers[k]["min_s"]:
+                peers[k] = v
 pyj = load("python.json") if os.path.exists(os.path.join(d, "python.json")) else {}
 cpu = next((l.split(":", 1)[1].strip() for l in open("/proc/cpuinfo") if l.startswith("model name")), platform.processor())
 nproc = os.cpu_count()
@@ -69,8 +76,8 @@ Measured {datetime.date.today().isoformat()} on {nproc} × {cpu} (`nproc` = {npr
 
     {command}
 
-which builds nothing, runs `surge bench --json` (ours, twice, interleaved with the peers) and the peer
-scripts in `bench/peers/` (scipy {subprocess.run([sys.executable, '-c', 'import scipy; print(scipy.__version__)'], capture_output=True, text=True).stdout.strip()}, numba, python-control), and writes this file.
+which builds nothing, runs `surge bench --json` and the peer scripts in `bench/peers/` in two
+alternating rounds, ours then theirs, keeping each side's faster round (scipy {subprocess.run([sys.executable, '-c', 'import scipy; print(scipy.__version__)'], capture_output=True, text=True).stdout.strip()}, numba, python-control), and writes this file.
 Times are the minimum of the repeats after a warm-up; errors are the largest final-state error
 against a tight (rtol 1e-12) reference run of the same implementation.
 
