@@ -7,6 +7,11 @@
 //!
 //! Data flows one way: [`model`] → [`ode`] (simulate) → [`analysis`] / [`control`] metrics.
 //!
+//! The closed loop ([`sim::simulate_loop`]) is assembled from parts a user may replace with their
+//! own: a [`model::Characteristic`], a plant ([`sim::LoopPlant`]), a flow transmitter
+//! ([`control::Sensor`]), the valve's actuator ([`control::Actuator`]), a [`control::Controller`]
+//! with as many states as it needs, and the disturbance, reference and speed [`control::Profile`]s.
+//!
 //! ```
 //! use surge::analysis::surge_point;
 //! use surge::model::{Cubic, Greitzer};
