@@ -395,8 +395,9 @@ impl<const N: usize> Dopri5<N> {
                 }
                 self.last_rejected = false;
                 self.stats.accepted_steps += 1;
-                // Dense output coefficients.
-                let mut r = [[0.0; N]; 5];
+                // Dense output coefficients, written in place.
+                let seg = &mut self.segment;
+                let r = &mut seg.r;
                 for i in 0..N {
                     let ydiff = y_new[i] - y[i];
                     let bspl = h * k1[i] - ydiff;
@@ -412,14 +413,11 @@ impl<const N: usize> Dopri5<N> {
                             + D6 * k6[i]
                             + D7 * k7[i]);
                 }
-                self.segment = DenseSegment {
-                    t0: t,
-                    t1: t_new,
-                    h,
-                    y0: y,
-                    y1: y_new,
-                    r,
-                };
+                seg.t0 = t;
+                seg.t1 = t_new;
+                seg.h = h;
+                seg.y0 = y;
+                seg.y1 = y_new;
                 self.t = t_new;
                 self.y = y_new;
                 self.k1 = k7;
