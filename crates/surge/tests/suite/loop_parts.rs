@@ -172,3 +172,24 @@ fn a_valve_of_your_own_on_the_papers_loop_is_a_named_error() {
         other => panic!("expected a named error, got {other:?}"),
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig { cases: 12, ..Default::default() })]
+
+    /// Any span and zero error within ±10 % and ±0.02: with integral action the reading settles
+    /// at r, the true flow at (r − offset)/gain, and the sensor's slope keeps the algebraic loop
+    /// exact (the paper's PID, its derivative term on the reading solved in the loop).
+    #[test]
+    fn any_transmitter_error_moves_the_true_flow_to_r_minus_offset_over_gain(
+        gain in 0.9f64..1.1, offset in -0.02f64..0.02
+    ) {
+        let cfg = LoopConfig {
+            t_end: 60.0,
+            sensor: transmitter(gain, offset),
+            ..LoopConfig::paper(0.35)
+        };
+        let run = simulate_loop(&cfg, &Pid::paper_pid()).unwrap();
+        let want = (0.55 - offset) / gain;
+        proptest::prop_assert!((run.metrics.final_y - want).abs() < 1e-5, "{} vs {want}", run.metrics.final_y);
+    }
+}
