@@ -125,6 +125,11 @@ pub struct Dopri5<const N: usize> {
     ln_facold: f64,
     last_rejected: bool,
     segment: DenseSegment<N>,
+    /// The last accepted step's `k1, k3, k4, k5, k6, k7`, from which its dense output is built
+    /// when asked for ([`Dopri5::dense`]).
+    stages: [[f64; N]; 6],
+    /// Whether `segment.r` is the last step's.
+    dense_built: bool,
     t_end: f64,
 }
 
@@ -177,6 +182,8 @@ impl<const N: usize> Dopri5<N> {
                 y1: y0,
                 r: [[0.0; N]; 5],
             },
+            stages: [[0.0; N]; 6],
+            dense_built: true,
             t_end,
         };
         s.restart(sys, t0, y0, t_end)?;
@@ -276,8 +283,26 @@ impl<const N: usize> Dopri5<N> {
     pub fn stats(&self) -> Stats {
         self.stats
     }
-    /// The interpolant of the last accepted step.
-    pub fn segment(&self) -> &DenseSegment<N> {
+    /// The interpolant of the last accepted step (its dense output built now if
+    /// [`Dopri5::advance`] left it for later).
+    pub fn dense(&mut self) -> &DenseSegment<N> {
+        if !self.dense_built {
+            let seg = &mut self.segment;
+            let [k1, k3, k4, k5, k6, k7] = &self.stages;
+            let (y, y_new, h) = (&seg.y0, &seg.y1, seg.h);
+            let r = &mut seg.r;
+            for i in 0..N {
+                let ydiff = y_new[i] - y[i];
+                let bspl = h * k1[i] - ydiff;
+                r[0][i] = y[i];
+                r[1][i] = ydiff;
+                r[2][i] = bspl;
+                r[3][i] = ydiff - h * k7[i] - bspl;
+                r[4][i] = h
+                    * (D1 * k1[i] + D3 * k3[i] + D4 * k4[i] + D5 * k5[i] + D6 * k6[i] + D7 * k7[i]);
+            }
+            self.dense_built = true;
+        }
         &self.segment
     }
     /// The end time it heads for (the bound of its first-step guess).
@@ -292,6 +317,25 @@ impl<const N: usize> Dopri5<N> {
 
     /// Take one accepted step, not beyond `t_bound`. Returns the step's interpolant.
     pub fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>> {
+        self.advance(sys, t_bound)?;
+        Ok(self.dense())
+    }
+
+    /// Take one accepted step, not beyond `t_bound`, and return where it ended; its interpolant
+    /// is built only if [`Dopri5::dense`] asks for it (a run that keeps only its end, or whose
+    /// events did not cross, never does).
+    ///
+    /// ```
+    /// use surge::ode::{Dopri5, Dopri5Options};
+    /// let f = |_t: f64, y: &[f64; 1], dy: &mut [f64; 1]| dy[0] = -y[0];
+    /// let opts = Dopri5Options::tolerances(1e-8, 1e-10);
+    /// let (mut a, mut b) = (Dopri5::new(&f, 0.0, [1.0], 1.0, opts).unwrap(), Dopri5::new(&f, 0.0, [1.0], 1.0, opts).unwrap());
+    /// let (t1, y1) = a.advance(&f, 1.0).unwrap();
+    /// let eager = *b.step(&f, 1.0).unwrap();
+    /// assert_eq!((t1, y1), (eager.t1, eager.y1));
+    /// assert_eq!(*a.dense(), eager); // the same interpolant, built when asked for
+    /// ```
+    pub fn advance<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<(f64, [f64; N])> {
         const SAFE: f64 = 0.9;
         const BETA: f64 = 0.04;
         const EXPO1: f64 = 0.2 - BETA * 0.75;
@@ -328,11 +372,9 @@ impl<const N: usize> Dopri5<N> {
                 return Err(SurgeError::StepSizeUnderflow { t, h });
             }
             let mut k2 = [0.0; N];
-            let mut k3 = [0.0; N];
-            let mut k4 = [0.0; N];
-            let mut k5 = [0.0; N];
-            let mut k6 = [0.0; N];
-            let mut k7 = [0.0; N];
+            // k3..k7 go straight where the dense output reads them (`stages`; k1 joins them
+            // when the step is accepted).
+            let [_, k3, k4, k5, k6, k7] = &mut self.stages;
             // Stage sums written so that the newest stage enters last, with one multiply-add:
             // the older terms are summed while the right-hand side of the newest one runs.
             let mut ys = [0.0; N];
@@ -343,27 +385,27 @@ impl<const N: usize> Dopri5<N> {
             for i in 0..N {
                 ys[i] = (y[i] + (h * A31) * k1[i]) + (h * A32) * k2[i];
             }
-            sys.rhs(t + C3 * h, &ys, &mut k3);
+            sys.rhs(t + C3 * h, &ys, k3);
             for i in 0..N {
                 ys[i] = (y[i] + h * (A41 * k1[i] + A42 * k2[i])) + (h * A43) * k3[i];
             }
-            sys.rhs(t + C4 * h, &ys, &mut k4);
+            sys.rhs(t + C4 * h, &ys, k4);
             for i in 0..N {
                 ys[i] = (y[i] + h * (A51 * k1[i] + A52 * k2[i] + A53 * k3[i])) + (h * A54) * k4[i];
             }
-            sys.rhs(t + C5 * h, &ys, &mut k5);
+            sys.rhs(t + C5 * h, &ys, k5);
             for i in 0..N {
                 ys[i] = (y[i] + h * (A61 * k1[i] + A62 * k2[i] + A63 * k3[i] + A64 * k4[i]))
                     + (h * A65) * k5[i];
             }
             let t_new = if last { t_bound } else { t + h };
-            sys.rhs(t_new, &ys, &mut k6);
+            sys.rhs(t_new, &ys, k6);
             let mut y_new = [0.0; N];
             for i in 0..N {
                 y_new[i] = (y[i] + h * (A71 * k1[i] + A73 * k3[i] + A74 * k4[i] + A75 * k5[i]))
                     + (h * A76) * k6[i];
             }
-            sys.rhs(t_new, &y_new, &mut k7);
+            sys.rhs(t_new, &y_new, k7);
             self.stats.rhs_evals += 6;
             // Error norm squared (RMS over components), with k7 entering last.
             let mut err2 = 0.0;
@@ -395,24 +437,11 @@ impl<const N: usize> Dopri5<N> {
                 }
                 self.last_rejected = false;
                 self.stats.accepted_steps += 1;
-                // Dense output coefficients, written in place.
+                // What the dense output needs, kept for `dense`.
+                self.k1 = *k7;
+                self.stages[0] = k1;
+                self.dense_built = false;
                 let seg = &mut self.segment;
-                let r = &mut seg.r;
-                for i in 0..N {
-                    let ydiff = y_new[i] - y[i];
-                    let bspl = h * k1[i] - ydiff;
-                    r[0][i] = y[i];
-                    r[1][i] = ydiff;
-                    r[2][i] = bspl;
-                    r[3][i] = ydiff - h * k7[i] - bspl;
-                    r[4][i] = h
-                        * (D1 * k1[i]
-                            + D3 * k3[i]
-                            + D4 * k4[i]
-                            + D5 * k5[i]
-                            + D6 * k6[i]
-                            + D7 * k7[i]);
-                }
                 seg.t0 = t;
                 seg.t1 = t_new;
                 seg.h = h;
@@ -420,9 +449,8 @@ impl<const N: usize> Dopri5<N> {
                 seg.y1 = y_new;
                 self.t = t_new;
                 self.y = y_new;
-                self.k1 = k7;
                 self.h = h_new;
-                return Ok(&self.segment);
+                return Ok((t_new, y_new));
             }
             let fac11 = (EXPO1 * ln_err).exp();
             self.stats.rejected_steps += 1;

@@ -98,17 +98,55 @@ impl EventDetector {
         seg: &DenseSegment<N>,
         hits: &mut Vec<EventHit<N>>,
     ) -> Option<EventHit<N>> {
-        // No allocation unless something crossed.
+        if !self.crossed(events, seg.t1, &seg.y1) {
+            return None;
+        }
+        self.locate(events, seg, hits)
+    }
+
+    /// Evaluate every event at a step's end `(t1, y1)`: whether any crossed inside the step
+    /// (then [`EventDetector::locate`] finds where, on the step's interpolant); if none did, the
+    /// end becomes the reference for the next step. A stepper whose interpolant costs work
+    /// builds it only when this says so.
+    pub fn crossed<const N: usize>(
+        &mut self,
+        events: &[Event<'_, N>],
+        t1: f64,
+        y1: &[f64; N],
+    ) -> bool {
         let mut any = false;
         for (i, ev) in events.iter().enumerate() {
-            let after = (ev.g)(seg.t1, &seg.y1);
+            let after = (ev.g)(t1, y1);
             self.next[i] = after;
             any |= ev.direction.accepts(self.last[i], after);
         }
         if !any {
             std::mem::swap(&mut self.last, &mut self.next);
-            return None;
         }
+        any
+    }
+
+    /// After [`EventDetector::crossed`] said yes: the crossings inside `seg`, as
+    /// [`EventDetector::process`] returns them.
+    ///
+    /// ```
+    /// use surge::ode::{DenseSegment, Direction, Event, EventDetector};
+    /// let g = |_t: f64, y: &[f64; 1]| y[0] - 0.5;
+    /// let events = [Event::new(&g, Direction::Either, true)];
+    /// // y = t on [0, 1]: a straight interpolant.
+    /// let seg = DenseSegment { t0: 0.0, t1: 1.0, h: 1.0, y0: [0.0], y1: [1.0], r: [[0.0], [1.0], [0.0], [0.0], [0.0]] };
+    /// let mut d = EventDetector::new(&events, 0.0, &[0.0]);
+    /// assert!(d.crossed(&events, 1.0, &[1.0]));
+    /// let hit = d.locate(&events, &seg, &mut Vec::new()).unwrap();
+    /// assert!((hit.t - 0.5).abs() < 1e-12);
+    /// ```
+    pub fn locate<const N: usize>(
+        &mut self,
+        events: &[Event<'_, N>],
+        seg: &DenseSegment<N>,
+        hits: &mut Vec<EventHit<N>>,
+    ) -> Option<EventHit<N>> {
+        // No allocation unless something crossed.
         let mut found: Vec<EventHit<N>> = Vec::new();
         for (i, ev) in events.iter().enumerate() {
             let before = self.last[i];

@@ -28,6 +28,13 @@ pub trait Stepper<const N: usize> {
     /// Take one accepted step, not beyond `t_bound` (the step's interpolant, kept by the stepper
     /// until the next call).
     fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>>;
+    /// Take one accepted step and return where it ended, `(t1, y1)`, leaving its interpolant to
+    /// [`Stepper::dense`] (a stepper whose interpolant costs work builds it only when asked).
+    fn advance<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<(f64, [f64; N])> {
+        self.step(sys, t_bound).map(|seg| (seg.t1, seg.y1))
+    }
+    /// The interpolant of the last step taken.
+    fn dense(&mut self) -> &DenseSegment<N>;
     /// Start again from `(t, y)`.
     fn restart<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: [f64; N]) -> Result<()>;
     /// Counters so far.
@@ -45,6 +52,12 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
     }
     fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>> {
         Dopri5::step(self, sys, t_bound)
+    }
+    fn advance<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<(f64, [f64; N])> {
+        Dopri5::advance(self, sys, t_bound)
+    }
+    fn dense(&mut self) -> &DenseSegment<N> {
+        Dopri5::dense(self)
     }
     fn restart<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: [f64; N]) -> Result<()> {
         let t_end = self.t_end();
@@ -140,6 +153,10 @@ impl<const N: usize> Stepper<N> for Rk4Stepper<N> {
         self.y = y_new;
         self.k1 = Some(k_new);
         Ok(&self.segment)
+    }
+
+    fn dense(&mut self) -> &DenseSegment<N> {
+        &self.segment
     }
 
     fn restart<S: OdeSystem<N>>(&mut self, _sys: &S, t: f64, y: [f64; N]) -> Result<()> {

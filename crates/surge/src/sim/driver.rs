@@ -241,27 +241,30 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     // A run that keeps its trajectory stores every step (widened to the stored width); one
     // that needs only its end keeps the last step as integrated and widens it once.
     let mut last: Option<LastStep<N>> = None;
+    // (`seg`, the step's interpolant, is asked for only where the run keeps its trajectory.)
     let mut store = |segments: &mut Vec<LoopSegment>,
-                     seg: &DenseSegment<N>,
+                     (t1, y1): (f64, &[f64; N]),
+                     seg: Option<&DenseSegment<N>>,
                      sys: &LoopSystem<'_, K, N>,
                      mode: Option<ValveMode>| {
-        if keep {
-            segments.push(LoopSegment {
+        match seg {
+            Some(seg) if keep => segments.push(LoopSegment {
                 seg: widen(seg),
                 mode,
                 u_held: sys.u_held,
                 faults: sys.faults,
                 surges: sys.surges,
-            });
-        } else {
-            last = Some(LastStep {
-                t1: seg.t1,
-                y1: seg.y1,
-                mode,
-                u_held: sys.u_held,
-                faults: sys.faults,
-                surges: sys.surges,
-            });
+            }),
+            _ => {
+                last = Some(LastStep {
+                    t1,
+                    y1: *y1,
+                    mode,
+                    u_held: sys.u_held,
+                    faults: sys.faults,
+                    surges: sys.surges,
+                })
+            }
         }
     };
     // The valve's switches at co_min and co_max are located as events on DOPRI5's interpolant
@@ -312,12 +315,12 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 y1: y,
                 r: [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
             };
-            store(&mut segments, &seg, &sys, sys.mode);
+            store(&mut segments, (tb, &y), Some(&seg), &sys, sys.mode);
             (t_at, y_at) = (tb, y);
         } else {
-            let seg = stepper.step(&sys, tb)?;
-            let k_end = gains_of(&seg.y1);
-            check_gains(seg.t1, k_end)?;
+            let (t1, y1) = stepper.advance(&sys, tb)?;
+            let k_end = gains_of(&y1);
+            check_gains(t1, k_end)?;
             // The algebraic loop u (1 − slope q) = …: only in the valve's linear region with a
             // live measurement; cheap when the controller tells its slope.
             let in_loop = located
@@ -327,22 +330,35 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 && sys.faults.hold.is_none()
                 && !duct;
             if in_loop {
-                let c_end = controller_states(controller, &seg.y1);
+                let c_end = controller_states(controller, &y1);
                 let denominator = match controller.ydot_slope(c_end) {
                     Some(slope) => 1.0 - slope / cfg.valve.tau,
-                    None => sys.evaluate(seg.t1, &seg.y1).denominator,
+                    None => sys.evaluate(t1, &y1).denominator,
                 };
                 if denominator.abs() < 1e-6 {
                     return Err(SurgeError::SingularAlgebraicLoop {
-                        t: seg.t1,
+                        t: t1,
                         denominator,
                         k3: k_end[2],
                     });
                 }
             }
             hits.clear();
-            if let Some(hit) = detector.process(events, seg, &mut hits) {
-                store(&mut segments, &seg.truncated(hit.t), &sys, Some(mode));
+            // The interpolant is built only where an event crossed or the run keeps it.
+            let hit = if detector.crossed(events, t1, &y1) {
+                detector.locate(events, stepper.dense(), &mut hits)
+            } else {
+                None
+            };
+            if let Some(hit) = hit {
+                let cut = stepper.dense().truncated(hit.t);
+                store(
+                    &mut segments,
+                    (cut.t1, &cut.y1),
+                    Some(&cut),
+                    &sys,
+                    Some(mode),
+                );
                 let new_mode = match (hit.index, mode) {
                     (0, ValveMode::Low) => ValveMode::Linear,
                     (0, _) => ValveMode::Low,
@@ -369,16 +385,17 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 detector.set_last(hit.index, side);
                 continue;
             }
-            store(&mut segments, seg, &sys, sys.mode);
-            check_stored(segments.len(), seg.t1)?;
-            (t_at, y_at) = (seg.t1, seg.y1);
+            let seg = if keep { Some(stepper.dense()) } else { None };
+            store(&mut segments, (t1, &y1), seg, &sys, sys.mode);
+            check_stored(segments.len(), t1)?;
+            (t_at, y_at) = (t1, y1);
             if cfg.faults.valve_stuck_at.is_some() {
-                let ev = sys.evaluate(seg.t1, &seg.y1);
+                let ev = sys.evaluate(t1, &y1);
                 for m in monitors.iter_mut() {
-                    m.after_step(seg.t1, &ev, &mut faults);
+                    m.after_step(t1, &ev, &mut faults);
                 }
             }
-            if seg.t1 < tb {
+            if t1 < tb {
                 continue;
             }
         }
@@ -444,6 +461,19 @@ impl<const N: usize> Stepper<N> for AnyStepper<N> {
         match self {
             AnyStepper::Rk4(s) => s.step(sys, t_bound),
             AnyStepper::Dopri5(s) => Stepper::step(s, sys, t_bound),
+        }
+    }
+    #[inline]
+    fn advance<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<(f64, [f64; N])> {
+        match self {
+            AnyStepper::Rk4(s) => s.advance(sys, t_bound),
+            AnyStepper::Dopri5(s) => Stepper::advance(s, sys, t_bound),
+        }
+    }
+    fn dense(&mut self) -> &DenseSegment<N> {
+        match self {
+            AnyStepper::Rk4(s) => s.dense(),
+            AnyStepper::Dopri5(s) => Stepper::dense(s),
         }
     }
     fn restart<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: [f64; N]) -> Result<()> {

@@ -176,12 +176,14 @@ fn a_valve_of_your_own_on_the_papers_loop_is_a_named_error() {
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig { cases: 12, ..Default::default() })]
 
-    /// Any span and zero error within ±10 % and ±0.02: with integral action the reading settles
-    /// at r, the true flow at (r − offset)/gain, and the sensor's slope keeps the algebraic loop
-    /// exact (the paper's PID, its derivative term on the reading solved in the loop).
+    /// Any span error from −3 % to +10 % and zero error from −0.01 to +0.02 (so that the true
+    /// flow asked for, at most 0.56/0.97 = 0.577, stays within the valve's reach, d + co ≤ 0.6):
+    /// with integral action the reading settles at r, the true flow at (r − offset)/gain, and the
+    /// sensor's slope keeps the algebraic loop exact (the paper's PID, its derivative term on the
+    /// reading solved in the loop).
     #[test]
     fn any_transmitter_error_moves_the_true_flow_to_r_minus_offset_over_gain(
-        gain in 0.9f64..1.1, offset in -0.02f64..0.02
+        gain in 0.97f64..1.1, offset in -0.01f64..0.02
     ) {
         let cfg = LoopConfig {
             t_end: 60.0,
