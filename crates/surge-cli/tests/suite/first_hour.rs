@@ -19,7 +19,8 @@ fn flags_are_scenario_keys_with_the_same_defaults() {
     let f = d.join("s.toml");
     std::fs::write(&f, LOOP).unwrap();
     let file = json(&["run", f.to_str().unwrap(), "--json"]);
-    let flags = json(&[
+    // LOOP as flags.
+    let loop_flags = [
         "control",
         "--controller-kind",
         "mras",
@@ -30,7 +31,8 @@ fn flags_are_scenario_keys_with_the_same_defaults() {
         "--valve-tau",
         "3",
         "--json",
-    ]);
+    ];
+    let flags = json(&loop_flags);
     assert_eq!(file["metrics"], flags["metrics"]);
     // The old names still work, with one deprecation line each, and the same numbers.
     let (code, out, err) = surge(&[
@@ -52,22 +54,12 @@ fn flags_are_scenario_keys_with_the_same_defaults() {
     let g = d.join("sensor.toml");
     std::fs::write(&g, format!("{LOOP}[sensor]\ngain = 1.05\noffset = -0.01\n")).unwrap();
     let file = json(&["run", g.to_str().unwrap(), "--json"]);
-    let flags = json(&[
-        "control",
-        "--controller-kind",
-        "mras",
-        "--controller-gamma",
-        "5",
-        "--disturbance-target",
-        "0.35",
-        "--valve-tau",
-        "3",
-        "--sensor-gain",
-        "1.05",
-        "--sensor-offset",
-        "-0.01",
-        "--json",
-    ]);
+    let with_sensor = [
+        &loop_flags[..],
+        &["--sensor-gain", "1.05", "--sensor-offset", "-0.01"],
+    ]
+    .concat();
+    let flags = json(&with_sensor);
     assert_eq!(file["metrics"], flags["metrics"]);
     assert_ne!(file["metrics"]["final_y"], old["metrics"]["final_y"]);
     assert_eq!(

@@ -13,11 +13,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     #[inline(never)]
     pub(crate) fn evaluate_industrial(&self, t: f64, s: &[f64; N]) -> Evaluated {
         let cfg = self.cfg;
-        let valve = &cfg.valve;
-        let (d, _) = cfg.disturbance.value(self.d0, t);
-        let r = cfg.reference.value(t);
-        let x = s[X];
-        let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
+        let (d, r, x, mode) = self.inputs(t, s);
         let (phi, psi) = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
         let plant = match &cfg.plant {
             Plant::Coupled(p) => p,
@@ -78,15 +74,24 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         )
     }
 
+    /// The upstream flow, the reference, the valve's position and its mode at `(t, s)`.
+    #[inline(always)]
+    fn inputs(&self, t: f64, s: &[f64; N]) -> (f64, f64, f64, ValveMode) {
+        let cfg = self.cfg;
+        let x = s[X];
+        (
+            cfg.disturbance.value(self.d0, t).0,
+            cfg.reference.value(t),
+            x,
+            self.mode.unwrap_or_else(|| cfg.valve.mode_of(x)),
+        )
+    }
+
     /// A plant of your own: its first state is measured, its second is the valve's pressure.
     #[inline(never)]
     fn evaluate_user(&self, t: f64, s: &[f64; N], u: &super::UserPlant) -> Evaluated {
         let cfg = self.cfg;
-        let valve = &cfg.valve;
-        let (d, _) = cfg.disturbance.value(self.d0, t);
-        let r = cfg.reference.value(t);
-        let x = s[X];
-        let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
+        let (d, r, x, mode) = self.inputs(t, s);
         let state = [s[Layout::<N>::PHI], s[Layout::<N>::PSI]];
         let co = cfg.recycle_flow(mode, x, state[1]);
         let rates = u.0.rates(t, state, d, co);
