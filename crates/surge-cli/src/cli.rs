@@ -98,6 +98,16 @@ pub fn finite(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
+/// `SPEED=VALUE`, both positive finite numbers.
+fn speed_value(v: &str) -> std::result::Result<(f64, f64), String> {
+    let (a, b) = v
+        .split_once('=')
+        .ok_or_else(|| format!("{v:?}: expected SPEED=PRESSURE, e.g. 0.9=1.35"))?;
+    let n = positive(a.trim()).map_err(|e| format!("speed in {v:?}: {e}"))?;
+    let p = positive(b.trim()).map_err(|e| format!("pressure in {v:?}: {e}"))?;
+    Ok((n, p))
+}
+
 /// Parse a finite, strictly positive number.
 pub fn positive(s: &str) -> Result<f64, String> {
     let v = finite(s)?;
@@ -279,13 +289,25 @@ pub struct MapArgs {
     #[arg(long)]
     pub fit: bool,
     /// Shut-off pressure (map units: pressure ratio or head) at design speed for the extension
-    /// left of the surge point (default: each line's cubic fit).
+    /// left of the surge point, scaled by N² on the other lines (default: each line's cubic fit,
+    /// clamped into 0.3–0.95 of the surge point's rise).
     #[arg(long, value_parser = positive)]
     pub shut_off: Option<f64>,
+    /// Shut-off of one speed line, SPEED=PRESSURE in map units (e.g. 0.9=1.35); repeat per line.
+    #[arg(long = "shut-off-line", value_name = "N=P", value_parser = speed_value)]
+    pub shut_off_line: Vec<(f64, f64)>,
+    /// Shape the extension so that the model's onset of instability lies on the map's surge
+    /// line (needs a machine for B); default: the extension continues the data's slope.
+    #[arg(long)]
+    pub onset_on_surge_line: bool,
     /// Operating-point flow (map units) on the speed line: its surge margins; with a machine,
-    /// also its stability and surge cycle.
+    /// also its stability and surge cycle. It must lie within the speed line's flows (left of
+    /// its surge point the extension is used, and said so) unless --extrapolate.
     #[arg(long, value_parser = positive)]
     pub flow: Option<f64>,
+    /// Allow --flow beyond the speed line's largest flow (linear extrapolation, flagged).
+    #[arg(long)]
+    pub extrapolate: bool,
     /// The machine (gives B, the time scale and Greitzer units).
     #[command(flatten)]
     pub machine: MachineArgs,

@@ -140,11 +140,29 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         };
         s.psi(p)
     });
-    let map = MapCharacteristic::new(raw, machine.as_ref(), MapOptions { shut_off })?;
+    if a.onset_on_surge_line && machine.is_none() {
+        bail!("--onset-on-surge-line: the onset depends on B, so give the machine (--tip-speed, --plenum-volume, --duct-area, --duct-length)");
+    }
+    for &(n, _) in &a.shut_off_line {
+        if raw.line(n).is_none() {
+            bail!(
+                "--shut-off-line {n}=…: the map has no speed line {n} (it has {})",
+                raw.lines.iter().map(|l| l.speed.to_string()).collect::<Vec<_>>().join(", ")
+            );
+        }
+    }
+    let options = MapOptions {
+        shut_off,
+        shut_off_lines: a.shut_off_line.clone(),
+        onset_on_surge_line: if a.onset_on_surge_line { machine.as_ref().map(|m| m.b()) } else { None },
+    };
+    let map = MapCharacteristic::new(raw, machine.as_ref(), options)?;
     let sc = map.scaling;
     let speeds: Vec<f64> = match a.speed {
         Some(n) => {
-            if !map.lines().iter().any(|l| (l.speed - n).abs() < 1e-12) {
+            if let Some(l) = map.map.line(n) {
+                vec![l.speed]
+            } else {
                 bail!(
                     "--speed {n}: the map has no such speed line (it has {})",
                     map.lines()
@@ -154,7 +172,6 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
                         .join(", ")
                 );
             }
-            vec![n]
         }
         None => map.lines().iter().map(|l| l.speed).collect(),
     };
@@ -183,11 +200,30 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         } else {
             Value::Null
         };
+        let shut_off_key = match map.map.pressure {
+            PressureQuantity::PressureRatio => "shut_off_pressure_ratio",
+            PressureQuantity::Psi => "shut_off_psi",
+            _ => "shut_off_head",
+        };
+        let onset = match &machine {
+            Some(m) => {
+                let o = surge::map::onset_vs_surge_line(&map, m.b(), l.speed)?;
+                json!({"model_onset_flow": o.onset_flow.map(|q| sc.flow(q)), "surge_line_flow": sc.flow(o.surge_line_flow),
+                       "gap_percent": o.gap_percent(), "b": m.b()})
+            }
+            None => Value::Null,
+        };
         lines_json.push(json!({
             "speed": l.speed,
             "points": points,
             "surge": {"flow": sc.flow(l.surge.0), pk: sc.pressure(l.surge.1), "source": l.surge_source},
-            "extension": {"shut_off": sc.pressure(l.extension[0]), "joins_with_slope": l.surge_slope, "units": sc.units},
+            "extension": {shut_off_key: sc.pressure(l.extension[0]), "shut_off_psi_model": l.extension[0],
+                          "shut_off_default": l.shut_off_source.is_default(), "shut_off_source": l.shut_off_source,
+                          "joins_with_slope": l.extension_slope, "data_slope": l.surge_slope, "units": sc.units,
+                          "onset_on_surge_line": a.onset_on_surge_line},
+            "choke": l.choke.map(|(x, top, low)| json!({"flow": sc.flow(x), format!("{pk}_knee"): sc.pressure(top), format!("{pk}_lowest"): sc.pressure(low),
+                                                         "model": "a steep finite slope over 0.1 % of flow"})),
+            "onset": onset,
             "fit": fit,
         }));
     }
@@ -203,12 +239,13 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
     let (op, op_json) = match (a.flow, &machine) {
         (None, _) => (None, Value::Null),
         (Some(q), Some(m)) => {
+            check_flow_on_line(&map, speed, q, a.extrapolate)?;
             let op = operating_point(&map, m, speed, q)?;
             let j = json!({
                 "speed": op.speed, "flow": op.flow, pk: op.pressure,
                 "mass_flow_kg_s": m.phi_to_mass_flow(op.equilibrium.phi),
                 "phi": op.equilibrium.phi, "psi": op.equilibrium.psi, "throttle_g": op.equilibrium.g,
-                "b_at_speed": m.b() * speed,
+                "b": m.b(), "b_current_speed_units": m.b() * speed,
                 "classification": op.classification.as_str(), "margins": op.margins,
                 "limit_cycle": op.cycle.as_ref().map(|c| json!({
                     "period": c.cycle.period, "period_s": c.period_s, "frequency_hz": c.frequency_hz,
@@ -223,6 +260,7 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
             (Some(op), j)
         }
         (Some(q), None) => {
+            check_flow_on_line(&map, speed, q, a.extrapolate)?;
             let on_line = sc.pressure(map.at_speed(speed).psi_c_checked(sc.phi(q)));
             let m = surge_margins(&map, speed, q, on_line);
             (
@@ -246,6 +284,19 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         op,
         json,
     })
+}
+
+/// A flow beyond the speed line's largest flow is refused unless `extrapolate`.
+fn check_flow_on_line(map: &MapCharacteristic, speed: f64, q: f64, extrapolate: bool) -> Result<()> {
+    let sc = map.scaling;
+    let hi = sc.flow(surge::model::Characteristic::flow_range(&map.at_speed(speed)).1);
+    if q > hi * (1.0 + 1e-12) && !extrapolate {
+        bail!(
+            "--flow {q}: beyond the map at speed {speed} (its largest flow there is {}); pass --extrapolate to extend the line linearly",
+            num(hi)
+        );
+    }
+    Ok(())
 }
 
 /// `surge map`.
@@ -303,10 +354,7 @@ pub fn map(a: MapArgs) -> Result<()> {
             l.speed,
             num(sc.flow(l.surge.0)),
             num(sc.pressure(l.surge.1)),
-            match l.surge_source {
-                surge::map::SurgeSource::SurgeLine => "surge line",
-                surge::map::SurgeSource::Peak => "peak",
-            }
+            l.surge_source.as_str()
         )?;
         if a.fit {
             match &l.fit {
@@ -349,9 +397,10 @@ pub fn map(a: MapArgs) -> Result<()> {
             Some(op) => {
                 writeln!(
                     s,
-                    "equilibrium      {} (B = {})",
+                    "equilibrium      {} (B = {} in design-speed units; {} in this speed's)",
                     op.classification,
-                    num(opj["b_at_speed"].as_f64().unwrap_or(f64::NAN))
+                    num(opj["b"].as_f64().unwrap_or(f64::NAN)),
+                    num(opj["b_current_speed_units"].as_f64().unwrap_or(f64::NAN))
                 )?;
                 match &op.cycle {
                     Some(c) => {

@@ -53,7 +53,7 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
     )?;
     writeln!(
         h,
-        "<h2>Speed lines</h2><table><thead><tr><th>speed</th><th>points</th><th>surge flow ({unit})</th><th>surge {pk}</th><th>from</th><th>shut-off {pk}</th><th>cubic fit ψc0, H, W ({})</th><th>fit rms</th></tr></thead><tbody>",
+        "<h2>Speed lines</h2><table><thead><tr><th>speed</th><th>points</th><th>surge flow ({unit})</th><th>surge {pk}</th><th>from</th><th>shut-off {pk}</th><th>model onset flow ({unit})</th><th>onset vs surge line</th><th>cubic fit ψc0, H, W ({})</th><th>fit rms</th></tr></thead><tbody>",
         sc.units
     )?;
     for (l, raw) in m.lines().iter().zip(&m.map.lines) {
@@ -71,16 +71,16 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
         };
         writeln!(
             h,
-            "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
+            "<tr><td>{}</td><td>{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td>{}</td><td class=\"num\">{}{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td><td class=\"num\">{}</td></tr>",
             l.speed,
             raw.flow.len(),
             num(sc.flow(l.surge.0)),
             num(sc.pressure(l.surge.1)),
-            match l.surge_source {
-                surge::map::SurgeSource::SurgeLine => "surge line",
-                surge::map::SurgeSource::Peak => "peak",
-            },
+            l.surge_source.as_str(),
             num(sc.pressure(l.extension[0])),
+            if l.shut_off_source.is_default() { " (default)" } else { " (given)" },
+            onset_cells(st, l.speed).0,
+            onset_cells(st, l.speed).1,
             fit.0,
             fit.1
         )?;
@@ -179,4 +179,24 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
     let index = dir.join("index.html");
     write_atomic(&index, h.as_bytes())?;
     Ok(index)
+}
+
+/// The model-onset flow and its gap to the surge line at `speed`, as table cells ("–" without a
+/// machine or where the model is stable everywhere on the line).
+fn onset_cells(st: &MapStudy, speed: f64) -> (String, String) {
+    let line = st.json["speed_lines"]
+        .as_array()
+        .and_then(|v| v.iter().find(|l| l["speed"].as_f64() == Some(speed)));
+    let onset = line.map(|l| &l["onset"]);
+    match onset.and_then(|o| o["model_onset_flow"].as_f64()) {
+        Some(q) => (
+            num(q),
+            format!(
+                "{:.2} % left of it",
+                onset.and_then(|o| o["gap_percent"].as_f64()).unwrap_or(f64::NAN)
+            ),
+        ),
+        None if onset.is_some_and(|o| !o.is_null()) => ("stable".into(), "–".into()),
+        None => ("–".into(), "needs a machine".into()),
+    }
 }

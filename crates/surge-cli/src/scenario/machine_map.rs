@@ -45,8 +45,15 @@ pub struct MapSection {
     pub line: Option<Vec<InlineSpeedLine>>,
     /// Inline surge line `[[flow, pressure], ...]`.
     pub surge_line: Option<Vec<[f64; 2]>>,
-    /// Shut-off pressure (map units) at design speed for the extension (default: fitted).
+    /// Shut-off pressure (map units) at design speed for the extension, scaled by N² (default:
+    /// each line's least-squares cubic fit, clamped into 0.3–0.95 of its surge point's rise).
     pub shut_off: Option<f64>,
+    /// Shut-off per speed line, `[[speed, pressure], ...]` in map units (wins over `shut_off`).
+    #[serde(default)]
+    pub shut_off_lines: Vec<[f64; 2]>,
+    /// Shape the extension so that the model's onset lies on the map's surge line.
+    #[serde(default)]
+    pub onset_on_surge_line: bool,
 }
 
 /// One inline speed line.
@@ -140,6 +147,7 @@ impl MapSection {
                         flow: l.flow.clone(),
                         pressure: l.pressure.clone(),
                         efficiency: l.efficiency.clone(),
+                        beta: None,
                     })
                     .collect();
                 let surge = self
@@ -191,7 +199,15 @@ pub(super) fn cached_map(
     let m = Arc::new(surge::map::MapCharacteristic::new(
         raw,
         Some(machine),
-        surge::map::MapOptions { shut_off },
+        surge::map::MapOptions {
+            shut_off,
+            shut_off_lines: section
+                .shut_off_lines
+                .iter()
+                .map(|p| (p[0], p[1]))
+                .collect(),
+            onset_on_surge_line: section.onset_on_surge_line.then(|| machine.b()),
+        },
     )?);
     if let Ok(mut c) = CACHE.lock() {
         if c.len() < 64 {

@@ -846,7 +846,7 @@ impl Scenario {
             None => match &map {
                 Some(mc) => {
                     let n0 = speed0;
-                    surge::model::Greitzer::new(mc.at_speed(n0), m.b * n0, 1.0)
+                    surge::model::Greitzer::new(mc.at_speed(n0), m.b, 1.0)
                         .and_then(|g| surge::analysis::surge_point(&g))
                         .map(|sp| sp.phi)
                         .map_err(|e| anyhow!("the map's surge point at speed {n0}: {e}"))?

@@ -141,7 +141,7 @@ pub fn surge_point_vs_speed(
     speeds
         .iter()
         .map(|&n| {
-            let m = Greitzer::new(family.at(n), b * n, 1.0)?;
+            let m = Greitzer::new(family.at(n), b, 1.0)?;
             Ok((n, surge_point(&m).ok().map(|s| s.phi)))
         })
         .collect()

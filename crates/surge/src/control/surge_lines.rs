@@ -90,7 +90,7 @@ impl SurgeLines {
                 SpeedFamily::Map(m) => Some(m.surge_point_at(n)),
                 SpeedFamily::Cubic(_) | SpeedFamily::Custom(_) => {
                     let cn = family.at(n);
-                    Greitzer::new(cn, b * n, 1.0)
+                    Greitzer::new(cn, b, 1.0)
                         .and_then(|g| crate::analysis::surge_point(&g))
                         .ok()
                         .map(|sp| (sp.phi, cn.psi_c(sp.phi)))

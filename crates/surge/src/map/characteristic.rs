@@ -8,7 +8,6 @@ use super::units::{FlowUnit, PressureQuantity};
 use crate::error::{Result, SurgeError};
 use crate::machine::Machine;
 use crate::model::Characteristic;
-use crate::ode::find_root;
 use std::sync::Arc;
 
 /// How a map's units become the model's `(phi, psi)`: `phi = flow · flow_factor`,
@@ -83,14 +82,63 @@ pub enum SurgeSource {
     SurgeLine,
     /// The highest point of the speed line.
     Peak,
+    /// The surge line does not meet this speed line (not even extrapolated by one segment):
+    /// the line's surge end (beta = 1, its smallest flow) is taken instead.
+    LineEnd,
 }
 
+impl SurgeSource {
+    /// In words, for tables.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            SurgeSource::SurgeLine => "surge line",
+            SurgeSource::Peak => "peak",
+            SurgeSource::LineEnd => "line end (the surge line misses it)",
+        }
+    }
+}
+
+/// Where an extension's shut-off rise `psi_c(0)` came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ShutOffSource {
+    /// Given for this speed line.
+    Line,
+    /// Given at design speed and scaled by `N²`.
+    Design,
+    /// The default rule: the least-squares Moore–Greitzer fit's shut-off, inside the bounds.
+    Fit,
+    /// The default rule: the fit's shut-off lay outside `[SHUT_OFF_BOUNDS]·psi_surge` (or there was
+    /// no fit), so the nearer bound.
+    Bound,
+}
+
+impl ShutOffSource {
+    /// True for the default rule (nothing given).
+    pub fn is_default(self) -> bool {
+        matches!(self, ShutOffSource::Fit | ShutOffSource::Bound)
+    }
+}
+
+/// The default shut-off rule's bounds, as fractions of the surge point's rise `psi_surge`: the
+/// least-squares Moore–Greitzer fit's `psi_c0`, clamped into `[0.3, 0.95]·psi_surge` (positive,
+/// and below the surge head; where the line has no fit, `0.3·psi_surge`).
+pub const SHUT_OFF_BOUNDS: [f64; 2] = [0.3, 0.95];
+
 /// Options for turning a map into a characteristic.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct MapOptions {
     /// Shut-off pressure rise `psi_c(0)` at design speed, in `psi` units (scaled by `N²` on the
-    /// other lines). Default: each line's least-squares Moore–Greitzer cubic fit.
+    /// other lines). Default: the rule of [`SHUT_OFF_BOUNDS`] on each line.
     pub shut_off: Option<f64>,
+    /// Shut-off per speed line, `(speed, pressure)` with the pressure in the map's own unit (a
+    /// pressure ratio `PR_0 > 1` for a pressure-ratio map); wins over `shut_off` on its line.
+    pub shut_off_lines: Vec<(f64, f64)>,
+    /// `Some(B)`: shape the extension so that the Greitzer model with this `B` (design-speed
+    /// units) loses stability at the map's surge line, not left of it: the extension meets the
+    /// surge point with the slope `1.02 phi_s/(2 B² psi_s)` (a kink where the data's slope is
+    /// lower). `None`: the extension continues the data's slope (C¹).
+    pub onset_on_surge_line: Option<f64>,
 }
 
 /// One speed line as a curve `psi(phi)`.
@@ -105,8 +153,22 @@ pub struct LineCurve {
     pub surge_slope: f64,
     /// Where the surge point came from.
     pub surge_source: SurgeSource,
-    /// Extension `c0 + c2 phi² + c3 phi³` left of the surge point.
+    /// Extension `c0 + c2 u² + c3 u³`, `u = phi − extension_start`, left of the surge point.
     pub extension: [f64; 3],
+    /// Where the extension's rise starts (0 normally). Where the onset is put on the surge line
+    /// and the slope it needs cannot be reached from `phi = 0`, the rise is compressed into the
+    /// last `2 (psi_s − c0)/slope` of flow before the surge point (a quadratic), with a flat
+    /// shut-off plateau `c0` from there to zero flow and `c0 + c2 phi²` in reverse flow.
+    pub extension_start: f64,
+    /// Where the extension's shut-off `c0` came from.
+    pub shut_off_source: ShutOffSource,
+    /// The extension's slope at the surge point (equals `surge_slope` unless the extension was
+    /// shaped to put the onset on the surge line).
+    pub extension_slope: f64,
+    /// A vertical choke segment, `(phi, psi_knee, psi_lowest)`: the data's top and bottom at its
+    /// largest flow. The model replaces it by a steep finite slope: the curve falls from the knee
+    /// to the lowest point over 0.1 % more flow ([`CHOKE_WIDTH`]), and on with that slope.
+    pub choke: Option<(f64, f64, f64)>,
     /// The least-squares cubic fit of the line's points (`None` when the points have no
     /// Moore–Greitzer peak).
     pub fit: Option<CubicFit>,
@@ -119,10 +181,14 @@ impl LineCurve {
     pub fn eval(&self, phi: f64) -> (f64, f64) {
         if phi < self.surge.0 {
             let [c0, c2, c3] = self.extension;
-            (
-                c0 + phi * phi * (c2 + c3 * phi),
-                phi * (2.0 * c2 + 3.0 * c3 * phi),
-            )
+            let u = phi - self.extension_start;
+            if self.extension_start == 0.0 || u >= 0.0 {
+                (c0 + u * u * (c2 + c3 * u), u * (2.0 * c2 + 3.0 * c3 * u))
+            } else if phi >= 0.0 {
+                (c0, 0.0)
+            } else {
+                (c0 + c2 * phi * phi, 2.0 * c2 * phi)
+            }
         } else if phi > self.last.0 {
             (self.last.1 + self.last.2 * (phi - self.last.0), self.last.2)
         } else {
@@ -144,6 +210,9 @@ impl LineCurve {
         self.last.0
     }
 }
+
+/// The flow (relative to the knee's) over which a vertical choke segment falls in the model.
+pub const CHOKE_WIDTH: f64 = 1e-3;
 
 /// A compressor map as a family of characteristics `psi_c(phi; N)`.
 ///
@@ -174,7 +243,7 @@ impl MapCharacteristic {
     /// let c = Cubic::default();
     /// let flow: Vec<f64> = (0..7).map(|i| 0.5 + 0.05 * i as f64).collect();
     /// let pressure = flow.iter().map(|&q| 1.0 + c.psi_c(q)).collect();
-    /// let line = SpeedLine { speed: 1.0, flow, pressure, efficiency: None };
+    /// let line = SpeedLine { speed: 1.0, flow, pressure, efficiency: None, beta: None };
     /// let map = CompressorMap::new("cubic", FlowUnit::Dimensionless, PressureQuantity::PressureRatio, vec![line], None).unwrap();
     /// let mc = MapCharacteristic::new(map, None, MapOptions::default()).unwrap();
     /// let at1 = mc.at_speed(1.0);
@@ -193,8 +262,6 @@ impl MapCharacteristic {
         });
         let mut lines = Vec::with_capacity(map.lines.len());
         for l in &map.lines {
-            let phi: Vec<f64> = l.flow.iter().map(|&q| scaling.phi(q)).collect();
-            let psi: Vec<f64> = l.pressure.iter().map(|&p| scaling.psi(p)).collect();
             let err = |reason: String| SurgeError::InvalidMap {
                 source_name: map.source.clone(),
                 table: format!("speed line {}", l.speed),
@@ -202,18 +269,32 @@ impl MapCharacteristic {
                 value: String::new(),
                 reason,
             };
+            let mut phi: Vec<f64> = l.flow.iter().map(|&q| scaling.phi(q)).collect();
+            let mut psi: Vec<f64> = l.pressure.iter().map(|&p| scaling.psi(p)).collect();
+            // The data polyline (surge end to choke end), for the surge-line intersection.
+            let polyline: Vec<(f64, f64)> = phi.iter().copied().zip(psi.iter().copied()).collect();
+            // A vertical choke segment: keep its knee, and reach its lowest point over
+            // CHOKE_WIDTH more flow (a steep finite slope the integrators can follow).
+            let n = phi.len();
+            let first_max = phi.iter().position(|&x| x == phi[n - 1]).unwrap_or(n - 1);
+            let choke = if first_max < n - 1 {
+                let (x, top, low) = (phi[n - 1], psi[first_max], psi[n - 1]);
+                phi.truncate(first_max + 1);
+                psi.truncate(first_max + 1);
+                if low < top {
+                    phi.push(x * (1.0 + CHOKE_WIDTH));
+                    psi.push(low);
+                }
+                Some((x, top, low))
+            } else {
+                None
+            };
             let curve = Pchip::new(phi.clone(), psi.clone()).map_err(|e| err(e.to_string()))?;
-            let fit = fit_cubic(&phi, &psi).ok();
             let (surge_phi, source) = match &surge_line {
-                Some(sl) => (intersect(&curve, sl).ok_or_else(|| {
-                    err(format!(
-                        "the surge line (flows {} to {}) does not cross this speed line (flows {} to {})",
-                        scaling.flow(sl[0].0),
-                        scaling.flow(sl[sl.len() - 1].0),
-                        l.flow[0],
-                        l.flow[l.flow.len() - 1]
-                    ))
-                })?, SurgeSource::SurgeLine),
+                Some(sl) => match intersect_polylines(&polyline, sl) {
+                    Some(x) => (x, SurgeSource::SurgeLine),
+                    None => (phi[0], SurgeSource::LineEnd),
+                },
                 None => {
                     let k = (0..psi.len()).fold(0, |k, i| if psi[i] > psi[k] { i } else { k });
                     if k == psi.len() - 1 {
@@ -222,33 +303,87 @@ impl MapCharacteristic {
                     (phi[k], SurgeSource::Peak)
                 }
             };
+            // The fit of the data right of the surge point (what the dynamics uses there).
+            let keep: Vec<usize> = (0..phi.len()).filter(|&i| phi[i] >= surge_phi * (1.0 - 1e-9)).collect();
+            let fit = if keep.len() >= 3 {
+                fit_cubic(
+                    &keep.iter().map(|&i| phi[i]).collect::<Vec<_>>(),
+                    &keep.iter().map(|&i| psi[i]).collect::<Vec<_>>(),
+                )
+                .ok()
+            } else {
+                fit_cubic(&phi, &psi).ok()
+            };
             let (psi_s, slope_s) = curve.eval_with_slope(surge_phi);
-            let c0 = match (options.shut_off, &fit) {
-                (Some(s), _) => s * l.speed * l.speed,
-                (None, Some(f)) => f.cubic.psi_c0,
-                (None, None) => {
-                    return Err(err("its points have no Moore–Greitzer peak, so no shut-off rise can be fitted; give shut_off".into()))
+            if !(psi_s > 0.0) {
+                return Err(err(format!(
+                    "the surge point's pressure rise {} (at flow {}) is not positive: no compression to extend from",
+                    scaling.pressure(psi_s),
+                    scaling.flow(surge_phi)
+                )));
+            }
+            let given_line = options
+                .shut_off_lines
+                .iter()
+                .find(|(n, _)| (n - l.speed).abs() <= 1e-6 * l.speed);
+            let (c0, shut_off_source) = match (given_line, options.shut_off, &fit) {
+                (Some(&(_, p)), _, _) => (scaling.psi(p), ShutOffSource::Line),
+                (None, Some(s), _) => (s * l.speed * l.speed, ShutOffSource::Design),
+                (None, None, f) => {
+                    let [lo, hi] = SHUT_OFF_BOUNDS;
+                    match f.map(|f| f.cubic.psi_c0) {
+                        Some(c) if c >= lo * psi_s && c <= hi * psi_s => (c, ShutOffSource::Fit),
+                        Some(c) if c > hi * psi_s => (hi * psi_s, ShutOffSource::Bound),
+                        _ => (lo * psi_s, ShutOffSource::Bound),
+                    }
                 }
             };
+            let what = match shut_off_source {
+                ShutOffSource::Line => "the given shut-off (shut_off_lines)",
+                ShutOffSource::Design => "the given shut-off (shut_off, scaled by N²)",
+                _ => "the default shut-off",
+            };
+            if !(c0 > 0.0) {
+                return Err(err(format!(
+                    "{what} {} is not above zero rise: the extension left of surge must keep a positive shut-off head",
+                    scaling.pressure(c0)
+                )));
+            }
             let delta = psi_s - c0;
             if !(delta > 0.0) {
                 return Err(err(format!(
-                    "the shut-off rise {c0} is not below the surge point's {psi_s}: the extension would not rise towards surge"
+                    "{what} {} is not below the surge point's {}: the extension would not rise towards surge",
+                    scaling.pressure(c0),
+                    scaling.pressure(psi_s)
                 )));
             }
-            let xs = surge_phi;
-            let c3 = (slope_s * xs - 2.0 * delta) / (xs * xs * xs);
-            let c2 = (3.0 * delta - slope_s * xs) / (xs * xs);
-            let n = phi.len();
-            let (_, end_slope) = curve.eval_with_slope(phi[n - 1]);
+            let ext_slope = match options.onset_on_surge_line {
+                Some(b) => slope_s.max(1.02 * surge_phi / (2.0 * b * b * psi_s)),
+                None => slope_s,
+            };
+            // The rise spans [start, surge_phi]: all of it, unless the slope needs a shorter span.
+            let start = if ext_slope * surge_phi > 3.0 * delta {
+                surge_phi - 2.0 * delta / ext_slope
+            } else {
+                0.0
+            };
+            let xs = surge_phi - start;
+            let c3 = (ext_slope * xs - 2.0 * delta) / (xs * xs * xs);
+            let c2 = (3.0 * delta - ext_slope * xs) / (xs * xs);
+            let m = phi.len();
+            let (_, end_slope) = curve.eval_with_slope(phi[m - 1]);
             lines.push(Arc::new(LineCurve {
                 speed: l.speed,
-                last: (phi[n - 1], psi[n - 1], end_slope),
+                last: (phi[m - 1], psi[m - 1], end_slope),
                 curve,
                 surge: (surge_phi, psi_s),
                 surge_slope: slope_s,
                 surge_source: source,
                 extension: [c0, c2, c3],
+                extension_start: start,
+                shut_off_source,
+                extension_slope: ext_slope,
+                choke,
                 fit,
             }));
         }
@@ -332,43 +467,53 @@ impl MapCharacteristic {
     }
 }
 
-/// The first crossing of a curve with a polyline (both `psi(phi)`), on their common flows.
-fn intersect(curve: &Pchip, sl: &[(f64, f64)]) -> Option<f64> {
-    let x = curve.x();
-    let lo = x[0].max(sl[0].0);
-    let hi = x[x.len() - 1].min(sl[sl.len() - 1].0);
-    let poly = |phi: f64| {
-        let k = sl.partition_point(|p| p.0 <= phi).clamp(1, sl.len() - 1);
-        let (a, b) = (sl[k - 1], sl[k]);
-        a.1 + (b.1 - a.1) * (phi - a.0) / (b.0 - a.0)
-    };
-    let f = |phi: f64| curve.eval(phi) - poly(phi);
-    let tol = 1e-9 * hi.abs().max(1e-300);
-    if !(hi >= lo - tol) {
+/// Where a speed line's data polyline (surge end first) meets the surge line (both
+/// `(phi, psi)`), as the flow of the crossing. A surge-line end a rounding error off the speed
+/// line (1e-4 relative) still meets it: the surge line is extended by one segment's length at
+/// each end. Of several crossings the one of largest flow counts (the conservative one).
+fn intersect_polylines(line: &[(f64, f64)], sl: &[(f64, f64)]) -> Option<f64> {
+    let k = sl.len();
+    let ext = |a: (f64, f64), b: (f64, f64)| (b.0 + (b.0 - a.0), b.1 + (b.1 - a.1));
+    let mut s: Vec<(f64, f64)> = Vec::with_capacity(k + 2);
+    s.push(ext(sl[1], sl[0]));
+    s.extend_from_slice(sl);
+    s.push(ext(sl[k - 2], sl[k - 1]));
+    let scale_x = line.iter().chain(sl).fold(0.0f64, |m, p| m.max(p.0.abs()));
+    let scale_y = line.iter().chain(sl).fold(0.0f64, |m, p| m.max(p.1.abs()));
+    let tol = 1e-4;
+    let mut best: Option<f64> = None;
+    for w in line.windows(2) {
+        for v in s.windows(2) {
+            if let Some(x) = segment_crossing(w[0], w[1], v[0], v[1], scale_x, scale_y, tol) {
+                best = Some(best.map_or(x, |b: f64| b.max(x)));
+            }
+        }
+    }
+    best
+}
+
+/// The crossing of segments `p0–p1` and `q0–q1` (coordinates scaled by `sx`, `sy`), its flow;
+/// parameters may overshoot by `tol` (rounding of the file's numbers).
+fn segment_crossing(
+    p0: (f64, f64),
+    p1: (f64, f64),
+    q0: (f64, f64),
+    q1: (f64, f64),
+    sx: f64,
+    sy: f64,
+    tol: f64,
+) -> Option<f64> {
+    let (ax, ay) = ((p1.0 - p0.0) / sx, (p1.1 - p0.1) / sy);
+    let (bx, by) = ((q1.0 - q0.0) / sx, (q1.1 - q0.1) / sy);
+    let (cx, cy) = ((q0.0 - p0.0) / sx, (q0.1 - p0.1) / sy);
+    let den = ax * by - ay * bx;
+    if den.abs() < 1e-300 {
         return None;
     }
-    if hi <= lo + tol {
-        return (f(lo).abs() <= 1e-9 * curve.eval(lo).abs().max(1.0)).then_some(lo);
-    }
-    const N: usize = 400;
-    let mut a = lo;
-    let mut fa = f(a);
-    if fa == 0.0 {
-        return Some(a);
-    }
-    for i in 1..=N {
-        let b = lo + (hi - lo) * i as f64 / N as f64;
-        let fb = f(b);
-        if fb == 0.0 {
-            return Some(b);
-        }
-        if fa * fb < 0.0 {
-            return Some(find_root(&f, a, fa, b, fb, 1e-15 * hi.abs().max(1e-300)));
-        }
-        a = b;
-        fa = fb;
-    }
-    None
+    let t = (cx * by - cy * bx) / den;
+    let u = (cx * ay - cy * ax) / den;
+    let inside = |v: f64| (-tol..=1.0 + tol).contains(&v);
+    (inside(t) && inside(u)).then(|| p0.0 + t.clamp(0.0, 1.0) * (p1.0 - p0.0))
 }
 
 /// The characteristic of a map at one speed (what every analysis and the loop take).

@@ -4,17 +4,35 @@
 use super::units::{FlowUnit, PressureQuantity};
 use crate::error::{Result, SurgeError};
 
-/// One speed line, its points sorted by flow.
+/// One speed line, its points sorted by flow (surge end first).
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SpeedLine {
-    /// Corrected speed as a fraction of design (1 = design).
+    /// Corrected speed as a fraction of design (1 = design). A single-precision value such as
+    /// `0.99999994` is read as the 6-decimal number it stands for (see [`snap_speed`]).
     pub speed: f64,
-    /// Flows, strictly increasing.
+    /// Flows, non-decreasing; equal flows only at the choke end (a vertical choke segment).
     pub flow: Vec<f64>,
-    /// Pressure ratio or head, one per flow.
+    /// Pressure ratio or head, one per flow. A pressure ratio below 1 (the machine works as a
+    /// turbine at deep choke) is data; it must be positive.
     pub pressure: Vec<f64>,
     /// Efficiency (fraction), one per flow, where the map has one.
     pub efficiency: Option<Vec<f64>>,
+    /// The map's own parameter beta, one per point, where the map has one (GasTurb/GSP):
+    /// 0 at the choke end, 1 at the surge end.
+    pub beta: Option<Vec<f64>>,
+}
+
+/// A speed as the map means it: a value within 1e-6 (relative) of a number of at most six
+/// decimals is that number (single-precision speeds such as `0.99999994` or `0.89999998`).
+///
+/// ```
+/// assert_eq!(surge::map::snap_speed(0.99999994), 1.0);
+/// assert_eq!(surge::map::snap_speed(0.89999998), 0.9);
+/// assert_eq!(surge::map::snap_speed(0.8765432), 0.8765432);
+/// ```
+pub fn snap_speed(v: f64) -> f64 {
+    let r = (v * 1e6).round() / 1e6;
+    if (r - v).abs() <= 1e-6 * v.abs() { r } else { v }
 }
 
 /// A vendor map: speed lines and an optional surge line, in the units of the file.
@@ -28,18 +46,21 @@ pub struct CompressorMap {
     pub pressure: PressureQuantity,
     /// Speed lines, speeds strictly increasing.
     pub lines: Vec<SpeedLine>,
-    /// Surge line points `(flow, pressure)`, flows strictly increasing.
+    /// Surge line points `(flow, pressure)`, flows and pressures strictly increasing.
     pub surge_line: Option<Vec<(f64, f64)>>,
 }
 
 impl CompressorMap {
-    /// Check and sort: at least one speed line of at least three points, finite values, positive
-    /// flows and speeds, pressure ratios above 1, no duplicate speed or flow, efficiencies in
-    /// `(0, 1]`, a surge line with strictly increasing flows. Errors name the speed line.
+    /// Check and sort, taking maps as vendors ship them: at least one speed line of at least
+    /// three points; finite values; positive flows, speeds and pressure ratios (a ratio below 1
+    /// is kept); efficiencies in `(0, 1]`; along beta (where the line has it) the flow never
+    /// turns back; equal flows only as a vertical choke segment at the line's largest flow;
+    /// no duplicate speed; a surge line whose flow and pressure both increase. A map whose
+    /// pressure ratio never exceeds 1 is a turbine map and refused. Errors name the speed line.
     ///
     /// ```
     /// use surge::map::{CompressorMap, FlowUnit, PressureQuantity, SpeedLine};
-    /// let line = SpeedLine { speed: 1.0, flow: vec![3.0, 1.0, 2.0], pressure: vec![1.2, 1.5, 1.4], efficiency: None };
+    /// let line = SpeedLine { speed: 1.0, flow: vec![3.0, 1.0, 2.0], pressure: vec![1.2, 1.5, 1.4], efficiency: None, beta: None };
     /// let m = CompressorMap::new("demo", FlowUnit::KgPerS, PressureQuantity::PressureRatio, vec![line], None).unwrap();
     /// assert_eq!(m.lines[0].flow, vec![1.0, 2.0, 3.0]); // sorted by flow
     /// assert_eq!(m.lines[0].pressure, vec![1.5, 1.4, 1.2]);
@@ -69,8 +90,12 @@ impl CompressorMap {
             if !(l.speed.is_finite() && l.speed > 0.0) {
                 return Err(err(table, format!("speed {} must be positive", l.speed)));
             }
+            l.speed = snap_speed(l.speed);
             let n = l.flow.len();
-            if n < 3 || l.pressure.len() != n || l.efficiency.as_ref().is_some_and(|e| e.len() != n)
+            if n < 3
+                || l.pressure.len() != n
+                || l.efficiency.as_ref().is_some_and(|e| e.len() != n)
+                || l.beta.as_ref().is_some_and(|b| b.len() != n)
             {
                 return Err(err(
                     table,
@@ -80,24 +105,15 @@ impl CompressorMap {
                     ),
                 ));
             }
-            let mut idx: Vec<usize> = (0..n).collect();
-            idx.sort_by(|&a, &b| l.flow[a].total_cmp(&l.flow[b]));
-            l.flow = idx.iter().map(|&i| l.flow[i]).collect();
-            l.pressure = idx.iter().map(|&i| l.pressure[i]).collect();
-            if let Some(e) = &mut l.efficiency {
-                *e = idx.iter().map(|&i| e[i]).collect();
-            }
             for i in 0..n {
                 let (q, p) = (l.flow[i], l.pressure[i]);
                 if !(q.is_finite() && q > 0.0) {
                     return Err(err(table, format!("flow {q} must be positive and finite")));
                 }
-                if !p.is_finite() || (pressure == PressureQuantity::PressureRatio && !(p > 1.0)) {
+                if !p.is_finite() || (pressure == PressureQuantity::PressureRatio && !(p > 0.0)) {
                     return Err(err(
                         table,
-                        format!(
-                            "pressure {p} at flow {q} must be finite (a pressure ratio above 1)"
-                        ),
+                        format!("pressure {p} at flow {q} must be finite (a pressure ratio above 0)"),
                     ));
                 }
                 if let Some(e) = &l.efficiency {
@@ -108,10 +124,64 @@ impl CompressorMap {
                         ));
                     }
                 }
-                if i > 0 && !(q > l.flow[i - 1]) {
-                    return Err(err(table, format!("flow {q} appears twice")));
+            }
+            // Along beta the flow runs one way (choke to surge); a map whose flows turn back
+            // along beta is not a compressor map.
+            if let Some(beta) = &l.beta {
+                let falling = l.flow[0] >= l.flow[n - 1];
+                for i in 1..n {
+                    let (a, b) = (l.flow[i - 1], l.flow[i]);
+                    if !(beta[i] > beta[i - 1]) {
+                        return Err(err(table, format!("beta values must increase: {} after {}", beta[i], beta[i - 1])));
+                    }
+                    if (falling && b > a) || (!falling && b < a) {
+                        return Err(err(
+                            table,
+                            format!("flows out of order along beta: {b} at beta {} after {a} at beta {}", beta[i], beta[i - 1]),
+                        ));
+                    }
                 }
             }
+            // Sort by flow; equal flows (a vertical choke segment) by falling pressure.
+            let mut idx: Vec<usize> = (0..n).collect();
+            idx.sort_by(|&a, &b| {
+                l.flow[a]
+                    .total_cmp(&l.flow[b])
+                    .then(l.pressure[b].total_cmp(&l.pressure[a]))
+            });
+            let perm = |v: &Vec<f64>| idx.iter().map(|&i| v[i]).collect::<Vec<f64>>();
+            l.flow = perm(&l.flow);
+            l.pressure = perm(&l.pressure);
+            if let Some(e) = &mut l.efficiency {
+                *e = perm(e);
+            }
+            if let Some(b) = &mut l.beta {
+                *b = perm(b);
+            }
+            let q_max = l.flow[n - 1];
+            for i in 1..n {
+                let q = l.flow[i];
+                if q == l.flow[i - 1] && q != q_max {
+                    return Err(err(
+                        table,
+                        format!("flow {q} appears twice below the line's largest flow {q_max}: only a choke segment (at the largest flow) may be vertical"),
+                    ));
+                }
+            }
+            if l.flow.iter().filter(|&&q| q == q_max).count() == n {
+                return Err(err(table, format!("every point has flow {q_max}: not a speed line")));
+            }
+            if l.flow[1] == l.flow[0] {
+                return Err(err(table, "its two lowest flows are equal".into()));
+            }
+        }
+        if pressure == PressureQuantity::PressureRatio
+            && lines.iter().all(|l| l.pressure.iter().all(|&p| p <= 1.0))
+        {
+            return Err(err(
+                "speed lines".into(),
+                "no pressure ratio above 1 anywhere: a turbine map (or an expansion table), not a compressor map".into(),
+            ));
         }
         lines.sort_by(|a, b| a.speed.total_cmp(&b.speed));
         for w in lines.windows(2) {
@@ -145,6 +215,16 @@ impl CompressorMap {
                         format!("flows must increase: {q} after {}", sl[i - 1].0),
                     ));
                 }
+                if i > 0 && !(p > sl[i - 1].1) {
+                    return Err(err(
+                        "surge line".into(),
+                        format!(
+                            "the pressure must rise with flow along a surge line: {p} at flow {q} after {} at flow {}",
+                            sl[i - 1].1,
+                            sl[i - 1].0
+                        ),
+                    ));
+                }
             }
         }
         Ok(CompressorMap {
@@ -156,10 +236,19 @@ impl CompressorMap {
         })
     }
 
-    /// The speed line at exactly `speed`, if the map has one.
+    /// The speed line at `speed` (within 1e-6 relative: single-precision speeds match), if the
+    /// map has one.
+    ///
+    /// ```
+    /// use surge::map::{CompressorMap, FlowUnit, PressureQuantity, SpeedLine};
+    /// let line = SpeedLine { speed: 0.99999994, flow: vec![1.0, 2.0, 3.0], pressure: vec![1.5, 1.4, 1.2], efficiency: None, beta: None };
+    /// let m = CompressorMap::new("demo", FlowUnit::KgPerS, PressureQuantity::PressureRatio, vec![line], None).unwrap();
+    /// assert_eq!(m.lines[0].speed, 1.0);
+    /// assert!(m.line(1.0).is_some() && m.line(0.9999999).is_some() && m.line(0.999).is_none());
+    /// ```
     pub fn line(&self, speed: f64) -> Option<&SpeedLine> {
         self.lines
             .iter()
-            .find(|l| (l.speed - speed).abs() <= 1e-12 * speed.abs().max(1.0))
+            .find(|l| (l.speed - speed).abs() <= 1e-6 * speed.abs())
     }
 }

@@ -19,6 +19,7 @@ mod characteristic;
 mod compressor_map;
 mod fit;
 mod margin;
+mod onset;
 mod operating_point;
 mod pchip;
 mod read_csv;
@@ -26,10 +27,14 @@ mod read_gasturb;
 mod units;
 mod write;
 
-pub use characteristic::{LineCurve, MapCharacteristic, MapLine, MapOptions, Scaling, SurgeSource};
-pub use compressor_map::{CompressorMap, SpeedLine};
+pub use characteristic::{
+    CHOKE_WIDTH, LineCurve, MapCharacteristic, MapLine, MapOptions, SHUT_OFF_BOUNDS, Scaling,
+    ShutOffSource, SurgeSource,
+};
+pub use compressor_map::{CompressorMap, SpeedLine, snap_speed};
 pub use fit::{CubicFit, fit_cubic};
 pub use margin::{SurgeMargins, surge_margins};
+pub use onset::{Onset, onset_vs_surge_line};
 pub use operating_point::{OperatingPoint, PhysicalCycle, operating_point};
 pub use pchip::Pchip;
 pub use read_csv::read_csv_map;

@@ -74,7 +74,7 @@ pub fn operating_point(
     let s = map.scaling;
     let line = map.at_speed(speed);
     let eq = throttle_for(&line, s.phi(flow))?;
-    let model = Greitzer::new(line, machine.b() * speed, eq.g)?;
+    let model = Greitzer::new(line, machine.b(), eq.g)?;
     let lin = linearize(&model, eq)?;
     let pressure = s.pressure(eq.psi);
     let margins = surge_margins(map, speed, flow, pressure);

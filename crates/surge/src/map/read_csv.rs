@@ -45,6 +45,7 @@ pub fn read_csv_map(text: &str, source: &str) -> Result<CompressorMap> {
         value: value.to_string(),
         reason,
     };
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut rows = text
         .lines()
         .enumerate()
@@ -162,6 +163,16 @@ pub fn read_csv_map(text: &str, source: &str) -> Result<CompressorMap> {
             None => None,
         };
         let line = match lines.iter_mut().position(|l| l.speed == n) {
+            // A speed line's rows stand together: a speed that comes back after another
+            // speed's rows is a second curve with the same label, not more of the first.
+            Some(i) if i + 1 != lines.len() => {
+                return Err(err(
+                    ln,
+                    &names[speed_col].0,
+                    cells[speed_col],
+                    format!("speed {n} comes back after other speeds' rows: two curves with the same speed (each speed line's rows must stand together)"),
+                ));
+            }
             Some(i) => &mut lines[i],
             None => {
                 lines.push(SpeedLine {
@@ -169,6 +180,7 @@ pub fn read_csv_map(text: &str, source: &str) -> Result<CompressorMap> {
                     flow: vec![],
                     pressure: vec![],
                     efficiency: eff_col.map(|_| vec![]),
+                    beta: None,
                 });
                 lines.last_mut().expect("just pushed")
             }

@@ -76,6 +76,8 @@ pub fn read_gasturb_map(text: &str, source: &str) -> Result<CompressorMap> {
         value: value.to_string(),
         reason,
     };
+    // A UTF-8 byte-order mark (editors on Windows write one) is not part of the header.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let mut lines = text
         .lines()
         .enumerate()
@@ -95,6 +97,15 @@ pub fn read_gasturb_map(text: &str, source: &str) -> Result<CompressorMap> {
     // Tokens of each table, with their line numbers.
     let mut tables: Vec<RawTable> = Vec::new();
     for (ln, l) in lines {
+        let low = l.to_ascii_lowercase();
+        if low.contains("min pressure ratio") || low.contains("max pressure ratio") {
+            return Err(err(
+                ln,
+                "header",
+                l.trim(),
+                "a turbine map (min/max pressure ratio tables): surge reads compressor maps".into(),
+            ));
+        }
         if let Some(t) = Table::of(l) {
             if tables.iter().any(|(u, _, _)| *u == t) {
                 return Err(err(
@@ -213,6 +224,7 @@ pub fn read_gasturb_map(text: &str, source: &str) -> Result<CompressorMap> {
             flow: flow.values[r].clone(),
             pressure: pr.values[r].clone(),
             efficiency: eff.as_ref().map(|e| e.values[r].clone()),
+            beta: Some(flow.betas.clone()),
         });
     }
     let surge = match find(Table::SurgeLine) {

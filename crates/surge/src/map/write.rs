@@ -35,6 +35,7 @@ pub fn sample_cubic_map(
                 flow,
                 pressure,
                 efficiency: None,
+                beta: None,
             }
         })
         .collect();

@@ -43,7 +43,8 @@ pub struct CoupledPlant {
     /// Normalised rotor speed at t = 0 (1 = design speed).
     pub speed0: f64,
     /// Speed profile `N(t)` from `speed0` (`None`: constant). The characteristic follows the
-    /// fan laws, `psi_c(phi; N) = N² psi_c(phi/N)`, and `B ∝ N` (tip speed).
+    /// fan laws, `psi_c(phi; N) = N² psi_c(phi/N)`, in design-speed units; `B` stays `B_0`
+    /// (speed enters once).
     pub speed: Option<Disturbance>,
     /// The rotor speed as a state (inertia, torques, drive, trip) instead of a profile.
     pub shaft: Option<Shaft>,

@@ -34,7 +34,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             }
         };
         let family = &plant.characteristic;
-        let b = plant.b * n;
+        let b = plant.b; // speed enters once: through the fan-law family, B stays B_0
         let psi_c = family.eval(phi, n).0;
         let pb = plant.back_pressure;
         let psi_d = family.eval(d, n_throttle).0;

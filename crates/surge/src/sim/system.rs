@@ -189,7 +189,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             Plant::Coupled(plant) => {
                 let (n, dn) = plant.speed_at(t);
                 let family = &plant.characteristic;
-                let b = plant.b * n;
+                let b = plant.b; // speed enters once: through the fan-law family, B stays B_0
                 let (phi, psi) = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
                 // Process throttle g(t) = d / sqrt(psi_c(d; N)); its rate through d and N.
                 let (psi_d, slope_d) = family.eval(d, n);

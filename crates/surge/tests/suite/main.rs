@@ -10,3 +10,5 @@ mod loop_parts;
 mod maps;
 mod ode;
 mod properties;
+mod real_maps;
+mod si_speed;

@@ -27,6 +27,7 @@ fn cubic_map() -> CompressorMap {
                 flow,
                 pressure,
                 efficiency,
+                beta: None,
             }
         })
         .collect();
@@ -76,7 +77,15 @@ fn round_trip_through_csv_and_gasturb_recovers_the_cubic() {
     check_fits_and_surge_points(from_csv);
     let gt = write_gasturb_map(&map, "paper cubic").unwrap();
     let from_map = read_gasturb_map(&gt, "cubic.map").unwrap();
-    assert_eq!(from_map.lines, map.lines, ".map text round trip is exact");
+    // The .map carries beta (0 at the choke end, 1 at surge); the rest is exact.
+    for (a, b) in from_map.lines.iter().zip(&map.lines) {
+        let beta = a.beta.as_ref().expect("a .map line has beta");
+        assert!(
+            beta.windows(2).all(|w| w[1] < w[0]) || beta.windows(2).all(|w| w[1] > w[0]),
+            "beta runs one way along the flow"
+        );
+        assert_eq!((a.speed, &a.flow, &a.pressure, &a.efficiency), (b.speed, &b.flow, &b.pressure, &b.efficiency), ".map text round trip is exact");
+    }
     check_fits_and_surge_points(from_map);
 }
 
@@ -176,6 +185,7 @@ fn continuous_across_speed_knots() {
                 flow,
                 pressure,
                 efficiency: None,
+                beta: None,
             }
         })
         .collect();
@@ -192,6 +202,7 @@ fn continuous_across_speed_knots() {
         None,
         MapOptions {
             shut_off: Some(0.3),
+            ..MapOptions::default()
         },
     )
     .unwrap();
@@ -416,11 +427,11 @@ fn malformed_maps_are_named() {
         "s.map",
     )
     .unwrap();
-    let off = MapCharacteristic::new(off, None, MapOptions::default())
-        .unwrap_err()
-        .to_string();
-    assert!(
-        off.contains("speed line 1") && off.contains("does not cross"),
-        "{off}"
-    );
+    // A surge line far off every speed line: each line's surge end (beta = 1) is used, and the
+    // source says so.
+    let off = MapCharacteristic::new(off, None, MapOptions::default()).unwrap();
+    for l in off.lines() {
+        assert_eq!(l.surge_source, SurgeSource::LineEnd);
+        assert_eq!(l.surge.0, l.points().next().unwrap().0);
+    }
 }
