@@ -841,12 +841,18 @@ pub struct Map {
 #[pymethods]
 impl Map {
     /// Read a map file; with `machine` (a dict of `[machine]` keys) in Greitzer units.
+    /// `shut_off`: the extension's shut-off pressure (map units) at design speed, scaled by N²;
+    /// `shut_off_lines`: `[(speed, pressure), ...]` per speed line (the `[map] shut_off_lines`
+    /// key); `onset_on_surge_line`: shape the extension so that the model's onset lies on the
+    /// map's surge line (needs `machine`).
     #[staticmethod]
-    #[pyo3(signature = (path, machine = None, shut_off = None))]
+    #[pyo3(signature = (path, machine = None, shut_off = None, shut_off_lines = None, onset_on_surge_line = false))]
     fn from_file(
         path: &str,
         machine: Option<&Bound<'_, PyDict>>,
         shut_off: Option<f64>,
+        shut_off_lines: Option<Vec<(f64, f64)>>,
+        onset_on_surge_line: bool,
     ) -> PyResult<Map> {
         let raw = lib(surge::map::read_map_file(Path::new(path)))?;
         let mach = machine.map(machine_from).transpose()?;
@@ -857,7 +863,23 @@ impl Map {
         let inner = lib(surge::map::MapCharacteristic::new(
             raw,
             mach.as_ref(),
-            surge::map::MapOptions { shut_off: so },
+            surge::map::MapOptions {
+                shut_off: so,
+                shut_off_lines: shut_off_lines.unwrap_or_default(),
+                onset_on_surge_line: if onset_on_surge_line {
+                    Some(
+                        mach.as_ref()
+                            .ok_or_else(|| {
+                                PyValueError::new_err(
+                                    "onset_on_surge_line: the onset depends on B, so give machine",
+                                )
+                            })?
+                            .b(),
+                    )
+                } else {
+                    None
+                },
+            },
         ))?;
         Ok(Map {
             inner,
@@ -895,6 +917,7 @@ impl Map {
                 match c.surge_source {
                     surge::map::SurgeSource::SurgeLine => "surge_line",
                     surge::map::SurgeSource::Peak => "peak",
+                    surge::map::SurgeSource::LineEnd => "line_end",
                 },
             )?;
             match &c.fit {

@@ -617,6 +617,15 @@ pub enum StudyCommand {
     Trip(TripArgs),
 }
 
+/// The trip study's criterion for unsafe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TripCriterionArg {
+    /// A surge event, a flow reversal or an SLL excursion.
+    SurgeOrExcursion,
+    /// A surge event or a flow reversal.
+    SurgeOnly,
+}
+
 /// `surge study trip`.
 #[derive(Debug, Args)]
 pub struct TripArgs {
@@ -642,6 +651,10 @@ pub struct TripArgs {
     /// Bisection steps per parameter (1–30).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=30))]
     pub iterations: u32,
+    /// What is unsafe: `surge-or-excursion` (a surge event, a flow reversal or an SLL excursion
+    /// at the current speed; the conservative default) or `surge-only`.
+    #[arg(long, value_enum, default_value = "surge-or-excursion")]
+    pub criterion: TripCriterionArg,
 }
 
 /// `surge validate`.

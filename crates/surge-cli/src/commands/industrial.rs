@@ -16,7 +16,7 @@ type Physical<'a> = &'a dyn Fn(&str, f64) -> Option<(f64, &'static str)>;
 fn bracket_text(what: &str, b: &TripBracket, phys: Physical<'_>) -> String {
     match (b.bracket, &b.note) {
         (Some((safe, surges)), _) => format!(
-            "{what} ({}): between {} (safe) and {} (surges){}, searched {}..{} in {} runs",
+            "{what} ({}): between {} (safe) and {} (unsafe){}, searched {}..{} in {} runs",
             b.parameter,
             num(safe),
             num(surges),
@@ -106,6 +106,12 @@ pub fn trip(a: TripArgs) -> Result<()> {
         capacity: pair(a.capacity),
         inertia: pair(a.inertia),
         iterations: a.iterations as usize,
+        criterion: match a.criterion {
+            crate::cli::TripCriterionArg::SurgeOrExcursion => {
+                surge::sim::TripCriterion::SurgeOrExcursion
+            }
+            crate::cli::TripCriterionArg::SurgeOnly => surge::sim::TripCriterion::SurgeOnly,
+        },
     };
     let phys = physical(
         case.machine.as_ref(),
@@ -120,7 +126,7 @@ pub fn trip(a: TripArgs) -> Result<()> {
         if let Some((safe, surges)) = &study.open_time.ends {
             ends = (
                 format!("opening stroke {} (safe)", num(safe.value)),
-                format!("opening stroke {} (surges)", num(surges.value)),
+                format!("opening stroke {} (unsafe)", num(surges.value)),
             );
             paths.push((&ends.0, &safe.path[..], GREEN));
             paths.push((&ends.1, &surges.path[..], ORANGE));
@@ -151,12 +157,17 @@ pub fn trip(a: TripArgs) -> Result<()> {
     writeln!(out, "trip study of {label} ({} runs)", study.runs)?;
     writeln!(
         out,
-        "the case as given: {}; {} detected surge(s){}; smallest margin from the SLL {} ({}) at t = {}{}; smallest speed {}",
-        if b.surged {
-            "SURGES"
-        } else {
-            "stays out of surge"
+        "the case as given: {}{}; {} detected surge(s){}; smallest margin from the SLL {} ({}) at t = {}{}; smallest speed {}",
+        match (&b.failed, b.surged, b.sll_excursion) {
+            (Some(_), _, _) => "FAILED numerically",
+            (None, true, _) => "SURGES",
+            (None, false, true) => "no surge, but an SLL EXCURSION",
+            (None, false, false) => "stays out of surge, no SLL excursion",
         },
+        b.failed
+            .as_ref()
+            .map(|w| format!(" ({w})"))
+            .unwrap_or_default(),
         b.detected_surges,
         b.first_detection_time
             .map(|t| format!(", the first at t = {}", num(t)))
@@ -201,9 +212,10 @@ pub fn trip_json(
             "parameter": b.parameter, "range": b.range, "bracket": b.bracket,
             "physical": physical,
             "note": b.note, "runs": b.runs,
+            "failed_runs": b.failed_runs.iter().map(|(v, why)| json!({"value": v, "reason": why})).collect::<Vec<_>>(),
             "ends": b.ends.as_ref().map(|(s, u)| json!({
-                "safe": {"value": s.value, "surged": s.surged, "min_sll_margin": s.min_sll_margin},
-                "surges": {"value": u.value, "surged": u.surged, "detected_surges": u.detected_surges, "first_detection_time": u.first_detection_time},
+                "safe": {"value": s.value, "surge": s.surged, "surged": s.surged, "sll_excursion": s.sll_excursion, "min_sll_margin": s.min_sll_margin},
+                "surges": {"value": u.value, "surge": u.surged, "surged": u.surged, "sll_excursion": u.sll_excursion, "detected_surges": u.detected_surges, "first_detection_time": u.first_detection_time, "min_sll_margin": u.min_sll_margin},
             })),
         })
     };
@@ -211,7 +223,8 @@ pub fn trip_json(
     json!({
         "scenario": label, "name": name, "runs": study.runs,
         "baseline": {
-            "surged": b.surged, "detected_surges": b.detected_surges,
+            "surge": b.surged, "surged": b.surged, "sll_excursion": b.sll_excursion,
+            "unsafe": b.unsafe_run, "failed": b.failed, "detected_surges": b.detected_surges,
             "first_detection_time": b.first_detection_time,
             "min_sll_margin": b.min_sll_margin, "min_sll_margin_time": b.min_sll_margin_time,
             "min_speed": b.min_speed, "margin_convention": lines.convention,

@@ -141,20 +141,30 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         s.psi(p)
     });
     if a.onset_on_surge_line && machine.is_none() {
-        bail!("--onset-on-surge-line: the onset depends on B, so give the machine (--tip-speed, --plenum-volume, --duct-area, --duct-length)");
+        bail!(
+            "--onset-on-surge-line: the onset depends on B, so give the machine (--tip-speed, --plenum-volume, --duct-area, --duct-length)"
+        );
     }
     for &(n, _) in &a.shut_off_line {
         if raw.line(n).is_none() {
             bail!(
                 "--shut-off-line {n}=…: the map has no speed line {n} (it has {})",
-                raw.lines.iter().map(|l| l.speed.to_string()).collect::<Vec<_>>().join(", ")
+                raw.lines
+                    .iter()
+                    .map(|l| l.speed.to_string())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
         }
     }
     let options = MapOptions {
         shut_off,
         shut_off_lines: a.shut_off_line.clone(),
-        onset_on_surge_line: if a.onset_on_surge_line { machine.as_ref().map(|m| m.b()) } else { None },
+        onset_on_surge_line: if a.onset_on_surge_line {
+            machine.as_ref().map(|m| m.b())
+        } else {
+            None
+        },
     };
     let map = MapCharacteristic::new(raw, machine.as_ref(), options)?;
     let sc = map.scaling;
@@ -287,7 +297,12 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
 }
 
 /// A flow beyond the speed line's largest flow is refused unless `extrapolate`.
-fn check_flow_on_line(map: &MapCharacteristic, speed: f64, q: f64, extrapolate: bool) -> Result<()> {
+fn check_flow_on_line(
+    map: &MapCharacteristic,
+    speed: f64,
+    q: f64,
+    extrapolate: bool,
+) -> Result<()> {
     let sc = map.scaling;
     let hi = sc.flow(surge::model::Characteristic::flow_range(&map.at_speed(speed)).1);
     if q > hi * (1.0 + 1e-12) && !extrapolate {

@@ -19,6 +19,8 @@ pub(super) fn metrics_value(m: &LoopMetrics, run: &LoopResponse) -> serde_json::
         "settling_time": m.settling_time, "overshoot_percent": m.overshoot_percent, "ise": m.ise,
         "max_gain_change": m.max_gain_change, "valve_saturated_fraction": m.valve_saturated_fraction,
         "min_phi": m.min_phi, "min_phi_time": m.min_phi_time, "flow_reversal": m.flow_reversal,
+        "surge": m.surge_detected, "surge_events": m.detector_events,
+        "sll_excursion": m.min_surge_margin < 0.0, "sll_excursion_count": m.surge_count,
         "surge_detected": m.surge_detected, "sustained_surge": m.sustained_surge,
         "surge_count": m.surge_count, "flow_reversal_count": m.flow_reversal_count,
         "first_surge_time": m.first_surge_time,
@@ -46,6 +48,7 @@ pub(super) fn add_antisurge_metrics(
     };
     let am = surge::sim::AntiSurgeMetrics::of(run, lines, 4000)?;
     metrics["min_sll_margin"] = json!(am.min_sll_margin);
+    metrics["sll_excursion"] = json!(am.min_sll_margin < 0.0);
     metrics["min_sll_margin_time"] = json!(am.min_sll_margin_time);
     metrics["min_dev"] = json!(am.min_dev);
     metrics["min_dev_time"] = json!(am.min_dev_time);
@@ -538,13 +541,25 @@ fn summary_text(
     )?;
     writeln!(
         s,
-        "surge                {}   ({} fall(s) through the surge line{}, {} flow reversal(s); oscillation amplitude {} over the last third{})",
-        if m.surge_detected { "DETECTED" } else { "no" },
+        "surge                {}   ({}, smallest margin {:.2} % of the surge flow at the current speed; {} detector event(s), {} flow reversal(s){}; {} fall(s) through the surge line{}; oscillation amplitude {} over the last third{})",
+        if m.surge_detected { "YES" } else { "no" },
+        if m.min_surge_margin < 0.0 {
+            "SLL excursion"
+        } else {
+            "no SLL excursion"
+        },
+        100.0 * m.min_surge_margin,
+        m.detector_events,
+        m.flow_reversal_count,
+        if m.sustained_surge {
+            ", a sustained surge cycle"
+        } else {
+            ""
+        },
         m.surge_count,
         m.first_surge_time
             .map(|t| format!(", first at t = {}", num(t)))
             .unwrap_or_default(),
-        m.flow_reversal_count,
         num(m.phi_oscillation_amplitude),
         m.phi_oscillation_period
             .map(|p| format!(", period {}", num(p)))

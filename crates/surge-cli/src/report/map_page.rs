@@ -78,7 +78,11 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
             num(sc.pressure(l.surge.1)),
             l.surge_source.as_str(),
             num(sc.pressure(l.extension[0])),
-            if l.shut_off_source.is_default() { " (default)" } else { " (given)" },
+            if l.shut_off_source.is_default() {
+                " (default)"
+            } else {
+                " (given)"
+            },
             onset_cells(st, l.speed).0,
             onset_cells(st, l.speed).1,
             fit.0,
@@ -193,7 +197,9 @@ fn onset_cells(st: &MapStudy, speed: f64) -> (String, String) {
             num(q),
             format!(
                 "{:.2} % left of it",
-                onset.and_then(|o| o["gap_percent"].as_f64()).unwrap_or(f64::NAN)
+                onset
+                    .and_then(|o| o["gap_percent"].as_f64())
+                    .unwrap_or(f64::NAN)
             ),
         ),
         None if onset.is_some_and(|o| !o.is_null()) => ("stable".into(), "–".into()),

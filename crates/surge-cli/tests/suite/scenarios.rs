@@ -2,6 +2,7 @@
 //! files give named errors with line numbers; sweeps do not depend on the thread count.
 
 use super::common::surge;
+use serde_json::json;
 use std::path::{Path, PathBuf};
 
 fn tmp(name: &str) -> PathBuf {
@@ -346,8 +347,14 @@ fn the_trip_study_brackets_each_parameter_and_says_how() {
     for k in ["open_time", "capacity", "inertia"] {
         let b = &v[k]["bracket"];
         let (safe, surges) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
-        assert_eq!(v[k]["ends"]["safe"]["surged"], false, "{k}");
-        assert_eq!(v[k]["ends"]["surges"]["surged"], true, "{k}");
+        // Safe: no surge and no SLL excursion; the unsafe end has one or the other.
+        let (s, u) = (&v[k]["ends"]["safe"], &v[k]["ends"]["surges"]);
+        assert_eq!(
+            (&s["surge"], &s["sll_excursion"]),
+            (&json!(false), &json!(false)),
+            "{k}"
+        );
+        assert!(u["surge"] == true || u["sll_excursion"] == true, "{k}: {u}");
         assert_eq!(v[k]["ends"]["safe"]["value"].as_f64(), Some(safe));
         assert_eq!(v[k]["ends"]["surges"]["value"].as_f64(), Some(surges));
     }
@@ -365,7 +372,7 @@ fn the_trip_study_brackets_each_parameter_and_says_how() {
         v["open_time"]["note"]
             .as_str()
             .unwrap()
-            .contains("surges even at")
+            .contains("unsafe even at")
     );
 }
 

@@ -304,7 +304,9 @@ impl MapCharacteristic {
                 }
             };
             // The fit of the data right of the surge point (what the dynamics uses there).
-            let keep: Vec<usize> = (0..phi.len()).filter(|&i| phi[i] >= surge_phi * (1.0 - 1e-9)).collect();
+            let keep: Vec<usize> = (0..phi.len())
+                .filter(|&i| phi[i] >= surge_phi * (1.0 - 1e-9))
+                .collect();
             let fit = if keep.len() >= 3 {
                 fit_cubic(
                     &keep.iter().map(|&i| phi[i]).collect::<Vec<_>>(),

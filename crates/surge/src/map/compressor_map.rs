@@ -28,11 +28,15 @@ pub struct SpeedLine {
 /// ```
 /// assert_eq!(surge::map::snap_speed(0.99999994), 1.0);
 /// assert_eq!(surge::map::snap_speed(0.89999998), 0.9);
-/// assert_eq!(surge::map::snap_speed(0.8765432), 0.8765432);
+/// assert_eq!(surge::map::snap_speed(0.123456789), 0.123456789); // more than 1e-6 off 0.123457
 /// ```
 pub fn snap_speed(v: f64) -> f64 {
     let r = (v * 1e6).round() / 1e6;
-    if (r - v).abs() <= 1e-6 * v.abs() { r } else { v }
+    if (r - v).abs() <= 1e-6 * v.abs() {
+        r
+    } else {
+        v
+    }
 }
 
 /// A vendor map: speed lines and an optional surge line, in the units of the file.
@@ -113,7 +117,9 @@ impl CompressorMap {
                 if !p.is_finite() || (pressure == PressureQuantity::PressureRatio && !(p > 0.0)) {
                     return Err(err(
                         table,
-                        format!("pressure {p} at flow {q} must be finite (a pressure ratio above 0)"),
+                        format!(
+                            "pressure {p} at flow {q} must be finite (a pressure ratio above 0)"
+                        ),
                     ));
                 }
                 if let Some(e) = &l.efficiency {
@@ -132,12 +138,23 @@ impl CompressorMap {
                 for i in 1..n {
                     let (a, b) = (l.flow[i - 1], l.flow[i]);
                     if !(beta[i] > beta[i - 1]) {
-                        return Err(err(table, format!("beta values must increase: {} after {}", beta[i], beta[i - 1])));
+                        return Err(err(
+                            table,
+                            format!(
+                                "beta values must increase: {} after {}",
+                                beta[i],
+                                beta[i - 1]
+                            ),
+                        ));
                     }
                     if (falling && b > a) || (!falling && b < a) {
                         return Err(err(
                             table,
-                            format!("flows out of order along beta: {b} at beta {} after {a} at beta {}", beta[i], beta[i - 1]),
+                            format!(
+                                "flows out of order along beta: {b} at beta {} after {a} at beta {}",
+                                beta[i],
+                                beta[i - 1]
+                            ),
                         ));
                     }
                 }
@@ -164,12 +181,17 @@ impl CompressorMap {
                 if q == l.flow[i - 1] && q != q_max {
                     return Err(err(
                         table,
-                        format!("flow {q} appears twice below the line's largest flow {q_max}: only a choke segment (at the largest flow) may be vertical"),
+                        format!(
+                            "flow {q} appears twice below the line's largest flow {q_max}: only a choke segment (at the largest flow) may be vertical"
+                        ),
                     ));
                 }
             }
             if l.flow.iter().filter(|&&q| q == q_max).count() == n {
-                return Err(err(table, format!("every point has flow {q_max}: not a speed line")));
+                return Err(err(
+                    table,
+                    format!("every point has flow {q_max}: not a speed line"),
+                ));
             }
             if l.flow[1] == l.flow[0] {
                 return Err(err(table, "its two lowest flows are equal".into()));

@@ -170,7 +170,9 @@ pub fn read_csv_map(text: &str, source: &str) -> Result<CompressorMap> {
                     ln,
                     &names[speed_col].0,
                     cells[speed_col],
-                    format!("speed {n} comes back after other speeds' rows: two curves with the same speed (each speed line's rows must stand together)"),
+                    format!(
+                        "speed {n} comes back after other speeds' rows: two curves with the same speed (each speed line's rows must stand together)"
+                    ),
                 ));
             }
             Some(i) => &mut lines[i],

@@ -64,12 +64,17 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
         reason: "no steps taken".into(),
     })?;
     let last = mode_at(last_seg, last_seg.seg.t1);
-    let (metrics, surge_events) = compute_metrics(
+    let (mut metrics, surge_events) = compute_metrics(
         cfg,
         &segments,
         &|ls, t| mode_at(ls, t),
         last_seg.seg.y1[ISE],
     )?;
+    // One verdict: the surge detector's events count as surge too.
+    if cfg.detector.is_some() {
+        metrics.detector_events = raw.detections.len();
+    }
+    metrics.surge_detected |= metrics.detector_events > 0;
     Ok(LoopResponse {
         config: std::sync::Arc::new(cfg.clone()),
         controller: std::sync::Arc::new(controller.clone()),

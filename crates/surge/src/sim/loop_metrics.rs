@@ -34,12 +34,20 @@ pub struct LoopMetrics {
     pub phi_oscillation_amplitude: f64,
     /// Mean period of that oscillation (from crossings of its mid level), if it oscillates.
     pub phi_oscillation_period: Option<f64>,
-    /// Surge: a sustained oscillation of `phi` (amplitude above 0.005 in the last third), or at
-    /// least one surge event (a fall of `phi` through the surge line) or a flow reversal.
+    /// The one surge verdict: the surge detector fired, the flow reversed, or a sustained surge
+    /// cycle (a periodic oscillation of `phi`, amplitude above 0.005 in the last third, reaching
+    /// left of the surge line at the current speed). An excursion through the surge line without
+    /// any of these is not surge ([`LoopMetrics::surge_count`], [`LoopMetrics::min_surge_margin`]).
     pub surge_detected: bool,
-    /// A sustained oscillation of `phi` in the last third (the limit cycle, deep or mild surge).
+    /// Surge events of the surge detector (a fast drop of the flow within its window, or a
+    /// reversal): the case's detector where it has one, else the default detector run over the
+    /// recorded samples.
+    pub detector_events: usize,
+    /// A sustained surge cycle in the last third (the limit cycle, deep or mild surge), reaching
+    /// left of the surge line; a controller hunting right of it is not one.
     pub sustained_surge: bool,
-    /// Falls of `phi` through the surge line (each a surge event, transient or not).
+    /// Excursions: falls of `phi` through the surge line at the current speed (the start
+    /// speed's line moved by the fan laws, `phi_s ∝ N`).
     pub surge_count: usize,
     /// Falls of `phi` through zero (flow reversals).
     pub flow_reversal_count: usize,
@@ -47,8 +55,8 @@ pub struct LoopMetrics {
     pub first_surge_time: Option<f64>,
     /// When `phi` was smallest.
     pub min_phi_time: f64,
-    /// Surge margin at the smallest `phi`, as `(phi − phi_s)/phi_s` (flow margin relative to the
-    /// surge flow; negative: left of the surge line).
+    /// The smallest surge margin `(phi − phi_s(N))/phi_s(N)` over the run, with the surge line
+    /// at the current speed (negative: an excursion left of the surge line).
     pub min_surge_margin: f64,
     /// The same as `(phi − phi_s)/phi` (API 617 style); `None` where `phi <= 0`.
     pub min_surge_margin_api: Option<f64>,

@@ -148,23 +148,41 @@ pub(crate) fn compute_metrics(
     let n = crossings.len();
     let period = (n >= 2 && amplitude > 1e-6)
         .then(|| 2.0 * (crossings[n - 1] - crossings[0]) / (n - 1) as f64);
-    // Surge events: falls of phi through the surge line and through zero.
-    let phi_of = |t: f64| at(t).phi;
+    // The surge line at the current speed: the start speed's line moved by the fan laws
+    // (`phi_s ∝ N`); at constant speed the line itself.
+    let n0 = if pts[0].n > 0.0 { pts[0].n } else { 1.0 };
+    let line_at = |s: &LoopSample| if s.n > 0.0 { line * s.n / n0 } else { line };
+    // Excursions through the surge line (at the current speed) and flow reversals.
     let mut events = Vec::new();
     for w in pts.windows(2) {
-        for (level, kind) in [
-            (line, SurgeEventKind::Surge),
-            (0.0, SurgeEventKind::FlowReversal),
-        ] {
-            if w[0].phi >= level && w[1].phi < level {
-                let f = |t: f64| phi_of(t) - level;
-                events.push(SurgeEvent {
-                    t: root(&w[0], &w[1], &f),
-                    kind,
-                });
-            }
+        let (la, lb) = (line_at(&w[0]), line_at(&w[1]));
+        if w[0].phi >= la && w[1].phi < lb {
+            let f = |t: f64| {
+                let s = at(t);
+                s.phi - line_at(&s)
+            };
+            events.push(SurgeEvent {
+                t: root(&w[0], &w[1], &f),
+                kind: SurgeEventKind::Surge,
+            });
+        }
+        if w[0].phi >= 0.0 && w[1].phi < 0.0 {
+            let f = |t: f64| at(t).phi;
+            events.push(SurgeEvent {
+                t: root(&w[0], &w[1], &f),
+                kind: SurgeEventKind::FlowReversal,
+            });
         }
     }
+    let (min_margin, min_margin_api) = pts.iter().fold((f64::INFINITY, f64::INFINITY), |acc, s| {
+        let l = line_at(s);
+        let api = if s.phi > 0.0 {
+            (s.phi - l) / s.phi
+        } else {
+            f64::NEG_INFINITY
+        };
+        (acc.0.min((s.phi - l) / l), acc.1.min(api))
+    });
     let count = |k: SurgeEventKind| events.iter().filter(|e| e.kind == k).count();
     let (surge_count, flow_reversal_count) = (
         count(SurgeEventKind::Surge),
@@ -186,7 +204,30 @@ pub(crate) fn compute_metrics(
         }
         None => (None, None),
     };
-    let sustained = amplitude > 0.005 && period.is_some();
+    // The surge detector (§11: a fast drop of the flow within its window, or a reversal): the
+    // case's own runs in the loop (the driver counts it); without one, the default detector
+    // scans the recorded samples here.
+    let detector_events = if cfg.detector.is_none() {
+        let mut det = super::surge_detector::SurgeDetectorState::new(
+            super::surge_detector::SurgeDetector::default(),
+        );
+        // at the detector's scan time, as the instrument sees the flow
+        let scan = det.settings.scan;
+        let mut next = f64::NEG_INFINITY;
+        let mut count = 0;
+        for s in &pts {
+            if s.t >= next {
+                next = s.t + scan;
+                count += usize::from(det.update(s.t, s.phi).is_some());
+            }
+        }
+        count
+    } else {
+        0
+    };
+    // A sustained surge cycle: a periodic oscillation that reaches left of the surge line at the
+    // current speed (a controller hunting right of the line is neither surge nor an excursion).
+    let sustained = amplitude > 0.005 && period.is_some() && wmin < line_at(&last);
     events.sort_by(|a, b| a.t.total_cmp(&b.t));
     let metrics = LoopMetrics {
         final_y: yf,
@@ -208,7 +249,14 @@ pub(crate) fn compute_metrics(
         flow_reversal: min_phi < 0.0,
         phi_oscillation_amplitude: amplitude,
         phi_oscillation_period: period,
-        surge_detected: sustained || surge_count > 0 || flow_reversal_count > 0 || min_phi < 0.0,
+        // The headline (one verdict): a sustained surge cycle or a flow reversal here; the
+        // driver adds the surge detector's events. A fall through the surge line alone is an
+        // excursion (`surge_count`, `min_surge_margin`), not surge.
+        surge_detected: sustained
+            || detector_events > 0
+            || flow_reversal_count > 0
+            || min_phi < 0.0,
+        detector_events,
         sustained_surge: sustained,
         surge_count,
         flow_reversal_count,
@@ -217,8 +265,8 @@ pub(crate) fn compute_metrics(
             .find(|e| e.kind == SurgeEventKind::Surge)
             .map(|e| e.t),
         min_phi_time,
-        min_surge_margin: (min_phi - line) / line,
-        min_surge_margin_api: (min_phi > 0.0).then(|| (min_phi - line) / min_phi),
+        min_surge_margin: min_margin,
+        min_surge_margin_api: (min_phi > 0.0).then_some(min_margin_api),
         min_y_after_line,
         min_y_after_line_time,
     };

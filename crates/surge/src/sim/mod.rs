@@ -34,5 +34,7 @@ pub use step_response::StepResponse;
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};
 pub use system::FaultState;
 pub use trajectory::{LoopFinal, LoopResponse, LoopSample, LoopSegment, SwitchEvent};
-pub use trip_study::{TripBracket, TripOutcome, TripStudy, TripStudyOptions, trip_study};
+pub use trip_study::{
+    TripBracket, TripCriterion, TripOutcome, TripStudy, TripStudyOptions, trip_study,
+};
 pub use user_plant::{LoopPlant, UserPlant};

@@ -15,8 +15,15 @@ use rayon::prelude::*;
 pub struct TripOutcome {
     /// The parameter's value (the baseline's own for the baseline).
     pub value: f64,
-    /// Whether the detector counted a surge.
+    /// Whether it surged: the detector counted a surge or the flow reversed (§ one verdict).
     pub surged: bool,
+    /// Whether the operating point crossed the SLL at the current speed (margin below 0).
+    pub sll_excursion: bool,
+    /// Whether the run is unsafe under the study's criterion (by default: surge or an SLL
+    /// excursion, the conservative reading).
+    pub unsafe_run: bool,
+    /// The run failed numerically (its reason); the study went on without it.
+    pub failed: Option<String>,
     /// Surges counted.
     pub detected_surges: usize,
     /// The first one.
@@ -47,6 +54,19 @@ pub struct TripBracket {
     pub note: Option<String>,
     /// Runs spent.
     pub runs: usize,
+    /// Runs that failed numerically, `(value, reason)`: recorded, not classified.
+    pub failed_runs: Vec<(f64, String)>,
+}
+
+/// What makes a run of the study unsafe.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TripCriterion {
+    /// Surge (detector or flow reversal) or an SLL excursion at the current speed (default).
+    #[default]
+    SurgeOrExcursion,
+    /// Surge only (an SLL excursion without a surge event is tolerated).
+    SurgeOnly,
 }
 
 /// The whole study.
@@ -75,6 +95,8 @@ pub struct TripStudyOptions {
     pub inertia: Option<(f64, f64)>,
     /// Bisection steps per parameter (geometric midpoints; default 5).
     pub iterations: usize,
+    /// What counts as unsafe (default: surge or an SLL excursion).
+    pub criterion: TripCriterion,
 }
 
 impl Default for TripStudyOptions {
@@ -84,6 +106,7 @@ impl Default for TripStudyOptions {
             capacity: None,
             inertia: None,
             iterations: 5,
+            criterion: TripCriterion::default(),
         }
     }
 }
@@ -127,22 +150,50 @@ fn outcome<K: Controller + Clone + 'static>(
     controller: &K,
     lines: &SurgeLines,
     value: f64,
-) -> Result<TripOutcome> {
-    let run = simulate_loop(cfg, controller)?;
-    // The path every 0.05 time units (at least 1000 points): a surge cycle at large B is a few
-    // units long.
-    let points = ((cfg.t_end / 0.05) as usize).clamp(1000, 20_000);
-    let m = AntiSurgeMetrics::of(&run, lines, points)?;
-    Ok(TripOutcome {
+    criterion: TripCriterion,
+) -> TripOutcome {
+    let run = simulate_loop(cfg, controller).and_then(|run| {
+        // The path every 0.05 time units (at least 1000 points): a surge cycle at large B is a
+        // few units long.
+        let points = ((cfg.t_end / 0.05) as usize).clamp(1000, 20_000);
+        AntiSurgeMetrics::of(&run, lines, points).map(|m| (m, run.metrics.flow_reversal_count))
+    });
+    let (m, reversals) = match run {
+        Ok(r) => r,
+        Err(e) => {
+            return TripOutcome {
+                value,
+                surged: false,
+                sll_excursion: false,
+                unsafe_run: false,
+                failed: Some(e.to_string()),
+                detected_surges: 0,
+                first_detection_time: None,
+                min_sll_margin: f64::NAN,
+                min_sll_margin_time: f64::NAN,
+                min_speed: f64::NAN,
+                path: Vec::new(),
+            };
+        }
+    };
+    let surged = m.surged() || reversals > 0;
+    let sll_excursion = m.min_sll_margin < 0.0;
+    TripOutcome {
         value,
-        surged: m.surged(),
+        surged,
+        sll_excursion,
+        unsafe_run: match criterion {
+            TripCriterion::SurgeOrExcursion => surged || sll_excursion,
+            TripCriterion::SurgeOnly => surged,
+        },
+        failed: None,
         detected_surges: m.detected_surges,
         first_detection_time: m.first_detection_time,
         min_sll_margin: m.min_sll_margin,
         min_sll_margin_time: m.min_sll_margin_time,
         min_speed: m.min_speed,
         path: m.path,
-    })
+    }
 }
 
 fn bisect<K: Controller + Clone + 'static>(
@@ -152,19 +203,20 @@ fn bisect<K: Controller + Clone + 'static>(
     knob: Knob,
     (lo, hi): (f64, f64),
     iterations: usize,
+    criterion: TripCriterion,
 ) -> Result<TripBracket> {
     let run_at = |v: f64| {
         let mut cfg = base.clone();
         knob.set(&mut cfg, v);
-        outcome(&cfg, controller, lines, v)
+        outcome(&cfg, controller, lines, v, criterion)
     };
     let (safe_end, risky_end) = if knob.larger_is_safer() {
         (hi, lo)
     } else {
         (lo, hi)
     };
-    let mut safe = run_at(safe_end)?;
-    let mut risky = run_at(risky_end)?;
+    let mut safe = run_at(safe_end);
+    let mut risky = run_at(risky_end);
     let mut runs = 2;
     let mut bracket = TripBracket {
         parameter: knob.name(),
@@ -173,23 +225,59 @@ fn bisect<K: Controller + Clone + 'static>(
         ends: None,
         note: None,
         runs,
+        failed_runs: Vec::new(),
     };
-    if safe.surged {
-        bracket.note = Some(format!("surges even at {} = {safe_end}", knob.name()));
+    for o in [&safe, &risky] {
+        if let Some(why) = &o.failed {
+            bracket.failed_runs.push((o.value, why.clone()));
+        }
+    }
+    if !bracket.failed_runs.is_empty() {
+        bracket.note = Some(format!(
+            "an end of the range did not complete ({}): no bracket",
+            bracket
+                .failed_runs
+                .iter()
+                .map(|(v, why)| format!("{} = {v}: {why}", knob.name()))
+                .collect::<Vec<_>>()
+                .join("; ")
+        ));
         return Ok(bracket);
     }
-    if !risky.surged {
+    if safe.unsafe_run {
         bracket.note = Some(format!(
-            "no surge over the whole range (even at {} = {risky_end})",
+            "unsafe even at {} = {safe_end} ({})",
+            knob.name(),
+            if safe.surged {
+                "surge"
+            } else {
+                "an SLL excursion"
+            }
+        ));
+        return Ok(bracket);
+    }
+    if !risky.unsafe_run {
+        bracket.note = Some(format!(
+            "safe over the whole range (even at {} = {risky_end})",
             knob.name()
         ));
         return Ok(bracket);
     }
     for _ in 0..iterations {
-        let mid = (safe.value * risky.value).sqrt();
-        let o = run_at(mid)?;
+        // A midpoint that fails numerically is recorded and the search tries the point half-way
+        // towards the safe end; a second failure ends it with the bracket it has.
+        let mut o = run_at((safe.value * risky.value).sqrt());
         runs += 1;
-        if o.surged {
+        if let Some(why) = &o.failed {
+            bracket.failed_runs.push((o.value, why.clone()));
+            o = run_at((safe.value * o.value).sqrt());
+            runs += 1;
+            if let Some(why) = &o.failed {
+                bracket.failed_runs.push((o.value, why.clone()));
+                break;
+            }
+        }
+        if o.unsafe_run {
             risky = o;
         } else {
             safe = o;
@@ -280,11 +368,21 @@ pub fn trip_study<K: Controller + Clone + 'static>(
     }
     let base_value = open.unwrap_or(0.0);
     let (baseline, brackets) = rayon::join(
-        || outcome(&base, controller, lines, base_value),
+        || outcome(&base, controller, lines, base_value, opts.criterion),
         || {
             ranges
                 .par_iter()
-                .map(|&(knob, r)| bisect(&base, controller, lines, knob, r, opts.iterations))
+                .map(|&(knob, r)| {
+                    bisect(
+                        &base,
+                        controller,
+                        lines,
+                        knob,
+                        r,
+                        opts.iterations,
+                        opts.criterion,
+                    )
+                })
                 .collect::<Result<Vec<_>>>()
         },
     );
@@ -299,7 +397,7 @@ pub fn trip_study<K: Controller + Clone + 'static>(
     };
     let runs = 1 + open_time.runs + capacity.runs + inertia.runs;
     Ok(TripStudy {
-        baseline: baseline?,
+        baseline,
         open_time,
         capacity,
         inertia,

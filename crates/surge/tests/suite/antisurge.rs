@@ -184,7 +184,13 @@ fn the_trip_bracket_contains_the_switch_and_its_end_runs_show_it() {
             .bracket
             .unwrap_or_else(|| panic!("{}: {:?}", b.parameter, b.note));
         let (s, u) = b.ends.as_ref().unwrap();
-        assert!(!s.surged && u.surged, "{}", b.parameter);
+        // Safe: no surge and no SLL excursion (the default criterion); unsafe: either.
+        assert!(
+            !s.surged && !s.sll_excursion && !s.unsafe_run && u.unsafe_run,
+            "{}",
+            b.parameter
+        );
+        assert!(s.failed.is_none() && u.failed.is_none() && b.failed_runs.is_empty());
         assert_eq!((s.value, u.value), (safe, surges));
         // Re-run both ends independently of the study.
         let mut c = cfg.clone();

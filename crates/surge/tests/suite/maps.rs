@@ -84,7 +84,11 @@ fn round_trip_through_csv_and_gasturb_recovers_the_cubic() {
             beta.windows(2).all(|w| w[1] < w[0]) || beta.windows(2).all(|w| w[1] > w[0]),
             "beta runs one way along the flow"
         );
-        assert_eq!((a.speed, &a.flow, &a.pressure, &a.efficiency), (b.speed, &b.flow, &b.pressure, &b.efficiency), ".map text round trip is exact");
+        assert_eq!(
+            (a.speed, &a.flow, &a.pressure, &a.efficiency),
+            (b.speed, &b.flow, &b.pressure, &b.efficiency),
+            ".map text round trip is exact"
+        );
     }
     check_fits_and_surge_points(from_map);
 }

@@ -75,7 +75,10 @@ fn bigfanc_onset_lies_left_of_the_surge_line_unless_the_extension_puts_it_there(
     let smooth = MapCharacteristic::new(raw.clone(), Some(&m), MapOptions::default()).unwrap();
     let o = onset_vs_surge_line(&smooth, m.b(), 1.0).unwrap();
     let gap = o.gap_percent().unwrap();
-    assert!(gap > 10.0 && gap < 40.0, "smooth extension: onset {gap} % left of the SLL");
+    assert!(
+        gap > 10.0 && gap < 40.0,
+        "smooth extension: onset {gap} % left of the SLL"
+    );
     // The onset is a real loss of stability: just right of it stable, just left unstable.
     let onset = o.onset_flow.unwrap();
     let line = smooth.at_speed(1.0);
@@ -118,7 +121,11 @@ fn our_map_with_every_real_trait_loads() {
     for (l, n) in mc.lines().iter().zip([0.8, 0.9, 1.0]) {
         // The surge line crosses at beta 0.85: flow 7.9 N (the first end point 5e-5 off).
         assert_eq!(l.surge_source, SurgeSource::SurgeLine, "N = {n}");
-        assert!((l.surge.0 - 7.9 * n).abs() < 1e-3 * n, "N = {n}: {}", l.surge.0);
+        assert!(
+            (l.surge.0 - 7.9 * n).abs() < 1e-3 * n,
+            "N = {n}: {}",
+            l.surge.0
+        );
         assert!(l.choke.is_some_and(|c| c.0 == 10.0 * n));
     }
     // Per-line shut-off: given for 0.9 only, the others keep the default, flagged.
@@ -168,7 +175,10 @@ fn what_is_not_a_compressor_map_is_named() {
         "speed,flow[kg/s],pressure_ratio\n1,1,1.5\n1,2,1.4\n1,3,1.3\n0.9,1,1.4\n0.9,2,1.3\n0.9,3,1.2\n1,1.5,1.45\n",
         "z.csv",
     ));
-    assert!(twice.contains("comes back") && twice.contains("line 8"), "{twice}");
+    assert!(
+        twice.contains("comes back") && twice.contains("line 8"),
+        "{twice}"
+    );
     // A surge line whose pressure falls with flow.
     let falling = e(read_csv_map(
         "speed,flow[kg/s],pressure_ratio\n1,1,1.5\n1,2,1.4\n1,3,1.3\nsurge,1,1.5\nsurge,2,1.4\n",

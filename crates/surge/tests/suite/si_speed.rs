@@ -47,7 +47,10 @@ impl Si {
         let u = n * self.u0;
         let phi = m / (self.rho * self.area * u);
         let q = 0.5 * self.rho * u * u;
-        (q * c.psi_c(phi), q * c.slope(phi) / (self.rho * self.area * u))
+        (
+            q * c.psi_c(phi),
+            q * c.slope(phi) / (self.rho * self.area * u),
+        )
     }
     fn rates(&self, y: [f64; 2], n: f64) -> [f64; 2] {
         let (dpc, _) = self.compressor(y[0], n);
@@ -65,7 +68,11 @@ impl Si {
         );
         for _ in 0..200 {
             let mid = 0.5 * (lo + hi);
-            if f(lo) * f(mid) <= 0.0 { hi = mid } else { lo = mid }
+            if f(lo) * f(mid) <= 0.0 {
+                hi = mid
+            } else {
+                lo = mid
+            }
         }
         let m = 0.5 * (lo + hi);
         [m, (m / self.k_t).powi(2)]
@@ -114,7 +121,11 @@ fn machine() -> Machine {
 fn bisect(f: impl Fn(f64) -> f64, mut lo: f64, mut hi: f64) -> f64 {
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);
-        if (f(lo) < 0.0) == (f(mid) < 0.0) { lo = mid } else { hi = mid }
+        if (f(lo) < 0.0) == (f(mid) < 0.0) {
+            lo = mid
+        } else {
+            hi = mid
+        }
     }
     0.5 * (lo + hi)
 }
