@@ -211,7 +211,9 @@ def test_the_trip_study_from_python_is_the_command_lines():
     assert study["baseline"]["surged"] is False and study["runs"] == 22
     safe, surges = study["open_time"]["bracket"]
     assert safe < surges
-    assert study["open_time"]["ends"]["surges"]["surged"] is True
+    # The unsafe end: a surge, or (the conservative default criterion) an SLL excursion.
+    unsafe_end = study["open_time"]["ends"]["surges"]
+    assert unsafe_end["surged"] is True or unsafe_end["sll_excursion"] is True
     if cli() is not None:
         assert cli_json("study", "trip", str(path))["open_time"]["bracket"] == [safe, surges]
     with pytest.raises(surge.InvalidParameter):

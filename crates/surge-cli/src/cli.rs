@@ -597,9 +597,19 @@ pub struct BifurcationArgs {
     /// mg2: the paper's model (B-form B); mg3: the rotating-stall set (Moore–Greitzer B).
     #[arg(long, value_enum, default_value = "mg2")]
     pub model: ModelKind,
-    /// Greitzer's B [default 0.8 for mg2, 2 for mg3].
+    /// Greitzer's B, the physical B of either model [default 0.8 for mg2, 2 for mg3].
     #[arg(long = "model-b", alias = "b", value_parser = positive)]
     pub b: Option<f64>,
+    /// The cubic's shut-off psi_c0 in the paper's units, psi = Δp/(½ rho U²) [default 0.352 for
+    /// mg2; 0.6012 for mg3 (1.67 H of the stall literature's H = 0.18, doubled into these units)].
+    #[arg(long = "model-psi-c0", value_parser = finite)]
+    pub psi_c0: Option<f64>,
+    /// The cubic's semi-height H in the paper's units [default 0.18 for mg2, 0.36 for mg3].
+    #[arg(long = "model-h", value_parser = positive)]
+    pub h: Option<f64>,
+    /// The cubic's semi-width W [default 0.25].
+    #[arg(long = "model-w", value_parser = positive)]
+    pub w: Option<f64>,
     /// Print JSON.
     #[arg(long)]
     pub json: bool,

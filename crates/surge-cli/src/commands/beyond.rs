@@ -22,20 +22,41 @@ pub struct Bifurcation {
     pub stall_equilibria: Vec<(f64, Mg3Equilibrium)>,
     /// The throttle range drawn.
     pub g_range: (f64, f64),
-    /// The Hopf point of the stall branch (mg3), where its complex pair crosses.
-    pub stall_hopf: Option<(f64, Mg3Equilibrium)>,
+    /// The Hopf points of the stall branch (mg3), where its complex pair crosses (throttle in
+    /// Greitzer units, state `(phi, psi_Greitzer, J)`).
+    pub stall_hopf: Vec<(f64, Mg3Equilibrium)>,
 }
 
-/// Compute the diagram of `kind` with Greitzer's `b`.
-pub fn compute(kind: ModelKind, b: Option<f64>) -> Result<Bifurcation> {
+/// The 3-state model's defaults (the rotating-stall set of the literature, Xiao 2008 style:
+/// `H = 0.18`, `W = 0.25`, `psi_c0 = 1.67 H` in Moore–Greitzer units) in the paper's convention:
+/// `psi_c0 = 0.6012`, `H = 0.36`, `W = 0.25`; `B = 2`.
+pub const MG3_DEFAULT_CUBIC: Cubic = Cubic {
+    psi_c0: 2.0 * 1.67 * 0.18,
+    h: 0.36,
+    w: 0.25,
+};
+
+/// A stall equilibrium of the Moore–Greitzer model with its `psi` in Greitzer's convention.
+fn eq_to_greitzer(mut e: Mg3Equilibrium) -> Mg3Equilibrium {
+    e.state[1] = MooreGreitzer3::psi_to_greitzer(e.state[1]);
+    e
+}
+
+/// Compute the diagram of `kind` with Greitzer's `b` and the cubic `cubic`, both in the paper's
+/// (Greitzer's) convention for either model: the 3-state model converts at its boundary, so its
+/// `J = 0` plane is the paper's model at the same `B` and every throttle and `psi` printed is in
+/// the paper's units.
+pub fn compute(kind: ModelKind, b: Option<f64>, cubic: Option<Cubic>) -> Result<Bifurcation> {
     let (two, mg3) = match kind {
         ModelKind::Mg2 => (
-            Greitzer::new(Cubic::default(), b.unwrap_or(0.8), 1.0)?,
+            Greitzer::new(cubic.unwrap_or_default(), b.unwrap_or(0.8), 1.0)?,
             None,
         ),
         ModelKind::Mg3 => {
-            let m = MooreGreitzer3::xiao(b.unwrap_or(2.0), 0.6)?;
-            (m.two_state()?, Some(m))
+            let c = cubic.unwrap_or(MG3_DEFAULT_CUBIC);
+            let b = b.unwrap_or(2.0);
+            let m = MooreGreitzer3::from_greitzer_units(c, 8.0, b, 1.75, 1.0 / 3.5, 0.6)?;
+            (Greitzer::new(c, b, 1.0)?, Some(m))
         }
     };
     let hopf = hopf_point(&two)?;
@@ -50,7 +71,14 @@ pub fn compute(kind: ModelKind, b: Option<f64>) -> Result<Bifurcation> {
         Some(m) => Some(
             branch
                 .iter()
-                .map(|p| stall_multiplier(m, p))
+                .map(|p| {
+                    // the cycle in Moore–Greitzer units: g·√2, psi/2, time xi = 2 B l_c t
+                    let mut q = p.clone();
+                    q.g = MooreGreitzer3::g_from_greitzer(p.g);
+                    q.psi_section = 0.5 * p.psi_section;
+                    q.period = 2.0 * m.b * m.l_c * p.period;
+                    stall_multiplier(m, &q)
+                })
                 .collect::<surge::Result<Vec<_>>>()?,
         ),
         None => None,
@@ -74,13 +102,18 @@ pub fn compute(kind: ModelKind, b: Option<f64>) -> Result<Bifurcation> {
         }
     }
     let mut stall_equilibria = Vec::new();
-    let mut stall_hopf = None;
+    let mut stall_hopf = Vec::new();
     if let Some(m) = &mg3 {
-        stall_hopf = stall_hopf_point(m, g_range.0, g_range.1)?;
+        // Every Hopf point of the stall branch, from a nearly shut throttle to the range's top.
+        let to_mg = MooreGreitzer3::g_from_greitzer;
+        stall_hopf = stall_hopf_points(m, to_mg(0.02 * hopf.g), to_mg(g_range.1))?
+            .into_iter()
+            .map(|(g, e)| (MooreGreitzer3::g_to_greitzer(g), eq_to_greitzer(e)))
+            .collect();
         for k in 0..=10 {
             let g = g_range.0 + (g_range.1 - g_range.0) * k as f64 / 10.0;
-            if let Some(e) = stall_equilibrium(&m.with_throttle(g)?)? {
-                stall_equilibria.push((g, e));
+            if let Some(e) = stall_equilibrium(&m.with_throttle(to_mg(g))?)? {
+                stall_equilibria.push((g, eq_to_greitzer(e)));
             }
         }
     }
@@ -97,7 +130,21 @@ pub fn compute(kind: ModelKind, b: Option<f64>) -> Result<Bifurcation> {
 
 /// `surge bifurcation`.
 pub fn bifurcation(a: BifurcationArgs) -> Result<()> {
-    let bf = compute(a.model, a.b)?;
+    let cubic = match (a.psi_c0, a.h, a.w) {
+        (None, None, None) => None,
+        (p, h, w) => {
+            let d = match a.model {
+                ModelKind::Mg2 => Cubic::default(),
+                ModelKind::Mg3 => MG3_DEFAULT_CUBIC,
+            };
+            Some(Cubic::new(
+                p.unwrap_or(d.psi_c0),
+                h.unwrap_or(d.h),
+                w.unwrap_or(d.w),
+            )?)
+        }
+    };
+    let bf = compute(a.model, a.b, cubic)?;
     if let Some(p) = &a.plot {
         let title = match a.model {
             ModelKind::Mg2 => format!(
@@ -123,9 +170,11 @@ pub fn bifurcation(a: BifurcationArgs) -> Result<()> {
     if a.json {
         return print_json(&json!({
             "model": match a.model { ModelKind::Mg2 => "mg2", ModelKind::Mg3 => "mg3" },
+            "units": "the paper's (Greitzer): psi = Δp/(½ rho U²), throttle phi_T = g sqrt(psi), time omega_H t; the 3-state model converted at its boundary",
+            "branch_end": branch_end(&bf),
             "hopf": bf.hopf, "branch": bf.branch, "stall_multipliers": bf.stall,
             "direct_simulation": bf.direct.iter().map(|(g, amp)| json!({"g": g, "phi_amplitude": amp})).collect::<Vec<_>>(),
-            "stall_hopf": bf.stall_hopf.map(|(g, e)| json!({"g": g, "state": e.state, "eigenvalues": e.eigenvalues})),
+            "stall_hopf": bf.stall_hopf.iter().map(|(g, e)| json!({"g": g, "state": e.state, "eigenvalues": e.eigenvalues})).collect::<Vec<_>>(),
             "stall_equilibria": bf.stall_equilibria.iter().map(|(g, e)| json!({"g": g, "state": e.state, "eigenvalues": e.eigenvalues, "stable": e.stable})).collect::<Vec<_>>(),
         }));
     }
@@ -140,11 +189,14 @@ pub fn bifurcation(a: BifurcationArgs) -> Result<()> {
         num(h.omega),
         num(2.0 * std::f64::consts::PI / h.omega)
     )?;
+    let end = branch_end(&bf);
     writeln!(
         s,
-        "branch           {} cycles from g = {} to the Hopf point, continued by pseudo-arclength",
+        "branch           {} cycles from g = {} to g = {}, continued by pseudo-arclength; {}",
         bf.branch.len(),
-        num(bf.branch.first().map(|p| p.g).unwrap_or(h.g))
+        num(bf.branch.first().map(|p| p.g).unwrap_or(h.g)),
+        num(end["g"].as_f64().unwrap_or(h.g)),
+        end["text"].as_str().unwrap_or("")
     )?;
     writeln!(
         s,
@@ -189,11 +241,11 @@ pub fn bifurcation(a: BifurcationArgs) -> Result<()> {
             num(*amp)
         )?;
     }
-    if let Some((g, e)) = &bf.stall_hopf {
+    for (g, e) in &bf.stall_hopf {
         let w = e.eigenvalues.iter().map(|z| z.im.abs()).fold(0.0, f64::max);
         writeln!(
             s,
-            "stall Hopf point g = {g:.10}: the stall equilibrium ({}, {}, J = {}) loses stability through ±{}i",
+            "stall Hopf point g = {g:.10}: the stall equilibrium ({}, {}, J = {}) changes stability through ±{}i",
             num(e.state[0]),
             num(e.state[1]),
             num(e.state[2]),
@@ -212,6 +264,31 @@ pub fn bifurcation(a: BifurcationArgs) -> Result<()> {
         )?;
     }
     print(&s)
+}
+
+/// Where the branch of cycles ends against the Hopf point, in numbers and words.
+fn branch_end(bf: &Bifurcation) -> serde_json::Value {
+    let h = bf.hopf.g;
+    match bf.branch.iter().max_by(|a, b| a.g.total_cmp(&b.g)) {
+        Some(p) => {
+            let gap = h - p.g;
+            let reached = gap.abs() <= 1e-6 * h.abs().max(1.0);
+            json!({
+                "g": p.g, "gap_to_hopf": gap, "phi_amplitude": p.phi_amplitude, "reaches_hopf": reached,
+                "text": if reached {
+                    "it reaches the Hopf point".to_string()
+                } else {
+                    format!(
+                        "it stops {gap:.3e} before the Hopf point (g = {h:.7}) with flow amplitude {}: the cycles shrink faster than the continuation can follow there (a canard: the amplitude collapses over a tiny range of g)",
+                        num(p.phi_amplitude)
+                    )
+                },
+            })
+        }
+        None => {
+            json!({"g": h, "gap_to_hopf": 0.0, "reaches_hopf": false, "text": "no cycles were found"})
+        }
+    }
 }
 
 /// `surge validate`: exit 1 if a case is outside its tolerance.
@@ -248,7 +325,9 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
 /// `surge simulate --model mg3`.
 pub fn simulate_mg3(a: &SimulateArgs, g: f64) -> Result<()> {
     let st = &a.stall;
-    let m = MooreGreitzer3::new(
+    // Inputs in the paper's convention (psi = Δp/(½ rho U²), phi_T = g sqrt(psi)); the model
+    // converts at its boundary and its psi is printed back in the same convention.
+    let m = MooreGreitzer3::from_greitzer_units(
         Cubic::new(a.model.psi_c0, a.model.h, a.model.w)?,
         st.lc.unwrap_or(8.0),
         a.model.b,
@@ -256,12 +335,16 @@ pub fn simulate_mg3(a: &SimulateArgs, g: f64) -> Result<()> {
         st.mg_a.unwrap_or(1.0 / 3.5),
         g,
     )?;
+    // γ_v of the valve's drop φ|φ|/γ_v² in the paper's psi is √2 times smaller than in MG's.
     let m = match st.ccv {
-        Some(gv) => m.with_close_coupled_valve(gv)?,
+        Some(gv) => m.with_close_coupled_valve(gv * std::f64::consts::SQRT_2)?,
         None => m,
     };
     let y0 = [a.phi0, a.psi0, st.j0.unwrap_or(0.1)];
-    let o = classify_end_state(&m, y0, a.t_end)?;
+    let g2 = MooreGreitzer3::psi_to_greitzer;
+    let y0_mg = [y0[0], 0.5 * y0[1], y0[2]];
+    let mut o = classify_end_state(&m, y0_mg, a.t_end)?;
+    o.last[1] = g2(o.last[1]);
     if let Some(path) = &a.csv {
         super::check_rows(a.t_end / a.dt, a.force, "the CSV trajectory")?;
         let mut segs = Vec::new();
@@ -269,21 +352,22 @@ pub fn simulate_mg3(a: &SimulateArgs, g: f64) -> Result<()> {
         surge::ode::Dopri5Options::tolerances(a.rtol, a.atol).integrate(
             &m,
             0.0,
-            y0,
+            y0_mg,
             a.t_end,
             &mut [],
             &mut |s| segs.push(*s),
         )?;
         let rows: Vec<Vec<f64>> = surge::ode::sample_uniform(&segs, a.dt)
             .into_iter()
-            .map(|(t, y)| vec![t, y[0], y[1], y[2]])
+            .map(|(t, y)| vec![t, y[0], g2(y[1]), y[2]])
             .collect();
-        write_csv(path, &["t", "phi", "psi", "J"], &rows)?;
+        write_csv(path, &["t_xi", "phi", "psi", "J"], &rows)?;
     }
-    let stall_eq = stall_equilibrium(&m)?;
+    let stall_eq = stall_equilibrium(&m)?.map(eq_to_greitzer);
     if a.json {
         return print_json(&json!({
             "model": "mg3", "g": g, "initial": y0, "end_state": o.state, "final": o.last,
+            "units": "psi and g in the paper's convention (Δp/(½ rho U²)); time in Moore–Greitzer's xi = 2 B l_c omega_H t",
             "phi_amplitude": o.phi_amplitude, "j_mean": o.j_mean, "j_max": o.j_max,
             "stall_equilibrium": stall_eq.map(|e| json!({"state": e.state, "stable": e.stable})),
         }));

@@ -408,7 +408,8 @@ fn execute_stall(
         .with_context(|| format!("running {label}"))?;
     let metrics = json!({
         "end_state": r.state, "final_y": r.final_y, "final_co": r.final_co,
-        "final_phi": r.last[0], "final_psi": r.last[1], "final_j": r.last[2],
+        "final_phi": r.last[0], "final_psi": surge::model::MooreGreitzer3::psi_to_greitzer(r.last[1]), "final_j": r.last[2],
+        "psi_units": "the paper's (Greitzer): Δp/(½ rho U²)", "time_units": "Moore–Greitzer xi (rotor radius / tip speed)",
         "phi_amplitude": r.phi_amplitude, "j_mean": r.j_mean,
         "rotating_stall": matches!(r.state, surge::analysis::EndState::RotatingStall | surge::analysis::EndState::SurgeAndStall),
         "surge_detected": matches!(r.state, surge::analysis::EndState::Surge | surge::analysis::EndState::SurgeAndStall),

@@ -370,10 +370,10 @@ pub fn page(
         2.0 * std::f64::consts::PI / bf.hopf.omega
     );
     h.push_str(&fig("bifurcation", "The continued branch agrees with the direct return-map search (black markers) and with the brute-force amplitude-vs-throttle figure above; it ends at the Hopf point with vanishing amplitude (supercritical: every cycle is stable)."));
-    if let Some((g, e)) = &r.bifurcation_mg3.stall_hopf {
+    for (g, e) in &r.bifurcation_mg3.stall_hopf {
         let _ = writeln!(
             h,
-            "<p>In the 3-state model (l<sub>c</sub> = 8, m = 1.75, a = 1/3.5, B = 2) the stall equilibrium J = 4(1 − x²) loses stability at a Hopf point of its own, g = {g:.10} (φ = {:.6}, J = {:.6}); the surge cycles of the J = 0 plane have stall multipliers far below 1 at this B, so they are stable in the full model.</p>",
+            "<p>In the 3-state model (l<sub>c</sub> = 8, m = 1.75, a = 1/3.5, B = 2; throttle in the paper's units) the stall equilibrium J = 4(1 − x²) changes stability at a Hopf point of its own, g = {g:.10} (φ = {:.6}, J = {:.6}); the surge cycles of the J = 0 plane have stall multipliers far below 1 at this B, so they are stable in the full model.</p>",
             e.state[0], e.state[2]
         );
     }

@@ -485,8 +485,8 @@ impl Results {
             || rayon::join(surge::validation::published_cases, stall_loop_runs),
             || {
                 rayon::join(
-                    || crate::commands::beyond::compute(crate::cli::ModelKind::Mg2, None),
-                    || crate::commands::beyond::compute(crate::cli::ModelKind::Mg3, None),
+                    || crate::commands::beyond::compute(crate::cli::ModelKind::Mg2, None, None),
+                    || crate::commands::beyond::compute(crate::cli::ModelKind::Mg3, None, None),
                 )
             },
         );

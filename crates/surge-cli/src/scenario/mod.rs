@@ -93,7 +93,8 @@ pub struct Scenario {
 #[serde(deny_unknown_fields, default)]
 pub struct ModelSection {
     /// `mg2`: the two-state model (the paper's); `mg3`: the 3-state Moore–Greitzer model with
-    /// rotating stall (then `B` is the Moore–Greitzer B and the plant must be `coupled`).
+    /// rotating stall (the plant must be `coupled`). `B`, the cubic and every psi are in the paper's
+    /// convention, `psi = Δp/(½ rho U²)`, for both models: the 3-state model converts at its boundary.
     pub kind: ModelKindKey,
     /// mg3: duct length `l_c` (> 0, default 8).
     pub l_c: Option<f64>,
@@ -103,7 +104,7 @@ pub struct ModelSection {
     pub a: Option<f64>,
     /// mg3: initial stall amplitude `J0` (>= 0, default 0.01).
     pub j0: Option<f64>,
-    /// mg3: a close-coupled valve of gain `gamma_v` (pressure drop `phi|phi|/gamma_v²`).
+    /// mg3: a close-coupled valve of gain `gamma_v` (pressure drop `phi|phi|/gamma_v²` in the paper's psi).
     pub ccv: Option<f64>,
     /// Shut-off head `psi_c0` of the cubic characteristic (finite; `--model-psi-c0`).
     pub psi_c0: f64,
@@ -1132,7 +1133,8 @@ impl Scenario {
                 ..
             }) => surge::model::MooreGreitzer3::from_map(mc, *speed0, l_c, *b, mm, aa, 1.0)
                 .map_err(|e| locate_error(src, e))?,
-            _ => surge::model::MooreGreitzer3::new(
+            // The cubic and B in the paper's convention; the model converts at its boundary.
+            _ => surge::model::MooreGreitzer3::from_greitzer_units(
                 Cubic::new(m.psi_c0, m.h, m.w).map_err(|e| locate_error(src, e))?,
                 l_c,
                 m.b,
@@ -1142,9 +1144,10 @@ impl Scenario {
             )
             .map_err(|e| locate_error(src, e))?,
         };
+        // model.ccv is γ_v of the drop φ|φ|/γ_v² in the paper's psi: √2 times MG's γ_v smaller.
         let mg = match m.ccv {
             Some(g) => mg
-                .with_close_coupled_valve(g)
+                .with_close_coupled_valve(g * std::f64::consts::SQRT_2)
                 .map_err(|e| locate_error(src, e))?,
             None => mg,
         };

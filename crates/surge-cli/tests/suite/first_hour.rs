@@ -544,7 +544,47 @@ fn beyond_two_states_commands() {
         assert!((interp - amp).abs() < 5e-3, "{g}: {interp} vs {amp}");
     }
     let v = json(&["bifurcation", "--model", "mg3", "--json"]);
-    assert!(v["stall_hopf"]["g"].as_f64().unwrap() > 0.5);
+    // Both Hopf points of the stall branch, in the paper's throttle units: 0.1834 and 0.5755 in
+    // Moore–Greitzer's (÷√2).
+    let hopfs: Vec<f64> = v["stall_hopf"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|h| h["g"].as_f64().unwrap())
+        .collect();
+    assert_eq!(hopfs.len(), 2, "{hopfs:?}");
+    assert!(
+        (hopfs[0] * std::f64::consts::SQRT_2 - 0.1834).abs() < 5e-4,
+        "{hopfs:?}"
+    );
+    assert!(hopfs[1] * std::f64::consts::SQRT_2 > 0.5, "{hopfs:?}");
+    // The surge branch: where it ends against the Hopf point is said, in numbers.
+    let end = &v["branch_end"];
+    assert!(end["gap_to_hopf"].as_f64().unwrap().abs() < 1e-3 && end["text"].as_str().is_some());
+    // One B, one convention: the J = 0 plane at the paper's B and cubic has the paper's Hopf
+    // point (g = 0.5216449 in the paper's units).
+    let j0 = json(&[
+        "bifurcation",
+        "--model",
+        "mg3",
+        "--model-b",
+        "0.8",
+        "--model-psi-c0",
+        "0.352",
+        "--model-h",
+        "0.18",
+        "--model-w",
+        "0.25",
+        "--json",
+    ]);
+    let mg2 = json(&["bifurcation", "--json"]);
+    assert!(
+        (j0["hopf"]["g"].as_f64().unwrap() - 0.5216449).abs() < 1e-7,
+        "{}",
+        j0["hopf"]
+    );
+    assert_eq!(j0["hopf"]["g"], mg2["hopf"]["g"]);
+    assert!(j0["units"].as_str().unwrap().contains("Greitzer"));
     assert!(
         v["stall_multipliers"]
             .as_array()
@@ -561,14 +601,18 @@ fn beyond_two_states_commands() {
         "mg3",
         "--model-b",
         "0.5",
+        // The stall literature's (B, g) = (0.5, 0.572), start (0.51, 0.66) and cubic, in the
+        // paper's convention: g/√2, psi doubled.
         "--g",
-        "0.572",
+        "0.40446507",
         "--phi0",
         "0.51",
         "--psi0",
-        "0.66",
+        "1.32",
         "--model-psi-c0",
-        "0.3006",
+        "0.6012",
+        "--model-h",
+        "0.36",
         "--t-end",
         "3000",
         "--json",

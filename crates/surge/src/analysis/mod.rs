@@ -27,8 +27,8 @@ pub use stability_map::{
     StabilityRow, SurgePointVsB, stability_map, surge_point_vs_b, surge_point_vs_speed,
 };
 pub use stall_branch::{
-    Mg3Equilibrium, eigenvalues3, stall_equilibrium, stall_hopf_point, stall_multiplier,
-    unstalled_equilibrium,
+    Mg3Equilibrium, eigenvalues3, stall_equilibrium, stall_hopf_point, stall_hopf_points,
+    stall_multiplier, unstalled_equilibrium,
 };
 pub use stall_or_surge::{EndState, Mg3Outcome, classify_end_state, critical_b};
 pub use surge_point::{SurgePoint, surge_point, trace_on_equilibrium_line};

@@ -151,6 +151,67 @@ pub fn stall_multiplier(m: &MooreGreitzer3, cycle: &BranchPoint) -> Result<f64> 
     Ok(sol.y[2].exp())
 }
 
+/// Every Hopf point of the stall branch in `(g_lo, g_hi)`: each sign change of the stall
+/// equilibrium's complex pair's real part on a grid of 400, bisected to `1e-12`.
+///
+/// ```
+/// use surge::analysis::stall_hopf_points;
+/// use surge::model::MooreGreitzer3;
+/// let m = MooreGreitzer3::xiao(2.0, 0.6).unwrap();
+/// let pts = stall_hopf_points(&m, 0.05, 0.9).unwrap();
+/// assert!(!pts.is_empty());
+/// ```
+pub fn stall_hopf_points(
+    m: &MooreGreitzer3,
+    g_lo: f64,
+    g_hi: f64,
+) -> Result<Vec<(f64, Mg3Equilibrium)>> {
+    let re = |g: f64| -> Result<Option<f64>> {
+        Ok(stall_equilibrium(&m.with_throttle(g)?)?.and_then(|e| {
+            e.eigenvalues
+                .iter()
+                .filter(|z| z.im != 0.0)
+                .map(|z| z.re)
+                .reduce(f64::max)
+        }))
+    };
+    const N: usize = 400;
+    let mut out = Vec::new();
+    let mut prev: Option<(f64, f64)> = None;
+    for i in 0..=N {
+        let g = g_lo + (g_hi - g_lo) * i as f64 / N as f64;
+        let r = re(g)?;
+        if let (Some((gp, rp)), Some(r)) = (prev, r) {
+            if rp * r < 0.0 {
+                let (mut lo, mut hi, mut flo) = (gp, g, rp);
+                let mut ok = true;
+                while hi - lo > 1e-12 {
+                    let mid = 0.5 * (lo + hi);
+                    match re(mid)? {
+                        Some(v) if v * flo > 0.0 => {
+                            lo = mid;
+                            flo = v;
+                        }
+                        Some(_) => hi = mid,
+                        None => {
+                            ok = false;
+                            break;
+                        }
+                    }
+                }
+                let gh = 0.5 * (lo + hi);
+                if ok {
+                    if let Some(e) = stall_equilibrium(&m.with_throttle(gh)?)? {
+                        out.push((gh, e));
+                    }
+                }
+            }
+        }
+        prev = r.map(|r| (g, r));
+    }
+    Ok(out)
+}
+
 /// A Hopf point on the stall branch: the throttle in `(g_lo, g_hi)` where the stall
 /// equilibrium's complex pair of eigenvalues crosses the imaginary axis, by bisection to `1e-12`;
 /// `None` if the branch's stability does not change there through a complex pair.

@@ -86,6 +86,56 @@ impl MooreGreitzer3 {
         })
     }
 
+    /// The model from the paper's (Greitzer's) convention, `psi = Δp/(½ rho U²)`: the cubic
+    /// `(psi_c0, H, W)` and the throttle `phi_T = g sqrt(psi)` in Greitzer units, `B` the physical
+    /// `B` (the same number in both conventions). Inside, the model works in Moore–Greitzer's
+    /// `psi = Δp/(rho U²)`: the cubic's `psi_c0` and `H` halved, the throttle `g·√2`; its time is
+    /// `xi = 2 B l_c · (omega_H t)`. With `J = 0` it is the paper's model at the same `B`.
+    ///
+    /// ```
+    /// use surge::model::{Cubic, MooreGreitzer3};
+    /// let m = MooreGreitzer3::from_greitzer_units(Cubic::default(), 8.0, 0.8, 1.75, 1.0 / 3.5, 0.5).unwrap();
+    /// assert!((m.cubic.psi_c0 - 0.176).abs() < 1e-15 && (m.cubic.h - 0.09).abs() < 1e-15);
+    /// assert!((MooreGreitzer3::g_to_greitzer(m.throttle.g) - 0.5).abs() < 1e-15);
+    /// ```
+    pub fn from_greitzer_units(
+        cubic: Cubic,
+        l_c: f64,
+        b: f64,
+        m: f64,
+        a: f64,
+        g: f64,
+    ) -> Result<Self> {
+        Self::new(
+            Cubic::new(0.5 * cubic.psi_c0, 0.5 * cubic.h, cubic.w)?,
+            l_c,
+            b,
+            m,
+            a,
+            g * std::f64::consts::SQRT_2,
+        )
+    }
+
+    /// Moore–Greitzer `psi` → Greitzer's (the paper's) `psi`: twice as large.
+    pub fn psi_to_greitzer(psi: f64) -> f64 {
+        2.0 * psi
+    }
+
+    /// Moore–Greitzer throttle `g` → Greitzer's: `phi_T = g sqrt(psi)` with `psi` twice as large.
+    pub fn g_to_greitzer(g: f64) -> f64 {
+        g / std::f64::consts::SQRT_2
+    }
+
+    /// Greitzer's throttle `g` → Moore–Greitzer's.
+    pub fn g_from_greitzer(g: f64) -> f64 {
+        g * std::f64::consts::SQRT_2
+    }
+
+    /// Moore–Greitzer time `xi` → Greitzer's `omega_H t`: `xi / (2 B l_c)`.
+    pub fn time_to_greitzer(&self, xi: f64) -> f64 {
+        xi / (2.0 * self.b * self.l_c)
+    }
+
     /// The parameter set of the rotating-stall literature (Xiao 2008 style): `l_c = 8`, `m = 1.75`,
     /// `a = 1/3.5`, `H = 0.18`, `W = 0.25`, `psi_c0 = 1.67 H`, with `B` and throttle `g`.
     pub fn xiao(b: f64, g: f64) -> Result<Self> {
@@ -106,7 +156,9 @@ impl MooreGreitzer3 {
     /// The 3-state model of a compressor map at speed `n`: the stall terms need the
     /// characteristic's second and third derivatives, which a piecewise-cubic interpolant does not
     /// have, so the map enters through the least-squares Moore–Greitzer cubic of its speed line
-    /// nearest to `n`, scaled to `n` by the fan laws (`psi_c0 N²`, `H N²`, `W N`).
+    /// nearest to `n`, scaled to `n` by the fan laws (`psi_c0 N²`, `H N²`, `W N`). The map's
+    /// `psi` is Greitzer's (`Δp/(½ rho U²)`, as [`Scaling`](crate::map::Scaling) gives it) and `g`
+    /// too: both are converted at this boundary ([`MooreGreitzer3::from_greitzer_units`]).
     ///
     /// ```
     /// use surge::map::{sample_cubic_map, MapCharacteristic, MapOptions};
@@ -114,7 +166,8 @@ impl MooreGreitzer3 {
     /// let map = sample_cubic_map(&Cubic::default(), &[0.9, 1.0], 8, 2.0, 3.0).unwrap();
     /// let mc = MapCharacteristic::new(map, None, MapOptions::default()).unwrap();
     /// let m = MooreGreitzer3::from_map(&mc, 1.0, 8.0, 0.5, 1.75, 1.0 / 3.5, 0.6).unwrap();
-    /// assert!((m.cubic.w - 0.25).abs() < 1e-9 && (m.cubic.h - 0.18).abs() < 1e-9);
+    /// // the paper's H = 0.18 is 0.09 in Moore–Greitzer's psi
+    /// assert!((m.cubic.w - 0.25).abs() < 1e-9 && (m.cubic.h - 0.09).abs() < 1e-9);
     /// ```
     #[allow(clippy::too_many_arguments)]
     pub fn from_map(
@@ -142,7 +195,7 @@ impl MooreGreitzer3 {
         })?;
         let r = n / line.speed;
         let c = fit.cubic;
-        Self::new(
+        Self::from_greitzer_units(
             Cubic::new(c.psi_c0 * r * r, c.h * r * r, c.w * r)?,
             l_c,
             b,

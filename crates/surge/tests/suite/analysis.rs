@@ -583,3 +583,41 @@ fn published_cases_all_agree() {
         assert!(!c.source.is_empty() && !c.reference.is_empty());
     }
 }
+
+#[test]
+fn the_3_state_model_at_j_0_is_the_papers_model_at_the_same_b() {
+    // One B, two psi conventions: the 3-state model built from the paper's cubic and throttle
+    // (Greitzer's psi) has, at J = 0, the paper's Hopf point and surge cycle at the same B.
+    use surge::model::MooreGreitzer3;
+    let paper = Greitzer::new(Cubic::default(), 0.8, 1.0).unwrap();
+    let h2 = hopf_point(&paper).unwrap();
+    let m = MooreGreitzer3::from_greitzer_units(Cubic::default(), 8.0, 0.8, 1.75, 1.0 / 3.5, 1.0)
+        .unwrap();
+    let h3 = hopf_point(&m.two_state().unwrap()).unwrap();
+    assert!((MooreGreitzer3::g_to_greitzer(h3.g) - 0.5216449).abs() < 1e-7);
+    assert!((MooreGreitzer3::g_to_greitzer(h3.g) - h2.g).abs() < 1e-12);
+    assert!((MooreGreitzer3::psi_to_greitzer(h3.psi) - h2.psi).abs() < 1e-12);
+    // The cycle: integrate both from the same start (psi doubled, time xi = 2 B l_c t).
+    let g = 0.48;
+    let p = paper.with_throttle(g).unwrap();
+    let q = m.with_throttle(MooreGreitzer3::g_from_greitzer(g)).unwrap();
+    let t = 60.0;
+    let a = Dopri5Options::tolerances(1e-11, 1e-13)
+        .integrate(&p, 0.0, [0.4, 0.6], t, &mut [], &mut |_| {})
+        .unwrap()
+        .y;
+    let b = Dopri5Options::tolerances(1e-11, 1e-13)
+        .integrate(
+            &q,
+            0.0,
+            [0.4, 0.3, 0.0],
+            2.0 * 0.8 * 8.0 * t,
+            &mut [],
+            &mut |_| {},
+        )
+        .unwrap()
+        .y;
+    assert!((a[0] - b[0]).abs() < 1e-6, "{a:?} {b:?}");
+    assert!((a[1] - MooreGreitzer3::psi_to_greitzer(b[1])).abs() < 1e-6);
+    assert_eq!(b[2], 0.0);
+}
