@@ -203,7 +203,8 @@ pub enum Command {
     /// Hopf points and the branch of surge cycles along the throttle (continuation), with
     /// Floquet multipliers; for mg3 also the stall equilibria and the cycles' stall multipliers.
     Bifurcation(BifurcationArgs),
-    /// Published cases from the literature, recomputed, each with its tolerance and verdict.
+    /// Cases from the literature, recomputed, each with its tolerance, verdict and the kind of
+    /// its reference (published, analytic, self-check).
     Validate(ValidateArgs),
     /// Engineering studies on a scenario: `surge study trip FILE` (emergency shutdown).
     #[command(subcommand)]
@@ -456,7 +457,7 @@ pub struct ModelArgs {
     /// model.W: characteristic semi-width W.
     #[arg(long = "model-w", alias = "W", default_value = "0.25", value_parser = positive, value_name = "W")]
     pub w: f64,
-    /// speed.start: normalised rotor speed N: psi_c(phi; N) = N² psi_c(phi/N) and B ∝ N (fan laws).
+    /// speed.start: normalised rotor speed N: psi_c(phi; N) = N² psi_c(phi/N) with B = B_0 (fan laws, speed counted once).
     #[arg(long = "speed-start", alias = "speed", default_value = "1", value_parser = positive, value_name = "N")]
     pub speed: f64,
 }

@@ -1,5 +1,6 @@
-//! Published cases, reproduced: each case from the literature with its published (or
-//! independently computed) value, a tolerance, our value and the verdict.
+//! Cases from the literature, reproduced: each with its reference value, what kind of
+//! reference it is (`published`: a number from the cited source; `analytic`; `self-check`: a
+//! second computation of ours), a tolerance, our value and the verdict.
 
 use crate::analysis::{
     EndState, LimitCycleOptions, LimitCycleOutcome, classify_end_state, equilibrium,
@@ -20,7 +21,10 @@ pub struct ValidationCase {
     pub quantity: String,
     /// The published value, or the independent method's.
     pub reference: String,
-    /// Whether `reference` is published or computed by an independent method here.
+    /// `published`: a number taken from the cited source; `analytic`: a theorem's value (here
+    /// the Hopf theorem's period); `self-check`: a second computation of ours (its own root
+    /// finder, a second integrator, the stability condition evaluated) — kept for the record,
+    /// not counted as a published case.
     pub reference_kind: &'static str,
     /// Ours.
     pub ours: String,
@@ -168,7 +172,7 @@ pub fn published_cases() -> Result<Vec<ValidationCase>> {
         ASWANI,
         "trace and determinant of the Jacobian there",
         format!("{tr:.10}, {det:.10}"),
-        "computed (their equations, by hand)",
+        "self-check",
         format!("{:.10}, {:.10}", lin.trace, lin.determinant),
         "1e-12",
         (lin.trace - tr).abs() < 1e-12 && (lin.determinant - det).abs() < 1e-12,
@@ -185,7 +189,7 @@ pub fn published_cases() -> Result<Vec<ValidationCase>> {
             "[{:.6}, {:.6}] × [{:.6}, {:.6}] (fixed-step RK4, h = 1e-2)",
             b[0], b[1], b[2], b[3]
         ),
-        "computed (a second integrator; published enclosures contain it)",
+        "self-check",
         format!("[{:.6}, {:.6}] × [{:.6}, {:.6}]", a[0], a[1], a[2], a[3]),
         "1e-6",
         dh < 1e-6,
@@ -281,7 +285,7 @@ pub fn published_cases() -> Result<Vec<ValidationCase>> {
             XIAO,
             &format!("end state for B = {bb}, throttle {g}, from (0.51, 0.66, 0.1): {expect}"),
             reference,
-            "computed (root finding / the 2-state cycle)",
+            "self-check",
             ours,
             "1e-6 in the state (1e-3 in the amplitude)",
             agrees
@@ -317,7 +321,7 @@ pub fn published_cases() -> Result<Vec<ValidationCase>> {
         HOPF,
         "period of the smallest continued cycle vs 2π/ω at the Hopf point",
         format!("{t_hopf:.6}"),
-        "published (theory)",
+        "analytic",
         format!(
             "{:.6} (flow amplitude {:.1e})",
             last.period, last.phi_amplitude
@@ -351,7 +355,7 @@ pub fn published_cases() -> Result<Vec<ValidationCase>> {
     }
     let run = classify_end_state(&mg.with_close_coupled_valve(0.8 * lo)?, y0, 4000.0)?;
     out.push(case("V10", GE, "largest valve gain γ_v that stabilises (B = 0.5, throttle 0.572): where (ψ_c − ψ_v)' = 0 at the equilibrium",
-        format!("{lo:.8} (equivalent slope zero)"), "published (the stability condition), computed here",
+        format!("{lo:.8} (equivalent slope zero)"), "self-check",
         format!("{a:.8} (eigenvalues change sign); with 0.8 γ_v the run ends {}", run.state.as_str()), "1e-6", (a - lo).abs() < 1e-6 && run.state == EndState::Stable));
     Ok(out)
 }

@@ -73,7 +73,7 @@ pub fn compute(kind: ModelKind, b: Option<f64>, cubic: Option<Cubic>) -> Result<
                 .iter()
                 .map(|p| {
                     // the cycle in Moore–Greitzer units: g·√2, psi/2, time xi = 2 B l_c t
-                    let mut q = p.clone();
+                    let mut q = *p;
                     q.g = MooreGreitzer3::g_from_greitzer(p.g);
                     q.psi_section = 0.5 * p.psi_section;
                     q.period = 2.0 * m.b * m.l_c * p.period;
@@ -310,7 +310,16 @@ pub fn validate(a: ValidateArgs) -> Result<()> {
             writeln!(s, "     reference  {} ({})", c.reference, c.reference_kind)?;
             writeln!(s, "     ours       {}   tolerance {}", c.ours, c.tolerance)?;
         }
-        writeln!(s, "{} of {} cases agree", cases.len() - failed, cases.len())?;
+        let count = |kind: &str| cases.iter().filter(|c| c.reference_kind == kind).count();
+        writeln!(
+            s,
+            "{} of {} cases agree: {} published (a number from the cited source), {} analytic, {} self-checks (a second computation of ours, not counted as published)",
+            cases.len() - failed,
+            cases.len(),
+            count("published"),
+            count("analytic"),
+            count("self-check")
+        )?;
         print(&s)?;
     }
     if failed > 0 {
