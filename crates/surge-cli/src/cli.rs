@@ -445,21 +445,52 @@ pub struct ReproduceArgs {
 /// Model options shared by the compressor commands.
 #[derive(Debug, Args, Clone)]
 pub struct ModelArgs {
-    /// model.B: Greitzer's B parameter.
-    #[arg(long = "model-b", alias = "b", default_value = "0.8", value_parser = positive, value_name = "B")]
-    pub b: f64,
-    /// model.psi_c0: characteristic shut-off head psi_c0.
-    #[arg(long = "model-psi-c0", alias = "psi-c0", default_value = "0.352", value_parser = finite, value_name = "PSI_C0")]
-    pub psi_c0: f64,
-    /// model.H: characteristic semi-height H.
-    #[arg(long = "model-h", alias = "H", default_value = "0.18", value_parser = positive, value_name = "H")]
-    pub h: f64,
-    /// model.W: characteristic semi-width W.
-    #[arg(long = "model-w", alias = "W", default_value = "0.25", value_parser = positive, value_name = "W")]
-    pub w: f64,
+    /// model.B: Greitzer's B parameter [default 0.8; 0.5 with --model mg3].
+    #[arg(long = "model-b", alias = "b", value_parser = positive, value_name = "B")]
+    pub b: Option<f64>,
+    /// model.psi_c0: characteristic shut-off head psi_c0, psi = Δp/(½ rho U²) [default 0.352;
+    /// 0.6012 with --model mg3].
+    #[arg(long = "model-psi-c0", alias = "psi-c0", value_parser = finite, value_name = "PSI_C0")]
+    pub psi_c0: Option<f64>,
+    /// model.H: characteristic semi-height H [default 0.18; 0.36 with --model mg3].
+    #[arg(long = "model-h", alias = "H", value_parser = positive, value_name = "H")]
+    pub h: Option<f64>,
+    /// model.W: characteristic semi-width W [default 0.25].
+    #[arg(long = "model-w", alias = "W", value_parser = positive, value_name = "W")]
+    pub w: Option<f64>,
     /// speed.start: normalised rotor speed N: psi_c(phi; N) = N² psi_c(phi/N) with B = B_0 (fan laws, speed counted once).
     #[arg(long = "speed-start", alias = "speed", default_value = "1", value_parser = positive, value_name = "N")]
     pub speed: f64,
+}
+
+impl ModelArgs {
+    /// `B` (the paper's 0.8 unless given).
+    pub fn b(&self) -> f64 {
+        self.b.unwrap_or(0.8)
+    }
+    /// `psi_c0` (the paper's 0.352 unless given).
+    pub fn psi_c0(&self) -> f64 {
+        self.psi_c0.unwrap_or(0.352)
+    }
+    /// `H` (the paper's 0.18 unless given).
+    pub fn h(&self) -> f64 {
+        self.h.unwrap_or(0.18)
+    }
+    /// `W` (0.25 unless given).
+    pub fn w(&self) -> f64 {
+        self.w.unwrap_or(0.25)
+    }
+    /// The 3-state model's documented set where nothing is given: `B = 0.5` and the stall
+    /// literature's cubic in the paper's convention (`psi_c0 = 0.6012`, `H = 0.36`, `W = 0.25`).
+    pub fn or_mg3_defaults(&self) -> ModelArgs {
+        ModelArgs {
+            b: Some(self.b.unwrap_or(0.5)),
+            psi_c0: Some(self.psi_c0.unwrap_or(2.0 * 1.67 * 0.18)),
+            h: Some(self.h.unwrap_or(0.36)),
+            w: Some(self.w()),
+            speed: self.speed,
+        }
+    }
 }
 
 /// Throttle: a setting or the equilibrium flow it should produce.

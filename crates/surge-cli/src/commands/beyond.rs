@@ -337,9 +337,9 @@ pub fn simulate_mg3(a: &SimulateArgs, g: f64) -> Result<()> {
     // Inputs in the paper's convention (psi = Δp/(½ rho U²), phi_T = g sqrt(psi)); the model
     // converts at its boundary and its psi is printed back in the same convention.
     let m = MooreGreitzer3::from_greitzer_units(
-        Cubic::new(a.model.psi_c0, a.model.h, a.model.w)?,
+        Cubic::new(a.model.psi_c0(), a.model.h(), a.model.w())?,
         st.lc.unwrap_or(8.0),
-        a.model.b,
+        a.model.b(),
         st.mg_m.unwrap_or(1.75),
         st.mg_a.unwrap_or(1.0 / 3.5),
         g,

@@ -12,7 +12,7 @@ use surge::ode::{Dopri5Options, Integrator, sample_uniform};
 
 /// Whether the model flags are the paper's (for "(paper: …)" notes).
 fn is_paper_model(m: &crate::cli::ModelArgs) -> bool {
-    m.b == 0.8 && m.psi_c0 == 0.352 && m.h == 0.18 && m.w == 0.25 && m.speed == 1.0
+    m.b() == 0.8 && m.psi_c0() == 0.352 && m.h() == 0.18 && m.w() == 0.25 && m.speed == 1.0
 }
 
 pub fn analyze(a: AnalyzeArgs) -> Result<()> {
@@ -92,7 +92,7 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
     }
     if a.json {
         return print_json(&json!({
-            "model": {"B": a.model.b, "psi_c0": a.model.psi_c0, "H": a.model.h, "W": a.model.w, "speed": a.model.speed},
+            "model": {"B": a.model.b(), "psi_c0": a.model.psi_c0(), "H": a.model.h(), "W": a.model.w(), "speed": a.model.speed},
             "surge_point": sp,
             "flow_range": [from, to],
             "discriminant": {"max": max, "max_at_phi": max_at, "negative_on_range": negative},
@@ -104,7 +104,11 @@ pub fn analyze(a: AnalyzeArgs) -> Result<()> {
     writeln!(
         s,
         "Greitzer model  B = {}  psi_c = {} + {} (1 + 1.5 (phi/{} - 1) - 0.5 (phi/{} - 1)^3)",
-        a.model.b, a.model.psi_c0, a.model.h, a.model.w, a.model.w
+        a.model.b(),
+        a.model.psi_c0(),
+        a.model.h(),
+        a.model.w(),
+        a.model.w()
     )?;
     writeln!(s)?;
     match &sp {
@@ -250,11 +254,13 @@ pub fn equilibrium(a: EquilibriumArgs) -> Result<()> {
     print(&s)
 }
 
-pub fn simulate(a: SimulateArgs) -> Result<()> {
-    let g = throttle(&a.model, &a.throttle)?;
+pub fn simulate(mut a: SimulateArgs) -> Result<()> {
     if a.stall.model == crate::cli::ModelKind::Mg3 {
+        a.model = a.model.or_mg3_defaults();
+        let g = throttle(&a.model, &a.throttle)?;
         return super::beyond::simulate_mg3(&a, g);
     }
+    let g = throttle(&a.model, &a.throttle)?;
     super::beyond::check_mg2(&a)?;
     let m = model(&a.model, g)?;
     let eq = surge::analysis::equilibrium(&m.characteristic, g).ok();

@@ -67,12 +67,13 @@ fn reproduce(a: crate::cli::ReproduceArgs) -> Result<()> {
 /// The characteristic and a model with throttle `g`.
 pub fn model(m: &ModelArgs, g: f64) -> Result<Greitzer> {
     let c = characteristic(m)?;
-    Ok(Greitzer::new(c, m.b * m.speed, g)?)
+    // speed enters once: through the fan-law characteristic, B stays B_0
+    Ok(Greitzer::new(c, m.b(), g)?)
 }
 
 /// The characteristic at the requested speed.
 pub fn characteristic(m: &ModelArgs) -> Result<Cubic> {
-    let c = Cubic::new(m.psi_c0, m.h, m.w)?;
+    let c = Cubic::new(m.psi_c0(), m.h(), m.w())?;
     Ok(surge::sim::scaled_characteristic(&c, m.speed))
 }
 

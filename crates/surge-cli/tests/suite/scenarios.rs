@@ -16,6 +16,7 @@ fn examples() -> PathBuf {
 #[test]
 fn every_example_scenario_runs_and_meets_its_expectations() {
     let mut n = 0;
+    let mut verdicts: Vec<(String, bool)> = Vec::new();
     for entry in std::fs::read_dir(examples()).unwrap() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_string_lossy().to_string();
@@ -32,9 +33,41 @@ fn every_example_scenario_runs_and_meets_its_expectations() {
             0,
             "{name}"
         );
+        // One verdict: the headline is surge exactly when the detector fired, the flow reversed
+        // or a sustained cycle ran through the surge line; an excursion is reported apart.
+        let m = &v["metrics"];
+        if m.get("surge").is_some() {
+            let events = m["surge_events"].as_u64().unwrap();
+            let reversals = m["flow_reversal_count"].as_u64().unwrap();
+            let sustained = m["sustained_surge"].as_bool().unwrap();
+            let expected = events > 0 || reversals > 0 || sustained;
+            assert_eq!(m["surge"].as_bool(), Some(expected), "{name}: {m}");
+            assert_eq!(m["surge"], m["surge_detected"], "{name}");
+            let margin = m["min_surge_margin"].as_f64().unwrap();
+            assert_eq!(m["sll_excursion"].as_bool(), Some(margin < 0.0), "{name}");
+            verdicts.push((name.clone(), expected));
+        }
         n += 1;
     }
     assert!(n >= 15, "{n} scenarios");
+    // The cases whose physics is known: the fast valve keeps the coast-down out of surge (it
+    // crosses the design-speed line, never the line at its own speed); without recycle, or with
+    // a slow valve, it surges.
+    let verdict = |f: &str| verdicts.iter().find(|(n, _)| n == f).map(|v| v.1);
+    assert_eq!(verdict("trip_fast_valve.toml"), Some(false));
+    assert_eq!(verdict("trip_map_machine.toml"), Some(false));
+    assert_eq!(verdict("trip_no_recycle.toml"), Some(true));
+    assert_eq!(verdict("trip_slow_valve.toml"), Some(true));
+    assert_eq!(verdict("antisurge_pi_d035.toml"), Some(false)); // hunting is not surge
+    assert_eq!(verdict("coupled_no_control.toml"), Some(true));
+    let fast = super::common::json(&[
+        "run",
+        examples().join("trip_fast_valve.toml").to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(fast["metrics"]["surge"], false);
+    assert!(fast["metrics"]["min_sll_margin"].as_f64().unwrap() > 0.3);
+    assert_eq!(fast["metrics"]["sll_excursion"], false);
 }
 
 #[test]

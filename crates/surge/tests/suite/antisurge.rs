@@ -410,3 +410,34 @@ fn a_dead_time_delays_the_command_by_whole_scans() {
         assert_eq!(u(&late, k), u(&free, 0));
     }
 }
+
+#[test]
+fn a_trip_study_records_a_run_that_fails_and_goes_on() {
+    // A step budget too small for the long runs: every run of the study fails numerically. The
+    // study still returns, each failure recorded with its reason, and no bracket is claimed.
+    let mut cfg = trip_case(Some(0.0), 20.0, 0.5);
+    if let surge::sim::Solver::Dopri5(o) = &mut cfg.solver {
+        o.max_steps = 50;
+    }
+    let l = lines(0.1);
+    let opts = TripStudyOptions {
+        iterations: 2,
+        ..TripStudyOptions::default()
+    };
+    let study = trip_study(&cfg, &AnyController::Off, &l, &opts).unwrap();
+    assert!(
+        study.baseline.failed.is_some(),
+        "{:?}",
+        study.baseline.failed
+    );
+    assert!(!study.baseline.unsafe_run && !study.baseline.surged);
+    for b in [&study.open_time, &study.capacity, &study.inertia] {
+        assert!(b.bracket.is_none() && b.ends.is_none(), "{}", b.parameter);
+        assert_eq!(b.failed_runs.len(), 2, "{}", b.parameter);
+        assert!(
+            b.note.as_ref().unwrap().contains("did not complete"),
+            "{:?}",
+            b.note
+        );
+    }
+}
