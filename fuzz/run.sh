@@ -8,6 +8,9 @@ cd "$(dirname "$0")"
 secs=${1:-60}
 mkdir -p corpus/scenario_parser corpus/step_csv corpus/cli_numbers corpus/map_files
 cp ../examples/maps/*.csv ../examples/maps/*.map corpus/map_files/ 2>/dev/null || true
+# maps with the traits of real ones: vertical choke, PR < 1, single-precision speeds, a BOM,
+# surge lines crossing at interior beta (bigfanc.map: GSPy, Apache-2.0, see its NOTICE.md)
+cp ../crates/surge/tests/fixtures/maps/*.map corpus/map_files/ 2>/dev/null || true
 cp regressions/map_files/* corpus/map_files/ 2>/dev/null || true
 cp ../examples/scenarios/*.toml corpus/scenario_parser/ 2>/dev/null || true
 cp regressions/scenario_parser/* corpus/scenario_parser/ 2>/dev/null || true

@@ -36,6 +36,17 @@ fn cli_numbers_regressions() {
 #[test]
 fn map_files_regressions() {
     assert!(replay("map_files", surge_cli::fuzzing::map_files) > 0);
+    // and the maps with the traits of real ones (the public fan map among them)
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../surge/tests/fixtures/maps");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&fixtures).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_some_and(|e| e == "map") {
+            surge_cli::fuzzing::map_files(&std::fs::read(&path).unwrap());
+            n += 1;
+        }
+    }
+    assert!(n >= 2, "{n} fixture maps");
 }
 
 #[test]
