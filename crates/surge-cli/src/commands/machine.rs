@@ -172,9 +172,14 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         Some(n) => {
             if let Some(l) = map.map.line(n) {
                 vec![l.speed]
+            } else if map.map.lines.iter().all(|l| l.beta.is_some()) {
+                // Between speed lines: the line at fixed beta (as the cycle programs do) is
+                // shown; the dynamics blends the neighbouring lines by the fan laws.
+                map.map.line_at_speed(n)?;
+                vec![n]
             } else {
                 bail!(
-                    "--speed {n}: the map has no such speed line (it has {})",
+                    "--speed {n}: the map has no such speed line and no beta to interpolate at (it has {})",
                     map.lines()
                         .iter()
                         .map(|l| l.speed.to_string())
@@ -186,6 +191,23 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         None => map.lines().iter().map(|l| l.speed).collect(),
     };
     let pk = pressure_key(map.map.pressure);
+    let interpolated = match a.speed {
+        Some(n) if map.map.line(n).is_none() => {
+            let l = map.map.line_at_speed(n)?;
+            let points: Vec<Value> = (0..l.flow.len())
+                .map(|i| {
+                    let mut p = json!({"flow": l.flow[i], pk: l.pressure[i], "beta": l.beta.as_ref().map(|b| b[i])});
+                    if let Some(e) = &l.efficiency {
+                        p["efficiency"] = json!(e[i]);
+                    }
+                    p
+                })
+                .collect();
+            json!({"speed": n, "points": points,
+                   "rule": "at fixed beta, flow, pressure and efficiency linear in speed between the neighbouring lines (the model's characteristic at this speed blends them by the fan laws)"})
+        }
+        _ => Value::Null,
+    };
     let mut lines_json = Vec::new();
     for (l, raw_line) in map.lines().iter().zip(&map.map.lines) {
         if !speeds.contains(&l.speed) {
@@ -282,7 +304,7 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
     let json = json!({
         "source": map.map.source, "flow_unit": map.map.flow_unit.as_str(), "pressure": pk,
         "units": sc.units,
-        "speed_lines": lines_json, "surge_line": surge_line,
+        "speed_lines": lines_json, "interpolated_line": interpolated, "surge_line": surge_line,
         "surge_line_source": if map.map.surge_line.is_some() { "map" } else { "peaks" },
         "machine": machine.as_ref().map(machine_json),
         "operating_point": op_json,
@@ -385,6 +407,24 @@ pub fn map(a: MapArgs) -> Result<()> {
             }
         }
         s.push('\n');
+    }
+    let il = &st.json["interpolated_line"];
+    if let Some(points) = il["points"].as_array() {
+        writeln!(
+            s,
+            "speed {} (between lines: at fixed beta, linear in speed)\nbeta      flow         {pname}",
+            il["speed"]
+        )?;
+        for p in points {
+            let f = |k: &str| num(p[k].as_f64().unwrap_or(f64::NAN));
+            writeln!(
+                s,
+                "{:<9} {:<12} {}",
+                f("beta"),
+                f("flow"),
+                f(pressure_key(m.map.pressure))
+            )?;
+        }
     }
     if let Some(mach) = &st.machine {
         machine_text(&mut s, mach)?;

@@ -274,3 +274,70 @@ impl CompressorMap {
             .find(|l| (l.speed - speed).abs() <= 1e-6 * speed.abs())
     }
 }
+
+impl CompressorMap {
+    /// The speed line at `speed` interpolated as the cycle programs do: at fixed beta, flow,
+    /// pressure and efficiency linear in speed between the two neighbouring lines. Needs a map
+    /// whose lines share one beta grid (a GasTurb/GSP map); a speed outside the map's range, or a
+    /// map without beta, is an error. At a map speed it is that line.
+    ///
+    /// ```
+    /// use surge::map::{CompressorMap, FlowUnit, PressureQuantity, SpeedLine};
+    /// let line = |n: f64| SpeedLine { speed: n, flow: vec![n, 2.0 * n, 3.0 * n],
+    ///     pressure: vec![1.0 + 0.5 * n * n, 1.0 + 0.45 * n * n, 1.0 + 0.3 * n * n],
+    ///     efficiency: None, beta: Some(vec![1.0, 0.5, 0.0]) };
+    /// let m = CompressorMap::new("demo", FlowUnit::KgPerS, PressureQuantity::PressureRatio,
+    ///     vec![line(0.8), line(1.0)], None).unwrap();
+    /// let l = m.line_at_speed(0.9).unwrap();
+    /// assert!((l.flow[1] - 1.8).abs() < 1e-12); // beta 0.5: halfway between 1.6 and 2.0
+    /// assert!((l.pressure[1] - (1.0 + 0.45 * (0.64 + 1.0) / 2.0)).abs() < 1e-12);
+    /// ```
+    pub fn line_at_speed(&self, speed: f64) -> Result<SpeedLine> {
+        let err = |reason: String| SurgeError::InvalidMap {
+            source_name: self.source.clone(),
+            table: format!("speed {speed}"),
+            line: 0,
+            value: String::new(),
+            reason,
+        };
+        if let Some(l) = self.line(speed) {
+            return Ok(l.clone());
+        }
+        let (lo, hi) = (self.lines[0].speed, self.lines[self.lines.len() - 1].speed);
+        if !(speed > lo && speed < hi) {
+            return Err(err(format!(
+                "outside the map's speeds {lo} to {hi}: no interpolation at fixed beta"
+            )));
+        }
+        let j = self.lines.partition_point(|l| l.speed < speed);
+        let (a, b) = (&self.lines[j - 1], &self.lines[j]);
+        let (Some(ba), Some(bb)) = (&a.beta, &b.beta) else {
+            return Err(err(
+                "the map has no beta values (a CSV map): speed lines cannot be interpolated at fixed beta".into(),
+            ));
+        };
+        if ba != bb {
+            return Err(err(format!(
+                "speed lines {} and {} have different beta grids",
+                a.speed, b.speed
+            )));
+        }
+        let t = (speed - a.speed) / (b.speed - a.speed);
+        let mix = |x: &[f64], y: &[f64]| -> Vec<f64> {
+            x.iter()
+                .zip(y)
+                .map(|(p, q)| (1.0 - t) * p + t * q)
+                .collect()
+        };
+        Ok(SpeedLine {
+            speed,
+            flow: mix(&a.flow, &b.flow),
+            pressure: mix(&a.pressure, &b.pressure),
+            efficiency: match (&a.efficiency, &b.efficiency) {
+                (Some(x), Some(y)) => Some(mix(x, y)),
+                _ => None,
+            },
+            beta: Some(ba.clone()),
+        })
+    }
+}

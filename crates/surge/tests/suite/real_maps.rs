@@ -192,3 +192,32 @@ fn what_is_not_a_compressor_map_is_named() {
     ));
     assert!(inner.contains("only a choke segment"), "{inner}");
 }
+
+#[test]
+fn between_speed_lines_a_gasturb_map_is_interpolated_at_fixed_beta() {
+    let raw = read_map_file(&fixture("bigfanc.map")).unwrap();
+    let l = raw.line_at_speed(0.95).unwrap();
+    let beta = l.beta.as_ref().unwrap();
+    let k = beta.iter().position(|&b| b == 0.5).unwrap();
+    // beta = 0.5 in the file: 46.65 kg/s at N = 0.9 and 53.70 at N = 1.0
+    assert!(
+        (l.flow[k] - 0.5 * (46.65 + 53.70)).abs() < 1e-9,
+        "{}",
+        l.flow[k]
+    );
+    // at a map speed it is the line itself; outside the map, and for a CSV map, a named error
+    assert_eq!(raw.line_at_speed(1.0).unwrap(), *raw.line(1.0).unwrap());
+    let out = raw.line_at_speed(1.3).unwrap_err().to_string();
+    assert!(out.contains("outside the map's speeds"), "{out}");
+    let csv = read_csv_map(
+        "speed,flow[kg/s],pressure_ratio\n1,1,1.5\n1,2,1.4\n1,3,1.3\n0.9,1,1.4\n0.9,2,1.3\n0.9,3,1.2\n",
+        "c.csv",
+    )
+    .unwrap();
+    assert!(
+        csv.line_at_speed(0.95)
+            .unwrap_err()
+            .to_string()
+            .contains("no beta")
+    );
+}
