@@ -175,7 +175,16 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
             } else if map.map.lines.iter().all(|l| l.beta.is_some()) {
                 // Between speed lines: the line at fixed beta (as the cycle programs do) is
                 // shown; the dynamics blends the neighbouring lines by the fan laws.
-                map.map.line_at_speed(n)?;
+                map.map.line_at_speed(n).map_err(|e| {
+                    anyhow::anyhow!(
+                        "--speed {n}: {e} (the map has speed lines {})",
+                        map.lines()
+                            .iter()
+                            .map(|l| l.speed.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                })?;
                 vec![n]
             } else {
                 bail!(
@@ -375,7 +384,13 @@ pub fn map(a: MapArgs) -> Result<()> {
             "through each speed line's peak"
         }
     )?;
-    write!(s, "speed   surge flow   surge {pname:<8}  from")?;
+    write!(
+        s,
+        "speed   surge flow   surge {pname:<8}  from          shut-off {pname:<8}"
+    )?;
+    if st.machine.is_some() {
+        write!(s, "  model onset flow  gap to SLL")?;
+    }
     if a.fit {
         write!(
             s,
@@ -393,6 +408,35 @@ pub fn map(a: MapArgs) -> Result<()> {
             num(sc.pressure(l.surge.1)),
             l.surge_source.as_str()
         )?;
+        write!(
+            s,
+            " {:<18}",
+            format!(
+                "{} ({})",
+                num(sc.pressure(l.extension[0])),
+                if l.shut_off_source.is_default() {
+                    "default"
+                } else {
+                    "given"
+                }
+            )
+        )?;
+        if st.machine.is_some() {
+            let line = st.json["speed_lines"]
+                .as_array()
+                .and_then(|v| v.iter().find(|j| j["speed"].as_f64() == Some(l.speed)));
+            let o = line.map(|j| &j["onset"]);
+            match o.and_then(|o| o["model_onset_flow"].as_f64()) {
+                Some(q) => write!(
+                    s,
+                    "  {:<17} {:.2} % left of it",
+                    num(q),
+                    o.and_then(|o| o["gap_percent"].as_f64())
+                        .unwrap_or(f64::NAN)
+                )?,
+                None => write!(s, "  {:<17} –", "stable")?,
+            }
+        }
         if a.fit {
             match &l.fit {
                 Some(f) => write!(
