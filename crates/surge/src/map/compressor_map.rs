@@ -134,17 +134,18 @@ impl CompressorMap {
             // Along beta the flow runs one way (choke to surge); a map whose flows turn back
             // along beta is not a compressor map.
             if let Some(beta) = &l.beta {
-                let falling = l.flow[0] >= l.flow[n - 1];
+                // in beta order, whatever order the points came in
+                let mut by_beta: Vec<usize> = (0..n).collect();
+                by_beta.sort_by(|&a, &b| beta[a].total_cmp(&beta[b]));
+                let beta: Vec<f64> = by_beta.iter().map(|&i| beta[i]).collect();
+                let flow: Vec<f64> = by_beta.iter().map(|&i| l.flow[i]).collect();
+                let falling = flow[0] >= flow[n - 1];
                 for i in 1..n {
-                    let (a, b) = (l.flow[i - 1], l.flow[i]);
+                    let (a, b) = (flow[i - 1], flow[i]);
                     if !(beta[i] > beta[i - 1]) {
                         return Err(err(
                             table,
-                            format!(
-                                "beta values must increase: {} after {}",
-                                beta[i],
-                                beta[i - 1]
-                            ),
+                            format!("beta {} appears twice (or is not a number)", beta[i]),
                         ));
                     }
                     if (falling && b > a) || (!falling && b < a) {
