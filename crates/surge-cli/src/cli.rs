@@ -126,17 +126,44 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-/// Parse a comma-separated list of finite numbers.
+/// Parse a comma-separated list of finite numbers; an empty entry (`1,,2`, a trailing comma)
+/// is an error, not dropped.
 pub fn finite_list(s: &str) -> Result<Vec<f64>, String> {
-    let parts: Vec<&str> = s
-        .split(',')
-        .map(str::trim)
-        .filter(|p| !p.is_empty())
-        .collect();
-    if parts.is_empty() {
+    if s.trim().is_empty() {
         return Err("the list is empty".into());
     }
-    parts.iter().map(|p| finite(p)).collect()
+    s.split(',')
+        .map(str::trim)
+        .enumerate()
+        .map(|(i, p)| {
+            if p.is_empty() {
+                Err(format!("entry {} of '{s}' is empty", i + 1))
+            } else {
+                finite(p)
+            }
+        })
+        .collect()
+}
+
+/// The most worker threads a command takes: eight per core (more only queue, and each costs a
+/// stack).
+pub fn max_threads() -> usize {
+    8 * std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// Parse `--threads`: 0 (one per core) up to [`max_threads`].
+fn threads(s: &str) -> Result<usize, String> {
+    let n: usize = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("'{s}' is not a whole number of threads"))?;
+    let cap = max_threads();
+    if n > cap {
+        return Err(format!(
+            "{n} threads is more than {cap} (eight per core on this machine)"
+        ));
+    }
+    Ok(n)
 }
 
 /// A search range `LO,HI` with `0 < LO < HI`.
@@ -380,8 +407,8 @@ pub struct SweepArgs {
     /// Directory for the sweep's own output files.
     #[arg(long, value_name = "DIR")]
     pub out_dir: Option<PathBuf>,
-    /// Worker threads (0: one per core).
-    #[arg(long, default_value = "0")]
+    /// Worker threads (0: one per core; at most eight per core).
+    #[arg(long, default_value = "0", value_parser = threads)]
     pub threads: usize,
     /// Run only shard K of N (1-based; a contiguous block of cases, the same on every machine),
     /// e.g. `--shard 3/8`; join the shards' CSV files with `surge sweep merge`.

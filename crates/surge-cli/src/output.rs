@@ -34,9 +34,33 @@ pub fn is_broken_pipe(err: &anyhow::Error) -> bool {
 /// Print to stdout; a broken pipe becomes an error that `main` ends quietly on.
 pub fn print(text: &str) -> Result<()> {
     let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())?;
+    out.write_all(escape_controls(text).as_bytes())?;
     out.flush()?;
     Ok(())
+}
+
+/// Control characters other than newline and tab written as `\u{..}`: text that came from a
+/// file (a scenario's name, a path) cannot set the terminal's title or clear its screen.
+///
+/// ```
+/// assert_eq!(surge_cli::output::escape_controls("a\u{1b}]0;x\u{7}b\n"), "a\\u{1b}]0;x\\u{7}b\n");
+/// ```
+pub fn escape_controls(text: &str) -> std::borrow::Cow<'_, str> {
+    if !text
+        .chars()
+        .any(|c| c.is_control() && c != '\n' && c != '\t')
+    {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let mut s = String::with_capacity(text.len() + 16);
+    for c in text.chars() {
+        if c.is_control() && c != '\n' && c != '\t' {
+            s.push_str(&format!("\\u{{{:x}}}", c as u32));
+        } else {
+            s.push(c);
+        }
+    }
+    std::borrow::Cow::Owned(s)
 }
 
 /// Print a value as pretty JSON.

@@ -180,6 +180,14 @@ fn cases(src: &str, s: &SweepFile, force: bool) -> Result<(Vec<String>, Vec<Vec<
                 let mut row = Vec::with_capacity(names.len());
                 for (j, (name, d)) in r.parameters.iter().enumerate() {
                     let v = match (d.uniform, d.normal) {
+                        (Some([a, b]), None) if !(a.is_finite() && b.is_finite() && a < b) => {
+                            bail!(
+                                "random.parameters.{name}.uniform = [{a}, {b}]: give [lo, hi] with lo < hi"
+                            )
+                        }
+                        (None, Some([_, sigma])) if !(sigma.is_finite() && sigma >= 0.0) => bail!(
+                            "random.parameters.{name}.normal = [mean, {sigma}]: the standard deviation must be >= 0"
+                        ),
                         (Some([a, b]), None) => a + (b - a) * unit(r.seed, i, j as u64, 0),
                         (None, Some([mu, sigma])) => {
                             let (u1, u2) =

@@ -580,3 +580,83 @@ fn bench_json_shape_and_counts() {
     assert_eq!(code, 2);
     assert!(err.contains("--only"));
 }
+
+#[test]
+fn lists_threads_surge_lines_and_distributions_are_bounded_and_strict() {
+    // An empty list entry is an error, not dropped.
+    let (code, _, err) = surge(&[
+        "gamma-sweep",
+        "--disturbance-target",
+        "0.35",
+        "--gammas",
+        "1,,2",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("entry 2") && err.contains("empty"), "{err}");
+    let (code, _, err) = surge(&[
+        "gamma-sweep",
+        "--disturbance-target",
+        "0.35",
+        "--gammas",
+        "1,2,",
+    ]);
+    assert_eq!(code, 2, "{err}");
+    // Threads are capped at eight per core.
+    let sweep = super::common::root().join("examples/scenarios/sweep_gamma.toml");
+    let (code, _, err) = surge(&["sweep", sweep.to_str().unwrap(), "--threads", "100000"]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("--threads") && err.contains("eight per core"),
+        "{err}"
+    );
+    // A surge line must be a positive flow.
+    let d = super::common::tmp("bounds", "surge_line");
+    let f = d.join("neg.toml");
+    std::fs::write(&f, "[run]\nsurge_line = -5\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"pd\"\n").unwrap();
+    let (code, _, err) = surge(&["run", f.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("surge_line") && err.contains("-5"), "{err}");
+    // A reversed uniform range is refused, naming the parameter.
+    std::fs::copy(
+        super::common::root().join("examples/scenarios/paper_mras_d035.toml"),
+        d.join("base.toml"),
+    )
+    .unwrap();
+    let s = d.join("rev.toml");
+    std::fs::write(&s, "base = \"base.toml\"\n[random]\nseed = 1\nsamples = 3\n[random.parameters]\n\"valve.tau\" = { uniform = [2.5, 1.5] }\n").unwrap();
+    let (code, _, err) = surge(&["sweep", s.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("valve.tau") && err.contains("lo < hi"),
+        "{err}"
+    );
+}
+
+#[test]
+fn a_scenario_name_cannot_drive_the_terminal() {
+    let d = super::common::tmp("escape", "name");
+    let f = d.join("esc.toml");
+    std::fs::write(&f, "name = \"x\\u001b]0;title\\u0007\\u001b[2J\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.55\n[controller]\nkind = \"pd\"\n[run]\nt_end = 1.0\n").unwrap();
+    let (code, out, err) = surge(&["run", f.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(!out.contains('\u{1b}') && !out.contains('\u{7}'), "{out:?}");
+    assert!(out.contains("\\u{1b}]0;title"), "{out}");
+}
+
+#[test]
+fn a_trip_after_the_run_ends_is_refused() {
+    let text = std::fs::read_to_string(
+        super::common::root().join("examples/scenarios/trip_fast_valve.toml"),
+    )
+    .unwrap();
+    assert!(text.contains("t_end = 150.0"), "the example's end time");
+    let d = super::common::tmp("trip", "late");
+    let f = d.join("late.toml");
+    std::fs::write(&f, text.replace("t_end = 150.0", "t_end = 4.0")).unwrap();
+    let (code, _, err) = surge(&["run", f.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("shaft.trip_time") && err.contains("never happen"),
+        "{err}"
+    );
+}

@@ -32,10 +32,20 @@ fn parse_poly(s: &str, what: &str) -> Result<Vec<f64>> {
         .trim_start_matches(['(', '['])
         .trim_end_matches([')', ']']);
     let mut out = Vec::new();
-    for tok in s
-        .split(|c: char| c == ',' || c.is_whitespace())
-        .filter(|t| !t.is_empty())
-    {
+    // Comma-separated (every entry present: "2,,1" and a trailing comma are errors) or, without
+    // a comma, space-separated.
+    let toks: Vec<&str> = if s.contains(',') {
+        s.split(',').map(str::trim).collect()
+    } else {
+        s.split_whitespace().collect()
+    };
+    for (i, tok) in toks.iter().enumerate() {
+        if tok.is_empty() {
+            return Err(SurgeError::InvalidData {
+                name: format!("tf {what}"),
+                reason: format!("coefficient {} of '{s}' is empty", i + 1),
+            });
+        }
         let v: f64 = tok.parse().map_err(|_| SurgeError::InvalidData {
             name: format!("tf {what}"),
             reason: format!("'{tok}' is not a number (write coefficients, highest power first, e.g. \"1/2,1\" for 1/(2s+1))"),

@@ -247,8 +247,24 @@ impl LoopConfig {
         }
         self.valve.validate()?;
         self.reference_model.validate()?;
-        require_finite("surge_line", self.surge_line)?;
+        // a surge line is a flow the compressor passes forward: positive
+        require_positive("surge_line", self.surge_line)?;
         require_positive("t_end", self.t_end)?;
+        // A trip that would come after the run ends never happens: say so rather than report
+        // "stays out of surge".
+        if let Plant::Coupled(p) = &self.plant
+            && let Some(tt) = p.shaft.as_ref().and_then(|s| s.drive.trip_time)
+            && tt >= self.t_end
+        {
+            return Err(SurgeError::invalid(
+                "shaft.trip_time",
+                tt,
+                format!(
+                    "is not before the run's end (run.t_end = {}): the trip would never happen",
+                    self.t_end
+                ),
+            ));
+        }
         self.faults.validate()?;
         if !(self.sample_time.is_finite() && self.sample_time >= 0.0) {
             return Err(SurgeError::invalid(

@@ -446,3 +446,17 @@ fn back_calculation_on_the_valve_output_lets_the_flow_fall_back_below_the_line()
         Some(AntiWindup::BackCalculationValve)
     );
 }
+
+#[test]
+fn a_transfer_function_with_an_empty_coefficient_is_refused() {
+    use surge::control::TransferFunction;
+    for bad in ["1/2,,1", "1/,2,1", "1,/2,1", "1/2,1,"] {
+        let e = TransferFunction::parse(bad).unwrap_err().to_string();
+        assert!(e.contains("empty"), "{bad}: {e}");
+    }
+    // the documented forms still read
+    for good in ["1/2,1", "1/2 1", "(1)/(2, 1)"] {
+        let g = TransferFunction::parse(good).unwrap();
+        assert_eq!(g.den, vec![2.0, 1.0], "{good}");
+    }
+}
