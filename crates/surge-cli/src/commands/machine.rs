@@ -178,22 +178,14 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
                 map.map.line_at_speed(n).map_err(|e| {
                     anyhow::anyhow!(
                         "--speed {n}: {e} (the map has speed lines {})",
-                        map.lines()
-                            .iter()
-                            .map(|l| l.speed.to_string())
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        speed_list(&map)
                     )
                 })?;
                 vec![n]
             } else {
                 bail!(
                     "--speed {n}: the map has no such speed line and no beta to interpolate at (it has {})",
-                    map.lines()
-                        .iter()
-                        .map(|l| l.speed.to_string())
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    speed_list(&map)
                 );
             }
         }
@@ -325,6 +317,15 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         op,
         json,
     })
+}
+
+/// The map's speeds, for messages: `0.7, 0.8, 0.9, 1, 1.05`.
+fn speed_list(map: &MapCharacteristic) -> String {
+    map.lines()
+        .iter()
+        .map(|l| l.speed.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A flow beyond the speed line's largest flow is refused unless `extrapolate`.

@@ -220,44 +220,6 @@ pub fn stall_hopf_point(
     g_lo: f64,
     g_hi: f64,
 ) -> Result<Option<(f64, Mg3Equilibrium)>> {
-    let re = |g: f64| -> Result<Option<f64>> {
-        Ok(stall_equilibrium(&m.with_throttle(g)?)?.and_then(|e| {
-            e.eigenvalues
-                .iter()
-                .filter(|z| z.im != 0.0)
-                .map(|z| z.re)
-                .reduce(f64::max)
-        }))
-    };
-    // The first sign change of the complex pair's real part on a grid, then bisection.
-    const N: usize = 200;
-    let mut found = None;
-    let mut prev: Option<(f64, f64)> = None;
-    for i in 0..=N {
-        let g = g_lo + (g_hi - g_lo) * i as f64 / N as f64;
-        let r = re(g)?;
-        if let (Some((gp, rp)), Some(r)) = (prev, r) {
-            if rp * r < 0.0 {
-                found = Some((gp, g, rp));
-                break;
-            }
-        }
-        prev = r.map(|r| (g, r));
-    }
-    let Some((mut lo, mut hi, mut flo)) = found else {
-        return Ok(None);
-    };
-    while hi - lo > 1e-12 {
-        let mid = 0.5 * (lo + hi);
-        match re(mid)? {
-            Some(v) if v * flo > 0.0 => {
-                lo = mid;
-                flo = v;
-            }
-            Some(_) => hi = mid,
-            None => return Ok(None),
-        }
-    }
-    let g = 0.5 * (lo + hi);
-    Ok(stall_equilibrium(&m.with_throttle(g)?)?.map(|e| (g, e)))
+    // the first of them
+    Ok(stall_hopf_points(m, g_lo, g_hi)?.into_iter().next())
 }
