@@ -70,7 +70,13 @@ pub fn map_figure(st: &MapStudy, name: &str) -> Figure {
             .add("", pts, c, Kind::Markers)
             .add(
                 if k == 0 {
-                    "extension to shut-off (fitted)"
+                    if shown.iter().all(|l| l.shut_off_source.is_default()) {
+                        "extension to shut-off (default rule)"
+                    } else if shown.iter().all(|l| !l.shut_off_source.is_default()) {
+                        "extension to shut-off (given)"
+                    } else {
+                        "extension to shut-off (given or default rule)"
+                    }
                 } else {
                     ""
                 },
