@@ -125,6 +125,8 @@ pub struct MapStudy {
     pub speeds: Vec<f64>,
     /// The operating point, if a flow was given with a machine.
     pub op: Option<OperatingPoint>,
+    /// The model's onset against the surge line at each shown speed (with a machine).
+    pub onsets: Vec<surge::map::Onset>,
     /// The JSON of it all.
     pub json: Value,
 }
@@ -210,6 +212,7 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         _ => Value::Null,
     };
     let mut lines_json = Vec::new();
+    let mut onsets = Vec::new();
     for (l, raw_line) in map.lines().iter().zip(&map.map.lines) {
         if !speeds.contains(&l.speed) {
             continue;
@@ -241,6 +244,7 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         let onset = match &machine {
             Some(m) => {
                 let o = surge::map::onset_vs_surge_line(&map, m.b(), l.speed)?;
+                onsets.push(o);
                 json!({"model_onset_flow": o.onset_flow.map(|q| sc.flow(q)), "surge_line_flow": sc.flow(o.surge_line_flow),
                        "gap_percent": o.gap_percent(), "b": m.b()})
             }
@@ -315,6 +319,7 @@ pub fn study_map(a: &MapArgs) -> Result<MapStudy> {
         machine,
         speeds,
         op,
+        onsets,
         json,
     })
 }
@@ -422,20 +427,12 @@ pub fn map(a: MapArgs) -> Result<()> {
                 }
             )
         )?;
-        if st.machine.is_some() {
-            let line = st.json["speed_lines"]
-                .as_array()
-                .and_then(|v| v.iter().find(|j| j["speed"].as_f64() == Some(l.speed)));
-            let o = line.map(|j| &j["onset"]);
-            match o.and_then(|o| o["model_onset_flow"].as_f64()) {
-                Some(q) => write!(
-                    s,
-                    "  {:<17} {:.2} % left of it",
-                    num(q),
-                    o.and_then(|o| o["gap_percent"].as_f64())
-                        .unwrap_or(f64::NAN)
-                )?,
-                None => write!(s, "  {:<17} –", "stable")?,
+        if let Some(o) = st.onsets.iter().find(|o| o.speed == l.speed) {
+            match (o.onset_flow, o.gap_percent()) {
+                (Some(q), Some(gap)) => {
+                    write!(s, "  {:<17} {gap:.2} % left of it", num(sc.flow(q)))?
+                }
+                _ => write!(s, "  {:<17} –", "stable")?,
             }
         }
         if a.fit {

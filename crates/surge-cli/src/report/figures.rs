@@ -759,6 +759,7 @@ impl Results {
                 map: self.paper_map.clone(),
                 machine: None,
                 op: None,
+                onsets: Vec::new(),
                 json: serde_json::Value::Null,
             };
             let mut f = crate::plot::map_figure(&st, "paper_cubic_as_map");

@@ -188,21 +188,14 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
 /// The model-onset flow and its gap to the surge line at `speed`, as table cells ("–" without a
 /// machine or where the model is stable everywhere on the line).
 fn onset_cells(st: &MapStudy, speed: f64) -> (String, String) {
-    let line = st.json["speed_lines"]
-        .as_array()
-        .and_then(|v| v.iter().find(|l| l["speed"].as_f64() == Some(speed)));
-    let onset = line.map(|l| &l["onset"]);
-    match onset.and_then(|o| o["model_onset_flow"].as_f64()) {
-        Some(q) => (
-            num(q),
-            format!(
-                "{:.2} % left of it",
-                onset
-                    .and_then(|o| o["gap_percent"].as_f64())
-                    .unwrap_or(f64::NAN)
+    match st.onsets.iter().find(|o| o.speed == speed) {
+        Some(o) => match (o.onset_flow, o.gap_percent()) {
+            (Some(q), Some(gap)) => (
+                num(st.map.scaling.flow(q)),
+                format!("{gap:.2} % left of it"),
             ),
-        ),
-        None if onset.is_some_and(|o| !o.is_null()) => ("stable".into(), "–".into()),
+            _ => ("stable".into(), "–".into()),
+        },
         None => ("–".into(), "needs a machine".into()),
     }
 }
