@@ -278,9 +278,11 @@ fn execute(py: Python<'_>, value: toml::Value, dt: f64) -> PyResult<Run> {
     // The scenario's text is only for the checks that look for a key; line numbers in messages
     // would point into text the caller never saw, so they are removed.
     let src = toml::to_string(&value).map_err(|e| ScenarioError::new_err(e.to_string()))?;
-    let scenario: Scenario = value
+    let given = surge_cli::scenario::given_keys(&value);
+    let mut scenario: Scenario = value
         .try_into()
         .map_err(|e: toml::de::Error| ScenarioError::new_err(without_lines(e.message())))?;
+    scenario.given = given;
     execute_scenario(py, scenario, src, dt, Path::new(".")).map_err(|e| {
         Python::attach(|py| {
             let msg = without_lines(&e.value(py).to_string());
@@ -713,12 +715,8 @@ fn sweep<'py>(
         )));
     }
     // The base alone must be a valid scenario; and every parameter must be a scenario key.
-    let s: Scenario = base_value
-        .clone()
-        .try_into()
-        .map_err(|e: toml::de::Error| {
-            ScenarioError::new_err(e.to_string().trim_end().to_string())
-        })?;
+    let s = surge_cli::scenario::Scenario::from_value(base_value.clone())
+        .map_err(|e| ScenarioError::new_err(format!("{e:#}")))?;
     s.to_case_in("", Path::new(".")).map_err(any_err)?;
     if let Some(first) = cases.first() {
         let mut v = base_value.clone();

@@ -10,6 +10,7 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
+    output::clean_up_on_signals();
     let args: Vec<String> = std::env::args().collect();
     let json = args
         .iter()

@@ -16,6 +16,7 @@ use surge::sim::*;
 pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scenario {
     use crate::scenario::*;
     let mut s = Scenario {
+        given: Default::default(),
         name: None,
         description: None,
         model: ModelSection::default(),
@@ -202,20 +203,19 @@ pub fn control(a: ControlArgs) -> Result<()> {
         plot: a.plot.clone(),
         out_dir: None,
         force: a.force,
+        inputs: vec![],
     };
     super::scenario::execute(&scenario, "", std::path::Path::new("."), &opts)
         .map_err(|e| anyhow::anyhow!("{}", flagify(&format!("{e:#}"))))
 }
 
+/// The largest step-response CSV read (64 MiB: millions of samples).
+pub const MAX_STEP_CSV_BYTES: u64 = 64 << 20;
+
 fn read_step_csv(path: &std::path::Path) -> Result<Vec<(f64, f64)>> {
-    let meta = std::fs::metadata(path)
-        .with_context(|| format!("cannot read --step-csv {}", path.display()))?;
-    if meta.is_dir() {
-        anyhow::bail!("--step-csv {} is a directory", path.display());
-    }
-    let bytes = std::fs::read(path)
-        .with_context(|| format!("cannot read --step-csv {}", path.display()))?;
-    parse_step_csv(&bytes).with_context(|| format!("--step-csv {}", path.display()))
+    let text = crate::scenario::read_text_capped(path, MAX_STEP_CSV_BYTES, "a step-response CSV")
+        .with_context(|| format!("--step-csv {}", path.display()))?;
+    parse_step_csv(text.as_bytes()).with_context(|| format!("--step-csv {}", path.display()))
 }
 
 /// Parse `t,y` CSV bytes (header optional).
@@ -233,7 +233,7 @@ pub fn parse_step_csv(bytes: &[u8]) -> Result<Vec<(f64, f64)>> {
         if rec.iter().all(|f| f.is_empty()) {
             continue;
         }
-        if rec.len() < 2 {
+        if rec.len() != 2 {
             anyhow::bail!("row {}: expected 2 columns t,y, found {}", i + 1, rec.len());
         }
         let (t, y) = (rec[0].parse::<f64>(), rec[1].parse::<f64>());

@@ -4,7 +4,7 @@ use crate::cli::RunArgs;
 use crate::output::{num, print, print_json, write_atomic};
 use crate::plot::{BLUE, Figure, GREEN, GREY, Kind, ORANGE};
 use crate::scenario::{Scenario, line_of};
-use anyhow::{Context, Result, anyhow, bail};
+use anyhow::{Context, Result, bail};
 use serde_json::json;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
@@ -39,14 +39,27 @@ pub(super) fn add_antisurge_metrics(
     case: &crate::scenario::Case,
     run: &LoopResponse,
 ) -> Result<Option<surge::sim::AntiSurgeMetrics>> {
+    let am = match &case.lines {
+        Some(l) => Some(surge::sim::AntiSurgeMetrics::of(run, l, ANTISURGE_POINTS)?),
+        None => None,
+    };
+    add_antisurge_metrics_of(metrics, case, run, am)
+}
+
+/// [`add_antisurge_metrics`] with the metrics on the map already read.
+pub(super) fn add_antisurge_metrics_of(
+    metrics: &mut serde_json::Value,
+    case: &crate::scenario::Case,
+    run: &LoopResponse,
+    am: Option<surge::sim::AntiSurgeMetrics>,
+) -> Result<Option<surge::sim::AntiSurgeMetrics>> {
     metrics["detected_surges"] = json!(run.detections.len());
     metrics["first_detection_time"] = json!(run.detections.first().map(|d| d.t));
     metrics["latched"] = json!(run.latched_at.is_some());
     metrics["latched_at"] = json!(run.latched_at);
-    let Some(lines) = &case.lines else {
+    let (Some(lines), Some(am)) = (&case.lines, am) else {
         return Ok(None);
     };
-    let am = surge::sim::AntiSurgeMetrics::of(run, lines, 4000)?;
     metrics["min_sll_margin"] = json!(am.min_sll_margin);
     metrics["sll_excursion"] = json!(am.min_sll_margin < 0.0);
     metrics["min_sll_margin_time"] = json!(am.min_sll_margin_time);
@@ -77,11 +90,55 @@ fn physical_metrics(m: &surge::machine::Machine, r: &LoopMetrics, t_end: f64) ->
     })
 }
 
-pub(super) fn out_path(dir: &Option<PathBuf>, p: &str) -> PathBuf {
-    match dir {
+/// Where a scenario's own output (`output.csv = "..."`) goes: a relative path inside
+/// `--out-dir` (or the current directory). An absolute path or one that climbs out with `..` is
+/// refused; such a place is given on the command line (`--csv`, `--plot`) instead.
+///
+/// ```
+/// use surge_cli::commands::scenario::out_path;
+/// assert!(out_path(&None, "output.csv", "runs/a.csv").is_ok());
+/// assert!(out_path(&None, "output.csv", "/etc/a.csv").is_err());
+/// assert!(out_path(&Some("out".into()), "output.json", "../a.json").is_err());
+/// ```
+pub fn out_path(dir: &Option<PathBuf>, key: &str, p: &str) -> Result<PathBuf> {
+    let rel = Path::new(p);
+    if rel.is_absolute()
+        || rel
+            .components()
+            .any(|c| matches!(c, std::path::Component::ParentDir))
+    {
+        bail!(
+            "{key} = {p:?}: a scenario's outputs stay inside --out-dir (or the current directory); give a path outside it on the command line (--csv, --plot)"
+        );
+    }
+    Ok(match dir {
         Some(d) => d.join(p),
         None => PathBuf::from(p),
+    })
+}
+
+/// Check every output of a run before anything runs or is written: each can be written (its
+/// directory exists, it is not a directory), a plot ends in `.svg`/`.png`, no two outputs are
+/// the same file, and none is one of the inputs.
+pub fn check_outputs(outputs: &[(&str, &Path)], inputs: &[&Path]) -> Result<()> {
+    let mut seen: Vec<(&str, crate::output::OutputTarget)> = Vec::new();
+    for (what, p) in outputs {
+        let target = crate::output::output_target(p).with_context(|| what.to_string())?;
+        if *what == "plot" {
+            crate::plot::check_plot_path(p)?;
+        }
+        crate::output::refuse_input(p, inputs)?;
+        if let crate::output::OutputTarget::Regular(_) = &target {
+            if let Some((other, _)) = seen.iter().find(|(_, t)| *t == target) {
+                bail!(
+                    "the {what} and the {other} outputs are the same file {}",
+                    p.display()
+                );
+            }
+        }
+        seen.push((what, target));
     }
+    Ok(())
 }
 
 /// How a case is run and reported (what `run` and `control` share).
@@ -96,72 +153,126 @@ pub struct RunOptions {
     pub out_dir: Option<PathBuf>,
     /// Allow very large outputs.
     pub force: bool,
+    /// The files the run reads (the scenario file): never written over.
+    pub inputs: Vec<PathBuf>,
 }
 
 /// The largest trajectory file written without `--force` (rows).
 const MAX_ROWS: f64 = 2e7;
 
-/// Stream the trajectory to `path` (atomically: a temporary file, then rename), every `every`-th
-/// sample of spacing `dt`.
-fn stream_trajectory_csv(path: &Path, run: &LoopResponse, dt: f64, every: u64) -> Result<()> {
-    use std::io::Write as _;
-    let dir = match path.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    if !dir.is_dir() {
-        bail!("output directory {} does not exist", dir.display());
-    }
-    let name = path
-        .file_name()
-        .with_context(|| format!("{} has no file name", path.display()))?;
-    let tmp = dir.join(format!(
-        ".{}.tmp-{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> Result<()> {
-        let f = std::fs::File::create(&tmp)
-            .with_context(|| format!("cannot create {}", tmp.display()))?;
-        let mut w = std::io::BufWriter::with_capacity(1 << 16, f);
-        writeln!(w, "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi")?;
-        let mut i: u64 = 0;
-        let mut io_err: Option<std::io::Error> = None;
-        run.for_each_sample(dt, |s| {
-            let keep = i % every == 0;
-            i += 1;
-            if !keep || io_err.is_some() {
-                return Ok(());
-            }
-            let row = [
-                s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
-            ];
-            if let Some(v) = row.iter().find(|v| !v.is_finite()) {
-                return Err(surge::SurgeError::NonFiniteState { t: s.t + 0.0 * v });
-            }
-            let line = row
-                .iter()
-                .map(|v| v.to_string())
-                .collect::<Vec<_>>()
-                .join(",");
-            if let Err(e) = writeln!(w, "{line}") {
-                io_err = Some(e);
-            }
-            Ok(())
-        })?;
-        if let Some(e) = io_err {
-            return Err(anyhow!("cannot write {}: {e}", path.display()));
-        }
-        w.flush()?;
-        w.get_ref().sync_all()?;
-        std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-        Ok(())
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
+/// The trajectory CSV written as the run goes: every `every`-th sample of spacing `dt`, to an
+/// [`OutputFile`](crate::output::OutputFile) (a regular file appears only when complete).
+struct TrajectoryCsv {
+    out: crate::output::OutputFile,
+    dt: f64,
+    every: u64,
+    i: u64,
+    io_error: Option<std::io::Error>,
 }
+
+impl TrajectoryCsv {
+    fn create(path: &Path, dt: f64, every: u64) -> Result<TrajectoryCsv> {
+        use std::io::Write as _;
+        let mut out = crate::output::OutputFile::create(path)?;
+        writeln!(out, "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi")?;
+        Ok(TrajectoryCsv {
+            out,
+            dt,
+            every,
+            i: 0,
+            io_error: None,
+        })
+    }
+
+    fn commit(self, path: &Path) -> Result<()> {
+        if let Some(e) = self.io_error {
+            bail!("cannot write {}: {e}", path.display());
+        }
+        self.out.commit()
+    }
+}
+
+impl surge::sim::SampleObserver for TrajectoryCsv {
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+    fn sample(&mut self, s: &surge::sim::LoopSample) -> surge::Result<()> {
+        use std::io::Write as _;
+        let keep = self.i % self.every == 0;
+        self.i += 1;
+        if !keep || self.io_error.is_some() {
+            return Ok(());
+        }
+        let row = [
+            s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
+        ];
+        if row.iter().any(|v| !v.is_finite()) {
+            return Err(surge::SurgeError::NonFiniteState { t: s.t });
+        }
+        let mut line = String::with_capacity(200);
+        for (k, v) in row.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            line.push_str(&v.to_string());
+        }
+        line.push('\n');
+        if let Err(e) = self.out.write_all(line.as_bytes()) {
+            self.io_error = Some(e);
+        }
+        Ok(())
+    }
+}
+
+/// A run and its anti-surge metrics: kept whole where a plot needs its trajectory, streamed
+/// (memory independent of its length) otherwise; the CSV written as it goes either way.
+fn run_case(
+    case: &crate::scenario::Case,
+    csv: Option<(&Path, f64, u64)>,
+    keep: bool,
+) -> Result<(LoopResponse, Option<surge::sim::AntiSurgeMetrics>)> {
+    use surge::sim::SampleObserver as _;
+    let mut writer = csv
+        .map(|(p, dt, every)| TrajectoryCsv::create(p, dt, every))
+        .transpose()?;
+    let t_end = case.config.t_end;
+    let mut am = case
+        .lines
+        .as_deref()
+        .map(|l| surge::sim::AntiSurgeSampler::new(l, t_end, ANTISURGE_POINTS));
+    let run = if keep {
+        let run = simulate_loop(&case.config, &case.controller)?;
+        if let Some(w) = &mut writer {
+            let dt = w.dt();
+            run.for_each_sample(dt, |s| w.sample(s))?;
+        }
+        if let Some(a) = &mut am {
+            a.first_pass(&run.detections, run.latched_at);
+            run.for_each_sample(a.dt(), |s| {
+                a.take(s);
+                Ok(())
+            })?;
+        }
+        run
+    } else {
+        let mut observers: Vec<&mut dyn surge::sim::SampleObserver> = Vec::new();
+        if let Some(w) = &mut writer {
+            observers.push(w);
+        }
+        if let Some(a) = &mut am {
+            observers.push(a);
+        }
+        surge::sim::simulate_loop_streamed(&case.config, &case.controller, &mut observers)?
+    };
+    if let (Some(w), Some((p, _, _))) = (writer, csv) {
+        w.commit(p)?;
+    }
+    let am = am.map(|a| a.finish(&run.last));
+    Ok((run, am))
+}
+
+/// The grid of the anti-surge metrics (intervals over the run).
+const ANTISURGE_POINTS: usize = 4000;
 
 /// The plot of one run: flows against time, with units.
 fn run_figure(title: &str, samples: &[surge::sim::LoopSample], line: f64, machine: bool) -> Figure {
@@ -220,6 +331,11 @@ pub fn run(a: RunArgs) -> Result<()> {
         plot: a.plot.clone(),
         out_dir: a.out_dir.clone(),
         force: a.force,
+        inputs: if a.file.as_os_str() == "-" {
+            vec![]
+        } else {
+            vec![a.file.clone()]
+        },
     };
     let label = if a.file.as_os_str() == "-" {
         "<stdin>".to_string()
@@ -302,20 +418,34 @@ fn execute_named(
                 .unwrap_or_default()
         );
     }
-    let csv_path = opts.csv.clone().or_else(|| {
-        scenario
-            .output
-            .csv
-            .as_ref()
-            .map(|p| out_path(&opts.out_dir, p))
-    });
-    let plot_path = opts.plot.clone().or_else(|| {
-        scenario
-            .output
-            .plot
-            .as_ref()
-            .map(|p| out_path(&opts.out_dir, p))
-    });
+    let own = |key: &str, p: &Option<String>| -> Result<Option<PathBuf>> {
+        p.as_ref()
+            .map(|p| out_path(&opts.out_dir, key, p))
+            .transpose()
+    };
+    let csv_path = match &opts.csv {
+        Some(p) => Some(p.clone()),
+        None => own("output.csv", &scenario.output.csv)?,
+    };
+    let plot_path = match &opts.plot {
+        Some(p) => Some(p.clone()),
+        None => own("output.plot", &scenario.output.plot)?,
+    };
+    let json_path = own("output.json", &scenario.output.json)?;
+    let mut inputs: Vec<PathBuf> = opts.inputs.clone();
+    if let Some(f) = scenario.map.as_ref().and_then(|m| m.file.as_ref()) {
+        inputs.push(dir.join(f));
+    }
+    let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    let outputs: Vec<(&str, &Path)> = [
+        ("csv", csv_path.as_deref()),
+        ("plot", plot_path.as_deref()),
+        ("json", json_path.as_deref()),
+    ]
+    .into_iter()
+    .filter_map(|(w, p)| p.map(|p| (w, p)))
+    .collect();
+    check_outputs(&outputs, &input_refs)?;
     // Refuse, before running, what would not fit.
     let rows = case.config.t_end / dt / every as f64;
     if csv_path.is_some() && rows > MAX_ROWS && !opts.force {
@@ -331,17 +461,20 @@ fn execute_named(
             case.config.t_end / 2e6
         );
     }
-    let run = simulate_loop(&case.config, &case.controller)
-        .with_context(|| format!("running {label}"))?;
+    let (run, am) = run_case(
+        &case,
+        csv_path.as_deref().map(|p| (p, dt, every)),
+        plot_path.is_some(),
+    )
+    .with_context(|| format!("running {label}"))?;
+    if let Some(path) = &csv_path {
+        eprintln!("wrote {}", path.display());
+    }
     let mut metrics = metrics_value(&run.metrics, &run);
-    add_antisurge_metrics(&mut metrics, &case, &run)?;
+    add_antisurge_metrics_of(&mut metrics, &case, &run, am)?;
     let failed = scenario
         .check_expectations(&metrics)
         .with_context(|| context.clone())?;
-    if let Some(path) = &csv_path {
-        stream_trajectory_csv(path, &run, dt, every)?;
-        eprintln!("wrote {}", path.display());
-    }
     if let Some(path) = &plot_path {
         let samples = run.sample(dt)?;
         let name = scenario.name.clone().unwrap_or_else(|| label.to_string());
@@ -363,10 +496,10 @@ fn execute_named(
         summary["machine"] = super::machine::machine_json(m);
         summary["physical"] = physical_metrics(m, &run.metrics, case.config.t_end);
     }
-    if let Some(p) = &scenario.output.json {
+    if let Some(p) = &json_path {
         let mut text = serde_json::to_string_pretty(&summary)?;
         text.push('\n');
-        write_atomic(&out_path(&opts.out_dir, p), text.as_bytes())?;
+        write_atomic(p, text.as_bytes())?;
     }
     if opts.json {
         print_json(&summary)?;
@@ -418,9 +551,19 @@ fn execute_stall(
         .check_expectations(&metrics)
         .with_context(|| context.to_string())?;
     let summary = json!({"scenario": label, "name": scenario.name, "model": "mg3", "controller": case.controller_name(), "metrics": metrics, "expectations_failed": failed});
-    if let Some(p) = &scenario.output.json {
+    let json_path = scenario
+        .output
+        .json
+        .as_ref()
+        .map(|p| out_path(&opts.out_dir, "output.json", p))
+        .transpose()?;
+    if let Some(p) = &json_path {
+        check_outputs(
+            &[("json", p)],
+            &opts.inputs.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
+        )?;
         write_atomic(
-            &out_path(&opts.out_dir, p),
+            p,
             (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
         )?;
     }

@@ -3,7 +3,7 @@
 
 use super::scenario::{metrics_value, out_path};
 use crate::cli::SweepArgs;
-use crate::output::{num, print, print_json, write_atomic};
+use crate::output::{num, print, write_atomic};
 use crate::scenario::{Scenario, line_of, read_text, with_parameter};
 use anyhow::{Context, Result, anyhow, bail};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -13,6 +13,7 @@ use serde_json::json;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::io::IsTerminal;
+use std::io::Write as _;
 use std::path::{Path, PathBuf};
 use surge::sim::simulate_loop;
 
@@ -230,6 +231,40 @@ pub fn run_sweep(
     threads: usize,
     progress: &ProgressBar,
 ) -> Result<Vec<CaseResult>> {
+    let mut out = Vec::with_capacity(cases.len());
+    run_sweep_streaming(
+        base,
+        base_dir,
+        names,
+        cases,
+        first,
+        threads,
+        progress,
+        |r| {
+            out.push(r);
+            Ok(())
+        },
+    )?;
+    Ok(out)
+}
+
+/// Cases run at once by [`run_sweep_streaming`]: enough to keep every thread busy, few enough
+/// that a sweep's memory does not grow with its size.
+const CHUNK: usize = 1024;
+
+/// Run every case and hand each result to `each`, in case order, as blocks of cases finish:
+/// the sweep's memory is one block's, whatever its size.
+#[allow(clippy::too_many_arguments)]
+pub fn run_sweep_streaming(
+    base: &toml::Value,
+    base_dir: &Path,
+    names: &[String],
+    cases: &[Vec<f64>],
+    first: usize,
+    threads: usize,
+    progress: &ProgressBar,
+    mut each: impl FnMut(CaseResult) -> Result<()>,
+) -> Result<()> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()?;
@@ -239,9 +274,7 @@ pub fn run_sweep(
             for (n, x) in names.iter().zip(params) {
                 v = with_parameter(&v, n, *x)?;
             }
-            let s: Scenario = v
-                .try_into()
-                .map_err(|e: toml::de::Error| anyhow!("{}", e.to_string().trim_end()))?;
+            let s = Scenario::from_value(v)?;
             let case = s.to_case_in("", base_dir)?;
             let run = simulate_loop(&case.config, &case.controller)?;
             let mut m = metrics_value(&run.metrics, &run);
@@ -256,14 +289,20 @@ pub fn run_sweep(
             outcome,
         }
     };
-    Ok(pool.install(|| {
-        cases
-            .par_iter()
-            .enumerate()
-            .with_min_len(8)
-            .map(one)
-            .collect()
-    }))
+    for (c, block) in cases.chunks(CHUNK).enumerate() {
+        let results: Vec<CaseResult> = pool.install(|| {
+            block
+                .par_iter()
+                .enumerate()
+                .with_min_len(8)
+                .map(|(k, p)| one((c * CHUNK + k, p)))
+                .collect()
+        });
+        for r in results {
+            each(r)?;
+        }
+    }
+    Ok(())
 }
 
 const SWEEP_COLUMNS: [&str; 21] = [
@@ -292,6 +331,15 @@ const SWEEP_COLUMNS: [&str; 21] = [
 
 /// The sweep as CSV text (empty fields for missing values, never NaN).
 pub fn sweep_csv(names: &[String], results: &[CaseResult]) -> String {
+    let mut out = sweep_csv_header(names);
+    for r in results {
+        out.push_str(&sweep_csv_row(r));
+    }
+    out
+}
+
+/// The sweep CSV's header line: `case`, the parameters, the metrics, `error`.
+pub fn sweep_csv_header(names: &[String]) -> String {
     let mut out = String::from("case");
     for n in names {
         out.push(',');
@@ -302,33 +350,117 @@ pub fn sweep_csv(names: &[String], results: &[CaseResult]) -> String {
         out.push_str(c);
     }
     out.push_str(",error\n");
-    for r in results {
-        out.push_str(&r.index.to_string());
-        for p in &r.params {
-            out.push_str(&format!(",{p}"));
+    out
+}
+
+/// One case's CSV line (newline included).
+pub fn sweep_csv_row(r: &CaseResult) -> String {
+    let mut out = r.index.to_string();
+    for p in &r.params {
+        out.push_str(&format!(",{p}"));
+    }
+    match &r.outcome {
+        Ok(m) => {
+            for c in SWEEP_COLUMNS {
+                let v = &m[c];
+                out.push(',');
+                match v {
+                    serde_json::Value::Bool(b) => out.push_str(if *b { "1" } else { "0" }),
+                    serde_json::Value::Number(n) => out.push_str(&n.to_string()),
+                    _ => {}
+                }
+            }
+            out.push_str(",\n");
         }
-        match &r.outcome {
-            Ok(m) => {
-                for c in SWEEP_COLUMNS {
-                    let v = &m[c];
-                    out.push(',');
-                    match v {
-                        serde_json::Value::Bool(b) => out.push_str(if *b { "1" } else { "0" }),
-                        serde_json::Value::Number(n) => out.push_str(&n.to_string()),
-                        _ => {}
-                    }
-                }
-                out.push_str(",\n");
+        Err(e) => {
+            for _ in SWEEP_COLUMNS {
+                out.push(',');
             }
-            Err(e) => {
-                for _ in SWEEP_COLUMNS {
-                    out.push(',');
-                }
-                out.push_str(&format!(",\"{}\"\n", e.replace('"', "'")));
-            }
+            out.push_str(&format!(",\"{}\"\n", e.replace('"', "'")));
         }
     }
     out
+}
+
+/// The identity of a resolved sweep: FNV-1a (64 bit) over the base scenario as parsed, the
+/// parameter names and every case's values (bit patterns). Shards of one sweep share it; a
+/// shard of another sweep, even with the same columns, does not.
+pub fn sweep_identity(base: &toml::Value, names: &[String], cases: &[Vec<f64>]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    eat(toml::to_string(base).unwrap_or_default().as_bytes());
+    for n in names {
+        eat(n.as_bytes());
+        eat(&[0]);
+    }
+    eat(&(cases.len() as u64).to_le_bytes());
+    for c in cases {
+        for v in c {
+            eat(&v.to_bits().to_le_bytes());
+        }
+    }
+    format!("{h:016x}")
+}
+
+/// The first line of a shard's CSV: which sweep, which shard, which cases.
+///
+/// ```
+/// use surge_cli::commands::scenario::{shard_header, ShardHeader};
+/// let line = shard_header(&ShardHeader { sweep: "00ff".into(), k: 2, n: 3, lo: 3, hi: 6, total: 10 });
+/// assert_eq!(line, "# surge sweep 00ff shard 2/3 cases 3..6 of 10\n");
+/// ```
+pub fn shard_header(h: &ShardHeader) -> String {
+    format!(
+        "# surge sweep {} shard {}/{} cases {}..{} of {}\n",
+        h.sweep, h.k, h.n, h.lo, h.hi, h.total
+    )
+}
+
+/// What a shard's first line says.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ShardHeader {
+    /// The sweep's identity ([`sweep_identity`]).
+    pub sweep: String,
+    /// This shard (1-based) of `n`.
+    pub k: usize,
+    /// Shards in all.
+    pub n: usize,
+    /// The first case (global index).
+    pub lo: usize,
+    /// One past the last case.
+    pub hi: usize,
+    /// Cases in the whole sweep.
+    pub total: usize,
+}
+
+impl ShardHeader {
+    /// Read a shard's first line (see [`shard_header`]).
+    pub fn parse(line: &str) -> Option<ShardHeader> {
+        let w: Vec<&str> = line.trim_end().split(' ').collect();
+        if w.len() != 10
+            || w[..3] != ["#", "surge", "sweep"]
+            || w[4] != "shard"
+            || w[6] != "cases"
+            || w[8] != "of"
+        {
+            return None;
+        }
+        let (k, n) = w[5].split_once('/')?;
+        let (lo, hi) = w[7].split_once("..")?;
+        Some(ShardHeader {
+            sweep: w[3].to_string(),
+            k: k.parse().ok()?,
+            n: n.parse().ok()?,
+            lo: lo.parse().ok()?,
+            hi: hi.parse().ok()?,
+            total: w[9].parse().ok()?,
+        })
+    }
 }
 
 /// The cases of shard `k` of `n` (1-based): a contiguous block, the same on every machine.
@@ -341,8 +473,14 @@ pub fn shard_range(total: usize, k: usize, n: usize) -> (usize, usize) {
     (total * (k - 1) / n, total * k / n)
 }
 
+/// The most bytes one sweep row may take in a shard (a case's error message included): a
+/// shard is read up to its header's case count times this.
+const MAX_ROW_BYTES: u64 = 64 << 10;
+
 /// `surge sweep merge OUT.csv PARTS...`: the shards' CSV files joined, rows in case order, into
-/// the file a single run writes (byte for byte).
+/// the file a single run writes (byte for byte). Refused unless the parts are exactly the whole
+/// sweep: every shard 1..N of one sweep (its identity in each shard's first line) once, each
+/// complete (every case of its range, every row whole, the file ending in a newline).
 pub fn merge(out: &Path, parts: &[PathBuf], cases: Option<usize>) -> Result<()> {
     if parts.is_empty() {
         bail!(
@@ -350,76 +488,171 @@ pub fn merge(out: &Path, parts: &[PathBuf], cases: Option<usize>) -> Result<()> 
             out.display()
         );
     }
-    let mut header: Option<String> = None;
-    let mut rows: Vec<(usize, String)> = Vec::new();
+    let inputs: Vec<&Path> = parts.iter().map(PathBuf::as_path).collect();
+    super::scenario::check_outputs(&[("merged CSV", out)], &inputs)?;
+    let mut columns: Option<String> = None;
+    let mut first: Option<ShardHeader> = None;
+    let mut shards: Vec<(ShardHeader, String, &Path)> = Vec::new();
     for p in parts {
-        let text = read_text(p).with_context(|| format!("sweep merge: shard {}", p.display()))?;
-        let mut lines = text.lines();
-        let h = lines
-            .next()
-            .with_context(|| format!("sweep merge: {} is empty", p.display()))?;
-        if !h.starts_with("case,") {
+        let shard = |msg: String| anyhow!("sweep merge: {}: {msg}", p.display());
+        let head = first_line(p).map_err(|e| shard(format!("{e:#}")))?;
+        let h = ShardHeader::parse(&head).ok_or_else(|| {
+            shard("not a sweep shard (its first line is not '# surge sweep ID shard K/N cases LO..HI of TOTAL'; write shards with --shard K/N)".into())
+        })?;
+        if h.k == 0 || h.k > h.n || h.lo > h.hi || h.hi > h.total {
             bail!(
-                "sweep merge: {} is not a sweep CSV (its header does not start with 'case,')",
-                p.display()
+                "sweep merge: {}: a damaged shard header: {}",
+                p.display(),
+                head.trim_end()
             );
         }
-        match &header {
-            None => header = Some(h.to_string()),
-            Some(first) if first != h => bail!(
-                "sweep merge: {} has other columns than {} (a shard of another sweep?)",
+        match &first {
+            None => first = Some(h.clone()),
+            Some(f) if f.sweep != h.sweep || f.n != h.n || f.total != h.total => bail!(
+                "sweep merge: {} is a shard of another sweep than {} (sweep {} of {} shards, {} cases; against {} of {}, {})",
                 p.display(),
-                parts[0].display()
+                parts[0].display(),
+                h.sweep,
+                h.n,
+                h.total,
+                f.sweep,
+                f.n,
+                f.total
             ),
             _ => {}
         }
-        for (i, l) in lines.enumerate() {
-            let idx: usize = l
-                .split(',')
-                .next()
-                .and_then(|c| c.parse().ok())
-                .with_context(|| {
-                    format!(
-                        "sweep merge: {} line {}: no case number",
-                        p.display(),
-                        i + 2
-                    )
-                })?;
-            rows.push((idx, l.to_string()));
+        let cap = head.len() as u64 + 4096 + (h.hi - h.lo) as u64 * MAX_ROW_BYTES;
+        let text = crate::scenario::read_text_capped(p, cap, "a shard of its size")
+            .with_context(|| format!("sweep merge: shard {}", p.display()))?;
+        if !text.ends_with('\n') {
+            return Err(shard("it does not end with a newline (cut short?)".into()));
+        }
+        let body = &text[head.len()..];
+        let cols = body.lines().next().unwrap_or_default();
+        if !cols.starts_with("case,") {
+            return Err(shard("no 'case,...' header after its first line".into()));
+        }
+        match &columns {
+            None => columns = Some(cols.to_string()),
+            Some(c) if c != cols => {
+                return Err(shard(format!("other columns than {}", parts[0].display())));
+            }
+            _ => {}
+        }
+        if shards.iter().any(|(o, _, _)| o.k == h.k) {
+            return Err(shard(format!("shard {}/{} is given twice", h.k, h.n)));
+        }
+        shards.push((h, body.to_string(), p));
+    }
+    let Some(first) = first else {
+        bail!("sweep merge: no shards");
+    };
+    for k in 1..=first.n {
+        if !shards.iter().any(|(h, _, _)| h.k == k) {
+            bail!(
+                "sweep merge: shard {k}/{} is missing (cases {}..{} of {})",
+                first.n,
+                shard_range(first.total, k, first.n).0,
+                shard_range(first.total, k, first.n).1,
+                first.total
+            );
         }
     }
-    rows.sort_by_key(|r| r.0);
-    for (i, r) in rows.iter().enumerate() {
-        if r.0 != i {
+    shards.sort_by_key(|(h, _, _)| h.k);
+    let columns = columns.unwrap_or_default();
+    let mut text = String::with_capacity(shards.iter().map(|s| s.1.len()).sum());
+    text.push_str(&columns);
+    text.push('\n');
+    for (h, body, p) in &shards {
+        if (h.lo, h.hi) != shard_range(h.total, h.k, h.n) {
             bail!(
-                "sweep merge: case {} is {} (a shard missing or given twice)",
-                i,
-                if r.0 > i { "missing" } else { "there twice" }
+                "sweep merge: {}: shard {}/{} should hold cases {:?}, its header says {}..{}",
+                p.display(),
+                h.k,
+                h.n,
+                shard_range(h.total, h.k, h.n),
+                h.lo,
+                h.hi
+            );
+        }
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(false)
+            .from_reader(body.as_bytes());
+        let mut rec = csv::StringRecord::new();
+        rdr.read_record(&mut rec)?; // the column header, checked above
+        let mut expect = h.lo;
+        loop {
+            let at = rdr.position().byte() as usize;
+            let line = rdr.position().line();
+            let more = rdr.read_record(&mut rec).map_err(|e| {
+                anyhow!(
+                    "sweep merge: {} line {}: {e} (a damaged row)",
+                    p.display(),
+                    line + 1
+                )
+            })?;
+            if !more {
+                break;
+            }
+            let end = rdr.position().byte() as usize;
+            let idx: Option<usize> = rec.get(0).and_then(|c| c.parse().ok());
+            if idx != Some(expect) {
+                bail!(
+                    "sweep merge: {} line {}: case {} where case {expect} belongs",
+                    p.display(),
+                    line + 1,
+                    rec.get(0).unwrap_or("")
+                );
+            }
+            text.push_str(&body[at..end]);
+            if !text.ends_with('\n') {
+                text.push('\n');
+            }
+            expect += 1;
+        }
+        if expect != h.hi {
+            bail!(
+                "sweep merge: {}: cases {}..{} missing (the shard holds {} of its {} cases)",
+                p.display(),
+                expect,
+                h.hi,
+                expect - h.lo,
+                h.hi - h.lo
             );
         }
     }
     if let Some(n) = cases {
-        if rows.len() != n {
+        if first.total != n {
             bail!(
-                "sweep merge: {} cases in the shards, {n} expected (a shard missing?)",
-                rows.len()
+                "sweep merge: the shards hold a sweep of {} cases, {n} expected",
+                first.total
             );
         }
-    }
-    let mut text = header.unwrap_or_default();
-    text.push('\n');
-    for (_, r) in &rows {
-        text.push_str(r);
-        text.push('\n');
     }
     write_atomic(out, text.as_bytes())?;
     eprintln!(
         "wrote {} ({} cases from {} shards)",
         out.display(),
-        rows.len(),
+        first.total,
         parts.len()
     );
     Ok(())
+}
+
+/// A file's first line (at most 4 KiB), newline included.
+fn first_line(p: &Path) -> Result<String> {
+    use std::io::BufRead;
+    let meta = std::fs::metadata(p).with_context(|| format!("cannot read {}", p.display()))?;
+    if !meta.is_file() {
+        bail!("not a regular file");
+    }
+    let f = std::fs::File::open(p).with_context(|| format!("cannot read {}", p.display()))?;
+    let mut line = String::new();
+    std::io::Read::take(std::io::BufReader::new(f), 4096)
+        .read_line(&mut line)
+        .context("not UTF-8 text")?;
+    Ok(line)
 }
 
 pub fn sweep(a: SweepArgs) -> Result<()> {
@@ -499,6 +732,28 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             )
         })?;
     }
+    // Every output checked before a case runs.
+    let csv_path = match &a.csv {
+        Some(p) => Some(p.clone()),
+        None => spec
+            .output
+            .csv
+            .as_ref()
+            .map(|p| out_path(&a.out_dir, "output.csv", p))
+            .transpose()?,
+    };
+    let json_path = spec
+        .output
+        .json
+        .as_ref()
+        .map(|p| out_path(&a.out_dir, "output.json", p))
+        .transpose()?;
+    let outputs: Vec<(&str, &Path)> =
+        [("csv", csv_path.as_deref()), ("json", json_path.as_deref())]
+            .into_iter()
+            .filter_map(|(w, p)| p.map(|p| (w, p)))
+            .collect();
+    super::scenario::check_outputs(&outputs, &[file.as_path(), base_path.as_path()])?;
     let progress = if std::io::stderr().is_terminal() {
         let pb = ProgressBar::new(cases.len() as u64);
         pb.set_style(
@@ -516,53 +771,123 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         Some((k, n)) => shard_range(total, k, n),
         None => (0, total),
     };
+    let identity = sweep_identity(&base, &names, &cases);
+    let mut csv_out = match &csv_path {
+        Some(p) => {
+            let mut f = crate::output::OutputFile::create(p)?;
+            if let Some((k, n)) = a.shard {
+                let h = ShardHeader {
+                    sweep: identity.clone(),
+                    k,
+                    n,
+                    lo,
+                    hi,
+                    total,
+                };
+                f.write_all(shard_header(&h).as_bytes())?;
+            }
+            f.write_all(sweep_csv_header(&names).as_bytes())?;
+            Some(f)
+        }
+        None => None,
+    };
+    let mut json_out = match &json_path {
+        Some(p) => Some(crate::output::OutputFile::create(p)?),
+        None => None,
+    };
+    let sweep_name = file.display().to_string();
+    let head = |names: &[String]| -> Result<String> {
+        Ok(format!(
+            "{{\n  \"sweep\": {},\n  \"parameters\": {},\n  \"rows\": [",
+            serde_json::to_string(&sweep_name)?,
+            serde_json::to_string(names)?
+        ))
+    };
+    if let Some(f) = &mut json_out {
+        f.write_all(head(&names)?.as_bytes())?;
+    }
+    let mut stdout_json = if a.json {
+        let mut o = std::io::stdout().lock();
+        o.write_all(head(&names)?.as_bytes())?;
+        Some(o)
+    } else {
+        None
+    };
     let cases = &cases[lo..hi];
     let start = std::time::Instant::now();
-    let results = run_sweep(&base, &base_dir, &names, cases, lo, a.threads, &progress)?;
+    let mut failed = 0usize;
+    let mut count = 0usize;
+    let mut shown: Vec<CaseResult> = Vec::new();
+    let show = 12;
+    run_sweep_streaming(
+        &base,
+        &base_dir,
+        &names,
+        cases,
+        lo,
+        a.threads,
+        &progress,
+        |r| {
+            if let Some(f) = &mut csv_out {
+                f.write_all(sweep_csv_row(&r).as_bytes())?;
+            }
+            if json_out.is_some() || stdout_json.is_some() {
+                let params: serde_json::Map<String, serde_json::Value> = names
+                    .iter()
+                    .zip(&r.params)
+                    .map(|(n, v)| (n.clone(), json!(v)))
+                    .collect();
+                let row = match &r.outcome {
+                    Ok(m) => json!({"parameters": params, "metrics": m}),
+                    Err(e) => json!({"parameters": params, "error": e}),
+                };
+                let text = format!(
+                    "{}\n    {}",
+                    if count == 0 { "" } else { "," },
+                    serde_json::to_string(&row)?
+                );
+                if let Some(f) = &mut json_out {
+                    f.write_all(text.as_bytes())?;
+                }
+                if let Some(o) = &mut stdout_json {
+                    o.write_all(text.as_bytes())?;
+                }
+            }
+            failed += usize::from(r.outcome.is_err());
+            count += 1;
+            if shown.len() < show {
+                shown.push(r);
+            }
+            Ok(())
+        },
+    )?;
     progress.finish_and_clear();
     let elapsed = start.elapsed().as_secs_f64();
-    let failed = results.iter().filter(|r| r.outcome.is_err()).count();
-    let csv_path = a
-        .csv
-        .clone()
-        .or_else(|| spec.output.csv.as_ref().map(|p| out_path(&a.out_dir, p)));
-    if let Some(p) = &csv_path {
-        write_atomic(p, sweep_csv(&names, &results).as_bytes())?;
+    let tail = format!(
+        "\n  ],\n  \"cases\": {count},\n  \"failed\": {failed},\n  \"seconds\": {}\n}}\n",
+        serde_json::to_string(&elapsed)?
+    );
+    if let Some(mut f) = json_out {
+        f.write_all(tail.as_bytes())?;
+        f.commit()?;
     }
-    let rows: Vec<serde_json::Value> = results
-        .iter()
-        .map(|r| {
-            let params: serde_json::Map<String, serde_json::Value> = names
-                .iter()
-                .zip(&r.params)
-                .map(|(n, v)| (n.clone(), json!(v)))
-                .collect();
-            match &r.outcome {
-                Ok(m) => json!({"parameters": params, "metrics": m}),
-                Err(e) => json!({"parameters": params, "error": e}),
-            }
-        })
-        .collect();
-    let summary = json!({"sweep": file.display().to_string(), "cases": results.len(), "failed": failed, "seconds": elapsed, "parameters": names, "rows": rows});
-    if let Some(p) = &spec.output.json {
-        write_atomic(
-            &out_path(&a.out_dir, p),
-            (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-        )?;
+    if let Some(f) = csv_out {
+        f.commit()?;
     }
-    if a.json {
-        return print_json(&summary);
+    if let Some(mut o) = stdout_json {
+        o.write_all(tail.as_bytes())?;
+        o.flush()?;
+        return Ok(());
     }
     let mut s = String::new();
     writeln!(
         s,
         "{} cases over {} in {:.3} s ({} failed)",
-        results.len(),
+        count,
         names.join(", "),
         elapsed,
         failed
     )?;
-    let show = results.len().min(12);
     writeln!(
         s,
         "{}  {:>10} {:>10} {:>10} {:>8}",
@@ -576,7 +901,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         "ISE",
         "surge"
     )?;
-    for r in results.iter().take(show) {
+    for r in &shown {
         let p: Vec<String> = r
             .params
             .iter()
@@ -599,11 +924,11 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
             Err(e) => writeln!(s, "{}  error: {e}", p.join(" "))?,
         }
     }
-    if results.len() > show {
+    if count > shown.len() {
         writeln!(
             s,
             "... ({} more; --csv FILE or --json for all)",
-            results.len() - show
+            count - shown.len()
         )?;
     }
     if let Some(p) = csv_path {

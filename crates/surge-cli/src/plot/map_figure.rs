@@ -143,6 +143,22 @@ fn short(source: &str) -> String {
 }
 
 /// Write a figure as SVG or PNG by the file's extension.
+/// Refuse a plot path that does not end in `.svg` or `.png` (checked before a run writes anything).
+pub fn check_plot_path(path: &Path) -> Result<()> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .as_deref()
+    {
+        Some("svg" | "png") => Ok(()),
+        _ => bail!(
+            "--plot {}: give a file ending in .svg or .png",
+            path.display()
+        ),
+    }
+}
+
 pub fn write_figure(fig: &Figure, path: &Path) -> Result<()> {
     match path
         .extension()
@@ -152,21 +168,22 @@ pub fn write_figure(fig: &Figure, path: &Path) -> Result<()> {
     {
         Some("svg") => crate::output::write_atomic(path, fig.svg()?.as_bytes()),
         Some("png") => {
-            let dir = path
-                .parent()
-                .filter(|p| !p.as_os_str().is_empty())
-                .unwrap_or(Path::new("."));
-            if !dir.is_dir() {
-                bail!(
-                    "--plot {}: the directory {} does not exist",
-                    path.display(),
-                    dir.display()
-                );
-            }
+            // plotters writes a path: render beside the target, then write the bytes where
+            // the target is (a regular file atomically, a special file in place).
+            let dir = match crate::output::output_target(path)? {
+                crate::output::OutputTarget::Regular(p) => p
+                    .parent()
+                    .filter(|d| !d.as_os_str().is_empty())
+                    .map(Path::to_path_buf)
+                    .unwrap_or_else(|| ".".into()),
+                crate::output::OutputTarget::Special(_) => std::env::temp_dir(),
+            };
             let tmp = dir.join(format!(".plot-{}.png", std::process::id()));
-            fig.png(&tmp)?;
-            std::fs::rename(&tmp, path)
-                .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+            crate::output::register_temp(&tmp);
+            let bytes = fig.png(&tmp).and_then(|()| Ok(std::fs::read(&tmp)?));
+            let _ = std::fs::remove_file(&tmp);
+            crate::output::unregister_temp(&tmp);
+            crate::output::write_atomic(path, &bytes?)
         }
         _ => bail!(
             "--plot {}: give a file ending in .svg or .png",

@@ -52,9 +52,11 @@ pub fn reproduce(out: &Path) -> Result<Report> {
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| "report".into());
     let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    crate::output::register_temp(&tmp);
     let result = write_all(&tmp, &results, &claims, &figures);
     if let Err(e) = result {
         let _ = std::fs::remove_dir_all(&tmp);
+        crate::output::unregister_temp(&tmp);
         return Err(e);
     }
     let old = parent.join(format!(".{name}.old-{}", std::process::id()));
@@ -62,8 +64,9 @@ pub fn reproduce(out: &Path) -> Result<Report> {
         std::fs::rename(out, &old)
             .with_context(|| format!("cannot move the old {} aside", out.display()))?;
     }
-    std::fs::rename(&tmp, out)
-        .with_context(|| format!("cannot move the report into {}", out.display()))?;
+    let moved = std::fs::rename(&tmp, out);
+    crate::output::unregister_temp(&tmp);
+    moved.with_context(|| format!("cannot move the report into {}", out.display()))?;
     if old.exists() {
         let _ = std::fs::remove_dir_all(&old);
     }

@@ -66,6 +66,11 @@ pub struct Scenario {
     /// A real machine: geometry and gas give `B` and the units of the results.
     #[serde(default)]
     pub machine: Option<MachineSection>,
+    /// The dotted keys the scenario sets, read off the parsed value (never off its text): a
+    /// key given inline (`valve = { co_min = 0 }`) or by a sweep counts as given.
+    #[serde(skip)]
+    #[schemars(skip)]
+    pub given: std::collections::BTreeSet<String>,
     /// A compressor map in the loop (coupled plant; needs `[machine]`).
     #[serde(default)]
     pub map: Option<MapSection>,
@@ -270,10 +275,11 @@ impl Default for SensorSection {
 pub struct ValveSection {
     /// Valve time constant `tau_v` of `x' = (u − x)/tau_v` (> 0; `--valve-tau`).
     pub tau: f64,
-    /// Smallest recycle flow, the valve's closed end (`co = clamp(x, co_min, co_max)`).
-    pub co_min: f64,
-    /// Largest recycle flow (> `co_min`).
-    pub co_max: f64,
+    /// Smallest recycle flow, the valve's closed end (`co = clamp(x, co_min, co_max)`; default
+    /// 0.05, or 0 with `capacity`).
+    pub co_min: Option<f64>,
+    /// Largest recycle flow (> `co_min`; default 0.25, or 1 with `capacity`).
+    pub co_max: Option<f64>,
     /// Full-stroke opening time (> 0): a rate limit the lag cannot exceed (coupled plant, duct).
     pub open_time: Option<f64>,
     /// Full-stroke closing time (> 0).
@@ -292,8 +298,8 @@ impl Default for ValveSection {
     fn default() -> Self {
         ValveSection {
             tau: 2.0,
-            co_min: 0.05,
-            co_max: 0.25,
+            co_min: None,
+            co_max: None,
             open_time: None,
             close_time: None,
             characteristic: ValveCharacteristic::Linear,
@@ -478,6 +484,33 @@ pub struct OutputSection {
     /// Write every N-th trajectory row (decimation, at least 1, default 1) (`--every`).
     #[serde(default)]
     pub every: Option<u64>,
+}
+
+/// Every dotted key of a parsed scenario, sections and leaves (`valve`, `valve.co_min`, ...).
+pub fn given_keys(value: &toml::Value) -> std::collections::BTreeSet<String> {
+    match value.as_table() {
+        Some(t) => table_keys(t),
+        None => Default::default(),
+    }
+}
+
+fn table_keys(table: &toml::Table) -> std::collections::BTreeSet<String> {
+    fn walk(prefix: &str, t: &toml::Table, out: &mut std::collections::BTreeSet<String>) {
+        for (k, v) in t {
+            let key = if prefix.is_empty() {
+                k.clone()
+            } else {
+                format!("{prefix}.{k}")
+            };
+            if let toml::Value::Table(inner) = v {
+                walk(&key, inner, out);
+            }
+            out.insert(key);
+        }
+    }
+    let mut out = std::collections::BTreeSet::new();
+    walk("", table, &mut out);
+    out
 }
 
 /// The 1-based line where `key` (dotted: `section.key`) is set in `src`, if found.
@@ -691,7 +724,27 @@ impl Scenario {
         if src.trim().is_empty() {
             bail!("the scenario is empty: it needs at least [disturbance] and [controller]");
         }
-        toml::from_str(src).map_err(|e| anyhow!("{}", e.to_string().trim_end()))
+        let mut s: Scenario =
+            toml::from_str(src).map_err(|e| anyhow!("{}", e.to_string().trim_end()))?;
+        if let Ok(table) = src.parse::<toml::Table>() {
+            s.given = table_keys(&table);
+        }
+        Ok(s)
+    }
+
+    /// Build from a parsed TOML value (a sweep's case): the same checks as [`Scenario::parse`].
+    pub fn from_value(v: toml::Value) -> Result<Scenario> {
+        let given = given_keys(&v);
+        let mut s: Scenario = v
+            .try_into()
+            .map_err(|e: toml::de::Error| anyhow!("{}", e.to_string().trim_end()))?;
+        s.given = given;
+        Ok(s)
+    }
+
+    /// Whether the scenario sets the dotted key `key` (e.g. `"model.B"`).
+    pub fn has(&self, key: &str) -> bool {
+        self.given.contains(key)
     }
 
     /// Read a file (size-limited, UTF-8).
@@ -712,7 +765,7 @@ impl Scenario {
             Some(ms) => Some(ms.build(src)?),
             None => None,
         };
-        if machine.is_some() && line_of(src, "model.B").is_some() {
+        if machine.is_some() && self.has("model.B") {
             bail!(
                 "model.B{}: B is set by [machine] (B = (U/2a) sqrt(V_p/(A_c L_c)))",
                 at_line(src, "model.B")
@@ -732,7 +785,7 @@ impl Scenario {
                     );
                 }
                 for k in ["model.psi_c0", "model.H", "model.W"] {
-                    if line_of(src, k).is_some() {
+                    if self.has(k) {
                         bail!(
                             "{k}{}: the characteristic comes from [map]; remove the cubic's parameters",
                             at_line(src, k)
@@ -861,8 +914,8 @@ impl Scenario {
             d0: self.disturbance.start,
             valve: Valve {
                 tau: self.valve.tau,
-                co_min: self.valve_limit(src, "co_min", self.valve.co_min, 0.0),
-                co_max: self.valve_limit(src, "co_max", self.valve.co_max, 1.0),
+                co_min: self.valve_limit(self.valve.co_min, 0.05, 0.0),
+                co_max: self.valve_limit(self.valve.co_max, 0.25, 1.0),
                 open_time: self.valve.open_time,
                 close_time: self.valve.close_time,
                 characteristic: self.valve.characteristic,
@@ -1021,13 +1074,14 @@ impl Scenario {
         })
     }
 
-    /// A valve limit: with a capacity and no value in the file, the opening's end `default`.
-    fn valve_limit(&self, src: &str, key: &str, v: f64, default: f64) -> f64 {
-        if self.valve.capacity.is_some() && line_of(src, &format!("valve.{key}")).is_none() {
-            default
+    /// A valve limit: the value given, else `flow` (recycle flow) or, with a capacity, `opening`
+    /// (the opening's end).
+    fn valve_limit(&self, v: Option<f64>, flow: f64, opening: f64) -> f64 {
+        v.unwrap_or(if self.valve.capacity.is_some() {
+            opening
         } else {
-            v
-        }
+            flow
+        })
     }
 
     /// The lines on the map, where the scenario uses them.
@@ -1214,13 +1268,26 @@ impl Scenario {
 /// anything that reads like a file (`/dev/zero`, a pipe): at most one byte more than the limit is
 /// read.
 pub fn read_text(path: &Path) -> Result<String> {
+    read_text_capped(path, MAX_FILE_BYTES, "scenario and sweep files")
+}
+
+/// Read a regular file of at most `cap` bytes as UTF-8 text; `what` names the limit in the
+/// error. A FIFO, a device or a socket is refused (it could block or never end): give `-` for
+/// stdin where a command reads it.
+pub fn read_text_capped(path: &Path, cap: u64, what: &str) -> Result<String> {
     let meta =
         std::fs::metadata(path).with_context(|| format!("cannot read {}", path.display()))?;
     if meta.is_dir() {
         bail!("{} is a directory, not a file", path.display());
     }
+    if !meta.is_file() {
+        bail!(
+            "{} is not a regular file (a FIFO, a device or a socket): inputs are read from regular files",
+            path.display()
+        );
+    }
     let f = std::fs::File::open(path).with_context(|| format!("cannot read {}", path.display()))?;
-    capped_text(f, &path.display().to_string())
+    capped_text_of(f, &path.display().to_string(), cap, what)
 }
 
 /// Read a scenario from stdin (`surge run -`), capped like a file.
@@ -1229,15 +1296,17 @@ pub fn read_stdin() -> Result<String> {
 }
 
 fn capped_text(r: impl std::io::Read, name: &str) -> Result<String> {
+    capped_text_of(r, name, MAX_FILE_BYTES, "scenario and sweep files")
+}
+
+fn capped_text_of(r: impl std::io::Read, name: &str, cap: u64, what: &str) -> Result<String> {
     use std::io::Read;
     let mut bytes = Vec::new();
-    r.take(MAX_FILE_BYTES + 1)
+    r.take(cap + 1)
         .read_to_end(&mut bytes)
         .with_context(|| format!("cannot read {name}"))?;
-    if bytes.len() as u64 > MAX_FILE_BYTES {
-        bail!(
-            "{name} is larger than {MAX_FILE_BYTES} bytes, the limit for scenario and sweep files"
-        );
+    if bytes.len() as u64 > cap {
+        bail!("{name} is larger than {cap} bytes, the limit for {what}");
     }
     String::from_utf8(bytes).map_err(|e| {
         anyhow!(

@@ -397,15 +397,8 @@ fn single_runs_plot_to_svg_and_png_with_units() {
         }
     }
     let f = d.join("s.toml");
-    std::fs::write(
-        &f,
-        format!(
-            "{LOOP}[output]\nplot = \"{}\"\n",
-            d.join("from_file.png").display()
-        ),
-    )
-    .unwrap();
-    let (code, _, err) = surge(&["run", f.to_str().unwrap()]);
+    std::fs::write(&f, format!("{LOOP}[output]\nplot = \"from_file.png\"\n")).unwrap();
+    let (code, _, err) = surge(&["run", f.to_str().unwrap(), "--out-dir", d.to_str().unwrap()]);
     assert_eq!(code, 0, "{err}");
     assert_eq!(
         &std::fs::read(d.join("from_file.png")).unwrap()[1..4],

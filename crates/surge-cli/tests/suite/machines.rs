@@ -192,7 +192,7 @@ fn malformed_map_files_exit_2_with_the_line() {
     );
     let (code, _, err) = surge(&["map", "/dev/zero"]);
     assert_eq!(code, 2);
-    assert!(err.contains("MiB") || err.contains("UTF-8"), "{err}");
+    assert!(err.contains("not a regular file"), "{err}");
 }
 
 #[test]

@@ -6,5 +6,6 @@ mod first_hour;
 mod fuzz_regressions;
 mod golden;
 mod machines;
+mod nothing_lost;
 mod report;
 mod scenarios;

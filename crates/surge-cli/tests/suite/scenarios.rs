@@ -157,7 +157,7 @@ fn malformed_scenarios_name_the_key_and_line() {
     .unwrap();
     for (p, needle) in [
         (big.clone(), "larger than"),
-        (std::path::PathBuf::from("/dev/zero"), "larger than"),
+        (std::path::PathBuf::from("/dev/zero"), "not a regular file"),
         (rnd.clone(), "random.toml"),
         (d.clone(), "directory"),
         (d.join("nope.toml"), "nope.toml"),
@@ -360,7 +360,7 @@ fn sharded_sweeps_merge_to_the_single_run_byte_for_byte() {
                 &parts[6],
             ]);
             assert_eq!(code, 2);
-            assert!(err.contains("30 expected"), "{err}");
+            assert!(err.contains("shard 1/7 is missing"), "{err}");
         }
     }
     for bad in ["0/3", "4/3", "x/2", "3"] {

@@ -59,6 +59,16 @@ pub fn read_map_file(path: &std::path::Path) -> Result<CompressorMap> {
         value: String::new(),
         reason,
     };
+    match std::fs::metadata(path) {
+        Ok(m) if m.is_dir() => return Err(io("a directory, not a file".into())),
+        Ok(m) if !m.is_file() => {
+            return Err(io(
+                "not a regular file (a FIFO, a device or a socket): maps are read from regular files"
+                    .into(),
+            ));
+        }
+        _ => {}
+    }
     let f = std::fs::File::open(path).map_err(|e| io(format!("cannot open: {e}")))?;
     let mut bytes = Vec::new();
     f.take(MAX_MAP_BYTES + 1)

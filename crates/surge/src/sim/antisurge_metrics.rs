@@ -1,7 +1,8 @@
 //! What a run did on the map: margins from the surge limit and control lines, the detector's
 //! surges, the rotor speed, and the operating point's path (docs/model.md §11).
 
-use super::trajectory::LoopResponse;
+use super::surge_detector::DetectedSurge;
+use super::trajectory::{LoopResponse, LoopSample};
 use crate::control::SurgeLines;
 use crate::error::Result;
 
@@ -62,50 +63,109 @@ impl AntiSurgeMetrics {
     /// assert!(m.min_sll_margin < m.path.iter().map(|p| lines.surge_margin(p.phi, p.psi)).fold(f64::MAX, f64::min) + 1e-15);
     /// ```
     pub fn of(run: &LoopResponse, lines: &SurgeLines, points: usize) -> Result<AntiSurgeMetrics> {
-        let t_end = run.last.t;
-        let dt = t_end / points.max(1) as f64;
-        let mut path = Vec::with_capacity(points + 2);
-        let mut m = AntiSurgeMetrics {
-            detected_surges: run.detections.len(),
-            first_detection_time: run.detections.first().map(|d| d.t),
-            latched_at: run.latched_at,
-            min_sll_margin: f64::INFINITY,
-            min_sll_margin_time: 0.0,
-            min_dev: f64::INFINITY,
-            min_dev_time: 0.0,
-            min_speed: f64::INFINITY,
-            final_speed: run.last.n,
-            sample_dt: dt,
-            path: vec![],
-        };
-        run.for_each_sample(dt, |s| {
-            let margin = lines.surge_margin(s.phi, s.psi);
-            if margin < m.min_sll_margin {
-                m.min_sll_margin = margin;
-                m.min_sll_margin_time = s.t;
-            }
-            let surges = run.detections.iter().filter(|d| d.t <= s.t).count() as u32;
-            let dev = lines.dev(s.phi, s.psi, surges);
-            if dev < m.min_dev {
-                m.min_dev = dev;
-                m.min_dev_time = s.t;
-            }
-            m.min_speed = m.min_speed.min(s.n);
-            path.push(PathPoint {
-                t: s.t,
-                phi: s.phi,
-                psi: s.psi,
-                n: s.n,
-                co: s.co,
-            });
+        let mut acc = AntiSurgeSampler::new(lines, run.last.t, points);
+        acc.first_pass(&run.detections, run.latched_at);
+        run.for_each_sample(acc.dt(), |s| {
+            acc.take(s);
             Ok(())
         })?;
-        m.path = path;
-        Ok(m)
+        Ok(acc.finish(&run.last))
     }
 
     /// Whether the run surged: the detector counted a surge.
     pub fn surged(&self) -> bool {
         self.detected_surges > 0
+    }
+}
+
+/// The metrics on the map gathered sample by sample (for a streamed run, whose trajectory is not
+/// kept): give it every sample of its grid ([`AntiSurgeSampler::dt`]), then the last.
+pub struct AntiSurgeSampler<'a> {
+    lines: &'a SurgeLines,
+    detections: Vec<f64>,
+    m: AntiSurgeMetrics,
+    path: Vec<PathPoint>,
+}
+
+impl<'a> AntiSurgeSampler<'a> {
+    /// For a run of `t_end`, read on `points` intervals.
+    pub fn new(lines: &'a SurgeLines, t_end: f64, points: usize) -> AntiSurgeSampler<'a> {
+        let dt = t_end / points.max(1) as f64;
+        AntiSurgeSampler {
+            lines,
+            detections: vec![],
+            m: AntiSurgeMetrics {
+                detected_surges: 0,
+                first_detection_time: None,
+                latched_at: None,
+                min_sll_margin: f64::INFINITY,
+                min_sll_margin_time: 0.0,
+                min_dev: f64::INFINITY,
+                min_dev_time: 0.0,
+                min_speed: f64::INFINITY,
+                final_speed: 0.0,
+                sample_dt: dt,
+                path: vec![],
+            },
+            path: Vec::with_capacity(points + 2),
+        }
+    }
+
+    /// The grid spacing.
+    pub fn dt(&self) -> f64 {
+        self.m.sample_dt
+    }
+
+    /// The detector's surges (they shift the control line: safety-on).
+    pub fn first_pass(&mut self, detections: &[DetectedSurge], latched_at: Option<f64>) {
+        self.detections = detections.iter().map(|d| d.t).collect();
+        self.m.detected_surges = detections.len();
+        self.m.first_detection_time = detections.first().map(|d| d.t);
+        self.m.latched_at = latched_at;
+    }
+
+    /// The next sample.
+    pub fn take(&mut self, s: &LoopSample) {
+        let m = &mut self.m;
+        let margin = self.lines.surge_margin(s.phi, s.psi);
+        if margin < m.min_sll_margin {
+            m.min_sll_margin = margin;
+            m.min_sll_margin_time = s.t;
+        }
+        let surges = self.detections.iter().filter(|t| **t <= s.t).count() as u32;
+        let dev = self.lines.dev(s.phi, s.psi, surges);
+        if dev < m.min_dev {
+            m.min_dev = dev;
+            m.min_dev_time = s.t;
+        }
+        m.min_speed = m.min_speed.min(s.n);
+        self.path.push(PathPoint {
+            t: s.t,
+            phi: s.phi,
+            psi: s.psi,
+            n: s.n,
+            co: s.co,
+        });
+    }
+
+    /// The metrics, with the run's last sample.
+    pub fn finish(self, last: &LoopSample) -> AntiSurgeMetrics {
+        let mut m = self.m;
+        m.final_speed = last.n;
+        m.path = self.path;
+        m
+    }
+}
+
+impl super::driver::SampleObserver for AntiSurgeSampler<'_> {
+    fn dt(&self) -> f64 {
+        self.m.sample_dt
+    }
+    fn first_pass(&mut self, detections: &[DetectedSurge], latched_at: Option<f64>) {
+        AntiSurgeSampler::first_pass(self, detections, latched_at);
+    }
+    fn sample(&mut self, s: &LoopSample) -> Result<()> {
+        self.take(s);
+        Ok(())
     }
 }

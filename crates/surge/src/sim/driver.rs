@@ -8,6 +8,7 @@ use super::monitors::{FaultMonitor, SensorMonitor, StuckValveMonitor};
 use super::scans::*;
 use super::surge_detector::DetectedSurge;
 use super::system::*;
+use super::trajectory::LoopSample;
 use super::trajectory::*;
 use crate::control::{Controller, ValveMode};
 use crate::error::{Result, SurgeError};
@@ -51,7 +52,7 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
     cfg: &LoopConfig,
     controller: &K,
 ) -> Result<LoopResponse> {
-    let raw = run_at_width(cfg, controller, true)?;
+    let raw = run_at_width(cfg, controller, Keep::All)?;
     let td0 = raw.td0;
     let segments = raw.segments;
     let mode_at = |ls: &LoopSegment, t: f64| {
@@ -88,6 +89,126 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
         detections: raw.detections,
         latched_at: raw.latched_at,
         drive_torque0: td0,
+        kept: true,
+    })
+}
+
+/// Watches a streamed run's signals on a grid: every [`dt`](SampleObserver::dt) from 0 (the
+/// final time also), as [`LoopResponse::for_each_sample`] walks a kept run.
+pub trait SampleObserver {
+    /// Grid spacing (> 0).
+    fn dt(&self) -> f64;
+    /// The first integration is done: what the detector found (the second finds the same).
+    fn first_pass(&mut self, _detections: &[DetectedSurge], _latched_at: Option<f64>) {}
+    /// The signals at the next grid time, in order (during the second integration).
+    fn sample(&mut self, s: &LoopSample) -> Result<()>;
+}
+
+/// Run the loop without keeping its trajectory: memory does not grow with the run's length.
+/// The metrics are those of [`simulate_loop`], bit for bit (the loop is integrated twice, see
+/// the metrics' two passes); the signals are handed to `observers` on their grids during the
+/// second integration. The response holds the last step only: reading signals off it
+/// elsewhere than its end is an error.
+///
+/// ```
+/// use surge::control::Mras;
+/// use surge::sim::{simulate_loop, simulate_loop_streamed, LoopConfig, LoopSample, SampleObserver};
+/// struct Ys(Vec<f64>);
+/// impl SampleObserver for Ys {
+///     fn dt(&self) -> f64 { 0.5 }
+///     fn sample(&mut self, s: &LoopSample) -> surge::Result<()> { self.0.push(s.y); Ok(()) }
+/// }
+/// let cfg = LoopConfig::paper(0.35);
+/// let k = Mras::new(1.0).unwrap();
+/// let mut ys = Ys(vec![]);
+/// let streamed = simulate_loop_streamed(&cfg, &k, &mut [&mut ys]).unwrap();
+/// let kept = simulate_loop(&cfg, &k).unwrap();
+/// assert_eq!(streamed.metrics, kept.metrics);
+/// assert_eq!(ys.0, kept.sample(0.5).unwrap().iter().map(|s| s.y).collect::<Vec<_>>());
+/// ```
+pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
+    cfg: &LoopConfig,
+    controller: &K,
+    observers: &mut [&mut dyn SampleObserver],
+) -> Result<LoopResponse> {
+    for o in observers.iter() {
+        crate::error::require_positive("dt", o.dt())?;
+    }
+    let eval = |ls: &LoopSegment, t: f64, td0: f64| {
+        stored_system(cfg, controller, ls, td0)
+            .evaluate(t, &ls.seg.eval(t))
+            .sample
+    };
+    let mut first = super::metrics::FirstPass::new(cfg);
+    let mut sink_a = |ls: &LoopSegment, td0: f64| first.push(ls, &|l, t| eval(l, t, td0));
+    let raw_a = run_at_width(cfg, controller, Keep::Sink(&mut sink_a))?;
+    for o in observers.iter_mut() {
+        o.first_pass(&raw_a.detections, raw_a.latched_at);
+    }
+    let mut second = super::metrics::SecondPass::new(first.second_pass_input());
+    let t_end = cfg.t_end;
+    // Per sampler: the next grid index, its last one, the last time visited.
+    let mut grid: Vec<(f64, usize, usize, f64)> = observers
+        .iter()
+        .map(|o| {
+            let dt = o.dt();
+            (
+                dt,
+                0,
+                (t_end / dt + 1e-9).floor() as usize,
+                f64::NEG_INFINITY,
+            )
+        })
+        .collect();
+    let mut sink_b = |ls: &LoopSegment, td0: f64| -> Result<()> {
+        let eval = |l: &LoopSegment, t: f64| eval(l, t, td0);
+        second.push(ls, &eval)?;
+        for (o, g) in observers.iter_mut().zip(grid.iter_mut()) {
+            while g.1 <= g.2 {
+                let t = (g.1 as f64 * g.0).min(t_end);
+                if t > ls.seg.t1 {
+                    break;
+                }
+                o.sample(&eval(ls, t))?;
+                g.3 = t;
+                g.1 += 1;
+            }
+        }
+        Ok(())
+    };
+    let raw = run_at_width(cfg, controller, Keep::Sink(&mut sink_b))?;
+    let last_seg = raw.segments.last().ok_or(SurgeError::InvalidData {
+        name: "run".into(),
+        reason: "no steps taken".into(),
+    })?;
+    let td0 = raw.td0;
+    let eval = |l: &LoopSegment, t: f64| eval(l, t, td0);
+    let last = eval(last_seg, last_seg.seg.t1);
+    for (o, g) in observers.iter_mut().zip(grid.iter()) {
+        if last_seg.seg.t1 - g.3 > 1e-9 * g.0 {
+            o.sample(&last)?;
+        }
+    }
+    let (mut metrics, surge_events) =
+        super::metrics::finish(first, second, &eval, last_seg.seg.y1[ISE])?;
+    if cfg.detector.is_some() {
+        metrics.detector_events = raw.detections.len();
+    }
+    metrics.surge_detected |= metrics.detector_events > 0;
+    Ok(LoopResponse {
+        config: std::sync::Arc::new(cfg.clone()),
+        controller: std::sync::Arc::new(controller.clone()),
+        segments: raw.segments,
+        switches: raw.switches,
+        stats: raw.stats,
+        faults: raw.faults,
+        metrics,
+        surge_events,
+        last,
+        detections: raw.detections,
+        latched_at: raw.latched_at,
+        drive_torque0: td0,
+        kept: false,
     })
 }
 
@@ -102,7 +223,7 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
 /// assert_eq!(a.sample.y, b.last.y);
 /// ```
 pub fn simulate_loop_final<K: Controller>(cfg: &LoopConfig, controller: &K) -> Result<LoopFinal> {
-    let raw = run_at_width(cfg, controller, false)?;
+    let raw = run_at_width(cfg, controller, Keep::End)?;
     let ls = raw.segments.last().ok_or(SurgeError::InvalidData {
         name: "run".into(),
         reason: "no steps taken".into(),
@@ -129,7 +250,7 @@ pub(crate) struct RawRun {
 }
 
 /// Run the loop at the width its controller and plant need.
-fn run_at_width<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> Result<RawRun> {
+fn run_at_width<K: Controller>(cfg: &LoopConfig, controller: &K, keep: Keep<'_>) -> Result<RawRun> {
     match loop_width(controller.states(), has_shaft(cfg))? {
         CORE_STATES => run_loop::<K, CORE_STATES>(cfg, controller, keep),
         SHAFT_STATES => run_loop::<K, SHAFT_STATES>(cfg, controller, keep),
@@ -137,11 +258,25 @@ fn run_at_width<K: Controller>(cfg: &LoopConfig, controller: &K, keep: bool) -> 
     }
 }
 
+/// What a run does with its steps.
+pub(crate) enum Keep<'a> {
+    /// Store every step (the trajectory).
+    All,
+    /// Only the end.
+    End,
+    /// Hand every step to a sink as it is taken, store none (the last is returned).
+    /// (The sink is also told the drive torque that holds the start at rest.)
+    Sink(&'a mut dyn FnMut(&LoopSegment, f64) -> Result<()>),
+}
+
 pub(crate) fn run_loop<K: Controller, const N: usize>(
     cfg: &LoopConfig,
     controller: &K,
-    keep: bool,
+    mut keep_mode: Keep<'_>,
 ) -> Result<RawRun> {
+    // Dense output is built where steps are stored or handed on.
+    let keep = !matches!(keep_mode, Keep::End);
+    let mut sunk: Option<LoopSegment> = None;
     cfg.validate()?;
     let d0 = cfg.d0();
     let (mut s0, td0) = initial_state::<K, N>(cfg, controller, d0)?;
@@ -251,15 +386,25 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                      (t1, y1): (f64, &[f64; N]),
                      seg: Option<&DenseSegment<N>>,
                      sys: &LoopSystem<'_, K, N>,
-                     mode: Option<ValveMode>| {
+                     mode: Option<ValveMode>|
+     -> Result<()> {
         match seg {
-            Some(seg) if keep => segments.push(LoopSegment {
-                seg: widen(seg),
-                mode,
-                u_held: sys.u_held,
-                faults: sys.faults,
-                surges: sys.surges,
-            }),
+            Some(seg) if keep => {
+                let ls = LoopSegment {
+                    seg: widen(seg),
+                    mode,
+                    u_held: sys.u_held,
+                    faults: sys.faults,
+                    surges: sys.surges,
+                };
+                match &mut keep_mode {
+                    Keep::Sink(sink) => {
+                        sink(&ls, td0)?;
+                        sunk = Some(ls);
+                    }
+                    _ => segments.push(ls),
+                }
+            }
             _ => {
                 last = Some(LastStep {
                     t1,
@@ -271,6 +416,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 })
             }
         }
+        Ok(())
     };
     // The valve's switches at co_min and co_max are located as events on DOPRI5's interpolant
     // (the mode is carried); RK4, and a stroke-limited valve whose command is clamped to its
@@ -320,7 +466,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 y1: y,
                 r: [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
             };
-            store(&mut segments, (tb, &y), Some(&seg), &sys, sys.mode);
+            store(&mut segments, (tb, &y), Some(&seg), &sys, sys.mode)?;
             (t_at, y_at) = (tb, y);
         } else {
             let (t1, y1) = stepper.advance(&sys, tb)?;
@@ -363,7 +509,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                     Some(&cut),
                     &sys,
                     Some(mode),
-                );
+                )?;
                 let new_mode = match (hit.index, mode) {
                     (0, ValveMode::Low) => ValveMode::Linear,
                     (0, _) => ValveMode::Low,
@@ -391,7 +537,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 continue;
             }
             let seg = if keep { Some(stepper.dense()) } else { None };
-            store(&mut segments, (t1, &y1), seg, &sys, sys.mode);
+            store(&mut segments, (t1, &y1), seg, &sys, sys.mode)?;
             check_stored(segments.len(), t1)?;
             (t_at, y_at) = (t1, y1);
             if cfg.faults.valve_stuck_at.is_some() {
@@ -415,6 +561,9 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         }
     }
     let stats = stepper.stats();
+    if let Some(ls) = sunk {
+        segments.push(ls);
+    }
     if let Some(l) = last {
         // Only its end is read (the final state and the signals there).
         let end = DenseSegment {

@@ -1,4 +1,11 @@
-//! Metrics of a closed-loop run, read off the dense output (crossings located by root finding).
+//! Metrics of a closed-loop run, read off the dense output as it goes (crossings located by root
+//! finding on the steps at hand).
+//!
+//! Two passes over the steps, each holding only the last few: the first finds everything but
+//! the settling time and the oscillation's period, which need the final value and the
+//! oscillation's mid level; the second finds those. A run that keeps its trajectory makes both
+//! passes over its stored steps; a streamed run integrates twice and keeps nothing, so its
+//! memory does not grow with its length. Both give the same numbers, bit for bit.
 
 use super::config::LoopConfig;
 use super::loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
@@ -10,238 +17,447 @@ use crate::ode::find_root;
 /// Sub-samples per step for locating extrema and crossings (each refined by root finding).
 const SUB: usize = 4;
 
-pub(crate) fn compute_metrics(
-    cfg: &LoopConfig,
-    segments: &[LoopSegment],
-    eval: &dyn Fn(&LoopSegment, f64) -> LoopSample,
-    ise: f64,
-) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
-    let at = |t: f64| -> LoopSample {
-        let i = segments
-            .partition_point(|s| s.seg.t1 < t)
-            .min(segments.len() - 1);
-        eval(&segments[i], t)
+/// Steps kept for the root finding across a step boundary (zero-length steps at events
+/// included).
+const RECENT: usize = 4;
+
+/// How a stored step's signals are read.
+pub(crate) type Eval<'a> = &'a dyn Fn(&LoopSegment, f64) -> LoopSample;
+
+/// The signals at `t` on the first of `segs` that ends at or after `t` (the last one past it).
+fn at_in(segs: &[LoopSegment], eval: Eval<'_>, t: f64) -> LoopSample {
+    let i = segs.partition_point(|s| s.seg.t1 < t).min(segs.len() - 1);
+    eval(&segs[i], t)
+}
+
+/// The surge line at the current speed: the start speed's line moved by the fan laws
+/// (`phi_s ∝ N`); at constant speed the line itself.
+fn line_at(line: f64, first: Option<&LoopSample>, s: &LoopSample) -> f64 {
+    let n0 = match first {
+        Some(f) if f.n > 0.0 => f.n,
+        _ => 1.0,
     };
-    // Sub-sampled series.
-    let mut pts: Vec<LoopSample> = Vec::with_capacity(segments.len() * SUB + 1);
-    let mut saturated = 0.0;
-    for (n, ls) in segments.iter().enumerate() {
-        let (t0, t1) = (ls.seg.t0, ls.seg.t1);
-        let start = if n == 0 { 0 } else { 1 };
-        for j in start..=SUB {
-            let t = t0 + (t1 - t0) * j as f64 / SUB as f64;
-            let s = eval(ls, t);
-            if [s.y, s.x, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.ym]
-                .iter()
-                .any(|v| !v.is_finite())
-            {
-                return Err(SurgeError::NonFiniteState { t });
-            }
-            pts.push(s);
+    if s.n > 0.0 { line * s.n / n0 } else { line }
+}
+
+fn root(a: f64, b: f64, f: &dyn Fn(f64) -> f64) -> f64 {
+    find_root(f, a, f(a), b, f(b), 1e-13 * b.max(1.0)).clamp(a, b)
+}
+
+/// The last few steps, oldest first.
+#[derive(Default)]
+struct Recent {
+    segs: Vec<LoopSegment>,
+}
+
+impl Recent {
+    fn push(&mut self, ls: &LoopSegment) {
+        if self.segs.len() == RECENT {
+            self.segs.remove(0);
         }
+        self.segs.push(*ls);
+    }
+}
+
+/// The sub-samples of one step (the first step also its start), checked finite.
+fn samples_of(
+    n: usize,
+    ls: &LoopSegment,
+    eval: Eval<'_>,
+    mut f: impl FnMut(LoopSample),
+) -> Result<()> {
+    let (t0, t1) = (ls.seg.t0, ls.seg.t1);
+    let start = if n == 0 { 0 } else { 1 };
+    for j in start..=SUB {
+        let t = t0 + (t1 - t0) * j as f64 / SUB as f64;
+        let s = eval(ls, t);
+        if [s.y, s.x, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.ym]
+            .iter()
+            .any(|v| !v.is_finite())
+        {
+            return Err(SurgeError::NonFiniteState { t });
+        }
+        f(s);
+    }
+    Ok(())
+}
+
+/// The first pass: everything but the settling time and the period.
+pub(crate) struct FirstPass<'c> {
+    cfg: &'c LoopConfig,
+    steps: usize,
+    recent: Recent,
+    first: Option<LoopSample>,
+    prev: Option<LoopSample>,
+    saturated: f64,
+    // The minimum of y: its sample, the samples either side, and the steps around it.
+    min_y: f64,
+    min_t: f64,
+    min_a: f64,
+    min_b: Option<f64>,
+    min_segs: Vec<LoopSegment>,
+    peak_after: f64,
+    time_below: f64,
+    max_gain_change: f64,
+    min_phi: f64,
+    min_phi_time: f64,
+    window_from: f64,
+    wmin: f64,
+    wmax: f64,
+    in_window: usize,
+    events: Vec<SurgeEvent>,
+    min_margin: f64,
+    min_margin_api: f64,
+    after_line: Option<(f64, f64)>,
+    detector: Option<(super::surge_detector::SurgeDetectorState, f64, usize)>,
+}
+
+/// What the first pass hands the second.
+#[derive(Clone, Copy)]
+pub(crate) struct SecondPassInput {
+    yf: f64,
+    band: f64,
+    mid: f64,
+    window_from: f64,
+}
+
+impl<'c> FirstPass<'c> {
+    pub(crate) fn new(cfg: &'c LoopConfig) -> FirstPass<'c> {
+        // The oscillation is measured over the run's last third (its steps end at t_end).
+        let window_from = cfg.t_end - cfg.t_end / 3.0;
+        let detector = cfg.detector.is_none().then(|| {
+            (
+                super::surge_detector::SurgeDetectorState::new(
+                    super::surge_detector::SurgeDetector::default(),
+                ),
+                f64::NEG_INFINITY,
+                0,
+            )
+        });
+        FirstPass {
+            cfg,
+            steps: 0,
+            recent: Recent::default(),
+            first: None,
+            prev: None,
+            saturated: 0.0,
+            min_y: f64::INFINITY,
+            min_t: 0.0,
+            min_a: 0.0,
+            min_b: None,
+            min_segs: Vec::new(),
+            peak_after: f64::NEG_INFINITY,
+            time_below: 0.0,
+            max_gain_change: 0.0,
+            min_phi: f64::INFINITY,
+            min_phi_time: 0.0,
+            window_from,
+            wmin: f64::INFINITY,
+            wmax: f64::NEG_INFINITY,
+            in_window: 0,
+            events: Vec::new(),
+            min_margin: f64::INFINITY,
+            min_margin_api: f64::INFINITY,
+            after_line: None,
+            detector,
+        }
+    }
+
+    /// The surge line at the current speed (see [`line_at`]).
+    fn line_at(&self, s: &LoopSample) -> f64 {
+        line_at(self.cfg.surge_line, self.first.as_ref(), s)
+    }
+
+    /// Take the next step.
+    pub(crate) fn push(&mut self, ls: &LoopSegment, eval: Eval<'_>) -> Result<()> {
+        self.recent.push(ls);
+        let n = self.steps;
+        self.steps += 1;
+        let mut pts = Vec::with_capacity(SUB + 1);
+        samples_of(n, ls, eval, |s| pts.push(s))?;
+        for s in pts {
+            self.point(s, eval);
+        }
+        let (t0, t1) = (ls.seg.t0, ls.seg.t1);
         let mode = ls
             .mode
-            .unwrap_or_else(|| cfg.valve.mode_of(ls.seg.eval(0.5 * (t0 + t1))[0]));
+            .unwrap_or_else(|| self.cfg.valve.mode_of(ls.seg.eval(0.5 * (t0 + t1))[0]));
         if mode != ValveMode::Linear {
-            saturated += t1 - t0;
+            self.saturated += t1 - t0;
         }
+        // The step after the minimum's sample, where that sample ends a step.
+        if self.min_b.is_some() && self.min_segs.last().map(|l| l.seg.t1) != Some(t1) {
+            let needed = self.min_b.is_some_and(|b| b > self.min_segs_end());
+            if needed {
+                self.min_segs.push(*ls);
+            }
+        }
+        Ok(())
     }
-    let first = pts[0];
-    let last = *pts.last().unwrap_or(&first);
-    let t_total = last.t - first.t;
-    let y_of = |t: f64| at(t).y;
-    let root = |a: &LoopSample, b: &LoopSample, f: &dyn Fn(f64) -> f64| -> f64 {
-        find_root(f, a.t, f(a.t), b.t, f(b.t), 1e-13 * b.t.max(1.0)).clamp(a.t, b.t)
-    };
-    // Minimum of y, refined by golden-section search around the best sample.
-    let (imin, _) =
-        pts.iter().enumerate().fold(
-            (0, f64::INFINITY),
-            |acc, (i, s)| if s.y < acc.1 { (i, s.y) } else { acc },
-        );
-    let (mut a, mut b) = (
-        pts[imin.saturating_sub(1)].t,
-        pts[(imin + 1).min(pts.len() - 1)].t,
-    );
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        if b - a < 1e-13 {
-            break;
+
+    fn min_segs_end(&self) -> f64 {
+        self.min_segs
+            .last()
+            .map(|l| l.seg.t1)
+            .unwrap_or(f64::NEG_INFINITY)
+    }
+
+    fn point(&mut self, s: LoopSample, eval: Eval<'_>) {
+        let first = *self.first.get_or_insert(s);
+        let line = self.cfg.surge_line;
+        let recent = &self.recent.segs;
+        let y_of = |t: f64| at_in(recent, eval, t).y;
+        if let Some(p) = self.prev {
+            // Time below the surge line.
+            let (fa, fb) = (p.y - line, s.y - line);
+            if fa < 0.0 && fb < 0.0 {
+                self.time_below += s.t - p.t;
+            } else if (fa < 0.0) != (fb < 0.0) {
+                let tc = root(p.t, s.t, &|t| y_of(t) - line);
+                self.time_below += if fa < 0.0 { tc - p.t } else { s.t - tc };
+            }
+            // Excursions through the surge line (at the current speed) and flow reversals.
+            let (la, lb) = (self.line_at(&p), self.line_at(&s));
+            if p.phi >= la && s.phi < lb {
+                let f0 = self.first;
+                let f = |t: f64| {
+                    let x = at_in(recent, eval, t);
+                    x.phi - line_at(line, f0.as_ref(), &x)
+                };
+                let t = root(p.t, s.t, &f);
+                self.events.push(SurgeEvent {
+                    t,
+                    kind: SurgeEventKind::Surge,
+                });
+            }
+            if p.phi >= 0.0 && s.phi < 0.0 {
+                let t = root(p.t, s.t, &|t| at_in(recent, eval, t).phi);
+                self.events.push(SurgeEvent {
+                    t,
+                    kind: SurgeEventKind::FlowReversal,
+                });
+            }
+            if self.min_b.is_none() && p.t == self.min_t && p.y == self.min_y {
+                self.min_b = Some(s.t);
+            }
         }
-        let c = b - gr * (b - a);
-        let d = a + gr * (b - a);
-        if y_of(c) < y_of(d) {
-            b = d;
+        // The minimum of y (the first sample that attains it) and the peak after it.
+        if s.y < self.min_y {
+            self.min_y = s.y;
+            self.min_t = s.t;
+            self.min_a = self.prev.map(|p| p.t).unwrap_or(s.t);
+            self.min_b = None;
+            self.min_segs = self.recent.segs.clone();
+            self.peak_after = s.y;
         } else {
-            a = c;
+            self.peak_after = self.peak_after.max(s.y);
         }
-    }
-    let t_mid = 0.5 * (a + b);
-    let (min_y_time, min_y) = if y_of(t_mid) < pts[imin].y {
-        (t_mid, y_of(t_mid))
-    } else {
-        (pts[imin].t, pts[imin].y)
-    };
-    // Time below the surge line.
-    let line = cfg.surge_line;
-    let below = |t: f64| y_of(t) - line;
-    let mut time_below = 0.0;
-    for w in pts.windows(2) {
-        let (fa, fb) = (w[0].y - line, w[1].y - line);
-        if fa < 0.0 && fb < 0.0 {
-            time_below += w[1].t - w[0].t;
-        } else if (fa < 0.0) != (fb < 0.0) {
-            let tc = root(&w[0], &w[1], &below);
-            time_below += if fa < 0.0 { tc - w[0].t } else { w[1].t - tc };
-        }
-    }
-    // Settling time: last exit from the 2 % band around the final value.
-    let yf = last.y;
-    let band = 0.02 * yf.abs();
-    let outside = |t: f64| (y_of(t) - yf).abs() - band;
-    let settling_time = match pts.iter().rposition(|s| (s.y - yf).abs() > band) {
-        None => Some(0.0),
-        Some(i) if i + 1 >= pts.len() => None,
-        Some(i) => Some(root(&pts[i], &pts[i + 1], &outside)),
-    };
-    let peak_after = pts[imin..]
-        .iter()
-        .map(|s| s.y)
-        .fold(f64::NEG_INFINITY, f64::max);
-    let overshoot_percent = if yf != 0.0 {
-        ((peak_after - yf).max(0.0) / yf.abs()) * 100.0
-    } else {
-        0.0
-    };
-    let k0 = [first.k1, first.k2, first.k3];
-    let max_gain_change = pts
-        .iter()
-        .map(|s| {
+        let k0 = [first.k1, first.k2, first.k3];
+        self.max_gain_change = self.max_gain_change.max(
             (s.k1 - k0[0])
                 .abs()
                 .max((s.k2 - k0[1]).abs())
-                .max((s.k3 - k0[2]).abs())
-        })
-        .fold(0.0, f64::max);
-    let min_phi = pts.iter().map(|s| s.phi).fold(f64::INFINITY, f64::min);
-    let window: Vec<&LoopSample> = pts
-        .iter()
-        .filter(|s| s.t >= last.t - t_total / 3.0)
-        .collect();
-    let (wmin, wmax) = window
-        .iter()
-        .fold((f64::INFINITY, f64::NEG_INFINITY), |acc, s| {
-            (acc.0.min(s.phi), acc.1.max(s.phi))
-        });
-    let amplitude = if window.is_empty() {
-        0.0
-    } else {
-        0.5 * (wmax - wmin)
-    };
-    let mid = 0.5 * (wmax + wmin);
-    // Crossings of the mid level in either direction: half periods.
-    let crossings: Vec<f64> = window
-        .windows(2)
-        .filter(|w| (w[0].phi < mid) != (w[1].phi < mid))
-        .map(|w| w[0].t + (w[1].t - w[0].t) * (mid - w[0].phi) / (w[1].phi - w[0].phi))
-        .collect();
-    let n = crossings.len();
-    let period = (n >= 2 && amplitude > 1e-6)
-        .then(|| 2.0 * (crossings[n - 1] - crossings[0]) / (n - 1) as f64);
-    // The surge line at the current speed: the start speed's line moved by the fan laws
-    // (`phi_s ∝ N`); at constant speed the line itself.
-    let n0 = if pts[0].n > 0.0 { pts[0].n } else { 1.0 };
-    let line_at = |s: &LoopSample| if s.n > 0.0 { line * s.n / n0 } else { line };
-    // Excursions through the surge line (at the current speed) and flow reversals.
-    let mut events = Vec::new();
-    for w in pts.windows(2) {
-        let (la, lb) = (line_at(&w[0]), line_at(&w[1]));
-        if w[0].phi >= la && w[1].phi < lb {
-            let f = |t: f64| {
-                let s = at(t);
-                s.phi - line_at(&s)
-            };
-            events.push(SurgeEvent {
-                t: root(&w[0], &w[1], &f),
-                kind: SurgeEventKind::Surge,
-            });
+                .max((s.k3 - k0[2]).abs()),
+        );
+        if s.phi < self.min_phi {
+            self.min_phi = s.phi;
+            self.min_phi_time = s.t;
         }
-        if w[0].phi >= 0.0 && w[1].phi < 0.0 {
-            let f = |t: f64| at(t).phi;
-            events.push(SurgeEvent {
-                t: root(&w[0], &w[1], &f),
-                kind: SurgeEventKind::FlowReversal,
-            });
+        if s.t >= self.window_from {
+            self.wmin = self.wmin.min(s.phi);
+            self.wmax = self.wmax.max(s.phi);
+            self.in_window += 1;
         }
-    }
-    let (min_margin, min_margin_api) = pts.iter().fold((f64::INFINITY, f64::INFINITY), |acc, s| {
-        let l = line_at(s);
+        let l = self.line_at(&s);
         let api = if s.phi > 0.0 {
             (s.phi - l) / s.phi
         } else {
             f64::NEG_INFINITY
         };
-        (acc.0.min((s.phi - l) / l), acc.1.min(api))
-    });
+        self.min_margin = self.min_margin.min((s.phi - l) / l);
+        self.min_margin_api = self.min_margin_api.min(api);
+        if self.after_line.is_none() && s.y >= line {
+            self.after_line = Some((f64::INFINITY, 0.0));
+        }
+        if let Some(m) = &mut self.after_line {
+            if s.y < m.0 {
+                *m = (s.y, s.t);
+            }
+        }
+        // The default surge detector (§11) at its scan time, as the instrument sees the flow.
+        if let Some((det, next, count)) = &mut self.detector {
+            if s.t >= *next {
+                *next = s.t + det.settings.scan;
+                *count += usize::from(det.update(s.t, s.phi).is_some());
+            }
+        }
+        self.prev = Some(s);
+    }
+
+    /// What the second pass needs.
+    pub(crate) fn second_pass_input(&self) -> SecondPassInput {
+        let yf = self.prev.map(|p| p.y).unwrap_or(0.0);
+        SecondPassInput {
+            yf,
+            band: 0.02 * yf.abs(),
+            mid: 0.5 * (self.wmax + self.wmin),
+            window_from: self.window_from,
+        }
+    }
+}
+
+/// The second pass: the settling time (the last exit from the 2 % band around the final
+/// value) and the oscillation's half periods (crossings of its mid level).
+pub(crate) struct SecondPass {
+    input: SecondPassInput,
+    steps: usize,
+    recent: Recent,
+    prev: Option<LoopSample>,
+    prev_outside: bool,
+    ever_outside: bool,
+    settling: Option<f64>,
+    crossings: usize,
+    first_crossing: f64,
+    last_crossing: f64,
+}
+
+impl SecondPass {
+    pub(crate) fn new(input: SecondPassInput) -> SecondPass {
+        SecondPass {
+            input,
+            steps: 0,
+            recent: Recent::default(),
+            prev: None,
+            prev_outside: false,
+            ever_outside: false,
+            settling: None,
+            crossings: 0,
+            first_crossing: 0.0,
+            last_crossing: 0.0,
+        }
+    }
+
+    /// Take the next step.
+    pub(crate) fn push(&mut self, ls: &LoopSegment, eval: Eval<'_>) -> Result<()> {
+        self.recent.push(ls);
+        let n = self.steps;
+        self.steps += 1;
+        let mut pts = Vec::with_capacity(SUB + 1);
+        samples_of(n, ls, eval, |s| pts.push(s))?;
+        let SecondPassInput {
+            yf,
+            band,
+            mid,
+            window_from,
+        } = self.input;
+        for s in pts {
+            if let Some(p) = self.prev {
+                if self.prev_outside {
+                    let recent = &self.recent.segs;
+                    let outside = |t: f64| (at_in(recent, eval, t).y - yf).abs() - band;
+                    self.settling = Some(root(p.t, s.t, &outside));
+                }
+                if p.t >= window_from && (p.phi < mid) != (s.phi < mid) {
+                    let c = p.t + (s.t - p.t) * (mid - p.phi) / (s.phi - p.phi);
+                    if self.crossings == 0 {
+                        self.first_crossing = c;
+                    }
+                    self.last_crossing = c;
+                    self.crossings += 1;
+                }
+            }
+            self.prev_outside = (s.y - yf).abs() > band;
+            self.ever_outside |= self.prev_outside;
+            self.prev = Some(s);
+        }
+        Ok(())
+    }
+}
+
+/// Both passes' results as the run's metrics and its surge events.
+pub(crate) fn finish(
+    a: FirstPass<'_>,
+    b: SecondPass,
+    eval: Eval<'_>,
+    ise: f64,
+) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
+    let (Some(first), Some(last)) = (a.first, a.prev) else {
+        return Err(SurgeError::InvalidData {
+            name: "run".into(),
+            reason: "no steps taken".into(),
+        });
+    };
+    let t_total = last.t - first.t;
+    // The minimum of y, refined by golden-section search between the samples either side.
+    let segs = &a.min_segs;
+    let y_of = |t: f64| at_in(segs, eval, t).y;
+    let (mut lo, mut hi) = (a.min_a, a.min_b.unwrap_or(a.min_t));
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        if hi - lo < 1e-13 {
+            break;
+        }
+        let c = hi - gr * (hi - lo);
+        let d = lo + gr * (hi - lo);
+        if y_of(c) < y_of(d) {
+            hi = d;
+        } else {
+            lo = c;
+        }
+    }
+    let t_mid = 0.5 * (lo + hi);
+    let (min_y_time, min_y) = if y_of(t_mid) < a.min_y {
+        (t_mid, y_of(t_mid))
+    } else {
+        (a.min_t, a.min_y)
+    };
+    let yf = last.y;
+    let settling_time = if !b.ever_outside {
+        Some(0.0)
+    } else if b.prev_outside {
+        None
+    } else {
+        b.settling
+    };
+    let overshoot_percent = if yf != 0.0 {
+        ((a.peak_after - yf).max(0.0) / yf.abs()) * 100.0
+    } else {
+        0.0
+    };
+    let amplitude = if a.in_window == 0 {
+        0.0
+    } else {
+        0.5 * (a.wmax - a.wmin)
+    };
+    let n = b.crossings;
+    let period = (n >= 2 && amplitude > 1e-6)
+        .then(|| 2.0 * (b.last_crossing - b.first_crossing) / (n - 1) as f64);
+    let mut events = a.events;
     let count = |k: SurgeEventKind| events.iter().filter(|e| e.kind == k).count();
     let (surge_count, flow_reversal_count) = (
         count(SurgeEventKind::Surge),
         count(SurgeEventKind::FlowReversal),
     );
-    let min_phi_time = pts
-        .iter()
-        .fold((f64::INFINITY, 0.0), |acc, s| {
-            if s.phi < acc.0 { (s.phi, s.t) } else { acc }
-        })
-        .1;
-    let after = pts.iter().position(|s| s.y >= line);
-    let (min_y_after_line, min_y_after_line_time) = match after {
-        Some(i) => {
-            let m = pts[i..].iter().fold((f64::INFINITY, 0.0), |acc, s| {
-                if s.y < acc.0 { (s.y, s.t) } else { acc }
-            });
-            (Some(m.0), Some(m.1))
-        }
-        None => (None, None),
-    };
-    // The surge detector (§11: a fast drop of the flow within its window, or a reversal): the
-    // case's own runs in the loop (the driver counts it); without one, the default detector
-    // scans the recorded samples here.
-    let detector_events = if cfg.detector.is_none() {
-        let mut det = super::surge_detector::SurgeDetectorState::new(
-            super::surge_detector::SurgeDetector::default(),
-        );
-        // at the detector's scan time, as the instrument sees the flow
-        let scan = det.settings.scan;
-        let mut next = f64::NEG_INFINITY;
-        let mut count = 0;
-        for s in &pts {
-            if s.t >= next {
-                next = s.t + scan;
-                count += usize::from(det.update(s.t, s.phi).is_some());
-            }
-        }
-        count
-    } else {
-        0
-    };
+    let detector_events = a.detector.map(|d| d.2).unwrap_or(0);
     // A sustained surge cycle: a periodic oscillation that reaches left of the surge line at the
     // current speed (a controller hunting right of the line is neither surge nor an excursion).
-    let sustained = amplitude > 0.005 && period.is_some() && wmin < line_at(&last);
-    events.sort_by(|a, b| a.t.total_cmp(&b.t));
+    let line_last = line_at(a.cfg.surge_line, Some(&first), &last);
+    let sustained = amplitude > 0.005 && period.is_some() && a.wmin < line_last;
+    events.sort_by(|x, y| x.t.total_cmp(&y.t));
+    let min_phi = a.min_phi;
     let metrics = LoopMetrics {
         final_y: yf,
         final_k: [last.k1, last.k2, last.k3],
         min_y,
         min_y_time,
-        time_below_surge_line: time_below,
-        surge_line: line,
+        time_below_surge_line: a.time_below,
+        surge_line: a.cfg.surge_line,
         settling_time,
         overshoot_percent,
         ise,
-        max_gain_change,
+        max_gain_change: a.max_gain_change,
         valve_saturated_fraction: if t_total > 0.0 {
-            saturated / t_total
+            a.saturated / t_total
         } else {
             0.0
         },
@@ -264,11 +480,29 @@ pub(crate) fn compute_metrics(
             .iter()
             .find(|e| e.kind == SurgeEventKind::Surge)
             .map(|e| e.t),
-        min_phi_time,
-        min_surge_margin: min_margin,
-        min_surge_margin_api: (min_phi > 0.0).then_some(min_margin_api),
-        min_y_after_line,
-        min_y_after_line_time,
+        min_phi_time: a.min_phi_time,
+        min_surge_margin: a.min_margin,
+        min_surge_margin_api: (min_phi > 0.0).then_some(a.min_margin_api),
+        min_y_after_line: a.after_line.map(|m| m.0),
+        min_y_after_line_time: a.after_line.map(|m| m.1),
     };
     Ok((metrics, events))
+}
+
+/// The metrics of a run whose steps are all stored: both passes over them.
+pub(crate) fn compute_metrics(
+    cfg: &LoopConfig,
+    segments: &[LoopSegment],
+    eval: Eval<'_>,
+    ise: f64,
+) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
+    let mut a = FirstPass::new(cfg);
+    for ls in segments {
+        a.push(ls, eval)?;
+    }
+    let mut b = SecondPass::new(a.second_pass_input());
+    for ls in segments {
+        b.push(ls, eval)?;
+    }
+    finish(a, b, eval, ise)
 }

@@ -20,12 +20,14 @@ mod trajectory;
 mod trip_study;
 mod user_plant;
 
-pub use antisurge_metrics::{AntiSurgeMetrics, PathPoint};
+pub use antisurge_metrics::{AntiSurgeMetrics, AntiSurgeSampler, PathPoint};
 pub use config::{
     CoupledPlant, LoopConfig, Measurement, Plant, Solver, StartPreset, paper_surge_line,
     scaled_characteristic,
 };
-pub use driver::{MAX_STORED_STEPS, simulate_loop, simulate_loop_final};
+pub use driver::{
+    MAX_STORED_STEPS, SampleObserver, simulate_loop, simulate_loop_final, simulate_loop_streamed,
+};
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use layout::LOOP_STATES;
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};

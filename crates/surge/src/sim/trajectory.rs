@@ -98,6 +98,9 @@ pub struct LoopResponse {
     pub latched_at: Option<f64>,
     /// The drive torque that holds the start at rest (0 without a shaft).
     pub drive_torque0: f64,
+    /// Whether every step is kept (false for [`simulate_loop_streamed`](crate::sim::simulate_loop_streamed):
+    /// then only the last step is, and reading signals elsewhere is an error).
+    pub kept: bool,
 }
 
 impl std::fmt::Debug for LoopResponse {
@@ -216,6 +219,7 @@ impl LoopResponse {
     ) -> Result<()> {
         let (cfg, controller) = (&*self.config, &*self.controller);
         require_positive("dt", dt)?;
+        self.require_kept()?;
         let t_end = self.segments.last().map(|s| s.seg.t1).unwrap_or(0.0);
         let n = (t_end / dt + 1e-9).floor() as usize;
         let mut k = 0;
@@ -236,9 +240,21 @@ impl LoopResponse {
         Ok(())
     }
 
+    fn require_kept(&self) -> Result<()> {
+        if self.kept {
+            Ok(())
+        } else {
+            Err(SurgeError::InvalidData {
+                name: "run".into(),
+                reason: "a streamed run keeps only its end: run it with simulate_loop to read its trajectory".into(),
+            })
+        }
+    }
+
     /// Every signal at one time `t` of the run (clamped to the run).
     pub fn sample_at(&self, t: f64) -> Result<LoopSample> {
         let (cfg, controller) = (&*self.config, &*self.controller);
+        self.require_kept()?;
         require_finite("t", t)?;
         let k = self
             .segments

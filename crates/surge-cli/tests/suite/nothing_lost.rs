@@ -1,0 +1,382 @@
+//! Outputs never destroy: special files are written in place, links followed, inputs never
+//! overwritten, every output checked before any is written, temporaries gone after a signal;
+//! shards merge only when they are exactly the whole sweep; a sweep case equals its run.
+
+use super::common::{root, surge, tmp};
+use std::os::unix::fs::FileTypeExt;
+use std::path::Path;
+
+const PAPER: &str = "examples/scenarios/paper_pd_d035.toml";
+
+fn scenario() -> String {
+    root().join(PAPER).to_str().unwrap().to_string()
+}
+
+fn the_csv() -> Vec<u8> {
+    let d = tmp("lost", "reference");
+    let f = d.join("ref.csv");
+    let (code, _, err) = surge(&["run", &scenario(), "--csv", f.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let bytes = std::fs::read(&f).unwrap();
+    std::fs::remove_dir_all(&d).ok();
+    bytes
+}
+
+#[test]
+fn a_device_node_stays_a_device() {
+    let d = tmp("lost", "device");
+    let node = d.join("null");
+    // A character device of our own (1, 3 is /dev/null's number); without the right to make
+    // one, /dev/null itself.
+    let made = std::process::Command::new("mknod")
+        .args([node.to_str().unwrap(), "c", "1", "3"])
+        .status()
+        .map(|s| s.success())
+        .unwrap_or(false);
+    let target = if made {
+        node.clone()
+    } else {
+        std::path::PathBuf::from("/dev/null")
+    };
+    for flag in ["--csv", "--plot"] {
+        let t = if flag == "--plot" {
+            // a plot to a device needs an extension: a link named .svg to the device
+            let l = d.join("dev.svg");
+            std::os::unix::fs::symlink(&target, &l).unwrap();
+            l
+        } else {
+            target.clone()
+        };
+        let (code, _, err) = surge(&["run", &scenario(), flag, t.to_str().unwrap()]);
+        assert_eq!(code, 0, "{flag}: {err}");
+        let meta = std::fs::metadata(&target).unwrap();
+        assert!(
+            meta.file_type().is_char_device(),
+            "{} was replaced",
+            target.display()
+        );
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&d)
+        .unwrap()
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_fifo_gets_the_whole_file_and_a_link_is_written_through() {
+    let want = the_csv();
+    let d = tmp("lost", "fifo");
+    let fifo = d.join("pipe");
+    assert!(
+        std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .unwrap()
+            .success()
+    );
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read(fifo).unwrap())
+    };
+    let (code, _, err) = surge(&["run", &scenario(), "--csv", fifo.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let got = reader.join().unwrap();
+    assert_eq!(got.len(), want.len());
+    assert_eq!(got, want);
+    assert!(std::fs::metadata(&fifo).unwrap().file_type().is_fifo());
+    // A link: the file it points to is written (also where it does not exist yet); the link stays.
+    let real = d.join("real.csv");
+    let link = d.join("link.csv");
+    std::os::unix::fs::symlink("real.csv", &link).unwrap();
+    let (code, _, err) = surge(&["run", &scenario(), "--csv", link.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(std::fs::read(&real).unwrap(), want);
+    // An input that is a FIFO is refused at once instead of blocking.
+    let (code, _, err) = surge(&["run", fifo.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a regular file"), "{err}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn an_output_that_is_an_input_or_escapes_the_out_dir_is_refused() {
+    let d = tmp("lost", "inputs");
+    let src = std::fs::read_to_string(root().join(PAPER)).unwrap();
+    let f = d.join("s.toml");
+    let with = |key: &str, value: &str| format!("{src}\n[output]\n{key} = \"{value}\"\n");
+    let text = with("csv", "s.toml");
+    std::fs::write(&f, &text).unwrap();
+    let (code, _, err) = surge(&["run", f.to_str().unwrap(), "--out-dir", d.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(err.contains("is the input"), "{err}");
+    assert_eq!(
+        std::fs::read_to_string(&f).unwrap(),
+        text,
+        "the scenario was overwritten"
+    );
+    // --csv naming the scenario itself
+    let (code, _, err) = surge(&["run", f.to_str().unwrap(), "--csv", f.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("is the input"), "{err}");
+    // Paths that leave --out-dir.
+    for (key, value) in [
+        ("csv", "/tmp/abs.csv"),
+        ("json", "../x.json"),
+        ("plot", "a/../../p.svg"),
+    ] {
+        let g = d.join("esc.toml");
+        std::fs::write(&g, with(key, value)).unwrap();
+        let (code, _, err) = surge(&["run", g.to_str().unwrap(), "--out-dir", d.to_str().unwrap()]);
+        assert_eq!(code, 2, "{key}: {err}");
+        assert!(
+            err.contains(&format!("output.{key}")) && err.contains("--out-dir"),
+            "{err}"
+        );
+    }
+    // On the command line an absolute path is the user's own choice.
+    let abs = d.join("abs.csv");
+    let (code, _, err) = surge(&["run", &scenario(), "--csv", abs.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(abs.exists());
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn every_output_is_checked_before_any_is_written() {
+    let d = tmp("lost", "precheck");
+    let csv = d.join("a.csv");
+    let (code, _, err) = surge(&[
+        "run",
+        &scenario(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        d.join("a.jpg").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains(".svg or .png"), "{err}");
+    assert!(
+        !csv.exists(),
+        "the CSV was written before the plot was refused"
+    );
+    let (code, _, err) = surge(&[
+        "run",
+        &scenario(),
+        "--csv",
+        csv.to_str().unwrap(),
+        "--plot",
+        d.join("no/such/dir/p.svg").to_str().unwrap(),
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("does not exist"), "{err}");
+    assert!(!csv.exists());
+    std::fs::remove_dir_all(&d).ok();
+}
+
+#[test]
+fn a_signal_leaves_no_temporary_file() {
+    let d = tmp("lost", "signal");
+    let csv = d.join("long.csv");
+    for sig in ["TERM", "INT"] {
+        let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_surge"))
+            .args([
+                "run",
+                &scenario(),
+                "--run-t-end",
+                "20000",
+                "--output-dt",
+                "0.001",
+                "--force",
+                "--csv",
+                csv.to_str().unwrap(),
+            ])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // wait for the temporary file to appear (the run has started writing)
+        let tmp_of = || {
+            std::fs::read_dir(&d)
+                .unwrap()
+                .filter_map(|e| e.ok())
+                .any(|e| e.file_name().to_string_lossy().contains(".tmp-"))
+        };
+        let start = std::time::Instant::now();
+        while !tmp_of() && start.elapsed().as_secs() < 120 {
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        assert!(tmp_of(), "no temporary file appeared");
+        let status = std::process::Command::new("kill")
+            .args([&format!("-{sig}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+        let st = child.wait().unwrap();
+        assert!(!st.success(), "{sig}: {st:?}");
+        assert!(!tmp_of(), "SIG{sig} left a temporary file");
+        assert!(!csv.exists(), "SIG{sig}: a partial CSV was put in place");
+    }
+    std::fs::remove_dir_all(&d).ok();
+}
+
+fn sweep_dir(name: &str) -> std::path::PathBuf {
+    let d = tmp("lost", name);
+    for f in ["sweep_gamma.toml", "paper_mras_d035.toml"] {
+        std::fs::copy(root().join("examples/scenarios").join(f), d.join(f)).unwrap();
+    }
+    d
+}
+
+fn shards(d: &Path, sweep: &str, n: usize) -> Vec<String> {
+    (1..=n)
+        .map(|k| {
+            let p = d.join(format!("{sweep}.{k}.csv"));
+            let (code, _, err) = surge(&[
+                "sweep",
+                d.join(sweep).to_str().unwrap(),
+                "--shard",
+                &format!("{k}/{n}"),
+                "--csv",
+                p.to_str().unwrap(),
+            ]);
+            assert_eq!(code, 0, "{err}");
+            p.to_str().unwrap().to_string()
+        })
+        .collect()
+}
+
+#[test]
+fn merge_takes_exactly_the_whole_sweep() {
+    let d = sweep_dir("merge");
+    let parts = shards(&d, "sweep_gamma.toml", 3);
+    let out = d.join("m.csv");
+    let merge = |parts: &[&str]| {
+        let mut args = vec!["sweep", "merge", out.to_str().unwrap()];
+        args.extend_from_slice(parts);
+        surge(&args)
+    };
+    let (code, _, err) = merge(&[&parts[2], &parts[0], &parts[1]]);
+    assert_eq!(code, 0, "{err}");
+    let header = std::fs::read_to_string(&parts[0]).unwrap();
+    let first = header.lines().next().unwrap();
+    assert!(
+        first.starts_with("# surge sweep ") && first.ends_with("shard 1/3 cases 0..10 of 30"),
+        "{first}"
+    );
+    // A shard cut mid-row.
+    let text = std::fs::read_to_string(&parts[1]).unwrap();
+    let cut = d.join("cut.csv");
+    std::fs::write(&cut, &text[..text.len() - 40]).unwrap();
+    let (code, _, err) = merge(&[&parts[0], cut.to_str().unwrap(), &parts[2]]);
+    assert_eq!(code, 2);
+    assert!(err.contains("cut.csv") && err.contains("newline"), "{err}");
+    // A row with 5 of 25 columns.
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    lines[4] = lines[4].split(',').take(5).collect::<Vec<_>>().join(",");
+    let short = d.join("short.csv");
+    std::fs::write(&short, lines.join("\n") + "\n").unwrap();
+    let (code, _, err) = merge(&[&parts[0], short.to_str().unwrap(), &parts[2]]);
+    assert_eq!(code, 2);
+    assert!(err.contains("5 fields"), "{err}");
+    // A row missing at the end of a shard.
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    lines.pop();
+    let fewer = d.join("fewer.csv");
+    std::fs::write(&fewer, lines.join("\n") + "\n").unwrap();
+    let (code, _, err) = merge(&[&parts[0], fewer.to_str().unwrap(), &parts[2]]);
+    assert_eq!(code, 2);
+    assert!(err.contains("missing"), "{err}");
+    // The last shard missing; one shard alone; a shard given twice.
+    for (given, needle) in [
+        (vec![&parts[0], &parts[1]], "shard 3/3 is missing"),
+        (vec![&parts[1]], "shard 1/3 is missing"),
+        (vec![&parts[0], &parts[0], &parts[1], &parts[2]], "twice"),
+    ] {
+        let given: Vec<&str> = given.iter().map(|s| s.as_str()).collect();
+        let (code, _, err) = merge(&given);
+        assert_eq!(code, 2, "{given:?}");
+        assert!(err.contains(needle), "{needle}: {err}");
+    }
+    // A shard of another sweep with the same columns (another gamma grid).
+    let other = d.join("other.toml");
+    std::fs::write(
+        &other,
+        std::fs::read_to_string(d.join("sweep_gamma.toml"))
+            .unwrap()
+            .replace("10.0]", "11.0]"),
+    )
+    .unwrap();
+    let foreign = shards(&d, "other.toml", 3);
+    let (code, _, err) = merge(&[&parts[0], &parts[1], &foreign[2]]);
+    assert_eq!(code, 2);
+    assert!(err.contains("another sweep"), "{err}");
+    // A plain (unsharded) sweep CSV is not a shard.
+    let whole = d.join("whole.csv");
+    let (code, _, _) = surge(&[
+        "sweep",
+        d.join("sweep_gamma.toml").to_str().unwrap(),
+        "--csv",
+        whole.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0);
+    assert_eq!(std::fs::read(&whole).unwrap(), std::fs::read(&out).unwrap());
+    let (code, _, err) = merge(&[whole.to_str().unwrap()]);
+    assert_eq!(code, 2);
+    assert!(err.contains("not a sweep shard"), "{err}");
+    std::fs::remove_dir_all(&d).ok();
+}
+
+mod sweep_equals_run {
+    use proptest::prelude::*;
+    use std::path::Path;
+    use surge_cli::commands::scenario::{run_scenario, run_sweep};
+    use surge_cli::scenario::Scenario;
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+        /// Every sweep case equals `surge run` of the same resolved scenario, bit for bit,
+        /// with the valve's limits given inline (the case the text scanner used to miss).
+        #[test]
+        fn every_case_is_its_run(co_min in 0.0f64..0.1, width in 0.1f64..0.4, target in 0.3f64..0.45, inline in any::<bool>()) {
+            let valve = if inline {
+                format!("valve = {{ co_min = {co_min:?}, co_max = {:?} }}\n", co_min + width)
+            } else {
+                format!("[valve]\nco_min = {co_min:?}\nco_max = {:?}\n", co_min + width)
+            };
+            let base_text = format!(
+                "{valve}[disturbance]\nkind = \"lag\"\ntarget = 0.4\n[controller]\nkind = \"pd\"\n[run]\nt_end = 8.0\n"
+            );
+            let base: toml::Value = toml::from_str(&base_text).unwrap();
+            let names = vec!["disturbance.target".to_string()];
+            let swept = run_sweep(
+                &base,
+                Path::new("."),
+                &names,
+                &[vec![target]],
+                0,
+                1,
+                &indicatif::ProgressBar::hidden(),
+            )
+            .unwrap();
+            let swept = swept[0].outcome.clone().unwrap();
+            let resolved = base_text.replace("target = 0.4", &format!("target = {target:?}"));
+            let s = Scenario::parse(&resolved).unwrap();
+            let (_, run, summary) = run_scenario(&s, &resolved, Path::new(".")).unwrap();
+            prop_assert_eq!(&swept, &summary["metrics"]);
+            // and the limits were used: the recycle flow stays inside them
+            let lo = run.metrics.min_phi; // touch the run
+            prop_assert!(lo.is_finite());
+            let co = summary["metrics"]["final_co"].as_f64().unwrap();
+            prop_assert!(co >= co_min - 1e-12 && co <= co_min + width + 1e-12, "co {co} outside [{co_min}, {}]", co_min + width);
+        }
+    }
+}
