@@ -75,7 +75,21 @@ fn lib<T>(r: surge::Result<T>) -> PyResult<T> {
 }
 
 /// A Python value (dict, list, number, bool, str) as TOML, naming the key on failure.
+/// How deep a scenario dict may nest (a scenario is three levels deep; a dict that contains
+/// itself would recurse for ever).
+const MAX_DEPTH: usize = 32;
+
 fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
+    to_toml_at(obj, path, 0)
+}
+
+fn to_toml_at(obj: &Bound<'_, PyAny>, path: &str, depth: usize) -> PyResult<toml::Value> {
+    if depth > MAX_DEPTH {
+        return Err(ScenarioError::new_err(format!(
+            "{}: nested more than {MAX_DEPTH} levels deep (a dict or list that contains itself?)",
+            if path.is_empty() { "scenario" } else { path }
+        )));
+    }
     if obj.is_instance_of::<PyBool>() {
         return Ok(toml::Value::Boolean(obj.extract()?));
     }
@@ -102,7 +116,7 @@ fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
             if v.is_none() {
                 continue;
             }
-            t.insert(key, to_toml(&v, &sub)?);
+            t.insert(key, to_toml_at(&v, &sub, depth + 1)?);
         }
         return Ok(toml::Value::Table(t));
     }
@@ -111,7 +125,7 @@ fn to_toml(obj: &Bound<'_, PyAny>, path: &str) -> PyResult<toml::Value> {
         return Ok(toml::Value::Array(
             items
                 .iter()
-                .map(|i| to_toml(i, path))
+                .map(|i| to_toml_at(i, path, depth + 1))
                 .collect::<PyResult<_>>()?,
         ));
     }
@@ -544,11 +558,11 @@ fn stability_map<'py>(
 
 /// The surge limit cycle through the equilibrium `phi_eq = equilibrium` (or throttle `g`).
 #[pyfunction]
-#[pyo3(signature = (equilibrium = 0.4, *, g = None, b = 0.8, psi_c0 = 0.352, h = 0.18, w = 0.25, phi0 = None, psi0 = None, t_max = 5000.0))]
+#[pyo3(signature = (equilibrium = None, *, g = None, b = 0.8, psi_c0 = 0.352, h = 0.18, w = 0.25, phi0 = None, psi0 = None, t_max = 5000.0))]
 #[allow(clippy::too_many_arguments)]
 fn limit_cycle<'py>(
     py: Python<'py>,
-    equilibrium: f64,
+    equilibrium: Option<f64>,
     g: Option<f64>,
     b: f64,
     psi_c0: f64,
@@ -559,9 +573,15 @@ fn limit_cycle<'py>(
     t_max: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let c = lib(Cubic::new(psi_c0, h, w))?;
-    let g = match g {
-        Some(g) => g,
-        None => lib(throttle_for(&c, equilibrium))?.g,
+    // One of the two, as the CLI's --equilibrium / --g (default: the equilibrium at 0.4).
+    let g = match (g, equilibrium) {
+        (Some(_), Some(e)) => {
+            return Err(InvalidParameter::new_err(format!(
+                "give equilibrium ({e}) or g, not both"
+            )));
+        }
+        (Some(g), None) => g,
+        (None, e) => lib(throttle_for(&c, e.unwrap_or(0.4)))?.g,
     };
     let m = model(b, psi_c0, h, w, g)?;
     let eq = lib(surge::analysis::equilibrium(&c, g))?;
@@ -941,9 +961,14 @@ impl Map {
         py: Python<'py>,
         phi: PyReadonlyArray1<'py, f64>,
         speed: f64,
-    ) -> Bound<'py, PyArray1<f64>> {
+    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        if !(speed.is_finite() && speed > 0.0) {
+            return Err(InvalidParameter::new_err(format!(
+                "invalid speed = {speed}: must be positive (a fraction of design speed)"
+            )));
+        }
         let line = self.inner.at_speed(speed);
-        arr(py, phi.as_array().iter().map(|&p| line.psi_c(p)).collect())
+        Ok(arr(py, phi.as_array().iter().map(|&p| line.psi_c(p)).collect()))
     }
 
     /// Surge margins of the operating point `(flow, pressure)` (map units) at `speed`.
@@ -954,6 +979,11 @@ impl Map {
         flow: f64,
         pressure: f64,
     ) -> PyResult<Py<PyAny>> {
+        if !(speed.is_finite() && speed > 0.0) {
+            return Err(InvalidParameter::new_err(format!(
+                "invalid speed = {speed}: must be positive (a fraction of design speed)"
+            )));
+        }
         let m = surge::map::surge_margins(&self.inner, speed, flow, pressure);
         to_py(
             py,

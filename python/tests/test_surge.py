@@ -4,6 +4,7 @@ import json
 import math
 import os
 import pathlib
+import re
 import shutil
 import subprocess
 
@@ -395,3 +396,60 @@ def test_the_gil_is_released_during_runs():
     # Two threads in parallel take well under twice one run when the GIL is free (2 cores).
     if (os.cpu_count() or 1) >= 2:
         assert two < 1.8 * one + 0.05, (one, two)
+
+
+# Python and the CLI accept and refuse the same things.
+
+def test_run_scenario_writes_the_scenario_outputs_like_the_cli(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    d = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "pd"},
+         "run": {"t_end": 5.0}, "output": {"csv": "t.csv", "json": "s.json", "every": 10}}
+    r = surge.run_scenario(d)
+    rows = (tmp_path / "t.csv").read_text().splitlines()
+    assert rows[0] == "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi"
+    assert len(rows) == 1 + 51  # every 10th of the 501 samples at dt 0.01
+    assert json.loads((tmp_path / "s.json").read_text())["metrics"]["final_y"] == r.metrics["final_y"]
+    (tmp_path / "s.toml").write_text(
+        '[disturbance]\nkind = "lag"\ntarget = 0.35\n[controller]\nkind = "pd"\n[run]\nt_end = 5.0\n'
+        '[output]\ncsv = "c.csv"\nevery = 10\n')
+    v = cli_json("run", str(tmp_path / "s.toml"))
+    assert v["metrics"]["final_y"] == r.metrics["final_y"]
+    assert (tmp_path / "c.csv").read_text() == (tmp_path / "t.csv").read_text()
+
+
+def test_run_scenario_refuses_what_the_cli_refuses(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    base = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "pd"}}
+    for output, needle in [({"every": 0}, "output.every"), ({"csv": "/tmp/x.csv"}, "output.csv"),
+                           ({"json": "../x.json"}, "output.json"), ({"plot": "p.jpg"}, ".svg or .png")]:
+        with pytest.raises((surge.ScenarioError, surge.InvalidParameter, surge.SimulationError),
+                           match=re.escape(needle)):
+            surge.run_scenario({**base, "output": output})
+
+
+def test_a_scenario_that_contains_itself_is_an_error_not_a_crash():
+    d = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "pd"}}
+    d["controller"]["self"] = d
+    with pytest.raises(surge.ScenarioError, match="nested more than"):
+        surge.run_scenario(d)
+    deep = {}
+    for _ in range(30000):
+        deep = {"x": deep}
+    with pytest.raises(surge.ScenarioError, match="nested more than"):
+        surge.run_scenario({"disturbance": deep, "controller": {"kind": "pd"}})
+
+
+def test_limit_cycle_takes_the_equilibrium_or_g_not_both():
+    with pytest.raises(surge.InvalidParameter, match="not both"):
+        surge.limit_cycle(0.6, g=0.5)
+    assert surge.limit_cycle(g=0.5)["g"] == 0.5
+    assert surge.limit_cycle()["period"] == surge.limit_cycle(0.4)["period"]
+
+
+def test_map_characteristic_needs_a_positive_speed():
+    m = surge.Map.from_file(str(ROOT / "crates/surge/tests/fixtures/maps/bigfanc.map"))
+    phi = np.array([0.5, 0.6])
+    for bad in [0.0, -1.0, float("nan")]:
+        with pytest.raises(surge.InvalidParameter, match="speed"):
+            m.psi_c(phi, bad)
+    assert np.all(np.isfinite(m.psi_c(phi, 0.9)))

@@ -13,7 +13,7 @@ use thiserror::Error;
 #[non_exhaustive]
 pub enum SurgeError {
     /// A parameter is non-finite or outside its valid range.
-    #[error("invalid {name} = {value}: {reason}")]
+    #[error("invalid {name} = {}: {reason}", shown(*value))]
     InvalidParameter {
         /// The name of the parameter (as the user knows it).
         name: String,
@@ -181,6 +181,21 @@ pub fn require_positive(name: &str, value: f64) -> Result<f64> {
     }
 }
 
+/// Check that `value` is finite and within `[lo, hi]` (the range the model resolves: results
+/// beyond it overflow).
+pub fn require_within(name: &str, value: f64, lo: f64, hi: f64) -> Result<f64> {
+    require_finite(name, value)?;
+    if (lo..=hi).contains(&value) {
+        Ok(value)
+    } else {
+        Err(SurgeError::invalid(
+            name,
+            value,
+            format!("must be within [{}, {}]", shown(lo), shown(hi)),
+        ))
+    }
+}
+
 /// Check that `value` is finite and not negative.
 pub fn require_non_negative(name: &str, value: f64) -> Result<f64> {
     require_finite(name, value)?;
@@ -188,5 +203,22 @@ pub fn require_non_negative(name: &str, value: f64) -> Result<f64> {
         Ok(value)
     } else {
         Err(SurgeError::invalid(name, value, "must not be negative"))
+    }
+}
+
+/// A number as messages show it: as written where that is short, else in exponent form (1e308
+/// rather than 309 digits).
+///
+/// ```
+/// assert_eq!(surge::error::shown(0.25), "0.25");
+/// assert_eq!(surge::error::shown(1e308), "1e308");
+/// assert_eq!(surge::error::shown(-3e-12), "-3e-12");
+/// ```
+pub fn shown(v: f64) -> String {
+    let a = v.abs();
+    if a != 0.0 && a.is_finite() && !(1e-6..1e16).contains(&a) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }

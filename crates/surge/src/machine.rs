@@ -137,15 +137,26 @@ impl MachineBuilder {
     }
     /// Check every field (names as in scenario files) and build.
     pub fn build(self) -> Result<Machine> {
+        use crate::error::require_within;
+        // Ranges past any real machine, short of where the non-dimensional groups overflow.
         require_positive("machine.tip_speed", self.tip_speed)?;
-        require_positive("machine.plenum_volume", self.plenum_volume)?;
-        require_positive("machine.duct_area", self.duct_area)?;
-        require_positive("machine.duct_length", self.duct_length)?;
+        require_within("machine.tip_speed", self.tip_speed, 1e-3, 1e4)?;
+        for (name, v) in [
+            ("machine.plenum_volume", self.plenum_volume),
+            ("machine.duct_area", self.duct_area),
+            ("machine.duct_length", self.duct_length),
+        ] {
+            require_positive(name, v)?;
+            require_within(name, v, 1e-9, 1e9)?;
+        }
         require_positive("machine.p1", self.p1)?;
+        require_within("machine.p1", self.p1, 1.0, 1e10)?;
         require_positive("machine.t1", self.t1)?;
+        require_within("machine.t1", self.t1, 1.0, 1e4)?;
         let a = match self.sound_speed {
             Some(a) => {
                 require_positive("machine.sound_speed", a)?;
+                require_within("machine.sound_speed", a, 1.0, 1e5)?;
                 a
             }
             None => (self.gas.gamma * self.gas.r * self.t1).sqrt(),

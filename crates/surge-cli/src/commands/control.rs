@@ -251,7 +251,10 @@ pub fn tune(a: TuneArgs) -> Result<()> {
         let mut g = TransferFunction::parse(tf).map_err(|e| anyhow::anyhow!("--tf: {e}"))?;
         g.delay = a.delay;
         (
-            format!("transfer function {tf} delay {}", a.delay),
+            format!(
+                "transfer function {tf} delay {}",
+                surge::error::shown(a.delay)
+            ),
             Some(reaction_curve(&g)?),
         )
     } else if let Some(path) = &a.step_csv {
@@ -273,6 +276,15 @@ pub fn tune(a: TuneArgs) -> Result<()> {
         None => (a.l.unwrap_or(0.0), a.t.unwrap_or(0.0), a.k),
     };
     let zn = ziegler_nichols(l, t, k);
+    if curve.is_some() {
+        // Only a degenerate curve (L = 0, the paper's valve) is a finding; gains out of range
+        // are an error naming the input.
+        if let Err(e) = &zn {
+            if !matches!(e, surge::SurgeError::DegenerateTuning { .. }) {
+                anyhow::bail!("{source}: {e}");
+            }
+        }
+    }
     if curve.is_none() {
         // Direct L, T: a degenerate or invalid input is a usage error.
         zn.clone()
@@ -403,7 +415,7 @@ pub fn gamma_sweep(a: GammaSweepArgs) -> Result<()> {
         .par_iter()
         .map(|&g| {
             let m = Mras::new(g)?;
-            simulate_loop(&cfg, &m).map(|r| (g, r.metrics))
+            surge::sim::simulate_loop_measured(&cfg, &m).map(|r| (g, r.metrics))
         })
         .collect::<std::result::Result<_, _>>()?;
     let r = scenario.reference.r;

@@ -226,7 +226,7 @@ impl surge::sim::SampleObserver for TrajectoryCsv {
 
 /// A run and its anti-surge metrics: kept whole where a plot needs its trajectory, streamed
 /// (memory independent of its length) otherwise; the CSV written as it goes either way.
-fn run_case(
+pub(super) fn run_case(
     case: &crate::scenario::Case,
     csv: Option<(&Path, f64, u64)>,
     keep: bool,
@@ -345,6 +345,103 @@ pub fn run(a: RunArgs) -> Result<()> {
     execute_named(&scenario, &src, &dir, &opts, &label)
 }
 
+/// A run's outputs, resolved and checked before it runs: the trajectory grid (`output.dt`,
+/// `output.every`) and the files (the command line's `--csv`/`--plot` win over the scenario's
+/// own, which stay inside `--out-dir`).
+pub struct OutputPlan {
+    /// Sample spacing of the trajectory and the plot.
+    pub dt: f64,
+    /// Every N-th trajectory row.
+    pub every: u64,
+    /// The trajectory CSV.
+    pub csv: Option<PathBuf>,
+    /// The plot.
+    pub plot: Option<PathBuf>,
+    /// The JSON summary.
+    pub json: Option<PathBuf>,
+}
+
+impl OutputPlan {
+    /// Resolve and check every output of `scenario` (see [`check_outputs`]), and refuse what
+    /// would not fit (a CSV of more than 2e7 rows without `force`, a plot of more than 2e6
+    /// points).
+    pub fn new(
+        scenario: &Scenario,
+        src: &str,
+        dir: &Path,
+        opts: &RunOptions,
+        case: &crate::scenario::Case,
+    ) -> Result<OutputPlan> {
+        let dt = scenario.output.dt.unwrap_or(0.01);
+        if !(dt > 0.0 && dt.is_finite()) {
+            bail!(
+                "invalid output.dt = {dt}{}: must be positive",
+                line_of(src, "output.dt")
+                    .map(|l| format!(" (line {l})"))
+                    .unwrap_or_default()
+            );
+        }
+        let every = scenario.output.every.unwrap_or(1);
+        if every == 0 {
+            bail!(
+                "invalid output.every = 0{}: must be at least 1",
+                line_of(src, "output.every")
+                    .map(|l| format!(" (line {l})"))
+                    .unwrap_or_default()
+            );
+        }
+        let own = |key: &str, p: &Option<String>| -> Result<Option<PathBuf>> {
+            p.as_ref()
+                .map(|p| out_path(&opts.out_dir, key, p))
+                .transpose()
+        };
+        let csv = match &opts.csv {
+            Some(p) => Some(p.clone()),
+            None => own("output.csv", &scenario.output.csv)?,
+        };
+        let plot = match &opts.plot {
+            Some(p) => Some(p.clone()),
+            None => own("output.plot", &scenario.output.plot)?,
+        };
+        let json = own("output.json", &scenario.output.json)?;
+        let mut inputs: Vec<PathBuf> = opts.inputs.clone();
+        if let Some(f) = scenario.map.as_ref().and_then(|m| m.file.as_ref()) {
+            inputs.push(dir.join(f));
+        }
+        let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+        let outputs: Vec<(&str, &Path)> = [
+            ("csv", csv.as_deref()),
+            ("plot", plot.as_deref()),
+            ("json", json.as_deref()),
+        ]
+        .into_iter()
+        .filter_map(|(w, p)| p.map(|p| (w, p)))
+        .collect();
+        check_outputs(&outputs, &input_refs)?;
+        let rows = case.config.t_end / dt / every as f64;
+        if csv.is_some() && rows > MAX_ROWS && !opts.force {
+            bail!(
+                "the CSV trajectory would have {rows:.3e} rows (about {:.0} GB; more than {MAX_ROWS:.0e}): raise output.dt (--output-dt), decimate with output.every (--every), or pass --force",
+                rows * 200.0 / 1e9
+            );
+        }
+        if plot.is_some() && case.config.t_end / dt > 2e6 {
+            bail!(
+                "the plot would draw {:.3e} points: raise output.dt (--output-dt) to at least {}",
+                case.config.t_end / dt,
+                case.config.t_end / 2e6
+            );
+        }
+        Ok(OutputPlan {
+            dt,
+            every,
+            csv,
+            plot,
+            json,
+        })
+    }
+}
+
 /// Run a scenario and return its case, the run and the JSON summary that `surge run --json`
 /// prints (for library users: the Python package calls this).
 pub fn run_scenario(
@@ -358,7 +455,35 @@ pub fn run_scenario(
             "model.kind = \"mg3\": the 3-state loop is run by `surge run`, not through this entry point yet"
         );
     }
+    // The scenario's own outputs, resolved and checked as `surge run` does (relative to the
+    // current directory), then written from the kept run.
+    let opts = RunOptions {
+        json: false,
+        csv: None,
+        plot: None,
+        out_dir: None,
+        force: false,
+        inputs: vec![],
+    };
+    let plan = OutputPlan::new(scenario, src, dir, &opts, &case)?;
     let run = simulate_loop(&case.config, &case.controller)?;
+    if let Some(p) = &plan.csv {
+        use surge::sim::SampleObserver as _;
+        let mut w = TrajectoryCsv::create(p, plan.dt, plan.every)?;
+        run.for_each_sample(plan.dt, |s| w.sample(s))?;
+        w.commit(p)?;
+    }
+    if let Some(p) = &plan.plot {
+        let samples = run.sample(plan.dt)?;
+        let name = scenario.name.clone().unwrap_or_else(|| "scenario".into());
+        let fig = run_figure(
+            &format!("{name} ({})", case.controller_name()),
+            &samples,
+            run.metrics.surge_line,
+            case.machine.is_some(),
+        );
+        crate::plot::write_figure(&fig, p)?;
+    }
     let mut metrics = metrics_value(&run.metrics, &run);
     add_antisurge_metrics(&mut metrics, &case, &run)?;
     let failed = scenario.check_expectations(&metrics)?;
@@ -370,6 +495,12 @@ pub fn run_scenario(
     if let Some(m) = &case.machine {
         summary["machine"] = super::machine::machine_json(m);
         summary["physical"] = physical_metrics(m, &run.metrics, case.config.t_end);
+    }
+    if let Some(p) = &plan.json {
+        write_atomic(
+            p,
+            (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
+        )?;
     }
     Ok((case, run, summary))
 }
@@ -400,67 +531,14 @@ fn execute_named(
     if let Some(lp) = &case.stall {
         return execute_stall(scenario, &case, lp, opts, label, &context);
     }
-    let dt = scenario.output.dt.unwrap_or(0.01);
-    if !(dt > 0.0 && dt.is_finite()) {
-        bail!(
-            "invalid output.dt = {dt}{}: must be positive",
-            line_of(src, "output.dt")
-                .map(|l| format!(" (line {l})"))
-                .unwrap_or_default()
-        );
-    }
-    let every = scenario.output.every.unwrap_or(1);
-    if every == 0 {
-        bail!(
-            "invalid output.every = 0{}: must be at least 1",
-            line_of(src, "output.every")
-                .map(|l| format!(" (line {l})"))
-                .unwrap_or_default()
-        );
-    }
-    let own = |key: &str, p: &Option<String>| -> Result<Option<PathBuf>> {
-        p.as_ref()
-            .map(|p| out_path(&opts.out_dir, key, p))
-            .transpose()
-    };
-    let csv_path = match &opts.csv {
-        Some(p) => Some(p.clone()),
-        None => own("output.csv", &scenario.output.csv)?,
-    };
-    let plot_path = match &opts.plot {
-        Some(p) => Some(p.clone()),
-        None => own("output.plot", &scenario.output.plot)?,
-    };
-    let json_path = own("output.json", &scenario.output.json)?;
-    let mut inputs: Vec<PathBuf> = opts.inputs.clone();
-    if let Some(f) = scenario.map.as_ref().and_then(|m| m.file.as_ref()) {
-        inputs.push(dir.join(f));
-    }
-    let input_refs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
-    let outputs: Vec<(&str, &Path)> = [
-        ("csv", csv_path.as_deref()),
-        ("plot", plot_path.as_deref()),
-        ("json", json_path.as_deref()),
-    ]
-    .into_iter()
-    .filter_map(|(w, p)| p.map(|p| (w, p)))
-    .collect();
-    check_outputs(&outputs, &input_refs)?;
-    // Refuse, before running, what would not fit.
-    let rows = case.config.t_end / dt / every as f64;
-    if csv_path.is_some() && rows > MAX_ROWS && !opts.force {
-        bail!(
-            "the CSV trajectory would have {rows:.3e} rows (about {:.0} GB; more than {MAX_ROWS:.0e}): raise output.dt (--output-dt), decimate with output.every (--every), or pass --force",
-            rows * 200.0 / 1e9
-        );
-    }
-    if plot_path.is_some() && case.config.t_end / dt > 2e6 {
-        bail!(
-            "the plot would draw {:.3e} points: raise output.dt (--output-dt) to at least {}",
-            case.config.t_end / dt,
-            case.config.t_end / 2e6
-        );
-    }
+    let plan = OutputPlan::new(scenario, src, dir, opts, &case)?;
+    let OutputPlan {
+        dt,
+        every,
+        csv: csv_path,
+        plot: plot_path,
+        json: json_path,
+    } = plan;
     let (run, am) = run_case(
         &case,
         csv_path.as_deref().map(|p| (p, dt, every)),
@@ -633,12 +711,14 @@ fn summary_text(
         case.controller_name(),
         num(cfg.t_end)
     )?;
+    // The reference at the end (after its last step), not its initial value.
+    let r_end = cfg.reference.value(cfg.t_end);
     writeln!(
         s,
         "final y              {}   (r = {}, error {})",
         num(m.final_y),
-        num(scenario.reference.r),
-        num(scenario.reference.r - m.final_y)
+        num(r_end),
+        num(r_end - m.final_y)
     )?;
     writeln!(
         s,

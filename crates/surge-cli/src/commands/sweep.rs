@@ -15,7 +15,6 @@ use std::fmt::Write;
 use std::io::IsTerminal;
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
-use surge::sim::simulate_loop;
 
 /// The metric columns of a sweep row (the CSV's columns after the parameters).
 pub fn sweep_columns() -> &'static [&'static str] {
@@ -276,9 +275,11 @@ pub fn run_sweep_streaming(
             }
             let s = Scenario::from_value(v)?;
             let case = s.to_case_in("", base_dir)?;
-            let run = simulate_loop(&case.config, &case.controller)?;
+            // A long case is streamed (memory independent of its length), a short one kept.
+            let keep = case.config.t_end <= surge::sim::STREAM_AFTER;
+            let (run, am) = super::scenario::run_case(&case, None, keep)?;
             let mut m = metrics_value(&run.metrics, &run);
-            super::scenario::add_antisurge_metrics(&mut m, &case, &run)?;
+            super::scenario::add_antisurge_metrics_of(&mut m, &case, &run, am)?;
             Ok(m)
         })()
         .map_err(|e| format!("{e:#}"));

@@ -1,5 +1,6 @@
 //! All integration tests of this crate in one binary (one link instead of one per file).
 
+mod bounded;
 mod cli;
 mod common;
 mod first_hour;

@@ -189,11 +189,14 @@ fn a_signal_leaves_no_temporary_file() {
     for sig in ["TERM", "INT"] {
         let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_surge"))
             .args([
-                "run",
-                &scenario(),
+                "control",
+                "--controller-kind",
+                "pd",
+                "--disturbance-target",
+                "0.35",
                 "--run-t-end",
                 "20000",
-                "--output-dt",
+                "--dt",
                 "0.001",
                 "--force",
                 "--csv",

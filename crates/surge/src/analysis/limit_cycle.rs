@@ -136,6 +136,21 @@ pub fn find_limit_cycle<C: Characteristic + Clone>(
     require_positive("tol", opts.tol)?;
     require_positive("equilibrium_tol", opts.equilibrium_tol)?;
     let eq = equilibrium(&model.characteristic, model.throttle.g)?;
+    // Started on an unstable equilibrium the trajectory never leaves it (a fixed point): that
+    // says nothing about a limit cycle, so it is refused rather than reported as convergence.
+    let j = super::stability::jacobian(model, eq.phi, eq.psi);
+    let on_eq = (y0[0] - eq.phi).abs().max((y0[1] - eq.psi).abs()) < opts.equilibrium_tol;
+    if on_eq && j[0][0] + j[1][1] > 0.0 {
+        return Err(crate::error::SurgeError::InvalidData {
+            name: "phi0, psi0".into(),
+            reason: format!(
+                "({}, {}) is the equilibrium itself, which is unstable: a trajectory from exactly there stays there; start off it (e.g. phi0 = {})",
+                y0[0],
+                y0[1],
+                eq.phi + 0.01
+            ),
+        });
+    }
     let section = |_t: f64, y: &[f64; 2]| y[0] - eq.phi;
     let dphi = |t: f64, y: &[f64; 2]| {
         let mut d = [0.0; 2];

@@ -1,6 +1,6 @@
 //! Averaging analysis of the MIT-rule adaptation (paper §V.C, eqs. 32–36, docs/model.md §6).
 
-use crate::error::{Result, SurgeError, require_finite, require_non_negative};
+use crate::error::{Result, SurgeError, require_non_negative};
 
 /// The averaged parameter dynamics at `s = 0` (eqs. 32–34), `q = k1/(1 + k2)`:
 /// `k1' = −γ r² (q − 1)`, `k2' = γ r² (q − 1) q`, `k3' = 0`.
@@ -48,10 +48,12 @@ pub struct AveragingAnalysis {
 /// assert!((a.paper_eq36.unwrap() - a.eigenvalues[2]).abs() > 1e-3); // the erratum
 /// ```
 pub fn averaging_analysis(k1: f64, k2: f64, gamma: f64, r: f64) -> Result<AveragingAnalysis> {
-    require_finite("k1", k1)?;
-    require_finite("k2", k2)?;
+    // The loop calls gains beyond 1e6 diverged; the averaged dynamics take the same range.
+    crate::error::require_within("k1", k1, -1e6, 1e6)?;
+    crate::error::require_within("k2", k2, -1e6, 1e6)?;
     require_non_negative("gamma", gamma)?;
-    require_finite("r", r)?;
+    crate::error::require_within("gamma", gamma, 0.0, 1e6)?;
+    crate::error::require_within("r", r, -1e3, 1e3)?;
     let p = 1.0 + k2;
     if p.abs() < 1e-12 {
         return Err(SurgeError::invalid("k2", k2, "k2 = -1 makes 1 + k2 zero"));

@@ -177,14 +177,12 @@ impl Reference {
     pub fn value(&self, t: f64) -> f64 {
         match self {
             Reference::Constant(r) => *r,
+            // The last step at or before `t` (steps are in time order: a binary search).
             Reference::Steps { initial, steps } => {
-                let mut r = *initial;
-                for &(ts, v) in steps {
-                    if t >= ts {
-                        r = v;
-                    }
+                match steps.partition_point(|&(ts, _)| ts <= t) {
+                    0 => *initial,
+                    k => steps[k - 1].1,
                 }
-                r
             }
         }
     }

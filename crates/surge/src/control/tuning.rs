@@ -114,6 +114,48 @@ impl TransferFunction {
         )
     }
 
+    /// Whether every pole lies strictly left of the imaginary axis (the Routh–Hurwitz test on
+    /// the denominator).
+    ///
+    /// ```
+    /// use surge::control::TransferFunction;
+    /// assert!(TransferFunction::parse("1/2,1").unwrap().is_stable());
+    /// assert!(!TransferFunction::parse("1/2,0,1").unwrap().is_stable()); // undamped
+    /// assert!(!TransferFunction::parse("1/1,-1").unwrap().is_stable());
+    /// assert!(TransferFunction::parse("1/1,3,3,1").unwrap().is_stable()); // (s+1)³
+    /// ```
+    pub fn is_stable(&self) -> bool {
+        let n = self.den.len();
+        if n == 0 || self.den.iter().any(|c| !c.is_finite()) {
+            return false;
+        }
+        // Routh array, row by row; stable iff the first column keeps one strict sign.
+        let mut prev: Vec<f64> = self.den.iter().step_by(2).copied().collect();
+        let mut cur: Vec<f64> = self.den.iter().skip(1).step_by(2).copied().collect();
+        let sign = self.den[0].signum();
+        if sign == 0.0 {
+            return false;
+        }
+        for _ in 1..n {
+            let Some(&c0) = cur.first() else {
+                return false;
+            };
+            if c0 == 0.0 || c0.signum() != sign {
+                return false;
+            }
+            let next: Vec<f64> = (0..prev.len().saturating_sub(1))
+                .map(|j| {
+                    let a = prev.get(j + 1).copied().unwrap_or(0.0);
+                    let b = cur.get(j + 1).copied().unwrap_or(0.0);
+                    (c0 * a - prev[0] * b) / c0
+                })
+                .collect();
+            prev = cur;
+            cur = next;
+        }
+        true
+    }
+
     /// The steady-state gain `num(0)/den(0)`.
     pub fn dc_gain(&self) -> Result<f64> {
         let a0 = *self.den.last().unwrap_or(&0.0);
@@ -272,6 +314,23 @@ fn curve_from(samples: &[(f64, f64, f64)], y0: f64, y_final: f64) -> Result<Reac
 /// ```
 pub fn reaction_curve(tf: &TransferFunction) -> Result<ReactionCurve> {
     let k = tf.dc_gain()?;
+    require_finite("delay", tf.delay)?;
+    if !tf.is_stable() {
+        return Err(SurgeError::DegenerateTuning {
+            reason: "the process is not stable (a pole on or right of the imaginary axis): its step response has no steady state".into(),
+        });
+    }
+    // A dead time shifts the response: the curve of the process without it, moved by the delay
+    // (the delay never dilutes the sampling of the response).
+    if tf.delay != 0.0 {
+        let mut rc = reaction_curve(&TransferFunction {
+            delay: 0.0,
+            ..tf.clone()
+        })?;
+        rc.l += tf.delay;
+        rc.t_inflection += tf.delay;
+        return Ok(rc);
+    }
     // Horizon: long enough to settle. Grow it until the response is within 1e-6 of its final value.
     let mut horizon = 10.0
         * (tf.den[0].abs() / tf.den.last().map(|v| v.abs()).unwrap_or(1.0))
@@ -419,6 +478,25 @@ pub fn ziegler_nichols(l: f64, t: f64, k: f64) -> Result<ZieglerNichols> {
         ki: pid_kp / (2.0 * l),
         kd: pid_kp * 0.5 * l,
     };
+    // Gains that overflow (or vanish) are no tuning: name the inputs that gave them.
+    for (name, v) in [
+        ("P Kp", p.kp),
+        ("PI Kp", pi.kp),
+        ("PI Ti", pi_ti),
+        ("PI Ki", pi.ki),
+        ("PID Kp", pid.kp),
+        ("PID Ti", 2.0 * l),
+        ("PID Ki", pid.ki),
+        ("PID Kd", pid.kd),
+    ] {
+        if !v.is_finite() || v == 0.0 {
+            return Err(SurgeError::invalid(
+                "L",
+                l,
+                format!("with T = {t} and K = {k} it gives {name} = {v} (out of range)"),
+            ));
+        }
+    }
     Ok(ZieglerNichols {
         l,
         t,

@@ -32,10 +32,14 @@ pub struct Greitzer<C = Cubic> {
     pressure_gain: f64,
 }
 
+/// The largest Greitzer `B` taken (real machines have 0.1–5; beyond 1e4 the rates overflow).
+pub const MAX_B: f64 = 1e4;
+
 impl<C: Characteristic> Greitzer<C> {
     /// B-parameter form: `phi' = B (psi_c - psi)`, `psi' = (phi - phi_T)/B`.
     pub fn new(characteristic: C, b: f64, g: f64) -> Result<Self> {
         require_positive("B", b)?;
+        crate::error::require_within("B", b, 0.0, MAX_B)?;
         Ok(Greitzer {
             characteristic,
             throttle: Throttle::new(g)?,

@@ -72,6 +72,7 @@ impl MooreGreitzer3 {
     pub fn new(cubic: Cubic, l_c: f64, b: f64, m: f64, a: f64, g: f64) -> Result<Self> {
         require_positive("l_c", l_c)?;
         require_positive("B", b)?;
+        crate::error::require_within("B", b, 0.0, super::greitzer::MAX_B)?;
         require_positive("m", m)?;
         require_positive("a", a)?;
         require_finite("psi_c0", cubic.psi_c0)?;
@@ -216,6 +217,7 @@ impl MooreGreitzer3 {
     /// The same model with another `B`.
     pub fn with_b(&self, b: f64) -> Result<Self> {
         require_positive("B", b)?;
+        crate::error::require_within("B", b, 0.0, super::greitzer::MAX_B)?;
         Ok(MooreGreitzer3 { b, ..*self })
     }
 

@@ -99,6 +99,13 @@ impl Dopri5Options {
         if !(self.h_max.is_finite() && self.h_max >= 0.0) {
             return Err(SurgeError::invalid("h_max", self.h_max, "must be >= 0"));
         }
+        // Tolerances looser than 1 % let the error control accept steps that leave the
+        // solution (a flow of 8221 from rtol = atol = 10): refused.
+        for (name, v) in [("rtol", self.rtol), ("atol", self.atol)] {
+            if v > 1e-2 {
+                return Err(SurgeError::invalid(name, v, "must be at most 1e-2"));
+            }
+        }
         if self.rtol < 1e-15 {
             return Err(SurgeError::invalid(
                 "rtol",

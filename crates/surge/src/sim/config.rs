@@ -351,6 +351,18 @@ impl LoopConfig {
                 if self.t_end / h > 1e9 {
                     return Err(SurgeError::invalid("h", h, "gives more than 1e9 steps"));
                 }
+                let (fastest, what) = self.fastest_time_scale();
+                if h > 0.5 * fastest {
+                    return Err(SurgeError::invalid(
+                        "h",
+                        h,
+                        format!(
+                            "a fixed step must resolve the loop's fastest time scale ({what} = {}): at most half of it, {}",
+                            crate::error::shown(fastest),
+                            crate::error::shown(0.5 * fastest)
+                        ),
+                    ));
+                }
             }
         }
         Ok(())
@@ -387,6 +399,30 @@ impl LoopConfig {
                 psi,
             ),
         }
+    }
+
+    /// The loop's fastest time scale and its name: the valve's lag, the reference model's
+    /// `1/omega_n`, and on the coupled plant Greitzer's `B` and `1/B` (the plenum's and the duct's
+    /// times in the Helmholtz time unit).
+    pub fn fastest_time_scale(&self) -> (f64, &'static str) {
+        let mut scales = vec![
+            (self.valve.tau, "the valve's time constant"),
+            (
+                1.0 / self.reference_model.wn2.sqrt(),
+                "the reference model's 1/omega_n",
+            ),
+        ];
+        if let Plant::Coupled(p) = &self.plant {
+            scales.push((p.b, "Greitzer's B"));
+            scales.push((1.0 / p.b, "1/B"));
+        }
+        scales
+            .into_iter()
+            .filter(|(v, _)| v.is_finite() && *v > 0.0)
+            .fold(
+                (f64::INFINITY, "none"),
+                |a, b| if b.0 < a.0 { b } else { a },
+            )
     }
 
     pub(crate) fn d0(&self) -> f64 {

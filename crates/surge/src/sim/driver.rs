@@ -93,6 +93,25 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
     })
 }
 
+/// Runs longer than this (time units) are streamed where their trajectory is not needed
+/// ([`simulate_loop_measured`]): kept, a run stores about 1.4 KB per step.
+pub const STREAM_AFTER: f64 = 1e3;
+
+/// A run whose trajectory is not needed beyond its end and metrics: kept and measured in one
+/// integration where it is short (`t_end` at most [`STREAM_AFTER`]), streamed (two
+/// integrations, memory independent of its length) where it is longer. The metrics are the
+/// same either way.
+pub fn simulate_loop_measured<K: Controller + Clone + 'static>(
+    cfg: &LoopConfig,
+    controller: &K,
+) -> Result<LoopResponse> {
+    if cfg.t_end > STREAM_AFTER {
+        simulate_loop_streamed(cfg, controller, &mut [])
+    } else {
+        simulate_loop(cfg, controller)
+    }
+}
+
 /// Watches a streamed run's signals on a grid: every [`dt`](SampleObserver::dt) from 0 (the
 /// final time also), as [`LoopResponse::for_each_sample`] walks a kept run.
 pub trait SampleObserver {
@@ -282,7 +301,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let (mut s0, td0) = initial_state::<K, N>(cfg, controller, d0)?;
     // Breakpoints: profile kinks, reference steps, fault changes, (sampled-data) scan instants and
     // the detector's scans.
-    let mut breaks: Vec<(f64, u8)> = cfg
+    let fixed: Vec<(f64, u8)> = cfg
         .disturbance
         .breakpoints()
         .into_iter()
@@ -307,33 +326,17 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             Plant::Paper | Plant::Custom(_) => vec![],
         })
         .chain(cfg.faults.breakpoints())
-        .filter(|&t| t > 0.0 && t < cfg.t_end)
         .map(|t| (t, 0))
         .collect();
     let ts = cfg.sample_time;
-    for (period, flag) in [
-        (ts, SAMPLE),
-        (cfg.detector.map(|d| d.scan).unwrap_or(0.0), DETECT),
-    ] {
-        if period > 0.0 {
-            let n = (cfg.t_end / period).floor() as usize;
-            breaks.extend(
-                (1..=n)
-                    .map(|k| (k as f64 * period, flag))
-                    .filter(|&(t, _)| t < cfg.t_end),
-            );
-        }
-    }
-    breaks.sort_by(|a, b| a.0.total_cmp(&b.0));
-    breaks.dedup_by(|b, a| {
-        if (a.0 - b.0).abs() <= 1e-12 * a.0.abs().max(1.0) {
-            a.1 |= b.1;
-            true
-        } else {
-            false
-        }
-    });
-    breaks.push((cfg.t_end, 0));
+    let mut breaks = super::breakpoints::Breakpoints::new(
+        fixed,
+        &[
+            (ts, SAMPLE),
+            (cfg.detector.map(|d| d.scan).unwrap_or(0.0), DETECT),
+        ],
+        cfg.t_end,
+    );
     let mut segments: Vec<LoopSegment> = Vec::new();
     let mut switches = Vec::new();
     let mut faults: Vec<FaultRecord> = Vec::new();
@@ -448,11 +451,10 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     };
     let mut detector = EventDetector::new(events, 0.0, &s0);
     let mut hits = Vec::new();
-    let mut bi = 0;
     // The state the driver last stood at, and when.
     let (mut t_at, mut y_at) = (0.0, s0);
     while stepper.t() < cfg.t_end {
-        let (tb, flags) = breaks[bi];
+        let (tb, flags) = breaks.current();
         let jumped = if keep { None } else { stepper.jump(&sys, tb) };
         if let Some(y) = jumped {
             // Final-state-only path: no dense output, gains checked at the breakpoints.
@@ -551,8 +553,8 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             }
         }
         // At the breakpoint: the monitors, then the scans; the stepper restarts from there.
-        if bi + 1 < breaks.len() {
-            bi += 1;
+        if !breaks.is_last() {
+            breaks.advance();
             let mut y = y_at;
             sys.faults = at_breakpoint(&mut monitors, &sys, tb, &y, &mut faults);
             scans.at(&mut sys, tb, &mut y, flags, false);

@@ -2,6 +2,7 @@
 //! located as events) and the metrics of a run.
 
 mod antisurge_metrics;
+mod breakpoints;
 mod config;
 mod driver;
 mod faults;
@@ -26,7 +27,8 @@ pub use config::{
     scaled_characteristic,
 };
 pub use driver::{
-    MAX_STORED_STEPS, SampleObserver, simulate_loop, simulate_loop_final, simulate_loop_streamed,
+    MAX_STORED_STEPS, STREAM_AFTER, SampleObserver, simulate_loop, simulate_loop_final,
+    simulate_loop_measured, simulate_loop_streamed,
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use layout::LOOP_STATES;
