@@ -689,7 +689,7 @@ fn simulate<'py>(
 }
 
 fn lib_validate(o: &surge::ode::Dopri5Options) -> surge::Result<()> {
-    o.validate()
+    o.validate_user()
 }
 
 /// A base scenario (TOML text or dict) over a grid `{ "dotted.key": [values...] }`, every

@@ -268,6 +268,8 @@ pub fn simulate(mut a: SimulateArgs) -> Result<()> {
         check_rows(a.t_end / a.dt, a.force, "the CSV trajectory")?;
     }
     let opts = Dopri5Options::tolerances(a.rtol, a.atol);
+    opts.validate_user()
+        .map_err(|e| anyhow::anyhow!("--{}", e.to_string().trim_start_matches("invalid ")))?;
     let mut segs = Vec::new();
     let keep = a.csv.is_some();
     let (mut phi_min, mut phi_max, mut psi_min, mut psi_max) = (

@@ -168,6 +168,7 @@ struct TrajectoryCsv {
     every: u64,
     i: u64,
     io_error: Option<std::io::Error>,
+    streamed: bool,
 }
 
 impl TrajectoryCsv {
@@ -181,6 +182,7 @@ impl TrajectoryCsv {
             every,
             i: 0,
             io_error: None,
+            streamed: false,
         })
     }
 
@@ -196,9 +198,13 @@ impl surge::sim::SampleObserver for TrajectoryCsv {
     fn dt(&self) -> f64 {
         self.dt
     }
+    fn wants(&self, index: usize) -> bool {
+        index as u64 % self.every == 0
+    }
     fn sample(&mut self, s: &surge::sim::LoopSample) -> surge::Result<()> {
         use std::io::Write as _;
-        let keep = self.i % self.every == 0;
+        // A streamed run hands only the wanted samples (`wants`); a kept run hands them all.
+        let keep = self.streamed || self.i % self.every == 0;
         self.i += 1;
         if !keep || self.io_error.is_some() {
             return Ok(());
@@ -257,6 +263,7 @@ pub(super) fn run_case(
     } else {
         let mut observers: Vec<&mut dyn surge::sim::SampleObserver> = Vec::new();
         if let Some(w) = &mut writer {
+            w.streamed = true;
             observers.push(w);
         }
         if let Some(a) = &mut am {

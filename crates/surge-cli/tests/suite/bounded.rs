@@ -184,6 +184,32 @@ fn a_streamed_run_measures_what_a_kept_run_does() {
         ]);
         assert_eq!(streamed["metrics"], kept["metrics"], "{name}");
         assert_eq!(streamed["surge_events"], kept["surge_events"], "{name}");
+        // The trajectory CSV, decimated or not, is the same file either way.
+        for every in ["1", "7"] {
+            let (a, b) = (d.join("a.csv"), d.join("b.csv"));
+            let run = |csv: &std::path::Path, plot: bool| {
+                let mut args = vec![
+                    "run",
+                    f.to_str().unwrap(),
+                    "--every",
+                    every,
+                    "--csv",
+                    csv.to_str().unwrap(),
+                ];
+                if plot {
+                    args.extend(["--plot", svg.to_str().unwrap()]);
+                }
+                let (code, _, err) = surge(&args);
+                assert_eq!(code, 0, "{err}");
+            };
+            run(&a, false);
+            run(&b, true);
+            assert_eq!(
+                std::fs::read(&a).unwrap(),
+                std::fs::read(&b).unwrap(),
+                "{name} every {every}"
+            );
+        }
     }
     std::fs::remove_dir_all(&d).ok();
 }

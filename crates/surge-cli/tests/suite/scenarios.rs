@@ -360,7 +360,7 @@ fn sharded_sweeps_merge_to_the_single_run_byte_for_byte() {
                 &parts[6],
             ]);
             assert_eq!(code, 2);
-            assert!(err.contains("shard 1/7 is missing"), "{err}");
+            assert!(err.contains("shard 7/7 is missing"), "{err}");
         }
     }
     for bad in ["0/3", "4/3", "x/2", "3"] {

@@ -89,6 +89,19 @@ impl Dopri5Options {
         }
     }
 
+    /// [`validate`](Self::validate), and tolerances a user may ask for: at most 1e-2 each.
+    /// Looser ones let the error control accept steps that leave the solution (a flow of 8221
+    /// from rtol = atol = 10); a fixed-step experiment sets them loose in code, on purpose.
+    pub fn validate_user(&self) -> Result<()> {
+        self.validate()?;
+        for (name, v) in [("rtol", self.rtol), ("atol", self.atol)] {
+            if v > MAX_USER_TOLERANCE {
+                return Err(SurgeError::invalid(name, v, "must be at most 1e-2"));
+            }
+        }
+        Ok(())
+    }
+
     /// Check every field; the error names the field.
     pub fn validate(&self) -> Result<()> {
         require_positive("rtol", self.rtol)?;
@@ -98,13 +111,6 @@ impl Dopri5Options {
         }
         if !(self.h_max.is_finite() && self.h_max >= 0.0) {
             return Err(SurgeError::invalid("h_max", self.h_max, "must be >= 0"));
-        }
-        // Tolerances looser than 1 % let the error control accept steps that leave the
-        // solution (a flow of 8221 from rtol = atol = 10): refused.
-        for (name, v) in [("rtol", self.rtol), ("atol", self.atol)] {
-            if v > 1e-2 {
-                return Err(SurgeError::invalid(name, v, "must be at most 1e-2"));
-            }
         }
         if self.rtol < 1e-15 {
             return Err(SurgeError::invalid(
@@ -116,6 +122,9 @@ impl Dopri5Options {
         Ok(())
     }
 }
+
+/// The loosest tolerance a user's case may ask for ([`Dopri5Options::validate_user`]).
+pub const MAX_USER_TOLERANCE: f64 = 1e-2;
 
 /// The DOPRI5 stepper: state, FSAL derivative, step size and controller memory.
 ///

@@ -345,7 +345,7 @@ impl LoopConfig {
             }
         }
         match self.solver {
-            Solver::Dopri5(o) => o.validate()?,
+            Solver::Dopri5(o) => o.validate_user()?,
             Solver::Rk4 { h } => {
                 require_positive("h", h)?;
                 if self.t_end / h > 1e9 {

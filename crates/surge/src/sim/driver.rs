@@ -121,6 +121,11 @@ pub trait SampleObserver {
     fn first_pass(&mut self, _detections: &[DetectedSurge], _latched_at: Option<f64>) {}
     /// The signals at the next grid time, in order (during the second integration).
     fn sample(&mut self, s: &LoopSample) -> Result<()>;
+    /// Whether grid point `index` (time `index · dt`) is wanted at all: the signals are not
+    /// evaluated for the others (a decimated CSV); `sample` still sees every wanted one in order.
+    fn wants(&self, _index: usize) -> bool {
+        true
+    }
 }
 
 /// Run the loop without keeping its trajectory: memory does not grow with the run's length.
@@ -159,8 +164,14 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
             .sample
     };
     let mut first = super::metrics::FirstPass::new(cfg);
-    let mut sink_a = |ls: &LoopSegment, td0: f64| first.push(ls, &|l, t| eval(l, t, td0));
+    let mut recent = super::metrics::Recent::default();
+    let mut td_a = 0.0;
+    let mut sink_a = |ls: &LoopSegment, td0: f64| {
+        td_a = td0;
+        first.push(recent.push(ls), &|l, t| eval(l, t, td0))
+    };
     let raw_a = run_at_width(cfg, controller, Keep::Sink(&mut sink_a))?;
+    first.end(recent.window(), &|l, t| eval(l, t, td_a));
     for o in observers.iter_mut() {
         o.first_pass(&raw_a.detections, raw_a.latched_at);
     }
@@ -179,16 +190,19 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
             )
         })
         .collect();
+    let mut recent = super::metrics::Recent::default();
     let mut sink_b = |ls: &LoopSegment, td0: f64| -> Result<()> {
         let eval = |l: &LoopSegment, t: f64| eval(l, t, td0);
-        second.push(ls, &eval)?;
+        second.push(recent.push(ls), &eval)?;
         for (o, g) in observers.iter_mut().zip(grid.iter_mut()) {
             while g.1 <= g.2 {
                 let t = (g.1 as f64 * g.0).min(t_end);
                 if t > ls.seg.t1 {
                     break;
                 }
-                o.sample(&eval(ls, t))?;
+                if o.wants(g.1) {
+                    o.sample(&eval(ls, t))?;
+                }
                 g.3 = t;
                 g.1 += 1;
             }
@@ -204,12 +218,12 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
     let eval = |l: &LoopSegment, t: f64| eval(l, t, td0);
     let last = eval(last_seg, last_seg.seg.t1);
     for (o, g) in observers.iter_mut().zip(grid.iter()) {
-        if last_seg.seg.t1 - g.3 > 1e-9 * g.0 {
+        // The end, where it is off the grid (the point after the grid's last).
+        if last_seg.seg.t1 - g.3 > 1e-9 * g.0 && o.wants(g.1) {
             o.sample(&last)?;
         }
     }
-    let (mut metrics, surge_events) =
-        super::metrics::finish(first, second, &eval, last_seg.seg.y1[ISE])?;
+    let (mut metrics, surge_events) = super::metrics::finish(first, second, last_seg.seg.y1[ISE])?;
     if cfg.detector.is_some() {
         metrics.detector_events = raw.detections.len();
     }

@@ -44,19 +44,32 @@ fn root(a: f64, b: f64, f: &dyn Fn(f64) -> f64) -> f64 {
     find_root(f, a, f(a), b, f(b), 1e-13 * b.max(1.0)).clamp(a, b)
 }
 
-/// The last few steps, oldest first.
+/// The last few steps, oldest first, for a streamed run (a kept run passes slices of its
+/// stored steps instead).
 #[derive(Default)]
-struct Recent {
+pub(crate) struct Recent {
     segs: Vec<LoopSegment>,
 }
 
 impl Recent {
-    fn push(&mut self, ls: &LoopSegment) {
+    /// Add the newest step; the window to hand the passes.
+    pub(crate) fn push(&mut self, ls: &LoopSegment) -> &[LoopSegment] {
         if self.segs.len() == RECENT {
             self.segs.remove(0);
         }
         self.segs.push(*ls);
+        &self.segs
     }
+
+    /// The window as it stands.
+    pub(crate) fn window(&self) -> &[LoopSegment] {
+        &self.segs
+    }
+}
+
+/// The window of stored steps ending at step `i` (a kept run).
+fn window_at(segments: &[LoopSegment], i: usize) -> &[LoopSegment] {
+    &segments[i.saturating_sub(RECENT - 1)..=i]
 }
 
 /// The sub-samples of one step (the first step also its start), checked finite.
@@ -64,10 +77,11 @@ fn samples_of(
     n: usize,
     ls: &LoopSegment,
     eval: Eval<'_>,
-    mut f: impl FnMut(LoopSample),
-) -> Result<()> {
+) -> Result<([LoopSample; SUB + 1], usize)> {
     let (t0, t1) = (ls.seg.t0, ls.seg.t1);
     let start = if n == 0 { 0 } else { 1 };
+    let mut out = [LoopSample::default(); SUB + 1];
+    let mut k = 0;
     for j in start..=SUB {
         let t = t0 + (t1 - t0) * j as f64 / SUB as f64;
         let s = eval(ls, t);
@@ -77,25 +91,57 @@ fn samples_of(
         {
             return Err(SurgeError::NonFiniteState { t });
         }
-        f(s);
+        out[k] = s;
+        k += 1;
     }
-    Ok(())
+    Ok((out, k))
+}
+
+/// The minimum of y between the samples either side of the lowest, refined by golden-section
+/// search; `(t, y)`.
+fn refine_min(
+    window: &[LoopSegment],
+    eval: Eval<'_>,
+    (a, b): (f64, f64),
+    (t_s, y_s): (f64, f64),
+) -> (f64, f64) {
+    let y_of = |t: f64| at_in(window, eval, t).y;
+    let (mut lo, mut hi) = (a, b);
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    for _ in 0..80 {
+        if hi - lo < 1e-13 {
+            break;
+        }
+        let c = hi - gr * (hi - lo);
+        let d = lo + gr * (hi - lo);
+        if y_of(c) < y_of(d) {
+            hi = d;
+        } else {
+            lo = c;
+        }
+    }
+    let t_mid = 0.5 * (lo + hi);
+    if y_of(t_mid) < y_s {
+        (t_mid, y_of(t_mid))
+    } else {
+        (t_s, y_s)
+    }
 }
 
 /// The first pass: everything but the settling time and the period.
 pub(crate) struct FirstPass<'c> {
     cfg: &'c LoopConfig,
     steps: usize,
-    recent: Recent,
     first: Option<LoopSample>,
     prev: Option<LoopSample>,
     saturated: f64,
-    // The minimum of y: its sample, the samples either side, and the steps around it.
+    // The minimum of y: its sample, the sample before it, and (once the sample after it is
+    // seen) its refinement between the two.
     min_y: f64,
     min_t: f64,
     min_a: f64,
-    min_b: Option<f64>,
-    min_segs: Vec<LoopSegment>,
+    min_pending: bool,
+    min_refined: Option<(f64, f64)>,
     peak_after: f64,
     time_below: f64,
     max_gain_change: f64,
@@ -110,6 +156,9 @@ pub(crate) struct FirstPass<'c> {
     min_margin_api: f64,
     after_line: Option<(f64, f64)>,
     detector: Option<(super::surge_detector::SurgeDetectorState, f64, usize)>,
+    /// A kept run's samples `(t, y, phi, step)` for the second pass (none when streamed: the
+    /// second integration evaluates them again).
+    stash: Option<Vec<(f64, f64, f64, u32)>>,
 }
 
 /// What the first pass hands the second.
@@ -137,15 +186,14 @@ impl<'c> FirstPass<'c> {
         FirstPass {
             cfg,
             steps: 0,
-            recent: Recent::default(),
             first: None,
             prev: None,
             saturated: 0.0,
             min_y: f64::INFINITY,
             min_t: 0.0,
             min_a: 0.0,
-            min_b: None,
-            min_segs: Vec::new(),
+            min_pending: false,
+            min_refined: None,
             peak_after: f64::NEG_INFINITY,
             time_below: 0.0,
             max_gain_change: 0.0,
@@ -160,6 +208,7 @@ impl<'c> FirstPass<'c> {
             min_margin_api: f64::INFINITY,
             after_line: None,
             detector,
+            stash: None,
         }
     }
 
@@ -168,15 +217,19 @@ impl<'c> FirstPass<'c> {
         line_at(self.cfg.surge_line, self.first.as_ref(), s)
     }
 
-    /// Take the next step.
-    pub(crate) fn push(&mut self, ls: &LoopSegment, eval: Eval<'_>) -> Result<()> {
-        self.recent.push(ls);
+    /// Take the next step: `window` ends with it, after up to three before it.
+    pub(crate) fn push(&mut self, window: &[LoopSegment], eval: Eval<'_>) -> Result<()> {
+        let Some(ls) = window.last() else {
+            return Ok(());
+        };
         let n = self.steps;
         self.steps += 1;
-        let mut pts = Vec::with_capacity(SUB + 1);
-        samples_of(n, ls, eval, |s| pts.push(s))?;
-        for s in pts {
-            self.point(s, eval);
+        let (pts, k) = samples_of(n, ls, eval)?;
+        for s in &pts[..k] {
+            self.point(*s, window, eval);
+            if let Some(st) = &mut self.stash {
+                st.push((s.t, s.y, s.phi, n as u32));
+            }
         }
         let (t0, t1) = (ls.seg.t0, ls.seg.t1);
         let mode = ls
@@ -185,28 +238,13 @@ impl<'c> FirstPass<'c> {
         if mode != ValveMode::Linear {
             self.saturated += t1 - t0;
         }
-        // The step after the minimum's sample, where that sample ends a step.
-        if self.min_b.is_some() && self.min_segs.last().map(|l| l.seg.t1) != Some(t1) {
-            let needed = self.min_b.is_some_and(|b| b > self.min_segs_end());
-            if needed {
-                self.min_segs.push(*ls);
-            }
-        }
         Ok(())
     }
 
-    fn min_segs_end(&self) -> f64 {
-        self.min_segs
-            .last()
-            .map(|l| l.seg.t1)
-            .unwrap_or(f64::NEG_INFINITY)
-    }
-
-    fn point(&mut self, s: LoopSample, eval: Eval<'_>) {
+    fn point(&mut self, s: LoopSample, window: &[LoopSegment], eval: Eval<'_>) {
         let first = *self.first.get_or_insert(s);
         let line = self.cfg.surge_line;
-        let recent = &self.recent.segs;
-        let y_of = |t: f64| at_in(recent, eval, t).y;
+        let y_of = |t: f64| at_in(window, eval, t).y;
         if let Some(p) = self.prev {
             // Time below the surge line.
             let (fa, fb) = (p.y - line, s.y - line);
@@ -221,7 +259,7 @@ impl<'c> FirstPass<'c> {
             if p.phi >= la && s.phi < lb {
                 let f0 = self.first;
                 let f = |t: f64| {
-                    let x = at_in(recent, eval, t);
+                    let x = at_in(window, eval, t);
                     x.phi - line_at(line, f0.as_ref(), &x)
                 };
                 let t = root(p.t, s.t, &f);
@@ -231,14 +269,22 @@ impl<'c> FirstPass<'c> {
                 });
             }
             if p.phi >= 0.0 && s.phi < 0.0 {
-                let t = root(p.t, s.t, &|t| at_in(recent, eval, t).phi);
+                let t = root(p.t, s.t, &|t| at_in(window, eval, t).phi);
                 self.events.push(SurgeEvent {
                     t,
                     kind: SurgeEventKind::FlowReversal,
                 });
             }
-            if self.min_b.is_none() && p.t == self.min_t && p.y == self.min_y {
-                self.min_b = Some(s.t);
+            // The lowest sample so far was the previous one: refine it between its neighbours
+            // now, while their steps are at hand (a lower one later starts over).
+            if self.min_pending && s.y >= self.min_y {
+                self.min_pending = false;
+                self.min_refined = Some(refine_min(
+                    window,
+                    eval,
+                    (self.min_a, s.t),
+                    (self.min_t, self.min_y),
+                ));
             }
         }
         // The minimum of y (the first sample that attains it) and the peak after it.
@@ -246,8 +292,8 @@ impl<'c> FirstPass<'c> {
             self.min_y = s.y;
             self.min_t = s.t;
             self.min_a = self.prev.map(|p| p.t).unwrap_or(s.t);
-            self.min_b = None;
-            self.min_segs = self.recent.segs.clone();
+            self.min_pending = true;
+            self.min_refined = None;
             self.peak_after = s.y;
         } else {
             self.peak_after = self.peak_after.max(s.y);
@@ -304,6 +350,19 @@ impl<'c> FirstPass<'c> {
             window_from: self.window_from,
         }
     }
+
+    /// The end of the run: a minimum at its last sample is refined up to it.
+    pub(crate) fn end(&mut self, window: &[LoopSegment], eval: Eval<'_>) {
+        if self.min_pending {
+            self.min_pending = false;
+            self.min_refined = Some(refine_min(
+                window,
+                eval,
+                (self.min_a, self.min_t),
+                (self.min_t, self.min_y),
+            ));
+        }
+    }
 }
 
 /// The second pass: the settling time (the last exit from the 2 % band around the final
@@ -311,8 +370,7 @@ impl<'c> FirstPass<'c> {
 pub(crate) struct SecondPass {
     input: SecondPassInput,
     steps: usize,
-    recent: Recent,
-    prev: Option<LoopSample>,
+    prev: Option<(f64, f64)>,
     prev_outside: bool,
     ever_outside: bool,
     settling: Option<f64>,
@@ -326,7 +384,6 @@ impl SecondPass {
         SecondPass {
             input,
             steps: 0,
-            recent: Recent::default(),
             prev: None,
             prev_outside: false,
             ever_outside: false,
@@ -337,40 +394,47 @@ impl SecondPass {
         }
     }
 
-    /// Take the next step.
-    pub(crate) fn push(&mut self, ls: &LoopSegment, eval: Eval<'_>) -> Result<()> {
-        self.recent.push(ls);
+    /// Take the next step: `window` ends with it, after up to three before it.
+    pub(crate) fn push(&mut self, window: &[LoopSegment], eval: Eval<'_>) -> Result<()> {
+        let Some(ls) = window.last() else {
+            return Ok(());
+        };
         let n = self.steps;
         self.steps += 1;
-        let mut pts = Vec::with_capacity(SUB + 1);
-        samples_of(n, ls, eval, |s| pts.push(s))?;
+        let (pts, k) = samples_of(n, ls, eval)?;
+        for s in &pts[..k] {
+            self.point(s.t, s.y, s.phi, window, eval);
+        }
+        Ok(())
+    }
+
+    /// The next sample (`window`: the steps around it, for the root at a band exit).
+    fn point(&mut self, t: f64, y: f64, phi: f64, window: &[LoopSegment], eval: Eval<'_>) {
         let SecondPassInput {
             yf,
             band,
             mid,
             window_from,
         } = self.input;
-        for s in pts {
-            if let Some(p) = self.prev {
-                if self.prev_outside {
-                    let recent = &self.recent.segs;
-                    let outside = |t: f64| (at_in(recent, eval, t).y - yf).abs() - band;
-                    self.settling = Some(root(p.t, s.t, &outside));
-                }
-                if p.t >= window_from && (p.phi < mid) != (s.phi < mid) {
-                    let c = p.t + (s.t - p.t) * (mid - p.phi) / (s.phi - p.phi);
-                    if self.crossings == 0 {
-                        self.first_crossing = c;
-                    }
-                    self.last_crossing = c;
-                    self.crossings += 1;
-                }
+        let outside_now = (y - yf).abs() > band;
+        if let Some((pt, pphi)) = self.prev {
+            // An exit from the band (the last one is the settling time).
+            if self.prev_outside && !outside_now {
+                let outside = |t: f64| (at_in(window, eval, t).y - yf).abs() - band;
+                self.settling = Some(root(pt, t, &outside));
             }
-            self.prev_outside = (s.y - yf).abs() > band;
-            self.ever_outside |= self.prev_outside;
-            self.prev = Some(s);
+            if pt >= window_from && (pphi < mid) != (phi < mid) {
+                let c = pt + (t - pt) * (mid - pphi) / (phi - pphi);
+                if self.crossings == 0 {
+                    self.first_crossing = c;
+                }
+                self.last_crossing = c;
+                self.crossings += 1;
+            }
         }
-        Ok(())
+        self.prev_outside = outside_now;
+        self.ever_outside |= outside_now;
+        self.prev = Some((t, phi));
     }
 }
 
@@ -378,7 +442,6 @@ impl SecondPass {
 pub(crate) fn finish(
     a: FirstPass<'_>,
     b: SecondPass,
-    eval: Eval<'_>,
     ise: f64,
 ) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
     let (Some(first), Some(last)) = (a.first, a.prev) else {
@@ -388,29 +451,7 @@ pub(crate) fn finish(
         });
     };
     let t_total = last.t - first.t;
-    // The minimum of y, refined by golden-section search between the samples either side.
-    let segs = &a.min_segs;
-    let y_of = |t: f64| at_in(segs, eval, t).y;
-    let (mut lo, mut hi) = (a.min_a, a.min_b.unwrap_or(a.min_t));
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        if hi - lo < 1e-13 {
-            break;
-        }
-        let c = hi - gr * (hi - lo);
-        let d = lo + gr * (hi - lo);
-        if y_of(c) < y_of(d) {
-            hi = d;
-        } else {
-            lo = c;
-        }
-    }
-    let t_mid = 0.5 * (lo + hi);
-    let (min_y_time, min_y) = if y_of(t_mid) < a.min_y {
-        (t_mid, y_of(t_mid))
-    } else {
-        (a.min_t, a.min_y)
-    };
+    let (min_y_time, min_y) = a.min_refined.unwrap_or((a.min_t, a.min_y));
     let yf = last.y;
     let settling_time = if !b.ever_outside {
         Some(0.0)
@@ -489,7 +530,8 @@ pub(crate) fn finish(
     Ok((metrics, events))
 }
 
-/// The metrics of a run whose steps are all stored: both passes over them.
+/// The metrics of a run whose steps are all stored: both passes over them, each step read
+/// with the three before it (no copies).
 pub(crate) fn compute_metrics(
     cfg: &LoopConfig,
     segments: &[LoopSegment],
@@ -497,12 +539,18 @@ pub(crate) fn compute_metrics(
     ise: f64,
 ) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
     let mut a = FirstPass::new(cfg);
-    for ls in segments {
-        a.push(ls, eval)?;
+    a.stash = Some(Vec::with_capacity(segments.len() * SUB + 1));
+    for i in 0..segments.len() {
+        a.push(window_at(segments, i), eval)?;
     }
+    if let Some(i) = segments.len().checked_sub(1) {
+        a.end(window_at(segments, i), eval);
+    }
+    // The second pass over the first's samples (the same numbers as evaluating them again).
     let mut b = SecondPass::new(a.second_pass_input());
-    for ls in segments {
-        b.push(ls, eval)?;
+    let stash = a.stash.take().unwrap_or_default();
+    for &(t, y, phi, i) in &stash {
+        b.point(t, y, phi, window_at(segments, i as usize), eval);
     }
-    finish(a, b, eval, ise)
+    finish(a, b, ise)
 }

@@ -12,7 +12,7 @@ use crate::ode::{DenseSegment, Stats};
 use std::sync::Arc;
 
 /// One instant of a run, every named signal.
-#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct LoopSample {
     /// Time.
     pub t: f64,
