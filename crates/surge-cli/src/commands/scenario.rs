@@ -837,5 +837,6 @@ impl crate::scenario::Case {
 
 pub(crate) use super::sweep::SweepFile;
 pub use super::sweep::{
-    CaseResult, merge, run_sweep, shard_range, sweep, sweep_columns, sweep_csv,
+    CaseResult, ShardHeader, merge, run_sweep, run_sweep_streaming, shard_header, shard_range,
+    sweep, sweep_columns, sweep_csv, sweep_csv_header, sweep_csv_row, sweep_identity,
 };
