@@ -187,6 +187,27 @@ pub fn read_csv_map(text: &str, source: &str) -> Result<CompressorMap> {
                 lines.last_mut().expect("just pushed")
             }
         };
+        // Along a speed line the flow runs one way (equal flows, a vertical choke, are judged
+        // by the map): a turn back is a second curve under the same label (or rows out of
+        // order), which would be read as a zigzag.
+        let dir = line
+            .flow
+            .windows(2)
+            .map(|w| w[1] - w[0])
+            .find(|d| *d != 0.0)
+            .map(f64::signum);
+        if let (Some(dir), Some(&last)) = (dir, line.flow.last()) {
+            if q != last && (q - last).signum() != dir {
+                return Err(err(
+                    ln,
+                    &names[flow_col].0,
+                    cells[flow_col],
+                    format!(
+                        "the flow of speed {n} turns back here (after {last}): two curves with the same speed, or rows out of order (give each speed line's rows in flow order)"
+                    ),
+                ));
+            }
+        }
         line.flow.push(q);
         line.pressure.push(p);
         if let (Some(v), Some(e)) = (line.efficiency.as_mut(), e) {

@@ -170,6 +170,22 @@ fn what_is_not_a_compressor_map_is_named() {
         "t2.map",
     ));
     assert!(turbine2.contains("turbine map"), "{turbine2}");
+    // Two curves with the same speed one after the other: the flow turns back.
+    let zigzag = e(read_csv_map(
+        "speed,flow[kg/s],pressure_ratio\n1,1,1.5\n1,2,1.4\n1,3,1.3\n1,1.1,1.51\n1,2.1,1.41\n0.9,1,1.4\n0.9,2,1.3\n",
+        "zz.csv",
+    ));
+    assert!(
+        zigzag.contains("turns back") && zigzag.contains("line 5"),
+        "{zigzag}"
+    );
+    // Rows in falling flow order are one line all the same.
+    let falling = read_csv_map(
+        "speed,flow[kg/s],pressure_ratio\n1,3,1.3\n1,2,1.4\n1,1,1.5\n0.9,3,1.2\n0.9,2,1.3\n0.9,1,1.4\n",
+        "f.csv",
+    )
+    .unwrap();
+    assert_eq!(falling.lines.len(), 2);
     // A CSV with two curves labelled with the same speed.
     let twice = e(read_csv_map(
         "speed,flow[kg/s],pressure_ratio\n1,1,1.5\n1,2,1.4\n1,3,1.3\n0.9,1,1.4\n0.9,2,1.3\n0.9,3,1.2\n1,1.5,1.45\n",
