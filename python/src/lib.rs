@@ -968,7 +968,10 @@ impl Map {
             )));
         }
         let line = self.inner.at_speed(speed);
-        Ok(arr(py, phi.as_array().iter().map(|&p| line.psi_c(p)).collect()))
+        Ok(arr(
+            py,
+            phi.as_array().iter().map(|&p| line.psi_c(p)).collect(),
+        ))
     }
 
     /// Surge margins of the operating point `(flow, pressure)` (map units) at `speed`.
