@@ -375,6 +375,12 @@ mod sweep_equals_run {
             let s = Scenario::parse(&resolved).unwrap();
             let (_, run, summary) = run_scenario(&s, &resolved, Path::new(".")).unwrap();
             prop_assert_eq!(&swept, &summary["metrics"]);
+            // and `surge run` of the same resolved scenario (the command streams its run)
+            let d = super::tmp("lost", "prop");
+            let f = d.join("case.toml");
+            std::fs::write(&f, &resolved).unwrap();
+            let cli = super::super::common::json(&["run", f.to_str().unwrap(), "--json"]);
+            prop_assert_eq!(&swept, &cli["metrics"]);
             // and the limits were used: the recycle flow stays inside them
             let lo = run.metrics.min_phi; // touch the run
             prop_assert!(lo.is_finite());
