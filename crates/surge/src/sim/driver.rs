@@ -65,21 +65,43 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
         reason: "no steps taken".into(),
     })?;
     let last = mode_at(last_seg, last_seg.seg.t1);
-    let (mut metrics, surge_events) = compute_metrics(
+    let (metrics, surge_events) = compute_metrics(
         cfg,
         &segments,
         &|ls, t| mode_at(ls, t),
         last_seg.seg.y1[ISE],
     )?;
-    // One verdict: the surge detector's events count as surge too.
+    Ok(response(
+        cfg,
+        controller,
+        RawRun { segments, ..raw },
+        (metrics, surge_events),
+        last,
+        true,
+    ))
+}
+
+/// A run's response from its raw run, metrics and last sample; the surge detector's events
+/// count as surge too (one verdict).
+fn response<K: Controller + Clone + 'static>(
+    cfg: &LoopConfig,
+    controller: &K,
+    raw: RawRun,
+    (mut metrics, surge_events): (
+        super::loop_metrics::LoopMetrics,
+        Vec<super::loop_metrics::SurgeEvent>,
+    ),
+    last: LoopSample,
+    kept: bool,
+) -> LoopResponse {
     if cfg.detector.is_some() {
         metrics.detector_events = raw.detections.len();
     }
     metrics.surge_detected |= metrics.detector_events > 0;
-    Ok(LoopResponse {
+    LoopResponse {
         config: std::sync::Arc::new(cfg.clone()),
         controller: std::sync::Arc::new(controller.clone()),
-        segments,
+        segments: raw.segments,
         switches: raw.switches,
         stats: raw.stats,
         faults: raw.faults,
@@ -88,9 +110,9 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
         last,
         detections: raw.detections,
         latched_at: raw.latched_at,
-        drive_torque0: td0,
-        kept: true,
-    })
+        drive_torque0: raw.td0,
+        kept,
+    }
 }
 
 /// Runs longer than this (time units) are streamed where their trajectory is not needed
@@ -223,26 +245,8 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
             o.sample(&last)?;
         }
     }
-    let (mut metrics, surge_events) = super::metrics::finish(first, second, last_seg.seg.y1[ISE])?;
-    if cfg.detector.is_some() {
-        metrics.detector_events = raw.detections.len();
-    }
-    metrics.surge_detected |= metrics.detector_events > 0;
-    Ok(LoopResponse {
-        config: std::sync::Arc::new(cfg.clone()),
-        controller: std::sync::Arc::new(controller.clone()),
-        segments: raw.segments,
-        switches: raw.switches,
-        stats: raw.stats,
-        faults: raw.faults,
-        metrics,
-        surge_events,
-        last,
-        detections: raw.detections,
-        latched_at: raw.latched_at,
-        drive_torque0: td0,
-        kept: false,
-    })
+    let measured = super::metrics::finish(first, second, last_seg.seg.y1[ISE])?;
+    Ok(response(cfg, controller, raw, measured, last, false))
 }
 
 /// Run the loop and return only its end.
