@@ -406,7 +406,7 @@ def test_run_scenario_writes_the_scenario_outputs_like_the_cli(tmp_path, monkeyp
          "run": {"t_end": 5.0}, "output": {"csv": "t.csv", "json": "s.json", "every": 10}}
     r = surge.run_scenario(d)
     rows = (tmp_path / "t.csv").read_text().splitlines()
-    assert rows[0] == "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi"
+    assert rows[0] == "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n"
     assert len(rows) == 1 + 51  # every 10th of the 501 samples at dt 0.01
     assert json.loads((tmp_path / "s.json").read_text())["metrics"]["final_y"] == r.metrics["final_y"]
     (tmp_path / "s.toml").write_text(

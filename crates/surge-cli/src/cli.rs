@@ -927,7 +927,7 @@ pub struct ControlArgs {
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
-    /// output.csv: write the trajectory t,d,x,co,y,ym,u,k1,k2,k3,phi,psi as CSV (streamed).
+    /// output.csv: write the trajectory t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n as CSV (streamed; with lines on the map also sll_phi,scl_phi,dev, with a machine also the SI columns t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr,speed_rpm).
     #[arg(long, value_name = "FILE")]
     pub csv: Option<PathBuf>,
     /// output.plot: plot the run (.svg or .png).

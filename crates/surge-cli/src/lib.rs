@@ -14,3 +14,4 @@ pub mod output;
 pub mod plot;
 pub mod report;
 pub mod scenario;
+pub mod units;

@@ -124,9 +124,10 @@ pub fn trip(a: TripArgs) -> Result<()> {
         let mut paths = vec![("the case as given", &study.baseline.path[..], BLUE)];
         let ends;
         if let Some((safe, surges)) = &study.open_time.ends {
+            let u = crate::units::Shown::of(&case);
             ends = (
-                format!("opening stroke {} (safe)", num(safe.value)),
-                format!("opening stroke {} (unsafe)", num(surges.value)),
+                format!("opening stroke {} (safe)", u.time(safe.value)),
+                format!("opening stroke {} (unsafe)", u.time(surges.value)),
             );
             paths.push((&ends.0, &safe.path[..], GREEN));
             paths.push((&ends.1, &surges.path[..], ORANGE));
@@ -153,11 +154,12 @@ pub fn trip(a: TripArgs) -> Result<()> {
         ));
     }
     let b = &study.baseline;
+    let u = crate::units::Shown::of(&case);
     let mut out = String::new();
     writeln!(out, "trip study of {label} ({} runs)", study.runs)?;
     writeln!(
         out,
-        "the case as given: {}{}; {} detected surge(s){}; smallest margin from the SLL {} ({}) at t = {}{}; smallest speed {}",
+        "the case as given: {}{}; {} detected surge(s){}; smallest margin from the SLL {} ({}) at t = {}; smallest speed {}",
         match (&b.failed, b.surged, b.sll_excursion) {
             (Some(_), _, _) => "FAILED numerically",
             (None, true, _) => "SURGES",
@@ -170,19 +172,12 @@ pub fn trip(a: TripArgs) -> Result<()> {
             .unwrap_or_default(),
         b.detected_surges,
         b.first_detection_time
-            .map(|t| format!(", the first at t = {}", num(t)))
+            .map(|t| format!(", the first at t = {}", u.time(t)))
             .unwrap_or_default(),
         num(b.min_sll_margin),
         convention_name(lines.convention),
-        num(b.min_sll_margin_time),
-        case.machine
-            .as_ref()
-            .map(|m| format!(
-                " ({} s)",
-                num(m.model_time_to_seconds(b.min_sll_margin_time))
-            ))
-            .unwrap_or_default(),
-        num(b.min_speed)
+        u.time(b.min_sll_margin_time),
+        u.speed(b.min_speed)
     )?;
     for (what, b) in [
         ("slowest opening stroke that keeps it out", &study.open_time),

@@ -162,6 +162,12 @@ const MAX_ROWS: f64 = 2e7;
 
 /// The trajectory CSV written as the run goes: every `every`-th sample of spacing `dt`, to an
 /// [`OutputFile`](crate::output::OutputFile) (a regular file appears only when complete).
+///
+/// Columns: the loop's signals in model units `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n` (`n` the rotor
+/// speed, 1 = design); with lines on the map the surge-limit and control-line flows at the
+/// current head and the deviation from the control line, `sll_phi,scl_phi,dev`; with a machine
+/// the same run in SI, `t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr` and `speed_rpm` where the design
+/// speed is known.
 struct TrajectoryCsv {
     out: crate::output::OutputFile,
     dt: f64,
@@ -169,13 +175,77 @@ struct TrajectoryCsv {
     i: u64,
     io_error: Option<std::io::Error>,
     streamed: bool,
+    columns: CsvColumns,
+    /// The detector's surge times (they shift the control line).
+    detections: Vec<f64>,
+}
+
+/// What a trajectory CSV carries beyond the loop's signals.
+#[derive(Clone, Default)]
+pub(crate) struct CsvColumns {
+    pub lines: Option<std::sync::Arc<surge::control::SurgeLines>>,
+    pub machine: Option<surge::machine::Machine>,
+    pub rpm: Option<f64>,
+}
+
+impl CsvColumns {
+    pub(crate) fn of(case: &crate::scenario::Case) -> CsvColumns {
+        CsvColumns {
+            lines: case.lines.clone(),
+            machine: case.machine,
+            rpm: case.design_rpm,
+        }
+    }
+
+    /// The header line (without its newline).
+    pub(crate) fn header(&self) -> String {
+        let mut h = String::from("t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n");
+        if self.lines.is_some() {
+            h.push_str(",sll_phi,scl_phi,dev");
+        }
+        if self.machine.is_some() {
+            h.push_str(",t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr");
+            if self.rpm.is_some() {
+                h.push_str(",speed_rpm");
+            }
+        }
+        h
+    }
+
+    /// One row's values, in the header's order.
+    pub(crate) fn row(&self, s: &surge::sim::LoopSample, surges: u32, row: &mut Vec<f64>) {
+        row.clear();
+        row.extend_from_slice(&[
+            s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.n,
+        ]);
+        if let Some(l) = &self.lines {
+            row.extend_from_slice(&[
+                l.sll_flow(s.psi),
+                l.scl_flow(s.psi, surges),
+                l.dev(s.phi, s.psi, surges),
+            ]);
+        }
+        if let Some(m) = &self.machine {
+            row.extend_from_slice(&[
+                m.model_time_to_seconds(s.t),
+                m.phi_to_mass_flow(s.d),
+                m.phi_to_mass_flow(s.co),
+                m.phi_to_mass_flow(s.y),
+                m.phi_to_mass_flow(s.phi),
+                m.psi_to_pressure_ratio(s.psi),
+            ]);
+            if let Some(rpm) = self.rpm {
+                row.push(rpm * s.n);
+            }
+        }
+    }
 }
 
 impl TrajectoryCsv {
-    fn create(path: &Path, dt: f64, every: u64) -> Result<TrajectoryCsv> {
+    fn create(path: &Path, dt: f64, every: u64, columns: CsvColumns) -> Result<TrajectoryCsv> {
         use std::io::Write as _;
         let mut out = crate::output::OutputFile::create(path)?;
-        writeln!(out, "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi")?;
+        writeln!(out, "{}", columns.header())?;
         Ok(TrajectoryCsv {
             out,
             dt,
@@ -183,6 +253,8 @@ impl TrajectoryCsv {
             i: 0,
             io_error: None,
             streamed: false,
+            columns,
+            detections: vec![],
         })
     }
 
@@ -201,6 +273,9 @@ impl surge::sim::SampleObserver for TrajectoryCsv {
     fn wants(&self, index: usize) -> bool {
         index as u64 % self.every == 0
     }
+    fn first_pass(&mut self, detections: &[surge::sim::DetectedSurge], _latched_at: Option<f64>) {
+        self.detections = detections.iter().map(|d| d.t).collect();
+    }
     fn sample(&mut self, s: &surge::sim::LoopSample) -> surge::Result<()> {
         use std::io::Write as _;
         // A streamed run hands only the wanted samples (`wants`); a kept run hands them all.
@@ -209,13 +284,13 @@ impl surge::sim::SampleObserver for TrajectoryCsv {
         if !keep || self.io_error.is_some() {
             return Ok(());
         }
-        let row = [
-            s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi,
-        ];
+        let surges = self.detections.iter().filter(|t| **t <= s.t).count() as u32;
+        let mut row = Vec::with_capacity(24);
+        self.columns.row(s, surges, &mut row);
         if row.iter().any(|v| !v.is_finite()) {
             return Err(surge::SurgeError::NonFiniteState { t: s.t });
         }
-        let mut line = String::with_capacity(200);
+        let mut line = String::with_capacity(320);
         for (k, v) in row.iter().enumerate() {
             if k > 0 {
                 line.push(',');
@@ -239,7 +314,7 @@ pub(super) fn run_case(
 ) -> Result<(LoopResponse, Option<surge::sim::AntiSurgeMetrics>)> {
     use surge::sim::SampleObserver as _;
     let mut writer = csv
-        .map(|(p, dt, every)| TrajectoryCsv::create(p, dt, every))
+        .map(|(p, dt, every)| TrajectoryCsv::create(p, dt, every, CsvColumns::of(case)))
         .transpose()?;
     let t_end = case.config.t_end;
     let mut am = case
@@ -249,6 +324,7 @@ pub(super) fn run_case(
     let run = if keep {
         let run = simulate_loop(&case.config, &case.controller)?;
         if let Some(w) = &mut writer {
+            w.first_pass(&run.detections, run.latched_at);
             let dt = w.dt();
             run.for_each_sample(dt, |s| w.sample(s))?;
         }
@@ -281,39 +357,22 @@ pub(super) fn run_case(
 /// The grid of the anti-surge metrics (intervals over the run).
 const ANTISURGE_POINTS: usize = 4000;
 
-/// The plot of one run: flows against time, with units.
-fn run_figure(title: &str, samples: &[surge::sim::LoopSample], line: f64, machine: bool) -> Figure {
-    let t_label = if machine {
-        "time (model units: ω_H t)"
-    } else {
-        "time (s)"
+/// The plot of one run: flows against time, in the machine's units where the case has one.
+fn run_figure(
+    title: &str,
+    samples: &[surge::sim::LoopSample],
+    line: f64,
+    u: crate::units::Shown<'_>,
+) -> Figure {
+    let series = |f: fn(&surge::sim::LoopSample) -> f64| -> Vec<(f64, f64)> {
+        samples.iter().map(|s| (u.t(s.t), u.q(f(s)))).collect()
     };
-    Figure::new("run", title, t_label, "flow (non-dimensional, –)")
-        .add(
-            "measured flow y",
-            samples.iter().map(|s| (s.t, s.y)).collect(),
-            BLUE,
-            Kind::Solid,
-        )
-        .add(
-            "compressor flow φ",
-            samples.iter().map(|s| (s.t, s.phi)).collect(),
-            GREEN,
-            Kind::Dashed,
-        )
-        .add(
-            "upstream flow d",
-            samples.iter().map(|s| (s.t, s.d)).collect(),
-            GREY,
-            Kind::Solid,
-        )
-        .add(
-            "recycle flow co",
-            samples.iter().map(|s| (s.t, s.co)).collect(),
-            ORANGE,
-            Kind::Solid,
-        )
-        .hline(line, "surge line")
+    Figure::new("run", title, u.time_axis(), u.flow_axis())
+        .add("measured flow y", series(|s| s.y), BLUE, Kind::Solid)
+        .add("compressor flow φ", series(|s| s.phi), GREEN, Kind::Dashed)
+        .add("upstream flow d", series(|s| s.d), GREY, Kind::Solid)
+        .add("recycle flow co", series(|s| s.co), ORANGE, Kind::Solid)
+        .hline(u.q(line), "surge line")
 }
 
 pub fn run(a: RunArgs) -> Result<()> {
@@ -476,7 +535,8 @@ pub fn run_scenario(
     let run = simulate_loop(&case.config, &case.controller)?;
     if let Some(p) = &plan.csv {
         use surge::sim::SampleObserver as _;
-        let mut w = TrajectoryCsv::create(p, plan.dt, plan.every)?;
+        let mut w = TrajectoryCsv::create(p, plan.dt, plan.every, CsvColumns::of(&case))?;
+        w.first_pass(&run.detections, run.latched_at);
         run.for_each_sample(plan.dt, |s| w.sample(s))?;
         w.commit(p)?;
     }
@@ -487,7 +547,7 @@ pub fn run_scenario(
             &format!("{name} ({})", case.controller_name()),
             &samples,
             run.metrics.surge_line,
-            case.machine.is_some(),
+            crate::units::Shown::of(&case),
         );
         crate::plot::write_figure(&fig, p)?;
     }
@@ -567,7 +627,7 @@ fn execute_named(
             &format!("{name} ({})", case.controller_name()),
             &samples,
             run.metrics.surge_line,
-            case.machine.is_some(),
+            crate::units::Shown::of(&case),
         );
         crate::plot::write_figure(&fig, path)?;
         eprintln!("wrote {}", path.display());
@@ -710,37 +770,38 @@ fn summary_text(
 ) -> Result<String> {
     let m = &run.metrics;
     let cfg = &case.config;
+    let u = crate::units::Shown::of(case);
     let mut s = String::new();
     writeln!(
         s,
         "{} — {} controller, t = 0..{}",
         scenario.name.as_deref().unwrap_or(label),
         case.controller_name(),
-        num(cfg.t_end)
+        u.time(cfg.t_end)
     )?;
     // The reference at the end (after its last step), not its initial value.
     let r_end = cfg.reference.value(cfg.t_end);
     writeln!(
         s,
         "final y              {}   (r = {}, error {})",
-        num(m.final_y),
-        num(r_end),
-        num(r_end - m.final_y)
+        u.flow(m.final_y),
+        u.flow(r_end),
+        u.flow(r_end - m.final_y)
     )?;
     writeln!(
         s,
         "min y                {} at t = {}",
-        num(m.min_y),
-        num(m.min_y_time)
+        u.flow(m.min_y),
+        u.time(m.min_y_time)
     )?;
     writeln!(
         s,
-        "below surge line     {} s   (line {})",
-        num(m.time_below_surge_line),
-        num(m.surge_line)
+        "below surge line     {}   (line {})",
+        u.time(m.time_below_surge_line),
+        u.flow(m.surge_line)
     )?;
     match m.settling_time {
-        Some(t) => writeln!(s, "2 % settling time    {}", num(t))?,
+        Some(t) => writeln!(s, "2 % settling time    {}", u.time(t))?,
         None => writeln!(s, "2 % settling time    not settled by the end")?,
     }
     writeln!(
@@ -766,8 +827,8 @@ fn summary_text(
     writeln!(
         s,
         "compressor flow      min {} at t = {}   surge margin (φ-φs)/φs {:.2} %",
-        num(m.min_phi),
-        num(m.min_phi_time),
+        u.flow(m.min_phi),
+        u.time(m.min_phi_time),
         100.0 * m.min_surge_margin
     )?;
     writeln!(
@@ -789,13 +850,18 @@ fn summary_text(
         },
         m.surge_count,
         m.first_surge_time
-            .map(|t| format!(", first at t = {}", num(t)))
+            .map(|t| format!(", first at t = {}", u.time(t)))
             .unwrap_or_default(),
-        num(m.phi_oscillation_amplitude),
+        u.flow(m.phi_oscillation_amplitude),
         m.phi_oscillation_period
-            .map(|p| format!(", period {}", num(p)))
+            .map(|p| format!(", period {}", u.time(p)))
             .unwrap_or_default()
     )?;
+    if case.lines.is_some()
+        || matches!(&cfg.plant, surge::sim::Plant::Coupled(p) if p.shaft.is_some() || p.speed.is_some())
+    {
+        writeln!(s, "rotor speed          final {}", u.speed(run.last.n))?;
+    }
     if let Some(mach) = &case.machine {
         writeln!(
             s,
@@ -808,7 +874,7 @@ fn summary_text(
         )?;
     }
     for f in &run.faults {
-        writeln!(s, "FAULT at t = {}: {:?}", num(f.t), f.cause)?;
+        writeln!(s, "FAULT at t = {}: {:?}", u.time(f.t), f.cause)?;
     }
     writeln!(
         s,

@@ -306,7 +306,10 @@ pub fn run_sweep_streaming(
     Ok(())
 }
 
-const SWEEP_COLUMNS: [&str; 21] = [
+/// Every scalar metric of a case's JSON, in a fixed order: the first 21 as before, then the
+/// rest of the run's metrics, then the anti-surge layer's (empty where a case has no lines on
+/// the map). The arrays `final_k` and `faults` are `k1,k2,k3` and `fault_count`.
+const SWEEP_COLUMNS: [&str; 48] = [
     "final_y",
     "min_y",
     "min_y_time",
@@ -328,6 +331,33 @@ const SWEEP_COLUMNS: [&str; 21] = [
     "k2",
     "k3",
     "final_co",
+    "min_y_after_line",
+    "min_y_after_line_time",
+    "surge_line",
+    "min_phi_time",
+    "flow_reversal",
+    "surge",
+    "surge_events",
+    "sll_excursion",
+    "sll_excursion_count",
+    "sustained_surge",
+    "phi_oscillation_period",
+    "final_u",
+    "rhs_evals",
+    "valve_switches",
+    "fault_count",
+    "detected_surges",
+    "first_detection_time",
+    "latched",
+    "latched_at",
+    "min_sll_margin",
+    "min_sll_margin_time",
+    "min_dev",
+    "min_dev_time",
+    "min_speed",
+    "final_speed",
+    "scl_margin_final",
+    "recycle_trips",
 ];
 
 /// The sweep as CSV text (empty fields for missing values, never NaN).

@@ -65,7 +65,7 @@ pub fn map_figure(st: &MapStudy, name: &str) -> Figure {
             ""
         };
         fig = fig
-            .note(end.0, end.1, &format!(" N = {}", l.speed))
+            .note(end.0, end.1, &format!(" N = {}", speed_label(l.speed)))
             .add(label, data, c, Kind::Solid)
             .add("", pts, c, Kind::Markers)
             .add(
@@ -190,4 +190,17 @@ pub fn write_figure(fig: &Figure, path: &Path) -> Result<()> {
             path.display()
         ),
     }
+}
+
+/// A speed line's label: four decimals, trailing zeros dropped (a map's single-precision
+/// `0.99999994` reads `1`).
+///
+/// ```
+/// assert_eq!(surge_cli::plot::speed_label(0.99999994), "1");
+/// assert_eq!(surge_cli::plot::speed_label(0.85), "0.85");
+/// ```
+pub fn speed_label(n: f64) -> String {
+    let s = format!("{n:.4}");
+    let s = s.trim_end_matches('0').trim_end_matches('.');
+    s.to_string()
 }

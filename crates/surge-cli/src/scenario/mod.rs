@@ -15,6 +15,7 @@ use surge::sim::*;
 
 mod industrial;
 mod machine_map;
+pub mod quantities;
 pub use industrial::{AntisurgeSection, ShaftSection, TorqueKey};
 use machine_map::cached_map;
 pub use machine_map::{InlineSpeedLine, MachineSection, MapSection};
@@ -472,7 +473,7 @@ pub struct OutputSection {
     /// Write the JSON summary here.
     #[serde(default)]
     pub json: Option<String>,
-    /// Stream the trajectory `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi` here (`--csv`).
+    /// Stream the trajectory `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n` here (`--csv`), plus `sll_phi,scl_phi,dev` with lines on the map and the SI columns `t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr,speed_rpm` with a machine.
     #[serde(default)]
     pub csv: Option<String>,
     /// Spacing of the trajectory and plot samples (> 0, default 0.01) (`--output-dt`).
@@ -710,6 +711,8 @@ pub struct Case {
     /// The lines on the map (where the scenario has `[antisurge]`, a shaft, a detector or the
     /// anti-surge controller).
     pub lines: Option<std::sync::Arc<SurgeLines>>,
+    /// The machine's design speed [rpm], where `[machine]` gives it.
+    pub design_rpm: Option<f64>,
 }
 
 fn at_line(src: &str, key: &str) -> String {
@@ -724,6 +727,19 @@ impl Scenario {
         if src.trim().is_empty() {
             bail!("the scenario is empty: it needs at least [disturbance] and [controller]");
         }
+        // Values given in SI (`"1.8 s"`) are converted first; a file without any is read
+        // straight from its text, so that type errors keep their line.
+        if let Ok(table) = src.parse::<toml::Table>() {
+            let mut value = toml::Value::Table(table);
+            if !quantities::convert_si(&mut value, src)?.is_empty() {
+                let given = given_keys(&value);
+                let mut s: Scenario = value
+                    .try_into()
+                    .map_err(|e: toml::de::Error| anyhow!("{}", e.to_string().trim_end()))?;
+                s.given = given;
+                return Ok(s);
+            }
+        }
         let mut s: Scenario =
             toml::from_str(src).map_err(|e| anyhow!("{}", e.to_string().trim_end()))?;
         if let Ok(table) = src.parse::<toml::Table>() {
@@ -733,7 +749,8 @@ impl Scenario {
     }
 
     /// Build from a parsed TOML value (a sweep's case): the same checks as [`Scenario::parse`].
-    pub fn from_value(v: toml::Value) -> Result<Scenario> {
+    pub fn from_value(mut v: toml::Value) -> Result<Scenario> {
+        quantities::convert_si(&mut v, "")?;
         let given = given_keys(&v);
         let mut s: Scenario = v
             .try_into()
@@ -1071,6 +1088,7 @@ impl Scenario {
             warnings,
             stall,
             lines,
+            design_rpm: self.machine.as_ref().and_then(|m| m.rpm),
         })
     }
 

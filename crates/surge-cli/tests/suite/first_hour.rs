@@ -393,7 +393,7 @@ fn single_runs_plot_to_svg_and_png_with_units() {
             assert_eq!(&bytes[1..4], b"PNG");
         } else {
             let svg = String::from_utf8(bytes).unwrap();
-            assert!(svg.contains("time (s)") && svg.contains("flow (non-dimensional"));
+            assert!(svg.contains("time (model units)") && svg.contains("flow (non-dimensional"));
         }
     }
     let f = d.join("s.toml");
@@ -488,7 +488,7 @@ fn the_schema_covers_every_example_and_docs_follow_it() {
         doc, md,
         "docs/scenarios.md is stale: run `surge schema --markdown > docs/scenarios.md`"
     );
-    assert!(md.contains("| `valve.tau` | number | `2.0` |") && md.contains("`--valve-tau`"));
+    assert!(md.contains("| `valve.tau` | number, or string with a unit | `2.0` |") && md.contains("`--valve-tau`"));
 }
 
 #[test]

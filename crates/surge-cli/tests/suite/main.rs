@@ -10,3 +10,4 @@ mod machines;
 mod nothing_lost;
 mod report;
 mod scenarios;
+mod si_units;

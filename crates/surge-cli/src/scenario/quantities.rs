@@ -1,0 +1,299 @@
+//! Values in SI: with `[machine]`, a time, flow, pressure, speed, torque or inertia key may be
+//! given as a string with its unit, `"1.8 s"`, `"10.7 kg/s"`, `"2.4 bar"`, `"9000 rpm"`,
+//! `"120 N m"`, `"8 kg m2"`; it is converted into the model's units here, before the scenario is
+//! read, and nowhere else. A bare number stays in model units.
+//!
+//! Pressures are absolute (`Pa`, `kPa`, `MPa`, `bar`): the model's `psi` is the rise over the
+//! inlet pressure, `psi = (p − p_1)/(½ ρ_1 U²)`. Speeds in `rpm` need `machine.rpm`; torques and
+//! inertias need the tip radius (`shaft.tip_radius`, or half `machine.tip_diameter`).
+
+use super::{MachineSection, at_line};
+use anyhow::{Result, anyhow, bail};
+use surge::machine::Machine;
+
+/// What a key measures.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Quantity {
+    /// A time (model unit `1/omega_H`).
+    Time,
+    /// A flow (model unit: `phi = 1`, `rho_1 U A_c`).
+    Flow,
+    /// A pressure (model unit: `psi`, the rise over the inlet in `½ rho_1 U²`).
+    Pressure,
+    /// A rotor speed (model unit: the design speed).
+    Speed,
+    /// A torque (model unit `tau_0 = ½ rho_1 A_c U³/omega_0`).
+    Torque,
+    /// A rotor inertia (model unit: `tau_0/(omega_0 omega_H)`).
+    Inertia,
+}
+
+impl Quantity {
+    /// Its SI units, as written in a value.
+    pub fn units(self) -> &'static str {
+        match self {
+            Quantity::Time => "s, ms, min, h",
+            Quantity::Flow => "kg/s, kg/h, t/h",
+            Quantity::Pressure => "Pa, kPa, MPa, bar (absolute)",
+            Quantity::Speed => "rpm",
+            Quantity::Torque => "N m, kN m",
+            Quantity::Inertia => "kg m2",
+        }
+    }
+}
+
+/// The keys that take a value in SI, and what they measure. A `points` table is `[[t, value]]`:
+/// its first column a time, its second the profile's quantity.
+pub const SI_KEYS: &[(&str, Quantity)] = &[
+    ("run.t_end", Quantity::Time),
+    ("run.sample_time", Quantity::Time),
+    ("run.surge_line", Quantity::Flow),
+    ("output.dt", Quantity::Time),
+    ("valve.tau", Quantity::Time),
+    ("valve.open_time", Quantity::Time),
+    ("valve.close_time", Quantity::Time),
+    ("valve.dead_time", Quantity::Time),
+    ("valve.co_min", Quantity::Flow),
+    ("valve.co_max", Quantity::Flow),
+    ("disturbance.start", Quantity::Flow),
+    ("disturbance.target", Quantity::Flow),
+    ("disturbance.tau", Quantity::Time),
+    ("disturbance.duration", Quantity::Time),
+    ("disturbance.t_start", Quantity::Time),
+    ("speed.start", Quantity::Speed),
+    ("speed.target", Quantity::Speed),
+    ("speed.tau", Quantity::Time),
+    ("speed.duration", Quantity::Time),
+    ("speed.t_start", Quantity::Time),
+    ("reference.r", Quantity::Flow),
+    ("plant.back_pressure", Quantity::Pressure),
+    ("sensor.offset", Quantity::Flow),
+    ("faults.detect_time", Quantity::Time),
+    ("faults.hold_time", Quantity::Time),
+    ("faults.valve_stuck_at", Quantity::Time),
+    ("shaft.trip_time", Quantity::Time),
+    ("shaft.trip_decay", Quantity::Time),
+    ("shaft.recycle_open_delay", Quantity::Time),
+    ("shaft.drive_torque", Quantity::Torque),
+    ("shaft.load", Quantity::Torque),
+    ("shaft.inertia", Quantity::Inertia),
+    ("surge_detector.scan", Quantity::Time),
+    ("surge_detector.window", Quantity::Time),
+    ("surge_detector.latch_window", Quantity::Time),
+    ("controller.trip_decay", Quantity::Time),
+];
+
+/// The tables of `[[t, value]]` rows: the value's quantity.
+pub const POINT_KEYS: &[(&str, Quantity)] = &[
+    ("disturbance.points", Quantity::Flow),
+    ("speed.points", Quantity::Speed),
+    ("reference.steps", Quantity::Flow),
+];
+
+/// The quantity of a key, where it takes SI.
+pub fn quantity_of(key: &str) -> Option<Quantity> {
+    SI_KEYS.iter().find(|(k, _)| *k == key).map(|(_, q)| *q)
+}
+
+/// `"1.8 s"` → `(1.8, "s")`.
+fn split_unit(text: &str) -> Option<(f64, &str)> {
+    let t = text.trim();
+    let end = t
+        .char_indices()
+        .find(|&(i, c)| {
+            !(c.is_ascii_digit() || c == '.' || c == '-' || c == '+')
+                && !((c == 'e' || c == 'E')
+                    && t[i + 1..].starts_with(|d: char| d.is_ascii_digit() || d == '-' || d == '+'))
+        })
+        .map_or(t.len(), |(i, _)| i);
+    let v: f64 = t[..end].parse().ok()?;
+    Some((v, t[end..].trim()))
+}
+
+/// The machine's scales for the conversion.
+struct Scales {
+    machine: Machine,
+    rpm: Option<f64>,
+    tip_radius: Option<f64>,
+}
+
+impl Scales {
+    fn to_model(&self, key: &str, q: Quantity, v: f64, unit: &str) -> Result<f64> {
+        let m = &self.machine;
+        let bad = || {
+            anyhow!(
+                "{key} = \"{v} {unit}\": unknown unit `{unit}` for a {} (use {})",
+                format!("{q:?}").to_lowercase(),
+                q.units()
+            )
+        };
+        let unit_n = unit.replace(['·', '*'], " ").replace('²', "2");
+        let unit_n = unit_n.split_whitespace().collect::<Vec<_>>().join(" ");
+        Ok(match q {
+            Quantity::Time => {
+                let s = match unit_n.as_str() {
+                    "s" => v,
+                    "ms" => v * 1e-3,
+                    "min" => v * 60.0,
+                    "h" => v * 3600.0,
+                    _ => return Err(bad()),
+                };
+                m.seconds_to_model_time(s)
+            }
+            Quantity::Flow => {
+                let kg_s = match unit_n.as_str() {
+                    "kg/s" => v,
+                    "kg/h" => v / 3600.0,
+                    "t/h" => v / 3.6,
+                    _ => return Err(bad()),
+                };
+                m.mass_flow_to_phi(kg_s)
+            }
+            Quantity::Pressure => {
+                let pa = match unit_n.as_str() {
+                    "Pa" => v,
+                    "kPa" => v * 1e3,
+                    "MPa" => v * 1e6,
+                    "bar" | "bara" => v * 1e5,
+                    _ => return Err(bad()),
+                };
+                (pa - m.p1) / m.reference_pressure()
+            }
+            Quantity::Speed => {
+                if unit_n != "rpm" {
+                    return Err(bad());
+                }
+                let rpm = self.rpm.ok_or_else(|| {
+                    anyhow!(
+                        "{key} = \"{v} rpm\": a speed in rpm needs machine.rpm (the design speed)"
+                    )
+                })?;
+                v / rpm
+            }
+            Quantity::Torque | Quantity::Inertia => {
+                let r = self.tip_radius.ok_or_else(|| {
+                    anyhow!("{key} = \"{v} {unit}\": a torque or inertia in SI needs the tip radius (shaft.tip_radius, or machine.tip_diameter)")
+                })?;
+                // tau_0 = ½ rho_1 A_c U³/omega_0, omega_0 = U/r.
+                let omega0 = m.tip_speed / r;
+                let tau0 = 0.5 * m.density() * m.duct_area * m.tip_speed.powi(3) / omega0;
+                if q == Quantity::Torque {
+                    let nm = match unit_n.as_str() {
+                        "N m" | "Nm" => v,
+                        "kN m" | "kNm" => v * 1e3,
+                        _ => return Err(bad()),
+                    };
+                    nm / tau0
+                } else {
+                    if !matches!(unit_n.as_str(), "kg m2" | "kgm2") {
+                        return Err(bad());
+                    }
+                    m.shaft_inertia(v, r)
+                }
+            }
+        })
+    }
+}
+
+/// Convert every SI value of a scenario (parsed, not yet read) into model units, in place.
+/// Returns the keys converted. `src` locates errors (empty for a sweep's case).
+pub fn convert_si(value: &mut toml::Value, src: &str) -> Result<Vec<String>> {
+    let has_si = |v: &toml::Value| matches!(v, toml::Value::String(s) if split_unit(s).is_some());
+    let mut found = vec![];
+    for (key, _) in SI_KEYS {
+        if lookup(value, key).is_some_and(has_si) {
+            found.push(key.to_string());
+        }
+    }
+    for (key, _) in POINT_KEYS {
+        if let Some(toml::Value::Array(rows)) = lookup(value, key)
+            && rows
+                .iter()
+                .any(|r| matches!(r, toml::Value::Array(c) if c.iter().any(has_si)))
+        {
+            found.push(key.to_string());
+        }
+    }
+    if found.is_empty() {
+        return Ok(found);
+    }
+    let section: MachineSection = match value.get("machine") {
+        Some(m) => m
+            .clone()
+            .try_into()
+            .map_err(|e| anyhow!("[machine]: {e}"))?,
+        None => bail!(
+            "{} = {}{}: a value with a unit needs [machine] (its geometry sets the model's units); without one, give the number in model units",
+            found[0],
+            lookup(value, &found[0])
+                .map(|v| v.to_string())
+                .unwrap_or_default(),
+            at_line(src, &found[0])
+        ),
+    };
+    let machine = section.build(src)?;
+    let tip_radius = lookup(value, "shaft.tip_radius")
+        .and_then(toml::Value::as_float)
+        .or(section.tip_diameter.map(|d| d / 2.0));
+    let scales = Scales {
+        machine,
+        rpm: section.rpm,
+        tip_radius,
+    };
+    let convert = |key: &str, q: Quantity, v: &mut toml::Value| -> Result<()> {
+        if let toml::Value::String(s) = v {
+            let (x, unit) = split_unit(s).ok_or_else(|| {
+                anyhow!(
+                    "{key} = \"{s}\"{}: not a number with a unit",
+                    at_line(src, key)
+                )
+            })?;
+            let y = scales
+                .to_model(key, q, x, unit)
+                .map_err(|e| anyhow!("{e}{}", at_line(src, key)))?;
+            *v = toml::Value::Float(y);
+        }
+        Ok(())
+    };
+    for key in &found {
+        if let Some(q) = quantity_of(key) {
+            convert(key, q, lookup_mut(value, key).expect("found above"))?;
+        } else if let Some((_, q)) = POINT_KEYS.iter().find(|(k, _)| k == key)
+            && let Some(toml::Value::Array(rows)) = lookup_mut(value, key)
+        {
+            for row in rows {
+                if let toml::Value::Array(c) = row {
+                    if let Some(t) = c.get_mut(0) {
+                        convert(key, Quantity::Time, t)?;
+                    }
+                    if let Some(x) = c.get_mut(1) {
+                        convert(key, *q, x)?;
+                    }
+                }
+            }
+        }
+    }
+    Ok(found)
+}
+
+fn lookup<'v>(v: &'v toml::Value, key: &str) -> Option<&'v toml::Value> {
+    key.split('.').try_fold(v, |v, k| v.get(k))
+}
+
+fn lookup_mut<'v>(v: &'v mut toml::Value, key: &str) -> Option<&'v mut toml::Value> {
+    key.split('.').try_fold(v, |v, k| v.get_mut(k))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn splits_a_number_and_its_unit() {
+        assert_eq!(split_unit("1.8 s"), Some((1.8, "s")));
+        assert_eq!(split_unit("10.7kg/s"), Some((10.7, "kg/s")));
+        assert_eq!(split_unit("1e5 Pa"), Some((1e5, "Pa")));
+        assert_eq!(split_unit("2.5e-3 s"), Some((2.5e-3, "s")));
+        assert_eq!(split_unit("fast"), None);
+    }
+}

@@ -1,0 +1,222 @@
+//! SI end to end: a scenario written in SI equals the same scenario in model units converted by
+//! hand (the machine's scales computed here from its geometry, not by the library); the text,
+//! the CSV and the sweep CSV carry the units they claim.
+
+use super::common::{json, root, surge, tmp};
+
+/// The scales of the SI example's machine, from first principles: air (R = 287.05, gamma = 1.4)
+/// at 101325 Pa and 288.15 K; U = rpm · pi · D / 60; omega_H = a sqrt(A/(V L)).
+struct Scales {
+    omega_h: f64,
+    flow: f64,
+    pressure: f64,
+    p1: f64,
+    rpm: f64,
+    tau0_omega: f64,
+}
+
+fn scales() -> Scales {
+    let (rpm, d, v, a_c, l): (f64, f64, f64, f64, f64) = (11140.0, 0.6, 4.0, 0.05, 3.0);
+    let (r, g, p1, t1): (f64, f64, f64, f64) = (287.05, 1.4, 101325.0, 288.15);
+    let u = rpm * std::f64::consts::PI * d / 60.0;
+    let a = (g * r * t1).sqrt();
+    let rho = p1 / (r * t1);
+    let omega_h = a * (a_c / (v * l)).sqrt();
+    let omega0 = u / (d / 2.0);
+    let tau0 = 0.5 * rho * a_c * u.powi(3) / omega0;
+    Scales {
+        omega_h,
+        flow: rho * u * a_c,
+        pressure: 0.5 * rho * u * u,
+        p1,
+        rpm,
+        // inertia scale: I = J omega_0 omega_H / tau_0
+        tau0_omega: omega0 * omega_h / tau0,
+    }
+}
+
+fn si_example() -> std::path::PathBuf {
+    root().join("examples/scenarios/trip_map_machine_si.toml")
+}
+
+#[test]
+fn a_scenario_in_si_equals_its_model_units_converted_by_hand() {
+    let s = scales();
+    let text = std::fs::read_to_string(si_example()).unwrap();
+    let t = |sec: f64| sec * s.omega_h;
+    let model = text
+        .replace(
+            "\"1.689 bar\"",
+            &format!("{}", (1.689e5 - s.p1) / s.pressure),
+        )
+        .replace("\"10.7 kg/s\"", &format!("{}", 10.7 / s.flow))
+        .replace("\"0.09 s\"", &format!("{}", t(0.09)))
+        .replace("\"1.8 s\"", &format!("{}", t(1.8)))
+        .replace("\"45 s\"", &format!("{}", t(45.0)))
+        .replace("\"8 kg m2\"", &format!("{}", 8.0 * s.tau0_omega))
+        .replace("\"0.23 s\"", &format!("{}", t(0.23)))
+        .replace("\"0 s\"", "0.0")
+        .replace("\"13.5 s\"", &format!("{}", t(13.5)));
+    assert!(!model.contains(" s\""), "every SI value replaced");
+    let dir = tmp("si", "by_hand");
+    let maps = dir.join("../maps");
+    let _ = std::fs::create_dir_all(&maps);
+    let scen_dir = dir.join("scenarios");
+    std::fs::create_dir_all(&scen_dir).unwrap();
+    std::fs::copy(
+        root().join("examples/maps/synthetic_centrifugal.map"),
+        dir.join("synthetic_centrifugal.map"),
+    )
+    .unwrap();
+    let model = model.replace(
+        "../maps/synthetic_centrifugal.map",
+        "../synthetic_centrifugal.map",
+    );
+    let p = scen_dir.join("model.toml");
+    std::fs::write(&p, model).unwrap();
+    let a = json(&["run", si_example().to_str().unwrap(), "--json"]);
+    let b = json(&["run", p.to_str().unwrap(), "--json"]);
+    for k in [
+        "final_y",
+        "min_phi",
+        "min_sll_margin",
+        "min_speed",
+        "ise",
+        "time_below_surge_line",
+    ] {
+        let (x, y) = (
+            a["metrics"][k].as_f64().unwrap(),
+            b["metrics"][k].as_f64().unwrap(),
+        );
+        assert!(
+            (x - y).abs() <= 1e-7 * y.abs().max(1e-3),
+            "{k}: SI {x} vs by hand {y}"
+        );
+    }
+    // The summary's SI keys are the model's numbers on the hand-made scales.
+    let t_end_s = a["physical"]["t_end_s"].as_f64().unwrap();
+    assert!((t_end_s - 13.5).abs() < 1e-6 * 13.5, "{t_end_s}");
+}
+
+#[test]
+fn a_machine_run_prints_seconds_and_kg_s_and_a_model_run_never_says_s() {
+    let (code, out, err) = surge(&["run", si_example().to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("t = 0..13.5000 s"), "{out}");
+    assert!(out.contains("kg/s (φ "), "{out}");
+    assert!(out.contains(" rpm ("), "{out}");
+    let paper = root().join("examples/scenarios/paper_mras_d035.toml");
+    let (code, out, err) = surge(&["run", paper.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    assert!(out.contains("(model time)"), "{out}");
+    assert!(
+        !out.contains(" s ") && !out.contains(" s\n"),
+        "a model time labelled s: {out}"
+    );
+}
+
+#[test]
+fn the_csv_carries_speed_lines_and_si_columns_on_the_hand_made_scales() {
+    let s = scales();
+    let dir = tmp("si", "csv");
+    let csv = dir.join("run.csv");
+    let (code, _, err) = surge(&[
+        "run",
+        si_example().to_str().unwrap(),
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        head,
+        "t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n,sll_phi,scl_phi,dev,t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr,speed_rpm"
+            .split(',')
+            .collect::<Vec<_>>()
+    );
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let mut rows = 0;
+    let mut min_n = f64::INFINITY;
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-9 * b.abs().max(1.0);
+        assert!(close(v[col("t_s")], v[col("t")] / s.omega_h));
+        assert!(close(v[col("phi_kg_s")], v[col("phi")] * s.flow));
+        assert!(close(v[col("y_kg_s")], v[col("y")] * s.flow));
+        assert!(close(v[col("pr")], 1.0 + v[col("psi")] * s.pressure / s.p1));
+        assert!(close(v[col("speed_rpm")], v[col("n")] * s.rpm));
+        // DEV is the distance from the control line: positive while the flow is right of it.
+        assert_eq!(v[col("dev")] > 0.0, v[col("phi")] > v[col("scl_phi")]);
+        assert!(v[col("scl_phi")] > v[col("sll_phi")]);
+        min_n = min_n.min(v[col("n")]);
+        rows += 1;
+    }
+    assert!(rows > 100);
+    // The trip runs the rotor down to about half speed (the scenario's expectation).
+    assert!((0.45..0.55).contains(&min_n), "{min_n}");
+}
+
+#[test]
+fn si_values_are_refused_without_a_machine_or_with_a_wrong_unit() {
+    let dir = tmp("si", "bad");
+    let paper =
+        std::fs::read_to_string(root().join("examples/scenarios/paper_mras_d035.toml")).unwrap();
+    let p = dir.join("a.toml");
+    std::fs::write(&p, paper.replace("t_end = 30.0", "t_end = \"2 s\"")).unwrap();
+    let (code, _, err) = surge(&["run", p.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("run.t_end") && err.contains("needs [machine]"),
+        "{err}"
+    );
+    let si = std::fs::read_to_string(si_example()).unwrap();
+    let q = dir.join("b.toml");
+    std::fs::write(&q, si.replace("\"1.8 s\"", "\"1.8 furlong\"")).unwrap();
+    let (code, _, err) = surge(&["run", q.to_str().unwrap()]);
+    assert_eq!(code, 2, "{err}");
+    assert!(
+        err.contains("valve.open_time") && err.contains("furlong"),
+        "{err}"
+    );
+    assert_eq!(err.trim().lines().count(), 1, "{err}");
+}
+
+#[test]
+fn the_sweep_csv_has_every_metric_its_json_has() {
+    let dir = tmp("si", "sweep");
+    let base = root().join("examples/scenarios/trip_map_machine.toml");
+    let sweep = dir.join("s.toml");
+    std::fs::write(
+        &sweep,
+        format!(
+            "base = {:?}\n[grid]\n\"valve.open_time\" = [40.0, 60.0]\n[output]\ncsv = \"s.csv\"\njson = \"s.json\"\n",
+            base.to_str().unwrap()
+        ),
+    )
+    .unwrap();
+    let (code, _, err) = surge(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--out-dir",
+        dir.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(dir.join("s.csv")).unwrap();
+    let head: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let js: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("s.json")).unwrap()).unwrap();
+    let rows = js["rows"].as_array().unwrap();
+    let metrics = rows[0]["metrics"].as_object().unwrap();
+    for (k, v) in metrics {
+        if v.is_number() || v.is_boolean() || v.is_null() {
+            assert!(head.contains(&k.as_str()), "sweep CSV lacks {k}");
+        }
+    }
+    for k in ["min_sll_margin", "detected_surges", "min_speed", "min_dev"] {
+        let i = head.iter().position(|h| *h == k).unwrap();
+        let first: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+        assert!(!first[i].is_empty(), "{k} empty");
+    }
+}
