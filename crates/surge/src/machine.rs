@@ -302,8 +302,21 @@ impl Machine {
     /// ```
     pub fn shaft_inertia(&self, j: f64, r_tip: f64) -> f64 {
         let omega0 = self.tip_speed / r_tip;
-        let tau0 = 0.5 * self.density() * self.duct_area * self.tip_speed.powi(3) / omega0;
-        j * omega0 * self.helmholtz_rad_s() / tau0
+        j * omega0 * self.helmholtz_rad_s() / self.torque_scale(r_tip)
+    }
+
+    /// The torque of one model unit [N m] for a rotor of tip radius `r_tip` \[m\]:
+    /// `tau_0 = ½ rho_1 A_c U³/omega_0` with `omega_0 = U/r_tip`.
+    ///
+    /// ```
+    /// use surge::machine::Machine;
+    /// let m = Machine::builder(300.0, 2.0, 0.1, 5.0).sound_speed(340.0).build().unwrap();
+    /// let tau0 = 0.5 * m.density() * 0.1 * 300f64.powi(3) / (300.0 / 0.25);
+    /// assert!((m.torque_scale(0.25) - tau0).abs() < 1e-9 * tau0);
+    /// ```
+    pub fn torque_scale(&self, r_tip: f64) -> f64 {
+        let omega0 = self.tip_speed / r_tip;
+        0.5 * self.density() * self.duct_area * self.tip_speed.powi(3) / omega0
     }
 
     /// The rotor inertia [kg m²] of the non-dimensional inertia `i` (tip radius `r_tip` \[m\]).

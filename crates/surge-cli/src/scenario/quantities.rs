@@ -174,9 +174,7 @@ impl Scales {
                 let r = self.tip_radius.ok_or_else(|| {
                     anyhow!("{key} = \"{v} {unit}\": a torque or inertia in SI needs the tip radius (shaft.tip_radius, or machine.tip_diameter)")
                 })?;
-                // tau_0 = ½ rho_1 A_c U³/omega_0, omega_0 = U/r.
-                let omega0 = m.tip_speed / r;
-                let tau0 = 0.5 * m.density() * m.duct_area * m.tip_speed.powi(3) / omega0;
+                let tau0 = m.torque_scale(r);
                 if q == Quantity::Torque {
                     let nm = match unit_n.as_str() {
                         "N m" | "Nm" => v,

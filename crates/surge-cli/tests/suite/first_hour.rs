@@ -488,7 +488,10 @@ fn the_schema_covers_every_example_and_docs_follow_it() {
         doc, md,
         "docs/scenarios.md is stale: run `surge schema --markdown > docs/scenarios.md`"
     );
-    assert!(md.contains("| `valve.tau` | number, or string with a unit | `2.0` |") && md.contains("`--valve-tau`"));
+    assert!(
+        md.contains("| `valve.tau` | number, or string with a unit | `2.0` |")
+            && md.contains("`--valve-tau`")
+    );
 }
 
 #[test]

@@ -9,6 +9,7 @@ mod faults;
 mod industrial_plant;
 mod initial_state;
 mod layout;
+mod linearize;
 mod loop_metrics;
 mod metrics;
 mod monitors;
@@ -32,6 +33,9 @@ pub use driver::{
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use layout::LOOP_STATES;
+pub use linearize::{
+    LoopClosure, OperatingPoint, SignalUnits, StateSpace, linearize_loop, linearize_stall_model,
+};
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};
 pub use step_response::StepResponse;

@@ -6,6 +6,7 @@ mod control;
 mod controller_states;
 mod coupled;
 mod faults;
+mod linearize;
 mod loop_parts;
 mod maps;
 mod ode;

@@ -1,0 +1,695 @@
+//! The loop linearised at an operating point: `x' = A x + B u`, `y = C x + D u`, with named
+//! states, inputs and outputs (python-control's state-space model), for the paper's loop, the
+//! coupled plant, the map machine and the shaft; open loop (the valve command an input) or closed
+//! (the controller's states in the model, the reference an input).
+//!
+//! The operating point is the loop's equilibrium nearest its rest start, with the recycle valve
+//! in its linear range (a saturated valve has no small-signal effect; a valve resting on its stop
+//! is linearised as if just off it). The Jacobians are central differences of the loop's own
+//! right-hand side, so the linear model is the nonlinear model's, to the differences' accuracy
+//! (about 1e-9).
+
+use super::config::*;
+use super::system::*;
+use crate::control::{Controller, Profile, Reference, ValveMode};
+use crate::error::{Result, SurgeError};
+use nalgebra::{Complex, DMatrix, DVector};
+
+/// Which loop is linearised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LoopClosure {
+    /// The valve command `u` is an input; the controller is left out.
+    Open,
+    /// The controller closes the loop; the reference `r` is an input.
+    Closed,
+}
+
+/// A linear state-space model with named signals, in model units (time `1/omega_H` for a
+/// compressor plant) unless [`StateSpace::in_si`] converted it.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct StateSpace {
+    /// State matrix.
+    #[serde(serialize_with = "rows")]
+    pub a: DMatrix<f64>,
+    /// Input matrix.
+    #[serde(serialize_with = "rows")]
+    pub b: DMatrix<f64>,
+    /// Output matrix.
+    #[serde(serialize_with = "rows")]
+    pub c: DMatrix<f64>,
+    /// Feedthrough.
+    #[serde(serialize_with = "rows")]
+    pub d: DMatrix<f64>,
+    /// The states' names, in order (`x` valve position, `c0..` controller, `phi`, `psi`, `n`, `gov`).
+    pub states: Vec<String>,
+    /// The inputs' names (`u` valve command or `r` reference, `d` upstream flow, `drive_torque`).
+    pub inputs: Vec<String>,
+    /// The outputs' names (`y` measured flow, `co` recycle flow, `phi`, `psi`, `n`).
+    pub outputs: Vec<String>,
+    /// The units of each state, input and output, and of time.
+    pub units: SignalUnits,
+    /// Where it was linearised.
+    pub operating_point: OperatingPoint,
+    /// Open or closed loop.
+    pub closure: LoopClosure,
+}
+
+/// A matrix as its rows (JSON, python-control).
+fn rows<S: serde::Serializer>(m: &DMatrix<f64>, s: S) -> std::result::Result<S::Ok, S::Error> {
+    use serde::ser::SerializeSeq;
+    let mut seq = s.serialize_seq(Some(m.nrows()))?;
+    for i in 0..m.nrows() {
+        seq.serialize_element(&m.row(i).iter().copied().collect::<Vec<f64>>())?;
+    }
+    seq.end()
+}
+
+/// The units of a state-space model's signals.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SignalUnits {
+    /// Time.
+    pub time: String,
+    /// One per state.
+    pub states: Vec<String>,
+    /// One per input.
+    pub inputs: Vec<String>,
+    /// One per output.
+    pub outputs: Vec<String>,
+}
+
+/// An operating point: the states, inputs and outputs there.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct OperatingPoint {
+    /// States.
+    pub states: Vec<f64>,
+    /// Inputs.
+    pub inputs: Vec<f64>,
+    /// Outputs.
+    pub outputs: Vec<f64>,
+    /// The largest state rate left there (an equilibrium: about 1e-12).
+    pub residual: f64,
+    /// Whether the valve rests on a stop there (the linear model is then that of the valve just
+    /// off it: a saturated valve passes no small signal).
+    pub valve_on_stop: bool,
+}
+
+/// One signal's scale factor into SI and its unit.
+type Scale = (f64, &'static str);
+
+impl StateSpace {
+    /// The eigenvalues of `A` (the loop's poles), sorted by real part, largest first.
+    pub fn poles(&self) -> Vec<Complex<f64>> {
+        let mut p: Vec<Complex<f64>> = self
+            .a
+            .clone()
+            .complex_eigenvalues()
+            .iter()
+            .copied()
+            .collect();
+        p.sort_by(|a, b| b.re.total_cmp(&a.re).then(b.im.total_cmp(&a.im)));
+        p
+    }
+
+    /// The frequency response `G(i w) = C (i w I − A)⁻¹ B + D` from input `input` to output
+    /// `output` at angular frequency `w` (in the model's time unit).
+    pub fn frequency_response(&self, input: usize, output: usize, w: f64) -> Result<Complex<f64>> {
+        let n = self.a.nrows();
+        let m = DMatrix::<Complex<f64>>::from_fn(n, n, |i, j| {
+            let v = Complex::new(-self.a[(i, j)], 0.0);
+            if i == j { v + Complex::new(0.0, w) } else { v }
+        });
+        let rhs = DVector::<Complex<f64>>::from_fn(n, |i, _| Complex::new(self.b[(i, input)], 0.0));
+        let x = m
+            .lu()
+            .solve(&rhs)
+            .ok_or_else(|| SurgeError::invalid("frequency", w, "i w is a pole of the model"))?;
+        let mut g = Complex::new(self.d[(output, input)], 0.0);
+        for i in 0..n {
+            g += Complex::new(self.c[(output, i)], 0.0) * x[i];
+        }
+        Ok(g)
+    }
+
+    /// The index of a named input.
+    pub fn input(&self, name: &str) -> Result<usize> {
+        self.inputs
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| SurgeError::InvalidData {
+                name: "input".into(),
+                reason: format!("'{name}' is not one of {}", self.inputs.join(", ")),
+            })
+    }
+
+    /// The index of a named output.
+    pub fn output(&self, name: &str) -> Result<usize> {
+        self.outputs
+            .iter()
+            .position(|n| n == name)
+            .ok_or_else(|| SurgeError::InvalidData {
+                name: "output".into(),
+                reason: format!("'{name}' is not one of {}", self.outputs.join(", ")),
+            })
+    }
+
+    /// The transfer function from `input` to `output`, `C adj(sI − A) B / det(sI − A) + D`
+    /// (Faddeev–LeVerrier: the characteristic polynomial and the adjugate's coefficients in one
+    /// pass), highest power first; what `surge tune --tf` takes. Common roots are not cancelled.
+    ///
+    /// ```
+    /// use surge::control::Pid;
+    /// use surge::sim::{linearize_loop, LoopClosure, LoopConfig};
+    /// let ss = linearize_loop(&LoopConfig::paper(0.35), &Pid::pd(1.0, 0.0).unwrap(), LoopClosure::Open).unwrap();
+    /// let g = ss.transfer_function(0, 0); // u → y: 1/(tau_v s + 1), written 0.5/(s + 0.5)
+    /// assert_eq!(g.den.len(), 2);
+    /// assert_eq!(g.num.len(), 1);
+    /// assert!((g.num[0] / g.den[1] - 1.0).abs() < 1e-9);
+    /// ```
+    pub fn transfer_function(
+        &self,
+        input: usize,
+        output: usize,
+    ) -> crate::control::TransferFunction {
+        let n = self.a.nrows();
+        // den = s^n + c_{n-1} s^{n-1} + … + c_0; adj(sI − A) = Σ_k M_k s^{n−k}.
+        let mut den = vec![1.0];
+        let mut m = DMatrix::<f64>::zeros(n, n);
+        let mut num = vec![0.0; n + 1];
+        let mut c_prev = 1.0;
+        for k in 1..=n {
+            m = &self.a * &m + DMatrix::identity(n, n) * c_prev;
+            let cb = (self.c.row(output) * &m * self.b.column(input))[(0, 0)];
+            num[k] = cb;
+            c_prev = -(&self.a * &m).trace() / k as f64;
+            den.push(c_prev);
+        }
+        let dd = self.d[(output, input)];
+        for (k, v) in num.iter_mut().enumerate() {
+            *v += dd * den[k];
+        }
+        // Leading zeros of the numerator dropped (a strictly proper model).
+        while num.len() > 1 && num[0].abs() < 1e-14 * num.iter().fold(0.0f64, |a, v| a.max(v.abs()))
+        {
+            num.remove(0);
+        }
+        crate::control::TransferFunction {
+            num,
+            den,
+            delay: 0.0,
+        }
+    }
+
+    /// The steady-state gain from `input` to `output` (`D − C A⁻¹ B`), `None` where `A` is singular.
+    pub fn dc_gain(&self, input: usize, output: usize) -> Option<f64> {
+        let x = self
+            .a
+            .clone()
+            .lu()
+            .solve(&self.b.column(input).into_owned())?;
+        Some(self.d[(output, input)] - (self.c.row(output) * x)[(0, 0)])
+    }
+
+    /// The same model in SI: time in seconds, flows in kg/s, pressures in Pa (the rise over the
+    /// inlet), speeds in rpm (where `rpm`, the design speed, is given; else in fractions of
+    /// design), torques in N m (with the tip radius `r_tip`). A valve position or command with a
+    /// capacity valve is an opening fraction and stays one.
+    pub fn in_si(
+        &self,
+        machine: &crate::machine::Machine,
+        rpm: Option<f64>,
+        r_tip: Option<f64>,
+    ) -> StateSpace {
+        let flow = (machine.reference_flow(), "kg/s");
+        let scale = |name: &str, unit: &str| -> Scale {
+            match name {
+                "phi" | "y" | "co" | "d" => flow,
+                "x" | "u" | "r" if unit == "phi" => flow,
+                "psi" => (machine.reference_pressure(), "Pa"),
+                "n" => match rpm {
+                    Some(r) => (r, "rpm"),
+                    None => (1.0, "fraction of design"),
+                },
+                "drive_torque" => match r_tip {
+                    Some(r) => (machine.torque_scale(r), "N m"),
+                    None => (1.0, "model torque"),
+                },
+                _ => (1.0, "model units"),
+            }
+        };
+        let sx: Vec<Scale> = self
+            .states
+            .iter()
+            .zip(&self.units.states)
+            .map(|(n, u)| scale(n, u))
+            .collect();
+        let su: Vec<Scale> = self
+            .inputs
+            .iter()
+            .zip(&self.units.inputs)
+            .map(|(n, u)| scale(n, u))
+            .collect();
+        let sy: Vec<Scale> = self
+            .outputs
+            .iter()
+            .zip(&self.units.outputs)
+            .map(|(n, u)| scale(n, u))
+            .collect();
+        let wh = machine.helmholtz_rad_s();
+        let a = DMatrix::from_fn(self.a.nrows(), self.a.ncols(), |i, j| {
+            wh * sx[i].0 * self.a[(i, j)] / sx[j].0
+        });
+        let b = DMatrix::from_fn(self.b.nrows(), self.b.ncols(), |i, j| {
+            wh * sx[i].0 * self.b[(i, j)] / su[j].0
+        });
+        let c = DMatrix::from_fn(self.c.nrows(), self.c.ncols(), |i, j| {
+            sy[i].0 * self.c[(i, j)] / sx[j].0
+        });
+        let d = DMatrix::from_fn(self.d.nrows(), self.d.ncols(), |i, j| {
+            sy[i].0 * self.d[(i, j)] / su[j].0
+        });
+        let op = &self.operating_point;
+        let scaled = |v: &[f64], s: &[Scale]| v.iter().zip(s).map(|(v, s)| v * s.0).collect();
+        StateSpace {
+            a,
+            b,
+            c,
+            d,
+            states: self.states.clone(),
+            inputs: self.inputs.clone(),
+            outputs: self.outputs.clone(),
+            units: SignalUnits {
+                time: "s".into(),
+                states: sx.iter().map(|s| s.1.to_string()).collect(),
+                inputs: su.iter().map(|s| s.1.to_string()).collect(),
+                outputs: sy.iter().map(|s| s.1.to_string()).collect(),
+            },
+            operating_point: OperatingPoint {
+                states: scaled(&op.states, &sx),
+                inputs: scaled(&op.inputs, &su),
+                outputs: scaled(&op.outputs, &sy),
+                residual: op.residual,
+                valve_on_stop: op.valve_on_stop,
+            },
+            closure: self.closure,
+        }
+    }
+}
+
+/// Where a state sits and what it is called.
+struct Live {
+    index: usize,
+    name: String,
+    unit: &'static str,
+}
+
+/// What the linearisation perturbs.
+#[derive(Clone)]
+struct Point<const N: usize> {
+    s: [f64; N],
+    u: f64,
+    d: f64,
+    r: f64,
+    torque: f64,
+}
+
+/// Linearise the loop `cfg` with `controller` at its operating point (module docs).
+///
+/// ```
+/// use surge::control::Pid;
+/// use surge::sim::{linearize_loop, LoopClosure, LoopConfig};
+/// // The paper's loop, open: one state, the valve lag 1/(tau_v s + 1) from u to y.
+/// let cfg = LoopConfig::paper(0.35);
+/// let ss = linearize_loop(&cfg, &Pid::pd(10.0, 0.7).unwrap(), LoopClosure::Open).unwrap();
+/// assert_eq!(ss.states, ["x"]);
+/// assert!((ss.a[(0, 0)] + 1.0 / cfg.valve.tau).abs() < 1e-8);
+/// assert!((ss.dc_gain(ss.input("u").unwrap(), ss.output("y").unwrap()).unwrap() - 1.0).abs() < 1e-8);
+/// ```
+pub fn linearize_loop<K: Controller>(
+    cfg: &LoopConfig,
+    controller: &K,
+    closure: LoopClosure,
+) -> Result<StateSpace> {
+    if closure == LoopClosure::Closed && controller.name() == "mras" {
+        return Err(SurgeError::InvalidData {
+            name: "controller".into(),
+            reason: "an adaptive controller has no single linear model (its gains are states that move with the error); linearise the open loop, or a fixed-gain controller".into(),
+        });
+    }
+    match loop_width(controller.states(), has_shaft(cfg))? {
+        CORE_STATES => linearize_at::<K, CORE_STATES>(cfg, controller, closure),
+        SHAFT_STATES => linearize_at::<K, SHAFT_STATES>(cfg, controller, closure),
+        _ => linearize_at::<K, LOOP_STATES>(cfg, controller, closure),
+    }
+}
+
+fn has_shaft(cfg: &LoopConfig) -> bool {
+    matches!(&cfg.plant, Plant::Coupled(p) if p.shaft.is_some())
+}
+
+fn linearize_at<K: Controller, const N: usize>(
+    cfg0: &LoopConfig,
+    controller: &K,
+    closure: LoopClosure,
+) -> Result<StateSpace> {
+    cfg0.validate()?;
+    if matches!(cfg0.plant, Plant::Custom(_)) {
+        return Err(SurgeError::InvalidData {
+            name: "plant".into(),
+            reason: "a plant of your own is not linearised yet".into(),
+        });
+    }
+    let d0 = cfg0.d0();
+    let (s0, td0) = initial_state::<K, N>(cfg0, controller, d0)?;
+    let coupled = matches!(cfg0.plant, Plant::Coupled(_));
+    let shaft = has_shaft(cfg0);
+    let capacity = cfg0.valve.capacity.is_some();
+    let flow_unit = if capacity { "opening" } else { "phi" };
+    // The live states: the valve, the controller's (closed loop), the plant's, the shaft's.
+    let mut live = vec![Live {
+        index: X,
+        name: "x".into(),
+        unit: flow_unit,
+    }];
+    if closure == LoopClosure::Closed {
+        for k in 0..controller.states() {
+            live.push(Live {
+                index: C0 + k,
+                name: format!("c{k}"),
+                unit: "controller",
+            });
+        }
+    }
+    if coupled {
+        live.push(Live {
+            index: Layout::<N>::PHI,
+            name: "phi".into(),
+            unit: "phi",
+        });
+        live.push(Live {
+            index: Layout::<N>::PSI,
+            name: "psi".into(),
+            unit: "psi",
+        });
+    }
+    if shaft {
+        live.push(Live {
+            index: Layout::<N>::SPEED,
+            name: "n".into(),
+            unit: "fraction of design",
+        });
+        let governed = matches!(&cfg0.plant, Plant::Coupled(p) if p.shaft.as_ref().is_some_and(|s| s.drive.governor.is_some()));
+        if governed {
+            live.push(Live {
+                index: Layout::<N>::GOV,
+                name: "gov".into(),
+                unit: "governor",
+            });
+        }
+    }
+    let mut inputs: Vec<(&str, &str)> = vec![match closure {
+        LoopClosure::Open => ("u", flow_unit),
+        LoopClosure::Closed => ("r", "phi"),
+    }];
+    inputs.push(("d", "phi"));
+    if shaft {
+        inputs.push(("drive_torque", "model torque"));
+    }
+    let mut outputs: Vec<(&str, &str)> = vec![("y", "phi"), ("co", "phi")];
+    if coupled {
+        outputs.push(("phi", "phi"));
+        outputs.push(("psi", "psi"));
+    }
+    if shaft {
+        outputs.push(("n", "fraction of design"));
+    }
+    // The valve in its linear range: resting on a stop, it is put just on it.
+    let x_rest = s0[X];
+    let (lo, hi) = (cfg0.valve.co_min, cfg0.valve.co_max);
+    let on_stop = !(x_rest > lo && x_rest < hi);
+    let mut s = s0;
+    s[X] = x_rest.clamp(lo, hi);
+    let mut p = Point {
+        s,
+        u: s[X],
+        d: d0,
+        r: cfg0.reference.value(0.0),
+        torque: td0,
+    };
+    let eval = |p: &Point<N>| -> (crate::sim::LoopSample, [f64; N]) {
+        let mut cfg = cfg0.clone();
+        cfg.disturbance = Profile::Lag {
+            target: p.d,
+            tau: 1.0,
+        };
+        cfg.reference = Reference::Constant(p.r);
+        cfg.faults = Default::default();
+        cfg.detector = None;
+        if let Plant::Coupled(c) = &mut cfg.plant {
+            c.speed = None;
+            if let Some(sh) = &mut c.shaft {
+                sh.drive.trip_time = None;
+                sh.drive.recycle_open_delay = None;
+            }
+        }
+        let sys = LoopSystem::<K, N> {
+            cfg: &cfg,
+            controller,
+            mode: Some(ValveMode::Linear),
+            d0: p.d,
+            u_held: (closure == LoopClosure::Open).then_some(p.u),
+            faults: FaultState::default(),
+            surges: 0,
+            industrial: cfg.is_industrial(),
+            td0: p.torque,
+            inv: Inverses::of(&cfg),
+        };
+        let mut ds = [0.0; N];
+        use crate::ode::OdeSystem;
+        sys.rhs(0.0, &p.s, &mut ds);
+        (sys.evaluate(0.0, &p.s).sample, ds)
+    };
+    let rates_of = |p: &Point<N>, live: &[Live]| -> DVector<f64> {
+        let (_, ds) = eval(p);
+        DVector::from_iterator(live.len(), live.iter().map(|l| ds[l.index]))
+    };
+    let out = |p: &Point<N>| -> DVector<f64> {
+        let (smp, _) = eval(p);
+        DVector::from_iterator(
+            outputs.len(),
+            outputs.iter().map(|(n, _)| match *n {
+                "y" => smp.y,
+                "co" => smp.co,
+                "phi" => smp.phi,
+                "psi" => smp.psi,
+                _ => smp.n,
+            }),
+        )
+    };
+    let step = |v: f64| 1e-6 * v.abs().max(1.0);
+    let jac_states = |p: &Point<N>, live: &[Live], f: &dyn Fn(&Point<N>) -> DVector<f64>| {
+        let mut cols = Vec::with_capacity(live.len());
+        for l in live {
+            let h = step(p.s[l.index]);
+            let (mut a, mut b) = (p.clone(), p.clone());
+            a.s[l.index] += h;
+            b.s[l.index] -= h;
+            cols.push((f(&a) - f(&b)) / (2.0 * h));
+        }
+        DMatrix::from_columns(&cols)
+    };
+    // A controller state nothing reads (the integral of a PD written as a PID with ki = 0, a
+    // governor without gains) has no equilibrium and no effect: it is left out.
+    {
+        let all: Vec<usize> = live.iter().map(|l| l.index).collect();
+        let full = |q: &Point<N>| {
+            let (_, ds) = eval(q);
+            DVector::from_iterator(all.len(), all.iter().map(|&i| ds[i]))
+        };
+        let a = jac_states(&p, &live, &full);
+        let c = jac_states(&p, &live, &out);
+        let unread: Vec<bool> = (0..live.len())
+            .map(|k| {
+                live[k].unit != "phi"
+                    && live[k].unit != "psi"
+                    && live[k].name != "x"
+                    && live[k].name != "n"
+                    && (0..a.nrows()).all(|i| i == k || a[(i, k)].abs() < 1e-12)
+                    && c.column(k).iter().all(|v| v.abs() < 1e-12)
+            })
+            .collect();
+        let mut k = 0;
+        live.retain(|_| {
+            k += 1;
+            !unread[k - 1]
+        });
+    }
+    let live = live;
+    let nx = live.len();
+    let rates = |p: &Point<N>| rates_of(p, &live);
+    // The equilibrium nearest the rest start (Newton on the live states).
+    let mut residual = rates(&p).amax();
+    for _ in 0..30 {
+        if residual < 1e-13 {
+            break;
+        }
+        let j = jac_states(&p, &live, &rates);
+        let dx = j
+            .lu()
+            .solve(&(-rates(&p)))
+            .ok_or_else(|| SurgeError::InvalidData {
+                name: "operating point".into(),
+                reason: "the loop's Jacobian is singular there (an integrator without feedback?)"
+                    .into(),
+            })?;
+        for (k, l) in live.iter().enumerate() {
+            p.s[l.index] += dx[k];
+        }
+        if closure == LoopClosure::Open {
+            // The held command follows the valve: the open loop rests where u = x.
+            p.u = p.s[X];
+        }
+        residual = rates(&p).amax();
+    }
+    if !(residual < 1e-8) {
+        return Err(SurgeError::InvalidData {
+            name: "operating point".into(),
+            reason: format!(
+                "no equilibrium near the rest start (largest rate left {residual:.3e})"
+            ),
+        });
+    }
+    let a = jac_states(&p, &live, &rates);
+    let c = jac_states(&p, &live, &out);
+    let mut b = DMatrix::zeros(nx, inputs.len());
+    let mut d = DMatrix::zeros(outputs.len(), inputs.len());
+    for (k, (name, _)) in inputs.iter().enumerate() {
+        let bump = |p: &Point<N>, h: f64| -> Point<N> {
+            let mut q = p.clone();
+            match *name {
+                "u" => q.u += h,
+                "r" => q.r += h,
+                "d" => q.d += h,
+                _ => q.torque += h,
+            }
+            q
+        };
+        let v = match *name {
+            "u" => p.u,
+            "r" => p.r,
+            "d" => p.d,
+            _ => p.torque,
+        };
+        let h = step(v);
+        let (hi, lo) = (bump(&p, h), bump(&p, -h));
+        b.set_column(k, &((rates(&hi) - rates(&lo)) / (2.0 * h)));
+        d.set_column(k, &((out(&hi) - out(&lo)) / (2.0 * h)));
+    }
+    let input_values = inputs
+        .iter()
+        .map(|(n, _)| match *n {
+            "u" => p.u,
+            "r" => p.r,
+            "d" => p.d,
+            _ => p.torque,
+        })
+        .collect();
+    Ok(StateSpace {
+        a,
+        b,
+        c,
+        d,
+        states: live.iter().map(|l| l.name.clone()).collect(),
+        inputs: inputs.iter().map(|(n, _)| n.to_string()).collect(),
+        outputs: outputs.iter().map(|(n, _)| n.to_string()).collect(),
+        units: SignalUnits {
+            time: if coupled {
+                "model time (1/omega_H)".into()
+            } else {
+                "model time".into()
+            },
+            states: live.iter().map(|l| l.unit.to_string()).collect(),
+            inputs: inputs.iter().map(|(_, u)| u.to_string()).collect(),
+            outputs: outputs.iter().map(|(_, u)| u.to_string()).collect(),
+        },
+        operating_point: OperatingPoint {
+            states: live.iter().map(|l| p.s[l.index]).collect(),
+            inputs: input_values,
+            outputs: out(&p).iter().copied().collect(),
+            residual,
+            valve_on_stop: on_stop,
+        },
+        closure,
+    })
+}
+
+/// The 3-state Moore–Greitzer model (`phi, psi, J`, its own units: time in rotor radii per tip
+/// speed, psi its convention) linearised at its unstalled equilibrium at flow `phi`, the throttle
+/// set to pass it; the input is the throttle `g`, the outputs the three states. (The loop around
+/// it is not linearised yet: this is the compressor and its throttle alone.)
+///
+/// ```
+/// use surge::model::MooreGreitzer3;
+/// let m = MooreGreitzer3::xiao(0.5, 0.572).unwrap();
+/// let ss = surge::sim::linearize_stall_model(&m, 0.6).unwrap();
+/// assert_eq!(ss.states, ["phi", "psi", "J"]);
+/// // The stall mode's growth rate at J = 0: k (1 − x²), x = phi/W − 1.
+/// let x: f64 = 0.6 / m.cubic.w - 1.0;
+/// assert!((ss.a[(2, 2)] - m.stall_rate() * (1.0 - x * x)).abs() < 1e-8);
+/// ```
+pub fn linearize_stall_model(model: &crate::model::MooreGreitzer3, phi: f64) -> Result<StateSpace> {
+    use crate::model::Characteristic;
+    use crate::ode::OdeSystem;
+    crate::error::require_finite("phi", phi)?;
+    let psi = model.equivalent().psi_c(phi);
+    if !(phi > 0.0 && psi > 0.0) {
+        return Err(SurgeError::invalid(
+            "phi",
+            phi,
+            "the unstalled equilibrium needs a positive flow and pressure rise there",
+        ));
+    }
+    let g = phi / psi.sqrt();
+    let y0 = [phi, psi, 0.0];
+    let rates = |g: f64, y: &[f64; 3]| -> Result<DVector<f64>> {
+        let m = model.with_throttle(g)?;
+        let mut dy = [0.0; 3];
+        m.rhs(0.0, y, &mut dy);
+        Ok(DVector::from_row_slice(&dy))
+    };
+    let mut a = DMatrix::zeros(3, 3);
+    for k in 0..3 {
+        let h = 1e-6 * y0[k].abs().max(1.0);
+        let (mut hi, mut lo) = (y0, y0);
+        hi[k] += h;
+        lo[k] -= h;
+        a.set_column(k, &((rates(g, &hi)? - rates(g, &lo)?) / (2.0 * h)));
+    }
+    let h = 1e-6 * g.max(1.0);
+    let b = (rates(g + h, &y0)? - rates(g - h, &y0)?) / (2.0 * h);
+    let residual = rates(g, &y0)?.amax();
+    let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    Ok(StateSpace {
+        a,
+        b: DMatrix::from_column_slice(3, 1, b.as_slice()),
+        c: DMatrix::identity(3, 3),
+        d: DMatrix::zeros(3, 1),
+        states: names(&["phi", "psi", "J"]),
+        inputs: names(&["g"]),
+        outputs: names(&["phi", "psi", "J"]),
+        units: SignalUnits {
+            time: "Moore–Greitzer time (rotor radius / tip speed)".into(),
+            states: names(&["phi", "psi (Moore–Greitzer)", "J"]),
+            inputs: names(&["throttle"]),
+            outputs: names(&["phi", "psi (Moore–Greitzer)", "J"]),
+        },
+        operating_point: OperatingPoint {
+            states: y0.to_vec(),
+            inputs: vec![g],
+            outputs: y0.to_vec(),
+            residual,
+            valve_on_stop: false,
+        },
+        closure: LoopClosure::Open,
+    })
+}

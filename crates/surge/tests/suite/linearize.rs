@@ -1,0 +1,258 @@
+//! The loop linearised: its poles equal the stability analysis's (analytic Jacobian, paper eq. 6),
+//! its step response equals a small-step nonlinear run to first order, and its frequency response
+//! peaks at the plant's analytic resonance, a little above the Helmholtz frequency.
+
+use surge::analysis::{linearize, throttle_for};
+use surge::control::*;
+use surge::model::{Characteristic, Cubic, Greitzer};
+use surge::sim::*;
+
+fn coupled(d: f64, b: f64) -> LoopConfig {
+    LoopConfig {
+        plant: Plant::Coupled(CoupledPlant {
+            b,
+            ..CoupledPlant::default()
+        }),
+        // A closed valve passes nothing: the compressor flow is the throttle's, phi = d.
+        valve: Valve {
+            co_min: 0.0,
+            ..Valve::default()
+        },
+        d0: Some(d),
+        reference: Reference::Constant(d),
+        disturbance: Disturbance::Lag {
+            target: d,
+            tau: 1.0,
+        },
+        t_end: 60.0,
+        ..LoopConfig::default()
+    }
+}
+
+fn hold() -> Pid {
+    Pid::pd(0.0, 0.0).unwrap()
+}
+
+#[test]
+fn the_paper_loop_is_the_valve_lag_open_and_a_known_polynomial_closed() {
+    let cfg = LoopConfig::paper(0.35);
+    let tau = cfg.valve.tau;
+    let open = linearize_loop(&cfg, &hold(), LoopClosure::Open).unwrap();
+    assert_eq!(open.states, ["x"]);
+    assert_eq!(open.inputs, ["u", "d"]);
+    assert!((open.a[(0, 0)] + 1.0 / tau).abs() < 1e-9);
+    assert!((open.b[(0, 0)] - 1.0 / tau).abs() < 1e-9);
+    // y = d + co: no lag from d.
+    let (y, d) = (open.output("y").unwrap(), open.input("d").unwrap());
+    assert!((open.d[(y, d)] - 1.0).abs() < 1e-9);
+    // Closed with a proportional controller u = kp (r − y): x' = (kp (r − d − x) − x)/tau,
+    // one pole at −(1 + kp)/tau, dc gain r → y of kp/(1 + kp).
+    let kp = 4.0;
+    let closed = linearize_loop(&cfg, &Pid::pd(kp, 0.0).unwrap(), LoopClosure::Closed).unwrap();
+    let poles = closed.poles();
+    assert!(
+        poles
+            .iter()
+            .any(|p| (p.re + (1.0 + kp) / tau).abs() < 1e-6 && p.im.abs() < 1e-9),
+        "{poles:?}"
+    );
+    let g = closed
+        .dc_gain(closed.input("r").unwrap(), closed.output("y").unwrap())
+        .unwrap();
+    assert!((g - kp / (1.0 + kp)).abs() < 1e-7, "{g}");
+}
+
+#[test]
+fn the_coupled_plants_poles_are_the_stability_analysis_eigenvalues() {
+    let cubic = Cubic::default();
+    for (phi, b) in [(0.6, 0.8), (0.45, 1.8), (0.4, 0.5), (0.55, 2.66)] {
+        let ss = linearize_loop(&coupled(phi, b), &hold(), LoopClosure::Open).unwrap();
+        assert_eq!(ss.states, ["x", "phi", "psi"]);
+        let op = &ss.operating_point;
+        assert!((op.states[1] - phi).abs() < 1e-9, "{op:?}");
+        assert!((op.states[2] - cubic.psi_c(phi)).abs() < 1e-9);
+        let eq = throttle_for(&cubic, phi).unwrap();
+        let lin = linearize(&Greitzer::new(cubic, b, eq.g).unwrap(), eq).unwrap();
+        let poles = ss.poles();
+        // The valve's own pole, and the analysis's two.
+        let tau = ss.a[(0, 0)];
+        for e in lin.eigenvalues {
+            assert!(
+                poles
+                    .iter()
+                    .any(|p| (p.re - e.re).abs() < 1e-6 && (p.im - e.im).abs() < 1e-6),
+                "phi {phi}, B {b}: {e:?} not among {poles:?}"
+            );
+        }
+        assert!(poles.iter().any(|p| (p.re - tau).abs() < 1e-9));
+    }
+}
+
+/// The linear model's response to a step of `size` in input `k`: integrated with RK4 at a small
+/// fixed step (the linear ODE only).
+fn linear_step(ss: &StateSpace, k: usize, size: f64, t_end: f64, h: f64) -> Vec<(f64, Vec<f64>)> {
+    let n = ss.a.nrows();
+    let f = |x: &[f64]| -> Vec<f64> {
+        (0..n)
+            .map(|i| (0..n).map(|j| ss.a[(i, j)] * x[j]).sum::<f64>() + ss.b[(i, k)] * size)
+            .collect()
+    };
+    let mut x = vec![0.0; n];
+    let mut out = vec![];
+    let steps = (t_end / h).round() as usize;
+    for s in 0..=steps {
+        let y: Vec<f64> = (0..ss.c.nrows())
+            .map(|o| (0..n).map(|j| ss.c[(o, j)] * x[j]).sum::<f64>() + ss.d[(o, k)] * size)
+            .collect();
+        out.push((s as f64 * h, y));
+        let k1 = f(&x);
+        let x2: Vec<f64> = (0..n).map(|i| x[i] + 0.5 * h * k1[i]).collect();
+        let k2 = f(&x2);
+        let x3: Vec<f64> = (0..n).map(|i| x[i] + 0.5 * h * k2[i]).collect();
+        let k3 = f(&x3);
+        let x4: Vec<f64> = (0..n).map(|i| x[i] + h * k3[i]).collect();
+        let k4 = f(&x4);
+        for i in 0..n {
+            x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+    }
+    out
+}
+
+#[test]
+fn the_linear_step_response_is_a_small_nonlinear_steps_to_first_order() {
+    let (phi, b) = (0.6, 1.2);
+    let cfg = coupled(phi, b);
+    let ss = linearize_loop(&cfg, &hold(), LoopClosure::Open).unwrap();
+    let k = ss.input("d").unwrap();
+    let o = ss.output("phi").unwrap();
+    let eps = 1e-4;
+    let stepped = LoopConfig {
+        disturbance: Disturbance::Table {
+            points: vec![(0.0, phi + eps), (1.0, phi + eps)],
+        },
+        t_end: 20.0,
+        ..cfg.clone()
+    };
+    let run = simulate_loop(&stepped, &hold()).unwrap();
+    let lin = linear_step(&ss, k, eps, 20.0, 1e-3);
+    let mut peak: f64 = 0.0;
+    let mut worst: f64 = 0.0;
+    for (t, y) in lin.iter().step_by(100) {
+        let nl = run.sample_at(*t).unwrap().phi - phi;
+        peak = peak.max(y[o].abs());
+        worst = worst.max((nl - y[o]).abs());
+    }
+    assert!(peak > 0.5 * eps, "the step moves the flow: {peak}");
+    // First order: the difference is O(eps²) relative to the response, far below 1 %.
+    assert!(worst < 1e-2 * peak, "worst {worst} against peak {peak}");
+}
+
+#[test]
+fn the_open_loop_resonates_at_the_helmholtz_frequency() {
+    // At the characteristic's peak (psi_c' = 0) the plant block of paper eq. 6 is
+    // [[0, −B], [1/B, −c/B]]: det = 1, so its natural frequency is omega_H exactly, and with B
+    // large its damping c/(2B) is light. On the machine the peak of |G(i w)| from the throttle to
+    // the flow then sits at a sqrt(A/(V L)), in rad/s.
+    let m = surge::machine::Machine::builder(350.0, 4.0, 0.05, 3.0)
+        .build()
+        .unwrap();
+    let phi = 2.0 * Cubic::default().w; // the cubic's peak
+    let ss = linearize_loop(&coupled(phi, m.b()), &hold(), LoopClosure::Open)
+        .unwrap()
+        .in_si(&m, None, None);
+    let (i, o) = (ss.input("d").unwrap(), ss.output("phi").unwrap());
+    let wh = m.sound_speed * (m.duct_area / (m.plenum_volume * m.duct_length)).sqrt();
+    let (mut w_peak, mut g_peak) = (0.0, 0.0);
+    let mut w = 0.1 * wh;
+    while w < 10.0 * wh {
+        let g = ss.frequency_response(i, o, w).unwrap().norm();
+        if g > g_peak {
+            (w_peak, g_peak) = (w, g);
+        }
+        w *= 1.0005;
+    }
+    assert!(
+        (w_peak - wh).abs() < 0.02 * wh,
+        "peak at {w_peak} rad/s, omega_H {wh}"
+    );
+    // A resonance, not a low-pass: the peak stands well above the steady-state gain.
+    let g0 = ss.dc_gain(i, o).unwrap().abs();
+    assert!(g_peak > 3.0 * g0, "{g_peak} vs {g0}");
+}
+
+#[test]
+fn in_si_time_is_seconds_and_flows_kg_s() {
+    let m = surge::machine::Machine::builder(350.0, 4.0, 0.05, 3.0)
+        .build()
+        .unwrap();
+    let ss = linearize_loop(&coupled(0.6, m.b()), &hold(), LoopClosure::Open).unwrap();
+    let si = ss.in_si(&m, Some(11140.0), None);
+    assert_eq!(si.units.time, "s");
+    // Poles scale by omega_H; a flow-to-flow gain does not change.
+    let (p, q) = (ss.poles(), si.poles());
+    for (a, b) in p.iter().zip(&q) {
+        assert!((b.re - a.re * m.helmholtz_rad_s()).abs() < 1e-6 * m.helmholtz_rad_s());
+    }
+    let (u, phi) = (ss.input("u").unwrap(), ss.output("phi").unwrap());
+    let g0 = ss.dc_gain(u, phi).unwrap();
+    let g1 = si.dc_gain(u, phi).unwrap();
+    assert!((g0 - g1).abs() < 1e-9 * g0.abs().max(1.0));
+    assert_eq!(si.units.states, ["kg/s", "kg/s", "Pa"]);
+}
+
+#[test]
+fn an_adaptive_controller_has_no_closed_loop_model() {
+    let e = linearize_loop(
+        &LoopConfig::paper(0.35),
+        &Mras::new(1.0).unwrap(),
+        LoopClosure::Closed,
+    )
+    .unwrap_err();
+    assert!(e.to_string().contains("adaptive"), "{e}");
+}
+
+#[test]
+fn the_three_state_models_linearisation_is_its_analytic_jacobian() {
+    use surge::model::MooreGreitzer3;
+    for (b, phi) in [(0.5, 0.6), (1.8, 0.45), (0.8, 0.3)] {
+        let m = MooreGreitzer3::xiao(b, 0.572).unwrap();
+        let ss = linearize_stall_model(&m, phi).unwrap();
+        let op = &ss.operating_point;
+        assert!(op.residual < 1e-12, "{op:?}");
+        let jm = m
+            .with_throttle(op.inputs[0])
+            .unwrap()
+            .jacobian(&[phi, op.states[1], 0.0]);
+        for (i, row) in jm.iter().enumerate() {
+            for (j, v) in row.iter().enumerate() {
+                assert!((ss.a[(i, j)] - v).abs() < 1e-7, "B {b} phi {phi} ({i},{j})");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_transfer_function_matches_the_frequency_response() {
+    let ss = linearize_loop(&coupled(0.55, 1.4), &hold(), LoopClosure::Open).unwrap();
+    for (i, o) in [(0, 0), (0, 2), (1, 3)] {
+        let g = ss.transfer_function(i, o);
+        for w in [0.05, 0.3, 1.0, 2.7] {
+            let s = surge::analysis::Complex { re: 0.0, im: w };
+            let eval = |p: &[f64]| {
+                p.iter().fold((0.0, 0.0), |(re, im), c| {
+                    (re * s.re - im * s.im + c, re * s.im + im * s.re)
+                })
+            };
+            let (nr, ni) = eval(&g.num);
+            let (dr, di) = eval(&g.den);
+            let q = (dr * dr + di * di).max(1e-300);
+            let (gr, gi) = ((nr * dr + ni * di) / q, (ni * dr - nr * di) / q);
+            let f = ss.frequency_response(i, o, w).unwrap();
+            assert!(
+                (gr - f.re).abs() + (gi - f.im).abs() < 1e-7 * (1.0 + f.norm()),
+                "{i}->{o} at {w}"
+            );
+        }
+    }
+}
