@@ -233,6 +233,9 @@ pub enum Command {
     /// Cases from the literature, recomputed, each with its tolerance, verdict and the kind of
     /// its reference (published, analytic, self-check).
     Validate(ValidateArgs),
+    /// The scenario's loop linearised at its operating point: A, B, C, D with named states,
+    /// inputs and outputs, poles, gains, a transfer function for `surge tune`, a Bode plot.
+    Linearize(LinearizeArgs),
     /// Engineering studies on a scenario: `surge study trip FILE` (emergency shutdown).
     #[command(subcommand)]
     Study(StudyCommand),
@@ -693,6 +696,40 @@ pub enum TripCriterionArg {
     SurgeOrExcursion,
     /// A surge event or a flow reversal.
     SurgeOnly,
+}
+
+/// `surge linearize`.
+#[derive(Debug, Args)]
+pub struct LinearizeArgs {
+    /// The scenario (TOML); its rest start is the operating point (`disturbance.start`,
+    /// `reference.r`).
+    pub file: PathBuf,
+    /// Close the loop with the scenario's controller (the reference `r` is then the first
+    /// input); default: the open loop, the valve command `u` the first input.
+    #[arg(long)]
+    pub closed: bool,
+    /// `si` (s, kg/s, Pa, rpm, N m; needs `[machine]`) or `model`; default: SI with a machine.
+    #[arg(long, value_enum)]
+    pub units: Option<UnitsArg>,
+    /// The transfer function printed (and plotted), `INPUT:OUTPUT` by name, e.g. `u:phi`
+    /// (default: the first input to the first output, `u:y` or `r:y`).
+    #[arg(long, value_name = "IN:OUT")]
+    pub tf: Option<String>,
+    /// A Bode magnitude plot of that transfer function (`.svg` or `.png`).
+    #[arg(long, value_name = "FILE")]
+    pub bode: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Units of a linear model.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum UnitsArg {
+    /// SI: s, kg/s, Pa, rpm, N m.
+    Si,
+    /// The model's units.
+    Model,
 }
 
 /// `surge study trip`.

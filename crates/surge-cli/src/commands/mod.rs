@@ -5,6 +5,7 @@ pub mod beyond;
 pub mod control;
 mod core;
 pub mod industrial;
+pub mod linearize;
 pub mod machine;
 pub mod scenario;
 pub mod schema;
@@ -35,6 +36,7 @@ pub fn run(cli: Cli) -> Result<()> {
         Command::Schema(a) => schema::schema(a),
         Command::Bifurcation(a) => beyond::bifurcation(a),
         Command::Validate(a) => beyond::validate(a),
+        Command::Linearize(a) => linearize::linearize(a),
         Command::Study(crate::cli::StudyCommand::Trip(a)) => industrial::trip(a),
         Command::Manual(a) => manual(a),
     }

@@ -6,6 +6,7 @@ mod common;
 mod first_hour;
 mod fuzz_regressions;
 mod golden;
+mod linearize;
 mod machines;
 mod nothing_lost;
 mod report;

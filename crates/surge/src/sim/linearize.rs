@@ -230,6 +230,7 @@ impl StateSpace {
                     Some(r) => (r, "rpm"),
                     None => (1.0, "fraction of design"),
                 },
+                "x" | "u" if unit == "opening" => (1.0, "opening fraction"),
                 "drive_torque" => match r_tip {
                     Some(r) => (machine.torque_scale(r), "N m"),
                     None => (1.0, "model torque"),
