@@ -18,8 +18,21 @@ root = pathlib.Path(__file__).resolve().parents[2]
 out = pathlib.Path(sys.argv[1]) if len(sys.argv) > 1 else pathlib.Path(".")
 
 print(f"surge point of the paper's model: phi = {surge.surge_point():.6f}")
-run = surge.control(controller="mras", disturbance=0.35, gamma=5.0)
+# Keywords are scenario key paths: controller_gamma is --controller-gamma is [controller] gamma.
+run = surge.control(controller="mras", disturbance=0.35, controller_gamma=5.0)
 print(f"MRAS, D = 0.35: final y = {run.metrics['final_y']:.6f}, min y = {run.metrics['min_y']:.4f}")
+
+# A map machine's trip written in SI ("1.8 s", "10.7 kg/s"): its signals come out in SI too.
+scen = root / "examples" / "scenarios" / "trip_map_machine_si.toml"
+trip = surge.run_scenario(scen.read_text().replace("../maps/", str(root / "examples" / "maps") + "/"))
+print(f"trip in SI: rotor down to {trip.signal('speed_rpm').min():.0f} rpm, "
+      f"compressor flow down to {trip.signal('phi_kg_s').min():.2f} kg/s, "
+      f"smallest SLL margin {trip.metrics['min_sll_margin']:.3f}")
+
+# The open loop at the machine's operating point, as a linear model (a control.StateSpace
+# when python-control is installed, else a dict of numpy matrices).
+lin = surge.linearize(scen.read_text().replace("../maps/", str(root / "examples" / "maps") + "/"), as_control=False)
+print("linear model: states", lin["states"], "poles (1/s)", [round(p[0], 3) for p in lin["poles"]])
 
 machine = dict(tip_speed=350.0, plenum_volume=4.0, duct_area=0.05, duct_length=3.0)
 cmap = surge.Map.from_file(str(root / "examples" / "maps" / "synthetic_centrifugal.map"), machine=machine)
@@ -37,14 +50,7 @@ except ImportError:
     print("matplotlib is not installed: no figures drawn (pip install matplotlib to draw them)")
     sys.exit(0)
 
-fig, ax = plt.subplots(figsize=(8, 4.5))
-ax.plot(run.t, run.y, label="measured flow y")
-ax.plot(run.t, run.d, label="upstream flow d")
-ax.plot(run.t, run.co, label="recycle flow co")
-ax.axhline(run.metrics["surge_line"], ls="--", color="crimson", label="surge line")
-ax.set_xlabel("time (s)")
-ax.set_ylabel("flow (–)")
-ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5))
+fig = trip.plot()  # flows in kg/s against seconds, the rotor speed in rpm on the right
 fig.tight_layout()
 fig.savefig(out / "quickstart_run.png", dpi=120)
 

@@ -167,78 +167,143 @@ fn to_py(py: Python<'_>, v: &serde_json::Value) -> PyResult<Py<PyAny>> {
     })
 }
 
+/// Flows given as a numpy array, any sequence of numbers, or one number.
+fn floats(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Vec<f64>> {
+    if let Ok(a) = obj.extract::<PyReadonlyArray1<'_, f64>>() {
+        return Ok(a.as_array().iter().copied().collect());
+    }
+    if let Ok(x) = obj.extract::<f64>() {
+        return Ok(vec![x]);
+    }
+    obj.extract::<Vec<f64>>().map_err(|_| {
+        InvalidParameter::new_err(format!(
+            "{name}: give a number, a sequence of numbers or a numpy array of float64"
+        ))
+    })
+}
+
 fn arr<'py>(py: Python<'py>, v: Vec<f64>) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_vec(py, v)
 }
 
-/// One closed-loop run: its signals as numpy arrays, its metrics and its summary.
+/// One closed-loop run: its signals as numpy arrays (by name, as the CSV's columns), its
+/// metrics and its summary.
 #[pyclass(module = "surge._surge", frozen)]
 pub struct Run {
-    t: Vec<f64>,
-    y: Vec<f64>,
-    u: Vec<f64>,
-    co: Vec<f64>,
-    d: Vec<f64>,
-    x: Vec<f64>,
-    ym: Vec<f64>,
-    phi: Vec<f64>,
-    psi: Vec<f64>,
-    k: Vec<[f64; 3]>,
+    /// The signals' names, in the CSV's order.
+    names: Vec<String>,
+    /// One column per name.
+    columns: Vec<Vec<f64>>,
     summary: serde_json::Value,
+}
+
+impl Run {
+    fn column(&self, name: &str) -> Option<&Vec<f64>> {
+        self.names
+            .iter()
+            .position(|n| n == name)
+            .map(|i| &self.columns[i])
+    }
+    fn get<'py>(&self, py: Python<'py>, name: &str) -> Bound<'py, PyArray1<f64>> {
+        arr(py, self.column(name).cloned().unwrap_or_default())
+    }
 }
 
 #[pymethods]
 impl Run {
-    /// Time.
+    /// Time (model units; `t_s` in seconds with a machine).
     #[getter]
     fn t<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.t.clone())
+        self.get(py, "t")
     }
     /// Measured flow.
     #[getter]
     fn y<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.y.clone())
+        self.get(py, "y")
     }
     /// Controller output (valve command).
     #[getter]
     fn u<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.u.clone())
+        self.get(py, "u")
     }
     /// Recycle flow.
     #[getter]
     fn co<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.co.clone())
+        self.get(py, "co")
     }
     /// Upstream flow (the disturbance).
     #[getter]
     fn d<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.d.clone())
+        self.get(py, "d")
     }
     /// Valve state.
     #[getter]
     fn x<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.x.clone())
+        self.get(py, "x")
     }
     /// Reference-model output.
     #[getter]
     fn ym<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.ym.clone())
+        self.get(py, "ym")
     }
     /// Compressor flow (the coupled plant; `y` for the paper's loop).
     #[getter]
     fn phi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.phi.clone())
+        self.get(py, "phi")
     }
     /// Plenum pressure rise (the coupled plant; 0 for the paper's loop).
     #[getter]
     fn psi<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
-        arr(py, self.psi.clone())
+        self.get(py, "psi")
+    }
+    /// Rotor speed, a fraction of design (`speed_rpm` in rpm where the design speed is known).
+    #[getter]
+    fn n<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.get(py, "n")
     }
     /// Gains `(k1, k2, k3)`, one row per sample.
     #[getter]
     fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let rows: Vec<Vec<f64>> = self.k.iter().map(|r| r.to_vec()).collect();
+        let (a, b, c) = (
+            self.column("k1").cloned().unwrap_or_default(),
+            self.column("k2").cloned().unwrap_or_default(),
+            self.column("k3").cloned().unwrap_or_default(),
+        );
+        let rows: Vec<Vec<f64>> = (0..a.len()).map(|i| vec![a[i], b[i], c[i]]).collect();
         PyArray2::from_vec2(py, &rows).map_err(|e| SimulationError::new_err(e.to_string()))
+    }
+    /// The names of every signal (the trajectory CSV's columns): the loop's, with lines on the
+    /// map `sll_phi`, `scl_phi`, `dev`, with a machine the SI ones (`t_s`, `phi_kg_s`, `pr`, …).
+    #[getter]
+    fn signals(&self) -> Vec<String> {
+        self.names.clone()
+    }
+    /// One signal by name (see `signals`).
+    fn signal<'py>(&self, py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        match self.column(name) {
+            Some(c) => Ok(arr(py, c.clone())),
+            None => Err(InvalidParameter::new_err(format!(
+                "signal {name:?}: not one of {}",
+                self.names.join(", ")
+            ))),
+        }
+    }
+    /// Every signal as a dict of numpy arrays.
+    fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(py);
+        for (n, c) in self.names.iter().zip(&self.columns) {
+            d.set_item(n, arr(py, c.clone()))?;
+        }
+        Ok(d)
+    }
+    /// Every signal as a pandas `DataFrame` (needs pandas: `pip install surge[pandas]`).
+    fn to_pandas(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        let pd = py.import("pandas").map_err(|_| {
+            pyo3::exceptions::PyImportError::new_err(
+                "Run.to_pandas needs pandas: pip install 'surge[pandas]'",
+            )
+        })?;
+        Ok(pd.call_method1("DataFrame", (self.to_dict(py)?,))?.unbind())
     }
     /// Every metric of the run (the same keys as `surge run --json`).
     #[getter]
@@ -248,8 +313,9 @@ impl Run {
     /// The final state: `t`, `y`, `u`, `co`, `k`.
     #[getter]
     fn r#final(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
-        let n = self.t.len() - 1;
-        let v = serde_json::json!({"t": self.t[n], "y": self.y[n], "u": self.u[n], "co": self.co[n], "phi": self.phi[n], "k": self.k[n]});
+        let last = |n: &str| self.column(n).and_then(|c| c.last().copied());
+        let v = serde_json::json!({"t": last("t"), "y": last("y"), "u": last("u"), "co": last("co"),
+            "phi": last("phi"), "n": last("n"), "k": [last("k1"), last("k2"), last("k3")]});
         to_py(py, &v)
     }
     /// Surge and flow-reversal events: `[{"t": ..., "kind": "surge" | "flow_reversal"}, ...]`.
@@ -278,7 +344,7 @@ impl Run {
             m["final_y"],
             m["min_y"],
             m["surge_detected"],
-            self.t.len()
+            self.column("t").map_or(0, Vec::len)
         )
     }
 }
@@ -292,11 +358,8 @@ fn execute(py: Python<'_>, value: toml::Value, dt: f64) -> PyResult<Run> {
     // The scenario's text is only for the checks that look for a key; line numbers in messages
     // would point into text the caller never saw, so they are removed.
     let src = toml::to_string(&value).map_err(|e| ScenarioError::new_err(e.to_string()))?;
-    let given = surge_cli::scenario::given_keys(&value);
-    let mut scenario: Scenario = value
-        .try_into()
-        .map_err(|e: toml::de::Error| ScenarioError::new_err(without_lines(e.message())))?;
-    scenario.given = given;
+    let scenario = Scenario::from_value(value)
+        .map_err(|e| ScenarioError::new_err(without_lines(&format!("{e:#}"))))?;
     execute_scenario(py, scenario, src, dt, Path::new(".")).map_err(|e| {
         Python::attach(|py| {
             let msg = without_lines(&e.value(py).to_string());
@@ -351,30 +414,21 @@ fn execute_scenario(
             );
         }
         let n = (t_end / dt) as usize + 2;
+        let cols = surge_cli::commands::scenario::CsvColumns::of(&case);
+        let names: Vec<String> = cols.header().split(',').map(str::to_string).collect();
         let mut r = Run {
-            t: Vec::with_capacity(n),
-            y: Vec::with_capacity(n),
-            u: Vec::with_capacity(n),
-            co: Vec::with_capacity(n),
-            d: Vec::with_capacity(n),
-            x: Vec::with_capacity(n),
-            ym: Vec::with_capacity(n),
-            phi: Vec::with_capacity(n),
-            psi: Vec::with_capacity(n),
-            k: Vec::with_capacity(n),
+            columns: vec![Vec::with_capacity(n); names.len()],
+            names,
             summary,
         };
+        let detections: Vec<f64> = run.detections.iter().map(|d| d.t).collect();
+        let mut row = Vec::with_capacity(r.names.len());
         run.for_each_sample(dt, |s| {
-            r.t.push(s.t);
-            r.y.push(s.y);
-            r.u.push(s.u);
-            r.co.push(s.co);
-            r.d.push(s.d);
-            r.x.push(s.x);
-            r.ym.push(s.ym);
-            r.phi.push(s.phi);
-            r.psi.push(s.psi);
-            r.k.push([s.k1, s.k2, s.k3]);
+            let surges = detections.iter().filter(|t| **t <= s.t).count() as u32;
+            cols.row(s, surges, &mut row);
+            for (c, v) in r.columns.iter_mut().zip(&row) {
+                c.push(*v);
+            }
             Ok(())
         })?;
         Ok(r)
@@ -393,109 +447,136 @@ fn run_scenario(py: Python<'_>, scenario: &Bound<'_, PyAny>, dt: f64) -> PyResul
     execute(py, to_toml(scenario, "")?, dt)
 }
 
-fn table(pairs: &[(&str, Option<toml::Value>)]) -> toml::Value {
-    let mut t = toml::map::Map::new();
-    for (k, v) in pairs {
-        if let Some(v) = v {
-            t.insert((*k).to_string(), v.clone());
+/// The keywords `control` took before they were scenario key paths, and the key each is.
+const OLD_KEYWORDS: &[(&str, &str)] = &[
+    ("gamma", "controller.gamma"),
+    ("kp", "controller.kp"),
+    ("ki", "controller.ki"),
+    ("kd", "controller.kd"),
+    ("anti_windup", "controller.anti_windup"),
+    ("filter", "controller.filter"),
+    ("start", "run.start"),
+    ("t_end", "run.t_end"),
+    ("sample_time", "run.sample_time"),
+    ("tau_d", "disturbance.tau"),
+    ("d0", "disturbance.start"),
+    ("r", "reference.r"),
+    ("tau_v", "valve.tau"),
+    ("plant", "plant.kind"),
+    ("measure", "plant.measure"),
+    ("b", "model.B"),
+    ("solver", "solver.method"),
+    ("h", "solver.h"),
+    ("rtol", "solver.rtol"),
+    ("atol", "solver.atol"),
+];
+
+/// A keyword as a scenario key path: `valve.tau` as it is, `valve_tau` (the command line's
+/// `--valve-tau`) by its section, an old name by [`OLD_KEYWORDS`] (with a deprecation warning).
+fn key_path(py: Python<'_>, kw: &str) -> PyResult<String> {
+    let schema = surge_cli::commands::schema::scenario_schema();
+    let section_keys = |section: &str| -> Vec<String> {
+        let props = &schema["properties"][section];
+        let def = props
+            .get("$ref")
+            .or_else(|| {
+                props["anyOf"]
+                    .as_array()
+                    .and_then(|a| a.iter().find_map(|x| x.get("$ref")))
+            })
+            .and_then(|r| r.as_str())
+            .map(|r| r.trim_start_matches("#/$defs/").to_string())
+            .unwrap_or_default();
+        schema["$defs"][def]["properties"]
+            .as_object()
+            .map(|o| o.keys().cloned().collect())
+            .unwrap_or_default()
+    };
+    let sections: Vec<String> = schema["properties"]
+        .as_object()
+        .map(|o| o.keys().cloned().collect())
+        .unwrap_or_default();
+    let resolve = |section: &str, rest: &str| -> Option<String> {
+        section_keys(section)
+            .into_iter()
+            .find(|k| k == rest || k.eq_ignore_ascii_case(rest))
+            .map(|k| format!("{section}.{k}"))
+    };
+    if let Some((sec, rest)) = kw.split_once('.') {
+        if let Some(k) = resolve(sec, rest) {
+            return Ok(k);
         }
     }
-    toml::Value::Table(t)
+    // `surge_detector_scan`: the longest section that prefixes it.
+    let mut best: Option<String> = None;
+    for sec in &sections {
+        if let Some(rest) = kw
+            .strip_prefix(sec.as_str())
+            .and_then(|r| r.strip_prefix('_'))
+        {
+            if let Some(k) = resolve(sec, rest) {
+                if best.as_ref().is_none_or(|b| b.len() < k.len()) {
+                    best = Some(k);
+                }
+            }
+        }
+    }
+    if let Some(k) = best {
+        return Ok(k);
+    }
+    if let Some((_, k)) = OLD_KEYWORDS.iter().find(|(o, _)| *o == kw) {
+        let warnings = py.import("warnings")?;
+        warnings.call_method1(
+            "warn",
+            (
+                format!(
+                    "control({kw}=...) is deprecated: use {}=... (the scenario key {k})",
+                    k.replace('.', "_")
+                ),
+                py.get_type::<pyo3::exceptions::PyDeprecationWarning>(),
+                2,
+            ),
+        )?;
+        return Ok(k.to_string());
+    }
+    Err(InvalidParameter::new_err(format!(
+        "control({kw}=...): not a scenario key (write it as section_key or \"section.key\", e.g. valve_tau or controller_gamma; see docs/scenarios.md)"
+    )))
 }
 
-fn f(v: Option<f64>) -> Option<toml::Value> {
-    v.map(toml::Value::Float)
-}
-
-fn s(v: Option<&str>) -> Option<toml::Value> {
-    v.map(|x| toml::Value::String(x.to_string()))
-}
-
-/// The anti-surge loop, with the command line's names and defaults (each keyword is the leaf of a
-/// scenario key: `gamma` is `controller.gamma`, `tau_v` is `valve.tau`, `t_end` is `run.t_end`).
+/// The anti-surge loop: `controller` is `controller.kind`, `disturbance` the lag's
+/// `disturbance.target`; every other keyword is a scenario key path, written `valve_tau` (the
+/// command line's `--valve-tau`) or `**{"valve.tau": 3}`. The old short names (`tau_v`, `b`, …)
+/// still work, with a `DeprecationWarning` each.
 #[pyfunction]
-#[pyo3(signature = (controller = "mras", disturbance = 0.35, *, gamma = None, kp = None, ki = None, kd = None,
-    anti_windup = None, filter = None, start = None, t_end = None, sample_time = None, tau_d = None, d0 = None,
-    r = None, tau_v = None, plant = None, measure = None, b = None, solver = None, h = None, rtol = None,
-    atol = None, dt = 0.01))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (controller = "mras", disturbance = 0.35, *, dt = 0.01, **keys))]
 fn control(
     py: Python<'_>,
     controller: &str,
     disturbance: f64,
-    gamma: Option<f64>,
-    kp: Option<f64>,
-    ki: Option<f64>,
-    kd: Option<f64>,
-    anti_windup: Option<&str>,
-    filter: Option<f64>,
-    start: Option<&str>,
-    t_end: Option<f64>,
-    sample_time: Option<f64>,
-    tau_d: Option<f64>,
-    d0: Option<f64>,
-    r: Option<f64>,
-    tau_v: Option<f64>,
-    plant: Option<&str>,
-    measure: Option<&str>,
-    b: Option<f64>,
-    solver: Option<&str>,
-    h: Option<f64>,
-    rtol: Option<f64>,
-    atol: Option<f64>,
     dt: f64,
+    keys: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Run> {
     let mut root = toml::map::Map::new();
-    let mut put = |k: &str, v: toml::Value| {
-        if v.as_table().is_some_and(|t| !t.is_empty()) {
-            root.insert(k.to_string(), v);
+    let mut set = |path: &str, v: toml::Value| {
+        let (sec, key) = path.split_once('.').unwrap_or((path, ""));
+        let t = root
+            .entry(sec.to_string())
+            .or_insert_with(|| toml::Value::Table(Default::default()));
+        if let Some(t) = t.as_table_mut() {
+            t.insert(key.to_string(), v);
         }
     };
-    put(
-        "controller",
-        table(&[
-            ("kind", s(Some(controller))),
-            ("gamma", f(gamma)),
-            ("kp", f(kp)),
-            ("ki", f(ki)),
-            ("kd", f(kd)),
-            ("anti_windup", s(anti_windup)),
-            ("filter", f(filter)),
-        ]),
-    );
-    put(
-        "disturbance",
-        table(&[
-            ("kind", s(Some("lag"))),
-            ("target", f(Some(disturbance))),
-            ("tau", f(tau_d)),
-            ("start", f(d0)),
-        ]),
-    );
-    put(
-        "run",
-        table(&[
-            ("start", s(start)),
-            ("t_end", f(t_end)),
-            ("sample_time", f(sample_time)),
-        ]),
-    );
-    put("reference", table(&[("r", f(r))]));
-    put("valve", table(&[("tau", f(tau_v))]));
-    put(
-        "plant",
-        table(&[("kind", s(plant)), ("measure", s(measure))]),
-    );
-    put("model", table(&[("B", f(b))]));
-    put(
-        "solver",
-        table(&[
-            ("method", s(solver)),
-            ("h", f(h)),
-            ("rtol", f(rtol)),
-            ("atol", f(atol)),
-        ]),
-    );
+    set("controller.kind", toml::Value::String(controller.into()));
+    set("disturbance.kind", toml::Value::String("lag".into()));
+    set("disturbance.target", toml::Value::Float(disturbance));
+    if let Some(kw) = keys {
+        for (k, v) in kw.iter() {
+            let name: String = k.extract()?;
+            let path = key_path(py, &name)?;
+            set(&path, to_toml(&v, &path)?);
+        }
+    }
     execute(py, toml::Value::Table(root), dt)
 }
 
@@ -521,17 +602,14 @@ fn surge_point(b: f64, psi_c0: f64, h: f64, w: f64) -> PyResult<Option<f64>> {
 #[pyo3(signature = (phi, b = 0.8, psi_c0 = 0.352, h = 0.18, w = 0.25))]
 fn stability_map<'py>(
     py: Python<'py>,
-    phi: PyReadonlyArray1<'py, f64>,
+    phi: &Bound<'py, PyAny>,
     b: f64,
     psi_c0: f64,
     h: f64,
     w: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let m = model(b, psi_c0, h, w, 1.0)?;
-    let phis: Vec<f64> = phi
-        .as_slice()
-        .map(|s| s.to_vec())
-        .unwrap_or_else(|_| phi.as_array().iter().copied().collect());
+    let phis: Vec<f64> = floats(phi, "phi")?;
     let rows = py
         .detach(|| {
             phis.iter()
@@ -849,6 +927,63 @@ fn trip_study(
     to_py(py, &v)
 }
 
+/// The scenario's loop linearised at its operating point (what `surge linearize --json`
+/// prints), with `a`, `b`, `c`, `d` as 2-D numpy arrays; `surge.linearize` wraps it.
+#[pyfunction]
+#[pyo3(signature = (scenario, closed = false, units = None, tf = None, dir = None))]
+fn linearize(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    closed: bool,
+    units: Option<&str>,
+    tf: Option<(String, String)>,
+    dir: Option<std::path::PathBuf>,
+) -> PyResult<Py<PyAny>> {
+    let text = match scenario.extract::<String>() {
+        Ok(t) => t,
+        Err(_) => {
+            toml::to_string(&to_toml(scenario, "")?).map_err(|e| any_err(anyhow::anyhow!("{e}")))?
+        }
+    };
+    let sc = Scenario::parse(&text).map_err(any_err)?;
+    let units = match units {
+        None => None,
+        Some("si") => Some(surge_cli::cli::UnitsArg::Si),
+        Some("model") => Some(surge_cli::cli::UnitsArg::Model),
+        Some(u) => {
+            return Err(InvalidParameter::new_err(format!(
+                "invalid units = {u:?}: \"si\" or \"model\""
+            )));
+        }
+    };
+    let dir = dir.unwrap_or_else(|| std::path::PathBuf::from("."));
+    let ss = py
+        .detach(|| surge_cli::commands::linearize::linear_model(&sc, &text, &dir, closed, units))
+        .map_err(any_err)?;
+    let pair = match &tf {
+        None => (0, 0),
+        Some((i, o)) => (
+            ss.input(i).map_err(|e| surge_err(&e))?,
+            ss.output(o).map_err(|e| surge_err(&e))?,
+        ),
+    };
+    let v = surge_cli::commands::linearize::linear_json(&ss, pair);
+    let d = to_py(py, &v)?;
+    let dict = d.bind(py).cast::<PyDict>()?;
+    for (k, m) in [("a", &ss.a), ("b", &ss.b), ("c", &ss.c), ("d", &ss.d)] {
+        let rows: Vec<Vec<f64>> = (0..m.nrows())
+            .map(|r| m.row(r).iter().copied().collect())
+            .collect();
+        let a = if m.nrows() == 0 || m.ncols() == 0 {
+            numpy::PyArray2::<f64>::zeros(py, [m.nrows(), m.ncols()], false)
+        } else {
+            PyArray2::from_vec2(py, &rows).map_err(|e| SimulationError::new_err(e.to_string()))?
+        };
+        dict.set_item(k, a)?;
+    }
+    Ok(d)
+}
+
 /// A compressor map (CSV or GasTurb `.map`), interpolated into a characteristic.
 #[pyclass(module = "surge._surge", frozen)]
 pub struct Map {
@@ -911,10 +1046,23 @@ impl Map {
         self.inner.lines().iter().map(|l| l.speed).collect()
     }
 
-    /// `"map"` (the map's own units) or `"greitzer"` (with a machine).
+    /// The units `psi_c`, `surge_margins` and the fits are in: with a machine the model's,
+    /// `"model: phi = m/(rho1 U A_c), psi = dp/(rho1 U^2/2)"`; without, the map's own,
+    /// e.g. `"map: flow in kg/s, psi = PR - 1"`.
     #[getter]
-    fn units(&self) -> &'static str {
-        self.inner.scaling.units
+    fn units(&self) -> String {
+        if self.machine.is_some() {
+            "model: phi = m/(rho1 U A_c), psi = dp/(rho1 U^2/2)".into()
+        } else {
+            format!(
+                "map: flow in {}, psi = {}",
+                self.inner.map.flow_unit.as_str(),
+                match self.inner.map.pressure {
+                    surge::map::PressureQuantity::PressureRatio => "PR - 1".to_string(),
+                    q => surge_cli::commands::machine::pressure_key(q).to_string(),
+                }
+            )
+        }
     }
 
     /// Each speed line: `speed`, `flow`, `pressure`, `efficiency` (arrays, map units), `surge`
@@ -959,19 +1107,22 @@ impl Map {
     fn psi_c<'py>(
         &self,
         py: Python<'py>,
-        phi: PyReadonlyArray1<'py, f64>,
+        phi: &Bound<'py, PyAny>,
         speed: f64,
-    ) -> PyResult<Bound<'py, PyArray1<f64>>> {
+    ) -> PyResult<Py<PyAny>> {
         if !(speed.is_finite() && speed > 0.0) {
             return Err(InvalidParameter::new_err(format!(
                 "invalid speed = {speed}: must be positive (a fraction of design speed)"
             )));
         }
         let line = self.inner.at_speed(speed);
-        Ok(arr(
-            py,
-            phi.as_array().iter().map(|&p| line.psi_c(p)).collect(),
-        ))
+        if let Ok(x) = phi.extract::<f64>() {
+            return Ok(PyFloat::new(py, line.psi_c(x)).into_any().unbind());
+        }
+        let v = floats(phi, "phi")?;
+        Ok(arr(py, v.iter().map(|&p| line.psi_c(p)).collect())
+            .into_any()
+            .unbind())
     }
 
     /// Surge margins of the operating point `(flow, pressure)` (map units) at `speed`.
@@ -1038,6 +1189,7 @@ fn _surge(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_scenario, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
     m.add_function(wrap_pyfunction!(machine, m)?)?;
+    m.add_function(wrap_pyfunction!(linearize, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

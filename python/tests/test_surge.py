@@ -119,7 +119,7 @@ def test_simulate_needs_exactly_one_throttle():
 
 
 def test_control_returns_arrays_and_metrics():
-    r = surge.control(controller="mras", disturbance=0.35, gamma=1.0, start="rest", t_end=30.0)
+    r = surge.control(controller="mras", disturbance=0.35, controller_gamma=1.0, run_start="rest", run_t_end=30.0)
     assert isinstance(r, surge.Run)
     n = len(r.t)
     assert n == 3001
@@ -133,7 +133,7 @@ def test_control_returns_arrays_and_metrics():
 
 def test_control_matches_the_cli_exactly():
     v = cli_json("control", "--controller-kind", "mras", "--disturbance-target", "0.35", "--controller-gamma", "5")
-    r = surge.control("mras", 0.35, gamma=5.0)
+    r = surge.control("mras", 0.35, controller_gamma=5.0)
     assert r.metrics == v["metrics"]
 
 
@@ -144,7 +144,7 @@ def test_pd_steady_state_is_analytic():
 
 
 def test_d_0_6_from_rest_leaves_the_gains_unchanged():
-    r = surge.control("mras", 0.6, gamma=5.0)
+    r = surge.control("mras", 0.6, controller_gamma=5.0)
     assert r.metrics["final_k"] == [10.0, 10.0, 0.7]
     assert (r.k == np.array([10.0, 10.0, 0.7])).all()
     assert abs(r.metrics["final_y"] - 0.65) < 1e-9
@@ -157,12 +157,12 @@ def test_none_is_named_none_and_the_valve_stays_shut():
 
 
 def test_larger_gamma_converges_faster():
-    errs = [abs(0.55 - surge.control("mras", 0.35, gamma=g).metrics["final_y"]) for g in [0.5, 1.0, 2.0, 5.0]]
+    errs = [abs(0.55 - surge.control("mras", 0.35, controller_gamma=g).metrics["final_y"]) for g in [0.5, 1.0, 2.0, 5.0]]
     assert all(b < a for a, b in zip(errs, errs[1:]))
 
 
 def test_coupled_plant_surges_without_control_with_events():
-    r = surge.control("none", 0.35, plant="coupled", t_end=80.0)
+    r = surge.control("none", 0.35, plant_kind="coupled", run_t_end=80.0)
     m = r.metrics
     assert m["surge_detected"] and m["sustained_surge"] and m["surge_count"] >= 5
     assert r.surge_events[0]["kind"] == "surge"
@@ -170,7 +170,7 @@ def test_coupled_plant_surges_without_control_with_events():
 
 
 def test_back_calculation_on_the_valve_output_falls_back_below_the_line():
-    r = surge.control("pid", 0.35, start="zero", anti_windup="back_calculation_valve")
+    r = surge.control("pid", 0.35, run_start="zero", controller_anti_windup="back_calculation_valve")
     assert abs(r.metrics["min_y_after_line"] - 0.389) < 3e-3
 
 
@@ -179,7 +179,7 @@ def test_run_scenario_from_text_and_from_a_dict_agree():
     d = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "mras", "gamma": 5.0}}
     a, b = surge.run_scenario(text), surge.run_scenario(d)
     assert a.metrics == b.metrics
-    assert a.metrics == surge.control("mras", 0.35, gamma=5.0).metrics
+    assert a.metrics == surge.control("mras", 0.35, controller_gamma=5.0).metrics
 
 
 def test_run_scenario_with_expectations():
@@ -256,7 +256,7 @@ def test_sweep_rows_equal_single_runs():
     assert list(cols["case"]) == [0, 1, 2, 3]
     for i in range(4):
         g, dtg = cols["controller.gamma"][i], cols["disturbance.target"][i]
-        assert cols["final_y"][i] == surge.control("mras", dtg, gamma=g).metrics["final_y"]
+        assert cols["final_y"][i] == surge.control("mras", dtg, controller_gamma=g).metrics["final_y"]
     assert all(e is None for e in cols["error"])
 
 
@@ -298,7 +298,7 @@ def test_map_reads_both_formats_alike():
 
 def test_map_operating_point_cycle_in_seconds():
     m = surge.Map.from_file(str(MAP), machine=MACHINE)
-    assert m.units == "greitzer"
+    assert m.units.startswith("model: phi")
     op = m.operating_point(8.0)
     a = math.sqrt(1.4 * 287.05 * 288.15)
     omega = a * math.sqrt(0.05 / (4.0 * 3.0))
@@ -343,12 +343,12 @@ def test_operating_point_needs_a_machine():
         (dict(disturbance=-0.2), "disturbance.target"),
         (dict(disturbance=1.5), "disturbance.target"),
         (dict(disturbance=float("nan")), "disturbance.target"),
-        (dict(tau_v=-1.0), "valve.tau"),
+        (dict(valve_tau=-1.0), "valve.tau"),
         (dict(controller="lqr"), "lqr"),
-        (dict(controller="pd", gamma=5.0), "gamma"),
-        (dict(controller="pid", anti_windup="magic"), "magic"),
-        (dict(start="hot"), "hot"),
-        (dict(t_end=-1.0), "run.t_end"),
+        (dict(controller="pd", controller_gamma=5.0), "gamma"),
+        (dict(controller="pid", controller_anti_windup="magic"), "magic"),
+        (dict(run_start="hot"), "hot"),
+        (dict(run_t_end=-1.0), "run.t_end"),
         (dict(dt=0.0), "dt"),
     ],
 )
@@ -384,14 +384,14 @@ def test_the_gil_is_released_during_runs():
     import time
 
     t0 = time.perf_counter()
-    ts = [threading.Thread(target=lambda: surge.control("mras", 0.35, t_end=3000.0, dt=1.0)) for _ in range(2)]
+    ts = [threading.Thread(target=lambda: surge.control("mras", 0.35, run_t_end=3000.0, dt=1.0)) for _ in range(2)]
     for t in ts:
         t.start()
     for t in ts:
         t.join()
     two = time.perf_counter() - t0
     t0 = time.perf_counter()
-    surge.control("mras", 0.35, t_end=3000.0, dt=1.0)
+    surge.control("mras", 0.35, run_t_end=3000.0, dt=1.0)
     one = time.perf_counter() - t0
     # Two threads in parallel take well under twice one run when the GIL is free (2 cores).
     if (os.cpu_count() or 1) >= 2:
@@ -453,3 +453,86 @@ def test_map_characteristic_needs_a_positive_speed():
         with pytest.raises(surge.InvalidParameter, match="speed"):
             m.psi_c(phi, bad)
     assert np.all(np.isfinite(m.psi_c(phi, 0.9)))
+
+
+# --- one vocabulary: keywords are scenario key paths -------------------------------------------
+
+
+def test_control_keywords_are_scenario_key_paths_and_old_names_warn():
+    a = surge.control("pd", 0.35, valve_tau=3.0, run_t_end=5.0)
+    b = surge.control("pd", 0.35, **{"valve.tau": 3.0, "run.t_end": 5.0})
+    assert np.array_equal(a.y, b.y)
+    with pytest.warns(DeprecationWarning, match="valve_tau"):
+        c = surge.control("pd", 0.35, tau_v=3.0, run_t_end=5.0)
+    assert np.array_equal(a.y, c.y)
+    # The same case the CLI builds from the same key paths.
+    cl = cli_json("control", "--controller-kind", "pd", "--disturbance-target", "0.35", "--valve-tau", "3", "--run-t-end", "5")
+    assert cl["metrics"]["final_y"] == a.metrics["final_y"]
+    with pytest.raises(surge.InvalidParameter, match="valve_tua"):
+        surge.control("pd", valve_tua=3.0)
+
+
+def test_a_scenario_in_si_runs_from_python_and_carries_every_signal(monkeypatch):
+    monkeypatch.chdir(ROOT / "examples" / "scenarios")
+    r = surge.run_scenario((ROOT / "examples" / "scenarios" / "trip_map_machine_si.toml").read_text())
+    names = r.signals
+    for n in ["t", "n", "sll_phi", "scl_phi", "dev", "t_s", "phi_kg_s", "pr", "speed_rpm"]:
+        assert n in names, n
+    # The SI columns are the model's on the machine's scales (computed here from its geometry).
+    a = math.sqrt(1.4 * 287.05 * 288.15)
+    omega = a * math.sqrt(0.05 / (4.0 * 3.0))
+    assert np.allclose(r.signal("t_s"), r.t / omega, rtol=1e-9)
+    assert np.allclose(r.signal("speed_rpm"), 11140.0 * r.n, rtol=1e-12)
+    assert 0.45 < r.n.min() < 0.55
+    d = r.to_dict()
+    assert set(d) == set(names) and len(d["t"]) == len(r.t)
+    with pytest.raises(surge.InvalidParameter, match="nope"):
+        r.signal("nope")
+
+
+def test_run_to_pandas_and_plot_where_installed():
+    r = surge.control("pd", 0.35, run_t_end=5.0)
+    try:
+        import pandas  # noqa: F401
+    except ImportError:
+        with pytest.raises(ImportError, match="surge\\[pandas\\]"):
+            r.to_pandas()
+    else:
+        df = r.to_pandas()
+        assert list(df.columns) == r.signals
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg")
+    except ImportError:
+        with pytest.raises(ImportError, match="surge\\[plot\\]"):
+            r.plot()
+    else:
+        fig = r.plot()
+        assert fig.axes[0].get_xlabel() == "time (model units)"
+
+
+def test_sequences_and_scalars_wherever_arrays_are_taken():
+    m = surge.Map.from_file(str(MAP), machine=MACHINE)
+    v = m.psi_c([0.3, 0.4])
+    assert isinstance(v, np.ndarray) and v.shape == (2,)
+    assert m.psi_c(0.3) == v[0]
+    assert np.array_equal(m.psi_c(np.array([0.3, 0.4])), v)
+    assert surge.stability_map([0.3, 0.5])["stable"].tolist() == [False, True]
+    assert surge.Map.from_file(str(MAP)).units.startswith("map: flow in kg/s")
+
+
+def test_linearize_matches_the_cli_and_gives_named_matrices():
+    text = (ROOT / "examples" / "scenarios" / "paper_pd_d035.toml").read_text()
+    d = surge.linearize(text, as_control=False)
+    assert d["states"] == ["x"] and d["inputs"] == ["u", "d"]
+    assert d["a"].shape == (1, 1) and abs(d["a"][0, 0] + 0.5) < 1e-9
+    cl = cli_json("linearize", str(ROOT / "examples" / "scenarios" / "paper_pd_d035.toml"))
+    assert np.allclose(d["a"], np.array(cl["a"]), rtol=1e-12)
+    try:
+        import control  # noqa: F401
+    except ImportError:
+        assert isinstance(surge.linearize(text), dict)
+    else:
+        ss = surge.linearize(text)
+        assert ss.nstates == 1

@@ -150,6 +150,9 @@ pub fn bode_figure(
     // Each complex pair's natural frequency, marked.
     for p in poles.iter().filter(|p| p.im > 0.0) {
         let f = p.norm() * scale;
+        if si && helmholtz_hz.is_some_and(|h| (f - h).abs() < 1e-3 * h) {
+            continue; // the Helmholtz line marks it
+        }
         fig = fig.vline(
             f.log10(),
             &format!(

@@ -180,16 +180,21 @@ struct TrajectoryCsv {
     detections: Vec<f64>,
 }
 
-/// What a trajectory CSV carries beyond the loop's signals.
+/// The signals of a run's trajectory, by name: the loop's, the lines on the map's and the SI
+/// ones (what the CSV's columns and Python's `Run` carry).
 #[derive(Clone, Default)]
-pub(crate) struct CsvColumns {
+pub struct CsvColumns {
+    /// The lines on the map (the SLL, SCL and DEV columns).
     pub lines: Option<std::sync::Arc<surge::control::SurgeLines>>,
+    /// The machine (the SI columns).
     pub machine: Option<surge::machine::Machine>,
+    /// Its design speed [rpm] (the `speed_rpm` column).
     pub rpm: Option<f64>,
 }
 
 impl CsvColumns {
-    pub(crate) fn of(case: &crate::scenario::Case) -> CsvColumns {
+    /// The columns of a case.
+    pub fn of(case: &crate::scenario::Case) -> CsvColumns {
         CsvColumns {
             lines: case.lines.clone(),
             machine: case.machine,
@@ -198,7 +203,7 @@ impl CsvColumns {
     }
 
     /// The header line (without its newline).
-    pub(crate) fn header(&self) -> String {
+    pub fn header(&self) -> String {
         let mut h = String::from("t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n");
         if self.lines.is_some() {
             h.push_str(",sll_phi,scl_phi,dev");
@@ -213,7 +218,7 @@ impl CsvColumns {
     }
 
     /// One row's values, in the header's order.
-    pub(crate) fn row(&self, s: &surge::sim::LoopSample, surges: u32, row: &mut Vec<f64>) {
+    pub fn row(&self, s: &surge::sim::LoopSample, surges: u32, row: &mut Vec<f64>) {
         row.clear();
         row.extend_from_slice(&[
             s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.n,

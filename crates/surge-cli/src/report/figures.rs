@@ -825,6 +825,20 @@ impl Results {
             &self.industrial_lines,
             &trips,
         ));
+        let lin = &self.linear.model;
+        if let (Ok(i), Ok(o)) = (lin.input("d"), lin.output("phi")) {
+            if let Ok(f) = crate::commands::linearize::bode_figure(
+                lin,
+                (i, o),
+                "Open loop on the machine: throttle → compressor flow (Bode magnitude)",
+                Some(self.linear.machine.helmholtz_hz()),
+            ) {
+                figs.push(Figure {
+                    name: "linear_bode".into(),
+                    ..f
+                });
+            }
+        }
         figs
     }
 }

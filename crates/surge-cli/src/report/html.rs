@@ -2,6 +2,7 @@
 
 use super::claims::{Claim, Verdict};
 use super::results::Results;
+use crate::output::num;
 use crate::plot::Figure;
 use std::fmt::Write;
 use surge::sim::StartPreset;
@@ -433,6 +434,33 @@ pub fn page(
     h.push_str("</tbody></table>\n<p class=\"note\">Margins are (Q − Q_SLL)/Q_SLL at the operating point's pressure, read every 1/2000 of the run. The MRAS regulates the flow to r = 0.55 and so recycles more than the PI, which only holds the SCL.</p>\n");
     h.push_str(&fig("industrial_pi_vs_mras", "The paper's disturbance (to 0.35, τ 1) on the map: the PI holds the operating point at the SCL; the MRAS brings it back to r = 0.55; the slow PI surges once, after which the safety-on shift moves the SCL from 10 % to 20 % and the surge does not return."));
     h.push_str(&fig("industrial_trip", "A drive trip at t = 5 against a process back pressure: with the recycle shut the compressor surges; a valve commanded open at the trip but stroking in 300 time units is too slow; stroking in 20 it keeps the compressor out of surge while the rotor runs down. <code>surge study trip examples/scenarios/trip_fast_valve.toml</code> brackets the slowest safe stroke, the smallest capacity and the smallest inertia."));
+    {
+        let lin = &r.linear;
+        let _ = writeln!(
+            h,
+            "<h2>15. The loop as a linear model</h2>\n<p><code>surge linearize FILE</code> writes the scenario's loop at its operating point as a state-space model, x' = A x + B u, y = C x + D u, with named states, inputs and outputs, in SI with a machine (python-control reads it: <code>surge.linearize(...)</code> returns a <code>control.StateSpace</code>). Here the compressor in the loop on a machine (U = 350 m/s, V = 4 m³, A = 0.05 m², L = 3 m: B = {}, Helmholtz frequency {} Hz), open, at the characteristic's peak: there the plant's two poles have natural frequency ω_H exactly (det J = 1 in eq. 6) and light damping, and the flow's response to the throttle resonates at f_H. Poles: {}.</p>",
+            num(lin.machine.b()),
+            num(lin.machine.helmholtz_hz()),
+            lin.model
+                .poles()
+                .iter()
+                .filter(|p| p.im >= 0.0)
+                .map(|p| if p.im == 0.0 {
+                    format!("{} 1/s", num(p.re))
+                } else {
+                    format!(
+                        "{} ± {}i 1/s (natural {} Hz, damping {})",
+                        num(p.re),
+                        num(p.im),
+                        num(p.norm() / (2.0 * std::f64::consts::PI)),
+                        num(-p.re / p.norm())
+                    )
+                })
+                .collect::<Vec<_>>()
+                .join("; ")
+        );
+        h.push_str(&fig("linear_bode", "The open loop's frequency response from the process throttle (as the flow d it passes) to the compressor flow φ, in kg/s per kg/s: a resonance at the Helmholtz frequency, marked. The valve's own lag (τ_v) is the real pole."));
+    }
     let _ = writeln!(
         h,
         "<h2>Reproduce</h2>\n<p><code>cargo run --release -p surge-cli -- reproduce --out report</code> rewrites this directory: <code>index.html</code>, <code>figures/*.svg|png</code>, <code>data/*.csv</code> and <code>claims.json</code>. Rest-start MRAS runs used: {} of {}.</p>",

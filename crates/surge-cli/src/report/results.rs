@@ -122,6 +122,8 @@ pub struct Results {
     pub industrial: Vec<IndustrialRun>,
     /// The lines on the map those runs share.
     pub industrial_lines: std::sync::Arc<SurgeLines>,
+    /// The linear model of the compressor in the loop on a machine, at the characteristic's peak.
+    pub linear: LinearCase,
 }
 
 /// The paper's controllers and a close-coupled valve on the 3-state model, D = 0.35.
@@ -532,6 +534,7 @@ impl Results {
             stall_loop,
             industrial,
             industrial_lines,
+            linear: LinearCase::compute()?,
         })
     }
 
@@ -611,4 +614,42 @@ fn industrial_runs() -> Result<(Vec<IndustrialRun>, std::sync::Arc<SurgeLines>)>
         .collect::<Result<Vec<_>>>()?;
     let lines = runs[0].1.clone();
     Ok((runs.into_iter().map(|r| r.0).collect(), lines))
+}
+
+/// The open loop on a machine, linearised: the flow's response to the throttle.
+pub struct LinearCase {
+    /// The machine (U = 350 m/s, V = 4 m³, A = 0.05 m², L = 3 m).
+    pub machine: surge::machine::Machine,
+    /// The model in SI.
+    pub model: surge::sim::StateSpace,
+}
+
+impl LinearCase {
+    fn compute() -> Result<LinearCase> {
+        use surge::control::{Pid, Reference, Valve};
+        use surge::sim::{CoupledPlant, LoopClosure, LoopConfig, Plant, linearize_loop};
+        let machine = surge::machine::Machine::builder(350.0, 4.0, 0.05, 3.0).build()?;
+        // At the cubic's peak, where the plant's natural frequency is omega_H exactly.
+        let phi = 2.0 * Cubic::default().w;
+        let cfg = LoopConfig {
+            plant: Plant::Coupled(CoupledPlant {
+                b: machine.b(),
+                ..CoupledPlant::default()
+            }),
+            valve: Valve {
+                co_min: 0.0,
+                ..Valve::default()
+            },
+            d0: Some(phi),
+            reference: Reference::Constant(phi),
+            disturbance: surge::control::Disturbance::Lag {
+                target: phi,
+                tau: 1.0,
+            },
+            ..LoopConfig::default()
+        };
+        let model = linearize_loop(&cfg, &Pid::pd(0.0, 0.0)?, LoopClosure::Open)?
+            .in_si(&machine, None, None);
+        Ok(LinearCase { machine, model })
+    }
 }
