@@ -33,6 +33,41 @@ code { background: #f3f3f3; padding: 0 0.2em; }
 @media print { body { max-width: none; } h2 { page-break-before: auto; } }
 "#;
 
+/// The font the figures were laid out with (a subset of the bundled DejaVu Sans: Latin, Greek,
+/// punctuation, arrows, mathematical operators), embedded once so that a browser draws the
+/// inline figures' text at the widths the layout measured, whatever its own sans-serif is.
+pub(super) fn figure_font_css() -> String {
+    static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans-report.ttf");
+    format!(
+        "@font-face {{ font-family: \"surge-dejavu\"; src: url(data:font/ttf;base64,{}) format(\"truetype\"); }}\nfigure svg text {{ font-family: \"surge-dejavu\", \"DejaVu Sans\", sans-serif; }}\n",
+        base64(FONT)
+    )
+}
+
+/// Standard base64 (RFC 4648, with padding).
+///
+/// ```
+/// assert_eq!(surge_cli::report::base64(b"Man"), "TWFu");
+/// assert_eq!(surge_cli::report::base64(b"Ma"), "TWE=");
+/// assert_eq!(surge_cli::report::base64(b"M"), "TQ==");
+/// ```
+pub fn base64(data: &[u8]) -> String {
+    const A: &[u8; 64] = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    let mut out = String::with_capacity(data.len().div_ceil(3) * 4);
+    for c in data.chunks(3) {
+        let b = [c[0], *c.get(1).unwrap_or(&0), *c.get(2).unwrap_or(&0)];
+        let n = (u32::from(b[0]) << 16) | (u32::from(b[1]) << 8) | u32::from(b[2]);
+        for k in 0..4 {
+            if k <= c.len() {
+                out.push(A[((n >> (18 - 6 * k)) & 63) as usize] as char);
+            } else {
+                out.push('=');
+            }
+        }
+    }
+    out
+}
+
 const CHECK_SCRIPT: &str = r#"<script>
 window.addEventListener('load', function () {
   var figs = document.querySelectorAll('figure svg'), ok = 0;
@@ -40,6 +75,24 @@ window.addEventListener('load', function () {
   document.body.setAttribute('data-figures', String(figs.length));
   document.body.setAttribute('data-figures-ok', String(ok));
   document.body.setAttribute('data-claims', String(document.querySelectorAll('#claims tbody tr').length));
+  // Every label inside its figure: the text is laid out with the font the page embeds.
+  document.fonts.ready.then(function () {
+    var over = 0, where = [];
+    figs.forEach(function (s) {
+      var b = s.getBoundingClientRect();
+      s.querySelectorAll('text').forEach(function (t) {
+        var r = t.getBoundingClientRect();
+        if (r.width > 0 && (r.right > b.right + 1 || r.bottom > b.bottom + 1 || r.left < b.left - 1)) {
+          over++; if (where.length < 5) where.push(s.parentNode.id + ': ' + t.textContent);
+        }
+      });
+    });
+    document.body.setAttribute('data-text-overflow', String(over));
+    document.body.setAttribute('data-text-overflow-where', where.join(' | ').replace(/"/g, "'"));
+    var loaded = 0;
+    document.fonts.forEach(function (f) { if (f.family.replace(/"/g, '') === 'surge-dejavu' && f.status === 'loaded') loaded = 1; });
+    document.body.setAttribute('data-font', String(loaded));
+  });
 });
 </script>"#;
 
@@ -61,7 +114,8 @@ pub fn page(
             .find(|f| f.name == name)
             .map(|f| f.title.clone())
             .unwrap_or_default();
-        let svg = svg.replacen("<svg ", "<svg viewBox=\"0 0 820 480\" role=\"img\" ", 1);
+        // The figure keeps its own viewBox (its whole drawing); the page only scales it.
+        let svg = svg.replacen("<svg ", "<svg role=\"img\" ", 1);
         format!(
             "<figure id=\"fig-{name}\">{svg}<figcaption><b>{}</b> {} <a href=\"figures/{name}.png\">PNG</a> · <a href=\"figures/{name}.svg\">SVG</a> · <a href=\"data/{name}.csv\">data</a></figcaption></figure>\n",
             esc(&title),
@@ -71,7 +125,8 @@ pub fn page(
     let mut h = String::new();
     let _ = writeln!(
         h,
-        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>surge — reproduction report</title><style>{STYLE}</style></head><body>"
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><meta name=\"viewport\" content=\"width=device-width, initial-scale=1\"><title>surge — reproduction report</title><style>{STYLE}{}</style></head><body>",
+        figure_font_css()
     );
     let _ = writeln!(
         h,

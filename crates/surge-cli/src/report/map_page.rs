@@ -27,8 +27,9 @@ pub fn map_page(st: &MapStudy, dir: &Path) -> Result<PathBuf> {
     let mut h = String::new();
     writeln!(
         h,
-        "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>surge — {}</title><style>{STYLE}</style></head><body>",
-        esc(&m.map.source)
+        "<!doctype html><html lang=\"en\"><head><meta charset=\"utf-8\"><title>surge — {}</title><style>{STYLE}{}</style></head><body>",
+        esc(&m.map.source),
+        super::html::figure_font_css()
     )?;
     writeln!(
         h,

@@ -8,6 +8,7 @@ mod map_page;
 mod results;
 
 pub use claims::{Claim, to_json as claims_json};
+pub use html::base64;
 pub use map_page::map_page;
 pub use results::{Results, paper_cubic_map};
 

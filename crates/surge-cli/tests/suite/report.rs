@@ -216,4 +216,90 @@ fn the_report_renders_in_headless_chromium() {
         "every figure must render with a size"
     );
     assert_eq!(attr("data-claims"), Some(18));
+    // Every label inside its figure, drawn with the embedded font the layout measured.
+    assert_eq!(
+        attr("data-font"),
+        Some(1),
+        "the embedded figure font did not load"
+    );
+    let overflow = attr("data-text-overflow");
+    let where_ = dom
+        .split("data-text-overflow-where=\"")
+        .nth(1)
+        .and_then(|r| r.split('"').next())
+        .unwrap_or("");
+    assert_eq!(overflow, Some(0), "labels outside their figure: {where_}");
+    // A screenshot of one figure as the page shows it (its legend at the right edge, its axis
+    // title at the bottom): the page's style and that figure alone, so the shot is of it.
+    let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    let style = html
+        .split("<style>")
+        .nth(1)
+        .and_then(|r| r.split("</style>").next())
+        .unwrap();
+    let fig = html
+        .split("<figure id=\"fig-industrial_trip\">")
+        .nth(1)
+        .and_then(|r| r.split("</figure>").next())
+        .unwrap();
+    let one = dir.join(".one_figure.html");
+    std::fs::write(
+        &one,
+        format!("<html><head><meta charset=\"utf-8\"><style>{style}</style></head><body><figure>{fig}</figure></body></html>"),
+    )
+    .unwrap();
+    let shot = dir.join(".one_figure.png");
+    let out = Command::new(&chromium)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--virtual-time-budget=3000",
+            "--window-size=1000,700",
+        ])
+        .arg(format!("--user-data-dir={}", profile.display()))
+        .arg(format!("--screenshot={}", shot.display()))
+        .arg(format!("file://{}", one.display()))
+        .output()
+        .unwrap();
+    let png = std::fs::read(&shot)
+        .unwrap_or_else(|_| panic!("no screenshot: {}", String::from_utf8_lossy(&out.stderr)));
+    assert_eq!(&png[1..4], b"PNG");
+    // A drawn figure compresses far worse than a blank page (about 6 KB at this size).
+    assert!(
+        png.len() > 50_000,
+        "the screenshot looks blank: {} bytes",
+        png.len()
+    );
+}
+
+#[test]
+fn the_embedded_font_has_every_character_the_figures_use() {
+    // A label with a character the subset lacks would fall back to another font in the browser.
+    let dir = shared_report();
+    let font =
+        std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("assets/DejaVuSans-report.ttf"))
+            .unwrap();
+    use ab_glyph::Font as _;
+    let f = ab_glyph::FontRef::try_from_slice(&font).unwrap();
+    let mut missing = std::collections::BTreeSet::new();
+    for e in std::fs::read_dir(dir.join("figures")).unwrap() {
+        let p = e.unwrap().path();
+        if p.extension().is_some_and(|x| x == "svg") {
+            let svg = std::fs::read_to_string(&p).unwrap();
+            for chunk in svg.split("<text").skip(1) {
+                let text = chunk.split_once('>').map(|x| x.1).unwrap_or("");
+                let text = text.split("</text>").next().unwrap_or("");
+                for c in text
+                    .chars()
+                    .filter(|c| !c.is_whitespace() && *c != '&' && *c != ';')
+                {
+                    if f.glyph_id(c).0 == 0 {
+                        missing.insert(c);
+                    }
+                }
+            }
+        }
+    }
+    assert!(missing.is_empty(), "not in the subset: {missing:?}");
 }
