@@ -249,6 +249,72 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
     Ok(response(cfg, controller, raw, measured, last, false))
 }
 
+/// What [`simulate_loop_sampled`] returns besides its samples.
+pub(crate) struct SampledRun {
+    pub detections: Vec<DetectedSurge>,
+    pub latched_at: Option<f64>,
+    pub flow_reversals: usize,
+    pub last: LoopSample,
+}
+
+/// One integration whose trajectory is never stored: the signals on the grid of spacing `dt`
+/// (and the end, where it is off the grid) handed to `sample` as the run goes, as
+/// [`LoopResponse::for_each_sample`] would hand them; the detector's surges and the flow
+/// reversals at the end. What a trip study's many runs need, at one integration each.
+pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
+    cfg: &LoopConfig,
+    controller: &K,
+    dt: f64,
+    sample: &mut dyn FnMut(&LoopSample),
+) -> Result<SampledRun> {
+    crate::error::require_positive("dt", dt)?;
+    let eval = |ls: &LoopSegment, t: f64, td0: f64| {
+        stored_system(cfg, controller, ls, td0)
+            .evaluate(t, &ls.seg.eval(t))
+            .sample
+    };
+    let mut first = super::metrics::FirstPass::new(cfg);
+    let mut recent = super::metrics::Recent::default();
+    let t_end = cfg.t_end;
+    let (mut k, last_k, mut visited) = (
+        0usize,
+        (t_end / dt + 1e-9).floor() as usize,
+        f64::NEG_INFINITY,
+    );
+    let mut td_a = 0.0;
+    let mut sink = |ls: &LoopSegment, td0: f64| -> Result<()> {
+        td_a = td0;
+        let ev = |l: &LoopSegment, t: f64| eval(l, t, td0);
+        first.push(recent.push(ls), &ev)?;
+        while k <= last_k {
+            let t = (k as f64 * dt).min(t_end);
+            if t > ls.seg.t1 {
+                break;
+            }
+            sample(&ev(ls, t));
+            visited = t;
+            k += 1;
+        }
+        Ok(())
+    };
+    let raw = run_at_width(cfg, controller, Keep::Sink(&mut sink))?;
+    first.end(recent.window(), &|l, t| eval(l, t, td_a));
+    let last_seg = raw.segments.last().ok_or(SurgeError::InvalidData {
+        name: "run".into(),
+        reason: "no steps taken".into(),
+    })?;
+    let last = eval(last_seg, last_seg.seg.t1, raw.td0);
+    if last_seg.seg.t1 - visited > 1e-9 * dt {
+        sample(&last);
+    }
+    Ok(SampledRun {
+        detections: raw.detections,
+        latched_at: raw.latched_at,
+        flow_reversals: first.flow_reversals(),
+        last,
+    })
+}
+
 /// Run the loop and return only its end.
 ///
 /// ```

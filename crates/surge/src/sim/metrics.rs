@@ -341,6 +341,14 @@ impl<'c> FirstPass<'c> {
     }
 
     /// What the second pass needs.
+    /// The flow reversals found so far (after [`FirstPass::end`]: all of them).
+    pub(crate) fn flow_reversals(&self) -> usize {
+        self.events
+            .iter()
+            .filter(|e| e.kind == SurgeEventKind::FlowReversal)
+            .count()
+    }
+
     pub(crate) fn second_pass_input(&self) -> SecondPassInput {
         let yf = self.prev.map(|p| p.y).unwrap_or(0.0);
         SecondPassInput {

@@ -2,9 +2,10 @@
 //! compressor surge? And the slowest valve opening stroke, the smallest valve capacity and the
 //! smallest rotor inertia that keep it out, each bracketed by bisection.
 
-use super::antisurge_metrics::{AntiSurgeMetrics, PathPoint};
+use super::antisurge_metrics::AntiSurgeSampler;
+use super::antisurge_metrics::PathPoint;
 use super::config::{LoopConfig, Plant};
-use super::driver::simulate_loop;
+use super::driver::simulate_loop_sampled;
 use super::surge_detector::SurgeDetector;
 use crate::control::{Controller, SurgeLines};
 use crate::error::{Result, SurgeError};
@@ -152,11 +153,16 @@ fn outcome<K: Controller + Clone + 'static>(
     value: f64,
     criterion: TripCriterion,
 ) -> TripOutcome {
-    let run = simulate_loop(cfg, controller).and_then(|run| {
-        // The path every 0.05 time units (at least 1000 points): a surge cycle at large B is a
-        // few units long.
-        let points = ((cfg.t_end / 0.05) as usize).clamp(1000, 20_000);
-        AntiSurgeMetrics::of(&run, lines, points).map(|m| (m, run.metrics.flow_reversal_count))
+    // The path every 0.05 time units (at least 1000 points): a surge cycle at large B is a few
+    // units long. One integration, nothing stored: the samples go straight to the metrics on
+    // the map (the same numbers as a kept run read with `AntiSurgeMetrics::of`; only the
+    // smallest DEV, which no outcome reads, is taken before the detector's surges are known).
+    let points = ((cfg.t_end / 0.05) as usize).clamp(1000, 20_000);
+    let mut acc = AntiSurgeSampler::new(lines, cfg.t_end, points);
+    let dt = acc.dt();
+    let run = simulate_loop_sampled(cfg, controller, dt, &mut |s| acc.take(s)).map(|r| {
+        acc.first_pass(&r.detections, r.latched_at);
+        (acc.finish(&r.last), r.flow_reversals)
     });
     let (m, reversals) = match run {
         Ok(r) => r,
