@@ -99,6 +99,7 @@ W3 on all threads: {ms(ours['W3']['threads_all']['min_s'])} ({ours['W3']['thread
 W4 (10,000 closed loops with metrics, all threads): {ms(ours['W4']['min_s'])}. W5 (`surge reproduce`): {ms(ours['W5']['min_s'])}.
 W6 (the W1 limit cycle on the paper's cubic sampled as a map: PCHIP speed lines, Moore–Greitzer
 extension left of the peak): {ms(ours['W6']['min_s'])}, {ours['W6']['min_s'] / ours['W1']['min_s']:.2f}× W1 in the same run.
+W7 (a trip study, three brackets, {ours['W7']['runs']} runs, on the vendor map bigfanc): {ms(ours['W7']['min_s'])} on {ours['W7']['threads']} threads.
 
 ## Targets, judged from the numbers above
 
@@ -115,6 +116,7 @@ extension left of the peak): {ms(ours['W6']['min_s'])}, {ours['W6']['min_s'] / o
 | W5 < 1 s | {ours['W5']['min_s']:.3f} s | {verdict(ours['W5']['min_s'] < 1)} |
 | 1,000 `surge.control` calls from Python within 1.5× of `surge sweep --threads 1` on the same cases | {pyj['control_x1000_python']['min_s'] / pyj['sweep_1000_threads1']['min_s']:.2f}× ({ms(pyj['control_x1000_python']['min_s'])} vs {ms(pyj['sweep_1000_threads1']['min_s'])}) | {verdict(pyj['control_x1000_python']['min_s'] / pyj['sweep_1000_threads1']['min_s'] <= 1.5)} |
 | W6 (W1 on the cubic sampled as a map) ≤ 2× W1 | {ours['W6']['min_s'] / ours['W1']['min_s']:.2f}× | {verdict(ours['W6']['min_s'] / ours['W1']['min_s'] <= 2)} |
+| W7 (trip study on a vendor map) ≤ 1 s on 2 cores | {ours['W7']['min_s']:.3f} s | {verdict(ours['W7']['min_s'] <= 1)} |
 """)
 print(open("bench/NOTES.md").read())
 print("## Sweep timings on 1 and 2 threads (`bench/sweep_threads.sh`, same run)\n\n```")

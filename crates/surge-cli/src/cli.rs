@@ -218,7 +218,7 @@ pub enum Command {
     Run(RunArgs),
     /// Run a base scenario over a grid or a Monte-Carlo sample of its parameters, in parallel.
     Sweep(SweepArgs),
-    /// Time the benchmark workloads W1–W6 (see BENCHMARKS.md).
+    /// Time the benchmark workloads W1–W7 (see BENCHMARKS.md).
     Bench(BenchArgs),
     /// A machine's geometry and gas → Greitzer's B, the Helmholtz frequency, the unit scales.
     Machine(MachineCmdArgs),

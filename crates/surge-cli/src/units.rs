@@ -30,8 +30,8 @@ impl<'a> Shown<'a> {
     /// let m = surge::machine::Machine::builder(300.0, 2.0, 0.1, 5.0).sound_speed(340.0).build().unwrap();
     /// let s = Shown { machine: Some(&m), rpm: None };
     /// let xi = m.seconds_to_model_time(2.0);
-    /// assert_eq!(s.time(xi), "2 s");
-    /// assert_eq!(Shown { machine: None, rpm: None }.time(3.0), "3 (model time)");
+    /// assert_eq!(s.time(xi), "2.00000 s");
+    /// assert_eq!(Shown { machine: None, rpm: None }.time(3.0), "3.00000 (model time)");
     /// ```
     pub fn time(&self, xi: f64) -> String {
         match self.machine {

@@ -1,4 +1,4 @@
-//! `surge bench`: the fixed workloads W1–W6, timed in process (warm-up, `black_box`, median and
+//! `surge bench`: the fixed workloads W1–W7, timed in process (warm-up, `black_box`, median and
 //! min of N repeats), with evaluation counts and the accuracy each reached.
 
 use crate::cli::BenchArgs;
@@ -245,6 +245,28 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         });
         out.insert("W4".into(), json!({"median_s": t.median, "min_s": t.min, "cases": cases.len(), "failed": failed, "threads": rayon::current_num_threads(), "note": "full runs with metrics (what `surge sweep` computes per case)"}));
     }
+    if want("W7") {
+        // A trip study with its three brackets on a vendor map (examples/scenarios/trip_bigfanc.toml
+        // with examples/maps/bigfanc.map, both built in; the map written to a scratch folder).
+        let dir = std::env::temp_dir().join(format!("surge-bench-w7-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("scenarios"))?;
+        std::fs::create_dir_all(dir.join("maps"))?;
+        std::fs::write(
+            dir.join("maps/bigfanc.map"),
+            include_bytes!("../../../../examples/maps/bigfanc.map"),
+        )?;
+        let src = include_str!("../../../../examples/scenarios/trip_bigfanc.toml");
+        let scenario = crate::scenario::Scenario::parse(src)?;
+        let opts = surge::sim::TripStudyOptions::default();
+        let run =
+            || super::industrial::trip_study_json(&scenario, src, &dir.join("scenarios"), &opts);
+        let v = run()?;
+        let t = time(repeat.min(5), || {
+            black_box(run().ok());
+        });
+        let _ = std::fs::remove_dir_all(&dir);
+        out.insert("W7".into(), json!({"median_s": t.median, "min_s": t.min, "runs": v["runs"], "open_time_bracket": v["open_time"]["bracket"], "threads": rayon::current_num_threads(), "note": "trip study, three brackets, on the bigfanc vendor map"}));
+    }
     if want("W5") {
         let dir = std::env::temp_dir().join(format!("surge-bench-report-{}", std::process::id()));
         let t = time(repeat.min(5), || {
@@ -270,7 +292,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 .collect()
         })
         .unwrap_or_default();
-    let known = ["W1", "W2", "W2b", "W3", "W4", "W5", "W6"];
+    let known = ["W1", "W2", "W2b", "W3", "W4", "W5", "W6", "W7"];
     if let Some(w) = only
         .iter()
         .find(|w| !known.iter().any(|k| k.eq_ignore_ascii_case(w)))
