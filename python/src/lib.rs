@@ -474,7 +474,9 @@ const OLD_KEYWORDS: &[(&str, &str)] = &[
 /// A keyword as a scenario key path: `valve.tau` as it is, `valve_tau` (the command line's
 /// `--valve-tau`) by its section, an old name by [`OLD_KEYWORDS`] (with a deprecation warning).
 fn key_path(py: Python<'_>, kw: &str) -> PyResult<String> {
-    let schema = surge_cli::commands::schema::scenario_schema();
+    // The scenario schema names every key (built once per process).
+    static SCHEMA: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
+    let schema = SCHEMA.get_or_init(surge_cli::commands::schema::scenario_schema);
     let section_keys = |section: &str| -> Vec<String> {
         let props = &schema["properties"][section];
         let def = props

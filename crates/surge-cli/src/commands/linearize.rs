@@ -34,21 +34,20 @@ pub fn linear_model(
         }
         None => linearize_loop(&case.config, &case.controller, closure)?,
     };
-    let si = match (units, &case.machine) {
-        (Some(UnitsArg::Si), None) => {
+    // The model's units unless SI is asked for, or the scenario has a machine and no unit is
+    // named (the 3-state model's own units are not converted yet).
+    let machine = match (units, &case.machine, case.stall.is_some()) {
+        (Some(UnitsArg::Si), None, _) => {
             bail!("--units si: the scenario has no [machine], so its model units have no SI scale")
         }
-        (Some(UnitsArg::Si), Some(_)) | (None, Some(_)) if case.stall.is_some() => {
-            if units == Some(UnitsArg::Si) {
-                bail!("--units si: the 3-state model's units are not converted to SI yet");
-            }
-            false
+        (Some(UnitsArg::Si), Some(_), true) => {
+            bail!("--units si: the 3-state model's units are not converted to SI yet")
         }
-        (Some(UnitsArg::Model), _) | (None, None) => false,
-        (_, Some(_)) => true,
+        (Some(UnitsArg::Model), ..) | (_, None, _) | (None, _, true) => None,
+        (_, Some(m), false) => Some(m),
     };
-    Ok(match (&case.machine, si) {
-        (Some(m), true) => {
+    Ok(match machine {
+        Some(m) => {
             let r_tip = scenario
                 .shaft
                 .as_ref()
@@ -59,7 +58,7 @@ pub fn linear_model(
                     .and_then(|m| m.tip_diameter.map(|d| d / 2.0)));
             ss.in_si(m, case.design_rpm, r_tip)
         }
-        _ => ss,
+        None => ss,
     })
 }
 

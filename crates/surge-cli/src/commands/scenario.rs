@@ -377,7 +377,15 @@ fn run_figure(
         .add("compressor flow φ", series(|s| s.phi), GREEN, Kind::Dashed)
         .add("upstream flow d", series(|s| s.d), GREY, Kind::Solid)
         .add("recycle flow co", series(|s| s.co), ORANGE, Kind::Solid)
-        .hline(u.q(line), "surge line")
+        .hline(
+            u.q(line),
+            if samples.iter().any(|s| (s.n - 1.0).abs() > 1e-9) {
+                // The line is the design speed's; the speed moves, and its surge flow with it.
+                "surge line at design speed"
+            } else {
+                "surge line"
+            },
+        )
 }
 
 pub fn run(a: RunArgs) -> Result<()> {

@@ -180,11 +180,7 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
     for o in observers.iter() {
         crate::error::require_positive("dt", o.dt())?;
     }
-    let eval = |ls: &LoopSegment, t: f64, td0: f64| {
-        stored_system(cfg, controller, ls, td0)
-            .evaluate(t, &ls.seg.eval(t))
-            .sample
-    };
+    let eval = |ls: &LoopSegment, t: f64, td0: f64| sample_at(cfg, controller, ls, t, td0);
     let mut first = super::metrics::FirstPass::new(cfg);
     let mut recent = super::metrics::Recent::default();
     let mut td_a = 0.0;
@@ -199,35 +195,18 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
     }
     let mut second = super::metrics::SecondPass::new(first.second_pass_input());
     let t_end = cfg.t_end;
-    // Per sampler: the next grid index, its last one, the last time visited.
-    let mut grid: Vec<(f64, usize, usize, f64)> = observers
-        .iter()
-        .map(|o| {
-            let dt = o.dt();
-            (
-                dt,
-                0,
-                (t_end / dt + 1e-9).floor() as usize,
-                f64::NEG_INFINITY,
-            )
-        })
-        .collect();
+    let mut grid: Vec<Grid> = observers.iter().map(|o| Grid::new(o.dt(), t_end)).collect();
     let mut recent = super::metrics::Recent::default();
     let mut sink_b = |ls: &LoopSegment, td0: f64| -> Result<()> {
         let eval = |l: &LoopSegment, t: f64| eval(l, t, td0);
         second.push(recent.push(ls), &eval)?;
         for (o, g) in observers.iter_mut().zip(grid.iter_mut()) {
-            while g.1 <= g.2 {
-                let t = (g.1 as f64 * g.0).min(t_end);
-                if t > ls.seg.t1 {
-                    break;
-                }
-                if o.wants(g.1) {
+            g.take(ls.seg.t1, |k, t| {
+                if o.wants(k) {
                     o.sample(&eval(ls, t))?;
                 }
-                g.3 = t;
-                g.1 += 1;
-            }
+                Ok(())
+            })?;
         }
         Ok(())
     };
@@ -241,12 +220,68 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
     let last = eval(last_seg, last_seg.seg.t1);
     for (o, g) in observers.iter_mut().zip(grid.iter()) {
         // The end, where it is off the grid (the point after the grid's last).
-        if last_seg.seg.t1 - g.3 > 1e-9 * g.0 && o.wants(g.1) {
+        if g.off_grid(last_seg.seg.t1) && o.wants(g.next) {
             o.sample(&last)?;
         }
     }
     let measured = super::metrics::finish(first, second, last_seg.seg.y1[ISE])?;
     Ok(response(cfg, controller, raw, measured, last, false))
+}
+
+/// The signals of a stored (or sunk) step at `t` within it.
+fn sample_at<K: Controller>(
+    cfg: &LoopConfig,
+    controller: &K,
+    ls: &LoopSegment,
+    t: f64,
+    td0: f64,
+) -> LoopSample {
+    stored_system(cfg, controller, ls, td0)
+        .evaluate(t, &ls.seg.eval(t))
+        .sample
+}
+
+/// A sampling grid `0, dt, 2 dt, …` up to `t_end`, walked step by step as a run goes.
+struct Grid {
+    dt: f64,
+    t_end: f64,
+    /// The next grid index.
+    next: usize,
+    /// The last grid index.
+    last: usize,
+    /// The last grid time visited.
+    visited: f64,
+}
+
+impl Grid {
+    fn new(dt: f64, t_end: f64) -> Grid {
+        Grid {
+            dt,
+            t_end,
+            next: 0,
+            last: (t_end / dt + 1e-9).floor() as usize,
+            visited: f64::NEG_INFINITY,
+        }
+    }
+
+    /// Hand `f` every grid point `(index, t)` up to a step's end `t1`.
+    fn take(&mut self, t1: f64, mut f: impl FnMut(usize, f64) -> Result<()>) -> Result<()> {
+        while self.next <= self.last {
+            let t = (self.next as f64 * self.dt).min(self.t_end);
+            if t > t1 {
+                break;
+            }
+            f(self.next, t)?;
+            self.visited = t;
+            self.next += 1;
+        }
+        Ok(())
+    }
+
+    /// Whether the run's end `t1` lies past the last grid point visited.
+    fn off_grid(&self, t1: f64) -> bool {
+        t1 - self.visited > 1e-9 * self.dt
+    }
 }
 
 /// What [`simulate_loop_sampled`] returns besides its samples.
@@ -268,34 +303,19 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
     sample: &mut dyn FnMut(&LoopSample),
 ) -> Result<SampledRun> {
     crate::error::require_positive("dt", dt)?;
-    let eval = |ls: &LoopSegment, t: f64, td0: f64| {
-        stored_system(cfg, controller, ls, td0)
-            .evaluate(t, &ls.seg.eval(t))
-            .sample
-    };
+    let eval = |ls: &LoopSegment, t: f64, td0: f64| sample_at(cfg, controller, ls, t, td0);
     let mut first = super::metrics::FirstPass::new(cfg);
     let mut recent = super::metrics::Recent::default();
-    let t_end = cfg.t_end;
-    let (mut k, last_k, mut visited) = (
-        0usize,
-        (t_end / dt + 1e-9).floor() as usize,
-        f64::NEG_INFINITY,
-    );
+    let mut grid = Grid::new(dt, cfg.t_end);
     let mut td_a = 0.0;
     let mut sink = |ls: &LoopSegment, td0: f64| -> Result<()> {
         td_a = td0;
         let ev = |l: &LoopSegment, t: f64| eval(l, t, td0);
         first.push(recent.push(ls), &ev)?;
-        while k <= last_k {
-            let t = (k as f64 * dt).min(t_end);
-            if t > ls.seg.t1 {
-                break;
-            }
+        grid.take(ls.seg.t1, |_, t| {
             sample(&ev(ls, t));
-            visited = t;
-            k += 1;
-        }
-        Ok(())
+            Ok(())
+        })
     };
     let raw = run_at_width(cfg, controller, Keep::Sink(&mut sink))?;
     first.end(recent.window(), &|l, t| eval(l, t, td_a));
@@ -304,7 +324,7 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
         reason: "no steps taken".into(),
     })?;
     let last = eval(last_seg, last_seg.seg.t1, raw.td0);
-    if last_seg.seg.t1 - visited > 1e-9 * dt {
+    if grid.off_grid(last_seg.seg.t1) {
         sample(&last);
     }
     Ok(SampledRun {

@@ -314,6 +314,27 @@ struct Point<const N: usize> {
     torque: f64,
 }
 
+impl<const N: usize> Point<N> {
+    /// The input named `name` (`u`, `r`, `d`, else the drive torque).
+    fn input_mut(&mut self, name: &str) -> &mut f64 {
+        match name {
+            "u" => &mut self.u,
+            "r" => &mut self.r,
+            "d" => &mut self.d,
+            _ => &mut self.torque,
+        }
+    }
+
+    fn input(&self, name: &str) -> f64 {
+        match name {
+            "u" => self.u,
+            "r" => self.r,
+            "d" => self.d,
+            _ => self.torque,
+        }
+    }
+}
+
 /// Linearise the loop `cfg` with `controller` at its operating point (module docs).
 ///
 /// ```
@@ -567,34 +588,16 @@ fn linearize_at<K: Controller, const N: usize>(
     for (k, (name, _)) in inputs.iter().enumerate() {
         let bump = |p: &Point<N>, h: f64| -> Point<N> {
             let mut q = p.clone();
-            match *name {
-                "u" => q.u += h,
-                "r" => q.r += h,
-                "d" => q.d += h,
-                _ => q.torque += h,
-            }
+            *q.input_mut(name) += h;
             q
         };
-        let v = match *name {
-            "u" => p.u,
-            "r" => p.r,
-            "d" => p.d,
-            _ => p.torque,
-        };
+        let v = p.input(name);
         let h = step(v);
         let (hi, lo) = (bump(&p, h), bump(&p, -h));
         b.set_column(k, &((rates(&hi) - rates(&lo)) / (2.0 * h)));
         d.set_column(k, &((out(&hi) - out(&lo)) / (2.0 * h)));
     }
-    let input_values = inputs
-        .iter()
-        .map(|(n, _)| match *n {
-            "u" => p.u,
-            "r" => p.r,
-            "d" => p.d,
-            _ => p.torque,
-        })
-        .collect();
+    let input_values = inputs.iter().map(|(n, _)| p.input(n)).collect();
     Ok(StateSpace {
         a,
         b,
