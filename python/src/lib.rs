@@ -14,7 +14,7 @@ use surge::analysis::{
 };
 use surge::model::{Characteristic, Cubic, Greitzer};
 use surge::SurgeError;
-use surge_cli::scenario::Scenario;
+use surge_scenario::Scenario;
 
 create_exception!(
     _surge,
@@ -405,7 +405,7 @@ fn execute_scenario(
     let dir = dir.to_path_buf();
     let out = py.detach(move || -> anyhow::Result<Run> {
         let (case, run, summary) =
-            surge_cli::commands::scenario::run_scenario(&scenario, &src, &dir)?;
+            surge_scenario::run::run_scenario(&scenario, &src, &dir)?;
         let t_end = case.config.t_end;
         if t_end / dt > 5e7 {
             anyhow::bail!(
@@ -414,7 +414,7 @@ fn execute_scenario(
             );
         }
         let n = (t_end / dt) as usize + 2;
-        let cols = surge_cli::commands::scenario::CsvColumns::of(&case);
+        let cols = surge_scenario::trajectory::CsvColumns::of(&case);
         let names: Vec<String> = cols.header().split(',').map(str::to_string).collect();
         let mut r = Run {
             columns: vec![Vec::with_capacity(n); names.len()],
@@ -476,7 +476,7 @@ const OLD_KEYWORDS: &[(&str, &str)] = &[
 fn key_path(py: Python<'_>, kw: &str) -> PyResult<String> {
     // The scenario schema names every key (built once per process).
     static SCHEMA: std::sync::OnceLock<serde_json::Value> = std::sync::OnceLock::new();
-    let schema = SCHEMA.get_or_init(surge_cli::commands::schema::scenario_schema);
+    let schema = SCHEMA.get_or_init(surge_scenario::schema::scenario_schema);
     let section_keys = |section: &str| -> Vec<String> {
         let props = &schema["properties"][section];
         let def = props
@@ -815,13 +815,13 @@ fn sweep<'py>(
         )));
     }
     // The base alone must be a valid scenario; and every parameter must be a scenario key.
-    let s = surge_cli::scenario::Scenario::from_value(base_value.clone())
+    let s = surge_scenario::Scenario::from_value(base_value.clone())
         .map_err(|e| ScenarioError::new_err(format!("{e:#}")))?;
     s.to_case_in("", Path::new(".")).map_err(any_err)?;
     if let Some(first) = cases.first() {
         let mut v = base_value.clone();
         for (n, x) in names.iter().zip(first) {
-            v = surge_cli::scenario::with_parameter(&v, n, *x).map_err(any_err)?;
+            v = surge_scenario::with_parameter(&v, n, *x).map_err(any_err)?;
         }
         let _: Scenario = v.try_into().map_err(|e: toml::de::Error| {
             ScenarioError::new_err(format!(
@@ -832,14 +832,14 @@ fn sweep<'py>(
     }
     let results = py
         .detach(|| {
-            surge_cli::commands::scenario::run_sweep(
+            surge_scenario::sweep::run_sweep(
                 &base_value,
                 Path::new("."),
                 &names,
                 &cases,
                 0,
                 threads,
-                &indicatif::ProgressBar::hidden(),
+                &|| {},
             )
         })
         .map_err(any_err)?;
@@ -851,7 +851,7 @@ fn sweep<'py>(
     for (i, n) in names.iter().enumerate() {
         d.set_item(n, arr(py, results.iter().map(|r| r.params[i]).collect()))?;
     }
-    for c in surge_cli::commands::scenario::sweep_columns() {
+    for c in surge_scenario::sweep::sweep_columns() {
         let col: Vec<f64> = results
             .iter()
             .map(|r| match &r.outcome {
@@ -875,7 +875,7 @@ fn sweep<'py>(
 
 fn machine_from(kw: &Bound<'_, PyDict>) -> PyResult<surge::machine::Machine> {
     let v = to_toml(kw, "machine")?;
-    let section: surge_cli::scenario::MachineSection =
+    let section: surge_scenario::MachineSection =
         v.try_into().map_err(|e: toml::de::Error| {
             ScenarioError::new_err(format!("machine: {}", e.to_string().trim_end()))
         })?;
@@ -890,7 +890,7 @@ fn machine_from(kw: &Bound<'_, PyDict>) -> PyResult<surge::machine::Machine> {
 fn machine(py: Python<'_>, kwargs: Option<&Bound<'_, PyDict>>) -> PyResult<Py<PyAny>> {
     let kw = kwargs.cloned().unwrap_or_else(|| PyDict::new(py));
     let m = machine_from(&kw)?;
-    to_py(py, &surge_cli::commands::machine::machine_json(&m))
+    to_py(py, &surge_scenario::summary::machine_json(&m))
 }
 
 /// The trip (emergency shutdown) study of a scenario with a tripping `[shaft]` and a valve
@@ -924,7 +924,7 @@ fn trip_study(
     };
     let dir = dir.unwrap_or_else(|| std::path::PathBuf::from("."));
     let v = py
-        .detach(|| surge_cli::commands::industrial::trip_study_json(&sc, &text, &dir, &opts))
+        .detach(|| surge_scenario::trip::trip_study_json(&sc, &text, &dir, &opts))
         .map_err(any_err)?;
     to_py(py, &v)
 }
@@ -950,8 +950,8 @@ fn linearize(
     let sc = Scenario::parse(&text).map_err(any_err)?;
     let units = match units {
         None => None,
-        Some("si") => Some(surge_cli::cli::UnitsArg::Si),
-        Some("model") => Some(surge_cli::cli::UnitsArg::Model),
+        Some("si") => Some(surge_scenario::linear::Units::Si),
+        Some("model") => Some(surge_scenario::linear::Units::Model),
         Some(u) => {
             return Err(InvalidParameter::new_err(format!(
                 "invalid units = {u:?}: \"si\" or \"model\""
@@ -960,7 +960,7 @@ fn linearize(
     };
     let dir = dir.unwrap_or_else(|| std::path::PathBuf::from("."));
     let ss = py
-        .detach(|| surge_cli::commands::linearize::linear_model(&sc, &text, &dir, closed, units))
+        .detach(|| surge_scenario::linear::linear_model(&sc, &text, &dir, closed, units))
         .map_err(any_err)?;
     let pair = match &tf {
         None => (0, 0),
@@ -969,7 +969,7 @@ fn linearize(
             ss.output(o).map_err(|e| surge_err(&e))?,
         ),
     };
-    let v = surge_cli::commands::linearize::linear_json(&ss, pair);
+    let v = surge_scenario::linear::linear_json(&ss, pair);
     let d = to_py(py, &v)?;
     let dict = d.bind(py).cast::<PyDict>()?;
     for (k, m) in [("a", &ss.a), ("b", &ss.b), ("c", &ss.c), ("d", &ss.d)] {
@@ -1061,7 +1061,7 @@ impl Map {
                 self.inner.map.flow_unit.as_str(),
                 match self.inner.map.pressure {
                     surge::map::PressureQuantity::PressureRatio => "PR - 1".to_string(),
-                    q => surge_cli::commands::machine::pressure_key(q).to_string(),
+                    q => surge_scenario::summary::pressure_key(q).to_string(),
                 }
             )
         }

@@ -427,6 +427,30 @@ def test_run_scenario_refuses_what_the_cli_refuses(tmp_path, monkeypatch):
             surge.run_scenario({**base, "output": output})
 
 
+def test_a_scenarios_plot_is_the_cli_s_and_python_says_so(tmp_path, monkeypatch):
+    # The extension has no plotting code (it links the scenario layer, not the command line):
+    # a scenario's own plot is refused by name before anything runs, never silently skipped.
+    monkeypatch.chdir(tmp_path)
+    d = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "pd"},
+         "output": {"plot": "p.svg"}}
+    with pytest.raises((surge.ScenarioError, surge.InvalidParameter, surge.SimulationError),
+                       match=r"output.plot = \"p.svg\".*Run.plot\(\)"):
+        surge.run_scenario(d)
+    assert not (tmp_path / "p.svg").exists()
+
+
+def test_the_summary_is_the_one_surge_run_prints(tmp_path):
+    # One summary builder for the command line and Python: the same keys, the same numbers.
+    text = ('name = "s"\n[disturbance]\nkind = "lag"\ntarget = 0.35\n[controller]\nkind = "pd"\n'
+            '[run]\nt_end = 5.0\n')
+    (tmp_path / "s.toml").write_text(text)
+    v = cli_json("run", str(tmp_path / "s.toml"))
+    r = surge.run_scenario(text)
+    assert set(v) == set(r.summary), set(v) ^ set(r.summary)
+    assert v["metrics"] == r.summary["metrics"]
+    assert v["scenario"] == str(tmp_path / "s.toml") and r.summary["scenario"] is None
+
+
 def test_a_scenario_that_contains_itself_is_an_error_not_a_crash():
     d = {"disturbance": {"kind": "lag", "target": 0.35}, "controller": {"kind": "pd"}}
     d["controller"]["self"] = d

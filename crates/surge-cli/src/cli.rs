@@ -732,6 +732,15 @@ pub enum UnitsArg {
     Model,
 }
 
+impl From<UnitsArg> for surge_scenario::linear::Units {
+    fn from(u: UnitsArg) -> Self {
+        match u {
+            UnitsArg::Si => Self::Si,
+            UnitsArg::Model => Self::Model,
+        }
+    }
+}
+
 /// `surge study trip`.
 #[derive(Debug, Args)]
 pub struct TripArgs {
@@ -858,6 +867,10 @@ pub enum SolverKind {
     Dopri5,
     /// Fixed-step RK4.
     Rk4,
+    /// Adaptive Rosenbrock (RODAS4) for stiff cases.
+    Rodas4,
+    /// DOPRI5, switching to RODAS4 while the run is stiff.
+    Auto,
 }
 
 /// The loop options shared by `control` and `gamma-sweep`. Each flag is the scenario file's key

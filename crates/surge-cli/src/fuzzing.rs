@@ -20,7 +20,9 @@ pub fn scenario(data: &[u8]) {
         case.config.sample_time = case.config.sample_time.max(0.01);
     }
     match &mut case.config.solver {
-        Solver::Dopri5(o) => o.max_steps = o.max_steps.min(20_000),
+        Solver::Dopri5(o) | Solver::Rodas4(o) | Solver::Auto(o) => {
+            o.max_steps = o.max_steps.min(20_000)
+        }
         Solver::Rk4 { h } => *h = h.max(1e-3),
     }
     if let Ok(run) = simulate_loop(&case.config, &case.controller) {

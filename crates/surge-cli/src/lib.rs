@@ -1,5 +1,5 @@
-//! The `surge` command line as a library: the commands, the scenario parser, plots and the
-//! report (the binary `surge` is a thin `main` over it; fuzz targets and tests call it directly).
+//! The `surge` command line as a library: the commands, plots and the report over the scenario
+//! layer (`surge-scenario`) (the binary `surge` is a thin `main` over it; fuzz targets and tests call it directly).
 
 // `!(x > 0.0)` is deliberate: it is also true for NaN, which must be rejected.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
@@ -13,5 +13,6 @@ pub mod fuzzing;
 pub mod output;
 pub mod plot;
 pub mod report;
-pub mod scenario;
+pub use surge_scenario as scenario;
+pub use surge_scenario::files;
 pub mod units;

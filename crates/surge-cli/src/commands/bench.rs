@@ -259,7 +259,7 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         let scenario = crate::scenario::Scenario::parse(src)?;
         let opts = surge::sim::TripStudyOptions::default();
         let run =
-            || super::industrial::trip_study_json(&scenario, src, &dir.join("scenarios"), &opts);
+            || surge_scenario::trip::trip_study_json(&scenario, src, &dir.join("scenarios"), &opts);
         let v = run()?;
         let t = time(repeat.min(5), || {
             black_box(run().ok());

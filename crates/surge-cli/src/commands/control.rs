@@ -83,6 +83,8 @@ pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scena
         s.solver.method = match v {
             SolverKind::Dopri5 => SolverKey::Dopri5,
             SolverKind::Rk4 => SolverKey::Rk4,
+            SolverKind::Rodas4 => SolverKey::Rodas4,
+            SolverKind::Auto => SolverKey::Auto,
         };
     }
     if let Some(v) = a.h {

@@ -5,13 +5,9 @@ use crate::output::{num, print, print_json};
 use crate::plot::{BLUE, GREEN, ORANGE};
 use crate::scenario::Scenario;
 use anyhow::{Context, Result, anyhow};
-use serde_json::json;
 use std::fmt::Write;
 use surge::sim::{TripBracket, TripStudyOptions, trip_study};
-
-/// A bracket's ends in physical units, where the scenario has a machine: the stroke in seconds,
-/// the inertia in kg m² (with `shaft.tip_radius`).
-type Physical<'a> = &'a dyn Fn(&str, f64) -> Option<(f64, &'static str)>;
+pub use surge_scenario::trip::{Physical, convention_name, physical, trip_json, trip_study_json};
 
 fn bracket_text(what: &str, b: &TripBracket, phys: Physical<'_>) -> String {
     match (b.bracket, &b.note) {
@@ -36,57 +32,6 @@ fn bracket_text(what: &str, b: &TripBracket, phys: Physical<'_>) -> String {
         ),
         (None, None) => format!("{what} ({}): no result", b.parameter),
     }
-}
-
-/// The margin convention in words.
-pub fn convention_name(c: surge::control::MarginConvention) -> &'static str {
-    match c {
-        surge::control::MarginConvention::OfSurgeFlow => "(Q − Q_s)/Q_s",
-        surge::control::MarginConvention::OfOperatingFlow => "(Q − Q_s)/Q",
-    }
-}
-
-/// A bracket's ends in physical units, where the scenario has a machine: the stroke in seconds,
-/// the inertia in kg m² (with the shaft's tip radius).
-fn physical(
-    machine: Option<&surge::machine::Machine>,
-    tip_radius: Option<f64>,
-) -> impl Fn(&str, f64) -> Option<(f64, &'static str)> + '_ {
-    move |parameter, v| {
-        let m = machine?;
-        match parameter {
-            "valve.open_time" => Some((m.model_time_to_seconds(v), "s")),
-            "shaft.inertia" => Some((m.inertia_kg_m2(v, tip_radius?), "kg m²")),
-            _ => None,
-        }
-    }
-}
-
-/// Run the trip study of a scenario and return its JSON (for the Python package).
-pub fn trip_study_json(
-    scenario: &Scenario,
-    src: &str,
-    dir: &std::path::Path,
-    opts: &TripStudyOptions,
-) -> Result<serde_json::Value> {
-    let case = scenario.to_case_in(src, dir)?;
-    let lines = case
-        .lines
-        .clone()
-        .ok_or_else(|| anyhow!("a trip study needs [shaft] on the coupled plant"))?;
-    let phys = physical(
-        case.machine.as_ref(),
-        scenario.shaft.as_ref().and_then(|s| s.tip_radius),
-    );
-    let study = trip_study(&case.config, &case.controller, &lines, opts)
-        .map_err(|e| crate::scenario::locate_error(src, e))?;
-    Ok(trip_json(
-        &study,
-        &lines,
-        "scenario",
-        scenario.name.as_deref(),
-        &phys,
-    ))
 }
 
 /// `surge study trip FILE`.
@@ -187,45 +132,4 @@ pub fn trip(a: TripArgs) -> Result<()> {
         writeln!(out, "{}", bracket_text(what, b, &phys))?;
     }
     print(&out)
-}
-
-/// The JSON of a trip study (what `surge study trip --json` prints and the Python package
-/// returns).
-pub fn trip_json(
-    study: &surge::sim::TripStudy,
-    lines: &surge::control::SurgeLines,
-    label: &str,
-    name: Option<&str>,
-    phys: Physical<'_>,
-) -> serde_json::Value {
-    let strip = |b: &TripBracket| {
-        let physical = b.bracket.and_then(|(safe, surges)| {
-            let (a, unit) = phys(b.parameter, safe)?;
-            Some(json!({"bracket": [a, phys(b.parameter, surges)?.0], "unit": unit}))
-        });
-        json!({
-            "parameter": b.parameter, "range": b.range, "bracket": b.bracket,
-            "physical": physical,
-            "note": b.note, "runs": b.runs,
-            "failed_runs": b.failed_runs.iter().map(|(v, why)| json!({"value": v, "reason": why})).collect::<Vec<_>>(),
-            "ends": b.ends.as_ref().map(|(s, u)| json!({
-                "safe": {"value": s.value, "surge": s.surged, "surged": s.surged, "sll_excursion": s.sll_excursion, "min_sll_margin": s.min_sll_margin},
-                "surges": {"value": u.value, "surge": u.surged, "surged": u.surged, "sll_excursion": u.sll_excursion, "detected_surges": u.detected_surges, "first_detection_time": u.first_detection_time, "min_sll_margin": u.min_sll_margin},
-            })),
-        })
-    };
-    let b = &study.baseline;
-    json!({
-        "scenario": label, "name": name, "runs": study.runs,
-        "baseline": {
-            "surge": b.surged, "surged": b.surged, "sll_excursion": b.sll_excursion,
-            "unsafe": b.unsafe_run, "failed": b.failed, "detected_surges": b.detected_surges,
-            "first_detection_time": b.first_detection_time,
-            "min_sll_margin": b.min_sll_margin, "min_sll_margin_time": b.min_sll_margin_time,
-            "min_speed": b.min_speed, "margin_convention": lines.convention,
-        },
-        "open_time": strip(&study.open_time),
-        "capacity": strip(&study.capacity),
-        "inertia": strip(&study.inertia),
-    })
 }

@@ -1,102 +1,13 @@
 //! `surge linearize FILE`: the scenario's loop as a linear state-space model.
 
-use crate::cli::{LinearizeArgs, UnitsArg};
+use crate::cli::LinearizeArgs;
 use crate::output::{num, print, print_json};
 use crate::plot::{BLUE, Figure, Kind};
 use crate::scenario::Scenario;
-use anyhow::{Context, Result, anyhow, bail};
-use serde_json::json;
+use anyhow::{Context, Result};
 use std::fmt::Write;
-use surge::sim::{LoopClosure, StateSpace, linearize_loop, linearize_stall_model};
-
-/// The linear model of a scenario (what the command prints; the Python package's `linearize`).
-pub fn linear_model(
-    scenario: &Scenario,
-    src: &str,
-    dir: &std::path::Path,
-    closed: bool,
-    units: Option<UnitsArg>,
-) -> Result<StateSpace> {
-    let case = scenario.to_case_in(src, dir)?;
-    let closure = if closed {
-        LoopClosure::Closed
-    } else {
-        LoopClosure::Open
-    };
-    let ss = match &case.stall {
-        Some(lp) => {
-            if closed {
-                bail!(
-                    "model.kind = \"mg3\": the 3-state model is linearised alone (the compressor and its throttle, open); remove --closed"
-                );
-            }
-            linearize_stall_model(&lp.model, lp.r)?
-        }
-        None => linearize_loop(&case.config, &case.controller, closure)?,
-    };
-    // The model's units unless SI is asked for, or the scenario has a machine and no unit is
-    // named (the 3-state model's own units are not converted yet).
-    let machine = match (units, &case.machine, case.stall.is_some()) {
-        (Some(UnitsArg::Si), None, _) => {
-            bail!("--units si: the scenario has no [machine], so its model units have no SI scale")
-        }
-        (Some(UnitsArg::Si), Some(_), true) => {
-            bail!("--units si: the 3-state model's units are not converted to SI yet")
-        }
-        (Some(UnitsArg::Model), ..) | (_, None, _) | (None, _, true) => None,
-        (_, Some(m), false) => Some(m),
-    };
-    Ok(match machine {
-        Some(m) => {
-            let r_tip = scenario
-                .shaft
-                .as_ref()
-                .and_then(|s| s.tip_radius)
-                .or(scenario
-                    .machine
-                    .as_ref()
-                    .and_then(|m| m.tip_diameter.map(|d| d / 2.0)));
-            ss.in_si(m, case.design_rpm, r_tip)
-        }
-        None => ss,
-    })
-}
-
-/// `IN:OUT` → indices (default: the first of each).
-fn pair(ss: &StateSpace, tf: Option<&str>) -> Result<(usize, usize)> {
-    let Some(t) = tf else { return Ok((0, 0)) };
-    let (i, o) = t
-        .split_once(':')
-        .ok_or_else(|| anyhow!("--tf {t:?}: give INPUT:OUTPUT, e.g. u:phi"))?;
-    let i = ss.input(i).map_err(|e| anyhow!("--tf {t:?}: {e}"))?;
-    let o = ss.output(o).map_err(|e| anyhow!("--tf {t:?}: {e}"))?;
-    Ok((i, o))
-}
-
-/// Coefficients to the linearisation's accuracy (nine significant digits; the central
-/// differences are good to about 1e-9), comma-separated as `surge tune --tf` reads them.
-fn poly(p: &[f64]) -> String {
-    p.iter()
-        .map(|c| {
-            let r: f64 = format!("{c:.8e}").parse().unwrap_or(*c);
-            format!("{r}")
-        })
-        .collect::<Vec<_>>()
-        .join(",")
-}
-
-/// The JSON of a linear model, with its poles and one transfer function.
-pub fn linear_json(ss: &StateSpace, (i, o): (usize, usize)) -> serde_json::Value {
-    let g = ss.transfer_function(i, o);
-    let mut v = serde_json::to_value(ss).unwrap_or_default();
-    v["poles"] = json!(ss.poles().iter().map(|p| [p.re, p.im]).collect::<Vec<_>>());
-    v["transfer_function"] = json!({
-        "input": ss.inputs[i], "output": ss.outputs[o], "num": g.num, "den": g.den,
-        "tf": format!("{}/{}", poly(&g.num), poly(&g.den)),
-        "dc_gain": ss.dc_gain(i, o),
-    });
-    v
-}
+use surge::sim::StateSpace;
+pub use surge_scenario::linear::{Units, linear_json, linear_model, poly, transfer_pair};
 
 /// The Bode magnitude of `G(i w)` from input `i` to output `o`, over four decades around the
 /// model's poles; frequency in Hz with SI, else in rad per model time unit.
@@ -171,11 +82,11 @@ pub fn linearize(a: LinearizeArgs) -> Result<()> {
     let dir = a.file.parent().unwrap_or(std::path::Path::new("."));
     if let Some(p) = &a.bode {
         crate::plot::check_plot_path(p)?;
-        crate::commands::scenario::check_outputs(&[("bode", p)], &[a.file.as_path()])?;
+        surge_scenario::files::check_outputs(&[("bode", p)], &[a.file.as_path()])?;
     }
-    let ss = linear_model(&scenario, &src, dir, a.closed, a.units)
+    let ss = linear_model(&scenario, &src, dir, a.closed, a.units.map(Units::from))
         .with_context(|| format!("linearising {label}"))?;
-    let tf = pair(&ss, a.tf.as_deref())?;
+    let tf = transfer_pair(&ss, a.tf.as_deref())?;
     if let Some(p) = &a.bode {
         let helmholtz = scenario
             .machine

@@ -10,6 +10,7 @@ use surge::map::{
     MapCharacteristic, MapOptions, OperatingPoint, PressureQuantity, operating_point,
     read_map_file, surge_margins,
 };
+pub use surge_scenario::summary::{machine_json, pressure_key};
 
 /// The machine given on the command line: `None` when no geometry flag is given at all.
 pub fn machine_from_args(a: &MachineArgs) -> Result<Option<Machine>> {
@@ -52,18 +53,6 @@ pub fn machine_from_args(a: &MachineArgs) -> Result<Option<Machine>> {
     Ok(Some(b.build()?))
 }
 
-/// The machine as JSON: inputs and derived values.
-pub fn machine_json(m: &Machine) -> Value {
-    json!({
-        "tip_speed": m.tip_speed, "sound_speed": m.sound_speed, "plenum_volume": m.plenum_volume,
-        "duct_area": m.duct_area, "duct_length": m.duct_length, "p1": m.p1, "t1": m.t1,
-        "gas": m.gas.name, "gas_r": m.gas.r, "gas_gamma": m.gas.gamma,
-        "b": m.b(), "helmholtz_rad_s": m.helmholtz_rad_s(), "helmholtz_hz": m.helmholtz_hz(),
-        "time_scale_s": m.time_scale(), "density": m.density(),
-        "reference_flow_kg_s": m.reference_flow(), "reference_pressure_pa": m.reference_pressure(),
-    })
-}
-
 fn machine_text(s: &mut String, m: &Machine) -> Result<()> {
     writeln!(s, "B                {}", num(m.b()))?;
     writeln!(
@@ -104,15 +93,6 @@ pub fn machine(a: MachineCmdArgs) -> Result<()> {
     let mut s = String::new();
     machine_text(&mut s, &m)?;
     print(&s)
-}
-
-/// The pressure column's JSON key.
-pub fn pressure_key(q: PressureQuantity) -> &'static str {
-    match q {
-        PressureQuantity::PressureRatio => "pressure_ratio",
-        PressureQuantity::Psi => "psi",
-        _ => "head",
-    }
 }
 
 /// Everything `surge map` computes, ready to print, plot or put on a page.

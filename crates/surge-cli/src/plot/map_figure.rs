@@ -115,7 +115,7 @@ pub fn map_figure(st: &MapStudy, name: &str) -> Figure {
             Kind::Markers,
         );
     } else if let Some(q) = st.json["operating_point"]["flow"].as_f64() {
-        let key = crate::commands::machine::pressure_key(m.map.pressure);
+        let key = surge_scenario::summary::pressure_key(m.map.pressure);
         if let Some(p) = st.json["operating_point"][key].as_f64() {
             fig = fig.add("operating point", vec![(q, p)], RED, Kind::Markers);
         }
@@ -140,23 +140,6 @@ fn short(source: &str) -> String {
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_else(|| source.to_string())
-}
-
-/// Write a figure as SVG or PNG by the file's extension.
-/// Refuse a plot path that does not end in `.svg` or `.png` (checked before a run writes anything).
-pub fn check_plot_path(path: &Path) -> Result<()> {
-    match path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .as_deref()
-    {
-        Some("svg" | "png") => Ok(()),
-        _ => bail!(
-            "--plot {}: give a file ending in .svg or .png",
-            path.display()
-        ),
-    }
 }
 
 pub fn write_figure(fig: &Figure, path: &Path) -> Result<()> {

@@ -11,7 +11,8 @@ mod bifurcation_figure;
 mod map_figure;
 pub use antisurge_figure::map_paths_figure;
 pub use bifurcation_figure::bifurcation_figure;
-pub use map_figure::{check_plot_path, map_figure, speed_label, write_figure};
+pub use map_figure::{map_figure, speed_label, write_figure};
+pub use surge_scenario::files::check_plot_path;
 
 /// The bundled font (DejaVu Sans, Bitstream Vera licence).
 static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");

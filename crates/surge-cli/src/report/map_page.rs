@@ -1,11 +1,12 @@
 //! `surge map FILE --report DIR`: one self-contained page for a map and its machine.
 
 use super::html::{STYLE, esc};
-use crate::commands::machine::{MapStudy, pressure_key};
+use crate::commands::machine::MapStudy;
 use crate::output::{num, write_atomic};
 use anyhow::{Context, Result};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
+use surge_scenario::summary::pressure_key;
 
 /// Write `index.html` (inline SVG), `map.svg`, `map.png` and `map.json` into `dir` (created if
 /// missing); returns the page's path.

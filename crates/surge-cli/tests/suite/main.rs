@@ -12,3 +12,4 @@ mod nothing_lost;
 mod report;
 mod scenarios;
 mod si_units;
+mod stiff_trip;

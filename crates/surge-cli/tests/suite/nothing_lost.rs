@@ -367,7 +367,7 @@ mod sweep_equals_run {
                 &[vec![target]],
                 0,
                 1,
-                &indicatif::ProgressBar::hidden(),
+                &|| {},
             )
             .unwrap();
             let swept = swept[0].outcome.clone().unwrap();

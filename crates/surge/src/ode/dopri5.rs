@@ -147,6 +147,9 @@ pub struct Dopri5<const N: usize> {
     /// Whether `segment.r` is the last step's.
     dense_built: bool,
     t_end: f64,
+    /// Whether to estimate `h |lambda|` at each accepted step ([`Dopri5::stiffness`]).
+    watch_stiffness: bool,
+    stiffness: f64,
 }
 
 #[inline]
@@ -201,6 +204,8 @@ impl<const N: usize> Dopri5<N> {
             stages: [[0.0; N]; 6],
             dense_built: true,
             t_end,
+            watch_stiffness: false,
+            stiffness: 0.0,
         };
         s.restart(sys, t0, y0, t_end)?;
         Ok(s)
@@ -324,6 +329,25 @@ impl<const N: usize> Dopri5<N> {
     /// The end time it heads for (the bound of its first-step guess).
     pub fn t_end(&self) -> f64 {
         self.t_end
+    }
+
+    /// Estimate `h |lambda|`, the last step times the stiffest eigenvalue's size, at each
+    /// accepted step from then on (Hairer's test: `h |f(y1) − f(ỹ)| / |y1 − ỹ|` with `ỹ` the
+    /// sixth stage's point; DOPRI5's stability region reaches about 3.3 along the negative axis).
+    pub fn watch_stiffness(&mut self) {
+        self.watch_stiffness = true;
+    }
+
+    /// The last accepted step's `h |lambda|` estimate (0 unless [`Dopri5::watch_stiffness`]).
+    pub fn stiffness(&self) -> f64 {
+        self.stiffness
+    }
+
+    /// Set the step size to try next (a driver switching integrators hands its step on).
+    pub fn set_step_size(&mut self, h: f64) {
+        if h.is_finite() && h > 0.0 {
+            self.h = h;
+        }
     }
 
     /// The step size the controller proposes next.
@@ -453,6 +477,18 @@ impl<const N: usize> Dopri5<N> {
                 }
                 self.last_rejected = false;
                 self.stats.accepted_steps += 1;
+                if self.watch_stiffness {
+                    let (mut num, mut den) = (0.0, 0.0);
+                    for i in 0..N {
+                        num += (k7[i] - k6[i]) * (k7[i] - k6[i]);
+                        den += (y_new[i] - ys[i]) * (y_new[i] - ys[i]);
+                    }
+                    self.stiffness = if den > 0.0 {
+                        h * (num / den).sqrt()
+                    } else {
+                        0.0
+                    };
+                }
                 // What the dense output needs, kept for `dense`.
                 self.k1 = *k7;
                 self.stages[0] = k1;

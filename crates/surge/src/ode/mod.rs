@@ -1,16 +1,21 @@
-//! Integrators: Dormand–Prince 5(4) with dense output and event location, and fixed-step RK4.
+//! Integrators: Dormand–Prince 5(4) with dense output and event location, the Rosenbrock
+//! method RODAS4 for stiff stretches, and fixed-step RK4.
 //!
 //! The problem ([`OdeSystem`]) is defined apart from the solver. Every solve returns
 //! [`Stats`] and a [`StopReason`]; failures are typed ([`crate::SurgeError`]).
 
+mod auto_switch;
 mod dopri5;
 mod event;
 mod rk4;
+mod rodas4;
 mod stepper;
 
+pub use auto_switch::AutoSwitch;
 pub use dopri5::{Dopri5, Dopri5Options};
 pub use event::{Direction, Event, EventDetector, EventHit, find_root};
 pub use rk4::Rk4;
+pub use rodas4::Rodas4;
 pub use stepper::{Rk4Stepper, Stepper};
 
 use crate::error::Result;

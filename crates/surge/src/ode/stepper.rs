@@ -1,7 +1,7 @@
 //! One step at a time: the interface a driver uses to run any of the integrators (diffsol's
 //! `OdeSolverMethod::step` pattern). The loop's driver is written once over it.
 
-use super::{DenseSegment, Dopri5, OdeSystem, Rk4, Stats};
+use super::{DenseSegment, Dopri5, OdeSystem, Rk4, Rodas4, Stats};
 use crate::error::{Result, SurgeError};
 
 /// An integrator that advances one accepted step at a time, never beyond a bound, and can be
@@ -65,6 +65,25 @@ impl<const N: usize> Stepper<N> for Dopri5<N> {
     }
     fn stats(&self) -> Stats {
         Dopri5::stats(self)
+    }
+}
+
+impl<const N: usize> Stepper<N> for Rodas4<N> {
+    fn t(&self) -> f64 {
+        Rodas4::t(self)
+    }
+    fn step<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Result<&DenseSegment<N>> {
+        Rodas4::step(self, sys, t_bound)
+    }
+    fn dense(&mut self) -> &DenseSegment<N> {
+        Rodas4::dense(self)
+    }
+    fn restart<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: [f64; N]) -> Result<()> {
+        let t_end = self.t_end();
+        Rodas4::restart(self, sys, t, y, t_end)
+    }
+    fn stats(&self) -> Stats {
+        Rodas4::stats(self)
     }
 }
 

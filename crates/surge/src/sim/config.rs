@@ -51,6 +51,12 @@ pub struct CoupledPlant {
     /// Process back pressure `psi_out`: the process outflow passes a check valve,
     /// `phi_T = g sqrt(max(psi − psi_out, 0))` (0: the paper's throttle to ambient).
     pub back_pressure: f64,
+    /// The pressure difference `delta` below which the check valve's flow is laminar (the
+    /// industrial path): `phi_T = g sqrt(delta) x (3 − x)/2` with `x = (psi − psi_out)/delta`
+    /// for `0 < x < 1`, the square-root law unchanged above (value and slope continuous at
+    /// `delta`). 0: the square root down to zero, whose slope grows without bound there and
+    /// makes the run stiff while the plenum pressure sits just above the back pressure.
+    pub check_valve_laminar: f64,
 }
 
 impl Default for CoupledPlant {
@@ -63,6 +69,7 @@ impl Default for CoupledPlant {
             speed: None,
             shaft: None,
             back_pressure: 0.0,
+            check_valve_laminar: 0.0,
         }
     }
 }
@@ -121,6 +128,12 @@ pub enum StartPreset {
 pub enum Solver {
     /// Adaptive DOPRI5; valve switches located as events.
     Dopri5(Dopri5Options),
+    /// Adaptive RODAS4 (Rosenbrock, L-stable, Jacobian by finite differences), for stiff cases
+    /// such as a check valve near zero pressure difference; the valve mode is read off the state.
+    Rodas4(Dopri5Options),
+    /// DOPRI5 while the run is not stiff, RODAS4 while it is (switching on Hairer's stiffness
+    /// test), with the same tolerances; the valve mode is read off the state.
+    Auto(Dopri5Options),
     /// Fixed-step RK4; the valve mode is read off the state at every evaluation (no events).
     Rk4 {
         /// Step.
@@ -300,6 +313,14 @@ impl LoopConfig {
                 }
             }
             require_non_negative("plant.back_pressure", p.back_pressure)?;
+            require_non_negative("plant.check_valve_laminar", p.check_valve_laminar)?;
+            if p.check_valve_laminar > 0.0 && !self.is_industrial() {
+                return Err(SurgeError::invalid(
+                    "plant.check_valve_laminar",
+                    p.check_valve_laminar,
+                    "applies to the check valve of the industrial plant (a back pressure, a shaft or an industrial valve)",
+                ));
+            }
             if self.is_industrial() && p.measure != Measurement::Duct {
                 return Err(SurgeError::InvalidData {
                     name: "plant.measure".into(),
@@ -345,7 +366,7 @@ impl LoopConfig {
             }
         }
         match self.solver {
-            Solver::Dopri5(o) => o.validate_user()?,
+            Solver::Dopri5(o) | Solver::Rodas4(o) | Solver::Auto(o) => o.validate_user()?,
             Solver::Rk4 { h } => {
                 require_positive("h", h)?;
                 if self.t_end / h > 1e9 {

@@ -13,8 +13,8 @@ use super::trajectory::*;
 use crate::control::{Controller, ValveMode};
 use crate::error::{Result, SurgeError};
 use crate::ode::{
-    DenseSegment, Direction, Dopri5, Event, EventDetector, OdeSystem, Rk4, Rk4Stepper, Stats,
-    Stepper,
+    AutoSwitch, DenseSegment, Direction, Dopri5, Event, EventDetector, OdeSystem, Rk4, Rk4Stepper,
+    Rodas4, Stats, Stepper,
 };
 
 /// The most steps a run keeps (each ~1.4 KB in the stored layout, so about 2 GB): a run that
@@ -552,6 +552,10 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let mut stepper: AnyStepper<N> = match cfg.solver {
         Solver::Rk4 { h } => AnyStepper::Rk4(Rk4Stepper::new(Rk4 { h }, 0.0, s0)),
         Solver::Dopri5(opts) => AnyStepper::Dopri5(Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?),
+        Solver::Rodas4(opts) => AnyStepper::Rodas4(Rodas4::new(&sys, 0.0, s0, cfg.t_end, opts)?),
+        Solver::Auto(opts) => {
+            AnyStepper::Auto(Box::new(AutoSwitch::new(&sys, 0.0, s0, cfg.t_end, opts)?))
+        }
     };
     let mut detector = EventDetector::new(events, 0.0, &s0);
     let mut hits = Vec::new();
@@ -703,10 +707,12 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     })
 }
 
-/// The loop's integrator: RK4 or DOPRI5, both driven through [`Stepper`].
+/// The loop's integrator: RK4, DOPRI5, RODAS4 or the switch between the last two, each driven through [`Stepper`].
 enum AnyStepper<const N: usize> {
     Rk4(Rk4Stepper<N>),
     Dopri5(Dopri5<N>),
+    Rodas4(Rodas4<N>),
+    Auto(Box<AutoSwitch<N>>),
 }
 
 impl<const N: usize> Stepper<N> for AnyStepper<N> {
@@ -714,6 +720,8 @@ impl<const N: usize> Stepper<N> for AnyStepper<N> {
         match self {
             AnyStepper::Rk4(s) => s.t(),
             AnyStepper::Dopri5(s) => Stepper::t(s),
+            AnyStepper::Rodas4(s) => Stepper::t(s),
+            AnyStepper::Auto(s) => Stepper::t(s.as_ref()),
         }
     }
     #[inline]
@@ -721,6 +729,8 @@ impl<const N: usize> Stepper<N> for AnyStepper<N> {
         match self {
             AnyStepper::Rk4(s) => s.step(sys, t_bound),
             AnyStepper::Dopri5(s) => Stepper::step(s, sys, t_bound),
+            AnyStepper::Rodas4(s) => Stepper::step(s, sys, t_bound),
+            AnyStepper::Auto(s) => Stepper::step(s.as_mut(), sys, t_bound),
         }
     }
     #[inline]
@@ -728,30 +738,38 @@ impl<const N: usize> Stepper<N> for AnyStepper<N> {
         match self {
             AnyStepper::Rk4(s) => s.advance(sys, t_bound),
             AnyStepper::Dopri5(s) => Stepper::advance(s, sys, t_bound),
+            AnyStepper::Rodas4(s) => Stepper::advance(s, sys, t_bound),
+            AnyStepper::Auto(s) => Stepper::advance(s.as_mut(), sys, t_bound),
         }
     }
     fn dense(&mut self) -> &DenseSegment<N> {
         match self {
             AnyStepper::Rk4(s) => s.dense(),
             AnyStepper::Dopri5(s) => Stepper::dense(s),
+            AnyStepper::Rodas4(s) => Stepper::dense(s),
+            AnyStepper::Auto(s) => Stepper::dense(s.as_mut()),
         }
     }
     fn restart<S: OdeSystem<N>>(&mut self, sys: &S, t: f64, y: [f64; N]) -> Result<()> {
         match self {
             AnyStepper::Rk4(s) => s.restart(sys, t, y),
             AnyStepper::Dopri5(s) => Stepper::restart(s, sys, t, y),
+            AnyStepper::Rodas4(s) => Stepper::restart(s, sys, t, y),
+            AnyStepper::Auto(s) => Stepper::restart(s.as_mut(), sys, t, y),
         }
     }
     fn stats(&self) -> Stats {
         match self {
             AnyStepper::Rk4(s) => s.stats(),
             AnyStepper::Dopri5(s) => Stepper::stats(s),
+            AnyStepper::Rodas4(s) => Stepper::stats(s),
+            AnyStepper::Auto(s) => Stepper::stats(s.as_ref()),
         }
     }
     fn jump<S: OdeSystem<N>>(&mut self, sys: &S, t_bound: f64) -> Option<Result<[f64; N]>> {
         match self {
             AnyStepper::Rk4(s) => s.jump(sys, t_bound),
-            AnyStepper::Dopri5(_) => None,
+            AnyStepper::Dopri5(_) | AnyStepper::Rodas4(_) | AnyStepper::Auto(_) => None,
         }
     }
 }

@@ -7,6 +7,21 @@ use super::system::{Evaluated, Layout, LoopSystem, X, YM, controller_states};
 use super::trajectory::LoopSample;
 use crate::control::{Controller, Signals, ValveMode};
 
+/// The process outflow through the check valve at a pressure difference `dp` over it:
+/// `g sqrt(dp)`, laminar below `laminar` (see [`CoupledPlant::check_valve_laminar`](super::CoupledPlant::check_valve_laminar)), none
+/// when `dp <= 0`.
+#[inline]
+pub(crate) fn check_valve_flow(g: f64, dp: f64, laminar: f64) -> f64 {
+    if dp <= 0.0 {
+        0.0
+    } else if dp >= laminar {
+        g * dp.sqrt()
+    } else {
+        let x = dp / laminar;
+        g * laminar.sqrt() * x * (3.0 - x) * 0.5
+    }
+}
+
 impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// Every signal and rate of the industrial plant at `(t, s)` (out of line: the paper's
     /// loop, the hot path of the benchmarks, stays small).
@@ -39,7 +54,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let pb = plant.back_pressure;
         let psi_d = family.eval(d, n_throttle).0;
         let g = d / (psi_d - pb).max(1e-12).sqrt();
-        let phi_t = g * (psi - pb).max(0.0).sqrt();
+        let phi_t = check_valve_flow(g, psi - pb, plant.check_valve_laminar);
         let co = cfg.recycle_flow(mode, x, psi);
         let dphi = b * (psi_c - psi);
         let dpsi = (phi - phi_t - co) / b;
@@ -218,4 +233,38 @@ struct DuctPoint {
     rates: [f64; 4],
     /// The shutdown logic holds the valve open.
     open_valve: bool,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::check_valve_flow;
+
+    #[test]
+    fn the_laminar_check_valve_is_the_square_root_above_its_region_and_smooth_at_its_edge() {
+        let (g, l) = (4.5, 1e-7);
+        // The square-root law unchanged at and above the edge; no flow backwards.
+        for dp in [1e-7, 2e-7, 1e-4, 0.3] {
+            assert_eq!(check_valve_flow(g, dp, l), g * f64::sqrt(dp));
+        }
+        assert_eq!(check_valve_flow(g, -1e-3, l), 0.0);
+        assert_eq!(check_valve_flow(g, 0.0, l), 0.0);
+        assert_eq!(check_valve_flow(g, 0.5, 0.0), g * f64::sqrt(0.5));
+        // Value and slope continuous at the edge: the slope of g sqrt(dp) there is g/(2 sqrt l).
+        let h = 1e-13;
+        let below = (check_valve_flow(g, l, l) - check_valve_flow(g, l - h, l)) / h;
+        let slope = g / (2.0 * l.sqrt());
+        assert!(
+            (below / slope - 1.0).abs() < 1e-4,
+            "{below} against {slope}"
+        );
+        // Increasing through the region, with a finite slope at zero (1.5 g/sqrt(l)).
+        let mut last = 0.0;
+        for k in 1..=100 {
+            let q = check_valve_flow(g, l * k as f64 / 100.0, l);
+            assert!(q > last);
+            last = q;
+        }
+        let at_zero = check_valve_flow(g, 1e-15, l) / 1e-15;
+        assert!((at_zero / (1.5 * g / l.sqrt()) - 1.0).abs() < 1e-6);
+    }
 }

@@ -59,8 +59,11 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
                     let g = d0 / (psi_d - pb).sqrt();
                     let f = |phi: f64| {
                         let psi = psi_at(phi);
-                        phi - g * (psi - pb).max(0.0).sqrt()
-                            - cfg.recycle_flow(cfg.valve.mode_of(0.0), 0.0, psi)
+                        phi - super::industrial_plant::check_valve_flow(
+                            g,
+                            psi - pb,
+                            p.check_valve_laminar,
+                        ) - cfg.recycle_flow(cfg.valve.mode_of(0.0), 0.0, psi)
                     };
                     rest_flow(&f, d0, b, d0)?
                 } else {

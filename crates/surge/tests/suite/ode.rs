@@ -227,3 +227,89 @@ fn sample_uniform_hits_the_grid() {
         assert!((y[0] - t.cos()).abs() < 1e-7);
     }
 }
+
+/// RODAS4 with a fixed step (h0 = h_max = h, tolerances loose enough that nothing is rejected).
+fn rodas_fixed_error(h: f64) -> f64 {
+    let opts = Dopri5Options {
+        rtol: 1.0,
+        atol: 1.0,
+        h0: h,
+        h_max: h,
+        ..Default::default()
+    };
+    let mut st = Rodas4::new(&oscillator, 0.0, [1.0, 0.0], 2.0, opts).unwrap();
+    let mut y = [1.0, 0.0];
+    while st.t() < 2.0 {
+        y = Stepper::step(&mut st, &oscillator, 2.0).unwrap().y1;
+    }
+    assert_eq!(st.stats().rejected_steps, 0);
+    ((y[0] - 2f64.cos()).powi(2) + (y[1] + 2f64.sin()).powi(2)).sqrt()
+}
+
+#[test]
+fn rodas4_is_fourth_order() {
+    let e1 = rodas_fixed_error(0.04);
+    let e2 = rodas_fixed_error(0.02);
+    let order = (e1 / e2).log2();
+    assert!((order - 4.0).abs() < 0.15, "order {order}");
+}
+
+/// A stiff linear system whose solution is known: `y0' = −y0`, `y1' = 50 y0 − 1e4 y1` from
+/// `(1, 1)`: `y0 = e^−t`, `y1 = c e^−t + (1 − c) e^−1e4 t` with `c = 50/(1e4 − 1)`. An explicit
+/// method's step is held below 3.3e-4 by stability long after the fast mode has died out.
+fn stiff(_t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+    dy[0] = -y[0];
+    dy[1] = 50.0 * y[0] - 1e4 * y[1];
+}
+
+fn stiff_exact(t: f64) -> [f64; 2] {
+    let c = 50.0 / (1e4 - 1.0);
+    [(-t).exp(), c * (-t).exp() + (1.0 - c) * (-1e4 * t).exp()]
+}
+
+#[test]
+fn rodas4_follows_a_stiff_system_in_a_fraction_of_dopri5s_steps() {
+    let opts = Dopri5Options::tolerances(1e-8, 1e-12);
+    let t_end = 10.0;
+    let mut ro = Rodas4::new(&stiff, 0.0, [1.0, 1.0], t_end, opts).unwrap();
+    let mut worst: f64 = 0.0;
+    while ro.t() < t_end {
+        let seg = *Stepper::step(&mut ro, &stiff, t_end).unwrap();
+        // The step's end and its interpolant inside it, against the exact solution (relative
+        // to the solution's size, once the fast transient is over).
+        if seg.t0 > 1e-2 {
+            for t in [seg.t0 + 0.5 * (seg.t1 - seg.t0), seg.t1] {
+                let (y, e) = (seg.eval(t), stiff_exact(t));
+                worst = worst.max(
+                    ((y[0] - e[0]) / e[0])
+                        .abs()
+                        .max(((y[1] - e[1]) / e[1]).abs()),
+                );
+            }
+        }
+    }
+    assert!(worst < 1e-6, "largest relative error {worst:e}");
+    let dp = opts
+        .integrate(&stiff, 0.0, [1.0, 1.0], t_end, &mut [], &mut |_| {})
+        .unwrap();
+    assert_relative_eq!(dp.y[0], stiff_exact(t_end)[0], max_relative = 1e-6);
+    let (r, d) = (ro.stats().accepted_steps, dp.stats.accepted_steps);
+    assert!(r * 20 < d, "RODAS4 {r} steps, DOPRI5 {d}");
+}
+
+#[test]
+fn rodas4_agrees_with_dopri5_on_van_der_pol() {
+    // Mildly stiff (mu = 10 in `vdp`'s scaling is not stiff; the same problem either way): the
+    // two methods, independent in every coefficient, agree to their tolerances.
+    let opts = Dopri5Options::tolerances(1e-10, 1e-12);
+    let mut ro = Rodas4::new(&vdp, 0.0, [2.0, 0.0], 2.0, opts).unwrap();
+    let mut y = [0.0; 2];
+    while ro.t() < 2.0 {
+        y = Stepper::step(&mut ro, &vdp, 2.0).unwrap().y1;
+    }
+    let dp = opts
+        .integrate(&vdp, 0.0, [2.0, 0.0], 2.0, &mut [], &mut |_| {})
+        .unwrap();
+    assert_relative_eq!(y[0], dp.y[0], max_relative = 1e-7);
+    assert_relative_eq!(y[1], dp.y[1], max_relative = 1e-7);
+}

@@ -20,6 +20,8 @@ pub enum Quantity {
     Flow,
     /// A pressure (model unit: `psi`, the rise over the inlet in `½ rho_1 U²`).
     Pressure,
+    /// A pressure difference (model unit: `½ rho_1 U²`).
+    PressureDifference,
     /// A rotor speed (model unit: the design speed).
     Speed,
     /// A torque (model unit `tau_0 = ½ rho_1 A_c U³/omega_0`).
@@ -29,12 +31,26 @@ pub enum Quantity {
 }
 
 impl Quantity {
+    /// What it is, in words.
+    pub fn name(self) -> &'static str {
+        match self {
+            Quantity::Time => "time",
+            Quantity::Flow => "flow",
+            Quantity::Pressure => "pressure",
+            Quantity::PressureDifference => "pressure difference",
+            Quantity::Speed => "speed",
+            Quantity::Torque => "torque",
+            Quantity::Inertia => "inertia",
+        }
+    }
+
     /// Its SI units, as written in a value.
     pub fn units(self) -> &'static str {
         match self {
             Quantity::Time => "s, ms, min, h",
             Quantity::Flow => "kg/s, kg/h, t/h",
             Quantity::Pressure => "Pa, kPa, MPa, bar (absolute)",
+            Quantity::PressureDifference => "Pa, kPa, MPa, bar (a difference)",
             Quantity::Speed => "rpm",
             Quantity::Torque => "N m, kN m",
             Quantity::Inertia => "kg m2",
@@ -67,6 +83,7 @@ pub const SI_KEYS: &[(&str, Quantity)] = &[
     ("speed.t_start", Quantity::Time),
     ("reference.r", Quantity::Flow),
     ("plant.back_pressure", Quantity::Pressure),
+    ("plant.check_valve_laminar", Quantity::PressureDifference),
     ("sensor.offset", Quantity::Flow),
     ("faults.detect_time", Quantity::Time),
     ("faults.hold_time", Quantity::Time),
@@ -123,7 +140,7 @@ impl Scales {
         let bad = || {
             anyhow!(
                 "{key} = \"{v} {unit}\": unknown unit `{unit}` for a {} (use {})",
-                format!("{q:?}").to_lowercase(),
+                q.name(),
                 q.units()
             )
         };
@@ -158,6 +175,16 @@ impl Scales {
                     _ => return Err(bad()),
                 };
                 (pa - m.p1) / m.reference_pressure()
+            }
+            Quantity::PressureDifference => {
+                let pa = match unit_n.as_str() {
+                    "Pa" => v,
+                    "kPa" => v * 1e3,
+                    "MPa" => v * 1e6,
+                    "bar" => v * 1e5,
+                    _ => return Err(bad()),
+                };
+                pa / m.reference_pressure()
             }
             Quantity::Speed => {
                 if unit_n != "rpm" {

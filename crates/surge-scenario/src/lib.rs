@@ -1,8 +1,16 @@
-//! Scenario files: one TOML file describes a whole closed-loop case; sweep files vary any
-//! numeric parameter of a base scenario over a grid or a seeded random sample.
+//! surge's scenario layer: one TOML file describes a whole closed-loop case; sweep files vary
+//! any numeric parameter of a base scenario over a grid or a seeded random sample. The command
+//! line (`surge run`, `surge sweep`, `surge study trip`, `surge linearize`) and the Python
+//! package both read scenarios, run them and summarise them through this crate, so the two
+//! print the same numbers under the same keys.
 //!
 //! Parsing is strict: unknown keys and wrong types are errors naming the key and its line
 //! (from the TOML parser), out-of-range values are errors naming the key and its line.
+
+// `!(x > 0.0)` is deliberate: it is also true for NaN, which must be rejected.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
 
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
@@ -13,9 +21,17 @@ use surge::model::Cubic;
 use surge::ode::Dopri5Options;
 use surge::sim::*;
 
+pub mod files;
 mod industrial;
+pub mod linear;
 mod machine_map;
 pub mod quantities;
+pub mod run;
+pub mod schema;
+pub mod summary;
+pub mod sweep;
+pub mod trajectory;
+pub mod trip;
 pub use industrial::{AntisurgeSection, ShaftSection, TorqueKey};
 use machine_map::cached_map;
 pub use machine_map::{InlineSpeedLine, MachineSection, MapSection};
@@ -163,6 +179,11 @@ pub struct PlantSection {
     /// Process back pressure `psi_out` (>= 0): the outflow passes a check valve,
     /// `phi_T = g sqrt(max(psi − psi_out, 0))` (needs `measure = "duct"`).
     pub back_pressure: f64,
+    /// The pressure difference (psi, >= 0) below which the check valve's flow is laminar,
+    /// linear in the difference at zero and the square-root law above (0: the square root all
+    /// the way down). A regularisation for stiff trips, where the plenum pressure sits just above
+    /// the back pressure: 1e-7 changes the metrics in their eighth digit.
+    pub check_valve_laminar: f64,
 }
 
 impl Default for PlantSection {
@@ -171,6 +192,7 @@ impl Default for PlantSection {
             kind: PlantKindKey::Paper,
             measure: Measurement::Outflow,
             back_pressure: 0.0,
+            check_valve_laminar: 0.0,
         }
     }
 }
@@ -432,11 +454,13 @@ impl Default for RunSection {
 #[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSection {
-    /// `dopri5` (adaptive, valve switches located as events) or `rk4` (fixed step) (`--solver-method`).
+    /// `dopri5` (adaptive, valve switches located as events), `rk4` (fixed step), `rodas4`
+    /// (Rosenbrock, for stiff runs) or `auto` (DOPRI5, switching to RODAS4 while the run is
+    /// stiff) (`--solver-method`).
     pub method: SolverKey,
-    /// DOPRI5 relative tolerance (> 0) (`--solver-rtol`).
+    /// Relative tolerance of the adaptive methods (> 0) (`--solver-rtol`).
     pub rtol: f64,
-    /// DOPRI5 absolute tolerance (> 0) (`--solver-atol`).
+    /// Absolute tolerance of the adaptive methods (> 0) (`--solver-atol`).
     pub atol: f64,
     /// RK4 step (> 0) (`--solver-h`).
     pub h: f64,
@@ -464,6 +488,11 @@ pub enum SolverKey {
     Dopri5,
     /// Fixed-step RK4.
     Rk4,
+    /// Adaptive RODAS4 (Rosenbrock, for stiff cases: a check valve near zero pressure
+    /// difference), with the same tolerances.
+    Rodas4,
+    /// DOPRI5 while the run is not stiff, RODAS4 while it is (switching on Hairer's test).
+    Auto,
 }
 
 /// `[output]`.
@@ -872,6 +901,14 @@ impl Scenario {
             ),
             None => None,
         };
+        if !coupled && self.plant.check_valve_laminar != 0.0 {
+            return Err(key_error(
+                src,
+                "plant.check_valve_laminar",
+                self.plant.check_valve_laminar,
+                "the paper's loop has no check valve: use plant.kind = \"coupled\"",
+            ));
+        }
         if !coupled && self.plant.back_pressure != 0.0 {
             return Err(key_error(
                 src,
@@ -893,6 +930,7 @@ impl Scenario {
                 speed: speed.map(|s| s.1),
                 shaft,
                 back_pressure: self.plant.back_pressure,
+                check_valve_laminar: self.plant.check_valve_laminar,
             }),
         };
         let reference = if self.reference.steps.is_empty() {
@@ -911,6 +949,18 @@ impl Scenario {
                 ..Default::default()
             }),
             SolverKey::Rk4 => Solver::Rk4 { h: self.solver.h },
+            SolverKey::Auto => Solver::Auto(Dopri5Options {
+                rtol: self.solver.rtol,
+                atol: self.solver.atol,
+                max_steps: self.solver.max_steps,
+                ..Default::default()
+            }),
+            SolverKey::Rodas4 => Solver::Rodas4(Dopri5Options {
+                rtol: self.solver.rtol,
+                atol: self.solver.atol,
+                max_steps: self.solver.max_steps,
+                ..Default::default()
+            }),
         };
         let surge_line = match self.run.surge_line {
             Some(v) => v,

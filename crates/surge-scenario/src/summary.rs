@@ -1,0 +1,140 @@
+//! A run's summary: its metrics as JSON (the keys `surge run --json`, the sweep rows and the
+//! Python package share), the anti-surge layer's metrics, the machine's values.
+
+use serde_json::{Value, json};
+use surge::machine::Machine;
+use surge::map::PressureQuantity;
+use surge::sim::{LoopMetrics, LoopResponse};
+
+use crate::trajectory::ANTISURGE_POINTS;
+use anyhow::Result;
+
+/// A run's metrics as JSON: the keys `surge run --json`, the sweep rows and Python share.
+pub fn metrics_value(m: &LoopMetrics, run: &LoopResponse) -> serde_json::Value {
+    json!({
+        "final_y": m.final_y, "final_k": m.final_k, "k1": m.final_k[0], "k2": m.final_k[1], "k3": m.final_k[2],
+        "min_y": m.min_y, "min_y_time": m.min_y_time,
+        "min_y_after_line": m.min_y_after_line, "min_y_after_line_time": m.min_y_after_line_time,
+        "time_below_surge_line": m.time_below_surge_line, "surge_line": m.surge_line,
+        "settling_time": m.settling_time, "overshoot_percent": m.overshoot_percent, "ise": m.ise,
+        "max_gain_change": m.max_gain_change, "valve_saturated_fraction": m.valve_saturated_fraction,
+        "min_phi": m.min_phi, "min_phi_time": m.min_phi_time, "flow_reversal": m.flow_reversal,
+        "surge": m.surge_detected, "surge_events": m.detector_events,
+        "sll_excursion": m.min_surge_margin < 0.0, "sll_excursion_count": m.surge_count,
+        "surge_detected": m.surge_detected, "sustained_surge": m.sustained_surge,
+        "surge_count": m.surge_count, "flow_reversal_count": m.flow_reversal_count,
+        "first_surge_time": m.first_surge_time,
+        "min_surge_margin": m.min_surge_margin, "min_surge_margin_api": m.min_surge_margin_api,
+        "phi_oscillation_amplitude": m.phi_oscillation_amplitude, "phi_oscillation_period": m.phi_oscillation_period,
+        "final_co": run.last.co, "final_u": run.last.u,
+        "rhs_evals": run.stats.rhs_evals, "valve_switches": run.switches.len(),
+        "faults": run.faults, "fault_count": run.faults.len(),
+    })
+}
+
+/// The anti-surge layer's metrics of a run (where the case has lines on the map), merged into
+/// the run's metrics: the detector's surges, margins from the SLL and the SCL, the speed.
+pub fn add_antisurge_metrics(
+    metrics: &mut serde_json::Value,
+    case: &crate::Case,
+    run: &LoopResponse,
+) -> Result<Option<surge::sim::AntiSurgeMetrics>> {
+    let am = match &case.lines {
+        Some(l) => Some(surge::sim::AntiSurgeMetrics::of(run, l, ANTISURGE_POINTS)?),
+        None => None,
+    };
+    add_antisurge_metrics_of(metrics, case, run, am)
+}
+
+/// [`add_antisurge_metrics`] with the metrics on the map already read.
+pub fn add_antisurge_metrics_of(
+    metrics: &mut serde_json::Value,
+    case: &crate::Case,
+    run: &LoopResponse,
+    am: Option<surge::sim::AntiSurgeMetrics>,
+) -> Result<Option<surge::sim::AntiSurgeMetrics>> {
+    metrics["detected_surges"] = json!(run.detections.len());
+    metrics["first_detection_time"] = json!(run.detections.first().map(|d| d.t));
+    metrics["latched"] = json!(run.latched_at.is_some());
+    metrics["latched_at"] = json!(run.latched_at);
+    let (Some(lines), Some(am)) = (&case.lines, am) else {
+        return Ok(None);
+    };
+    metrics["min_sll_margin"] = json!(am.min_sll_margin);
+    metrics["sll_excursion"] = json!(am.min_sll_margin < 0.0);
+    metrics["min_sll_margin_time"] = json!(am.min_sll_margin_time);
+    metrics["min_dev"] = json!(am.min_dev);
+    metrics["min_dev_time"] = json!(am.min_dev_time);
+    metrics["min_speed"] = json!(am.min_speed);
+    metrics["final_speed"] = json!(am.final_speed);
+    metrics["scl_margin_final"] = json!(lines.control_margin(run.detections.len() as u32));
+    if let surge::control::AnyController::AntiSurge(_) = &case.controller {
+        metrics["recycle_trips"] = json!(surge::control::AntiSurgePi::trips(
+            &run.final_controller_state()
+        ));
+    }
+    Ok(Some(am))
+}
+
+/// The metrics of a run on a real machine in seconds and kg/s (model time is `omega_H t`).
+pub fn physical_metrics(
+    m: &surge::machine::Machine,
+    r: &LoopMetrics,
+    t_end: f64,
+) -> serde_json::Value {
+    let s = |xi: f64| m.model_time_to_seconds(xi);
+    let kg = |phi: f64| m.phi_to_mass_flow(phi);
+    json!({
+        "t_end_s": s(t_end), "final_y_kg_s": kg(r.final_y), "min_y_kg_s": kg(r.min_y),
+        "min_y_time_s": s(r.min_y_time), "min_phi_kg_s": kg(r.min_phi),
+        "time_below_surge_line_s": s(r.time_below_surge_line), "surge_line_kg_s": kg(r.surge_line),
+        "phi_oscillation_amplitude_kg_s": kg(r.phi_oscillation_amplitude),
+        "phi_oscillation_period_s": r.phi_oscillation_period.map(s),
+        "first_surge_time_s": r.first_surge_time.map(s),
+    })
+}
+
+/// The machine as JSON: inputs and derived values.
+pub fn machine_json(m: &Machine) -> Value {
+    json!({
+        "tip_speed": m.tip_speed, "sound_speed": m.sound_speed, "plenum_volume": m.plenum_volume,
+        "duct_area": m.duct_area, "duct_length": m.duct_length, "p1": m.p1, "t1": m.t1,
+        "gas": m.gas.name, "gas_r": m.gas.r, "gas_gamma": m.gas.gamma,
+        "b": m.b(), "helmholtz_rad_s": m.helmholtz_rad_s(), "helmholtz_hz": m.helmholtz_hz(),
+        "time_scale_s": m.time_scale(), "density": m.density(),
+        "reference_flow_kg_s": m.reference_flow(), "reference_pressure_pa": m.reference_pressure(),
+    })
+}
+
+/// The pressure column's JSON key.
+pub fn pressure_key(q: PressureQuantity) -> &'static str {
+    match q {
+        PressureQuantity::PressureRatio => "pressure_ratio",
+        PressureQuantity::Psi => "psi",
+        _ => "head",
+    }
+}
+
+/// The summary of one run, as `surge run --json` prints it and the Python package returns it:
+/// the scenario (`label`: the file, or the command), its name and controller, the metrics, the
+/// surge events, the `[expect]` checks that failed, the solver's statistics, the warnings, and
+/// with a machine its values and the metrics in SI.
+pub fn run_summary(
+    scenario: &crate::Scenario,
+    case: &crate::Case,
+    run: &LoopResponse,
+    metrics: Value,
+    failed: &[String],
+    label: Option<&str>,
+) -> Value {
+    let mut summary = json!({
+        "scenario": label, "name": scenario.name, "controller": case.controller_name(),
+        "metrics": metrics, "surge_events": run.surge_events, "expectations_failed": failed,
+        "stats": run.stats, "warnings": case.warnings,
+    });
+    if let Some(m) = &case.machine {
+        summary["machine"] = machine_json(m);
+        summary["physical"] = physical_metrics(m, &run.metrics, case.config.t_end);
+    }
+    summary
+}

@@ -1,0 +1,597 @@
+//! Sweep files: a base scenario over a grid or a seeded Monte-Carlo sample, its cases run in
+//! parallel, their rows (CSV and JSON) and the shards a sweep is split into.
+
+use crate::summary::{add_antisurge_metrics_of, metrics_value};
+use crate::trajectory::run_case;
+use crate::{Scenario, line_of, with_parameter};
+use anyhow::{Context, Result, anyhow, bail};
+use rayon::prelude::*;
+use serde::Deserialize;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The metric columns of a sweep row (the CSV's columns after the parameters).
+pub fn sweep_columns() -> &'static [&'static str] {
+    &SWEEP_COLUMNS
+}
+
+/// A grid axis: a list of values, or an evenly spaced range.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(untagged)]
+pub enum GridSpec {
+    /// The values, e.g. `[0.3, 0.35, 0.4]`.
+    List(Vec<f64>),
+    /// `{ from = 0.3, to = 0.6, points = 7 }`.
+    Range(RangeSpec),
+}
+
+/// An evenly spaced range, ends included.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RangeSpec {
+    /// First value.
+    from: f64,
+    /// Last value.
+    to: f64,
+    /// Number of values (at least 2).
+    points: usize,
+}
+
+/// The distribution of one Monte-Carlo parameter: exactly one of `uniform` or `normal`.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct Dist {
+    /// `[lo, hi]`.
+    #[serde(default)]
+    uniform: Option<[f64; 2]>,
+    /// `[mean, standard deviation]`.
+    #[serde(default)]
+    normal: Option<[f64; 2]>,
+}
+
+/// A seeded Monte-Carlo sample of the base scenario's parameters.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RandomSpec {
+    /// Seed (the same seed gives the same cases on any machine and thread count).
+    seed: u64,
+    /// Number of cases.
+    samples: usize,
+    /// Parameter (dotted scenario key, e.g. `"controller.gamma"`) → distribution.
+    parameters: BTreeMap<String, Dist>,
+}
+
+/// `[output]` of a sweep file.
+#[derive(Debug, Clone, Default, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepOutput {
+    /// One CSV row per case.
+    #[serde(default)]
+    pub csv: Option<String>,
+    /// All rows as JSON.
+    #[serde(default)]
+    pub json: Option<String>,
+}
+
+/// A sweep file: a base scenario varied over a grid (every combination) or a random sample.
+#[derive(Debug, Clone, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// The base scenario file, relative to the sweep file.
+    base: String,
+    /// Parameter (dotted scenario key, e.g. `"disturbance.target"`) → values.
+    #[serde(default)]
+    grid: BTreeMap<String, GridSpec>,
+    /// A seeded Monte-Carlo sample instead of (or besides) the grid.
+    #[serde(default)]
+    random: Option<RandomSpec>,
+    /// Outputs.
+    #[serde(default)]
+    pub output: SweepOutput,
+}
+
+/// SplitMix64: a tiny, well-mixed generator; one stream per (seed, case, parameter).
+fn splitmix(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    let mut z = x;
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+fn unit(seed: u64, case: u64, param: u64, k: u64) -> f64 {
+    let r = splitmix(splitmix(splitmix(seed ^ 0xA5A5) ^ case) ^ (param << 8 | k));
+    ((r >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+}
+
+/// The cases: one list of `(parameter, value)` per case.
+fn cases(src: &str, s: &SweepFile, force: bool) -> Result<(Vec<String>, Vec<Vec<f64>>)> {
+    let limit = |n: f64| -> Result<()> {
+        if n > 1e8 {
+            bail!("the sweep has {n:.3e} cases; more than 1e8 is refused");
+        }
+        if n > 1e7 && !force {
+            bail!("the sweep has {n:.3e} cases (more than 1e7); pass --force to run it");
+        }
+        Ok(())
+    };
+    match (&s.random, s.grid.is_empty()) {
+        (Some(_), false) => bail!("a sweep has either [grid] or [random], not both"),
+        (None, true) => bail!("the sweep has no [grid] and no [random] section: nothing to vary"),
+        (None, false) => {
+            let names: Vec<String> = s.grid.keys().cloned().collect();
+            let mut axes = Vec::new();
+            for (name, spec) in &s.grid {
+                let values = match spec {
+                    GridSpec::List(v) => v.clone(),
+                    GridSpec::Range(r) => {
+                        if r.points < 2 || r.points > 10_000_000 {
+                            bail!(
+                                "grid.{name}.points = {}{}: must be between 2 and 1e7",
+                                r.points,
+                                line_of(src, &format!("grid.{name}"))
+                                    .map(|l| format!(" (line {l})"))
+                                    .unwrap_or_default()
+                            );
+                        }
+                        (0..r.points)
+                            .map(|i| r.from + (r.to - r.from) * i as f64 / (r.points - 1) as f64)
+                            .collect()
+                    }
+                };
+                if values.is_empty() {
+                    bail!("grid.{name} is empty");
+                }
+                if let Some(v) = values.iter().find(|v| !v.is_finite()) {
+                    bail!("grid.{name} has a non-finite value {v}");
+                }
+                axes.push(values);
+            }
+            limit(axes.iter().map(|a| a.len() as f64).product())?;
+            let mut out: Vec<Vec<f64>> = vec![vec![]];
+            for axis in &axes {
+                out = out
+                    .into_iter()
+                    .flat_map(|c| {
+                        axis.iter().map(move |v| {
+                            let mut c = c.clone();
+                            c.push(*v);
+                            c
+                        })
+                    })
+                    .collect();
+            }
+            Ok((names, out))
+        }
+        (Some(r), true) => {
+            if r.samples == 0 {
+                bail!("random.samples must be at least 1");
+            }
+            limit(r.samples as f64)?;
+            let names: Vec<String> = r.parameters.keys().cloned().collect();
+            let mut out = Vec::with_capacity(r.samples.min(10_000_000));
+            for i in 0..r.samples as u64 {
+                let mut row = Vec::with_capacity(names.len());
+                for (j, (name, d)) in r.parameters.iter().enumerate() {
+                    let v = match (d.uniform, d.normal) {
+                        (Some([a, b]), None) if !(a.is_finite() && b.is_finite() && a < b) => {
+                            bail!(
+                                "random.parameters.{name}.uniform = [{a}, {b}]: give [lo, hi] with lo < hi"
+                            )
+                        }
+                        (None, Some([_, sigma])) if !(sigma.is_finite() && sigma >= 0.0) => bail!(
+                            "random.parameters.{name}.normal = [mean, {sigma}]: the standard deviation must be >= 0"
+                        ),
+                        (Some([a, b]), None) => a + (b - a) * unit(r.seed, i, j as u64, 0),
+                        (None, Some([mu, sigma])) => {
+                            let (u1, u2) =
+                                (unit(r.seed, i, j as u64, 0), unit(r.seed, i, j as u64, 1));
+                            mu + sigma
+                                * (-2.0 * u1.ln()).sqrt()
+                                * (2.0 * std::f64::consts::PI * u2).cos()
+                        }
+                        _ => bail!(
+                            "random.parameters.{name}: give exactly one of uniform = [lo, hi] or normal = [mean, sd]"
+                        ),
+                    };
+                    row.push(v);
+                }
+                out.push(row);
+            }
+            Ok((names, out))
+        }
+    }
+}
+
+/// Outcome of one sweep case.
+pub struct CaseResult {
+    /// The case's index in the whole sweep (a shard keeps the global index).
+    pub index: usize,
+    /// Parameter values.
+    pub params: Vec<f64>,
+    /// Metrics, or the error.
+    pub outcome: std::result::Result<serde_json::Value, String>,
+}
+
+/// Run every case on `threads` threads (0: all). Results are in case order, independent of the
+/// thread count; `first` is the global index of `cases[0]` (a shard's offset).
+pub fn run_sweep(
+    base: &toml::Value,
+    base_dir: &Path,
+    names: &[String],
+    cases: &[Vec<f64>],
+    first: usize,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<CaseResult>> {
+    let mut out = Vec::with_capacity(cases.len());
+    run_sweep_streaming(
+        base,
+        base_dir,
+        names,
+        cases,
+        first,
+        threads,
+        progress,
+        |r| {
+            out.push(r);
+            Ok(())
+        },
+    )?;
+    Ok(out)
+}
+
+/// Cases run at once by [`run_sweep_streaming`]: enough to keep every thread busy, few enough
+/// that a sweep's memory does not grow with its size.
+const CHUNK: usize = 1024;
+
+/// Run every case and hand each result to `each`, in case order, as blocks of cases finish:
+/// the sweep's memory is one block's, whatever its size.
+#[allow(clippy::too_many_arguments)]
+pub fn run_sweep_streaming(
+    base: &toml::Value,
+    base_dir: &Path,
+    names: &[String],
+    cases: &[Vec<f64>],
+    first: usize,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+    mut each: impl FnMut(CaseResult) -> Result<()>,
+) -> Result<()> {
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()?;
+    let one = |(k, params): (usize, &Vec<f64>)| -> CaseResult {
+        let outcome = (|| -> Result<serde_json::Value> {
+            let mut v = base.clone();
+            for (n, x) in names.iter().zip(params) {
+                v = with_parameter(&v, n, *x)?;
+            }
+            let s = Scenario::from_value(v)?;
+            let case = s.to_case_in("", base_dir)?;
+            // A long case is streamed (memory independent of its length), a short one kept.
+            let keep = case.config.t_end <= surge::sim::STREAM_AFTER;
+            let (run, am) = run_case(&case, None, keep)?;
+            let mut m = metrics_value(&run.metrics, &run);
+            add_antisurge_metrics_of(&mut m, &case, &run, am)?;
+            Ok(m)
+        })()
+        .map_err(|e| format!("{e:#}"));
+        progress();
+        CaseResult {
+            index: first + k,
+            params: params.clone(),
+            outcome,
+        }
+    };
+    for (c, block) in cases.chunks(CHUNK).enumerate() {
+        let results: Vec<CaseResult> = pool.install(|| {
+            block
+                .par_iter()
+                .enumerate()
+                .with_min_len(8)
+                .map(|(k, p)| one((c * CHUNK + k, p)))
+                .collect()
+        });
+        for r in results {
+            each(r)?;
+        }
+    }
+    Ok(())
+}
+
+/// Every scalar metric of a case's JSON, in a fixed order: the first 21 as before, then the
+/// rest of the run's metrics, then the anti-surge layer's (empty where a case has no lines on
+/// the map). The arrays `final_k` and `faults` are `k1,k2,k3` and `fault_count`.
+const SWEEP_COLUMNS: [&str; 48] = [
+    "final_y",
+    "min_y",
+    "min_y_time",
+    "time_below_surge_line",
+    "settling_time",
+    "overshoot_percent",
+    "ise",
+    "max_gain_change",
+    "valve_saturated_fraction",
+    "min_phi",
+    "surge_detected",
+    "surge_count",
+    "flow_reversal_count",
+    "first_surge_time",
+    "min_surge_margin",
+    "min_surge_margin_api",
+    "phi_oscillation_amplitude",
+    "k1",
+    "k2",
+    "k3",
+    "final_co",
+    "min_y_after_line",
+    "min_y_after_line_time",
+    "surge_line",
+    "min_phi_time",
+    "flow_reversal",
+    "surge",
+    "surge_events",
+    "sll_excursion",
+    "sll_excursion_count",
+    "sustained_surge",
+    "phi_oscillation_period",
+    "final_u",
+    "rhs_evals",
+    "valve_switches",
+    "fault_count",
+    "detected_surges",
+    "first_detection_time",
+    "latched",
+    "latched_at",
+    "min_sll_margin",
+    "min_sll_margin_time",
+    "min_dev",
+    "min_dev_time",
+    "min_speed",
+    "final_speed",
+    "scl_margin_final",
+    "recycle_trips",
+];
+
+/// The sweep as CSV text (empty fields for missing values, never NaN).
+pub fn sweep_csv(names: &[String], results: &[CaseResult]) -> String {
+    let mut out = sweep_csv_header(names);
+    for r in results {
+        out.push_str(&sweep_csv_row(r));
+    }
+    out
+}
+
+/// The sweep CSV's header line: `case`, the parameters, the metrics, `error`.
+pub fn sweep_csv_header(names: &[String]) -> String {
+    let mut out = String::from("case");
+    for n in names {
+        out.push(',');
+        out.push_str(n);
+    }
+    for c in SWEEP_COLUMNS {
+        out.push(',');
+        out.push_str(c);
+    }
+    out.push_str(",error\n");
+    out
+}
+
+/// One case's CSV line (newline included).
+pub fn sweep_csv_row(r: &CaseResult) -> String {
+    let mut out = r.index.to_string();
+    for p in &r.params {
+        out.push_str(&format!(",{p}"));
+    }
+    match &r.outcome {
+        Ok(m) => {
+            for c in SWEEP_COLUMNS {
+                let v = &m[c];
+                out.push(',');
+                match v {
+                    serde_json::Value::Bool(b) => out.push_str(if *b { "1" } else { "0" }),
+                    serde_json::Value::Number(n) => out.push_str(&n.to_string()),
+                    _ => {}
+                }
+            }
+            out.push_str(",\n");
+        }
+        Err(e) => {
+            for _ in SWEEP_COLUMNS {
+                out.push(',');
+            }
+            out.push_str(&format!(",\"{}\"\n", e.replace('"', "'")));
+        }
+    }
+    out
+}
+
+/// The identity of a resolved sweep: FNV-1a (64 bit) over the base scenario as parsed, the
+/// parameter names and every case's values (bit patterns). Shards of one sweep share it; a
+/// shard of another sweep, even with the same columns, does not.
+pub fn sweep_identity(base: &toml::Value, names: &[String], cases: &[Vec<f64>]) -> String {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    let mut eat = |bytes: &[u8]| {
+        for b in bytes {
+            h ^= u64::from(*b);
+            h = h.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    };
+    eat(toml::to_string(base).unwrap_or_default().as_bytes());
+    for n in names {
+        eat(n.as_bytes());
+        eat(&[0]);
+    }
+    eat(&(cases.len() as u64).to_le_bytes());
+    for c in cases {
+        for v in c {
+            eat(&v.to_bits().to_le_bytes());
+        }
+    }
+    format!("{h:016x}")
+}
+
+/// The first line of a shard's CSV: which sweep, which shard, which cases.
+///
+/// ```
+/// use surge_scenario::sweep::{shard_header, ShardHeader};
+/// let line = shard_header(&ShardHeader { sweep: "00ff".into(), k: 2, n: 3, lo: 3, hi: 6, total: 10 });
+/// assert_eq!(line, "# surge sweep 00ff shard 2/3 cases 3..6 of 10\n");
+/// ```
+pub fn shard_header(h: &ShardHeader) -> String {
+    format!(
+        "# surge sweep {} shard {}/{} cases {}..{} of {}\n",
+        h.sweep, h.k, h.n, h.lo, h.hi, h.total
+    )
+}
+
+/// What a shard's first line says.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ShardHeader {
+    /// The sweep's identity ([`sweep_identity`]).
+    pub sweep: String,
+    /// This shard (1-based) of `n`.
+    pub k: usize,
+    /// Shards in all.
+    pub n: usize,
+    /// The first case (global index).
+    pub lo: usize,
+    /// One past the last case.
+    pub hi: usize,
+    /// Cases in the whole sweep.
+    pub total: usize,
+}
+
+impl ShardHeader {
+    /// Read a shard's first line (see [`shard_header`]).
+    pub fn parse(line: &str) -> Option<ShardHeader> {
+        let w: Vec<&str> = line.trim_end().split(' ').collect();
+        if w.len() != 10
+            || w[..3] != ["#", "surge", "sweep"]
+            || w[4] != "shard"
+            || w[6] != "cases"
+            || w[8] != "of"
+        {
+            return None;
+        }
+        let (k, n) = w[5].split_once('/')?;
+        let (lo, hi) = w[7].split_once("..")?;
+        Some(ShardHeader {
+            sweep: w[3].to_string(),
+            k: k.parse().ok()?,
+            n: n.parse().ok()?,
+            lo: lo.parse().ok()?,
+            hi: hi.parse().ok()?,
+            total: w[9].parse().ok()?,
+        })
+    }
+}
+
+/// The cases of shard `k` of `n` (1-based): a contiguous block, the same on every machine.
+///
+/// ```
+/// let (a, b) = surge_scenario::sweep::shard_range(10, 2, 3);
+/// assert_eq!((a, b), (3, 6));
+/// ```
+pub fn shard_range(total: usize, k: usize, n: usize) -> (usize, usize) {
+    (total * (k - 1) / n, total * k / n)
+}
+
+/// A sweep file read and resolved: its base scenario (checked to be a valid case by itself) and
+/// every case's parameter values.
+pub struct Sweep {
+    /// The sweep file as parsed.
+    pub spec: SweepFile,
+    /// The base scenario file.
+    pub base_path: PathBuf,
+    /// The directory the base scenario's own paths (its map) are relative to.
+    pub base_dir: PathBuf,
+    /// The base scenario as parsed TOML (each case sets its parameters on it).
+    pub base: toml::Value,
+    /// The parameters (dotted scenario keys), in column order.
+    pub names: Vec<String>,
+    /// Every case's values, in `names`' order.
+    pub cases: Vec<Vec<f64>>,
+}
+
+impl Sweep {
+    /// Read `file`: the sweep, its base scenario, and the cases (`force` allows more than 1e7).
+    /// Refused: an empty file, a base that is not a valid scenario, a 3-state base, a parameter
+    /// the base's `[machine]` or `[map]` would overwrite, a parameter not in the schema.
+    pub fn read(file: &Path, force: bool) -> Result<Sweep> {
+        let src = crate::read_text(file)?;
+        if src.trim().is_empty() {
+            bail!(
+                "sweep {} is empty: it needs base = \"scenario.toml\" and a [grid] or [random] section",
+                file.display()
+            );
+        }
+        let spec: SweepFile = toml::from_str(&src)
+            .map_err(|e| anyhow!("sweep {}: {}", file.display(), e.to_string().trim_end()))?;
+        let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
+        let base_path = dir.join(&spec.base);
+        let base_src = crate::read_text(&base_path).with_context(|| {
+            format!(
+                "sweep {}: base (line {})",
+                file.display(),
+                line_of(&src, "base").unwrap_or(1)
+            )
+        })?;
+        // The base must be a valid scenario by itself.
+        let base_scenario = Scenario::parse(&base_src)
+            .with_context(|| format!("base scenario {}", base_path.display()))?;
+        let base_dir = base_path
+            .parent()
+            .map(Path::to_path_buf)
+            .unwrap_or_default();
+        base_scenario
+            .to_case_in(&base_src, &base_dir)
+            .with_context(|| format!("base scenario {}", base_path.display()))?;
+        let base: toml::Value = toml::from_str(&base_src)
+            .map_err(|e| anyhow!("base scenario {}: {e}", base_path.display()))?;
+        let (names, cases) =
+            cases(&src, &spec, force).with_context(|| format!("sweep {}", file.display()))?;
+        if base_scenario.model.kind == crate::ModelKindKey::Mg3 {
+            bail!(
+                "sweep {}: sweeps over 3-state (model.kind = \"mg3\") scenarios are not supported yet",
+                file.display()
+            );
+        }
+        // A parameter the machine or the map sets would be overwritten: refuse it.
+        for n in &names {
+            let by_machine = base_scenario.machine.is_some() && n == "model.B";
+            let by_map = base_scenario.map.is_some()
+                && ["model.psi_c0", "model.H", "model.W"].contains(&n.as_str());
+            if by_machine || by_map {
+                bail!(
+                    "sweep {}: parameter {n} is set by the base's [{}]; vary the machine or the map instead",
+                    file.display(),
+                    if by_machine { "machine" } else { "map" }
+                );
+            }
+        }
+        // Fail early on a parameter that is not in the schema.
+        if let Some(first) = cases.first() {
+            let mut v = base.clone();
+            for (n, x) in names.iter().zip(first) {
+                v = with_parameter(&v, n, *x)?;
+            }
+            let _: Scenario = v.try_into().map_err(|e: toml::de::Error| {
+                anyhow!(
+                    "sweep {}: parameter not in the scenario schema: {}",
+                    file.display(),
+                    e.to_string().trim_end()
+                )
+            })?;
+        }
+        Ok(Sweep {
+            spec,
+            base_path,
+            base_dir,
+            base,
+            names,
+            cases,
+        })
+    }
+}

@@ -1,0 +1,210 @@
+//! A run's trajectory by name: the CSV's columns (and Python's `Run`'s signals), written as the
+//! run goes.
+
+use anyhow::{Result, bail};
+use std::path::Path;
+use surge::sim::{LoopResponse, simulate_loop};
+
+/// The trajectory CSV written as the run goes: every `every`-th sample of spacing `dt`, to an
+/// [`OutputFile`](crate::files::OutputFile) (a regular file appears only when complete).
+///
+/// Columns: the loop's signals in model units `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n` (`n` the rotor
+/// speed, 1 = design); with lines on the map the surge-limit and control-line flows at the
+/// current head and the deviation from the control line, `sll_phi,scl_phi,dev`; with a machine
+/// the same run in SI, `t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr` and `speed_rpm` where the design
+/// speed is known.
+pub struct TrajectoryCsv {
+    out: crate::files::OutputFile,
+    dt: f64,
+    every: u64,
+    i: u64,
+    io_error: Option<std::io::Error>,
+    streamed: bool,
+    columns: CsvColumns,
+    /// The detector's surge times (they shift the control line).
+    detections: Vec<f64>,
+}
+
+/// The signals of a run's trajectory, by name: the loop's, the lines on the map's and the SI
+/// ones (what the CSV's columns and Python's `Run` carry).
+#[derive(Clone, Default)]
+pub struct CsvColumns {
+    /// The lines on the map (the SLL, SCL and DEV columns).
+    pub lines: Option<std::sync::Arc<surge::control::SurgeLines>>,
+    /// The machine (the SI columns).
+    pub machine: Option<surge::machine::Machine>,
+    /// Its design speed [rpm] (the `speed_rpm` column).
+    pub rpm: Option<f64>,
+}
+
+impl CsvColumns {
+    /// The columns of a case.
+    pub fn of(case: &crate::Case) -> CsvColumns {
+        CsvColumns {
+            lines: case.lines.clone(),
+            machine: case.machine,
+            rpm: case.design_rpm,
+        }
+    }
+
+    /// The header line (without its newline).
+    pub fn header(&self) -> String {
+        let mut h = String::from("t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n");
+        if self.lines.is_some() {
+            h.push_str(",sll_phi,scl_phi,dev");
+        }
+        if self.machine.is_some() {
+            h.push_str(",t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr");
+            if self.rpm.is_some() {
+                h.push_str(",speed_rpm");
+            }
+        }
+        h
+    }
+
+    /// One row's values, in the header's order.
+    pub fn row(&self, s: &surge::sim::LoopSample, surges: u32, row: &mut Vec<f64>) {
+        row.clear();
+        row.extend_from_slice(&[
+            s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.n,
+        ]);
+        if let Some(l) = &self.lines {
+            row.extend_from_slice(&[
+                l.sll_flow(s.psi),
+                l.scl_flow(s.psi, surges),
+                l.dev(s.phi, s.psi, surges),
+            ]);
+        }
+        if let Some(m) = &self.machine {
+            row.extend_from_slice(&[
+                m.model_time_to_seconds(s.t),
+                m.phi_to_mass_flow(s.d),
+                m.phi_to_mass_flow(s.co),
+                m.phi_to_mass_flow(s.y),
+                m.phi_to_mass_flow(s.phi),
+                m.psi_to_pressure_ratio(s.psi),
+            ]);
+            if let Some(rpm) = self.rpm {
+                row.push(rpm * s.n);
+            }
+        }
+    }
+}
+
+impl TrajectoryCsv {
+    /// Start the CSV at `path` with its header: every `every`-th sample of spacing `dt`.
+    pub fn create(path: &Path, dt: f64, every: u64, columns: CsvColumns) -> Result<TrajectoryCsv> {
+        use std::io::Write as _;
+        let mut out = crate::files::OutputFile::create(path)?;
+        writeln!(out, "{}", columns.header())?;
+        Ok(TrajectoryCsv {
+            out,
+            dt,
+            every,
+            i: 0,
+            io_error: None,
+            streamed: false,
+            columns,
+            detections: vec![],
+        })
+    }
+
+    /// Finish: the file appears whole, or the first write error is returned.
+    pub fn commit(self, path: &Path) -> Result<()> {
+        if let Some(e) = self.io_error {
+            bail!("cannot write {}: {e}", path.display());
+        }
+        self.out.commit()
+    }
+}
+
+impl surge::sim::SampleObserver for TrajectoryCsv {
+    fn dt(&self) -> f64 {
+        self.dt
+    }
+    fn wants(&self, index: usize) -> bool {
+        index as u64 % self.every == 0
+    }
+    fn first_pass(&mut self, detections: &[surge::sim::DetectedSurge], _latched_at: Option<f64>) {
+        self.detections = detections.iter().map(|d| d.t).collect();
+    }
+    fn sample(&mut self, s: &surge::sim::LoopSample) -> surge::Result<()> {
+        use std::io::Write as _;
+        // A streamed run hands only the wanted samples (`wants`); a kept run hands them all.
+        let keep = self.streamed || self.i % self.every == 0;
+        self.i += 1;
+        if !keep || self.io_error.is_some() {
+            return Ok(());
+        }
+        let surges = self.detections.iter().filter(|t| **t <= s.t).count() as u32;
+        let mut row = Vec::with_capacity(24);
+        self.columns.row(s, surges, &mut row);
+        if row.iter().any(|v| !v.is_finite()) {
+            return Err(surge::SurgeError::NonFiniteState { t: s.t });
+        }
+        let mut line = String::with_capacity(320);
+        for (k, v) in row.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            line.push_str(&v.to_string());
+        }
+        line.push('\n');
+        if let Err(e) = self.out.write_all(line.as_bytes()) {
+            self.io_error = Some(e);
+        }
+        Ok(())
+    }
+}
+
+/// A run and its anti-surge metrics: kept whole where a plot needs its trajectory, streamed
+/// (memory independent of its length) otherwise; the CSV written as it goes either way.
+pub fn run_case(
+    case: &crate::Case,
+    csv: Option<(&Path, f64, u64)>,
+    keep: bool,
+) -> Result<(LoopResponse, Option<surge::sim::AntiSurgeMetrics>)> {
+    use surge::sim::SampleObserver as _;
+    let mut writer = csv
+        .map(|(p, dt, every)| TrajectoryCsv::create(p, dt, every, CsvColumns::of(case)))
+        .transpose()?;
+    let t_end = case.config.t_end;
+    let mut am = case
+        .lines
+        .as_deref()
+        .map(|l| surge::sim::AntiSurgeSampler::new(l, t_end, ANTISURGE_POINTS));
+    let run = if keep {
+        let run = simulate_loop(&case.config, &case.controller)?;
+        if let Some(w) = &mut writer {
+            w.first_pass(&run.detections, run.latched_at);
+            let dt = w.dt();
+            run.for_each_sample(dt, |s| w.sample(s))?;
+        }
+        if let Some(a) = &mut am {
+            a.first_pass(&run.detections, run.latched_at);
+            run.for_each_sample(a.dt(), |s| {
+                a.take(s);
+                Ok(())
+            })?;
+        }
+        run
+    } else {
+        let mut observers: Vec<&mut dyn surge::sim::SampleObserver> = Vec::new();
+        if let Some(w) = &mut writer {
+            w.streamed = true;
+            observers.push(w);
+        }
+        if let Some(a) = &mut am {
+            observers.push(a);
+        }
+        surge::sim::simulate_loop_streamed(&case.config, &case.controller, &mut observers)?
+    };
+    if let (Some(w), Some((p, _, _))) = (writer, csv) {
+        w.commit(p)?;
+    }
+    let am = am.map(|a| a.finish(&run.last));
+    Ok((run, am))
+}
+
+/// The grid of the anti-surge metrics (intervals over the run).
+pub const ANTISURGE_POINTS: usize = 4000;

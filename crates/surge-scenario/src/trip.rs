@@ -1,0 +1,102 @@
+//! The emergency-shutdown (trip) study of a scenario, as JSON.
+
+use crate::Scenario;
+use anyhow::{Result, anyhow};
+use serde_json::json;
+use surge::sim::{TripBracket, TripStudyOptions, trip_study};
+
+/// A bracket's ends in physical units, where the scenario has a machine: the stroke in seconds,
+/// the inertia in kg m² (with `shaft.tip_radius`).
+pub type Physical<'a> = &'a dyn Fn(&str, f64) -> Option<(f64, &'static str)>;
+
+/// The margin convention in words.
+pub fn convention_name(c: surge::control::MarginConvention) -> &'static str {
+    match c {
+        surge::control::MarginConvention::OfSurgeFlow => "(Q − Q_s)/Q_s",
+        surge::control::MarginConvention::OfOperatingFlow => "(Q − Q_s)/Q",
+    }
+}
+
+/// A bracket's ends in physical units, where the scenario has a machine: the stroke in seconds,
+/// the inertia in kg m² (with the shaft's tip radius).
+pub fn physical(
+    machine: Option<&surge::machine::Machine>,
+    tip_radius: Option<f64>,
+) -> impl Fn(&str, f64) -> Option<(f64, &'static str)> + '_ {
+    move |parameter, v| {
+        let m = machine?;
+        match parameter {
+            "valve.open_time" => Some((m.model_time_to_seconds(v), "s")),
+            "shaft.inertia" => Some((m.inertia_kg_m2(v, tip_radius?), "kg m²")),
+            _ => None,
+        }
+    }
+}
+
+/// Run the trip study of a scenario and return its JSON (for the Python package).
+pub fn trip_study_json(
+    scenario: &Scenario,
+    src: &str,
+    dir: &std::path::Path,
+    opts: &TripStudyOptions,
+) -> Result<serde_json::Value> {
+    let case = scenario.to_case_in(src, dir)?;
+    let lines = case
+        .lines
+        .clone()
+        .ok_or_else(|| anyhow!("a trip study needs [shaft] on the coupled plant"))?;
+    let phys = physical(
+        case.machine.as_ref(),
+        scenario.shaft.as_ref().and_then(|s| s.tip_radius),
+    );
+    let study = trip_study(&case.config, &case.controller, &lines, opts)
+        .map_err(|e| crate::locate_error(src, e))?;
+    Ok(trip_json(
+        &study,
+        &lines,
+        "scenario",
+        scenario.name.as_deref(),
+        &phys,
+    ))
+}
+
+/// The JSON of a trip study (what `surge study trip --json` prints and the Python package
+/// returns).
+pub fn trip_json(
+    study: &surge::sim::TripStudy,
+    lines: &surge::control::SurgeLines,
+    label: &str,
+    name: Option<&str>,
+    phys: Physical<'_>,
+) -> serde_json::Value {
+    let strip = |b: &TripBracket| {
+        let physical = b.bracket.and_then(|(safe, surges)| {
+            let (a, unit) = phys(b.parameter, safe)?;
+            Some(json!({"bracket": [a, phys(b.parameter, surges)?.0], "unit": unit}))
+        });
+        json!({
+            "parameter": b.parameter, "range": b.range, "bracket": b.bracket,
+            "physical": physical,
+            "note": b.note, "runs": b.runs,
+            "failed_runs": b.failed_runs.iter().map(|(v, why)| json!({"value": v, "reason": why})).collect::<Vec<_>>(),
+            "ends": b.ends.as_ref().map(|(s, u)| json!({
+                "safe": {"value": s.value, "surge": s.surged, "surged": s.surged, "sll_excursion": s.sll_excursion, "min_sll_margin": s.min_sll_margin},
+                "surges": {"value": u.value, "surge": u.surged, "surged": u.surged, "sll_excursion": u.sll_excursion, "detected_surges": u.detected_surges, "first_detection_time": u.first_detection_time, "min_sll_margin": u.min_sll_margin},
+            })),
+        })
+    };
+    let b = &study.baseline;
+    json!({
+        "scenario": label, "name": name, "runs": study.runs,
+        "baseline": {
+            "surge": b.surged, "surged": b.surged, "sll_excursion": b.sll_excursion,
+            "unsafe": b.unsafe_run, "failed": b.failed, "detected_surges": b.detected_surges,
+            "first_detection_time": b.first_detection_time,
+            "min_sll_margin": b.min_sll_margin, "min_sll_margin_time": b.min_sll_margin_time,
+            "min_speed": b.min_speed, "margin_convention": lines.convention,
+        },
+        "open_time": strip(&study.open_time),
+        "capacity": strip(&study.capacity),
+        "inertia": strip(&study.inertia),
+    })
+}
