@@ -404,8 +404,7 @@ fn execute_scenario(
 ) -> PyResult<Run> {
     let dir = dir.to_path_buf();
     let out = py.detach(move || -> anyhow::Result<Run> {
-        let (case, run, summary) =
-            surge_scenario::run::run_scenario(&scenario, &src, &dir)?;
+        let (case, run, summary) = surge_scenario::run::run_scenario(&scenario, &src, &dir)?;
         let t_end = case.config.t_end;
         if t_end / dt > 5e7 {
             anyhow::bail!(
@@ -875,10 +874,9 @@ fn sweep<'py>(
 
 fn machine_from(kw: &Bound<'_, PyDict>) -> PyResult<surge::machine::Machine> {
     let v = to_toml(kw, "machine")?;
-    let section: surge_scenario::MachineSection =
-        v.try_into().map_err(|e: toml::de::Error| {
-            ScenarioError::new_err(format!("machine: {}", e.to_string().trim_end()))
-        })?;
+    let section: surge_scenario::MachineSection = v.try_into().map_err(|e: toml::de::Error| {
+        ScenarioError::new_err(format!("machine: {}", e.to_string().trim_end()))
+    })?;
     section.build("").map_err(any_err)
 }
 
