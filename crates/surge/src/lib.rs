@@ -32,6 +32,7 @@ pub mod error;
 pub mod machine;
 pub mod map;
 pub mod model;
+pub mod network;
 pub mod ode;
 pub mod sim;
 pub mod validation;

@@ -57,6 +57,12 @@ pub struct CoupledPlant {
     /// `delta`). 0: the square root down to zero, whose slope grows without bound there and
     /// makes the run stiff while the plenum pressure sits just above the back pressure.
     pub check_valve_laminar: f64,
+    /// The piping around the compressor as a network of volumes and links (docs/model.md §16) in
+    /// place of the one plenum, throttle and check valve: the discharge volume's pressure is the
+    /// loop's `psi`, its other volumes, ducts and check-valve discs states of their own; the
+    /// recycle valve is the network's `Recycle` link. `B` is the machine's, for the plenum volume
+    /// `V_p` the volumes are measured in.
+    pub network: Option<crate::network::Network>,
 }
 
 impl Default for CoupledPlant {
@@ -70,6 +76,7 @@ impl Default for CoupledPlant {
             shaft: None,
             back_pressure: 0.0,
             check_valve_laminar: 0.0,
+            network: None,
         }
     }
 }
@@ -321,6 +328,27 @@ impl LoopConfig {
                     "applies to the check valve of the industrial plant (a back pressure, a shaft or an industrial valve)",
                 ));
             }
+            if let Some(net) = &p.network {
+                if p.back_pressure != 0.0 {
+                    return Err(SurgeError::invalid(
+                        "plant.back_pressure",
+                        p.back_pressure,
+                        "with a network the process pressure is its sink's (network.volumes)",
+                    ));
+                }
+                if self.actuator.is_some() {
+                    return Err(SurgeError::InvalidData {
+                        name: "actuator".into(),
+                        reason: "a valve actuator of your own is not run on a network yet".into(),
+                    });
+                }
+                if !net.has_recycle() && self.valve.open_time.is_some() {
+                    return Err(SurgeError::InvalidData {
+                        name: "valve".into(),
+                        reason: "the network has no recycle link for the valve to act on".into(),
+                    });
+                }
+            }
             if self.is_industrial() && p.measure != Measurement::Duct {
                 return Err(SurgeError::InvalidData {
                     name: "plant.measure".into(),
@@ -397,6 +425,7 @@ impl LoopConfig {
             Plant::Custom(_) => true,
             Plant::Coupled(p) => {
                 p.shaft.is_some()
+                    || p.network.is_some()
                     || p.back_pressure != 0.0
                     || !self.valve.is_paper()
                     || self.actuator.is_some()

@@ -374,8 +374,9 @@ pub(crate) struct RawRun {
 
 /// Run the loop at the width its controller and plant need.
 fn run_at_width<K: Controller>(cfg: &LoopConfig, controller: &K, keep: Keep<'_>) -> Result<RawRun> {
-    match loop_width(controller.states(), has_shaft(cfg))? {
+    match loop_width(controller.states(), has_shaft(cfg), has_network(cfg))? {
         CORE_STATES => run_loop::<K, CORE_STATES>(cfg, controller, keep),
+        NETWORK_WIDTH => run_loop::<K, NETWORK_WIDTH>(cfg, controller, keep),
         SHAFT_STATES => run_loop::<K, SHAFT_STATES>(cfg, controller, keep),
         _ => run_loop::<K, LOOP_STATES>(cfg, controller, keep),
     }
@@ -426,6 +427,9 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 .into_iter()
                 .flatten()
                 .flatten()
+                .chain(p.network.as_ref().map_or(vec![], |n| {
+                    n.breakpoints(p.shaft.as_ref().and_then(|s| s.drive.trip_time))
+                }))
                 .collect(),
             Plant::Paper | Plant::Custom(_) => vec![],
         })

@@ -6,12 +6,21 @@ use super::config::Plant;
 use super::system::{Evaluated, Layout, LoopSystem, X, YM, controller_states};
 use super::trajectory::LoopSample;
 use crate::control::{Controller, Signals, ValveMode};
+use crate::network::NETWORK_STATES;
 
 /// The process outflow through the check valve at a pressure difference `dp` over it:
 /// `g sqrt(dp)`, laminar below `laminar` (see [`CoupledPlant::check_valve_laminar`](super::CoupledPlant::check_valve_laminar)), none
 /// when `dp <= 0`.
+///
+/// ```
+/// use surge::sim::check_valve_flow;
+/// assert_eq!(check_valve_flow(2.0, 0.25, 0.0), 1.0);
+/// assert_eq!(check_valve_flow(2.0, -0.25, 0.0), 0.0);
+/// // Laminar below 0.01: half the difference passes 2 sqrt(0.01) · 0.5 · 2.5/2.
+/// assert!((check_valve_flow(2.0, 0.005, 0.01) - 0.125).abs() < 1e-15);
+/// ```
 #[inline]
-pub(crate) fn check_valve_flow(g: f64, dp: f64, laminar: f64) -> f64 {
+pub fn check_valve_flow(g: f64, dp: f64, laminar: f64) -> f64 {
     if dp <= 0.0 {
         0.0
     } else if dp >= laminar {
@@ -38,17 +47,11 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         };
         // With a shaft the speed is a state and the process throttle keeps the opening it had
         // at the start speed; otherwise the speed follows its profile.
-        let (n, n_throttle) = match &plant.shaft {
-            Some(_) => (
-                s.get(Layout::<N>::SPEED).copied().unwrap_or(plant.speed0),
-                plant.speed0,
-            ),
-            None => {
-                let n = plant.speed_at(t).0;
-                (n, n)
-            }
-        };
+        let (n, n_throttle) = self.speeds(t, s, plant);
         let family = &plant.characteristic;
+        if let Some(net) = &plant.network {
+            return self.evaluate_network(t, s, plant, net, (n, n_throttle));
+        }
         let b = plant.b; // speed enters once: through the fan-law family, B stays B_0
         let psi_c = family.eval(phi, n).0;
         let pb = plant.back_pressure;
@@ -85,8 +88,108 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 n,
                 rates: [dphi, dpsi, dn, dgov],
                 open_valve: esd_open,
+                net: [0.0; NETWORK_STATES],
             },
         )
+    }
+
+    /// The coupled plant on a network (docs/model.md §16): the network's balances in place of
+    /// the plenum's; what the controller and the metrics see is the compressor's operating point
+    /// (its flow and its pressure rise).
+    #[inline(never)]
+    fn evaluate_network(
+        &self,
+        t: f64,
+        s: &[f64; N],
+        plant: &super::CoupledPlant,
+        net: &crate::network::Network,
+        (n, n_throttle): (f64, f64),
+    ) -> Evaluated {
+        let (d, r, _, mode) = self.inputs(t, s);
+        let phi = s[Layout::<N>::PHI];
+        let p = self.network_point(t, s, plant, net, (n, n_throttle));
+        let esd_open = plant
+            .shaft
+            .as_ref()
+            .and_then(|sh| sh.drive.recycle_open_time())
+            .is_some_and(|t_open| t >= t_open);
+        let (dn, dgov) = match &plant.shaft {
+            Some(sh) => {
+                let gov = s.get(Layout::<N>::GOV).copied().unwrap_or(0.0);
+                let tc = sh.compressor_torque(phi, p.psi_c, n);
+                let td = sh.drive_torque(t, n, plant.speed0, gov, self.td0);
+                (sh.speed_rate(td, tc, n), plant.speed0 - n)
+            }
+            None => (0.0, 0.0),
+        };
+        self.duct_measured(
+            t,
+            s,
+            DuctPoint {
+                d,
+                r,
+                mode,
+                co: p.recycle,
+                phi,
+                psi: p.rise,
+                n,
+                rates: [p.dphi, p.dpsi, dn, dgov],
+                open_valve: esd_open,
+                net: p.own_rates,
+            },
+        )
+    }
+
+    /// The network's pressures, flows and rates at `(t, s)` at the speed `n` (the throttle's
+    /// opening at `n_throttle`).
+    pub(crate) fn network_point(
+        &self,
+        t: f64,
+        s: &[f64; N],
+        plant: &super::CoupledPlant,
+        net: &crate::network::Network,
+        (n, n_throttle): (f64, f64),
+    ) -> crate::network::NetworkPoint {
+        let cfg = self.cfg;
+        let (d, _, x, mode) = self.inputs(t, s);
+        let family = &plant.characteristic;
+        let psi_d = family.eval(d, n_throttle).0;
+        let g = d / (psi_d - net.sink_pressure()).max(1e-12).sqrt();
+        let none = [0.0; NETWORK_STATES];
+        let own: &[f64] = if Layout::<N>::NETWORK {
+            &s[Layout::<N>::NET0..Layout::<N>::NET0 + NETWORK_STATES]
+        } else {
+            &none
+        };
+        let at = crate::network::NetworkInputs {
+            t,
+            phi: s[Layout::<N>::PHI],
+            psi: s[Layout::<N>::PSI],
+            own,
+            b: plant.b,
+            throttle: g,
+            trip: plant.shaft.as_ref().and_then(|sh| sh.drive.trip_time),
+            laminar: plant.check_valve_laminar,
+        };
+        net.evaluate(
+            &at,
+            |q| family.eval(q, n).0,
+            |dp| cfg.recycle_flow(mode, x, dp),
+        )
+    }
+
+    /// The speed at `(t, s)` and the speed the process throttle's opening is set at.
+    pub(crate) fn speeds(&self, t: f64, s: &[f64; N], plant: &super::CoupledPlant) -> (f64, f64) {
+        match &plant.shaft {
+            Some(_) => (
+                s.get(Layout::<N>::SPEED).copied().unwrap_or(plant.speed0),
+                plant.speed0,
+            ),
+            None => {
+                let n = plant.speed_at(t).0;
+                (n, n)
+            }
+        }
     }
 
     /// The upstream flow, the reference, the valve's position and its mode at `(t, s)`.
@@ -123,6 +226,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 n: 1.0,
                 rates: [rates[0], rates[1], 0.0, 0.0],
                 open_valve: false,
+                net: [0.0; NETWORK_STATES],
             },
         )
     }
@@ -206,6 +310,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             },
             dn,
             dgov,
+            net: p.net,
         }
     }
 
@@ -233,6 +338,8 @@ struct DuctPoint {
     rates: [f64; 4],
     /// The shutdown logic holds the valve open.
     open_valve: bool,
+    /// The rates of a network's own states.
+    net: [f64; NETWORK_STATES],
 }
 
 #[cfg(test)]

@@ -39,7 +39,39 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
                 s[Layout::<N>::SPEED] = n0;
             }
             // At rest: psi = psi_c(phi), phi = g(d0) sqrt(psi) + co. Zero start: phi = psi = 0.
-            if zero {
+            if let Some(net) = &p.network {
+                if zero {
+                    return Err(SurgeError::InvalidData {
+                        name: "start".into(),
+                        reason: "a network starts at rest (start = \"rest\")".into(),
+                    });
+                }
+                let psi_at = |phi: f64| p.characteristic.eval(phi, n0).0;
+                let pb = net.sink_pressure();
+                let psi_d = psi_at(d0);
+                if !(psi_d > pb) || !(d0 > 0.0) {
+                    return Err(SurgeError::invalid(
+                        "d0",
+                        d0,
+                        "the network needs a positive start flow on the characteristic (above the process sink's pressure)",
+                    ));
+                }
+                let g = d0 / (psi_d - pb).sqrt();
+                let mode = cfg.valve.mode_of(0.0);
+                let rest = net.rest(p.b, g, p.check_valve_laminar, d0, psi_at, |dp| {
+                    cfg.recycle_flow(mode, 0.0, dp)
+                })?;
+                s[Layout::<N>::PHI] = rest.phi;
+                s[Layout::<N>::PSI] = rest.psi;
+                if Layout::<N>::NETWORK {
+                    let k = crate::network::NETWORK_STATES;
+                    s[Layout::<N>::NET0..Layout::<N>::NET0 + k].copy_from_slice(&rest.own);
+                }
+                if let Some(sh) = &p.shaft {
+                    td0 = sh.compressor_torque(rest.phi, rest.psi_c, n0) + sh.load_torque(n0);
+                }
+                rest.phi
+            } else if zero {
                 0.0
             } else {
                 let psi_at = |phi: f64| p.characteristic.eval(phi, n0).0;

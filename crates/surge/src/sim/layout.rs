@@ -13,6 +13,9 @@ const NARROW_SLOTS: usize = 6;
 pub(crate) const CORE_STATES: usize = C0 + NARROW_SLOTS + 2;
 /// A narrow loop with a shaft: `[.., phi, psi, N, ∫(N_0 − N)]`.
 pub(crate) const SHAFT_STATES: usize = CORE_STATES + 2;
+/// A narrow loop with a network: `[.., phi, psi, N, ∫(N_0 − N), n_0..n_8]` (the network's own
+/// states: its volumes besides the discharge, its ducts' flows, its check valves' discs).
+pub(crate) const NETWORK_WIDTH: usize = SHAFT_STATES + crate::network::NETWORK_STATES;
 pub(crate) const X: usize = 0;
 pub(crate) const YM: usize = 1;
 pub(crate) const YMD: usize = 2;
@@ -39,10 +42,33 @@ impl<const N: usize> Layout<N> {
     pub const GOV: usize = Self::SPEED + 1;
     /// Whether the layout has the shaft's two states.
     pub const SHAFT: bool = N > Self::GOV;
+    /// Where a network's own states start: after the shaft's in a network loop; in storage
+    /// ([`LOOP_STATES`]) in the controller slots a narrow controller leaves free (a network runs
+    /// controllers of at most 6 states).
+    pub const NET0: usize = if N == LOOP_STATES {
+        C0 + NARROW_SLOTS
+    } else {
+        Self::GOV + 1
+    };
+    /// Whether the layout carries a network's states.
+    pub const NETWORK: bool = N == NETWORK_WIDTH || N == LOOP_STATES;
 }
 
+const _: () = assert!(NETWORK_WIDTH != LOOP_STATES);
+const _: () = assert!(NARROW_SLOTS + crate::network::NETWORK_STATES <= MAX_CONTROLLER_STATES);
+
 /// The loop width for a controller with `states` states: narrow when it fits.
-pub(crate) fn loop_width(states: usize, shaft: bool) -> Result<usize> {
+pub(crate) fn loop_width(states: usize, shaft: bool, network: bool) -> Result<usize> {
+    if network {
+        if states > NARROW_SLOTS {
+            return Err(SurgeError::invalid(
+                "controller states",
+                states as f64,
+                format!("a controller on a network may carry at most {NARROW_SLOTS} states"),
+            ));
+        }
+        return Ok(NETWORK_WIDTH);
+    }
     if states > MAX_CONTROLLER_STATES {
         return Err(SurgeError::invalid(
             "controller states",

@@ -358,7 +358,13 @@ pub fn linearize_loop<K: Controller>(
             reason: "an adaptive controller has no single linear model (its gains are states that move with the error); linearise the open loop, or a fixed-gain controller".into(),
         });
     }
-    match loop_width(controller.states(), has_shaft(cfg))? {
+    if matches!(&cfg.plant, Plant::Coupled(p) if p.network.is_some()) {
+        return Err(SurgeError::InvalidData {
+            name: "network".into(),
+            reason: "a network plant is not linearised yet".into(),
+        });
+    }
+    match loop_width(controller.states(), has_shaft(cfg), false)? {
         CORE_STATES => linearize_at::<K, CORE_STATES>(cfg, controller, closure),
         SHAFT_STATES => linearize_at::<K, SHAFT_STATES>(cfg, controller, closure),
         _ => linearize_at::<K, LOOP_STATES>(cfg, controller, closure),

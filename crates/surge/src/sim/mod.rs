@@ -32,6 +32,7 @@ pub use driver::{
     simulate_loop_measured, simulate_loop_streamed,
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
+pub use industrial_plant::check_valve_flow;
 pub use layout::LOOP_STATES;
 pub use linearize::{
     LoopClosure, OperatingPoint, SignalUnits, StateSpace, linearize_loop, linearize_stall_model,

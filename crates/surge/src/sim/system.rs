@@ -90,6 +90,8 @@ pub(crate) struct Evaluated {
     pub xdot: f64,
     pub dn: f64,
     pub dgov: f64,
+    /// The rates of a network's own states.
+    pub net: [f64; crate::network::NETWORK_STATES],
 }
 
 impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
@@ -281,6 +283,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             xdot: 0.0,
             dn: 0.0,
             dgov: 0.0,
+            net: [0.0; crate::network::NETWORK_STATES],
         }
     }
 }
@@ -384,6 +387,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         if Layout::<N>::SHAFT {
             ds[Layout::<N>::SPEED] = ev.dn;
             ds[Layout::<N>::GOV] = ev.dgov;
+        }
+        if N == NETWORK_WIDTH {
+            ds[Layout::<N>::NET0..Layout::<N>::NET0 + crate::network::NETWORK_STATES]
+                .copy_from_slice(&ev.net);
         }
     }
 

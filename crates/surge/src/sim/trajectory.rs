@@ -132,6 +132,10 @@ pub(crate) fn widen<const N: usize>(seg: &DenseSegment<N>) -> DenseSegment<LOOP_
             o[W::SPEED] = a[Layout::<N>::SPEED];
             o[W::GOV] = a[Layout::<N>::GOV];
         }
+        if Layout::<N>::NETWORK {
+            let k = crate::network::NETWORK_STATES;
+            o[W::NET0..W::NET0 + k].copy_from_slice(&a[Layout::<N>::NET0..Layout::<N>::NET0 + k]);
+        }
         o
     };
     DenseSegment {
@@ -173,6 +177,10 @@ pub(crate) fn stored_system<'a, K: Controller + ?Sized>(
 
 pub(crate) fn has_shaft(cfg: &LoopConfig) -> bool {
     matches!(&cfg.plant, Plant::Coupled(p) if p.shaft.is_some())
+}
+
+pub(crate) fn has_network(cfg: &LoopConfig) -> bool {
+    matches!(&cfg.plant, Plant::Coupled(p) if p.network.is_some())
 }
 
 /// The end of a run without its trajectory or metrics (the fast path of benchmarks and sweeps
@@ -251,7 +259,7 @@ impl LoopResponse {
         }
     }
 
-    /// Every signal at one time `t` of the run (clamped to the run).
+    /// The signals at time `t` (any time within the run).
     pub fn sample_at(&self, t: f64) -> Result<LoopSample> {
         let (cfg, controller) = (&*self.config, &*self.controller);
         self.require_kept()?;
@@ -267,5 +275,35 @@ impl LoopResponse {
         let t = t.clamp(ls.seg.t0, ls.seg.t1);
         let sys = stored_system(cfg, controller, ls, self.drive_torque0);
         Ok(sys.evaluate(t, &ls.seg.eval(t)).sample)
+    }
+
+    /// A network plant's pressures and flows at time `t` (`None` without a network).
+    pub fn network_at(&self, t: f64) -> Result<Option<crate::network::NetworkPoint>> {
+        let Plant::Coupled(plant) = &self.config.plant else {
+            return Ok(None);
+        };
+        let Some(net) = &plant.network else {
+            return Ok(None);
+        };
+        self.require_kept()?;
+        require_finite("t", t)?;
+        let k = self
+            .segments
+            .partition_point(|s| s.seg.t1 < t)
+            .min(self.segments.len().saturating_sub(1));
+        let ls = self.segments.get(k).ok_or(SurgeError::InvalidData {
+            name: "run".into(),
+            reason: "no steps".into(),
+        })?;
+        let t = t.clamp(ls.seg.t0, ls.seg.t1);
+        let sys = stored_system(&self.config, self.controller.as_ref(), ls, self.drive_torque0);
+        let s = ls.seg.eval(t);
+        Ok(Some(sys.network_point(
+            t,
+            &s,
+            plant,
+            net,
+            sys.speeds(t, &s, plant),
+        )))
     }
 }

@@ -9,6 +9,7 @@ mod faults;
 mod linearize;
 mod loop_parts;
 mod maps;
+mod network;
 mod ode;
 mod properties;
 mod real_maps;
