@@ -763,6 +763,14 @@ pub struct TripArgs {
     /// `[machine]` and `shaft.tip_radius` the bracket is also given in kg m²).
     #[arg(long, value_parser = search_range)]
     pub inertia: Option<SearchRange>,
+    /// On a network: the recycle line volume's range `LO,HI` as `V/V_p` (default: a tenth to ten
+    /// times the scenario's).
+    #[arg(long, value_parser = search_range)]
+    pub recycle_volume: Option<SearchRange>,
+    /// On a network: the check valve's closing-time range `LO,HI` in model time (default: a
+    /// hundredth to ten times the scenario's).
+    #[arg(long, value_parser = search_range)]
+    pub check_closing_time: Option<SearchRange>,
     /// Bisection steps per parameter (1–30).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=30))]
     pub iterations: u32,

@@ -25,6 +25,7 @@ pub mod files;
 mod industrial;
 pub mod linear;
 mod machine_map;
+pub mod network;
 pub mod quantities;
 pub mod run;
 pub mod schema;
@@ -103,6 +104,11 @@ pub struct Scenario {
     /// A flow transmitter between the plant and the controller (a span or zero error).
     #[serde(default)]
     pub sensor: Option<SensorSection>,
+    /// The piping as a network of named volumes and links in place of the one plenum (coupled
+    /// plant, duct measurement): suction and discharge volumes, check valve, recycle line with
+    /// its cooler, hot-gas bypass, blow-off.
+    #[serde(default)]
+    pub network: Option<network::NetworkSection>,
     /// Expected results, checked after the run: `metric = [lo, hi]`, `metric = true|false` or
     /// `metric = "text"` (e.g. `end_state = "stable"`), for any metric of the run's JSON summary.
     #[serde(default)]
@@ -744,6 +750,29 @@ pub struct Case {
     pub design_rpm: Option<f64>,
 }
 
+/// A TOML error on one line: its message, the table it is in, and its line in `src`.
+pub fn toml_error(e: &toml::de::Error, src: &str) -> anyhow::Error {
+    let msg = e.message().trim();
+    let full = e.to_string();
+    let table = full
+        .lines()
+        .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')));
+    let line = e
+        .span()
+        .filter(|s| s.start <= src.len())
+        .map(|s| src[..s.start].matches('\n').count() + 1)
+        .or_else(|| table.and_then(|t| line_of(src, t)))
+        .or_else(|| {
+            let header = format!("[{}]", table?);
+            src.lines().position(|l| l.trim() == header).map(|i| i + 1)
+        });
+    anyhow!(
+        "{msg}{}{}",
+        table.map(|t| format!(" in `{t}`")).unwrap_or_default(),
+        line.map(|l| format!(" (line {l})")).unwrap_or_default()
+    )
+}
+
 fn at_line(src: &str, key: &str) -> String {
     line_of(src, key)
         .map(|l| format!(" (line {l})"))
@@ -764,13 +793,12 @@ impl Scenario {
                 let given = given_keys(&value);
                 let mut s: Scenario = value
                     .try_into()
-                    .map_err(|e: toml::de::Error| anyhow!("{}", e.to_string().trim_end()))?;
+                    .map_err(|e: toml::de::Error| toml_error(&e, src))?;
                 s.given = given;
                 return Ok(s);
             }
         }
-        let mut s: Scenario =
-            toml::from_str(src).map_err(|e| anyhow!("{}", e.to_string().trim_end()))?;
+        let mut s: Scenario = toml::from_str(src).map_err(|e| toml_error(&e, src))?;
         if let Ok(table) = src.parse::<toml::Table>() {
             s.given = table_keys(&table);
         }
@@ -783,7 +811,7 @@ impl Scenario {
         let given = given_keys(&v);
         let mut s: Scenario = v
             .try_into()
-            .map_err(|e: toml::de::Error| anyhow!("{}", e.to_string().trim_end()))?;
+            .map_err(|e: toml::de::Error| toml_error(&e, ""))?;
         s.given = given;
         Ok(s)
     }
@@ -909,6 +937,14 @@ impl Scenario {
                 "the paper's loop has no check valve: use plant.kind = \"coupled\"",
             ));
         }
+        let network = match &self.network {
+            Some(_) if !coupled => bail!(
+                "[network]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
+                at_line(src, "network")
+            ),
+            Some(n) => Some(n.build(src, machine.as_ref())?),
+            None => None,
+        };
         if !coupled && self.plant.back_pressure != 0.0 {
             return Err(key_error(
                 src,
@@ -931,6 +967,7 @@ impl Scenario {
                 shaft,
                 back_pressure: self.plant.back_pressure,
                 check_valve_laminar: self.plant.check_valve_laminar,
+                network,
             }),
         };
         let reference = if self.reference.steps.is_empty() {

@@ -28,6 +28,8 @@ pub enum Quantity {
     Torque,
     /// A rotor inertia (model unit: `tau_0/(omega_0 omega_H)`).
     Inertia,
+    /// A gas volume (model unit: the machine's plenum volume `V_p`).
+    Volume,
 }
 
 impl Quantity {
@@ -41,6 +43,7 @@ impl Quantity {
             Quantity::Speed => "speed",
             Quantity::Torque => "torque",
             Quantity::Inertia => "inertia",
+            Quantity::Volume => "volume",
         }
     }
 
@@ -54,6 +57,7 @@ impl Quantity {
             Quantity::Speed => "rpm",
             Quantity::Torque => "N m, kN m",
             Quantity::Inertia => "kg m2",
+            Quantity::Volume => "m3, l",
         }
     }
 }
@@ -107,9 +111,50 @@ pub const POINT_KEYS: &[(&str, Quantity)] = &[
     ("reference.steps", Quantity::Flow),
 ];
 
+/// The keys of a `[network]` that take SI, by their last part: `network.volumes.NAME.volume`,
+/// `network.links.NAME.closing_time`, ...
+pub const NETWORK_SI_KEYS: &[(&str, &str, Quantity)] = &[
+    ("volumes", "volume", Quantity::Volume),
+    ("volumes", "pressure", Quantity::Pressure),
+    ("links", "cracking_pressure", Quantity::PressureDifference),
+    ("links", "closing_time", Quantity::Time),
+    ("links", "delay", Quantity::Time),
+    ("links", "stroke_time", Quantity::Time),
+];
+
 /// The quantity of a key, where it takes SI.
 pub fn quantity_of(key: &str) -> Option<Quantity> {
-    SI_KEYS.iter().find(|(k, _)| *k == key).map(|(_, q)| *q)
+    if let Some(q) = SI_KEYS.iter().find(|(k, _)| *k == key).map(|(_, q)| *q) {
+        return Some(q);
+    }
+    let parts: Vec<&str> = key.split('.').collect();
+    match parts.as_slice() {
+        ["network", table, _, last] => NETWORK_SI_KEYS
+            .iter()
+            .find(|(t, l, _)| t == table && l == last)
+            .map(|(_, _, q)| *q),
+        _ => None,
+    }
+}
+
+/// The SI-capable keys a scenario's `[network]` has.
+fn network_keys(value: &toml::Value) -> Vec<String> {
+    let mut out = vec![];
+    for table in ["volumes", "links"] {
+        if let Some(toml::Value::Table(t)) = lookup(value, &format!("network.{table}")) {
+            for (name, v) in t {
+                if let toml::Value::Table(entry) = v {
+                    for k in entry.keys() {
+                        let key = format!("network.{table}.{name}.{k}");
+                        if quantity_of(&key).is_some() {
+                            out.push(key);
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
 }
 
 /// `"1.8 s"` → `(1.8, "s")`.
@@ -216,6 +261,14 @@ impl Scales {
                     m.shaft_inertia(v, r)
                 }
             }
+            Quantity::Volume => {
+                let m3 = match unit_n.as_str() {
+                    "m3" => v,
+                    "l" | "L" => v * 1e-3,
+                    _ => return Err(bad()),
+                };
+                m3 / m.plenum_volume
+            }
         })
     }
 }
@@ -225,9 +278,13 @@ impl Scales {
 pub fn convert_si(value: &mut toml::Value, src: &str) -> Result<Vec<String>> {
     let has_si = |v: &toml::Value| matches!(v, toml::Value::String(s) if split_unit(s).is_some());
     let mut found = vec![];
-    for (key, _) in SI_KEYS {
-        if lookup(value, key).is_some_and(has_si) {
-            found.push(key.to_string());
+    for key in SI_KEYS
+        .iter()
+        .map(|(k, _)| k.to_string())
+        .chain(network_keys(value))
+    {
+        if lookup(value, &key).is_some_and(has_si) {
+            found.push(key);
         }
     }
     for (key, _) in POINT_KEYS {

@@ -22,6 +22,21 @@ pub fn scenario_schema() -> Value {
             v["x-si"] = Value::Bool(true);
         }
     }
+    // The network's entries: their SI keys by name.
+    for (table, field, _) in crate::quantities::NETWORK_SI_KEYS {
+        let def = if *table == "volumes" {
+            "VolumeSection"
+        } else {
+            "LinkSection"
+        };
+        if let Some(v) = root
+            .pointer_mut(&format!("/$defs/{def}/properties/{field}"))
+            .filter(|v| v.get("x-si").is_none())
+        {
+            allow_unit_strings(v);
+            v["x-si"] = Value::Bool(true);
+        }
+    }
     root
 }
 
@@ -157,8 +172,13 @@ fn type_name(root: &Value, v: &Value) -> String {
 
 /// The SI units a key takes, for the reference.
 fn si_units_of(key: &str) -> Option<String> {
-    use crate::quantities::{POINT_KEYS, Quantity, SI_KEYS};
+    use crate::quantities::{POINT_KEYS, Quantity, SI_KEYS, quantity_of};
     if let Some((_, q)) = SI_KEYS.iter().find(|(k, _)| *k == key) {
+        return Some(format!("`\"… unit\"` in {}", q.units()));
+    }
+    if key.starts_with("network.")
+        && let Some(q) = quantity_of(key)
+    {
         return Some(format!("`\"… unit\"` in {}", q.units()));
     }
     let (_, q) = POINT_KEYS.iter().find(|(k, _)| *k == key)?;
@@ -265,10 +285,22 @@ pub fn markdown() -> Result<String> {
             writeln!(out, "{}\n", one_line(d))?;
         }
         table(&mut out, &root, k, r)?;
-        // Nested tables (e.g. [[map.line]]).
+        // Nested tables (e.g. [[map.line]]), and tables of named entries ([network.volumes.NAME]).
         if let Some(p) = r.get("properties").and_then(Value::as_object) {
             for (nk, nv) in p {
                 let nr = resolve(&root, nv);
+                if let Some(entry) = nr
+                    .get("additionalProperties")
+                    .map(|i| resolve(&root, i))
+                    .filter(|i| i.get("properties").is_some())
+                {
+                    writeln!(out, "\n#### `[{k}.{nk}.NAME]`\n")?;
+                    if let Some(d) = entry.get("description").and_then(Value::as_str) {
+                        writeln!(out, "{}\n", one_line(d))?;
+                    }
+                    table(&mut out, &root, &format!("{k}.{nk}.NAME"), entry)?;
+                    continue;
+                }
                 let item = nr.get("items").map(|i| resolve(&root, i));
                 if let Some(obj) = item.filter(|i| i.get("properties").is_some()) {
                     writeln!(out, "\n#### `[[{k}.{nk}]]`\n")?;

@@ -53,6 +53,7 @@ pub fn add_antisurge_metrics_of(
     run: &LoopResponse,
     am: Option<surge::sim::AntiSurgeMetrics>,
 ) -> Result<Option<surge::sim::AntiSurgeMetrics>> {
+    add_network_metrics(metrics, case, run)?;
     metrics["detected_surges"] = json!(run.detections.len());
     metrics["first_detection_time"] = json!(run.detections.first().map(|d| d.t));
     metrics["latched"] = json!(run.latched_at.is_some());
@@ -74,6 +75,53 @@ pub fn add_antisurge_metrics_of(
         ));
     }
     Ok(Some(am))
+}
+
+/// A network run's metrics (model units; with a machine also in bar, kg/s and s): the largest
+/// reverse flows through the check valves and the compressor, and `network` with each volume's
+/// pressure range and each link's flow range.
+pub fn add_network_metrics(
+    metrics: &mut serde_json::Value,
+    case: &crate::Case,
+    run: &LoopResponse,
+) -> Result<()> {
+    let Some(nm) = surge::network::NetworkMetrics::of(run, ANTISURGE_POINTS)? else {
+        return Ok(());
+    };
+    metrics["max_check_valve_reverse_flow"] = json!(nm.max_check_valve_reverse_flow);
+    metrics["max_compressor_reverse_flow"] = json!(nm.max_compressor_reverse_flow);
+    let m = case.machine.as_ref();
+    let range = |e: &surge::network::Extremes, f: &dyn Fn(f64) -> f64, unit: &str| {
+        let mut v =
+            json!({"min": e.min, "min_time": e.min_time, "max": e.max, "max_time": e.max_time});
+        if let Some(m) = m {
+            v[format!("min_{unit}")] = json!(f(e.min));
+            v[format!("max_{unit}")] = json!(f(e.max));
+            v["min_time_s"] = json!(m.model_time_to_seconds(e.min_time));
+            v["max_time_s"] = json!(m.model_time_to_seconds(e.max_time));
+        }
+        v
+    };
+    let bar = |psi: f64| m.map_or(f64::NAN, |m| (m.p1 + m.psi_to_pressure_rise(psi)) / 1e5);
+    let kg = |phi: f64| m.map_or(f64::NAN, |m| m.phi_to_mass_flow(phi));
+    let volumes: serde_json::Map<String, Value> = nm
+        .pressures
+        .iter()
+        .map(|(n, e)| (n.clone(), range(e, &bar, "bar")))
+        .collect();
+    let links: serde_json::Map<String, Value> = nm
+        .flows
+        .iter()
+        .map(|(n, e)| (n.clone(), range(e, &kg, "kg_s")))
+        .collect();
+    metrics["network"] = json!({"volumes": volumes, "links": links});
+    if let Some(m) = m {
+        metrics["max_check_valve_reverse_flow_kg_s"] =
+            json!(m.phi_to_mass_flow(nm.max_check_valve_reverse_flow));
+        metrics["max_compressor_reverse_flow_kg_s"] =
+            json!(m.phi_to_mass_flow(nm.max_compressor_reverse_flow));
+    }
+    Ok(())
 }
 
 /// The metrics of a run on a real machine in seconds and kg/s (model time is `omega_H t`).

@@ -528,7 +528,7 @@ impl Sweep {
             );
         }
         let spec: SweepFile = toml::from_str(&src)
-            .map_err(|e| anyhow!("sweep {}: {}", file.display(), e.to_string().trim_end()))?;
+            .map_err(|e| anyhow!("sweep {}: {}", file.display(), crate::toml_error(&e, &src)))?;
         let dir = file.parent().map(Path::to_path_buf).unwrap_or_default();
         let base_path = dir.join(&spec.base);
         let base_src = crate::read_text(&base_path).with_context(|| {
@@ -548,8 +548,13 @@ impl Sweep {
         base_scenario
             .to_case_in(&base_src, &base_dir)
             .with_context(|| format!("base scenario {}", base_path.display()))?;
-        let base: toml::Value = toml::from_str(&base_src)
-            .map_err(|e| anyhow!("base scenario {}: {e}", base_path.display()))?;
+        let base: toml::Value = toml::from_str(&base_src).map_err(|e| {
+            anyhow!(
+                "base scenario {}: {}",
+                base_path.display(),
+                crate::toml_error(&e, &base_src)
+            )
+        })?;
         let (names, cases) =
             cases(&src, &spec, force).with_context(|| format!("sweep {}", file.display()))?;
         if base_scenario.model.kind == crate::ModelKindKey::Mg3 {

@@ -173,7 +173,10 @@ pub fn run_case(
         .lines
         .as_deref()
         .map(|l| surge::sim::AntiSurgeSampler::new(l, t_end, ANTISURGE_POINTS));
-    let run = if keep {
+    // A network's metrics are read off the kept run (its volumes and links).
+    let network =
+        matches!(&case.config.plant, surge::sim::Plant::Coupled(p) if p.network.is_some());
+    let run = if keep || network {
         let run = simulate_loop(&case.config, &case.controller)?;
         if let Some(w) = &mut writer {
             w.first_pass(&run.detections, run.latched_at);

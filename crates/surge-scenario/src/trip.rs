@@ -26,7 +26,10 @@ pub fn physical(
     move |parameter, v| {
         let m = machine?;
         match parameter {
-            "valve.open_time" => Some((m.model_time_to_seconds(v), "s")),
+            "valve.open_time" | "network.check_valve.closing_time" => {
+                Some((m.model_time_to_seconds(v), "s"))
+            }
+            "network.recycle_volume" => Some((v * m.plenum_volume, "m³")),
             "shaft.inertia" => Some((m.inertia_kg_m2(v, tip_radius?), "kg m²")),
             _ => None,
         }
@@ -86,7 +89,7 @@ pub fn trip_json(
         })
     };
     let b = &study.baseline;
-    json!({
+    let mut v = json!({
         "scenario": label, "name": name, "runs": study.runs,
         "baseline": {
             "surge": b.surged, "surged": b.surged, "sll_excursion": b.sll_excursion,
@@ -98,5 +101,16 @@ pub fn trip_json(
         "open_time": strip(&study.open_time),
         "capacity": strip(&study.capacity),
         "inertia": strip(&study.inertia),
-    })
+    });
+    // On a network: its two brackets, and the baseline's reverse flow through the check valves.
+    if let Some(r) = b.max_check_valve_reverse_flow {
+        v["baseline"]["max_check_valve_reverse_flow"] = json!(r);
+    }
+    if let Some(br) = &study.recycle_volume {
+        v["recycle_volume"] = strip(br);
+    }
+    if let Some(br) = &study.check_valve_closing_time {
+        v["check_valve_closing_time"] = strip(br);
+    }
+    v
 }

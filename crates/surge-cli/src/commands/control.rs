@@ -38,6 +38,7 @@ pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scena
         solver: SolverSection::default(),
         faults: Default::default(),
         output: OutputSection::default(),
+        network: None,
         machine: None,
         map: None,
         shaft: None,

@@ -50,6 +50,8 @@ pub fn trip(a: TripArgs) -> Result<()> {
         open_time: pair(a.open_time),
         capacity: pair(a.capacity),
         inertia: pair(a.inertia),
+        recycle_volume: pair(a.recycle_volume),
+        check_valve_closing_time: pair(a.check_closing_time),
         iterations: a.iterations as usize,
         criterion: match a.criterion {
             crate::cli::TripCriterionArg::SurgeOrExcursion => {
@@ -124,12 +126,32 @@ pub fn trip(a: TripArgs) -> Result<()> {
         u.time(b.min_sll_margin_time),
         u.speed(b.min_speed)
     )?;
+    if let Some(r) = b.max_check_valve_reverse_flow {
+        writeln!(
+            out,
+            "reverse flow through the check valve in the case as given: {}",
+            u.flow(r)
+        )?;
+    }
     for (what, b) in [
-        ("slowest opening stroke that keeps it out", &study.open_time),
-        ("smallest valve capacity", &study.capacity),
-        ("smallest rotor inertia", &study.inertia),
+        (
+            "slowest opening stroke that keeps it out",
+            Some(&study.open_time),
+        ),
+        ("smallest valve capacity", Some(&study.capacity)),
+        ("smallest rotor inertia", Some(&study.inertia)),
+        (
+            "recycle line volume (V/V_p) that keeps it out",
+            study.recycle_volume.as_ref(),
+        ),
+        (
+            "slowest check-valve closing that keeps it out",
+            study.check_valve_closing_time.as_ref(),
+        ),
     ] {
-        writeln!(out, "{}", bracket_text(what, b, &phys))?;
+        if let Some(b) = b {
+            writeln!(out, "{}", bracket_text(what, b, &phys))?;
+        }
     }
     print(&out)
 }

@@ -145,7 +145,14 @@ fn execute_named(
     if opts.json {
         print_json(&summary)?;
     } else {
-        print(&summary_text(scenario, &case, &run, &failed, label)?)?;
+        print(&summary_text(
+            scenario,
+            &case,
+            &run,
+            &summary["metrics"],
+            &failed,
+            label,
+        )?)?;
     }
     if !failed.is_empty() {
         return Err(crate::output::CheckFailed(format!(
@@ -261,6 +268,7 @@ fn summary_text(
     scenario: &Scenario,
     case: &crate::scenario::Case,
     run: &LoopResponse,
+    metrics: &serde_json::Value,
     failed: &[String],
     label: &str,
 ) -> Result<String> {
@@ -327,16 +335,34 @@ fn summary_text(
         u.time(m.min_phi_time),
         100.0 * m.min_surge_margin
     )?;
+    // With lines on the map, the SLL verdict is theirs (the margin at the operating pressure, as
+    // the JSON's and the trip study's); otherwise the surge line at the current speed.
+    let (excursion, margin_text) = match metrics["min_sll_margin"].as_f64() {
+        Some(sll) => (
+            sll < 0.0,
+            format!(
+                "smallest SLL margin {:.2} % (the lines' convention, at the operating pressure), {:.2} % of the surge flow at the current speed",
+                100.0 * sll,
+                100.0 * m.min_surge_margin
+            ),
+        ),
+        None => (
+            m.min_surge_margin < 0.0,
+            format!(
+                "smallest margin {:.2} % of the surge flow at the current speed",
+                100.0 * m.min_surge_margin
+            ),
+        ),
+    };
     writeln!(
         s,
-        "surge                {}   ({}, smallest margin {:.2} % of the surge flow at the current speed; {} detector event(s), {} flow reversal(s){}; {} fall(s) through the surge line{}; oscillation amplitude {} over the last third{})",
+        "surge                {}   ({}, {margin_text}; {} detector event(s), {} flow reversal(s){}; {} fall(s) through the surge line{}; oscillation amplitude {} over the last third{})",
         if m.surge_detected { "YES" } else { "no" },
-        if m.min_surge_margin < 0.0 {
+        if excursion {
             "SLL excursion"
         } else {
             "no SLL excursion"
         },
-        100.0 * m.min_surge_margin,
         m.detector_events,
         m.flow_reversal_count,
         if m.sustained_surge {
@@ -369,6 +395,7 @@ fn summary_text(
             num(mach.phi_to_mass_flow(m.min_phi))
         )?;
     }
+    network_text(&mut s, metrics, case)?;
     for f in &run.faults {
         writeln!(s, "FAULT at t = {}: {:?}", u.time(f.t), f.cause)?;
     }
@@ -387,6 +414,53 @@ fn summary_text(
         }
     }
     Ok(s)
+}
+
+/// A network run's lines: each volume's pressure range, each link's flow range, the reverse
+/// flows (in bar and kg/s with a machine, else in model units).
+fn network_text(
+    s: &mut String,
+    metrics: &serde_json::Value,
+    case: &crate::scenario::Case,
+) -> Result<()> {
+    let Some(net) = metrics.get("network") else {
+        return Ok(());
+    };
+    let si = case.machine.is_some();
+    let u = crate::units::Shown::of(case);
+    let f = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or(f64::NAN);
+    if let Some(vols) = net["volumes"].as_object() {
+        for (name, v) in vols {
+            let (lo, hi, unit) = if si {
+                (f(v, "min_bar"), f(v, "max_bar"), " bar")
+            } else {
+                (f(v, "min"), f(v, "max"), " (psi)")
+            };
+            writeln!(
+                s,
+                "volume {name:<13} pressure {} .. {}{unit}",
+                num(lo),
+                num(hi)
+            )?;
+        }
+    }
+    if let Some(links) = net["links"].as_object() {
+        for (name, v) in links {
+            writeln!(
+                s,
+                "link {name:<15} flow {} .. {}",
+                u.flow(f(v, "min")),
+                u.flow(f(v, "max"))
+            )?;
+        }
+    }
+    writeln!(
+        s,
+        "reverse flow         through a check valve {}, through the compressor {}",
+        u.flow(f(metrics, "max_check_valve_reverse_flow")),
+        u.flow(f(metrics, "max_compressor_reverse_flow"))
+    )?;
+    Ok(())
 }
 
 pub use super::sweep::{merge, sweep};

@@ -8,6 +8,7 @@ mod fuzz_regressions;
 mod golden;
 mod linearize;
 mod machines;
+mod network;
 mod nothing_lost;
 mod report;
 mod scenarios;

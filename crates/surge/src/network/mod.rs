@@ -14,9 +14,11 @@
 //! flow is `phi' = B (r psi_c(phi/r; N) − (psi_out − psi_in))` with `r = p_in/p_1` (its map at
 //! the corrected flow, its pressure ratio on the inlet pressure; `r = 1` at a fixed suction).
 
+mod metrics;
 mod rates;
 mod rest;
 
+pub use metrics::{Extremes, NetworkMetrics};
 pub use rates::{NetworkInputs, NetworkPoint};
 pub use rest::NetworkRest;
 
@@ -256,7 +258,9 @@ impl Network {
             if count > 1 {
                 return Err(bad(
                     "network.links".into(),
-                    format!("has {count} {kind} links: at most one (the controller acts on one valve, the process throttle is one)"),
+                    format!(
+                        "has {count} {kind} links: at most one (the controller acts on one valve, the process throttle is one)"
+                    ),
                 ));
             }
         }
@@ -266,7 +270,10 @@ impl Network {
                 return Err(bad(key, "is named twice".into()));
             }
             if l.from >= nodes.len() || l.to >= nodes.len() {
-                return Err(bad(key, "joins a volume that is not in network.volumes".into()));
+                return Err(bad(
+                    key,
+                    "joins a volume that is not in network.volumes".into(),
+                ));
             }
             if l.from == l.to {
                 return Err(bad(key, "joins a volume to itself".into()));
@@ -275,14 +282,22 @@ impl Network {
                 if v > 0.0 && v.is_finite() {
                     Ok(())
                 } else {
-                    Err(SurgeError::invalid(format!("{key}.{what}"), v, "must be positive"))
+                    Err(SurgeError::invalid(
+                        format!("{key}.{what}"),
+                        v,
+                        "must be positive",
+                    ))
                 }
             };
             let non_negative = |what: &str, v: f64| -> Result<()> {
                 if v >= 0.0 && v.is_finite() {
                     Ok(())
                 } else {
-                    Err(SurgeError::invalid(format!("{key}.{what}"), v, "must be >= 0"))
+                    Err(SurgeError::invalid(
+                        format!("{key}.{what}"),
+                        v,
+                        "must be >= 0",
+                    ))
                 }
             };
             match l.kind {

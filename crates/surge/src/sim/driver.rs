@@ -241,6 +241,23 @@ fn sample_at<K: Controller>(
         .sample
 }
 
+/// A network's pressures and flows at `t` within a stored (or sunk) step.
+fn network_sample_at<K: Controller>(
+    cfg: &LoopConfig,
+    controller: &K,
+    ls: &LoopSegment,
+    t: f64,
+    td0: f64,
+) -> Option<crate::network::NetworkPoint> {
+    let Plant::Coupled(plant) = &cfg.plant else {
+        return None;
+    };
+    let net = plant.network.as_ref()?;
+    let sys = stored_system(cfg, controller, ls, td0);
+    let s = ls.seg.eval(t);
+    Some(sys.network_point(t, &s, plant, net, sys.speeds(t, &s, plant)))
+}
+
 /// A sampling grid `0, dt, 2 dt, …` up to `t_end`, walked step by step as a run goes.
 struct Grid {
     dt: f64,
@@ -300,7 +317,7 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
     cfg: &LoopConfig,
     controller: &K,
     dt: f64,
-    sample: &mut dyn FnMut(&LoopSample),
+    sample: &mut dyn FnMut(&LoopSample, Option<&crate::network::NetworkPoint>),
 ) -> Result<SampledRun> {
     crate::error::require_positive("dt", dt)?;
     let eval = |ls: &LoopSegment, t: f64, td0: f64| sample_at(cfg, controller, ls, t, td0);
@@ -313,7 +330,8 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
         let ev = |l: &LoopSegment, t: f64| eval(l, t, td0);
         first.push(recent.push(ls), &ev)?;
         grid.take(ls.seg.t1, |_, t| {
-            sample(&ev(ls, t));
+            let net = network_sample_at(cfg, controller, ls, t, td0);
+            sample(&ev(ls, t), net.as_ref());
             Ok(())
         })
     };
@@ -325,7 +343,8 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
     })?;
     let last = eval(last_seg, last_seg.seg.t1, raw.td0);
     if grid.off_grid(last_seg.seg.t1) {
-        sample(&last);
+        let net = network_sample_at(cfg, controller, last_seg, last_seg.seg.t1, raw.td0);
+        sample(&last, net.as_ref());
     }
     Ok(SampledRun {
         detections: raw.detections,

@@ -296,7 +296,12 @@ impl LoopResponse {
             reason: "no steps".into(),
         })?;
         let t = t.clamp(ls.seg.t0, ls.seg.t1);
-        let sys = stored_system(&self.config, self.controller.as_ref(), ls, self.drive_torque0);
+        let sys = stored_system(
+            &self.config,
+            self.controller.as_ref(),
+            ls,
+            self.drive_torque0,
+        );
         let s = ls.seg.eval(t);
         Ok(Some(sys.network_point(
             t,

@@ -35,6 +35,10 @@ pub struct TripOutcome {
     pub min_sll_margin_time: f64,
     /// Smallest speed.
     pub min_speed: f64,
+    /// On a network: the largest reverse flow through a check valve (0 when none passed
+    /// backwards).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub max_check_valve_reverse_flow: Option<f64>,
     /// The operating point's path (every `sample_dt`).
     pub path: Vec<PathPoint>,
 }
@@ -81,6 +85,14 @@ pub struct TripStudy {
     pub capacity: TripBracket,
     /// Smallest inertia.
     pub inertia: TripBracket,
+    /// On a network with a recycle line volume (the volume the recycle valve discharges into):
+    /// the volume's size that keeps it out of surge, searched both ways.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub recycle_volume: Option<TripBracket>,
+    /// On a network with a check valve that closes in a time: the slowest closing that keeps it
+    /// out of surge.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub check_valve_closing_time: Option<TripBracket>,
     /// Runs in all.
     pub runs: usize,
 }
@@ -94,6 +106,12 @@ pub struct TripStudyOptions {
     pub capacity: Option<(f64, f64)>,
     /// Inertia range (default: a tenth to ten times the case's).
     pub inertia: Option<(f64, f64)>,
+    /// On a network: the recycle line volume's range (`V/V_p`; default a tenth to ten times the
+    /// case's).
+    pub recycle_volume: Option<(f64, f64)>,
+    /// On a network: the check valve's closing-time range (default a hundredth to ten times the
+    /// case's: a disc that must close fast is the usual finding).
+    pub check_valve_closing_time: Option<(f64, f64)>,
     /// Bisection steps per parameter (geometric midpoints; default 5).
     pub iterations: usize,
     /// What counts as unsafe (default: surge or an SLL excursion).
@@ -106,6 +124,8 @@ impl Default for TripStudyOptions {
             open_time: None,
             capacity: None,
             inertia: None,
+            recycle_volume: None,
+            check_valve_closing_time: None,
             iterations: 5,
             criterion: TripCriterion::default(),
         }
@@ -117,6 +137,37 @@ enum Knob {
     OpenTime,
     Capacity,
     Inertia,
+    RecycleVolume,
+    CheckClosing,
+}
+
+/// The network of a case, if it has one.
+fn network_of(cfg: &LoopConfig) -> Option<&crate::network::Network> {
+    match &cfg.plant {
+        Plant::Coupled(p) => p.network.as_ref(),
+        _ => None,
+    }
+}
+
+/// The recycle line's volume: the node the recycle link discharges into, when it is a volume
+/// (its name and size).
+fn recycle_volume(net: &crate::network::Network) -> Option<(String, f64)> {
+    use crate::network::{LinkKind, NodeKind};
+    let l = net.links().iter().find(|l| l.kind == LinkKind::Recycle)?;
+    match net.nodes()[l.to].kind {
+        NodeKind::Volume { size, .. } => Some((net.nodes()[l.to].name.clone(), size)),
+        NodeKind::Boundary { .. } => None,
+    }
+}
+
+/// The first check valve with a closing time (its name and the valve).
+fn slow_check_valve(net: &crate::network::Network) -> Option<(String, crate::network::CheckValve)> {
+    net.links().iter().find_map(|l| match l.kind {
+        crate::network::LinkKind::CheckValve(c) if c.closing_time > 0.0 => {
+            Some((l.name.clone(), c))
+        }
+        _ => None,
+    })
 }
 
 impl Knob {
@@ -125,13 +176,43 @@ impl Knob {
             Knob::OpenTime => "valve.open_time",
             Knob::Capacity => "valve.capacity",
             Knob::Inertia => "shaft.inertia",
+            Knob::RecycleVolume => "network.recycle_volume",
+            Knob::CheckClosing => "network.check_valve.closing_time",
         }
     }
-    /// Larger values are safer (capacity, inertia) or riskier (opening time).
-    fn larger_is_safer(self) -> bool {
-        !matches!(self, Knob::OpenTime)
+    /// Larger values are safer (capacity, inertia) or riskier (opening time, a check valve's
+    /// closing); `None`: either, found from the range's ends.
+    fn larger_is_safer(self) -> Option<bool> {
+        match self {
+            Knob::OpenTime | Knob::CheckClosing => Some(false),
+            Knob::Capacity | Knob::Inertia => Some(true),
+            Knob::RecycleVolume => None,
+        }
     }
     fn set(self, cfg: &mut LoopConfig, v: f64) {
+        let Plant::Coupled(p) = &mut cfg.plant else {
+            return;
+        };
+        if let Some(net) = &p.network {
+            let changed = match self {
+                Knob::RecycleVolume => {
+                    recycle_volume(net).map(|(name, _)| net.with_volume(&name, v))
+                }
+                Knob::CheckClosing => slow_check_valve(net).map(|(name, c)| {
+                    net.with_link(
+                        &name,
+                        crate::network::LinkKind::CheckValve(crate::network::CheckValve {
+                            closing_time: v,
+                            ..c
+                        }),
+                    )
+                }),
+                _ => None,
+            };
+            if let Some(Ok(n)) = changed {
+                p.network = Some(n);
+            }
+        }
         match self {
             Knob::OpenTime => cfg.valve.open_time = Some(v),
             Knob::Capacity => cfg.valve.capacity = Some(v),
@@ -142,6 +223,7 @@ impl Knob {
                     s.inertia = v;
                 }
             }
+            Knob::RecycleVolume | Knob::CheckClosing => {}
         }
     }
 }
@@ -160,7 +242,26 @@ fn outcome<K: Controller + Clone + 'static>(
     let points = ((cfg.t_end / 0.05) as usize).clamp(1000, 20_000);
     let mut acc = AntiSurgeSampler::new(lines, cfg.t_end, points);
     let dt = acc.dt();
-    let run = simulate_loop_sampled(cfg, controller, dt, &mut |s| acc.take(s)).map(|r| {
+    let mut reverse: Option<f64> = network_of(cfg).map(|_| 0.0);
+    let checks: Vec<usize> = network_of(cfg)
+        .map(|n| {
+            n.links()
+                .iter()
+                .enumerate()
+                .filter(|(_, l)| matches!(l.kind, crate::network::LinkKind::CheckValve(_)))
+                .map(|(j, _)| j)
+                .collect()
+        })
+        .unwrap_or_default();
+    let run = simulate_loop_sampled(cfg, controller, dt, &mut |s, net| {
+        acc.take(s);
+        if let (Some(r), Some(p)) = (reverse.as_mut(), net) {
+            for &j in &checks {
+                *r = r.max(-p.flow[j]);
+            }
+        }
+    })
+    .map(|r| {
         acc.first_pass(&r.detections, r.latched_at);
         (acc.finish(&r.last), r.flow_reversals)
     });
@@ -178,6 +279,7 @@ fn outcome<K: Controller + Clone + 'static>(
                 min_sll_margin: f64::NAN,
                 min_sll_margin_time: f64::NAN,
                 min_speed: f64::NAN,
+                max_check_valve_reverse_flow: None,
                 path: Vec::new(),
             };
         }
@@ -198,6 +300,7 @@ fn outcome<K: Controller + Clone + 'static>(
         min_sll_margin: m.min_sll_margin,
         min_sll_margin_time: m.min_sll_margin_time,
         min_speed: m.min_speed,
+        max_check_valve_reverse_flow: reverse,
         path: m.path,
     }
 }
@@ -216,13 +319,18 @@ fn bisect<K: Controller + Clone + 'static>(
         knob.set(&mut cfg, v);
         outcome(&cfg, controller, lines, v, criterion)
     };
-    let (safe_end, risky_end) = if knob.larger_is_safer() {
-        (hi, lo)
-    } else {
+    let (mut safe_end, mut risky_end) = if knob.larger_is_safer() == Some(false) {
         (lo, hi)
+    } else {
+        (hi, lo)
     };
     let mut safe = run_at(safe_end);
     let mut risky = run_at(risky_end);
+    // Either way: the end that is safe is the safe end.
+    if knob.larger_is_safer().is_none() && safe.unsafe_run && !risky.unsafe_run {
+        std::mem::swap(&mut safe, &mut risky);
+        std::mem::swap(&mut safe_end, &mut risky_end);
+    }
     let mut runs = 2;
     let mut bracket = TripBracket {
         parameter: knob.name(),
@@ -363,7 +471,24 @@ pub fn trip_study<K: Controller + Clone + 'static>(
                 .unwrap_or((shaft.inertia / 10.0, shaft.inertia * 10.0)),
         ),
     ];
-    for (knob, (lo, hi)) in ranges {
+    let mut ranges = ranges.to_vec();
+    if let Some(net) = network_of(&base) {
+        if let Some((_, v)) = recycle_volume(net) {
+            ranges.push((
+                Knob::RecycleVolume,
+                opts.recycle_volume.unwrap_or((v / 10.0, v * 10.0)),
+            ));
+        }
+        if let Some((_, c)) = slow_check_valve(net) {
+            let t = c.closing_time;
+            ranges.push((
+                Knob::CheckClosing,
+                opts.check_valve_closing_time
+                    .unwrap_or((t / 100.0, t * 10.0)),
+            ));
+        }
+    }
+    for &(knob, (lo, hi)) in &ranges {
         if !(lo > 0.0 && hi > lo && hi.is_finite()) {
             return Err(SurgeError::invalid(
                 knob.name(),
@@ -401,12 +526,26 @@ pub fn trip_study<K: Controller + Clone + 'static>(
             reason: "a bracket is missing".into(),
         });
     };
-    let runs = 1 + open_time.runs + capacity.runs + inertia.runs;
+    let (mut recycle, mut closing) = (None, None);
+    for b in brackets {
+        match b.parameter {
+            "network.recycle_volume" => recycle = Some(b),
+            _ => closing = Some(b),
+        }
+    }
+    let runs = 1
+        + open_time.runs
+        + capacity.runs
+        + inertia.runs
+        + recycle.as_ref().map_or(0, |b| b.runs)
+        + closing.as_ref().map_or(0, |b| b.runs);
     Ok(TripStudy {
         baseline,
         open_time,
         capacity,
         inertia,
+        recycle_volume: recycle,
+        check_valve_closing_time: closing,
         runs,
     })
 }

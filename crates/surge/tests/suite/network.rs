@@ -144,7 +144,13 @@ fn the_reduced_network_is_the_coupled_plant_on_a_trip() {
     for k in 0..=300 {
         let t = k as f64 * 0.5;
         let (p, q) = (a.sample_at(t).unwrap(), b.sample_at(t).unwrap());
-        for (u, v) in [(p.phi, q.phi), (p.psi, q.psi), (p.n, q.n), (p.x, q.x), (p.co, q.co)] {
+        for (u, v) in [
+            (p.phi, q.phi),
+            (p.psi, q.psi),
+            (p.n, q.n),
+            (p.x, q.x),
+            (p.co, q.co),
+        ] {
             worst = worst.max((u - v).abs());
         }
     }
@@ -172,7 +178,10 @@ fn the_standard_layout_rests_with_every_balance_closed() {
         p.shaft.as_mut().unwrap().drive.trip_time = Some(140.0);
     }
     let r = simulate_loop(&cfg, &AnyController::Off).unwrap();
-    let (a, b) = (r.network_at(0.0).unwrap().unwrap(), r.network_at(130.0).unwrap().unwrap());
+    let (a, b) = (
+        r.network_at(0.0).unwrap().unwrap(),
+        r.network_at(130.0).unwrap().unwrap(),
+    );
     // Before the trip nothing moves: the rest point is a rest point of the whole network.
     for i in 0..6 {
         assert!((a.pressure[i] - b.pressure[i]).abs() < 1e-8, "node {i}");
@@ -216,7 +225,10 @@ fn a_slow_check_valve_passes_reverse_flow_from_the_process_and_an_ideal_one_none
     let (ideal, _) = run(0.0);
     let (slow, min_phi_slow) = run(5.0);
     assert!(ideal >= 0.0, "the ideal check valve passed {ideal}");
-    assert!(slow < -1e-3, "the slow check valve passed no reverse flow ({slow})");
+    assert!(
+        slow < -1e-3,
+        "the slow check valve passed no reverse flow ({slow})"
+    );
     // The slow valve lets the process volume drive the compressor into reverse flow.
     assert!(min_phi_slow < 0.0, "{min_phi_slow}");
 }
@@ -250,17 +262,25 @@ fn a_hot_gas_bypass_opened_at_the_trip_keeps_the_flow_forward() {
             p.shaft.as_mut().unwrap().drive.recycle_open_delay = None;
         }
         cfg.t_end = 60.0;
-        simulate_loop(&cfg, &AnyController::Off).unwrap().metrics.min_phi
+        simulate_loop(&cfg, &AnyController::Off)
+            .unwrap()
+            .metrics
+            .min_phi
     };
     let (without, with) = (with_bypass(false), with_bypass(true));
     assert!(without < 0.0, "without a bypass it should surge: {without}");
-    assert!(with > 0.0, "with the bypass the flow should stay forward: {with}");
+    assert!(
+        with > 0.0,
+        "with the bypass the flow should stay forward: {with}"
+    );
 }
 
 #[test]
 fn bad_networks_are_named() {
     let err = |nodes: Vec<Node>, links: Vec<Link>| {
-        Network::new(nodes, links, 1.4, 0.0).unwrap_err().to_string()
+        Network::new(nodes, links, 1.4, 0.0)
+            .unwrap_err()
+            .to_string()
     };
     let iso = GasProcess::Isothermal;
     // not connected
@@ -272,7 +292,10 @@ fn bad_networks_are_named() {
         ],
         vec![link("compressor", 0, 1, LinkKind::Compressor)],
     );
-    assert!(e.contains("network.volumes.island") && e.contains("not connected"), "{e}");
+    assert!(
+        e.contains("network.volumes.island") && e.contains("not connected"),
+        "{e}"
+    );
     // a zero volume
     let e = err(
         vec![boundary("suction", 0.0), volume("discharge", 0.0, iso)],
@@ -298,7 +321,10 @@ fn bad_networks_are_named() {
             link("b", 2, 1, cv),
         ],
     );
-    assert!(e.contains("network.links.b") && e.contains("loop of check valves"), "{e}");
+    assert!(
+        e.contains("network.links.b") && e.contains("loop of check valves"),
+        "{e}"
+    );
     // an unknown volume
     let e = err(
         vec![boundary("suction", 0.0), volume("discharge", 1.0, iso)],

@@ -1,0 +1,234 @@
+//! The ESD network from scenario files: its reduction to the coupled plant on the vendor map
+//! (the shipped W7 trip written as a network), the slow check valve against the ideal one, the
+//! trip study's network brackets, SI volumes, and bad networks named with their key and line.
+
+use super::common::{json, root, surge, tmp};
+
+/// A shipped scenario's text with its map path made absolute, written into `dir` as `name`.
+fn beside(dir: &std::path::Path, name: &str, text: &str) -> std::path::PathBuf {
+    let map = root().join("examples/maps/bigfanc.map");
+    let p = dir.join(name);
+    std::fs::write(
+        &p,
+        text.replace("../maps/bigfanc.map", map.to_str().unwrap()),
+    )
+    .unwrap();
+    p
+}
+
+fn shipped(name: &str) -> String {
+    std::fs::read_to_string(root().join("examples/scenarios").join(name)).unwrap()
+}
+
+fn f(m: &serde_json::Value, k: &str) -> f64 {
+    m[k].as_f64().unwrap_or_else(|| panic!("{k}: {}", m[k]))
+}
+
+#[test]
+fn the_w7_trip_written_as_a_network_is_the_coupled_plant_on_the_vendor_map() {
+    let d = tmp("network", "reduction");
+    let w7 = shipped("trip_bigfanc.toml");
+    // Fixed suction at the inlet pressure, one adiabatic volume of V_p, the throttle to the
+    // process at psi = 0.3, the recycle valve back to the suction: today's plant.
+    let net = w7.replace("back_pressure = 0.3\n", "").replace(
+        "[solver]",
+        r#"[network.volumes.suction]
+pressure = 0.0
+[network.volumes.plenum]
+volume = "1 m3"
+process = "adiabatic"
+[network.volumes.process]
+pressure = 0.3
+[network.links.compressor]
+kind = "compressor"
+from = "suction"
+to = "plenum"
+[network.links.throttle]
+kind = "throttle"
+from = "plenum"
+to = "process"
+[network.links.recycle]
+kind = "recycle"
+from = "plenum"
+to = "suction"
+
+[solver]"#,
+    );
+    assert_ne!(net, w7);
+    let a = json(&[
+        "run",
+        beside(&d, "w7.toml", &w7).to_str().unwrap(),
+        "--json",
+    ]);
+    let b = json(&[
+        "run",
+        beside(&d, "net.toml", &net).to_str().unwrap(),
+        "--json",
+    ]);
+    let (ma, mb) = (&a["metrics"], &b["metrics"]);
+    for k in [
+        "min_sll_margin",
+        "min_speed",
+        "final_speed",
+        "final_y",
+        "min_phi",
+        "final_co",
+    ] {
+        assert!(
+            (f(ma, k) - f(mb, k)).abs() < 1e-6,
+            "{k}: {} against {}",
+            f(ma, k),
+            f(mb, k)
+        );
+    }
+    for k in ["detected_surges", "flow_reversal", "sll_excursion"] {
+        assert_eq!(ma[k], mb[k], "{k}");
+    }
+    // The network's own view of it: the throttle's flow at the end is the plant's outflow.
+    let links = &mb["network"]["links"];
+    assert!(f(&links["compressor"], "min") > 0.0);
+    assert_eq!(f(mb, "max_compressor_reverse_flow"), 0.0);
+}
+
+#[test]
+fn a_slow_check_valve_lets_the_process_push_back_and_an_ideal_one_does_not() {
+    let d = tmp("network", "slow");
+    let slow = shipped("esd_check_valve_slow.toml");
+    let ideal = slow.replace("closing_time = \"1.5 s\"\n", "");
+    // Its [expect] is the slow valve's.
+    let ideal = ideal[..ideal.find("[expect]").unwrap()].to_string();
+    assert_ne!(slow, ideal);
+    let a = json(&[
+        "run",
+        beside(&d, "slow.toml", &slow).to_str().unwrap(),
+        "--json",
+    ]);
+    let b = json(&[
+        "run",
+        beside(&d, "ideal.toml", &ideal).to_str().unwrap(),
+        "--json",
+    ]);
+    let (ms, mi) = (&a["metrics"], &b["metrics"]);
+    // The slow disc passes tens of kg/s backwards and the compressor's flow reverses.
+    assert!(f(ms, "max_check_valve_reverse_flow_kg_s") > 20.0);
+    assert_eq!(ms["flow_reversal"], true);
+    assert!(f(ms, "detected_surges") >= 1.0);
+    // The ideal one: nothing backwards through it, no surge event, no reversal.
+    assert_eq!(f(mi, "max_check_valve_reverse_flow"), 0.0);
+    assert_eq!(mi["flow_reversal"], false);
+    assert_eq!(f(mi, "detected_surges"), 0.0);
+    // Mass goes where the balances say: the process volume's pressure rises above its rest only
+    // where gas flows into it; with the slow valve it falls below the sink's (it empties back).
+    let p = &ms["network"]["volumes"]["process"];
+    assert!(f(p, "min_bar") < 1.3, "{}", p);
+    // The report is in SI: seconds and bar beside the model's numbers.
+    assert!(p["min_time_s"].as_f64().unwrap() > 0.05);
+}
+
+#[test]
+fn si_volumes_are_the_bare_ratios_of_the_plenum_volume() {
+    let d = tmp("network", "si");
+    let si = shipped("esd_recycle_cooler.toml");
+    // V_p = 1 m³ here: "40 m3" is 40 and "2 m3" is 2000 l.
+    let bare = si
+        .replace("volume = \"40 m3\"", "volume = 40.0")
+        .replace("volume = \"2 m3\"", "volume = \"2000 l\"");
+    assert_ne!(si, bare);
+    let a = json(&[
+        "run",
+        beside(&d, "si.toml", &si).to_str().unwrap(),
+        "--json",
+    ]);
+    let b = json(&[
+        "run",
+        beside(&d, "bare.toml", &bare).to_str().unwrap(),
+        "--json",
+    ]);
+    for k in ["min_sll_margin", "final_y", "min_speed"] {
+        assert_eq!(f(&a["metrics"], k), f(&b["metrics"], k), "{k}");
+    }
+}
+
+#[test]
+fn the_trip_study_on_a_network_brackets_the_check_valve_and_the_recycle_volume() {
+    let d = tmp("network", "study");
+    let p = beside(&d, "slow.toml", &shipped("esd_check_valve_slow.toml"));
+    let v = json(&[
+        "study",
+        "trip",
+        p.to_str().unwrap(),
+        "--iterations",
+        "3",
+        "--criterion",
+        "surge-only",
+        "--json",
+    ]);
+    let closing = &v["check_valve_closing_time"];
+    assert_eq!(closing["parameter"], "network.check_valve.closing_time");
+    // The shipped closing (1.5 s = 180 model units) surges: the bracket lies below it.
+    let b = closing["bracket"].as_array().expect("a bracket");
+    let (safe, surges) = (b[0].as_f64().unwrap(), b[1].as_f64().unwrap());
+    assert!(safe < surges && surges <= 180.5, "{safe}..{surges}");
+    assert!(v["recycle_volume"]["parameter"] == "network.recycle_volume");
+    // The baseline's reverse flow through the check valve is reported.
+    assert!(
+        v["baseline"]["max_check_valve_reverse_flow"]
+            .as_f64()
+            .unwrap()
+            > 0.1
+    );
+}
+
+#[test]
+fn bad_networks_name_their_key_and_line() {
+    let d = tmp("network", "bad");
+    let good = shipped("esd_recycle_cooler.toml");
+    let cases = [
+        (
+            good.replace("to = \"process\"\ncapacity", "to = \"procss\"\ncapacity"),
+            "network.links.check.to = \"procss\"",
+        ),
+        (
+            good.replace("volume = \"2 m3\"", "volume = \"0 m3\""),
+            "network.volumes.cooler.volume",
+        ),
+        (
+            good.replace("kind = \"throttle\"\n", "kind = \"throttle\"\nleak = 0.1\n"),
+            "network.links.throttle.leak",
+        ),
+        (
+            good.replace(
+                "pressure = \"1.3 bar\"",
+                "pressure = \"1.3 bar\"\nvolume = 2.0",
+            ),
+            "network.volumes.sink",
+        ),
+        (
+            good.replace("volume = \"2 m3\"", "volume = \"2 furlongs\""),
+            "network.volumes.cooler.volume",
+        ),
+        (
+            good.replace(
+                "[network.links.cooler_drop]",
+                "[network.links.cooler_drop]\nwrong = 1",
+            ),
+            "wrong",
+        ),
+        (
+            good.replace("kind = \"coupled\"", "kind = \"paper\""),
+            "plant.kind = \"coupled\"",
+        ),
+    ];
+    for (i, (text, needle)) in cases.iter().enumerate() {
+        assert_ne!(text, &good, "case {i} changed nothing");
+        let p = beside(&d, &format!("bad{i}.toml"), text);
+        let (code, _, err) = surge(&["run", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "case {i}: {err}");
+        assert!(err.contains(needle), "case {i}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "case {i}: {err}");
+    }
+    // Lines are named where the key is in the file.
+    let p = beside(&d, "line.toml", &cases[0].0);
+    let (_, _, err) = surge(&["run", p.to_str().unwrap()]);
+    assert!(err.contains("(line "), "{err}");
+}
