@@ -424,7 +424,7 @@ fn execute_scenario(
         let mut row = Vec::with_capacity(r.names.len());
         run.for_each_sample(dt, |s| {
             let surges = detections.iter().filter(|t| **t <= s.t).count() as u32;
-            cols.row(s, surges, &mut row);
+            cols.row(s, surges, run.network_at(s.t)?.as_ref(), &mut row);
             for (c, v) in r.columns.iter_mut().zip(&row) {
                 c.push(*v);
             }

@@ -756,18 +756,38 @@ pub fn toml_error(e: &toml::de::Error, src: &str) -> anyhow::Error {
     let full = e.to_string();
     let table = full
         .lines()
-        .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')));
+        .find_map(|l| l.strip_prefix("in `").and_then(|r| r.strip_suffix('`')))
+        .map(str::to_string);
     let line = e
         .span()
         .filter(|s| s.start <= src.len())
-        .map(|s| src[..s.start].matches('\n').count() + 1)
-        .or_else(|| table.and_then(|t| line_of(src, t)))
+        .map(|s| src[..s.start].matches('\n').count() + 1);
+    // The key at the error's line, dotted with the table it is in (`disturbance.target`).
+    let key = line.and_then(|l| {
+        let lines: Vec<&str> = src.lines().collect();
+        let text = lines.get(l - 1)?;
+        let (k, _) = text.split_once('=')?;
+        let k = k.trim();
+        let header = lines[..l - 1]
+            .iter()
+            .rev()
+            .map(|t| t.trim())
+            .find(|t| t.starts_with('['))
+            .map(|t| t.trim_matches(|c| c == '[' || c == ']').trim().to_string());
+        Some(match header {
+            Some(h) if !h.is_empty() => format!("{h}.{k}"),
+            _ => k.to_string(),
+        })
+    });
+    let line = line
+        .or_else(|| table.as_deref().and_then(|t| line_of(src, t)))
         .or_else(|| {
-            let header = format!("[{}]", table?);
+            let header = format!("[{}]", table.as_deref()?);
             src.lines().position(|l| l.trim() == header).map(|i| i + 1)
         });
     anyhow!(
-        "{msg}{}{}",
+        "{}{msg}{}{}",
+        key.map(|k| format!("{k}: ")).unwrap_or_default(),
         table.map(|t| format!(" in `{t}`")).unwrap_or_default(),
         line.map(|l| format!(" (line {l})")).unwrap_or_default()
     )

@@ -160,7 +160,7 @@ pub fn run_scenario(
         use surge::sim::SampleObserver as _;
         let mut w = TrajectoryCsv::create(p, plan.dt, plan.every, CsvColumns::of(&case))?;
         w.first_pass(&run.detections, run.latched_at);
-        run.for_each_sample(plan.dt, |s| w.sample(s))?;
+        run.for_each_sample(plan.dt, |s| w.sample_on(s, run.network_at(s.t)?.as_ref()))?;
         w.commit(p)?;
     }
     let mut metrics = metrics_value(&run.metrics, &run);

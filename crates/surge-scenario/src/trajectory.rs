@@ -35,6 +35,9 @@ pub struct CsvColumns {
     pub machine: Option<surge::machine::Machine>,
     /// Its design speed [rpm] (the `speed_rpm` column).
     pub rpm: Option<f64>,
+    /// A network's volumes and links, by name (a pressure column per volume, `p_NAME`, and a
+    /// flow column per link, `q_NAME`; with a machine also `p_NAME_bar` and `q_NAME_kg_s`).
+    pub network: Option<(Vec<String>, Vec<String>)>,
 }
 
 impl CsvColumns {
@@ -44,6 +47,15 @@ impl CsvColumns {
             lines: case.lines.clone(),
             machine: case.machine,
             rpm: case.design_rpm,
+            network: match &case.config.plant {
+                surge::sim::Plant::Coupled(p) => p.network.as_ref().map(|n| {
+                    (
+                        n.nodes().iter().map(|v| v.name.clone()).collect(),
+                        n.links().iter().map(|l| l.name.clone()).collect(),
+                    )
+                }),
+                _ => None,
+            },
         }
     }
 
@@ -59,11 +71,34 @@ impl CsvColumns {
                 h.push_str(",speed_rpm");
             }
         }
+        if let Some((nodes, links)) = &self.network {
+            for n in nodes {
+                h.push_str(&format!(",p_{n}"));
+            }
+            for l in links {
+                h.push_str(&format!(",q_{l}"));
+            }
+            if self.machine.is_some() {
+                for n in nodes {
+                    h.push_str(&format!(",p_{n}_bar"));
+                }
+                for l in links {
+                    h.push_str(&format!(",q_{l}_kg_s"));
+                }
+            }
+        }
         h
     }
 
-    /// One row's values, in the header's order.
-    pub fn row(&self, s: &surge::sim::LoopSample, surges: u32, row: &mut Vec<f64>) {
+    /// One row's values, in the header's order (`net`: the network at the sample's time, which
+    /// a network's columns need).
+    pub fn row(
+        &self,
+        s: &surge::sim::LoopSample,
+        surges: u32,
+        net: Option<&surge::network::NetworkPoint>,
+        row: &mut Vec<f64>,
+    ) {
         row.clear();
         row.extend_from_slice(&[
             s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.n,
@@ -86,6 +121,29 @@ impl CsvColumns {
             ]);
             if let Some(rpm) = self.rpm {
                 row.push(rpm * s.n);
+            }
+        }
+        if let Some((nodes, links)) = &self.network {
+            let (k, j) = (nodes.len(), links.len());
+            match net {
+                None => row.extend(std::iter::repeat_n(f64::NAN, k + j)),
+                Some(p) => {
+                    row.extend_from_slice(&p.pressure[..k]);
+                    row.extend_from_slice(&p.flow[..j]);
+                }
+            }
+            if let Some(m) = &self.machine {
+                match net {
+                    None => row.extend(std::iter::repeat_n(f64::NAN, k + j)),
+                    Some(p) => {
+                        row.extend(
+                            p.pressure[..k]
+                                .iter()
+                                .map(|&psi| (m.p1 + m.psi_to_pressure_rise(psi)) / 1e5),
+                        );
+                        row.extend(p.flow[..j].iter().map(|&q| m.phi_to_mass_flow(q)));
+                    }
+                }
             }
         }
     }
@@ -129,6 +187,17 @@ impl surge::sim::SampleObserver for TrajectoryCsv {
         self.detections = detections.iter().map(|d| d.t).collect();
     }
     fn sample(&mut self, s: &surge::sim::LoopSample) -> surge::Result<()> {
+        self.sample_on(s, None)
+    }
+}
+
+impl TrajectoryCsv {
+    /// A sample with the network's state at its time (a network's columns need it).
+    pub fn sample_on(
+        &mut self,
+        s: &surge::sim::LoopSample,
+        net: Option<&surge::network::NetworkPoint>,
+    ) -> surge::Result<()> {
         use std::io::Write as _;
         // A streamed run hands only the wanted samples (`wants`); a kept run hands them all.
         let keep = self.streamed || self.i % self.every == 0;
@@ -138,7 +207,7 @@ impl surge::sim::SampleObserver for TrajectoryCsv {
         }
         let surges = self.detections.iter().filter(|t| **t <= s.t).count() as u32;
         let mut row = Vec::with_capacity(24);
-        self.columns.row(s, surges, &mut row);
+        self.columns.row(s, surges, net, &mut row);
         if row.iter().any(|v| !v.is_finite()) {
             return Err(surge::SurgeError::NonFiniteState { t: s.t });
         }
@@ -181,7 +250,7 @@ pub fn run_case(
         if let Some(w) = &mut writer {
             w.first_pass(&run.detections, run.latched_at);
             let dt = w.dt();
-            run.for_each_sample(dt, |s| w.sample(s))?;
+            run.for_each_sample(dt, |s| w.sample_on(s, run.network_at(s.t)?.as_ref()))?;
         }
         if let Some(a) = &mut am {
             a.first_pass(&run.detections, run.latched_at);

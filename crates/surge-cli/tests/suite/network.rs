@@ -232,3 +232,49 @@ fn bad_networks_name_their_key_and_line() {
     let (_, _, err) = surge(&["run", p.to_str().unwrap()]);
     assert!(err.contains("(line "), "{err}");
 }
+
+#[test]
+fn the_trajectory_csv_carries_every_volume_and_link_in_model_units_and_si() {
+    let d = tmp("network", "csv");
+    let p = beside(&d, "c.toml", &shipped("esd_recycle_cooler.toml"));
+    let csv = d.join("c.csv");
+    let (code, _, err) = surge(&["run", p.to_str().unwrap(), "--csv", csv.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| *h == name)
+            .unwrap_or_else(|| panic!("{name} not in {header:?}"))
+    };
+    let (q_c, q_chk, q_thr, q_rec) = (
+        col("q_compressor_kg_s"),
+        col("q_check_kg_s"),
+        col("q_throttle_kg_s"),
+        col("q_recycle_kg_s"),
+    );
+    let (p_src, p_dis, phi, phi_kg) = (
+        col("p_source_bar"),
+        col("p_discharge"),
+        col("phi"),
+        col("phi_kg_s"),
+    );
+    let rows: Vec<Vec<f64>> = rows
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert!(rows.len() > 100);
+    // At rest one flow passes the compressor, the check valve and the throttle; the recycle none.
+    let r0 = &rows[0];
+    assert!((r0[q_c] - r0[q_chk]).abs() < 1e-6 && (r0[q_c] - r0[q_thr]).abs() < 1e-6);
+    assert!(r0[q_rec].abs() < 1e-12);
+    for r in &rows {
+        // The source is a boundary at the inlet pressure; the compressor's link is phi.
+        assert!((r[p_src] - 1.01325).abs() < 1e-12);
+        assert!((r[q_c] - r[phi_kg]).abs() < 1e-9 * r[phi_kg].abs().max(1.0));
+        assert!(r[p_dis].is_finite() && r[phi].is_finite());
+    }
+    // After the trip the recycle opens and carries flow.
+    assert!(rows.last().unwrap()[q_rec] > 1.0);
+}

@@ -112,13 +112,7 @@ impl Network {
                 LinkKind::TripValve(v) => {
                     let z = match at.trip {
                         None => 0.0,
-                        Some(tt) if v.stroke == 0.0 => {
-                            if at.t >= tt + v.delay {
-                                1.0
-                            } else {
-                                0.0
-                            }
-                        }
+                        Some(tt) if v.stroke == 0.0 => f64::from(u8::from(at.t >= tt + v.delay)),
                         Some(tt) => ((at.t - tt - v.delay) / v.stroke).clamp(0.0, 1.0),
                     };
                     check_valve_flow(v.capacity * z, dp, at.laminar)
