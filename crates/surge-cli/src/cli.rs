@@ -218,7 +218,7 @@ pub enum Command {
     Run(RunArgs),
     /// Run a base scenario over a grid or a Monte-Carlo sample of its parameters, in parallel.
     Sweep(SweepArgs),
-    /// Time the benchmark workloads W1–W7 (see BENCHMARKS.md).
+    /// Time the benchmark workloads W1–W8 (see BENCHMARKS.md).
     Bench(BenchArgs),
     /// A machine's geometry and gas → Greitzer's B, the Helmholtz frequency, the unit scales.
     Machine(MachineCmdArgs),
@@ -359,7 +359,7 @@ pub struct BenchArgs {
     /// Print one JSON object keyed by workload.
     #[arg(long)]
     pub json: bool,
-    /// Comma-separated workloads (W1,W2,W2b,W3,W4,W5,W6); default all.
+    /// Comma-separated workloads (W1,W2,W2b,W3,W4,W5,W6,W7,W8); default all.
     #[arg(long)]
     pub only: Option<String>,
     /// Timed repeats per workload (after one warm-up).

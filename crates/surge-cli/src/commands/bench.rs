@@ -1,4 +1,4 @@
-//! `surge bench`: the fixed workloads W1–W7, timed in process (warm-up, `black_box`, median and
+//! `surge bench`: the fixed workloads W1–W8, timed in process (warm-up, `black_box`, median and
 //! min of N repeats), with evaluation counts and the accuracy each reached.
 
 use crate::cli::BenchArgs;
@@ -267,6 +267,44 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         let _ = std::fs::remove_dir_all(&dir);
         out.insert("W7".into(), json!({"median_s": t.median, "min_s": t.min, "runs": v["runs"], "open_time_bracket": v["open_time"]["bracket"], "threads": rayon::current_num_threads(), "note": "trip study, three brackets, on the bigfanc vendor map"}));
     }
+    if want("W8") {
+        // 10 s of trip on the standard ESD layout (examples/scenarios/esd_recycle_cooler.toml),
+        // against the coupled plant's W7 case run for the same 10 s (one plenum, the check valve
+        // as its throttle), both with the map built in.
+        let dir = std::env::temp_dir().join(format!("surge-bench-w8-{}", std::process::id()));
+        std::fs::create_dir_all(dir.join("scenarios"))?;
+        std::fs::create_dir_all(dir.join("maps"))?;
+        std::fs::write(
+            dir.join("maps/bigfanc.map"),
+            include_bytes!("../../../../examples/maps/bigfanc.map"),
+        )?;
+        let ten_s = |src: &str, from: &str| -> Result<crate::scenario::Case> {
+            let text = src.replace(from, "t_end = \"10 s\"");
+            anyhow::ensure!(text != src, "W8: no {from} to replace");
+            let scenario = crate::scenario::Scenario::parse(&text)?;
+            scenario.to_case_in(&text, &dir.join("scenarios"))
+        };
+        let network = ten_s(
+            include_str!("../../../../examples/scenarios/esd_recycle_cooler.toml"),
+            "t_end = \"2.5 s\"",
+        )?;
+        let coupled = ten_s(
+            include_str!("../../../../examples/scenarios/trip_bigfanc.toml"),
+            "t_end = 300.0",
+        )?;
+        let run = |c: &crate::scenario::Case| {
+            surge::sim::simulate_loop_final(&c.config, &c.controller)
+        };
+        let (fin_n, fin_c) = (run(&network)?, run(&coupled)?);
+        let tn = time(repeat.min(5), || {
+            black_box(run(&network).ok());
+        });
+        let tc = time(repeat.min(5), || {
+            black_box(run(&coupled).ok());
+        });
+        let _ = std::fs::remove_dir_all(&dir);
+        out.insert("W8".into(), json!({"median_s": tn.median, "min_s": tn.min, "coupled_min_s": tc.min, "coupled_median_s": tc.median, "ratio": tn.min / tc.min, "rhs_evals": fin_n.stats.rhs_evals, "coupled_rhs_evals": fin_c.stats.rhs_evals, "steps": fin_n.stats.accepted_steps, "coupled_steps": fin_c.stats.accepted_steps, "t_end_model": network.config.t_end, "note": "10 s of trip on the standard ESD network against the coupled plant for the same 10 s"}));
+    }
     if want("W5") {
         let dir = std::env::temp_dir().join(format!("surge-bench-report-{}", std::process::id()));
         let t = time(repeat.min(5), || {
@@ -292,7 +330,7 @@ pub fn bench(a: BenchArgs) -> Result<()> {
                 .collect()
         })
         .unwrap_or_default();
-    let known = ["W1", "W2", "W2b", "W3", "W4", "W5", "W6", "W7"];
+    let known = ["W1", "W2", "W2b", "W3", "W4", "W5", "W6", "W7", "W8"];
     if let Some(w) = only
         .iter()
         .find(|w| !known.iter().any(|k| k.eq_ignore_ascii_case(w)))

@@ -150,26 +150,22 @@ impl Network {
                 }
             };
         }
-        // The volumes' balances.
+        // The volumes' balances: each link's flow leaves its `from` and enters its `to`.
+        let mut net = [0.0; MAX_NODES];
+        for (j, l) in self.links.iter().enumerate() {
+            net[l.to] += flow[j];
+            net[l.from] -= flow[j];
+        }
         let mut dpsi = 0.0;
         for (i, n) in self.nodes.iter().enumerate() {
             let NodeKind::Volume { size, process } = n.kind else {
                 continue;
             };
-            let mut net = 0.0;
-            for (j, l) in self.links.iter().enumerate() {
-                if l.to == i {
-                    net += flow[j];
-                }
-                if l.from == i {
-                    net -= flow[j];
-                }
-            }
             let kappa = match process {
                 super::GasProcess::Adiabatic => 1.0,
                 super::GasProcess::Isothermal => 1.0 / self.gamma,
             };
-            let rate = kappa * net / (at.b * size);
+            let rate = kappa * net[i] / (at.b * size);
             match self.node_slot[i] {
                 Slot::Psi => dpsi = rate,
                 Slot::Own(k) => own_rates[k] = rate,

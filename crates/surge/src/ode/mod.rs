@@ -35,6 +35,11 @@ use crate::error::Result;
 pub trait OdeSystem<const N: usize> {
     /// Write `f(t, y)` into `dy`.
     fn rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]);
+    /// Whether no rate depends on state `i` (an output integral, padding): its Jacobian column
+    /// is zero, and a stiff solver skips it.
+    fn no_rate_depends_on(&self, _i: usize) -> bool {
+        false
+    }
 }
 
 impl<const N: usize, F: Fn(f64, &[f64; N], &mut [f64; N])> OdeSystem<N> for F {

@@ -229,7 +229,12 @@ impl<const N: usize> Rodas4<N> {
         // step's rejections (the point does not move).
         let mut jac = [[0.0; N]; N];
         let mut fy = [0.0; N];
+        let mut columns = 0;
         for j in 0..N {
+            if sys.no_rate_depends_on(j) {
+                continue;
+            }
+            columns += 1;
             let d = (f64::EPSILON * y[j].abs().max(1e-5)).sqrt();
             let mut yj = y;
             yj[j] += d;
@@ -254,7 +259,7 @@ impl<const N: usize> Rodas4<N> {
         for i in 0..N {
             dfdt[i] = (4.0 * fy[i] - 3.0 * f0[i] - f2[i]) / (2.0 * dt);
         }
-        self.stats.rhs_evals += N + 2;
+        self.stats.rhs_evals += columns + 2;
         let mut nonfinite = false;
         loop {
             if self.stats.accepted_steps + self.stats.rejected_steps >= self.opts.max_steps {

@@ -298,6 +298,35 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
             self.rhs_general(t, s, ds)
         }
     }
+
+    /// The ISE (an output integral) and the slots the loop pads with: a controller's unused
+    /// slots, the shaft's without a shaft, a network's beyond its own states, and the plant's two
+    /// on the paper's loop.
+    fn no_rate_depends_on(&self, i: usize) -> bool {
+        if i == ISE {
+            return true;
+        }
+        let k = C0 + self.controller.states();
+        if (k..C0 + Layout::<N>::SLOTS).contains(&i) {
+            return true;
+        }
+        let (shaft, own, paper) = match &self.cfg.plant {
+            Plant::Coupled(p) => (
+                p.shaft.is_some(),
+                p.network.as_ref().map_or(0, |n| n.own_states()),
+                false,
+            ),
+            Plant::Paper => (false, 0, true),
+            Plant::Custom(_) => (false, 0, false),
+        };
+        if paper && (i == Layout::<N>::PHI || i == Layout::<N>::PSI) {
+            return true;
+        }
+        if Layout::<N>::SHAFT && !shaft && (i == Layout::<N>::SPEED || i == Layout::<N>::GOV) {
+            return true;
+        }
+        N == NETWORK_WIDTH && i >= Layout::<N>::NET0 + own
+    }
 }
 
 impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
