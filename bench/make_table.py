@@ -100,6 +100,7 @@ W4 (10,000 closed loops with metrics, all threads): {ms(ours['W4']['min_s'])}. W
 W6 (the W1 limit cycle on the paper's cubic sampled as a map: PCHIP speed lines, Moore–Greitzer
 extension left of the peak): {ms(ours['W6']['min_s'])}, {ours['W6']['min_s'] / ours['W1']['min_s']:.2f}× W1 in the same run.
 W7 (a trip study, three brackets, {ours['W7']['runs']} runs, on the vendor map bigfanc): {ms(ours['W7']['min_s'])} on {ours['W7']['threads']} threads.
+W8 (10 s of trip on the standard ESD network): {ms(ours['W8']['min_s'])}, the coupled plant for the same 10 s {ms(ours['W8']['coupled_min_s'])}.
 
 ## Targets, judged from the numbers above
 
@@ -117,6 +118,7 @@ W7 (a trip study, three brackets, {ours['W7']['runs']} runs, on the vendor map b
 | 1,000 `surge.control` calls from Python within 1.5× of `surge sweep --threads 1` on the same cases | {pyj['control_x1000_python']['min_s'] / pyj['sweep_1000_threads1']['min_s']:.2f}× ({ms(pyj['control_x1000_python']['min_s'])} vs {ms(pyj['sweep_1000_threads1']['min_s'])}) | {verdict(pyj['control_x1000_python']['min_s'] / pyj['sweep_1000_threads1']['min_s'] <= 1.5)} |
 | W6 (W1 on the cubic sampled as a map) ≤ 2× W1 | {ours['W6']['min_s'] / ours['W1']['min_s']:.2f}× | {verdict(ours['W6']['min_s'] / ours['W1']['min_s'] <= 2)} |
 | W7 (trip study on a vendor map) ≤ 1 s on 2 cores | {ours['W7']['min_s']:.3f} s | {verdict(ours['W7']['min_s'] <= 1)} |
+| W8 (10 s of trip on the ESD network) ≤ 5× the coupled plant's time | {ours['W8']['ratio']:.2f}× ({ms(ours['W8']['min_s'])} vs {ms(ours['W8']['coupled_min_s'])}) | {verdict(ours['W8']['ratio'] <= 5)} |
 """)
 print(open("bench/NOTES.md").read())
 print("## Sweep timings on 1 and 2 threads (`bench/sweep_threads.sh`, same run)\n\n```")

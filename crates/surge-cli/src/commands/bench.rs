@@ -292,9 +292,8 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
             include_str!("../../../../examples/scenarios/trip_bigfanc.toml"),
             "t_end = 300.0",
         )?;
-        let run = |c: &crate::scenario::Case| {
-            surge::sim::simulate_loop_final(&c.config, &c.controller)
-        };
+        let run =
+            |c: &crate::scenario::Case| surge::sim::simulate_loop_final(&c.config, &c.controller);
         let (fin_n, fin_c) = (run(&network)?, run(&coupled)?);
         let tn = time(repeat.min(5), || {
             black_box(run(&network).ok());

@@ -40,6 +40,86 @@ fn run_figure(
         )
 }
 
+/// A network run's two figures: each volume's pressure and each link's flow against time (bar
+/// and kg/s with a machine).
+fn network_figures(
+    title: &str,
+    run: &LoopResponse,
+    dt: f64,
+    u: crate::units::Shown<'_>,
+    machine: Option<&surge::machine::Machine>,
+) -> Result<Option<(Figure, Figure)>> {
+    use crate::plot::{INK, PURPLE, RED, SKY, SURGE};
+    let surge::sim::Plant::Coupled(p) = &run.config.plant else {
+        return Ok(None);
+    };
+    let Some(net) = &p.network else {
+        return Ok(None);
+    };
+    let colours = [BLUE, GREEN, ORANGE, PURPLE, SKY, RED, GREY, INK, SURGE];
+    let (nk, lk) = (net.nodes().len(), net.links().len());
+    let mut pressures = vec![vec![]; nk];
+    let mut flows = vec![vec![]; lk];
+    let steps = (run.last.t / dt).ceil() as usize;
+    for k in 0..=steps {
+        let t = (k as f64 * dt).min(run.last.t);
+        let Some(at) = run.network_at(t)? else {
+            return Ok(None);
+        };
+        for (i, v) in pressures.iter_mut().enumerate() {
+            let psi = at.pressure[i];
+            v.push((
+                u.t(t),
+                machine.map_or(psi, |m| (m.p1 + m.psi_to_pressure_rise(psi)) / 1e5),
+            ));
+        }
+        for (j, v) in flows.iter_mut().enumerate() {
+            v.push((u.t(t), u.q(at.flow[j])));
+        }
+    }
+    let mut fp = Figure::new(
+        "network-pressures",
+        &format!("{title}: pressures"),
+        u.time_axis(),
+        if machine.is_some() {
+            "pressure (bar, absolute)"
+        } else {
+            "pressure ψ (model units)"
+        },
+    );
+    for (i, (n, v)) in net.nodes().iter().zip(pressures).enumerate() {
+        fp = fp.add(&n.name, v, colours[i % colours.len()], Kind::Solid);
+    }
+    let mut fq = Figure::new(
+        "network-flows",
+        &format!("{title}: flows"),
+        u.time_axis(),
+        u.flow_axis(),
+    );
+    for (j, (l, v)) in net.links().iter().zip(flows).enumerate() {
+        let kind = if j < colours.len() {
+            Kind::Solid
+        } else {
+            Kind::Dashed
+        };
+        fq = fq.add(&l.name, v, colours[j % colours.len()], kind);
+    }
+    Ok(Some((fp, fq.hline(0.0, "zero flow"))))
+}
+
+/// `stem.ext` → `stem-what.ext`.
+fn beside(path: &Path, what: &str) -> PathBuf {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy())
+        .unwrap_or_default();
+    let name = match path.extension() {
+        Some(e) => format!("{stem}-{what}.{}", e.to_string_lossy()),
+        None => format!("{stem}-{what}"),
+    };
+    path.with_file_name(name)
+}
+
 pub fn run(a: RunArgs) -> Result<()> {
     let (scenario, src) = if a.file.as_os_str() == "-" {
         let src = crate::scenario::read_stdin()?;
@@ -135,6 +215,19 @@ fn execute_named(
         );
         crate::plot::write_figure(&fig, path)?;
         eprintln!("wrote {}", path.display());
+        if let Some((fp, fq)) = network_figures(
+            &name,
+            &run,
+            dt,
+            crate::units::Shown::of(&case),
+            case.machine.as_ref(),
+        )? {
+            for (fig, what) in [(fp, "pressures"), (fq, "flows")] {
+                let p = beside(path, what);
+                crate::plot::write_figure(&fig, &p)?;
+                eprintln!("wrote {}", p.display());
+            }
+        }
     }
     let summary = run_summary(scenario, &case, &run, metrics, &failed, Some(label));
     if let Some(p) = &json_path {

@@ -825,6 +825,7 @@ impl Results {
             &self.industrial_lines,
             &trips,
         ));
+        figs.extend(self.esd_figures());
         let lin = &self.linear.model;
         if let (Ok(i), Ok(o)) = (lin.input("d"), lin.output("phi")) {
             if let Ok(f) = crate::commands::linearize::bode_figure(
@@ -840,5 +841,51 @@ impl Results {
             }
         }
         figs
+    }
+}
+
+impl Results {
+    /// The ESD section's two figures: the compressor's flow after the trip in the four networks,
+    /// and the flow through the check valve, ideal against slow.
+    fn esd_figures(&self) -> Vec<Figure> {
+        let colours = [PURPLE, GREEN, BLUE, ORANGE, GREY];
+        let mut flow = Figure::new(
+            "esd_compressor_flow",
+            "ESD on a network — the compressor's flow after the trip",
+            "time (s)",
+            "mass flow (kg/s)",
+        );
+        let mut check = Figure::new(
+            "esd_check_valve",
+            "ESD on a network — the flow through the check valve",
+            "time (s)",
+            "mass flow (kg/s)",
+        );
+        for (r, c) in self.esd.iter().zip(colours) {
+            if r.file == super::results::ESD_IDEAL {
+                check = check.add(
+                    "the same with an ideal check valve",
+                    r.check.clone(),
+                    GREEN,
+                    Kind::Solid,
+                );
+                continue;
+            }
+            let label = r.file.trim_end_matches(".toml");
+            flow = flow.add(label, r.compressor.clone(), c, Kind::Solid);
+            if r.file == "esd_check_valve_slow.toml" {
+                check = check.add(
+                    "check valve closing in 1.5 s",
+                    r.check.clone(),
+                    c,
+                    Kind::Solid,
+                );
+            }
+        }
+        if let Some(r) = self.esd.first() {
+            flow = flow.vline(r.trip_s, "trip");
+            check = check.vline(r.trip_s, "trip");
+        }
+        vec![flow.hline(0.0, "zero flow"), check.hline(0.0, "zero flow")]
     }
 }

@@ -489,6 +489,36 @@ pub fn page(
     h.push_str("</tbody></table>\n<p class=\"note\">Margins are (Q − Q_SLL)/Q_SLL at the operating point's pressure, read every 1/2000 of the run. The MRAS regulates the flow to r = 0.55 and so recycles more than the PI, which only holds the SCL.</p>\n");
     h.push_str(&fig("industrial_pi_vs_mras", "The paper's disturbance (to 0.35, τ 1) on the map: the PI holds the operating point at the SCL; the MRAS brings it back to r = 0.55; the slow PI surges once, after which the safety-on shift moves the SCL from 10 % to 20 % and the surge does not return."));
     h.push_str(&fig("industrial_trip", "A drive trip at t = 5 against a process back pressure: with the recycle shut the compressor surges; a valve commanded open at the trip but stroking in 300 time units is too slow; stroking in 20 it keeps the compressor out of surge while the rotor runs down. <code>surge study trip examples/scenarios/trip_fast_valve.toml</code> brackets the slowest safe stroke, the smallest capacity and the smallest inertia."));
+    h.push_str("<h2>16. ESD on a network</h2>\n<p>A trip is decided by the piping. On the vendor map bigfanc (U = 400 m/s, A_c = 0.25 m², L_c = 2 m), the standard layout: a 3 m³ suction header fed through an inlet duct, 1 m³ between the compressor and the check valve, 40 m³ of process piping behind it to the process at 1.3 bar, and the recycle line from between compressor and check valve through the anti-surge valve and 2 m³ of cooler back to the suction. The drive trips at 0.05 s. The four shipped cases in <code>examples/scenarios/esd_*.toml</code>, run now:</p>\n<table><thead><tr><th>scenario</th><th>opens at the trip</th><th>verdict</th><th>smallest SLL margin</th><th>largest reverse flow, check valve</th><th>largest reverse flow, compressor</th><th>first surge after the trip</th></tr></thead><tbody>\n");
+    for e in r.esd.iter().filter(|e| e.file != super::results::ESD_IDEAL) {
+        let m = &e.metrics;
+        let f = |k: &str| m[k].as_f64().unwrap_or(f64::NAN);
+        let first = e
+            .first_detection_s
+            .map(|t| format!("{} s", num(t - e.trip_s)))
+            .unwrap_or_else(|| "—".into());
+        let verdict = if m["surge"] == true {
+            format!("surges ({} detector event(s))", m["detected_surges"])
+        } else if m["sll_excursion"] == true {
+            "no surge, an SLL excursion".into()
+        } else {
+            "stays out".into()
+        };
+        let _ = writeln!(
+            h,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td class=\"num\">{:.1} %</td><td class=\"num\">{} kg/s</td><td class=\"num\">{} kg/s</td><td class=\"num\">{}</td></tr>",
+            esc(e.file),
+            esc(e.opens),
+            verdict,
+            100.0 * f("min_sll_margin"),
+            num(f("max_check_valve_reverse_flow_kg_s")),
+            num(f("max_compressor_reverse_flow_kg_s")),
+            first
+        );
+    }
+    h.push_str("</tbody></table>\n<p class=\"note\">Margins are (Q − Q_SLL)/Q_SLL at the compressor's pressure rise. With nothing opened the 1 m³ between compressor and check valve has no way out but back through the compressor; the recycle through the cooler or the short hot-gas bypass empties it. With the check valve's disc closing in 1.5 s the process gas flows back into the discharge volume and holds its pressure up while the rotor slows: the compressor surges although the recycle valve opened. <code>surge study trip examples/scenarios/esd_check_valve_slow.toml --criterion surge-only</code> brackets the slowest closing that keeps it out of surge.</p>\n");
+    h.push_str(&fig("esd_compressor_flow", "The compressor's mass flow after the trip in the four networks: it reverses where nothing opens and where the slow check valve lets the process push back."));
+    h.push_str(&fig("esd_check_valve", "The flow through the check valve in esd_check_valve_slow.toml, and in the same case with an ideal check valve: the ideal one shuts when the flow would reverse and the compressor stays out of surge; the slow one passes tens of kg/s backwards while it closes."));
     {
         let lin = &r.linear;
         let _ = writeln!(

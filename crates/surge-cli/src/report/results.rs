@@ -122,6 +122,8 @@ pub struct Results {
     pub industrial: Vec<IndustrialRun>,
     /// The lines on the map those runs share.
     pub industrial_lines: std::sync::Arc<SurgeLines>,
+    /// The four shipped ESD networks, run.
+    pub esd: Vec<EsdRun>,
     /// The linear model of the compressor in the loop on a machine, at the characteristic's peak.
     pub linear: LinearCase,
 }
@@ -534,6 +536,7 @@ impl Results {
             stall_loop,
             industrial,
             industrial_lines,
+            esd: esd_runs()?,
             linear: LinearCase::compute()?,
         })
     }
@@ -614,6 +617,114 @@ fn industrial_runs() -> Result<(Vec<IndustrialRun>, std::sync::Arc<SurgeLines>)>
         .collect::<Result<Vec<_>>>()?;
     let lines = runs[0].1.clone();
     Ok((runs.into_iter().map(|r| r.0).collect(), lines))
+}
+
+/// One shipped ESD network, run (on the vendor map bigfanc).
+pub struct EsdRun {
+    /// The scenario's file name.
+    pub file: &'static str,
+    /// What opens at the trip.
+    pub opens: &'static str,
+    /// The run's metrics (the JSON summary's, network metrics included).
+    pub metrics: serde_json::Value,
+    /// The compressor's flow against time, `(s, kg/s)`.
+    pub compressor: Vec<(f64, f64)>,
+    /// The flow through the check valve against time, `(s, kg/s)`.
+    pub check: Vec<(f64, f64)>,
+    /// The drive's trip time [s].
+    pub trip_s: f64,
+    /// The detector's first surge [s].
+    pub first_detection_s: Option<f64>,
+}
+
+/// The report's ESD section: the four network scenarios of `examples/scenarios`.
+const ESD: [(&str, &str, &str); 4] = [
+    (
+        "esd_no_recycle.toml",
+        "nothing",
+        include_str!("../../../../examples/scenarios/esd_no_recycle.toml"),
+    ),
+    (
+        "esd_recycle_cooler.toml",
+        "the recycle valve, through the cooler",
+        include_str!("../../../../examples/scenarios/esd_recycle_cooler.toml"),
+    ),
+    (
+        "esd_hot_bypass.toml",
+        "a hot-gas bypass to the suction",
+        include_str!("../../../../examples/scenarios/esd_hot_bypass.toml"),
+    ),
+    (
+        "esd_check_valve_slow.toml",
+        "the recycle valve; the check valve shuts in 1.5 s",
+        include_str!("../../../../examples/scenarios/esd_check_valve_slow.toml"),
+    ),
+];
+
+/// The name of the slow check valve's case run with the ideal check valve.
+pub const ESD_IDEAL: &str = "esd_check_valve_slow.toml, ideal check valve";
+
+fn esd_runs() -> Result<Vec<EsdRun>> {
+    // The scenarios read ../maps/bigfanc.map: the map, built in, is written beside them.
+    let dir = std::env::temp_dir().join(format!("surge-report-esd-{}", std::process::id()));
+    std::fs::create_dir_all(dir.join("scenarios"))?;
+    std::fs::create_dir_all(dir.join("maps"))?;
+    std::fs::write(
+        dir.join("maps/bigfanc.map"),
+        include_bytes!("../../../../examples/maps/bigfanc.map"),
+    )?;
+    // The slow check valve's case once more with the ideal check valve (for the figure; its
+    // [expect] is the slow valve's, so it is left out).
+    let slow = ESD[3].2;
+    let ideal = slow.replace("closing_time = \"1.5 s\"\n", "");
+    let ideal = ideal[..ideal.find("[expect]").unwrap_or(ideal.len())].to_string();
+    let mut cases: Vec<(&'static str, &'static str, String)> =
+        ESD.iter().map(|&(f, o, s)| (f, o, s.to_string())).collect();
+    cases.push((ESD_IDEAL, "the recycle valve; an ideal check valve", ideal));
+    let runs = cases
+        .par_iter()
+        .map(|(file, opens, src)| -> Result<EsdRun> {
+            let (file, opens, src) = (*file, *opens, src.as_str());
+            let scenario = crate::scenario::Scenario::parse(src)?;
+            let (case, run, summary) =
+                surge_scenario::run::run_scenario(&scenario, src, &dir.join("scenarios"))?;
+            let m = case
+                .machine
+                .ok_or_else(|| anyhow::anyhow!("{file}: no machine"))?;
+            let check = match &case.config.plant {
+                surge::sim::Plant::Coupled(p) => p.network.as_ref().and_then(|n| n.link("check")),
+                _ => None,
+            };
+            let (mut compressor, mut through) = (vec![], vec![]);
+            let dt = run.last.t / 1000.0;
+            for k in 0..=1000 {
+                let t = k as f64 * dt;
+                let s = run.sample_at(t)?;
+                let ts = m.model_time_to_seconds(t);
+                compressor.push((ts, m.phi_to_mass_flow(s.phi)));
+                if let (Some(j), Some(at)) = (check, run.network_at(t)?) {
+                    through.push((ts, m.phi_to_mass_flow(at.flow[j])));
+                }
+            }
+            let trip = match &case.config.plant {
+                surge::sim::Plant::Coupled(p) => {
+                    p.shaft.and_then(|s| s.drive.trip_time).unwrap_or(0.0)
+                }
+                _ => 0.0,
+            };
+            Ok(EsdRun {
+                file,
+                opens,
+                metrics: summary["metrics"].clone(),
+                compressor,
+                check: through,
+                trip_s: m.model_time_to_seconds(trip),
+                first_detection_s: run.detections.first().map(|d| m.model_time_to_seconds(d.t)),
+            })
+        })
+        .collect::<Result<Vec<_>>>();
+    let _ = std::fs::remove_dir_all(&dir);
+    runs
 }
 
 /// The open loop on a machine, linearised: the flow's response to the throttle.
