@@ -14,30 +14,80 @@ pub use surge_scenario::run::{OutputPlan, RunOptions};
 use surge_scenario::summary::{add_antisurge_metrics_of, metrics_value, run_summary};
 use surge_scenario::trajectory::run_case;
 
-/// The plot of one run: flows against time, in the machine's units where the case has one.
+/// The plot of one run: flows against time, in the machine's units where the case has one;
+/// with lines on the map also the surge limit and control lines' flows at the operating point's
+/// pressure (what the controller's DEV measures from).
 fn run_figure(
     title: &str,
     samples: &[surge::sim::LoopSample],
     line: f64,
     u: crate::units::Shown<'_>,
+    lines: Option<(&surge::control::SurgeLines, &[f64])>,
 ) -> Figure {
-    let series = |f: fn(&surge::sim::LoopSample) -> f64| -> Vec<(f64, f64)> {
+    let series = |f: &dyn Fn(&surge::sim::LoopSample) -> f64| -> Vec<(f64, f64)> {
         samples.iter().map(|s| (u.t(s.t), u.q(f(s)))).collect()
     };
-    Figure::new("run", title, u.time_axis(), u.flow_axis())
-        .add("measured flow y", series(|s| s.y), BLUE, Kind::Solid)
-        .add("compressor flow φ", series(|s| s.phi), GREEN, Kind::Dashed)
-        .add("upstream flow d", series(|s| s.d), GREY, Kind::Solid)
-        .add("recycle flow co", series(|s| s.co), ORANGE, Kind::Solid)
-        .hline(
-            u.q(line),
-            if samples.iter().any(|s| (s.n - 1.0).abs() > 1e-9) {
-                // The line is the design speed's; the speed moves, and its surge flow with it.
-                "surge line at design speed"
-            } else {
-                "surge line"
-            },
+    let mut fig = Figure::new("run", title, u.time_axis(), u.flow_axis())
+        .add("measured flow y", series(&|s| s.y), BLUE, Kind::Solid)
+        .add("compressor flow φ", series(&|s| s.phi), GREEN, Kind::Dashed)
+        .add("upstream flow d", series(&|s| s.d), GREY, Kind::Solid)
+        .add("recycle flow co", series(&|s| s.co), ORANGE, Kind::Solid);
+    if let Some((l, detections)) = lines {
+        let surges = |t: f64| detections.iter().filter(|d| **d <= t).count() as u32;
+        fig = fig
+            .add(
+                "surge limit line at the operating pressure",
+                series(&|s| l.sll_flow(s.psi)),
+                crate::plot::SURGE,
+                Kind::Dashed,
+            )
+            .add(
+                "surge control line",
+                series(&|s| l.scl_flow(s.psi, surges(s.t))),
+                crate::plot::PURPLE,
+                Kind::Dashed,
+            );
+        return fig;
+    }
+    fig.hline(
+        u.q(line),
+        if samples.iter().any(|s| (s.n - 1.0).abs() > 1e-9) {
+            // The line is the design speed's; the speed moves, and its surge flow with it.
+            "surge line at design speed"
+        } else {
+            "surge line"
+        },
+    )
+}
+
+/// The rotor speed against time (rpm where the design speed is known, else % of design), for
+/// a run whose speed moves.
+fn speed_figure(
+    title: &str,
+    samples: &[surge::sim::LoopSample],
+    u: crate::units::Shown<'_>,
+) -> Option<Figure> {
+    if !samples.iter().any(|s| (s.n - samples[0].n).abs() > 1e-12) {
+        return None;
+    }
+    let (scale, axis) = match u.rpm {
+        Some(rpm) => (rpm, "rotor speed (rpm)"),
+        None => (100.0, "rotor speed (% of design)"),
+    };
+    Some(
+        Figure::new(
+            "speed",
+            &format!("{title}: rotor speed"),
+            u.time_axis(),
+            axis,
         )
+        .add(
+            "speed N",
+            samples.iter().map(|s| (u.t(s.t), scale * s.n)).collect(),
+            BLUE,
+            Kind::Solid,
+        ),
+    )
 }
 
 /// A network run's two figures: each volume's pressure and each link's flow against time (bar
@@ -207,14 +257,21 @@ fn execute_named(
     if let Some(path) = &plot_path {
         let samples = run.sample(dt)?;
         let name = scenario.name.clone().unwrap_or_else(|| label.to_string());
+        let detections: Vec<f64> = run.detections.iter().map(|d| d.t).collect();
         let fig = run_figure(
             &format!("{name} ({})", case.controller_name()),
             &samples,
             run.metrics.surge_line,
             crate::units::Shown::of(&case),
+            case.lines.as_deref().map(|l| (l, &detections[..])),
         );
         crate::plot::write_figure(&fig, path)?;
         eprintln!("wrote {}", path.display());
+        if let Some(f) = speed_figure(&name, &samples, crate::units::Shown::of(&case)) {
+            let p = beside(path, "speed");
+            crate::plot::write_figure(&f, &p)?;
+            eprintln!("wrote {}", p.display());
+        }
         if let Some((fp, fq)) = network_figures(
             &name,
             &run,

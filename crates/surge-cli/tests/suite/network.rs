@@ -278,3 +278,27 @@ fn the_trajectory_csv_carries_every_volume_and_link_in_model_units_and_si() {
     // After the trip the recycle opens and carries flow.
     assert!(rows.last().unwrap()[q_rec] > 1.0);
 }
+
+#[test]
+fn a_network_runs_plot_writes_its_pressures_flows_and_speed_beside_the_run() {
+    let d = tmp("network", "plot");
+    let p = beside(&d, "c.toml", &shipped("esd_recycle_cooler.toml"));
+    let svg = d.join("run.svg");
+    let (code, _, err) = surge(&["run", p.to_str().unwrap(), "--plot", svg.to_str().unwrap()]);
+    assert_eq!(code, 0, "{err}");
+    for (file, needles) in [
+        (
+            "run.svg",
+            vec!["surge limit line at the", "surge control line", "kg/s"],
+        ),
+        ("run-speed.svg", vec!["rotor speed"]),
+        ("run-pressures.svg", vec!["discharge", "cooler", "bar"]),
+        ("run-flows.svg", vec!["check", "cooler_drop", "zero flow"]),
+    ] {
+        let text = std::fs::read_to_string(d.join(file)).unwrap();
+        for n in needles {
+            assert!(text.contains(n), "{file}: no {n}");
+        }
+        assert!(err.contains(file), "{err}");
+    }
+}
