@@ -390,6 +390,10 @@ pub struct RunArgs {
     /// Allow very large outputs.
     #[arg(long)]
     pub force: bool,
+    /// Set a scenario key: `--set valve.open_time="1.8 s"` (a dotted key path and a TOML value,
+    /// or a bare string; repeatable; applied over the file's keys).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// `surge sweep`.
@@ -420,6 +424,10 @@ pub struct SweepArgs {
     /// Allow more than 1e7 cases.
     #[arg(long)]
     pub force: bool,
+    /// Set a key of the base scenario: `--set valve.tau=0.5` (a dotted key path and a TOML
+    /// value, or a bare string; repeatable; applied before the sweep's own parameters).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// `surge sweep` subcommands.
@@ -746,6 +754,11 @@ impl From<UnitsArg> for surge_scenario::linear::Units {
 pub struct TripArgs {
     /// The scenario (TOML) with `[shaft]` (`trip_time`) and a valve `capacity`.
     pub file: PathBuf,
+    /// Set a scenario key: `--set valve.open_time="1.8 s"` (a dotted key path and a TOML value,
+    /// or a bare string; repeatable; applied over the file's keys).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
+
     /// Print JSON.
     #[arg(long)]
     pub json: bool,
@@ -994,6 +1007,10 @@ pub struct ControlArgs {
     /// Allow very large outputs.
     #[arg(long)]
     pub force: bool,
+    /// Set any scenario key: `--set valve.open_time=40` (a dotted key path and a TOML value, or a
+    /// bare string; repeatable; applied over the flags).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    pub set: Vec<String>,
 }
 
 /// `surge tune`.

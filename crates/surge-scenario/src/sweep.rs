@@ -520,6 +520,11 @@ impl Sweep {
     /// Refused: an empty file, a base that is not a valid scenario, a 3-state base, a parameter
     /// the base's `[machine]` or `[map]` would overwrite, a parameter not in the schema.
     pub fn read(file: &Path, force: bool) -> Result<Sweep> {
+        Sweep::read_with(file, force, &[])
+    }
+
+    /// [`Sweep::read`] with `--set KEY=VALUE` settings applied to the base scenario.
+    pub fn read_with(file: &Path, force: bool, sets: &[String]) -> Result<Sweep> {
         let src = crate::read_text(file)?;
         if src.trim().is_empty() {
             bail!(
@@ -539,7 +544,7 @@ impl Sweep {
             )
         })?;
         // The base must be a valid scenario by itself.
-        let base_scenario = Scenario::parse(&base_src)
+        let base_scenario = Scenario::parse_with(&base_src, sets)
             .with_context(|| format!("base scenario {}", base_path.display()))?;
         let base_dir = base_path
             .parent()
@@ -548,13 +553,14 @@ impl Sweep {
         base_scenario
             .to_case_in(&base_src, &base_dir)
             .with_context(|| format!("base scenario {}", base_path.display()))?;
-        let base: toml::Value = toml::from_str(&base_src).map_err(|e| {
+        let mut base: toml::Value = toml::from_str(&base_src).map_err(|e| {
             anyhow!(
                 "base scenario {}: {}",
                 base_path.display(),
                 crate::toml_error(&e, &base_src)
             )
         })?;
+        crate::apply_settings(&mut base, sets)?;
         let (names, cases) =
             cases(&src, &spec, force).with_context(|| format!("sweep {}", file.display()))?;
         if base_scenario.model.kind == crate::ModelKindKey::Mg3 {

@@ -200,6 +200,20 @@ pub fn control(a: ControlArgs) -> Result<()> {
     let mut scenario = scenario;
     scenario.output.dt = a.dt;
     scenario.output.every = a.every;
+    if !a.set.is_empty() {
+        // The flags' case as scenario keys, the settings over them; what counts as given is
+        // what was set (the flags carry the scenario's defaults).
+        let mut value = toml::Value::try_from(&scenario)
+            .map_err(|e| anyhow::anyhow!("the flags as a scenario: {e}"))?;
+        crate::scenario::apply_settings(&mut value, &a.set)?;
+        let mut s = Scenario::from_value(value)?;
+        s.given = a
+            .set
+            .iter()
+            .filter_map(|k| k.split_once('=').map(|(k, _)| k.trim().to_string()))
+            .collect();
+        scenario = s;
+    }
     let opts = super::scenario::RunOptions {
         json: a.json,
         csv: a.csv.clone(),

@@ -36,7 +36,7 @@ fn bracket_text(what: &str, b: &TripBracket, phys: Physical<'_>) -> String {
 
 /// `surge study trip FILE`.
 pub fn trip(a: TripArgs) -> Result<()> {
-    let (scenario, src) = Scenario::read(&a.file)?;
+    let (scenario, src) = Scenario::read_with(&a.file, &a.set)?;
     let label = a.file.display().to_string();
     let dir = a.file.parent().unwrap_or(std::path::Path::new("."));
     let case = scenario

@@ -173,9 +173,12 @@ fn beside(path: &Path, what: &str) -> PathBuf {
 pub fn run(a: RunArgs) -> Result<()> {
     let (scenario, src) = if a.file.as_os_str() == "-" {
         let src = crate::scenario::read_stdin()?;
-        (Scenario::parse(&src).context("scenario <stdin>")?, src)
+        (
+            Scenario::parse_with(&src, &a.set).context("scenario <stdin>")?,
+            crate::scenario::without_set_keys(&src, &a.set),
+        )
     } else {
-        Scenario::read(&a.file)?
+        Scenario::read_with(&a.file, &a.set)?
     };
     let dir = if a.file.as_os_str() == "-" {
         PathBuf::from(".")

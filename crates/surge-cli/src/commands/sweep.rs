@@ -217,7 +217,7 @@ pub fn sweep(a: SweepArgs) -> Result<()> {
         base,
         names,
         cases,
-    } = Sweep::read(&file, a.force)?;
+    } = Sweep::read_with(&file, a.force, &a.set)?;
     // Every output checked before a case runs.
     let csv_path = match &a.csv {
         Some(p) => Some(p.clone()),

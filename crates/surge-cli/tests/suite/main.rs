@@ -12,5 +12,6 @@ mod network;
 mod nothing_lost;
 mod report;
 mod scenarios;
+mod set_keys;
 mod si_units;
 mod stiff_trip;

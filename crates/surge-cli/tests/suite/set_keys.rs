@@ -1,0 +1,172 @@
+//! `--set KEY=VALUE` on `surge run`, `surge study trip` and `surge sweep`: a key set on the
+//! command line is the same as the key written in the file; a bad one is named, and a set value
+//! is not blamed on a line of the file.
+
+use super::common::{json, root, surge, tmp};
+
+fn scenario(name: &str) -> std::path::PathBuf {
+    root().join("examples/scenarios").join(name)
+}
+
+#[test]
+fn a_key_set_on_the_command_line_is_the_key_written_in_the_file() {
+    let d = tmp("set_keys", "same");
+    let text = std::fs::read_to_string(scenario("paper_mras_d035.toml")).unwrap();
+    // The file with run.t_end and controller.gamma written in, against --set of both (the
+    // file's [expect] is for its own values: left out of both).
+    let plain = text[..text.find("[expect]").unwrap()].to_string();
+    let edited = plain
+        .replace("t_end = 30.0", "t_end = 12.5")
+        .replace("gamma = 5.0", "gamma = 3.0");
+    assert_ne!(plain, edited);
+    let (written, base) = (d.join("written.toml"), d.join("base.toml"));
+    std::fs::write(&written, edited).unwrap();
+    std::fs::write(&base, plain).unwrap();
+    let a = json(&["run", written.to_str().unwrap(), "--json"]);
+    let b = json(&[
+        "run",
+        base.to_str().unwrap(),
+        "--set",
+        "run.t_end=12.5",
+        "--set",
+        "controller.gamma=3",
+        "--json",
+    ]);
+    assert_eq!(a["metrics"], b["metrics"]);
+    let c = json(&["run", base.to_str().unwrap(), "--json"]);
+    assert_ne!(a["metrics"], c["metrics"], "the settings changed nothing");
+}
+
+#[test]
+fn a_value_with_its_unit_and_a_trip_study_take_settings() {
+    // An SI string, quoted or bare, on a machine's scenario: the trip study's baseline moves.
+    let f = scenario("trip_bigfanc.toml");
+    let slow = json(&[
+        "study",
+        "trip",
+        f.to_str().unwrap(),
+        "--iterations",
+        "1",
+        "--set",
+        "valve.open_time=\"3 s\"",
+        "--json",
+    ]);
+    let bare = json(&[
+        "study",
+        "trip",
+        f.to_str().unwrap(),
+        "--iterations",
+        "1",
+        "--set",
+        "valve.open_time=3 s",
+        "--json",
+    ]);
+    assert_eq!(slow["baseline"], bare["baseline"]);
+    let shipped = json(&[
+        "study",
+        "trip",
+        f.to_str().unwrap(),
+        "--iterations",
+        "1",
+        "--json",
+    ]);
+    assert_ne!(
+        slow["baseline"]["min_sll_margin"],
+        shipped["baseline"]["min_sll_margin"]
+    );
+    // A stroke of 3 s is slower than the bracket's safe end (1.6–1.9 s): it leaves the SLL.
+    assert_eq!(slow["baseline"]["sll_excursion"], true);
+}
+
+#[test]
+fn a_sweep_takes_settings_for_its_base() {
+    let d = tmp("set_keys", "sweep");
+    let sweep = scenario("sweep_gamma.toml");
+    let (a, b) = (d.join("a.csv"), d.join("b.csv"));
+    let (c1, _, e1) = surge(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--csv",
+        a.to_str().unwrap(),
+    ]);
+    let (c2, _, e2) = surge(&[
+        "sweep",
+        sweep.to_str().unwrap(),
+        "--set",
+        "run.t_end=10",
+        "--csv",
+        b.to_str().unwrap(),
+    ]);
+    assert_eq!((c1, c2), (0, 0), "{e1} {e2}");
+    let (ta, tb) = (
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap(),
+    );
+    assert_eq!(ta.lines().count(), tb.lines().count());
+    assert_ne!(ta, tb);
+}
+
+#[test]
+fn bad_settings_are_named_and_not_blamed_on_a_line_of_the_file() {
+    let f = scenario("paper_mras_d035.toml");
+    for (set, needle) in [
+        ("valve.tua=3", "tua"),
+        ("valve.tau", "KEY=VALUE"),
+        ("=3", "dotted path"),
+        ("valve..tau=1", "dotted path"),
+        ("valve.tau=-1", "valve.tau"),
+        ("valve.tau=fast", "valve.tau"),
+    ] {
+        let (code, _, err) = surge(&["run", f.to_str().unwrap(), "--set", set]);
+        assert_eq!(code, 2, "{set}: {err}");
+        assert!(err.contains(needle), "{set}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{set}: {err}");
+        if set == "valve.tau=-1" {
+            assert!(!err.contains("(line "), "{set}: {err}");
+        }
+    }
+}
+
+#[test]
+fn control_takes_settings_over_its_flags_as_the_flag_itself_would() {
+    let base = [
+        "control",
+        "--controller-kind",
+        "mras",
+        "--disturbance-target",
+        "0.35",
+    ];
+    let with = |extra: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        a.push("--json");
+        json(&a)
+    };
+    let by_set = with(&["--set", "controller.gamma=3"]);
+    let by_flag = with(&["--controller-gamma", "3"]);
+    assert_eq!(by_set["metrics"], by_flag["metrics"]);
+    assert_ne!(by_set["metrics"], with(&[])["metrics"]);
+    // A key no flag has: the valve's stroke, on the coupled plant.
+    let stroke = with(&[
+        "--plant-kind",
+        "coupled",
+        "--plant-measure",
+        "duct",
+        "--set",
+        "valve.open_time=40",
+        "--set",
+        "valve.capacity=0.7",
+    ]);
+    assert!(stroke["metrics"]["final_y"].as_f64().unwrap().is_finite());
+    let (code, _, err) = surge(&[
+        "control",
+        "--controller-kind",
+        "mras",
+        "--disturbance-target",
+        "0.35",
+        "--set",
+        "valve.tua=1",
+    ]);
+    assert_eq!(code, 2);
+    assert!(err.contains("tua"), "{err}");
+}
