@@ -10,6 +10,7 @@
 pub mod cli;
 pub mod commands;
 pub mod fuzzing;
+pub mod map_study;
 pub mod output;
 pub mod plot;
 pub mod report;

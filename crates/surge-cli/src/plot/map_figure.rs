@@ -2,7 +2,7 @@
 //! and surge cycle, in the map's own units.
 
 use super::{BLUE, Figure, GREEN, GREY, INK, Kind, ORANGE, PURPLE, RED, SKY, SURGE};
-use crate::commands::machine::MapStudy;
+use crate::map_study::MapStudy;
 use anyhow::{Result, bail};
 use std::path::Path;
 

@@ -8,9 +8,11 @@ use std::path::Path;
 
 mod antisurge_figure;
 mod bifurcation_figure;
+mod bode_figure;
 mod map_figure;
 pub use antisurge_figure::map_paths_figure;
 pub use bifurcation_figure::bifurcation_figure;
+pub use bode_figure::bode_figure;
 pub use map_figure::{map_figure, speed_label, write_figure};
 pub use surge_scenario::files::check_plot_path;
 

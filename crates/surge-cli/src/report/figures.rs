@@ -754,7 +754,7 @@ impl Results {
             ));
         }
         {
-            let st = crate::commands::machine::MapStudy {
+            let st = crate::map_study::MapStudy {
                 speeds: self.paper_map.lines().iter().map(|l| l.speed).collect(),
                 map: self.paper_map.clone(),
                 machine: None,
@@ -828,7 +828,7 @@ impl Results {
         figs.extend(self.esd_figures());
         let lin = &self.linear.model;
         if let (Ok(i), Ok(o)) = (lin.input("d"), lin.output("phi")) {
-            if let Ok(f) = crate::commands::linearize::bode_figure(
+            if let Ok(f) = crate::plot::bode_figure(
                 lin,
                 (i, o),
                 "Open loop on the machine: throttle → compressor flow (Bode magnitude)",

@@ -1,7 +1,7 @@
 //! `surge map FILE --report DIR`: one self-contained page for a map and its machine.
 
 use super::html::{STYLE, esc};
-use crate::commands::machine::MapStudy;
+use crate::map_study::MapStudy;
 use crate::output::{num, write_atomic};
 use anyhow::{Context, Result};
 use std::fmt::Write;

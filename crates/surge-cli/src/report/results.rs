@@ -111,9 +111,9 @@ pub struct Results {
     /// The paper's cubic sampled on three speed lines (fan laws) and read back as a map.
     pub paper_map: surge::map::MapCharacteristic,
     /// The bifurcation diagram of the paper's model.
-    pub bifurcation: crate::commands::beyond::Bifurcation,
+    pub bifurcation: surge::analysis::BifurcationDiagram,
     /// The 3-state model's diagram (B = 2) with stall multipliers.
-    pub bifurcation_mg3: crate::commands::beyond::Bifurcation,
+    pub bifurcation_mg3: surge::analysis::BifurcationDiagram,
     /// Published cases, recomputed.
     pub validation: Vec<surge::validation::ValidationCase>,
     /// The 3-state model in the loop: (B, controller, result).
@@ -489,8 +489,20 @@ impl Results {
             || rayon::join(surge::validation::published_cases, stall_loop_runs),
             || {
                 rayon::join(
-                    || crate::commands::beyond::compute(crate::cli::ModelKind::Mg2, None, None),
-                    || crate::commands::beyond::compute(crate::cli::ModelKind::Mg3, None, None),
+                    || {
+                        surge::analysis::bifurcation_diagram(
+                            surge::analysis::DiagramModel::Greitzer,
+                            None,
+                            None,
+                        )
+                    },
+                    || {
+                        surge::analysis::bifurcation_diagram(
+                            surge::analysis::DiagramModel::MooreGreitzer3,
+                            None,
+                            None,
+                        )
+                    },
                 )
             },
         );

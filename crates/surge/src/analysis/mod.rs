@@ -2,6 +2,7 @@
 
 mod bendixson;
 mod bifurcation;
+mod bifurcation_diagram;
 mod equilibrium;
 mod limit_cycle;
 mod stability;
@@ -13,6 +14,9 @@ mod surge_point;
 pub use bendixson::{DivergenceTest, bendixson_sign_changes, divergence_test};
 pub use bifurcation::{
     BranchPoint, ContinuationOptions, HopfPoint, continue_cycles, hopf_point, periodic_orbit,
+};
+pub use bifurcation_diagram::{
+    BifurcationDiagram, DiagramModel, MG3_DEFAULT_CUBIC, bifurcation_diagram,
 };
 pub use equilibrium::{Equilibrium, PHI_RANGE, equilibria, equilibrium, throttle_for};
 pub use limit_cycle::{

@@ -3,8 +3,8 @@
 //! valve (stroke rates, characteristic, capacity). The sensor measures the compressor flow.
 
 use super::config::Plant;
+use super::loop_sample::LoopSample;
 use super::system::{Evaluated, Layout, LoopSystem, X, YM, controller_states};
-use super::trajectory::LoopSample;
 use crate::control::{Controller, Signals, ValveMode};
 use crate::network::NETWORK_STATES;
 

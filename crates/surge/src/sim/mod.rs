@@ -11,6 +11,7 @@ mod initial_state;
 mod layout;
 mod linearize;
 mod loop_metrics;
+mod loop_sample;
 mod metrics;
 mod monitors;
 mod scans;

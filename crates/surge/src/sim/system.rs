@@ -4,7 +4,7 @@
 use super::config::*;
 pub(crate) use super::initial_state::initial_state;
 pub(crate) use super::layout::*;
-use super::trajectory::*;
+use super::loop_sample::LoopSample;
 use crate::control::{Controller, Signals, ValveMode};
 use crate::ode::OdeSystem;
 
