@@ -349,7 +349,7 @@ impl Run {
     }
 }
 
-fn execute(py: Python<'_>, value: toml::Value, dt: f64) -> PyResult<Run> {
+fn execute(py: Python<'_>, value: toml::Value, dt: f64, dir: &Path) -> PyResult<Run> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(InvalidParameter::new_err(format!(
             "invalid dt = {dt}: must be positive"
@@ -360,7 +360,7 @@ fn execute(py: Python<'_>, value: toml::Value, dt: f64) -> PyResult<Run> {
     let src = toml::to_string(&value).map_err(|e| ScenarioError::new_err(e.to_string()))?;
     let scenario = Scenario::from_value(value)
         .map_err(|e| ScenarioError::new_err(without_lines(&format!("{e:#}"))))?;
-    execute_scenario(py, scenario, src, dt, Path::new(".")).map_err(|e| {
+    execute_scenario(py, scenario, src, dt, dir).map_err(|e| {
         Python::attach(|py| {
             let msg = without_lines(&e.value(py).to_string());
             PyErr::from_type(e.get_type(py), msg)
@@ -435,15 +435,23 @@ fn execute_scenario(
     out.map_err(any_err)
 }
 
-/// Run a scenario: TOML text, or a dict with the same sections and keys.
+/// Run a scenario: TOML text, or a dict with the same sections and keys. Files it names (a
+/// `[map]`'s) are read relative to `dir` (default: the current directory), as `surge run` reads
+/// them relative to the scenario file's folder.
 #[pyfunction]
-#[pyo3(signature = (scenario, dt = 0.01))]
-fn run_scenario(py: Python<'_>, scenario: &Bound<'_, PyAny>, dt: f64) -> PyResult<Run> {
+#[pyo3(signature = (scenario, dt = 0.01, dir = None))]
+fn run_scenario(
+    py: Python<'_>,
+    scenario: &Bound<'_, PyAny>,
+    dt: f64,
+    dir: Option<std::path::PathBuf>,
+) -> PyResult<Run> {
+    let dir = dir.unwrap_or_else(|| std::path::PathBuf::from("."));
     if let Ok(text) = scenario.extract::<String>() {
         let s = Scenario::parse(&text).map_err(any_err)?;
-        return execute_scenario(py, s, text, dt, Path::new("."));
+        return execute_scenario(py, s, text, dt, &dir);
     }
-    execute(py, to_toml(scenario, "")?, dt)
+    execute(py, to_toml(scenario, "")?, dt, &dir)
 }
 
 /// The keywords `control` took before they were scenario key paths, and the key each is.
@@ -578,7 +586,7 @@ fn control(
             set(&path, to_toml(&v, &path)?);
         }
     }
-    execute(py, toml::Value::Table(root), dt)
+    execute(py, toml::Value::Table(root), dt, Path::new("."))
 }
 
 fn model(b: f64, psi_c0: f64, h: f64, w: f64, g: f64) -> PyResult<Greitzer> {

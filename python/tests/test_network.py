@@ -39,3 +39,10 @@ def test_the_ideal_check_valve_lets_nothing_back():
     assert run.metrics["max_check_valve_reverse_flow"] == 0.0
     assert np.min(run.signal("q_check")) >= 0.0
     assert run.metrics["flow_reversal"] is False
+
+
+def test_a_scenario_reads_its_map_relative_to_dir_as_the_command_line_does():
+    text = (SCENARIOS / "esd_hot_bypass.toml").read_text()
+    run = surge.run_scenario(text, dt=0.5, dir=str(SCENARIOS))
+    assert run.summary["expectations_failed"] == []
+    assert run.metrics["max_compressor_reverse_flow"] == 0.0
