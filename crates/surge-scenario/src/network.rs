@@ -30,6 +30,9 @@ pub struct NetworkSection {
     pub volumes: BTreeMap<String, VolumeSection>,
     /// The links, by name: `[network.links.NAME]`.
     pub links: BTreeMap<String, LinkSection>,
+    /// The link the controller's flow transmitter sits in: the compressor's (default) or a
+    /// duct's, e.g. the suction line's flow element.
+    pub flow_element: Option<String>,
 }
 
 /// `[network.volumes.NAME]`: a gas volume (`volume`) or a boundary at a fixed `pressure`.
@@ -262,6 +265,13 @@ impl NetworkSection {
             Some(m) => (m.gas.gamma, m.reference_pressure() / m.p1),
             None => (1.4, 0.0),
         };
-        Network::new(nodes, links, gamma, scale).map_err(|e| super::locate_error(src, e))
+        let net =
+            Network::new(nodes, links, gamma, scale).map_err(|e| super::locate_error(src, e))?;
+        match &self.flow_element {
+            Some(name) => net
+                .with_flow_element(name)
+                .map_err(|e| super::locate_error(src, e)),
+            None => Ok(net),
+        }
     }
 }

@@ -302,3 +302,47 @@ fn a_network_runs_plot_writes_its_pressures_flows_and_speed_beside_the_run() {
         assert!(err.contains(file), "{err}");
     }
 }
+
+#[test]
+fn the_flow_transmitter_sits_in_the_named_flow_element() {
+    let d = tmp("network", "element");
+    let p = beside(&d, "c.toml", &shipped("esd_recycle_cooler.toml"));
+    let csv = d.join("c.csv");
+    let (code, _, err) = surge(&[
+        "run",
+        p.to_str().unwrap(),
+        "--set",
+        "network.flow_element=inlet",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut rows = text.lines();
+    let header: Vec<&str> = rows.next().unwrap().split(',').collect();
+    let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+    let (y, q_in, phi) = (col("y"), col("q_inlet"), col("phi"));
+    let mut differs = false;
+    for l in rows {
+        let r: Vec<f64> = l.split(',').map(|v| v.parse().unwrap()).collect();
+        // The measured flow is the inlet duct's, not the compressor's.
+        assert!((r[y] - r[q_in]).abs() < 1e-12, "{l}");
+        differs |= (r[y] - r[phi]).abs() > 1e-3;
+    }
+    assert!(
+        differs,
+        "the inlet duct's flow never differed from the compressor's"
+    );
+    // A flow element is a pipe: not a check valve.
+    let (code, _, err) = surge(&[
+        "run",
+        p.to_str().unwrap(),
+        "--set",
+        "network.flow_element=check",
+    ]);
+    assert_eq!(code, 2);
+    assert!(
+        err.contains("network.flow_element") && err.contains("duct"),
+        "{err}"
+    );
+}

@@ -179,6 +179,8 @@ pub struct Network {
     link_slot: Vec<Slot>,
     compressor: usize,
     own: usize,
+    /// The link the controller's flow transmitter sits in (the compressor's, or a duct's).
+    flow_element: usize,
 }
 
 impl Network {
@@ -423,7 +425,54 @@ impl Network {
             link_slot,
             compressor,
             own,
+            flow_element: compressor,
         })
+    }
+
+    /// The same network with the controller's flow transmitter in the link `name`: the
+    /// compressor's (the default) or a duct's (a flow element in the suction line), whose flow is
+    /// a state with a rate.
+    ///
+    /// ```
+    /// use surge::network::*;
+    /// let nodes = vec![
+    ///     Node { name: "source".into(), kind: NodeKind::Boundary { psi: 0.0 } },
+    ///     Node { name: "suction".into(), kind: NodeKind::Volume { size: 2.0, process: GasProcess::Isothermal } },
+    ///     Node { name: "discharge".into(), kind: NodeKind::Volume { size: 1.0, process: GasProcess::Adiabatic } },
+    /// ];
+    /// let link = |name: &str, from, to, kind| Link { name: name.into(), from, to, kind };
+    /// let net = Network::new(nodes, vec![
+    ///     link("inlet", 0, 1, LinkKind::Duct { inertance: 1.0, loss: 0.1 }),
+    ///     link("compressor", 1, 2, LinkKind::Compressor),
+    /// ], 1.4, 0.0).unwrap();
+    /// assert!(net.with_flow_element("inlet").is_ok());
+    /// assert!(net.with_flow_element("nowhere").is_err());
+    /// ```
+    pub fn with_flow_element(&self, name: &str) -> Result<Network> {
+        let key = "network.flow_element";
+        let j = self.link(name).ok_or_else(|| SurgeError::InvalidData {
+            name: key.into(),
+            reason: format!("'{name}' is not a link of the network"),
+        })?;
+        if !matches!(
+            self.links[j].kind,
+            LinkKind::Compressor | LinkKind::Duct { .. }
+        ) {
+            return Err(SurgeError::InvalidData {
+                name: key.into(),
+                reason: format!(
+                    "'{name}' is not the compressor or a duct: a flow element sits in a pipe (a duct), whose flow is a state"
+                ),
+            });
+        }
+        let mut n = self.clone();
+        n.flow_element = j;
+        Ok(n)
+    }
+
+    /// The link the controller's flow transmitter sits in.
+    pub fn flow_element(&self) -> usize {
+        self.flow_element
     }
 
     /// The nodes.
@@ -497,7 +546,9 @@ impl Network {
             reason: "no such link".into(),
         })?;
         links[i].kind = kind;
-        Network::new(self.nodes.clone(), links, self.gamma, self.pressure_scale)
+        let mut n = Network::new(self.nodes.clone(), links, self.gamma, self.pressure_scale)?;
+        n.flow_element = self.flow_element;
+        Ok(n)
     }
     /// A copy with a volume's size changed, checked again.
     pub fn with_volume(&self, name: &str, size: f64) -> Result<Network> {
@@ -515,7 +566,9 @@ impl Network {
                 });
             }
         }
-        Network::new(nodes, self.links.clone(), self.gamma, self.pressure_scale)
+        let mut n = Network::new(nodes, self.links.clone(), self.gamma, self.pressure_scale)?;
+        n.flow_element = self.flow_element;
+        Ok(n)
     }
 }
 

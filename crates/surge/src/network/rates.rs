@@ -50,6 +50,8 @@ pub struct NetworkPoint {
     pub dpsi: f64,
     /// The rates of the network's own states.
     pub own_rates: [f64; super::NETWORK_STATES],
+    /// The flow through the flow element the controller's transmitter sits in, and its rate.
+    pub measured: (f64, f64),
 }
 
 impl Network {
@@ -172,7 +174,13 @@ impl Network {
                 _ => {}
             }
         }
+        let fe = self.flow_element;
+        let measured = match self.link_slot[fe] {
+            Slot::Own(k) => (flow[fe], own_rates[k]),
+            _ => (at.phi, dphi),
+        };
         NetworkPoint {
+            measured,
             pressure,
             flow,
             rise,

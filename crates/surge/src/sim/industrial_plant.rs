@@ -89,6 +89,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 rates: [dphi, dpsi, dn, dgov],
                 open_valve: esd_open,
                 net: [0.0; NETWORK_STATES],
+                measured: (phi, dphi),
             },
         )
     }
@@ -136,6 +137,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 rates: [p.dphi, p.dpsi, dn, dgov],
                 open_valve: esd_open,
                 net: p.own_rates,
+                measured: p.measured,
             },
         )
     }
@@ -227,6 +229,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 rates: [rates[0], rates[1], 0.0, 0.0],
                 open_valve: false,
                 net: [0.0; NETWORK_STATES],
+                measured: (state[0], rates[0]),
             },
         )
     }
@@ -241,11 +244,12 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let x = s[X];
         let [dphi, dpsi, dn, dgov] = p.rates;
         let c = controller_states(self.controller, s);
+        let (y_true, ydot_true) = p.measured;
         let (y_read, ydot_read) = match &cfg.sensor {
-            None => (p.phi, dphi),
+            None => (y_true, ydot_true),
             Some(sensor) => (
-                sensor.0.measure(t, p.phi),
-                sensor.0.slope(t, p.phi) * dphi + sensor.0.time_rate(t, p.phi),
+                sensor.0.measure(t, y_true),
+                sensor.0.slope(t, y_true) * ydot_true + sensor.0.time_rate(t, y_true),
             ),
         };
         let (y_meas, ydot) = match self.faults.hold {
@@ -288,7 +292,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 d: p.d,
                 x,
                 co: p.co,
-                y: p.phi,
+                y: y_true,
                 ym: s[YM],
                 u,
                 k1: k[0],
@@ -299,7 +303,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 r: p.r,
                 n: p.n,
             },
-            ydot: dphi,
+            ydot: ydot_true,
             denominator: 1.0,
             dphi,
             dpsi,
@@ -340,6 +344,9 @@ struct DuctPoint {
     open_valve: bool,
     /// The rates of a network's own states.
     net: [f64; NETWORK_STATES],
+    /// The flow the transmitter sits in and its rate (the compressor's, or a network's flow
+    /// element).
+    measured: (f64, f64),
 }
 
 #[cfg(test)]
