@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 use surge::control::{AnyController, Mras};
-use surge::model::{Characteristic, Cubic, Greitzer, SpeedFamily};
+use surge::model::{Characteristic, Cubic, FanLaw, Greitzer, SpeedFamily};
 use surge::sim::{
     CoupledPlant, LoopConfig, LoopPlant, Measurement, Plant, UserPlant, simulate_loop,
 };
@@ -58,7 +58,7 @@ impl LoopPlant for MyGreitzer {
 fn main() -> surge::Result<()> {
     // 1. Any characteristic in the coupled plant: without control, stable right of its surge
     //    point and surging left of it.
-    let family = SpeedFamily::Custom(Arc::new(Parabola));
+    let family = SpeedFamily::Custom(Arc::new(FanLaw(Parabola)));
     let sp = surge::analysis::surge_point(&Greitzer::new(family.at(1.0), 0.8, 1.0)?)?;
     for (d, surges) in [(0.45, false), (0.34, true)] {
         let cfg = LoopConfig {

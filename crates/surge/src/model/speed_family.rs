@@ -1,7 +1,7 @@
 //! A characteristic that follows the rotor speed: the cubic by the fan laws, or a map through its
 //! speed lines.
 
-use super::{Characteristic, Cubic};
+use super::{Characteristic, Cubic, SpeedCharacteristic};
 use crate::map::MapCharacteristic;
 use std::sync::Arc;
 
@@ -21,9 +21,9 @@ pub enum SpeedFamily {
     Cubic(Cubic),
     /// A compressor map (its speed lines; in Greitzer units when built with a machine).
     Map(Arc<MapCharacteristic>),
-    /// Any characteristic of your own at design speed, scaled by the fan laws
-    /// `N² psi_c(phi/N)`.
-    Custom(Arc<dyn Characteristic>),
+    /// A speed characteristic of your own ([`SpeedCharacteristic`]; any characteristic at
+    /// design speed by the fan laws is [`FanLaw`](super::FanLaw)`(it)`).
+    Custom(Arc<dyn SpeedCharacteristic>),
 }
 
 impl std::fmt::Debug for dyn Characteristic {
@@ -70,7 +70,7 @@ impl SpeedFamily {
                 (s.psi_c(phi), s.slope(phi))
             }
             SpeedFamily::Map(m) => m.eval(phi, n),
-            SpeedFamily::Custom(c) => (n * n * c.psi_c(phi / n), n * c.slope(phi / n)),
+            SpeedFamily::Custom(c) => c.eval(phi, n),
         }
     }
 
@@ -79,7 +79,7 @@ impl SpeedFamily {
         match self {
             SpeedFamily::Cubic(_) => 2.0,
             SpeedFamily::Map(m) => 2.0 * m.at_speed(n).flow_range().1,
-            SpeedFamily::Custom(c) => 2.0 * n * c.flow_range().1,
+            SpeedFamily::Custom(c) => c.rest_search_limit(n),
         }
     }
 
@@ -89,7 +89,7 @@ impl SpeedFamily {
     pub fn speed_derivative(&self, phi: f64, n: f64) -> f64 {
         match self {
             SpeedFamily::Cubic(c) => 2.0 * n * c.psi_c(phi / n) - phi * c.slope(phi / n),
-            SpeedFamily::Custom(c) => 2.0 * n * c.psi_c(phi / n) - phi * c.slope(phi / n),
+            SpeedFamily::Custom(c) => c.speed_derivative(phi, n),
             SpeedFamily::Map(m) => {
                 let h = 1e-6;
                 (m.eval(phi, n + h).0 - m.eval(phi, n - h).0) / (2.0 * h)
@@ -133,10 +133,7 @@ impl Characteristic for FamilyAt<'_> {
         match self.family {
             SpeedFamily::Cubic(c) => scaled_cubic(c, self.n).flow_range(),
             SpeedFamily::Map(m) => m.at_speed(self.n).flow_range(),
-            SpeedFamily::Custom(c) => {
-                let (lo, hi) = c.flow_range();
-                (lo * self.n, hi * self.n)
-            }
+            SpeedFamily::Custom(c) => c.flow_range(self.n),
         }
     }
 }

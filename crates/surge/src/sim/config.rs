@@ -239,7 +239,7 @@ impl LoopConfig {
             Plant::Coupled(p) => match &p.characteristic {
                 SpeedFamily::Cubic(c) => crate::model::scaled_cubic(c, p.speed0).flow_range().1,
                 SpeedFamily::Map(m) => m.at_speed(p.speed0).flow_range().1,
-                SpeedFamily::Custom(c) => c.flow_range().1 * p.speed0,
+                SpeedFamily::Custom(c) => c.flow_range(p.speed0).1,
             },
         };
         let check = |name: &str, v: f64| -> Result<()> {

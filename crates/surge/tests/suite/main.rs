@@ -14,3 +14,4 @@ mod ode;
 mod properties;
 mod real_maps;
 mod si_speed;
+mod speed_characteristic;
