@@ -31,7 +31,7 @@ pub struct ShaftSection {
     /// Rotor inertia `J` [kg m²] (needs `[machine]` and `tip_radius`).
     #[serde(default)]
     pub inertia_kg_m2: Option<f64>,
-    /// Tip radius [m] (with `inertia_kg_m2`).
+    /// Tip radius (m) (with `inertia_kg_m2`).
     #[serde(default)]
     pub tip_radius: Option<f64>,
     /// `head` (default), `slip` or `declutched`.

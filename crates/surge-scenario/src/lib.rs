@@ -746,7 +746,7 @@ pub struct Case {
     /// The lines on the map (where the scenario has `[antisurge]`, a shaft, a detector or the
     /// anti-surge controller).
     pub lines: Option<std::sync::Arc<SurgeLines>>,
-    /// The machine's design speed [rpm], where `[machine]` gives it.
+    /// The machine's design speed (rpm), where `[machine]` gives it.
     pub design_rpm: Option<f64>,
 }
 

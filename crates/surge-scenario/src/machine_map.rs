@@ -11,21 +11,21 @@ use std::path::Path;
 pub struct MachineSection {
     /// Tip speed at design speed [m/s] (or `rpm` and `tip_diameter`).
     pub tip_speed: Option<f64>,
-    /// Design shaft speed [rpm].
+    /// Design shaft speed (rpm).
     pub rpm: Option<f64>,
-    /// Tip diameter [m].
+    /// Tip diameter (m).
     pub tip_diameter: Option<f64>,
     /// Speed of sound [m/s] (default: from the gas and `t1`).
     pub sound_speed: Option<f64>,
-    /// Plenum volume [m³].
+    /// Plenum volume (m³).
     pub plenum_volume: f64,
-    /// Duct area [m²].
+    /// Duct area (m²).
     pub duct_area: f64,
-    /// Duct length [m].
+    /// Duct length (m).
     pub duct_length: f64,
-    /// Inlet pressure [Pa] (default 101325).
+    /// Inlet pressure (Pa) (default 101325).
     pub p1: Option<f64>,
-    /// Inlet temperature [K] (default 288.15).
+    /// Inlet temperature (K) (default 288.15).
     pub t1: Option<f64>,
     /// Gas name (default air).
     pub gas: Option<String>,

@@ -95,9 +95,9 @@ pub struct LinkSection {
     pub stroke_time: Option<f64>,
     /// A duct's inertance `(L/A)/(L_c/A_c)` (model units).
     pub inertance: Option<f64>,
-    /// A duct's length [m] (with `area_m2`, in place of `inertance`; needs `[machine]`).
+    /// A duct's length (m) (with `area_m2`, in place of `inertance`; needs `[machine]`).
     pub length_m: Option<f64>,
-    /// A duct's flow area [m²].
+    /// A duct's flow area (m²).
     pub area_m2: Option<f64>,
     /// A duct's loss coefficient `k` (model units: `Δpsi = k phi|phi|`; default 0).
     pub loss: Option<f64>,

@@ -33,7 +33,7 @@ pub struct CsvColumns {
     pub lines: Option<std::sync::Arc<surge::control::SurgeLines>>,
     /// The machine (the SI columns).
     pub machine: Option<surge::machine::Machine>,
-    /// Its design speed [rpm] (the `speed_rpm` column).
+    /// Its design speed (rpm) (the `speed_rpm` column).
     pub rpm: Option<f64>,
     /// A network's volumes and links, by name (a pressure column per volume, `p_NAME`, and a
     /// flow column per link, `q_NAME`; with a machine also `p_NAME_bar` and `q_NAME_kg_s`).
