@@ -1,11 +1,14 @@
 //! Bring your own parts into the loop: a characteristic of your own in the coupled compressor,
-//! and a whole plant of your own behind `LoopPlant`. Each is checked against the crate's own.
+//! a whole plant of your own behind `LoopPlant`, and one with a third state, its rotor speed,
+//! that trips. Each is checked against the crate's own.
 //!
 //! `cargo run -p surge --example custom_plant`
 
 use std::sync::Arc;
-use surge::control::{AnyController, Mras};
-use surge::model::{Characteristic, Cubic, FanLaw, Greitzer, SpeedFamily};
+use surge::control::{AnyController, Disturbance, Mras};
+use surge::model::{
+    Characteristic, CompressorTorque, Cubic, Drive, FanLaw, Greitzer, Shaft, SpeedFamily,
+};
 use surge::sim::{
     CoupledPlant, LoopConfig, LoopPlant, Measurement, Plant, UserPlant, simulate_loop,
 };
@@ -108,5 +111,134 @@ fn main() -> surge::Result<()> {
     // The same equations in another order of operations: the adaptive steps differ in the last
     // bits and the runs agree to the integrator's tolerance (rtol 1e-9) times the loop's gain.
     assert!(diff < 1e-5, "{diff}");
+
+    // 3. A plant of your own with a third state, its rotor speed, that trips at t = 5: against
+    //    the crate's coupled plant with a shaft.
+    let d0 = 0.45;
+    let mine = MyShaftPlant::new(Cubic::default(), 0.8, 50.0, 0.8, 5.0, d0);
+    let shaft = Shaft {
+        inertia: 50.0,
+        torque: CompressorTorque::Head { efficiency: 0.8 },
+        load: 0.0,
+        windage: 0.0,
+        drive: Drive {
+            torque: None,
+            governor: None,
+            trip_time: Some(5.0),
+            trip_decay: 0.0,
+            recycle_open_delay: None,
+        },
+    };
+    let case = |plant: Plant| LoopConfig {
+        plant,
+        disturbance: Disturbance::Lag {
+            target: d0,
+            tau: 1.0,
+        },
+        d0: Some(d0),
+        t_end: 60.0,
+        ..LoopConfig::default()
+    };
+    let a = simulate_loop(
+        &case(Plant::Coupled(CoupledPlant {
+            measure: Measurement::Duct,
+            shaft: Some(shaft),
+            ..Default::default()
+        })),
+        &AnyController::Off,
+    )?;
+    let b = simulate_loop(
+        &case(Plant::Custom(UserPlant(Arc::new(mine)))),
+        &AnyController::Off,
+    )?;
+    let mut worst: f64 = 0.0;
+    for k in 0..=60 {
+        let t = k as f64;
+        let (p, q) = (a.sample_at(t)?, b.sample_at(t)?);
+        worst = worst
+            .max((p.phi - q.phi).abs())
+            .max((p.psi - q.psi).abs())
+            .max((p.n - q.n).abs());
+    }
+    println!(
+        "your 3-state plant with a shaft: speed after the trip {:.6} (the crate's {:.6}), largest difference {worst:.1e}",
+        b.last.n, a.last.n
+    );
+    assert!(a.last.n < 0.95, "the rotor did not run down");
+    assert!(worst < 1e-5, "{worst}");
     Ok(())
+}
+
+/// Greitzer's compressor with its rotor speed as a third state: `phi' = B (N² psi_c(phi/N) − psi)`,
+/// `psi' = (phi − phi_T − co)/B`, `I N' = T_d − |phi| psi_c(phi; N)/(eta N)`, the drive holding
+/// the rest steady until it trips.
+#[derive(Debug)]
+struct MyShaftPlant {
+    c: Cubic,
+    b: f64,
+    inertia: f64,
+    efficiency: f64,
+    trip: f64,
+    /// The throttle's opening and the drive's torque, both set at rest.
+    g: f64,
+    drive: f64,
+    rest: [f64; 2],
+}
+
+impl MyShaftPlant {
+    fn new(c: Cubic, b: f64, inertia: f64, efficiency: f64, trip: f64, d0: f64) -> Self {
+        // At rest phi = g sqrt(psi_c(phi)) + co, co = 0.05 (the valve's minimum), by bisection.
+        let g = d0 / c.psi_c(d0).sqrt();
+        let f = |phi: f64| phi - g * c.psi_c(phi).max(0.0).sqrt() - 0.05;
+        let (mut lo, mut hi) = (d0, 2.0);
+        for _ in 0..200 {
+            let m = 0.5 * (lo + hi);
+            if f(m) > 0.0 { hi = m } else { lo = m }
+        }
+        let phi = 0.5 * (lo + hi);
+        let psi = c.psi_c(phi);
+        MyShaftPlant {
+            c,
+            b,
+            inertia,
+            efficiency,
+            trip,
+            g,
+            drive: phi * psi / efficiency,
+            rest: [phi, psi],
+        }
+    }
+    fn psi_c(&self, phi: f64, n: f64) -> f64 {
+        n * n * self.c.psi_c(phi / n)
+    }
+}
+
+impl LoopPlant for MyShaftPlant {
+    fn rest(&self, _d0: f64, _valve: &surge::control::Valve) -> surge::Result<[f64; 2]> {
+        Ok(self.rest)
+    }
+    fn rates(&self, t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
+        let mut r = [0.0; 3];
+        self.rates_all(t, &[s[0], s[1], 1.0], d, co, &mut r);
+        [r[0], r[1]]
+    }
+    fn extra_states(&self) -> usize {
+        1
+    }
+    fn extra_rest(&self, _d0: f64, _rest: [f64; 2], extra: &mut [f64]) -> surge::Result<()> {
+        extra[0] = 1.0;
+        Ok(())
+    }
+    fn rates_all(&self, t: f64, s: &[f64], _d: f64, co: f64, rates: &mut [f64]) {
+        let (phi, psi, n) = (s[0], s[1], s[2]);
+        let psi_c = self.psi_c(phi, n);
+        let phi_t = self.g * psi.max(0.0).sqrt();
+        let drive = if t >= self.trip { 0.0 } else { self.drive };
+        rates[0] = self.b * (psi_c - psi);
+        rates[1] = (phi - phi_t - co) / self.b;
+        rates[2] = (drive - phi.abs() * psi_c / (self.efficiency * n)) / self.inertia;
+    }
+    fn speed(&self, s: &[f64]) -> Option<f64> {
+        Some(s[2])
+    }
 }

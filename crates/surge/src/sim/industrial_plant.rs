@@ -207,14 +207,28 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         )
     }
 
-    /// A plant of your own: its first state is measured, its second is the valve's pressure.
+    /// A plant of your own: its first state is measured, its second is the valve's pressure,
+    /// its extra states (if any) in the network slots.
     #[inline(never)]
     fn evaluate_user(&self, t: f64, s: &[f64; N], u: &super::UserPlant) -> Evaluated {
         let cfg = self.cfg;
         let (d, r, x, mode) = self.inputs(t, s);
-        let state = [s[Layout::<N>::PHI], s[Layout::<N>::PSI]];
+        let k = if Layout::<N>::NETWORK {
+            u.0.extra_states().min(NETWORK_STATES)
+        } else {
+            0
+        };
+        let mut state = [0.0; 2 + NETWORK_STATES];
+        state[0] = s[Layout::<N>::PHI];
+        state[1] = s[Layout::<N>::PSI];
+        if k > 0 {
+            state[2..2 + k].copy_from_slice(&s[Layout::<N>::NET0..Layout::<N>::NET0 + k]);
+        }
         let co = cfg.recycle_flow(mode, x, state[1]);
-        let rates = u.0.rates(t, state, d, co);
+        let mut rates = [0.0; 2 + NETWORK_STATES];
+        u.0.rates_all(t, &state[..2 + k], d, co, &mut rates[..2 + k]);
+        let mut net = [0.0; NETWORK_STATES];
+        net[..k].copy_from_slice(&rates[2..2 + k]);
         self.duct_measured(
             t,
             s,
@@ -225,10 +239,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 co,
                 phi: state[0],
                 psi: state[1],
-                n: 1.0,
+                n: u.0.speed(&state[..2 + k]).unwrap_or(1.0),
                 rates: [rates[0], rates[1], 0.0, 0.0],
                 open_valve: false,
-                net: [0.0; NETWORK_STATES],
+                net,
                 measured: (state[0], rates[0]),
             },
         )

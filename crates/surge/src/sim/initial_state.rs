@@ -31,6 +31,21 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
             };
             s[Layout::<N>::PHI] = rest[0];
             s[Layout::<N>::PSI] = rest[1];
+            let k = u.0.extra_states();
+            if k > crate::network::NETWORK_STATES {
+                return Err(SurgeError::invalid(
+                    "plant.extra_states",
+                    k as f64,
+                    format!(
+                        "a plant of your own may carry at most {} states beyond its first two",
+                        crate::network::NETWORK_STATES
+                    ),
+                ));
+            }
+            if k > 0 && Layout::<N>::NETWORK && !zero {
+                let net = Layout::<N>::NET0;
+                u.0.extra_rest(d0, rest, &mut s[net..net + k])?;
+            }
             rest[0]
         }
         Plant::Coupled(p) => {

@@ -317,7 +317,7 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
                 false,
             ),
             Plant::Paper => (false, 0, true),
-            Plant::Custom(_) => (false, 0, false),
+            Plant::Custom(u) => (false, u.0.extra_states(), false),
         };
         if paper && (i == Layout::<N>::PHI || i == Layout::<N>::PSI) {
             return true;

@@ -147,8 +147,14 @@ pub(crate) fn has_shaft(cfg: &LoopConfig) -> bool {
     matches!(&cfg.plant, Plant::Coupled(p) if p.shaft.is_some())
 }
 
+/// Whether the plant carries states of its own beyond `phi, psi` (a network's, or a user plant's
+/// extra states): the loop runs at the width with their slots.
 pub(crate) fn has_network(cfg: &LoopConfig) -> bool {
-    matches!(&cfg.plant, Plant::Coupled(p) if p.network.is_some())
+    match &cfg.plant {
+        Plant::Coupled(p) => p.network.is_some(),
+        Plant::Custom(u) => u.0.extra_states() > 0,
+        Plant::Paper => false,
+    }
 }
 
 /// The end of a run without its trajectory or metrics (the fast path of benchmarks and sweeps

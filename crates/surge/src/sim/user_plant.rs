@@ -1,5 +1,6 @@
 //! A plant of your own in the loop: two states (the measured flow and the pressure the recycle
-//! valve sees), driven by the upstream flow and the recycle flow.
+//! valve sees) and up to nine more of its own (a rotor speed, a second volume), driven by the
+//! upstream flow and the recycle flow.
 
 use crate::control::Valve;
 use crate::error::Result;
@@ -33,6 +34,27 @@ pub trait LoopPlant: Send + Sync + std::fmt::Debug {
     /// The upstream flows it accepts (checked when the loop is built).
     fn flow_range(&self) -> (f64, f64) {
         (0.0, f64::INFINITY)
+    }
+    /// How many states it carries beyond the first two (at most
+    /// [`NETWORK_STATES`](crate::network::NETWORK_STATES), e.g. a rotor speed); 0 by default.
+    fn extra_states(&self) -> usize {
+        0
+    }
+    /// The extra states at rest, given the first two at rest (`extra` has
+    /// [`LoopPlant::extra_states`] entries).
+    fn extra_rest(&self, _d0: f64, _rest: [f64; 2], _extra: &mut [f64]) -> Result<()> {
+        Ok(())
+    }
+    /// The rates of every state (`state` and `rates` have `2 + extra_states()` entries). By
+    /// default the first two by [`LoopPlant::rates`] (a plant with extra states overrides it).
+    fn rates_all(&self, t: f64, state: &[f64], d: f64, co: f64, rates: &mut [f64]) {
+        let r = self.rates(t, [state[0], state[1]], d, co);
+        rates[0] = r[0];
+        rates[1] = r[1];
+    }
+    /// Its rotor speed (1 = design), where it has one: the loop's named output `n`.
+    fn speed(&self, _state: &[f64]) -> Option<f64> {
+        None
     }
 }
 
