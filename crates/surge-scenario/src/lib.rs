@@ -21,12 +21,14 @@ use surge::model::Cubic;
 use surge::ode::Dopri5Options;
 use surge::sim::*;
 
+pub mod controllers;
 pub mod files;
 mod industrial;
 pub mod linear;
 mod machine_map;
 pub mod network;
 pub mod quantities;
+pub use controllers::{ControllerFactory, register_controller, registered_controllers};
 pub mod run;
 pub mod schema;
 pub mod summary;
@@ -378,11 +380,18 @@ pub struct ControllerSection {
     /// antisurge_pi: time constant of the trip step's decay (> 0, default 10).
     #[serde(default)]
     pub trip_decay: Option<f64>,
+    /// custom: the name a controller of your own is registered under
+    /// (`surge_scenario::register_controller`).
+    #[serde(default)]
+    pub name: Option<String>,
+    /// custom: its parameters, numbers by name (what its factory reads).
+    #[serde(default)]
+    pub params: Option<BTreeMap<String, f64>>,
 }
 
 impl ControllerSection {
     /// Every optional key, and whether the file gives it (in the order errors name them).
-    fn given(&self) -> [(&'static str, bool); 11] {
+    fn given(&self) -> [(&'static str, bool); 13] {
         [
             ("kp", self.kp.is_some()),
             ("ki", self.ki.is_some()),
@@ -395,6 +404,8 @@ impl ControllerSection {
             ("trip_step", self.trip_step.is_some()),
             ("trip_rate", self.trip_rate.is_some()),
             ("trip_decay", self.trip_decay.is_some()),
+            ("name", self.name.is_some()),
+            ("params", self.params.is_some()),
         ]
     }
 
@@ -426,6 +437,8 @@ pub enum ControllerKey {
     Mras,
     /// Valve held at its minimum.
     None,
+    /// A controller of your own, registered by name (`controller.name`, `controller.params`).
+    Custom,
     /// Industrial anti-surge PI on the deviation from the surge control line (coupled plant,
     /// `run.sample_time > 0`; lines from `[antisurge]`). Kp 2, Ki 0.2 by default.
     AntisurgePi,
@@ -1079,7 +1092,26 @@ impl Scenario {
         config.validate().map_err(|e| locate_error(src, e))?;
         let c = &self.controller;
         let lines = self.lines(src, &config)?;
-        if c.kind != ControllerKey::AntisurgePi {
+        if c.kind != ControllerKey::Custom {
+            c.reject_keys(
+                src,
+                &[
+                    "kp",
+                    "ki",
+                    "kd",
+                    "anti_windup",
+                    "filter",
+                    "gamma",
+                    "k0",
+                    "closed_bias",
+                    "trip_step",
+                    "trip_rate",
+                    "trip_decay",
+                ],
+                " belongs to kind = \"custom\" (a controller of your own)",
+            )?;
+        }
+        if !matches!(c.kind, ControllerKey::AntisurgePi | ControllerKey::Custom) {
             c.reject_keys(
                 src,
                 &["kp", "ki", "kd", "anti_windup", "filter", "gamma", "k0"],
@@ -1087,6 +1119,27 @@ impl Scenario {
             )?;
         }
         let controller = match c.kind {
+            ControllerKey::Custom => {
+                c.reject_keys(
+                    src,
+                    &["name", "params"],
+                    ": kind = \"custom\" takes name and params (its own parameters)",
+                )?;
+                let Some(name) = &c.name else {
+                    bail!(
+                        "controller.kind = \"custom\"{} needs controller.name (the name it is registered under)",
+                        at_line(src, "controller.kind")
+                    );
+                };
+                let params = c.params.clone().unwrap_or_default();
+                let k = controllers::build(name, &params).map_err(|e| {
+                    anyhow!(
+                        "controller.name = \"{name}\"{}: {e}",
+                        at_line(src, "controller.name")
+                    )
+                })?;
+                AnyController::User(surge::control::UserController(k))
+            }
             ControllerKey::AntisurgePi => {
                 c.reject_keys(
                     src,

@@ -144,6 +144,8 @@ pub fn controller_from_flags(a: &ControlArgs) -> crate::scenario::ControllerSect
         trip_step: None,
         trip_rate: None,
         trip_decay: None,
+        name: None,
+        params: None,
     }
 }
 
@@ -422,6 +424,8 @@ pub fn gamma_sweep(a: GammaSweepArgs) -> Result<()> {
         trip_step: None,
         trip_rate: None,
         trip_decay: None,
+        name: None,
+        params: None,
     };
     let scenario = scenario_from_flags(&a.loop_args, ctrl);
     let case = scenario

@@ -170,3 +170,34 @@ fn control_takes_settings_over_its_flags_as_the_flag_itself_would() {
     assert_eq!(code, 2);
     assert!(err.contains("tua"), "{err}");
 }
+
+#[test]
+fn a_custom_controller_kind_names_what_is_missing() {
+    let d = tmp("set_keys", "custom");
+    let head = "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n";
+    for (ctrl, needle) in [
+        ("[controller]\nkind = \"custom\"\n", "controller.name"),
+        (
+            "[controller]\nkind = \"custom\"\nname = \"mine\"\n",
+            "no controller is registered as 'mine'",
+        ),
+        (
+            "[controller]\nkind = \"custom\"\nname = \"mine\"\nkp = 3.0\n",
+            "controller.kp",
+        ),
+        (
+            "[controller]\nkind = \"pd\"\nname = \"mine\"\n",
+            "controller.name",
+        ),
+        (
+            "[controller]\nkind = \"pd\"\nparams = { a = 1.0 }\n",
+            "controller.params",
+        ),
+    ] {
+        let p = d.join("c.toml");
+        std::fs::write(&p, format!("{head}{ctrl}")).unwrap();
+        let (code, _, err) = surge(&["run", p.to_str().unwrap()]);
+        assert_eq!(code, 2, "{ctrl}: {err}");
+        assert!(err.contains(needle), "{ctrl}: {err}");
+    }
+}

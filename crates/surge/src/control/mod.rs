@@ -127,6 +127,32 @@ pub enum AnyController {
     Off,
     /// The industrial anti-surge PI on the deviation from the surge control line.
     AntiSurge(AntiSurgePi),
+    /// A controller of your own (a scenario's `kind = "custom"`, registered by name).
+    User(UserController),
+}
+
+/// A shared controller of your own (compared by identity).
+///
+/// ```
+/// use std::sync::Arc;
+/// use surge::control::{AnyController, Controller, Pid, UserController};
+/// let k = AnyController::User(UserController(Arc::new(Pid::paper_pd())));
+/// assert_eq!(k.name(), "pd");
+/// assert_eq!(k, k.clone());
+/// ```
+#[derive(Clone)]
+pub struct UserController(pub std::sync::Arc<dyn Controller>);
+
+impl PartialEq for UserController {
+    fn eq(&self, o: &Self) -> bool {
+        std::sync::Arc::ptr_eq(&self.0, &o.0)
+    }
+}
+
+impl std::fmt::Debug for UserController {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "UserController({})", self.0.name())
+    }
 }
 
 /// The controller of [`AnyController::Off`]: every gain zero.
@@ -145,6 +171,7 @@ impl Controller for AnyController {
             AnyController::Mras(c) => c.name(),
             AnyController::Off => "none",
             AnyController::AntiSurge(c) => c.name(),
+            AnyController::User(c) => c.0.name(),
         }
     }
     #[inline]
@@ -154,6 +181,7 @@ impl Controller for AnyController {
             AnyController::Mras(c) => c.states(),
             AnyController::Off => OFF.states(),
             AnyController::AntiSurge(c) => c.states(),
+            AnyController::User(c) => c.0.states(),
         }
     }
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
@@ -162,6 +190,7 @@ impl Controller for AnyController {
             AnyController::Mras(k) => k.initial_state(start, c),
             AnyController::Off => OFF.initial_state(start, c),
             AnyController::AntiSurge(k) => k.initial_state(start, c),
+            AnyController::User(k) => k.0.initial_state(start, c),
         }
     }
     #[inline]
@@ -171,6 +200,7 @@ impl Controller for AnyController {
             AnyController::Mras(k) => k.law(s, c),
             AnyController::Off => OFF.law(s, c),
             AnyController::AntiSurge(k) => k.law(s, c),
+            AnyController::User(k) => k.0.law(s, c),
         }
     }
     #[inline]
@@ -180,6 +210,7 @@ impl Controller for AnyController {
             AnyController::Mras(k) => k.derivatives(s, ydot, u, c, dc),
             AnyController::Off => OFF.derivatives(s, ydot, u, c, dc),
             AnyController::AntiSurge(k) => k.derivatives(s, ydot, u, c, dc),
+            AnyController::User(k) => k.0.derivatives(s, ydot, u, c, dc),
         }
     }
     fn gains(&self, c: &[f64]) -> [f64; 3] {
@@ -188,6 +219,7 @@ impl Controller for AnyController {
             AnyController::Mras(k) => k.gains(c),
             AnyController::Off => OFF.gains(c),
             AnyController::AntiSurge(k) => k.gains(c),
+            AnyController::User(k) => k.0.gains(c),
         }
     }
     fn ydot_slope(&self, c: &[f64]) -> Option<f64> {
@@ -196,11 +228,14 @@ impl Controller for AnyController {
             AnyController::Mras(k) => k.ydot_slope(c),
             AnyController::Off => OFF.ydot_slope(c),
             AnyController::AntiSurge(k) => k.ydot_slope(c),
+            AnyController::User(k) => k.0.ydot_slope(c),
         }
     }
     fn on_scan(&self, s: &Signals, c: &mut [f64]) {
-        if let AnyController::AntiSurge(k) = self {
-            k.on_scan(s, c)
+        match self {
+            AnyController::AntiSurge(k) => k.on_scan(s, c),
+            AnyController::User(k) => k.0.on_scan(s, c),
+            _ => {}
         }
     }
 }
