@@ -11,6 +11,347 @@ use surge::sim::*;
 impl Results {
     /// All figures, in report order.
     pub fn figures(&self) -> Vec<Figure> {
+        let mut figs = self.model_figures();
+        figs.extend(self.tuning_figures());
+        figs.extend(self.gain_sweep_figures());
+        figs.extend(self.cycle_figures());
+        let mut gf = Figure::new(
+            "gamma_sweep_y",
+            "Measured flow for several adaptation gains, D = 0.35",
+            "time (s)",
+            "measured flow y (–)",
+        );
+        for (run, color) in self
+            .gamma_runs
+            .iter()
+            .zip([GREY, SKY, BLUE, GREEN, ORANGE, RED])
+        {
+            gf = gf.add(
+                &run.label,
+                run.samples.iter().map(|p| (p.t, p.y)).collect(),
+                color,
+                Kind::Solid,
+            );
+        }
+        figs.push(
+            gf.hline(0.55, "reference")
+                .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        let mut cf = Figure::new(
+            "coupled_phi",
+            "Beyond the paper — the compressor in the loop, D = 0.35: compressor flow φ",
+            "time (model units: ω_H t; the paper's loop reads them as s)",
+            "compressor flow φ (–)",
+        );
+        for (run, color) in self.coupled.iter().take(3).zip([RED, BLUE, GREEN]) {
+            cf = cf.add(
+                &run.label,
+                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
+                color,
+                Kind::Solid,
+            );
+        }
+        figs.push(
+            cf.hline(self.surge_point.phi, "surge point")
+                .yr(0.0, 0.8)
+                .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        let mut df = Figure::new(
+            "coupled_duct",
+            "Measuring the duct flow φ instead of the outflow (D = 0.35)",
+            "time (model units: ω_H t; the paper's loop reads them as s)",
+            "compressor flow φ (–)",
+        );
+        for (run, color) in self.coupled.iter().skip(1).zip([BLUE, GREEN, RED, ORANGE]) {
+            df = df.add(
+                &run.label,
+                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
+                color,
+                if run.label.contains("duct") {
+                    Kind::Solid
+                } else {
+                    Kind::Dashed
+                },
+            );
+        }
+        let mut sf = Figure::new(
+            "sampled_y",
+            "Beyond the paper — PD on a sampled-data controller (zero-order hold), D = 0.35",
+            "time (s)",
+            "measured flow y (–)",
+        );
+        for ((_, _, run), color) in self
+            .sampled
+            .iter()
+            .filter(|s| s.0 == "PD" && [0.0, 0.1, 0.3, 0.5].contains(&s.1))
+            .zip([BLUE, GREEN, ORANGE, RED])
+        {
+            sf = sf.add(
+                &run.label,
+                run.samples.iter().map(|p| (p.t, p.y)).collect(),
+                color,
+                Kind::Solid,
+            );
+        }
+        figs.push(
+            sf.hline(self.surge_point.phi, "surge line")
+                .xr(0.0, 10.0)
+                .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        let ise = |name: &str| -> Vec<(f64, f64)> {
+            self.sampled
+                .iter()
+                .filter(|s| s.0 == name)
+                .map(|s| (s.1 * 1000.0, s.2.metrics.ise))
+                .collect()
+        };
+        figs.push(
+            Figure::new(
+                "sampled_ise",
+                "Loop degradation with the scan time, D = 0.35",
+                "scan time T_s (ms)",
+                "ISE of r − y",
+            )
+            .add("PD", ise("PD"), BLUE, Kind::Solid)
+            .add("", ise("PD"), BLUE, Kind::Markers)
+            .add("MRAS γ = 5", ise("MRAS γ = 5"), RED, Kind::Solid)
+            .add("", ise("MRAS γ = 5"), RED, Kind::Markers)
+            .legend_at(SeriesLabelPosition::UpperLeft),
+        );
+        figs.push(
+            Figure::new(
+                "surge_point_vs_speed",
+                "Beyond the paper — surge point vs rotor speed (fan laws, B ∝ N)",
+                "normalised speed N (–)",
+                "surge-point flow φ (–)",
+            )
+            .add(
+                "surge point",
+                self.surge_vs_speed
+                    .iter()
+                    .filter_map(|(n, p)| p.map(|p| (*n, p)))
+                    .collect(),
+                BLUE,
+                Kind::Solid,
+            )
+            .add(
+                "peak of the characteristic 0.5 N",
+                self.surge_vs_speed
+                    .iter()
+                    .map(|(n, _)| (*n, 0.5 * n))
+                    .collect(),
+                GREY,
+                Kind::Dashed,
+            )
+            .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        let mut rf = Figure::new(
+            "speed_ramp",
+            "Compressor in the loop under a speed ramp 1.0 → 0.8 (5–10 s), D = 0.35",
+            "time (model units: ω_H t; the paper's loop reads them as s)",
+            "compressor flow φ / recycle flow co (–)",
+        );
+        for (run, color) in self.speed_ramp.iter().zip([RED, BLUE, GREEN]) {
+            rf = rf.add(
+                &format!("φ, {}", run.label),
+                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
+                color,
+                Kind::Solid,
+            );
+        }
+        for (run, color) in self.speed_ramp.iter().skip(1).zip([BLUE, GREEN]) {
+            rf = rf.add(
+                &format!("co, {}", run.label),
+                run.samples.iter().map(|p| (p.t, p.co)).collect(),
+                color,
+                Kind::Dashed,
+            );
+        }
+        figs.push(rf.yr(0.0, 0.8).legend_at(SeriesLabelPosition::LowerRight));
+        figs.extend(self.beyond_figures());
+        figs.push(
+            df.hline(self.surge_point.phi, "surge point")
+                .yr(0.0, 0.8)
+                .legend_at(SeriesLabelPosition::LowerRight),
+        );
+        figs.extend(self.industrial_figures());
+        figs.extend(self.esd_figures());
+        figs.extend(self.linear_figures());
+        figs
+    }
+}
+
+impl Results {
+    /// The ESD section's two figures: the compressor's flow after the trip in the four networks,
+    /// and the flow through the check valve, ideal against slow.
+    fn esd_figures(&self) -> Vec<Figure> {
+        let colours = [PURPLE, GREEN, BLUE, ORANGE, GREY];
+        let mut flow = Figure::new(
+            "esd_compressor_flow",
+            "ESD on a network — the compressor's flow after the trip",
+            "time (s)",
+            "mass flow (kg/s)",
+        );
+        let mut check = Figure::new(
+            "esd_check_valve",
+            "ESD on a network — the flow through the check valve",
+            "time (s)",
+            "mass flow (kg/s)",
+        );
+        for (r, c) in self.esd.iter().zip(colours) {
+            if r.file == super::results::ESD_IDEAL {
+                check = check.add(
+                    "the same with an ideal check valve",
+                    r.check.clone(),
+                    GREEN,
+                    Kind::Solid,
+                );
+                continue;
+            }
+            let label = r.file.trim_end_matches(".toml");
+            flow = flow.add(label, r.compressor.clone(), c, Kind::Solid);
+            if r.file == "esd_check_valve_slow.toml" {
+                check = check.add(
+                    "check valve closing in 1.5 s",
+                    r.check.clone(),
+                    c,
+                    Kind::Solid,
+                );
+            }
+        }
+        if let Some(r) = self.esd.first() {
+            flow = flow.vline(r.trip_s, "trip");
+            check = check.vline(r.trip_s, "trip");
+        }
+        vec![flow.hline(0.0, "zero flow"), check.hline(0.0, "zero flow")]
+    }
+}
+
+impl Results {
+    /// Section 13: the bifurcation diagrams, the stall loop and the paper's cubic as a map.
+    fn beyond_figures(&self) -> Vec<Figure> {
+        let mut figs = Vec::new();
+        {
+            let b = &self.bifurcation;
+            figs.push(crate::plot::bifurcation_figure(
+                "bifurcation",
+                "Beyond the paper — surge cycles born at the Hopf point, continued (B = 0.8)",
+                &b.branch,
+                &b.hopf,
+                &b.direct,
+                b.g_range,
+            ));
+            let b = &self.bifurcation_mg3;
+            figs.push(crate::plot::bifurcation_figure(
+                "bifurcation_mg3",
+                "3-state model (rotating stall), B = 2: surge cycles in the J = 0 plane",
+                &b.branch,
+                &b.hopf,
+                &b.direct,
+                b.g_range,
+            ));
+        }
+        {
+            let st = crate::map_study::MapStudy {
+                speeds: self.paper_map.lines().iter().map(|l| l.speed).collect(),
+                map: self.paper_map.clone(),
+                machine: None,
+                op: None,
+                onsets: Vec::new(),
+                json: serde_json::Value::Null,
+            };
+            let mut f = crate::plot::map_figure(&st, "paper_cubic_as_map");
+            f.title =
+                "The paper's cubic drawn as a map (fan laws), with the surge cycle at N = 1".into();
+            f.x_label = "flow coefficient φ (–)".into();
+            f.y_label = "pressure rise ψ (–)".into();
+            f = f
+                .add(
+                    "surge cycle (φ_eq = 0.40, N = 1)",
+                    self.cycle_orbit.iter().map(|p| (p[0], p[1])).collect(),
+                    INK,
+                    Kind::Solid,
+                )
+                .add(
+                    "operating point",
+                    vec![(self.eq04.phi, self.eq04.psi)],
+                    RED,
+                    Kind::Markers,
+                );
+            figs.push(f);
+        }
+        figs
+    }
+
+    /// Section 14: the PI and the MRAS on the same disturbance on the map, and the trips.
+    fn industrial_figures(&self) -> Vec<Figure> {
+        let mut figs = Vec::new();
+        // Industrial anti-surge control: the PI and the MRAS on the same disturbance, the trips.
+        let ind = |file: &str| self.industrial.iter().find(|r| r.file == file);
+        let mut paths = vec![];
+        for (file, label, color) in [
+            ("antisurge_pi_d035.toml", "anti-surge PI on DEV", BLUE),
+            (
+                "antisurge_pi_mras_d035.toml",
+                "the paper's MRAS (r = 0.55)",
+                ORANGE,
+            ),
+            ("safety_on.toml", "slow PI with safety-on", GREEN),
+        ] {
+            if let Some(r) = ind(file) {
+                paths.push((label, &r.map.path[..], color));
+            }
+        }
+        figs.push(crate::plot::map_paths_figure(
+            "industrial_pi_vs_mras",
+            "Industrial anti-surge control — the paper's disturbance on the map",
+            &self.industrial_lines,
+            &paths,
+        ));
+        let mut trips = vec![];
+        for (file, label, color) in [
+            ("trip_no_recycle.toml", "trip, recycle left shut", PURPLE),
+            ("trip_slow_valve.toml", "trip, valve opens in 300", ORANGE),
+            ("trip_fast_valve.toml", "trip, valve opens in 20", GREEN),
+        ] {
+            if let Some(r) = ind(file) {
+                trips.push((label, &r.map.path[..], color));
+            }
+        }
+        figs.push(crate::plot::map_paths_figure(
+            "industrial_trip",
+            "Industrial anti-surge control — a drive trip with and without a fast valve",
+            &self.industrial_lines,
+            &trips,
+        ));
+        figs
+    }
+
+    /// Section 15: the open loop's Bode magnitude on the machine.
+    fn linear_figures(&self) -> Vec<Figure> {
+        let mut figs = Vec::new();
+        let lin = &self.linear.model;
+        if let (Ok(i), Ok(o)) = (lin.input("d"), lin.output("phi")) {
+            if let Ok(f) = crate::plot::bode_figure(
+                lin,
+                (i, o),
+                "Open loop on the machine: throttle → compressor flow (Bode magnitude)",
+                Some(self.linear.machine.helmholtz_hz()),
+            ) {
+                figs.push(Figure {
+                    name: "linear_bode".into(),
+                    ..f
+                });
+            }
+        }
+        figs
+    }
+}
+
+impl Results {
+    /// Sections 1–6: the model and its map, stability, the limit cycle, the loop's runs.
+    fn model_figures(&self) -> Vec<Figure> {
+        let mut figs = Vec::new();
         let c = self.model.characteristic;
         let sp = self.surge_point.phi;
         let char_pts: Vec<(f64, f64)> = (0..=170)
@@ -30,7 +371,6 @@ impl Results {
         let col = |f: &dyn Fn(&StabilityRow) -> f64| -> Vec<(f64, f64)> {
             self.map.iter().map(|r| (r.phi, f(r))).collect()
         };
-        let mut figs = Vec::new();
 
         figs.push(
             Figure::new(
@@ -230,6 +570,12 @@ impl Results {
             .xr(0.42, 0.68)
             .yr(0.58, 0.82),
         );
+        figs
+    }
+
+    /// Sections 7–8: the Ziegler–Nichols reaction curve and the fixed PD.
+    fn tuning_figures(&self) -> Vec<Figure> {
+        let mut figs = Vec::new();
         let rc = &self.zn_curve;
         let paper_tangent = vec![(0.213, 0.0), (0.213 + 1.79, 1.0)];
         figs.push(
@@ -441,6 +787,12 @@ impl Results {
                     .legend_at(SeriesLabelPosition::LowerRight),
             );
         }
+        figs
+    }
+
+    /// Section 9: the MRAS over its gains.
+    fn gain_sweep_figures(&self) -> Vec<Figure> {
+        let mut figs = Vec::new();
         let k1s: Vec<f64> = (1..=60).map(|i| 0.5 * i as f64).collect();
         figs.push(
             Figure::new(
@@ -500,6 +852,13 @@ impl Results {
             )
             .hline(0.5, "peak of the characteristic φ = 2W"),
         );
+        figs
+    }
+
+    /// Section 12: the limit cycle along the throttle.
+    fn cycle_figures(&self) -> Vec<Figure> {
+        let mut figs = Vec::new();
+        let sp = self.surge_point.phi;
         let lcs: Vec<(f64, LimitCycle)> = self
             .lc_vs_throttle
             .iter()
@@ -580,312 +939,6 @@ impl Results {
                 Kind::Markers,
             ),
         );
-        let mut gf = Figure::new(
-            "gamma_sweep_y",
-            "Measured flow for several adaptation gains, D = 0.35",
-            "time (s)",
-            "measured flow y (–)",
-        );
-        for (run, color) in self
-            .gamma_runs
-            .iter()
-            .zip([GREY, SKY, BLUE, GREEN, ORANGE, RED])
-        {
-            gf = gf.add(
-                &run.label,
-                run.samples.iter().map(|p| (p.t, p.y)).collect(),
-                color,
-                Kind::Solid,
-            );
-        }
-        figs.push(
-            gf.hline(0.55, "reference")
-                .legend_at(SeriesLabelPosition::LowerRight),
-        );
-        let mut cf = Figure::new(
-            "coupled_phi",
-            "Beyond the paper — the compressor in the loop, D = 0.35: compressor flow φ",
-            "time (model units: ω_H t; the paper's loop reads them as s)",
-            "compressor flow φ (–)",
-        );
-        for (run, color) in self.coupled.iter().take(3).zip([RED, BLUE, GREEN]) {
-            cf = cf.add(
-                &run.label,
-                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
-                color,
-                Kind::Solid,
-            );
-        }
-        figs.push(
-            cf.hline(self.surge_point.phi, "surge point")
-                .yr(0.0, 0.8)
-                .legend_at(SeriesLabelPosition::LowerRight),
-        );
-        let mut df = Figure::new(
-            "coupled_duct",
-            "Measuring the duct flow φ instead of the outflow (D = 0.35)",
-            "time (model units: ω_H t; the paper's loop reads them as s)",
-            "compressor flow φ (–)",
-        );
-        for (run, color) in self.coupled.iter().skip(1).zip([BLUE, GREEN, RED, ORANGE]) {
-            df = df.add(
-                &run.label,
-                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
-                color,
-                if run.label.contains("duct") {
-                    Kind::Solid
-                } else {
-                    Kind::Dashed
-                },
-            );
-        }
-        let mut sf = Figure::new(
-            "sampled_y",
-            "Beyond the paper — PD on a sampled-data controller (zero-order hold), D = 0.35",
-            "time (s)",
-            "measured flow y (–)",
-        );
-        for ((_, _, run), color) in self
-            .sampled
-            .iter()
-            .filter(|s| s.0 == "PD" && [0.0, 0.1, 0.3, 0.5].contains(&s.1))
-            .zip([BLUE, GREEN, ORANGE, RED])
-        {
-            sf = sf.add(
-                &run.label,
-                run.samples.iter().map(|p| (p.t, p.y)).collect(),
-                color,
-                Kind::Solid,
-            );
-        }
-        figs.push(
-            sf.hline(self.surge_point.phi, "surge line")
-                .xr(0.0, 10.0)
-                .legend_at(SeriesLabelPosition::LowerRight),
-        );
-        let ise = |name: &str| -> Vec<(f64, f64)> {
-            self.sampled
-                .iter()
-                .filter(|s| s.0 == name)
-                .map(|s| (s.1 * 1000.0, s.2.metrics.ise))
-                .collect()
-        };
-        figs.push(
-            Figure::new(
-                "sampled_ise",
-                "Loop degradation with the scan time, D = 0.35",
-                "scan time T_s (ms)",
-                "ISE of r − y",
-            )
-            .add("PD", ise("PD"), BLUE, Kind::Solid)
-            .add("", ise("PD"), BLUE, Kind::Markers)
-            .add("MRAS γ = 5", ise("MRAS γ = 5"), RED, Kind::Solid)
-            .add("", ise("MRAS γ = 5"), RED, Kind::Markers)
-            .legend_at(SeriesLabelPosition::UpperLeft),
-        );
-        figs.push(
-            Figure::new(
-                "surge_point_vs_speed",
-                "Beyond the paper — surge point vs rotor speed (fan laws, B ∝ N)",
-                "normalised speed N (–)",
-                "surge-point flow φ (–)",
-            )
-            .add(
-                "surge point",
-                self.surge_vs_speed
-                    .iter()
-                    .filter_map(|(n, p)| p.map(|p| (*n, p)))
-                    .collect(),
-                BLUE,
-                Kind::Solid,
-            )
-            .add(
-                "peak of the characteristic 0.5 N",
-                self.surge_vs_speed
-                    .iter()
-                    .map(|(n, _)| (*n, 0.5 * n))
-                    .collect(),
-                GREY,
-                Kind::Dashed,
-            )
-            .legend_at(SeriesLabelPosition::LowerRight),
-        );
-        let mut rf = Figure::new(
-            "speed_ramp",
-            "Compressor in the loop under a speed ramp 1.0 → 0.8 (5–10 s), D = 0.35",
-            "time (model units: ω_H t; the paper's loop reads them as s)",
-            "compressor flow φ / recycle flow co (–)",
-        );
-        for (run, color) in self.speed_ramp.iter().zip([RED, BLUE, GREEN]) {
-            rf = rf.add(
-                &format!("φ, {}", run.label),
-                run.samples.iter().map(|p| (p.t, p.phi)).collect(),
-                color,
-                Kind::Solid,
-            );
-        }
-        for (run, color) in self.speed_ramp.iter().skip(1).zip([BLUE, GREEN]) {
-            rf = rf.add(
-                &format!("co, {}", run.label),
-                run.samples.iter().map(|p| (p.t, p.co)).collect(),
-                color,
-                Kind::Dashed,
-            );
-        }
-        figs.push(rf.yr(0.0, 0.8).legend_at(SeriesLabelPosition::LowerRight));
-        {
-            let b = &self.bifurcation;
-            figs.push(crate::plot::bifurcation_figure(
-                "bifurcation",
-                "Beyond the paper — surge cycles born at the Hopf point, continued (B = 0.8)",
-                &b.branch,
-                &b.hopf,
-                &b.direct,
-                b.g_range,
-            ));
-            let b = &self.bifurcation_mg3;
-            figs.push(crate::plot::bifurcation_figure(
-                "bifurcation_mg3",
-                "3-state model (rotating stall), B = 2: surge cycles in the J = 0 plane",
-                &b.branch,
-                &b.hopf,
-                &b.direct,
-                b.g_range,
-            ));
-        }
-        {
-            let st = crate::map_study::MapStudy {
-                speeds: self.paper_map.lines().iter().map(|l| l.speed).collect(),
-                map: self.paper_map.clone(),
-                machine: None,
-                op: None,
-                onsets: Vec::new(),
-                json: serde_json::Value::Null,
-            };
-            let mut f = crate::plot::map_figure(&st, "paper_cubic_as_map");
-            f.title =
-                "The paper's cubic drawn as a map (fan laws), with the surge cycle at N = 1".into();
-            f.x_label = "flow coefficient φ (–)".into();
-            f.y_label = "pressure rise ψ (–)".into();
-            f = f
-                .add(
-                    "surge cycle (φ_eq = 0.40, N = 1)",
-                    self.cycle_orbit.iter().map(|p| (p[0], p[1])).collect(),
-                    INK,
-                    Kind::Solid,
-                )
-                .add(
-                    "operating point",
-                    vec![(self.eq04.phi, self.eq04.psi)],
-                    RED,
-                    Kind::Markers,
-                );
-            figs.push(f);
-        }
-        figs.push(
-            df.hline(self.surge_point.phi, "surge point")
-                .yr(0.0, 0.8)
-                .legend_at(SeriesLabelPosition::LowerRight),
-        );
-        // Industrial anti-surge control: the PI and the MRAS on the same disturbance, the trips.
-        let ind = |file: &str| self.industrial.iter().find(|r| r.file == file);
-        let mut paths = vec![];
-        for (file, label, color) in [
-            ("antisurge_pi_d035.toml", "anti-surge PI on DEV", BLUE),
-            (
-                "antisurge_pi_mras_d035.toml",
-                "the paper's MRAS (r = 0.55)",
-                ORANGE,
-            ),
-            ("safety_on.toml", "slow PI with safety-on", GREEN),
-        ] {
-            if let Some(r) = ind(file) {
-                paths.push((label, &r.map.path[..], color));
-            }
-        }
-        figs.push(crate::plot::map_paths_figure(
-            "industrial_pi_vs_mras",
-            "Industrial anti-surge control — the paper's disturbance on the map",
-            &self.industrial_lines,
-            &paths,
-        ));
-        let mut trips = vec![];
-        for (file, label, color) in [
-            ("trip_no_recycle.toml", "trip, recycle left shut", PURPLE),
-            ("trip_slow_valve.toml", "trip, valve opens in 300", ORANGE),
-            ("trip_fast_valve.toml", "trip, valve opens in 20", GREEN),
-        ] {
-            if let Some(r) = ind(file) {
-                trips.push((label, &r.map.path[..], color));
-            }
-        }
-        figs.push(crate::plot::map_paths_figure(
-            "industrial_trip",
-            "Industrial anti-surge control — a drive trip with and without a fast valve",
-            &self.industrial_lines,
-            &trips,
-        ));
-        figs.extend(self.esd_figures());
-        let lin = &self.linear.model;
-        if let (Ok(i), Ok(o)) = (lin.input("d"), lin.output("phi")) {
-            if let Ok(f) = crate::plot::bode_figure(
-                lin,
-                (i, o),
-                "Open loop on the machine: throttle → compressor flow (Bode magnitude)",
-                Some(self.linear.machine.helmholtz_hz()),
-            ) {
-                figs.push(Figure {
-                    name: "linear_bode".into(),
-                    ..f
-                });
-            }
-        }
         figs
-    }
-}
-
-impl Results {
-    /// The ESD section's two figures: the compressor's flow after the trip in the four networks,
-    /// and the flow through the check valve, ideal against slow.
-    fn esd_figures(&self) -> Vec<Figure> {
-        let colours = [PURPLE, GREEN, BLUE, ORANGE, GREY];
-        let mut flow = Figure::new(
-            "esd_compressor_flow",
-            "ESD on a network — the compressor's flow after the trip",
-            "time (s)",
-            "mass flow (kg/s)",
-        );
-        let mut check = Figure::new(
-            "esd_check_valve",
-            "ESD on a network — the flow through the check valve",
-            "time (s)",
-            "mass flow (kg/s)",
-        );
-        for (r, c) in self.esd.iter().zip(colours) {
-            if r.file == super::results::ESD_IDEAL {
-                check = check.add(
-                    "the same with an ideal check valve",
-                    r.check.clone(),
-                    GREEN,
-                    Kind::Solid,
-                );
-                continue;
-            }
-            let label = r.file.trim_end_matches(".toml");
-            flow = flow.add(label, r.compressor.clone(), c, Kind::Solid);
-            if r.file == "esd_check_valve_slow.toml" {
-                check = check.add(
-                    "check valve closing in 1.5 s",
-                    r.check.clone(),
-                    c,
-                    Kind::Solid,
-                );
-            }
-        }
-        if let Some(r) = self.esd.first() {
-            flow = flow.vline(r.trip_s, "trip");
-            check = check.vline(r.trip_s, "trip");
-        }
-        vec![flow.hline(0.0, "zero flow"), check.hline(0.0, "zero flow")]
     }
 }
