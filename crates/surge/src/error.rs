@@ -104,17 +104,15 @@ pub enum SurgeError {
         /// The derivative gain at that time.
         k3: f64,
     },
-    /// Adaptive gains grew without bound.
-    #[error("gains diverged at t = {t}: k = ({k1}, {k2}, {k3})")]
-    GainsDiverged {
+    /// A controller's signal (an adapted gain) grew without bound or became NaN.
+    #[error("the controller diverged at t = {t}: {signal} = {value}")]
+    ControllerDiverged {
         /// Time.
         t: f64,
-        /// k1.
-        k1: f64,
-        /// k2.
-        k2: f64,
-        /// k3.
-        k3: f64,
+        /// The signal, by name (`k1`, `k2`, `k3` for the gains).
+        signal: String,
+        /// Its value.
+        value: f64,
     },
     /// Ziegler–Nichols cannot be applied to this response.
     #[error("Ziegler–Nichols reaction curve degenerate: {reason}")]

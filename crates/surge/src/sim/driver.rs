@@ -29,13 +29,14 @@ pub(crate) fn check_stored(n: usize, t: f64) -> Result<()> {
 }
 
 pub(crate) fn check_gains(t: f64, k: [f64; 3]) -> Result<()> {
-    if k.iter().any(|v| !v.is_finite() || v.abs() > 1e6) {
-        return Err(SurgeError::GainsDiverged {
-            t,
-            k1: k[0],
-            k2: k[1],
-            k3: k[2],
-        });
+    for (name, v) in ["k1", "k2", "k3"].into_iter().zip(k) {
+        if !v.is_finite() || v.abs() > 1e6 {
+            return Err(SurgeError::ControllerDiverged {
+                t,
+                signal: name.into(),
+                value: v,
+            });
+        }
     }
     Ok(())
 }

@@ -181,10 +181,11 @@ fn diverging_gains_are_a_typed_error() {
     };
     let err = simulate_loop(&cfg, &Runaway).unwrap_err();
     match err {
-        surge::SurgeError::GainsDiverged { t, k1, .. } => {
+        surge::SurgeError::ControllerDiverged { t, signal, value } => {
+            assert_eq!(signal, "k1");
             assert!(
-                k1.abs() > 1e6 && (t - 1e6f64.ln()).abs() < 0.5,
-                "t = {t}, k1 = {k1}"
+                value.abs() > 1e6 && (t - 1e6f64.ln()).abs() < 0.5,
+                "t = {t}, k1 = {value}"
             );
         }
         other => panic!("{other:?}"),
@@ -195,7 +196,7 @@ fn diverging_gains_are_a_typed_error() {
     };
     assert!(matches!(
         simulate_loop(&rk, &Runaway),
-        Err(surge::SurgeError::GainsDiverged { .. })
+        Err(surge::SurgeError::ControllerDiverged { .. })
     ));
 }
 
