@@ -58,6 +58,12 @@ fn surge_err(e: &SurgeError) -> PyErr {
 /// Classify an error from the scenario path: the library's typed error where there is one.
 fn any_err(e: anyhow::Error) -> PyErr {
     let msg = format!("{e:#}");
+    if let Some(k) = e
+        .chain()
+        .find_map(|c| c.downcast_ref::<surge_scenario::KeyError>())
+    {
+        return key_err(msg, &k.key, k.line);
+    }
     for cause in e.chain() {
         if let Some(s) = cause.downcast_ref::<SurgeError>() {
             let err = surge_err(s);
@@ -68,6 +74,19 @@ fn any_err(e: anyhow::Error) -> PyErr {
         }
     }
     ScenarioError::new_err(msg)
+}
+
+/// A `ScenarioError` that names its key: `err.key` (the dotted key path) and `err.line` (its line
+/// in the scenario's text, or `None`).
+fn key_err(msg: String, key: &str, line: Option<usize>) -> PyErr {
+    Python::attach(|py| {
+        let err = ScenarioError::new_err(msg);
+        let v = err.value(py);
+        // Attributes on an exception instance cannot fail for str and int values.
+        let _ = v.setattr("key", key);
+        let _ = v.setattr("line", line);
+        err
+    })
 }
 
 fn lib<T>(r: surge::Result<T>) -> PyResult<T> {
@@ -358,12 +377,27 @@ fn execute(py: Python<'_>, value: toml::Value, dt: f64, dir: &Path) -> PyResult<
     // The scenario's text is only for the checks that look for a key; line numbers in messages
     // would point into text the caller never saw, so they are removed.
     let src = toml::to_string(&value).map_err(|e| ScenarioError::new_err(e.to_string()))?;
-    let scenario = Scenario::from_value(value)
-        .map_err(|e| ScenarioError::new_err(without_lines(&format!("{e:#}"))))?;
+    let scenario = Scenario::from_value(value).map_err(|e| {
+        let msg = without_lines(&format!("{e:#}"));
+        match e
+            .chain()
+            .find_map(|c| c.downcast_ref::<surge_scenario::KeyError>())
+        {
+            Some(k) => key_err(msg, &k.key, None),
+            None => ScenarioError::new_err(msg),
+        }
+    })?;
     execute_scenario(py, scenario, src, dt, dir).map_err(|e| {
         Python::attach(|py| {
             let msg = without_lines(&e.value(py).to_string());
-            PyErr::from_type(e.get_type(py), msg)
+            let new = PyErr::from_type(e.get_type(py), msg);
+            // The key stays; the line was in text the caller never saw.
+            if let Ok(key) = e.value(py).getattr("key") {
+                let v = new.value(py);
+                let _ = v.setattr("key", key);
+                let _ = v.setattr("line", py.None());
+            }
+            new
         })
     })
 }

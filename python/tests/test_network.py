@@ -46,3 +46,21 @@ def test_a_scenario_reads_its_map_relative_to_dir_as_the_command_line_does():
     run = surge.run_scenario(text, dt=0.5, dir=str(SCENARIOS))
     assert run.summary["expectations_failed"] == []
     assert run.metrics["max_compressor_reverse_flow"] == 0.0
+
+
+def test_a_scenario_error_names_its_key_and_line():
+    text = '[disturbance]\nkind = "lag"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = "pd"\n[valve]\ntau = -1.0\n'
+    try:
+        surge.run_scenario(text)
+    except surge.ScenarioError as e:
+        assert e.key == "valve.tau" and e.line == 8, (e.key, e.line)
+    else:
+        raise AssertionError("valve.tau = -1 was taken")
+    # From a dict there is no text: the key, no line.
+    try:
+        surge.run_scenario({"disturbance": {"kind": "lag", "target": 0.35, "tau": 1.0},
+                            "controller": {"kind": "pd"}, "valve": {"tau": -1.0}})
+    except surge.ScenarioError as e:
+        assert e.key == "valve.tau" and e.line is None, (e.key, e.line)
+    else:
+        raise AssertionError("valve.tau = -1 was taken")

@@ -586,11 +586,46 @@ pub fn line_of(src: &str, dotted: &str) -> Option<usize> {
     None
 }
 
-fn key_error(src: &str, key: &str, value: f64, reason: &str) -> anyhow::Error {
-    match line_of(src, key) {
-        Some(line) => anyhow!("invalid {key} = {value} (line {line}): {reason}"),
-        None => anyhow!("invalid {key} = {value}: {reason}"),
+/// A scenario error that names its key: the dotted key path, its line in the file (where the
+/// file has it), and the message (which says both). It travels inside the `anyhow::Error`s the
+/// scenario layer returns: `err.downcast_ref::<KeyError>()` (or a cause in `err.chain()`).
+///
+/// ```
+/// let text = "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"pd\"\n[valve]\ntau = -1.0\n";
+/// let s = surge_scenario::Scenario::parse(text).unwrap();
+/// let Err(err) = s.to_case(text) else { panic!("valve.tau = -1 was taken") };
+/// let k = err.chain().find_map(|c| c.downcast_ref::<surge_scenario::KeyError>()).unwrap();
+/// assert_eq!((k.key.as_str(), k.line), ("valve.tau", Some(8)));
+/// ```
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct KeyError {
+    /// The dotted key (`valve.tau`).
+    pub key: String,
+    /// Its line in the scenario's text, where it has one.
+    pub line: Option<usize>,
+    /// The whole message.
+    pub message: String,
+}
+
+impl std::fmt::Display for KeyError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.message)
     }
+}
+
+impl std::error::Error for KeyError {}
+
+fn key_error(src: &str, key: &str, value: f64, reason: &str) -> anyhow::Error {
+    let line = line_of(src, key);
+    let message = match line {
+        Some(line) => format!("invalid {key} = {value} (line {line}): {reason}"),
+        None => format!("invalid {key} = {value}: {reason}"),
+    };
+    anyhow::Error::new(KeyError {
+        key: key.to_string(),
+        line,
+        message,
+    })
 }
 
 /// Library parameter names → scenario keys (for errors the library raises).
@@ -798,12 +833,19 @@ pub fn toml_error(e: &toml::de::Error, src: &str) -> anyhow::Error {
             let header = format!("[{}]", table.as_deref()?);
             src.lines().position(|l| l.trim() == header).map(|i| i + 1)
         });
-    anyhow!(
+    let message = format!(
         "{}{msg}{}{}",
-        key.map(|k| format!("{k}: ")).unwrap_or_default(),
-        table.map(|t| format!(" in `{t}`")).unwrap_or_default(),
+        key.as_ref().map(|k| format!("{k}: ")).unwrap_or_default(),
+        table
+            .as_ref()
+            .map(|t| format!(" in `{t}`"))
+            .unwrap_or_default(),
         line.map(|l| format!(" (line {l})")).unwrap_or_default()
-    )
+    );
+    match key.or(table) {
+        Some(key) => anyhow::Error::new(KeyError { key, line, message }),
+        None => anyhow!("{message}"),
+    }
 }
 
 fn at_line(src: &str, key: &str) -> String {
