@@ -783,7 +783,7 @@ pub struct TripArgs {
     /// On a network: the check valve's closing-time range `LO,HI` in model time (default: a
     /// hundredth to ten times the scenario's).
     #[arg(long, value_parser = search_range)]
-    pub check_closing_time: Option<SearchRange>,
+    pub check_valve_closing_time: Option<SearchRange>,
     /// Bisection steps per parameter (1–30).
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..=30))]
     pub iterations: u32,

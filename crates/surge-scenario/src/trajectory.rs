@@ -187,6 +187,13 @@ impl surge::sim::SampleObserver for TrajectoryCsv {
         self.detections = detections.iter().map(|d| d.t).collect();
     }
     fn sample(&mut self, s: &surge::sim::LoopSample) -> surge::Result<()> {
+        if self.columns.network.is_some() {
+            // A network's columns are read off the kept run (run_case keeps a network's runs).
+            return Err(surge::SurgeError::InvalidData {
+                name: "output.csv".into(),
+                reason: "a network's columns need the run kept: write it with sample_on".into(),
+            });
+        }
         self.sample_on(s, None)
     }
 }

@@ -51,7 +51,7 @@ pub fn trip(a: TripArgs) -> Result<()> {
         capacity: pair(a.capacity),
         inertia: pair(a.inertia),
         recycle_volume: pair(a.recycle_volume),
-        check_valve_closing_time: pair(a.check_closing_time),
+        check_valve_closing_time: pair(a.check_valve_closing_time),
         iterations: a.iterations as usize,
         criterion: match a.criterion {
             crate::cli::TripCriterionArg::SurgeOrExcursion => {

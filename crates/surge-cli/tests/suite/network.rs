@@ -346,3 +346,22 @@ fn the_flow_transmitter_sits_in_the_named_flow_element() {
         "{err}"
     );
 }
+
+#[test]
+fn a_network_bracket_asked_of_a_case_without_it_is_refused() {
+    let d = tmp("network", "refused");
+    let w7 = beside(&d, "w7.toml", &shipped("trip_bigfanc.toml"));
+    let cooler = beside(&d, "c.toml", &shipped("esd_recycle_cooler.toml"));
+    for (file, flag, needle) in [
+        (&w7, "--recycle-volume", "network.recycle_volume"),
+        (
+            &cooler,
+            "--check-valve-closing-time",
+            "network.check_valve.closing_time",
+        ),
+    ] {
+        let (code, _, err) = surge(&["study", "trip", file.to_str().unwrap(), flag, "1,2"]);
+        assert_eq!(code, 2, "{flag}: {err}");
+        assert!(err.contains(needle), "{flag}: {err}");
+    }
+}

@@ -472,6 +472,20 @@ pub fn trip_study<K: Controller + Clone + 'static>(
         ),
     ];
     let mut ranges = ranges.to_vec();
+    // A range asked for a bracket the case cannot have is refused, never skipped.
+    let net = network_of(&base);
+    if opts.recycle_volume.is_some() && net.and_then(recycle_volume).is_none() {
+        return Err(SurgeError::InvalidData {
+            name: "network.recycle_volume".into(),
+            reason: "a range for the recycle line's volume needs a network whose recycle valve discharges into a volume".into(),
+        });
+    }
+    if opts.check_valve_closing_time.is_some() && net.and_then(slow_check_valve).is_none() {
+        return Err(SurgeError::InvalidData {
+            name: "network.check_valve.closing_time".into(),
+            reason: "a range for the check valve's closing needs a network with a check valve that closes in a time (closing_time > 0)".into(),
+        });
+    }
     if let Some(net) = network_of(&base) {
         if let Some((_, v)) = recycle_volume(net) {
             ranges.push((
