@@ -7,6 +7,7 @@
 // The clap definitions' doc comments are the --help text, where `[m]`, `[Pa]` are units, not links.
 #![allow(rustdoc::broken_intra_doc_links)]
 
+pub mod bundled_map;
 pub mod cli;
 pub mod commands;
 pub mod fuzzing;

@@ -247,42 +247,28 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
     }
     if want("W7") {
         // A trip study with its three brackets on a vendor map (examples/scenarios/trip_bigfanc.toml
-        // with examples/maps/bigfanc.map, both built in; the map written to a scratch folder).
-        let dir = std::env::temp_dir().join(format!("surge-bench-w7-{}", std::process::id()));
-        std::fs::create_dir_all(dir.join("scenarios"))?;
-        std::fs::create_dir_all(dir.join("maps"))?;
-        std::fs::write(
-            dir.join("maps/bigfanc.map"),
-            include_bytes!("../../../../examples/maps/bigfanc.map"),
-        )?;
+        // with examples/maps/bigfanc.map, both built in).
+        let map = crate::bundled_map::BundledMap::new("bench-w7")?;
         let src = include_str!("../../../../examples/scenarios/trip_bigfanc.toml");
         let scenario = crate::scenario::Scenario::parse(src)?;
         let opts = surge::sim::TripStudyOptions::default();
-        let run =
-            || surge_scenario::trip::trip_study_json(&scenario, src, &dir.join("scenarios"), &opts);
+        let run = || surge_scenario::trip::trip_study_json(&scenario, src, &map.scenarios(), &opts);
         let v = run()?;
         let t = time(repeat.min(5), || {
             black_box(run().ok());
         });
-        let _ = std::fs::remove_dir_all(&dir);
         out.insert("W7".into(), json!({"median_s": t.median, "min_s": t.min, "runs": v["runs"], "open_time_bracket": v["open_time"]["bracket"], "threads": rayon::current_num_threads(), "note": "trip study, three brackets, on the bigfanc vendor map"}));
     }
     if want("W8") {
         // 10 s of trip on the standard ESD layout (examples/scenarios/esd_recycle_cooler.toml),
         // against the coupled plant's W7 case run for the same 10 s (one plenum, the check valve
         // as its throttle), both with the map built in.
-        let dir = std::env::temp_dir().join(format!("surge-bench-w8-{}", std::process::id()));
-        std::fs::create_dir_all(dir.join("scenarios"))?;
-        std::fs::create_dir_all(dir.join("maps"))?;
-        std::fs::write(
-            dir.join("maps/bigfanc.map"),
-            include_bytes!("../../../../examples/maps/bigfanc.map"),
-        )?;
+        let map = crate::bundled_map::BundledMap::new("bench-w8")?;
         let ten_s = |src: &str, from: &str| -> Result<crate::scenario::Case> {
             let text = src.replace(from, "t_end = \"10 s\"");
             anyhow::ensure!(text != src, "W8: no {from} to replace");
             let scenario = crate::scenario::Scenario::parse(&text)?;
-            scenario.to_case_in(&text, &dir.join("scenarios"))
+            scenario.to_case_in(&text, &map.scenarios())
         };
         let network = ten_s(
             include_str!("../../../../examples/scenarios/esd_recycle_cooler.toml"),
@@ -301,7 +287,6 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         let tc = time(repeat.min(5), || {
             black_box(run(&coupled).ok());
         });
-        let _ = std::fs::remove_dir_all(&dir);
         out.insert("W8".into(), json!({"median_s": tn.median, "min_s": tn.min, "coupled_min_s": tc.min, "coupled_median_s": tc.median, "ratio": tn.min / tc.min, "rhs_evals": fin_n.stats.rhs_evals, "coupled_rhs_evals": fin_c.stats.rhs_evals, "steps": fin_n.stats.accepted_steps, "coupled_steps": fin_c.stats.accepted_steps, "t_end_model": network.config.t_end, "note": "10 s of trip on the standard ESD network against the coupled plant for the same 10 s"}));
     }
     if want("W5") {

@@ -678,13 +678,7 @@ pub const ESD_IDEAL: &str = "esd_check_valve_slow.toml, ideal check valve";
 
 fn esd_runs() -> Result<Vec<EsdRun>> {
     // The scenarios read ../maps/bigfanc.map: the map, built in, is written beside them.
-    let dir = std::env::temp_dir().join(format!("surge-report-esd-{}", std::process::id()));
-    std::fs::create_dir_all(dir.join("scenarios"))?;
-    std::fs::create_dir_all(dir.join("maps"))?;
-    std::fs::write(
-        dir.join("maps/bigfanc.map"),
-        include_bytes!("../../../../examples/maps/bigfanc.map"),
-    )?;
+    let map = crate::bundled_map::BundledMap::new("report-esd")?;
     // The slow check valve's case once more with the ideal check valve (for the figure; its
     // [expect] is the slow valve's, so it is left out).
     let slow = ESD[3].2;
@@ -693,13 +687,13 @@ fn esd_runs() -> Result<Vec<EsdRun>> {
     let mut cases: Vec<(&'static str, &'static str, String)> =
         ESD.iter().map(|&(f, o, s)| (f, o, s.to_string())).collect();
     cases.push((ESD_IDEAL, "the recycle valve; an ideal check valve", ideal));
-    let runs = cases
+    cases
         .par_iter()
         .map(|(file, opens, src)| -> Result<EsdRun> {
             let (file, opens, src) = (*file, *opens, src.as_str());
             let scenario = crate::scenario::Scenario::parse(src)?;
             let (case, run, summary) =
-                surge_scenario::run::run_scenario(&scenario, src, &dir.join("scenarios"))?;
+                surge_scenario::run::run_scenario(&scenario, src, &map.scenarios())?;
             let m = case
                 .machine
                 .ok_or_else(|| anyhow::anyhow!("{file}: no machine"))?;
@@ -734,9 +728,7 @@ fn esd_runs() -> Result<Vec<EsdRun>> {
                 first_detection_s: run.detections.first().map(|d| m.model_time_to_seconds(d.t)),
             })
         })
-        .collect::<Result<Vec<_>>>();
-    let _ = std::fs::remove_dir_all(&dir);
-    runs
+        .collect::<Result<Vec<_>>>()
 }
 
 /// The open loop on a machine, linearised: the flow's response to the throttle.

@@ -57,3 +57,13 @@ pub fn tmp(module: &str, name: &str) -> PathBuf {
     std::fs::create_dir_all(&d).unwrap();
     d
 }
+
+/// Run `surge sweep SWEEP ARGS --csv OUT`, which must succeed, and return the CSV.
+pub fn sweep_csv(sweep: &std::path::Path, args: &[&str], out: &std::path::Path) -> String {
+    let mut a = vec!["sweep", sweep.to_str().unwrap()];
+    a.extend_from_slice(args);
+    a.extend_from_slice(&["--csv", out.to_str().unwrap()]);
+    let (code, _, err) = surge(&a);
+    assert_eq!(code, 0, "{a:?}: {err}");
+    std::fs::read_to_string(out).unwrap()
+}

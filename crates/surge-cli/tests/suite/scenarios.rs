@@ -1,7 +1,7 @@
 //! Scenario and sweep files: every shipped example runs and meets its `[expect]`; malformed
 //! files give named errors with line numbers; sweeps do not depend on the thread count.
 
-use super::common::surge;
+use super::common::{surge, sweep_csv};
 use serde_json::json;
 use std::path::{Path, PathBuf};
 
@@ -173,28 +173,8 @@ fn malformed_scenarios_name_the_key_and_line() {
 fn sweep_results_do_not_depend_on_the_thread_count() {
     let d = tmp("threads");
     let sweep = examples().join("sweep_monte_carlo.toml");
-    let (a, b) = (d.join("a.csv"), d.join("b.csv"));
-    let (c1, _, e1) = surge(&[
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--threads",
-        "1",
-        "--csv",
-        a.to_str().unwrap(),
-    ]);
-    let (c2, _, e2) = surge(&[
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--threads",
-        "2",
-        "--csv",
-        b.to_str().unwrap(),
-    ]);
-    assert_eq!((c1, c2), (0, 0), "{e1} {e2}");
-    let (ta, tb) = (
-        std::fs::read_to_string(&a).unwrap(),
-        std::fs::read_to_string(&b).unwrap(),
-    );
+    let ta = sweep_csv(&sweep, &["--threads", "1"], &d.join("a.csv"));
+    let tb = sweep_csv(&sweep, &["--threads", "2"], &d.join("b.csv"));
     assert_eq!(ta, tb);
     assert_eq!(ta.lines().count(), 201);
     assert!(!ta.contains("NaN"));

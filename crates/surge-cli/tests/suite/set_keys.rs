@@ -2,7 +2,7 @@
 //! command line is the same as the key written in the file; a bad one is named, and a set value
 //! is not blamed on a line of the file.
 
-use super::common::{json, root, surge, tmp};
+use super::common::{json, root, surge, sweep_csv, tmp};
 
 fn scenario(name: &str) -> std::path::PathBuf {
     root().join("examples/scenarios").join(name)
@@ -41,26 +41,14 @@ fn a_key_set_on_the_command_line_is_the_key_written_in_the_file() {
 fn a_value_with_its_unit_and_a_trip_study_take_settings() {
     // An SI string, quoted or bare, on a machine's scenario: the trip study's baseline moves.
     let f = scenario("trip_bigfanc.toml");
-    let slow = json(&[
-        "study",
-        "trip",
-        f.to_str().unwrap(),
-        "--iterations",
-        "1",
-        "--set",
-        "valve.open_time=\"3 s\"",
-        "--json",
-    ]);
-    let bare = json(&[
-        "study",
-        "trip",
-        f.to_str().unwrap(),
-        "--iterations",
-        "1",
-        "--set",
-        "valve.open_time=3 s",
-        "--json",
-    ]);
+    let study = |extra: &[&str]| {
+        let mut a = vec!["study", "trip", f.to_str().unwrap(), "--iterations", "1"];
+        a.extend_from_slice(extra);
+        a.push("--json");
+        json(&a)
+    };
+    let slow = study(&["--set", "valve.open_time=\"3 s\""]);
+    let bare = study(&["--set", "valve.open_time=3 s"]);
     assert_eq!(slow["baseline"], bare["baseline"]);
     let shipped = json(&[
         "study",
@@ -82,26 +70,8 @@ fn a_value_with_its_unit_and_a_trip_study_take_settings() {
 fn a_sweep_takes_settings_for_its_base() {
     let d = tmp("set_keys", "sweep");
     let sweep = scenario("sweep_gamma.toml");
-    let (a, b) = (d.join("a.csv"), d.join("b.csv"));
-    let (c1, _, e1) = surge(&[
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--csv",
-        a.to_str().unwrap(),
-    ]);
-    let (c2, _, e2) = surge(&[
-        "sweep",
-        sweep.to_str().unwrap(),
-        "--set",
-        "run.t_end=10",
-        "--csv",
-        b.to_str().unwrap(),
-    ]);
-    assert_eq!((c1, c2), (0, 0), "{e1} {e2}");
-    let (ta, tb) = (
-        std::fs::read_to_string(&a).unwrap(),
-        std::fs::read_to_string(&b).unwrap(),
-    );
+    let ta = sweep_csv(&sweep, &[], &d.join("a.csv"));
+    let tb = sweep_csv(&sweep, &["--set", "run.t_end=10"], &d.join("b.csv"));
     assert_eq!(ta.lines().count(), tb.lines().count());
     assert_ne!(ta, tb);
 }

@@ -242,23 +242,6 @@ fn sample_at<K: Controller>(
         .sample
 }
 
-/// A network's pressures and flows at `t` within a stored (or sunk) step.
-fn network_sample_at<K: Controller>(
-    cfg: &LoopConfig,
-    controller: &K,
-    ls: &LoopSegment,
-    t: f64,
-    td0: f64,
-) -> Option<crate::network::NetworkPoint> {
-    let Plant::Coupled(plant) = &cfg.plant else {
-        return None;
-    };
-    let net = plant.network.as_ref()?;
-    let sys = stored_system(cfg, controller, ls, td0);
-    let s = ls.seg.eval(t);
-    Some(sys.network_point(t, &s, plant, net, sys.speeds(t, &s, plant)))
-}
-
 /// A sampling grid `0, dt, 2 dt, …` up to `t_end`, walked step by step as a run goes.
 struct Grid {
     dt: f64,
@@ -331,7 +314,7 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
         let ev = |l: &LoopSegment, t: f64| eval(l, t, td0);
         first.push(recent.push(ls), &ev)?;
         grid.take(ls.seg.t1, |_, t| {
-            let net = network_sample_at(cfg, controller, ls, t, td0);
+            let net = network_point_at(cfg, controller, ls, t, td0);
             sample(&ev(ls, t), net.as_ref());
             Ok(())
         })
@@ -344,7 +327,7 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
     })?;
     let last = eval(last_seg, last_seg.seg.t1, raw.td0);
     if grid.off_grid(last_seg.seg.t1) {
-        let net = network_sample_at(cfg, controller, last_seg, last_seg.seg.t1, raw.td0);
+        let net = network_point_at(cfg, controller, last_seg, last_seg.seg.t1, raw.td0);
         sample(&last, net.as_ref());
     }
     Ok(SampledRun {
@@ -394,7 +377,7 @@ pub(crate) struct RawRun {
 
 /// Run the loop at the width its controller and plant need.
 fn run_at_width<K: Controller>(cfg: &LoopConfig, controller: &K, keep: Keep<'_>) -> Result<RawRun> {
-    match loop_width(controller.states(), has_shaft(cfg), has_network(cfg))? {
+    match loop_width(controller.states(), has_shaft(cfg), has_plant_slots(cfg))? {
         CORE_STATES => run_loop::<K, CORE_STATES>(cfg, controller, keep),
         NETWORK_WIDTH => run_loop::<K, NETWORK_WIDTH>(cfg, controller, keep),
         SHAFT_STATES => run_loop::<K, SHAFT_STATES>(cfg, controller, keep),

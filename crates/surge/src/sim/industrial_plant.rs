@@ -31,6 +31,23 @@ pub fn check_valve_flow(g: f64, dp: f64, laminar: f64) -> f64 {
     }
 }
 
+/// The process throttle's opening `g`: it passes the upstream flow `d` at the compressor's rise
+/// at `d` (speed `n`) against the process pressure `sink`.
+#[inline]
+fn throttle_opening(family: &crate::model::SpeedFamily, d: f64, n: f64, sink: f64) -> f64 {
+    d / (family.eval(d, n).0 - sink).max(1e-12).sqrt()
+}
+
+/// Whether the shutdown logic holds the recycle valve open at `t` (after the trip and its delay).
+#[inline]
+fn recycle_held_open(plant: &super::CoupledPlant, t: f64) -> bool {
+    plant
+        .shaft
+        .as_ref()
+        .and_then(|sh| sh.drive.recycle_open_time())
+        .is_some_and(|t_open| t >= t_open)
+}
+
 impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// Every signal and rate of the industrial plant at `(t, s)` (out of line: the paper's
     /// loop, the hot path of the benchmarks, stays small).
@@ -55,26 +72,13 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let b = plant.b; // speed enters once: through the fan-law family, B stays B_0
         let psi_c = family.eval(phi, n).0;
         let pb = plant.back_pressure;
-        let psi_d = family.eval(d, n_throttle).0;
-        let g = d / (psi_d - pb).max(1e-12).sqrt();
+        let g = throttle_opening(family, d, n_throttle, pb);
         let phi_t = check_valve_flow(g, psi - pb, plant.check_valve_laminar);
         let co = cfg.recycle_flow(mode, x, psi);
         let dphi = b * (psi_c - psi);
         let dpsi = (phi - phi_t - co) / b;
-        let esd_open = plant
-            .shaft
-            .as_ref()
-            .and_then(|sh| sh.drive.recycle_open_time())
-            .is_some_and(|t_open| t >= t_open);
-        let (dn, dgov) = match &plant.shaft {
-            Some(sh) => {
-                let gov = s.get(Layout::<N>::GOV).copied().unwrap_or(0.0);
-                let tc = sh.compressor_torque(phi, psi_c, n);
-                let td = sh.drive_torque(t, n, plant.speed0, gov, self.td0);
-                (sh.speed_rate(td, tc, n), plant.speed0 - n)
-            }
-            None => (0.0, 0.0),
-        };
+        let esd_open = recycle_held_open(plant, t);
+        let (dn, dgov) = self.shaft_rates(t, s, plant, (phi, psi_c, n));
         self.duct_measured(
             t,
             s,
@@ -109,20 +113,8 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let (d, r, _, mode) = self.inputs(t, s);
         let phi = s[Layout::<N>::PHI];
         let p = self.network_point(t, s, plant, net, (n, n_throttle));
-        let esd_open = plant
-            .shaft
-            .as_ref()
-            .and_then(|sh| sh.drive.recycle_open_time())
-            .is_some_and(|t_open| t >= t_open);
-        let (dn, dgov) = match &plant.shaft {
-            Some(sh) => {
-                let gov = s.get(Layout::<N>::GOV).copied().unwrap_or(0.0);
-                let tc = sh.compressor_torque(phi, p.psi_c, n);
-                let td = sh.drive_torque(t, n, plant.speed0, gov, self.td0);
-                (sh.speed_rate(td, tc, n), plant.speed0 - n)
-            }
-            None => (0.0, 0.0),
-        };
+        let esd_open = recycle_held_open(plant, t);
+        let (dn, dgov) = self.shaft_rates(t, s, plant, (phi, p.psi_c, n));
         self.duct_measured(
             t,
             s,
@@ -155,8 +147,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let cfg = self.cfg;
         let (d, _, x, mode) = self.inputs(t, s);
         let family = &plant.characteristic;
-        let psi_d = family.eval(d, n_throttle).0;
-        let g = d / (psi_d - net.sink_pressure()).max(1e-12).sqrt();
+        let g = throttle_opening(family, d, n_throttle, net.sink_pressure());
         let none = [0.0; NETWORK_STATES];
         let own: &[f64] = if Layout::<N>::NETWORK {
             &s[Layout::<N>::NET0..Layout::<N>::NET0 + NETWORK_STATES]
@@ -178,6 +169,27 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             |q| family.eval(q, n).0,
             |dp| cfg.recycle_flow(mode, x, dp),
         )
+    }
+
+    /// The shaft's rates `(N', N_0 − N)` at the compressor's flow `phi`, rise `psi_c` and speed
+    /// `n` (zeros without a shaft).
+    #[inline]
+    fn shaft_rates(
+        &self,
+        t: f64,
+        s: &[f64; N],
+        plant: &super::CoupledPlant,
+        (phi, psi_c, n): (f64, f64, f64),
+    ) -> (f64, f64) {
+        match &plant.shaft {
+            Some(sh) => {
+                let gov = s.get(Layout::<N>::GOV).copied().unwrap_or(0.0);
+                let tc = sh.compressor_torque(phi, psi_c, n);
+                let td = sh.drive_torque(t, n, plant.speed0, gov, self.td0);
+                (sh.speed_rate(td, tc, n), plant.speed0 - n)
+            }
+            None => (0.0, 0.0),
+        }
     }
 
     /// The speed at `(t, s)` and the speed the process throttle's opening is set at.

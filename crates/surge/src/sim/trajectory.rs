@@ -143,13 +143,31 @@ pub(crate) fn stored_system<'a, K: Controller + ?Sized>(
     }
 }
 
+/// A network's pressures and flows at `t` within a stored (or sunk) step (`None` without a
+/// network).
+pub(crate) fn network_point_at<K: Controller + ?Sized>(
+    cfg: &LoopConfig,
+    controller: &K,
+    ls: &LoopSegment,
+    t: f64,
+    td0: f64,
+) -> Option<crate::network::NetworkPoint> {
+    let Plant::Coupled(plant) = &cfg.plant else {
+        return None;
+    };
+    let net = plant.network.as_ref()?;
+    let sys = stored_system(cfg, controller, ls, td0);
+    let s = ls.seg.eval(t);
+    Some(sys.network_point(t, &s, plant, net, sys.speeds(t, &s, plant)))
+}
+
 pub(crate) fn has_shaft(cfg: &LoopConfig) -> bool {
     matches!(&cfg.plant, Plant::Coupled(p) if p.shaft.is_some())
 }
 
 /// Whether the plant carries states of its own beyond `phi, psi` (a network's, or a user plant's
 /// extra states): the loop runs at the width with their slots.
-pub(crate) fn has_network(cfg: &LoopConfig) -> bool {
+pub(crate) fn has_plant_slots(cfg: &LoopConfig) -> bool {
     match &cfg.plant {
         Plant::Coupled(p) => p.network.is_some(),
         Plant::Custom(u) => u.0.extra_states() > 0,
@@ -233,9 +251,8 @@ impl LoopResponse {
         }
     }
 
-    /// The signals at time `t` (any time within the run).
-    pub fn sample_at(&self, t: f64) -> Result<LoopSample> {
-        let (cfg, controller) = (&*self.config, &*self.controller);
+    /// The stored step holding `t`, and `t` clamped into it.
+    fn segment_at(&self, t: f64) -> Result<(&LoopSegment, f64)> {
         self.require_kept()?;
         require_finite("t", t)?;
         let k = self
@@ -246,43 +263,33 @@ impl LoopResponse {
             name: "run".into(),
             reason: "no steps".into(),
         })?;
-        let t = t.clamp(ls.seg.t0, ls.seg.t1);
-        let sys = stored_system(cfg, controller, ls, self.drive_torque0);
-        Ok(sys.evaluate(t, &ls.seg.eval(t)).sample)
+        Ok((ls, t.clamp(ls.seg.t0, ls.seg.t1)))
     }
 
-    /// A network plant's pressures and flows at time `t` (`None` without a network).
-    pub fn network_at(&self, t: f64) -> Result<Option<crate::network::NetworkPoint>> {
-        let Plant::Coupled(plant) = &self.config.plant else {
-            return Ok(None);
-        };
-        let Some(net) = &plant.network else {
-            return Ok(None);
-        };
-        self.require_kept()?;
-        require_finite("t", t)?;
-        let k = self
-            .segments
-            .partition_point(|s| s.seg.t1 < t)
-            .min(self.segments.len().saturating_sub(1));
-        let ls = self.segments.get(k).ok_or(SurgeError::InvalidData {
-            name: "run".into(),
-            reason: "no steps".into(),
-        })?;
-        let t = t.clamp(ls.seg.t0, ls.seg.t1);
+    /// The signals at time `t` (any time within the run).
+    pub fn sample_at(&self, t: f64) -> Result<LoopSample> {
+        let (ls, t) = self.segment_at(t)?;
         let sys = stored_system(
             &self.config,
             self.controller.as_ref(),
             ls,
             self.drive_torque0,
         );
-        let s = ls.seg.eval(t);
-        Ok(Some(sys.network_point(
+        Ok(sys.evaluate(t, &ls.seg.eval(t)).sample)
+    }
+
+    /// A network plant's pressures and flows at time `t` (`None` without a network).
+    pub fn network_at(&self, t: f64) -> Result<Option<crate::network::NetworkPoint>> {
+        if !matches!(&self.config.plant, Plant::Coupled(p) if p.network.is_some()) {
+            return Ok(None);
+        }
+        let (ls, t) = self.segment_at(t)?;
+        Ok(network_point_at(
+            &self.config,
+            self.controller.as_ref(),
+            ls,
             t,
-            &s,
-            plant,
-            net,
-            sys.speeds(t, &s, plant),
-        )))
+            self.drive_torque0,
+        ))
     }
 }

@@ -17,7 +17,9 @@ fn lines(margin: f64) -> SurgeLines {
     SurgeLines::from_family(&SpeedFamily::default(), 0.8, margin).unwrap()
 }
 
-fn trip_shaft(inertia: f64, open_delay: Option<f64>) -> Shaft {
+/// A rotor with the head torque that trips at t = 5 (the shutdown logic opening the recycle
+/// valve `open_delay` later, if at all).
+pub(super) fn trip_shaft(inertia: f64, open_delay: Option<f64>) -> Shaft {
     Shaft {
         inertia,
         torque: CompressorTorque::Head { efficiency: 0.8 },

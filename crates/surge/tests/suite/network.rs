@@ -3,24 +3,12 @@
 //! coupled plant and the balances themselves.
 
 use surge::control::{AnyController, Disturbance, Valve};
-use surge::model::{CompressorTorque, Drive, Shaft};
+use surge::model::Shaft;
 use surge::network::*;
 use surge::sim::{CoupledPlant, LoopConfig, Measurement, Plant, simulate_loop};
 
 fn shaft() -> Shaft {
-    Shaft {
-        inertia: 50.0,
-        torque: CompressorTorque::Head { efficiency: 0.8 },
-        load: 0.0,
-        windage: 0.0,
-        drive: Drive {
-            torque: None,
-            governor: None,
-            trip_time: Some(5.0),
-            trip_decay: 0.0,
-            recycle_open_delay: Some(0.0),
-        },
-    }
+    super::antisurge::trip_shaft(50.0, Some(0.0))
 }
 
 /// A trip on the cubic with a back pressure and a recycle valve opened at the trip.
