@@ -380,6 +380,23 @@ impl LoopConfig {
                 ));
             }
         }
+        if let Plant::Custom(u) = &self.plant
+            && u.0.measures_recycle()
+        {
+            let offending = match (&self.actuator, self.valve.industrial_key()) {
+                (Some(_), _) => Some(("actuator".to_string(), "given".to_string())),
+                (None, Some((k, v))) => Some((k.to_string(), crate::error::shown(v))),
+                (None, None) => None,
+            };
+            if let Some((key, v)) = offending {
+                return Err(SurgeError::InvalidData {
+                    name: key,
+                    reason: format!(
+                        "{v}: a plant that measures the recycle flow directly (its outflow) runs with the paper's valve only (co = x, x' = (u − x)/tau)"
+                    ),
+                });
+            }
+        }
         if self.actuator.is_some() {
             let duct = match &self.plant {
                 Plant::Paper => false,

@@ -548,14 +548,14 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let events: &[Event<'_, N>] = if located { &all_events } else { &[] };
     let mut mode = cfg.valve.mode_of(s0[X]);
     sys.mode = if located { Some(mode) } else { None };
-    // No algebraic loop where the sensor reads a state (the duct flow, a user's plant).
-    let duct = matches!(
-        cfg.plant,
-        Plant::Coupled(CoupledPlant {
-            measure: Measurement::Duct,
-            ..
-        }) | Plant::Custom(_)
-    );
+    // No algebraic loop where the sensor reads a state (the duct flow, a user's plant that does
+    // not measure its recycle flow directly).
+    let duct = match &cfg.plant {
+        Plant::Coupled(p) => p.measure == Measurement::Duct,
+        Plant::Custom(u) => !u.0.measures_recycle(),
+        Plant::Paper => false,
+    };
+    let custom = matches!(cfg.plant, Plant::Custom(_));
     let mut stepper: AnyStepper<N> = match cfg.solver {
         Solver::Rk4 { h } => AnyStepper::Rk4(Rk4Stepper::new(Rk4 { h }, 0.0, s0)),
         Solver::Dopri5(opts) => AnyStepper::Dopri5(Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?),
@@ -600,8 +600,8 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             if in_loop {
                 let c_end = controller_states(controller, &y1);
                 let denominator = match controller.ydot_slope(c_end) {
-                    Some(slope) => 1.0 - slope / cfg.valve.tau,
-                    None => sys.evaluate(t1, &y1).denominator,
+                    Some(slope) if !custom => 1.0 - slope / cfg.valve.tau,
+                    _ => sys.evaluate(t1, &y1).denominator,
                 };
                 if denominator.abs() < 1e-6 {
                     return Err(SurgeError::SingularAlgebraicLoop {

@@ -94,6 +94,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 open_valve: esd_open,
                 net: [0.0; NETWORK_STATES],
                 measured: (phi, dphi),
+                per_recycle: 0.0,
             },
         )
     }
@@ -130,6 +131,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 open_valve: esd_open,
                 net: p.own_rates,
                 measured: p.measured,
+                per_recycle: 0.0,
             },
         )
     }
@@ -241,6 +243,9 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         u.0.rates_all(t, &state[..2 + k], d, co, &mut rates[..2 + k]);
         let mut net = [0.0; NETWORK_STATES];
         net[..k].copy_from_slice(&rates[2..2 + k]);
+        let dd = cfg.disturbance.value(self.d0, t).1;
+        let m =
+            u.0.measured(t, &state[..2 + k], &rates[..2 + k], (d, dd), co);
         self.duct_measured(
             t,
             s,
@@ -255,7 +260,8 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 rates: [rates[0], rates[1], 0.0, 0.0],
                 open_valve: false,
                 net,
-                measured: (state[0], rates[0]),
+                measured: (m.y, m.rate),
+                per_recycle: m.per_recycle,
             },
         )
     }
@@ -271,16 +277,29 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let [dphi, dpsi, dn, dgov] = p.rates;
         let c = controller_states(self.controller, s);
         let (y_true, ydot_true) = p.measured;
-        let (y_read, ydot_read) = match &cfg.sensor {
-            None => (y_true, ydot_true),
-            Some(sensor) => (
-                sensor.0.measure(t, y_true),
-                sensor.0.slope(t, y_true) * ydot_true + sensor.0.time_rate(t, y_true),
-            ),
+        let (y_read, ydot_read, per_read) = match &cfg.sensor {
+            None => (y_true, ydot_true, p.per_recycle),
+            Some(sensor) => {
+                let k = sensor.0.slope(t, y_true);
+                (
+                    sensor.0.measure(t, y_true),
+                    k * ydot_true + sensor.0.time_rate(t, y_true),
+                    k * p.per_recycle,
+                )
+            }
         };
-        let (y_meas, ydot) = match self.faults.hold {
-            Some(v) => (v, 0.0),
-            None => (y_read, ydot_read),
+        let (y_meas, ydot, per_meas) = match self.faults.hold {
+            Some(v) => (v, 0.0, 0.0),
+            None => (y_read, ydot_read, per_read),
+        };
+        // A measurement that passes the recycle flow: with the paper's valve in its linear range
+        // `co' = x' = (u − x)/tau`, so `y' = p + q u` as in the paper's loop.
+        let inv_tau = 1.0 / valve.tau;
+        let linear = p.mode == ValveMode::Linear;
+        let (p_meas, q_meas) = if linear && per_meas != 0.0 {
+            (ydot - per_meas * x * inv_tau, per_meas * inv_tau)
+        } else {
+            (ydot, 0.0)
         };
         let signals = Signals {
             t,
@@ -290,7 +309,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             x,
             mode: p.mode,
             tau_v: valve.tau,
-            inv_tau_v: 1.0 / valve.tau,
+            inv_tau_v: inv_tau,
             limits: (valve.co_min, valve.co_max),
             frozen: self.faults.failsafe,
             psi: p.psi,
@@ -298,18 +317,35 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             surges: self.surges,
             scan: cfg.sample_time,
         };
-        let u = if self.faults.failsafe {
-            cfg.faults.failsafe_command
+        let (u, denominator) = if self.faults.failsafe {
+            (cfg.faults.failsafe_command, 1.0)
         } else if p.open_valve {
-            valve.co_max
+            (valve.co_max, 1.0)
         } else {
             match self.u_held {
-                Some(u) => u,
+                Some(u) => (u, 1.0),
                 None => {
                     let law = self.controller.law(&signals, c);
-                    law.offset + law.slope * ydot
+                    let den = 1.0 - law.slope * q_meas;
+                    ((law.offset + law.slope * p_meas) / den, den)
                 }
             }
+        };
+        // A singular algebraic loop has no command: the rates go NaN and the step is refused.
+        let u_rate = if denominator.abs() < 1e-9 {
+            f64::NAN
+        } else {
+            u
+        };
+        let xdot = match &cfg.actuator {
+            None => valve.rate(u_rate, x).0,
+            Some(a) => a.0.rate(t, x, u_rate),
+        };
+        // The true flow's rate, the recycle flow's part included.
+        let ydot_true = if linear && p.per_recycle != 0.0 {
+            ydot_true + p.per_recycle * xdot
+        } else {
+            ydot_true
         };
         let k = self.controller.gains(c);
         Evaluated {
@@ -330,14 +366,11 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 n: p.n,
             },
             ydot: ydot_true,
-            denominator: 1.0,
+            denominator,
             dphi,
             dpsi,
             signals,
-            xdot: match &cfg.actuator {
-                None => valve.rate(u, x).0,
-                Some(a) => a.0.rate(t, x, u),
-            },
+            xdot,
             dn,
             dgov,
             net: p.net,
@@ -370,9 +403,12 @@ struct DuctPoint {
     open_valve: bool,
     /// The rates of a network's own states.
     net: [f64; NETWORK_STATES],
-    /// The flow the transmitter sits in and its rate (the compressor's, or a network's flow
-    /// element).
+    /// The flow the transmitter sits in and its rate with the recycle flow held (the
+    /// compressor's, or a network's flow element).
     measured: (f64, f64),
+    /// The measured flow's direct dependence on the recycle flow, `∂y/∂co` (a plant of your own
+    /// that measures its outflow; the paper's valve, checked when the loop is built).
+    per_recycle: f64,
 }
 
 #[cfg(test)]

@@ -14,6 +14,7 @@ mod loop_metrics;
 mod loop_sample;
 mod metrics;
 mod monitors;
+mod plants;
 mod scans;
 mod stall_loop;
 mod step_response;
@@ -39,7 +40,8 @@ pub use linearize::{
     LoopClosure, OperatingPoint, SignalUnits, StateSpace, linearize_loop, linearize_stall_model,
 };
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
-pub use stall_loop::{STALL_LOOP_STATES, StallLoop, StallLoopResult, run_stall_loop};
+pub use plants::MooreGreitzer3Plant;
+pub use stall_loop::{StallLoop, StallLoopResult, run_stall_loop, stall_loop_result};
 pub use step_response::StepResponse;
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};
 pub use system::FaultState;
@@ -47,4 +49,4 @@ pub use trajectory::{LoopFinal, LoopResponse, LoopSample, LoopSegment, SwitchEve
 pub use trip_study::{
     TripBracket, TripCriterion, TripOutcome, TripStudy, TripStudyOptions, trip_study,
 };
-pub use user_plant::{LoopPlant, UserPlant};
+pub use user_plant::{LoopPlant, Measured, UserPlant};

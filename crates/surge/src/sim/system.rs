@@ -412,7 +412,12 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     fn rhs_of(&self, ev: Evaluated, s: &[f64; N], ds: &mut [f64; N]) {
         ds[X] = if self.faults.stuck { 0.0 } else { ev.xdot };
         self.reference_and_error_rates(ev.sample.r, ev.sample.y, s, ds);
-        self.controller_rates(&ev, ev.sample.u, s, ds);
+        let u = if ev.denominator.abs() < 1e-9 {
+            f64::NAN
+        } else {
+            ev.sample.u
+        };
+        self.controller_rates(&ev, u, s, ds);
         if Layout::<N>::SHAFT {
             ds[Layout::<N>::SPEED] = ev.dn;
             ds[Layout::<N>::GOV] = ev.dgov;

@@ -175,6 +175,12 @@ pub(crate) fn has_plant_slots(cfg: &LoopConfig) -> bool {
     }
 }
 
+/// A user plant's extra states in a stored (wide) loop state.
+pub(crate) fn user_extra_states(y: &[f64; LOOP_STATES], k: usize) -> &[f64] {
+    let net0 = Layout::<LOOP_STATES>::NET0;
+    &y[net0..net0 + k.min(crate::network::NETWORK_STATES)]
+}
+
 /// The end of a run without its trajectory or metrics (the fast path of benchmarks and sweeps
 /// that need only the final state): the same integration as [`simulate_loop`](crate::sim::simulate_loop).
 #[derive(Debug, Clone)]
@@ -276,6 +282,21 @@ impl LoopResponse {
             self.drive_torque0,
         );
         Ok(sys.evaluate(t, &ls.seg.eval(t)).sample)
+    }
+
+    /// A plant of your own's extra states at time `t`, by name ([`LoopPlant::extra_state_name`](super::LoopPlant::extra_state_name));
+    /// empty for the crate's paper and coupled plants.
+    pub fn plant_states_at(&self, t: f64) -> Result<Vec<(String, f64)>> {
+        let Plant::Custom(u) = &self.config.plant else {
+            return Ok(vec![]);
+        };
+        let (ls, t) = self.segment_at(t)?;
+        let y = ls.seg.eval(t);
+        Ok(user_extra_states(&y, u.0.extra_states())
+            .iter()
+            .enumerate()
+            .map(|(i, v)| (u.0.extra_state_name(i), *v))
+            .collect())
     }
 
     /// A network plant's pressures and flows at time `t` (`None` without a network).

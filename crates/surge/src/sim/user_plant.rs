@@ -56,6 +56,47 @@ pub trait LoopPlant: Send + Sync + std::fmt::Debug {
     fn speed(&self, _state: &[f64]) -> Option<f64> {
         None
     }
+    /// What the transmitter reads at `t`: by default the first state and its rate. A plant whose
+    /// measured flow passes the recycle flow directly (the plenum outflow `phi_T + co`) says so
+    /// with [`Measured::per_recycle`] `= ∂y/∂co`; the loop then solves the algebraic loop between
+    /// the command and the measurement's rate, which needs the paper's valve (`co = x`,
+    /// `x' = (u − x)/tau`; checked when the loop is built, see [`LoopPlant::measures_recycle`]).
+    /// `d` is the upstream flow and its rate, `state`/`rates` have `2 + extra_states()` entries.
+    fn measured(
+        &self,
+        _t: f64,
+        state: &[f64],
+        rates: &[f64],
+        _d: (f64, f64),
+        _co: f64,
+    ) -> Measured {
+        Measured {
+            y: state[0],
+            rate: rates[0],
+            per_recycle: 0.0,
+        }
+    }
+    /// Whether [`LoopPlant::measured`] passes the recycle flow directly (`per_recycle != 0`);
+    /// false by default.
+    fn measures_recycle(&self) -> bool {
+        false
+    }
+    /// The names of its extra states, for outputs (`state_2`, `state_3`, … by default).
+    fn extra_state_name(&self, i: usize) -> String {
+        format!("state_{}", i + 2)
+    }
+}
+
+/// What a plant's flow transmitter reads: the flow, its rate with the recycle flow held, and the
+/// measurement's direct dependence on the recycle flow.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measured {
+    /// The measured flow `y`.
+    pub y: f64,
+    /// `∂y/∂t + ∂y/∂s · s'`: the rate of `y` with the recycle flow `co` held.
+    pub rate: f64,
+    /// `∂y/∂co` (0 for a flow that is a state).
+    pub per_recycle: f64,
 }
 
 /// A shared [`LoopPlant`] (compared by identity).

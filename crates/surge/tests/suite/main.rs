@@ -15,3 +15,4 @@ mod properties;
 mod real_maps;
 mod si_speed;
 mod speed_characteristic;
+mod stall_loop;

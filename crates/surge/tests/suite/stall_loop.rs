@@ -1,0 +1,252 @@
+//! The 3-state model in the one loop (`MooreGreitzer3Plant`) against a loop written out by hand
+//! (the plant, the valve, the reference model and the control law in one right-hand side, the
+//! valve's mode read off its state, plain DOPRI5): the stall loop the crate ran before the plant
+//! became a part. And what the one loop adds to it: a transmitter, scans, faults, trajectories.
+
+use surge::analysis::EndState;
+use surge::control::{AnyController, Controller, LoopStart, Mras, Pid, Signals, ValveMode};
+use surge::model::{Characteristic, MooreGreitzer3};
+use surge::ode::{Dopri5Options, Integrator, OdeSystem, find_root};
+use surge::sim::{Measurement, StallLoop, run_stall_loop, simulate_loop, stall_loop_result};
+
+const PHI: usize = 0;
+const PSI: usize = 1;
+const J: usize = 2;
+const X: usize = 3;
+const YM: usize = 4;
+const YMD: usize = 5;
+const C0: usize = 6;
+const SLOTS: usize = 6;
+const STALL_LOOP_STATES: usize = C0 + SLOTS;
+
+struct System<'a, K> {
+    lp: &'a StallLoop,
+    controller: &'a K,
+}
+
+impl<K: Controller> System<'_, K> {
+    /// `(dy, y, co)`.
+    fn eval(
+        &self,
+        t: f64,
+        s: &[f64; STALL_LOOP_STATES],
+        ds: &mut [f64; STALL_LOOP_STATES],
+    ) -> (f64, f64) {
+        let lp = self.lp;
+        let m = &lp.model;
+        let c = &m.cubic;
+        let e = (-t / lp.tau_d).exp();
+        let d = lp.disturbance + (lp.r - lp.disturbance) * e;
+        let dd = (lp.disturbance - lp.r) * e / lp.tau_d;
+        let psi_d = c.psi_c(d).max(1e-12);
+        let g = d / psi_d.sqrt();
+        let dg = dd / psi_d.sqrt() - d * c.slope(d) * dd / (2.0 * psi_d * psi_d.sqrt());
+        let (phi, psi, j, x) = (s[PHI], s[PSI], s[J], s[X]);
+        let mode = lp.valve.mode_of(x);
+        let co = lp.valve.recycle_flow(x);
+        let inv_tau = 1.0 / lp.valve.tau;
+        let sq = psi.abs().sqrt().copysign(psi);
+        let phi_t = g * sq;
+        // The plant: the 3-state model with the recycle flow in the plenum balance.
+        let mut f = [0.0; 3];
+        m.with_throttle(g.max(1e-12))
+            .map(|mm| mm.rhs(t, &[phi, psi, j], &mut f))
+            .ok();
+        let dpsi = f[1] - co / (4.0 * m.b * m.b * m.l_c);
+        let linear = mode == ValveMode::Linear;
+        let (q, x_term) = if linear {
+            (inv_tau, -x * inv_tau)
+        } else {
+            (0.0, 0.0)
+        };
+        let (y, p, q) = match lp.measure {
+            Measurement::Outflow => (
+                phi_t + co,
+                dg * sq + g * dpsi / (2.0 * psi.abs().sqrt().max(1e-12)) + x_term,
+                q,
+            ),
+            Measurement::Duct => (phi, f[0], 0.0),
+        };
+        let k = self.controller.states();
+        let cs = &s[C0..C0 + k];
+        let sig = Signals {
+            t,
+            r: lp.r,
+            y,
+            ym: s[YM],
+            x,
+            mode,
+            tau_v: lp.valve.tau,
+            inv_tau_v: inv_tau,
+            limits: (lp.valve.co_min, lp.valve.co_max),
+            frozen: false,
+            psi,
+            n: 1.0,
+            surges: 0,
+            scan: 0.0,
+        };
+        let law = self.controller.law(&sig, cs);
+        let den = 1.0 - law.slope * q;
+        let u = (law.offset + law.slope * p) / den;
+        let ydot = p + q * u;
+        ds[PHI] = f[0];
+        ds[PSI] = dpsi;
+        ds[J] = f[2];
+        ds[X] = (u - x) * inv_tau;
+        let rm = &lp.reference_model;
+        ds[YM] = s[YMD];
+        ds[YMD] = rm.wn2 * (lp.r - s[YM]) - rm.two_zeta_wn * s[YMD];
+        let (dc, unused) = ds[C0..].split_at_mut(k);
+        self.controller.derivatives(&sig, ydot, u, cs, dc);
+        unused.fill(0.0);
+        (y, co)
+    }
+}
+
+impl<K: Controller> OdeSystem<STALL_LOOP_STATES> for System<'_, K> {
+    fn rhs(&self, t: f64, s: &[f64; STALL_LOOP_STATES], ds: &mut [f64; STALL_LOOP_STATES]) {
+        self.eval(t, s, ds);
+    }
+}
+
+/// The hand-written loop: the plant's rest and its states' rates in one function, the mode read
+/// off the valve's state, plain DOPRI5 integration. Returns the final `[phi, psi_MG, J]`, `y`, `co`.
+fn hand_written<K: Controller>(lp: &StallLoop, controller: &K) -> ([f64; 3], f64, f64) {
+    let m = &lp.model;
+    let c = &m.cubic;
+    let d0 = lp.r;
+    let psi_d = c.psi_c(d0);
+    assert!(psi_d > 0.0);
+    let g0 = d0 / psi_d.sqrt();
+    let co0 = lp.valve.recycle_flow(0.0);
+    let f = |phi: f64| phi - g0 * c.psi_c(phi).max(0.0).sqrt() - co0;
+    let (a, b) = (1e-6, 4.0 * c.w);
+    assert!(f(a) < 0.0 && f(b) > 0.0);
+    let phi0 = find_root(&f, a, f(a), b, f(b), 1e-15);
+    let mut s = [0.0; STALL_LOOP_STATES];
+    s[PHI] = phi0;
+    s[PSI] = c.psi_c(phi0);
+    s[J] = lp.j0;
+    s[YM] = lp.r;
+    let y0 = g0 * s[PSI].sqrt() + co0;
+    let k = controller.states();
+    assert!(k <= SLOTS);
+    controller.initial_state(
+        &LoopStart {
+            r: lp.r,
+            y: y0,
+            zero: false,
+            limits: (lp.valve.co_min, lp.valve.co_max),
+        },
+        &mut s[C0..C0 + k],
+    );
+    let sys = System { lp, controller };
+    let sol = Dopri5Options::tolerances(1e-8, 1e-10)
+        .integrate(&sys, 0.0, s, lp.t_end, &mut [], &mut |_| {})
+        .unwrap();
+    let mut ds = [0.0; STALL_LOOP_STATES];
+    let (y, co) = sys.eval(sol.t, &sol.y, &mut ds);
+    ([sol.y[PHI], sol.y[PSI], sol.y[J]], y, co)
+}
+
+#[test]
+fn the_one_loop_runs_the_3_state_model_as_the_hand_written_loop_does() {
+    for b in [0.5, 2.0] {
+        for (name, c) in [
+            ("none", AnyController::Off),
+            ("PD", AnyController::Pid(Pid::paper_pd())),
+            ("MRAS", AnyController::Mras(Mras::new(5.0).unwrap())),
+        ] {
+            for measure in [Measurement::Outflow, Measurement::Duct] {
+                let lp = StallLoop {
+                    measure,
+                    ..StallLoop::new(MooreGreitzer3::xiao(b, 0.6).unwrap(), 0.35, 600.0).unwrap()
+                };
+                let (last, y, co) = hand_written(&lp, &c);
+                let one = run_stall_loop(&lp, &c).unwrap();
+                let what = format!(
+                    "B = {b}, {name}, {measure:?}: {one:?} against {last:?}, y {y}, co {co}"
+                );
+                if one.state == EndState::Surge {
+                    // Both end on a surge cycle, whose phase at the end is not a number to
+                    // compare: the cycle's flows are the plant's, within the cycle's swing.
+                    assert!(
+                        (one.last[0] - last[0]).abs() < 4.0 * one.phi_amplitude,
+                        "{what}"
+                    );
+                    continue;
+                }
+                for (a, h) in one.last.iter().zip(last) {
+                    assert!((a - h).abs() < 2e-7 * (1.0 + h.abs()), "{what}");
+                }
+                assert!((one.final_y - y).abs() < 2e-8, "{what}");
+                assert!((one.final_co - co).abs() < 2e-8, "{what}");
+            }
+        }
+    }
+}
+
+#[test]
+fn the_3_state_loop_takes_a_transmitter_scans_and_faults_and_names_its_stall_state() {
+    use surge::control::UserSensor;
+    use surge::sim::{FaultConfig, SensorFault, SensorFaultKind};
+    let lp = StallLoop::new(MooreGreitzer3::xiao(0.5, 0.6).unwrap(), 0.35, 600.0).unwrap();
+    let k = Mras::new(5.0).unwrap();
+    let plain = simulate_loop(&lp.config(), &k).unwrap();
+    assert_eq!(stall_loop_result(&plain).unwrap().state, EndState::Stable);
+    // J by name, at the start J0 and decaying under control.
+    let j0 = plain.plant_states_at(0.0).unwrap();
+    assert_eq!(j0, vec![("J".to_string(), 0.01)]);
+    assert!(plain.plant_states_at(600.0).unwrap()[0].1 < 1e-9);
+    // A scanned controller (0.1 time units, a zero-order hold on u) holds the loop too.
+    let scanned = surge::sim::LoopConfig {
+        sample_time: 0.1,
+        ..lp.config()
+    };
+    let run = simulate_loop(&scanned, &k).unwrap();
+    assert_eq!(stall_loop_result(&run).unwrap().state, EndState::Stable);
+    assert!((run.last.y - 0.55).abs() < 1e-6, "{:?}", run.last);
+    // A transmitter reading 2 % high: the loop holds the reading at r, the flow 2 % lower.
+    let sensor = surge::sim::LoopConfig {
+        sensor: Some(UserSensor(std::sync::Arc::new(
+            surge::control::Transmitter::new(1.02, 0.0).unwrap(),
+        ))),
+        ..lp.config()
+    };
+    let run = simulate_loop(&sensor, &k).unwrap();
+    assert!((1.02 * run.last.y - 0.55).abs() < 1e-6, "{:?}", run.last);
+    // No measurement from t = 50 on: held for 0.5, then the fault is declared and the valve
+    // fails open.
+    let frozen = surge::sim::LoopConfig {
+        faults: FaultConfig {
+            sensor: Some(SensorFault {
+                kind: SensorFaultKind::Missing,
+                t_start: 50.0,
+                duration: 1e3,
+            }),
+            ..Default::default()
+        },
+        ..lp.config()
+    };
+    let run = simulate_loop(&frozen, &k).unwrap();
+    assert!(!run.faults.is_empty(), "no fault declared");
+    assert!(
+        (run.last.co - lp.valve.co_max).abs() < 1e-9,
+        "{:?}",
+        run.last
+    );
+}
+
+#[test]
+fn a_plant_measuring_its_recycle_flow_refuses_an_industrial_valve_by_name() {
+    let lp = StallLoop::new(MooreGreitzer3::xiao(0.5, 0.6).unwrap(), 0.35, 10.0).unwrap();
+    let mut cfg = lp.config();
+    cfg.valve.open_time = Some(2.0);
+    match simulate_loop(&cfg, &Mras::new(5.0).unwrap()) {
+        Err(surge::SurgeError::InvalidData { name, reason }) => {
+            assert_eq!(name, "valve.open_time");
+            assert!(reason.contains("paper's valve"), "{reason}");
+        }
+        other => panic!("expected a named error, got {other:?}"),
+    }
+}
