@@ -458,7 +458,8 @@ fn execute_scenario(
         let mut row = Vec::with_capacity(r.names.len());
         run.for_each_sample(dt, |s| {
             let surges = detections.iter().filter(|t| **t <= s.t).count() as u32;
-            cols.row(s, surges, run.network_at(s.t)?.as_ref(), &mut row);
+            let at = surge_scenario::trajectory::RowState::of(&run, s.t)?;
+            cols.row(s, surges, &at, &mut row);
             for (c, v) in r.columns.iter_mut().zip(&row) {
                 c.push(*v);
             }

@@ -194,6 +194,17 @@ def test_example_scenarios_run_from_python():
         assert r.summary["expectations_failed"] == [], name
 
 
+def test_the_3_state_model_runs_from_python_with_its_stall_amplitude_as_a_signal():
+    r = surge.run_scenario((ROOT / "examples" / "scenarios" / "stall_mg3_none.toml").read_text(), dt=1.0)
+    assert r.summary["expectations_failed"] == []
+    assert r.metrics["end_state"] == "rotating_stall"
+    j = r.signal("J")
+    assert "J" in r.signals() and j[0] == 0.01
+    # Stalled: J settles at the stall equilibrium's 4 (1 - x^2), x = phi/W - 1 (W = 0.25).
+    x = r.phi[-1] / 0.25 - 1.0
+    assert abs(j[-1] - 4.0 * (1.0 - x * x)) < 1e-6
+
+
 def test_industrial_scenarios_run_from_python_with_their_map_metrics():
     fast = surge.run_scenario((ROOT / "examples" / "scenarios" / "trip_fast_valve.toml").read_text())
     none = surge.run_scenario((ROOT / "examples" / "scenarios" / "trip_no_recycle.toml").read_text())

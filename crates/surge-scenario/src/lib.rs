@@ -186,8 +186,8 @@ pub struct Case {
     pub machine: Option<surge::machine::Machine>,
     /// Deprecated keys that were read (one line each, for stderr).
     pub warnings: Vec<String>,
-    /// `model.kind = "mg3"`: the loop around the 3-state model.
-    pub stall: Option<surge::sim::StallLoop>,
+    /// `model.kind = "mg3"`: the 3-state plant the loop runs (also in `config.plant`).
+    pub stall: Option<surge::sim::MooreGreitzer3Plant>,
     /// The lines on the map (where the scenario has `[antisurge]`, a shaft, a detector or the
     /// anti-surge controller).
     pub lines: Option<std::sync::Arc<SurgeLines>>,
@@ -615,7 +615,22 @@ impl Scenario {
                 AnyController::Mras(m)
             }
         };
-        let stall = self.stall_loop(src, &config, &controller)?;
+        let stall = self.stall_plant(src, &config)?;
+        let mut config = config;
+        if let Some(p) = &stall {
+            // The loop runs the 3-state plant; its surge line is its two-state reduction's surge
+            // point (phi is the same number in both psi conventions).
+            config.plant = Plant::Custom(surge::sim::UserPlant(std::sync::Arc::new(*p)));
+            if self.run.surge_line.is_none() {
+                config.surge_line = p
+                    .model
+                    .two_state()
+                    .and_then(|m| surge::analysis::surge_point(&m))
+                    .map(|sp| sp.phi)
+                    .map_err(|e| locate_error(src, e))?;
+            }
+            config.validate().map_err(|e| locate_error(src, e))?;
+        }
         let mut warnings = Vec::new();
         for section in ["disturbance", "speed"] {
             if let Some(l) = line_of(src, &format!("{section}.to")) {
@@ -666,13 +681,12 @@ impl Scenario {
         }
     }
 
-    /// The 3-state loop of `model.kind = "mg3"` (checked: what it does not support is an error).
-    fn stall_loop(
+    /// The 3-state plant of `model.kind = "mg3"` (checked: what it does not support is an error).
+    fn stall_plant(
         &self,
         src: &str,
         config: &LoopConfig,
-        _controller: &AnyController,
-    ) -> Result<Option<surge::sim::StallLoop>> {
+    ) -> Result<Option<surge::sim::MooreGreitzer3Plant>> {
         let m = &self.model;
         if m.kind == ModelKindKey::Mg2 {
             for (k, given) in [
@@ -693,7 +707,7 @@ impl Scenario {
         }
         let refuse = |what: &str, key: &str| -> Result<()> {
             bail!(
-                "{key}{}: the 3-state loop does not support {what}",
+                "{key}{}: the 3-state plant does not support {what}",
                 at_line(src, key)
             )
         };
@@ -712,27 +726,33 @@ impl Scenario {
         if self.speed.is_some() {
             refuse("a speed profile", "speed")?;
         }
-        if self.sensor.is_some() {
-            refuse("a transmitter ([sensor])", "sensor")?;
+        for (given, what, key) in [
+            (
+                self.shaft.is_some(),
+                "a shaft (its speed is fixed)",
+                "shaft",
+            ),
+            (self.network.is_some(), "a network (one plenum)", "network"),
+            (
+                self.antisurge.is_some(),
+                "the anti-surge layer's lines (no map lines on the cubic)",
+                "antisurge",
+            ),
+            (
+                self.plant.back_pressure != 0.0,
+                "a back pressure",
+                "plant.back_pressure",
+            ),
+            (
+                self.controller.kind == ControllerKey::AntisurgePi,
+                "the anti-surge controller (its lines are on a map)",
+                "controller.kind",
+            ),
+        ] {
+            if given {
+                refuse(what, key)?;
+            }
         }
-        if !matches!(self.disturbance.kind, ProfileKind::Lag) || self.disturbance.start.is_some() {
-            refuse("other disturbances than a lag from r", "disturbance.kind")?;
-        }
-        if !self.reference.steps.is_empty()
-            || self.run.start != StartPreset::Rest
-            || self.run.sample_time != 0.0
-            || self.faults != FaultConfig::default()
-        {
-            refuse(
-                "reference steps, the zero start, sampled-data control or faults",
-                "model.kind",
-            )?;
-        }
-        let (Disturbance::Lag { target, tau }, Reference::Constant(r)) =
-            (&config.disturbance, &config.reference)
-        else {
-            bail!("model.kind = \"mg3\" needs a lag disturbance and a constant reference");
-        };
         let (l_c, mm, aa) = (
             m.l_c.unwrap_or(8.0),
             m.m.unwrap_or(1.75),
@@ -770,17 +790,11 @@ impl Scenario {
         if !(j0 >= 0.0 && j0.is_finite()) {
             return Err(key_error(src, "model.j0", j0, "must be >= 0"));
         }
-        Ok(Some(surge::sim::StallLoop {
-            model: mg,
-            disturbance: *target,
-            tau_d: *tau,
-            r: *r,
-            valve: config.valve,
-            reference_model: config.reference_model,
-            measure: self.plant.measure,
+        Ok(Some(surge::sim::MooreGreitzer3Plant::new(
+            mg,
+            self.plant.measure,
             j0,
-            t_end: config.t_end,
-        }))
+        )))
     }
 
     /// Check `[expect]` against the metrics; returns one line per failed expectation.

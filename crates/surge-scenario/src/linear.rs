@@ -35,7 +35,7 @@ pub fn linear_model(
                     "model.kind = \"mg3\": the 3-state model is linearised alone (the compressor and its throttle, open); remove --closed"
                 );
             }
-            linearize_stall_model(&lp.model, lp.r)?
+            linearize_stall_model(&lp.model, case.config.reference.value(0.0))?
         }
         None => linearize_loop(&case.config, &case.controller, closure)?,
     };

@@ -133,11 +133,6 @@ pub fn run_scenario(
     dir: &Path,
 ) -> Result<(crate::Case, LoopResponse, serde_json::Value)> {
     let case = scenario.to_case_in(src, dir)?;
-    if case.stall.is_some() {
-        bail!(
-            "model.kind = \"mg3\": the 3-state loop is run by `surge run`, not through this entry point yet"
-        );
-    }
     // The scenario's own outputs, resolved and checked as `surge run` does (relative to the
     // current directory), then written from the kept run.
     let opts = RunOptions {
@@ -160,7 +155,9 @@ pub fn run_scenario(
         use surge::sim::SampleObserver as _;
         let mut w = TrajectoryCsv::create(p, plan.dt, plan.every, CsvColumns::of(&case))?;
         w.first_pass(&run.detections, run.latched_at);
-        run.for_each_sample(plan.dt, |s| w.sample_on(s, run.network_at(s.t)?.as_ref()))?;
+        run.for_each_sample(plan.dt, |s| {
+            w.sample_on(s, &crate::trajectory::RowState::of(&run, s.t)?)
+        })?;
         w.commit(p)?;
     }
     let mut metrics = metrics_value(&run.metrics, &run);

@@ -46,6 +46,38 @@ pub fn add_antisurge_metrics(
     add_antisurge_metrics_of(metrics, case, run, am)
 }
 
+/// The 3-state plant's verdict (`model.kind = "mg3"`), merged into the run's metrics: the end
+/// state over the last third (stable, surge, rotating stall, both), the swing of `phi`, the stall
+/// amplitude `J`. One surge verdict: `surge_detected` (and `surge`) is true where the loop's own
+/// surge metrics or the end state say surge.
+pub fn add_stall_metrics(
+    metrics: &mut serde_json::Value,
+    case: &crate::Case,
+    run: &LoopResponse,
+) -> Result<()> {
+    if case.stall.is_none() {
+        return Ok(());
+    }
+    use surge::analysis::EndState;
+    let r = surge::sim::stall_loop_result(run)?;
+    let surges = matches!(r.state, EndState::Surge | EndState::SurgeAndStall);
+    let verdict = surges || metrics["surge_detected"].as_bool().unwrap_or(false);
+    let extra = json!({
+        "end_state": r.state, "phi_amplitude": r.phi_amplitude, "j_mean": r.j_mean,
+        "final_phi": r.last[0], "final_psi": run.last.psi, "final_j": r.last[2],
+        "rotating_stall": matches!(r.state, EndState::RotatingStall | EndState::SurgeAndStall),
+        "surge_detected": verdict, "surge": verdict,
+        "psi_units": "the paper's (Greitzer): Δp/(½ rho U²)",
+        "time_units": "Moore–Greitzer xi (rotor radius / tip speed)",
+    });
+    if let (Some(m), Some(e)) = (metrics.as_object_mut(), extra.as_object()) {
+        for (k, v) in e {
+            m.insert(k.clone(), v.clone());
+        }
+    }
+    Ok(())
+}
+
 /// [`add_antisurge_metrics`] with the metrics on the map already read.
 pub fn add_antisurge_metrics_of(
     metrics: &mut serde_json::Value,
@@ -54,6 +86,7 @@ pub fn add_antisurge_metrics_of(
     am: Option<surge::sim::AntiSurgeMetrics>,
 ) -> Result<Option<surge::sim::AntiSurgeMetrics>> {
     add_network_metrics(metrics, case, run)?;
+    add_stall_metrics(metrics, case, run)?;
     metrics["detected_surges"] = json!(run.detections.len());
     metrics["first_detection_time"] = json!(run.detections.first().map(|d| d.t));
     metrics["latched"] = json!(run.latched_at.is_some());

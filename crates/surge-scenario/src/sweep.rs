@@ -302,8 +302,9 @@ pub fn run_sweep_streaming(
 
 /// Every scalar metric of a case's JSON, in a fixed order: the first 21 as before, then the
 /// rest of the run's metrics, then the anti-surge layer's (empty where a case has no lines on
-/// the map). The arrays `final_k` and `faults` are `k1,k2,k3` and `fault_count`.
-const SWEEP_COLUMNS: [&str; 48] = [
+/// the map), then the 3-state plant's mean stall amplitude (empty for the two-state plants).
+/// The arrays `final_k` and `faults` are `k1,k2,k3` and `fault_count`.
+const SWEEP_COLUMNS: [&str; 49] = [
     "final_y",
     "min_y",
     "min_y_time",
@@ -352,6 +353,7 @@ const SWEEP_COLUMNS: [&str; 48] = [
     "final_speed",
     "scl_margin_final",
     "recycle_trips",
+    "j_mean",
 ];
 
 /// The sweep as CSV text (empty fields for missing values, never NaN).
@@ -563,12 +565,6 @@ impl Sweep {
         crate::apply_settings(&mut base, sets)?;
         let (names, cases) =
             cases(&src, &spec, force).with_context(|| format!("sweep {}", file.display()))?;
-        if base_scenario.model.kind == crate::ModelKindKey::Mg3 {
-            bail!(
-                "sweep {}: sweeps over 3-state (model.kind = \"mg3\") scenarios are not supported yet",
-                file.display()
-            );
-        }
         // A parameter the machine or the map sets would be overwritten: refuse it.
         for n in &names {
             let by_machine = base_scenario.machine.is_some() && n == "model.B";

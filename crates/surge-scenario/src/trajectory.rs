@@ -38,6 +38,32 @@ pub struct CsvColumns {
     /// A network's volumes and links, by name (a pressure column per volume, `p_NAME`, and a
     /// flow column per link, `q_NAME`; with a machine also `p_NAME_bar` and `q_NAME_kg_s`).
     pub network: Option<(Vec<String>, Vec<String>)>,
+    /// A plant of your own's extra states, by name (the 3-state model's `J`).
+    pub plant: Vec<String>,
+}
+
+/// What a row needs beyond the loop's signals, read off the kept run at the row's time: a
+/// network's pressures and flows, a plant's extra states.
+#[derive(Debug, Clone, Default)]
+pub struct RowState {
+    /// The network at the row's time.
+    pub network: Option<surge::network::NetworkPoint>,
+    /// The plant's extra states at the row's time.
+    pub plant: Vec<f64>,
+}
+
+impl RowState {
+    /// The state at `t` of a kept run.
+    pub fn of(run: &LoopResponse, t: f64) -> surge::Result<RowState> {
+        Ok(RowState {
+            network: run.network_at(t)?,
+            plant: run
+                .plant_states_at(t)?
+                .into_iter()
+                .map(|(_, v)| v)
+                .collect(),
+        })
+    }
 }
 
 impl CsvColumns {
@@ -56,12 +82,27 @@ impl CsvColumns {
                 }),
                 _ => None,
             },
+            plant: match &case.config.plant {
+                surge::sim::Plant::Custom(u) => (0..u.0.extra_states())
+                    .map(|i| u.0.extra_state_name(i))
+                    .collect(),
+                _ => vec![],
+            },
         }
+    }
+
+    /// Whether a row needs [`RowState`] from a kept run (a network's or a plant's states).
+    pub fn need_kept_run(&self) -> bool {
+        self.network.is_some() || !self.plant.is_empty()
     }
 
     /// The header line (without its newline).
     pub fn header(&self) -> String {
         let mut h = String::from("t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n");
+        for n in &self.plant {
+            h.push(',');
+            h.push_str(n);
+        }
         if self.lines.is_some() {
             h.push_str(",sll_phi,scl_phi,dev");
         }
@@ -90,19 +131,16 @@ impl CsvColumns {
         h
     }
 
-    /// One row's values, in the header's order (`net`: the network at the sample's time, which
-    /// a network's columns need).
-    pub fn row(
-        &self,
-        s: &surge::sim::LoopSample,
-        surges: u32,
-        net: Option<&surge::network::NetworkPoint>,
-        row: &mut Vec<f64>,
-    ) {
+    /// One row's values, in the header's order (`at`: the network and the plant's extra states
+    /// at the sample's time, which their columns need; NaN where missing).
+    pub fn row(&self, s: &surge::sim::LoopSample, surges: u32, at: &RowState, row: &mut Vec<f64>) {
         row.clear();
         row.extend_from_slice(&[
             s.t, s.d, s.x, s.co, s.y, s.ym, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.n,
         ]);
+        let k = self.plant.len();
+        row.extend((0..k).map(|i| at.plant.get(i).copied().unwrap_or(f64::NAN)));
+        let net = at.network.as_ref();
         if let Some(l) = &self.lines {
             row.extend_from_slice(&[
                 l.sll_flow(s.psi),
@@ -187,24 +225,20 @@ impl surge::sim::SampleObserver for TrajectoryCsv {
         self.detections = detections.iter().map(|d| d.t).collect();
     }
     fn sample(&mut self, s: &surge::sim::LoopSample) -> surge::Result<()> {
-        if self.columns.network.is_some() {
-            // A network's columns are read off the kept run (run_case keeps a network's runs).
+        if self.columns.need_kept_run() {
+            // A network's and a plant's columns are read off the kept run (run_case keeps those).
             return Err(surge::SurgeError::InvalidData {
                 name: "output.csv".into(),
-                reason: "a network's columns need the run kept: write it with sample_on".into(),
+                reason: "a network's or a plant's state columns need the run kept: write it with sample_on".into(),
             });
         }
-        self.sample_on(s, None)
+        self.sample_on(s, &RowState::default())
     }
 }
 
 impl TrajectoryCsv {
-    /// A sample with the network's state at its time (a network's columns need it).
-    pub fn sample_on(
-        &mut self,
-        s: &surge::sim::LoopSample,
-        net: Option<&surge::network::NetworkPoint>,
-    ) -> surge::Result<()> {
+    /// A sample with the network's and the plant's states at its time (their columns need them).
+    pub fn sample_on(&mut self, s: &surge::sim::LoopSample, at: &RowState) -> surge::Result<()> {
         use std::io::Write as _;
         // A streamed run hands only the wanted samples (`wants`); a kept run hands them all.
         let keep = self.streamed || self.i % self.every == 0;
@@ -214,7 +248,7 @@ impl TrajectoryCsv {
         }
         let surges = self.detections.iter().filter(|t| **t <= s.t).count() as u32;
         let mut row = Vec::with_capacity(24);
-        self.columns.row(s, surges, net, &mut row);
+        self.columns.row(s, surges, at, &mut row);
         if row.iter().any(|v| !v.is_finite()) {
             return Err(surge::SurgeError::NonFiniteState { t: s.t });
         }
@@ -249,15 +283,15 @@ pub fn run_case(
         .lines
         .as_deref()
         .map(|l| surge::sim::AntiSurgeSampler::new(l, t_end, ANTISURGE_POINTS));
-    // A network's metrics are read off the kept run (its volumes and links).
-    let network =
-        matches!(&case.config.plant, surge::sim::Plant::Coupled(p) if p.network.is_some());
-    let run = if keep || network {
+    // A network's metrics and a plant's states (and the 3-state plant's verdict) are read off
+    // the kept run.
+    let kept = CsvColumns::of(case).need_kept_run() || case.stall.is_some();
+    let run = if keep || kept {
         let run = simulate_loop(&case.config, &case.controller)?;
         if let Some(w) = &mut writer {
             w.first_pass(&run.detections, run.latched_at);
             let dt = w.dt();
-            run.for_each_sample(dt, |s| w.sample_on(s, run.network_at(s.t)?.as_ref()))?;
+            run.for_each_sample(dt, |s| w.sample_on(s, &RowState::of(&run, s.t)?))?;
         }
         if let Some(a) = &mut am {
             a.first_pass(&run.detections, run.latched_at);

@@ -4,8 +4,7 @@ use crate::cli::RunArgs;
 use crate::output::{num, print, print_json, write_atomic};
 use crate::plot::{BLUE, Figure, GREEN, GREY, Kind, ORANGE};
 use crate::scenario::Scenario;
-use anyhow::{Context, Result, bail};
-use serde_json::json;
+use anyhow::{Context, Result};
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 use surge::sim::LoopResponse;
@@ -232,9 +231,6 @@ fn execute_named(
     for w in &case.warnings {
         eprintln!("surge: warning: {w}");
     }
-    if let Some(lp) = &case.stall {
-        return execute_stall(scenario, &case, lp, opts, label, &context);
-    }
     let plan = OutputPlan::new(scenario, src, dir, opts, &case)?;
     let OutputPlan {
         dt,
@@ -306,105 +302,6 @@ fn execute_named(
             &failed,
             label,
         )?)?;
-    }
-    if !failed.is_empty() {
-        return Err(crate::output::CheckFailed(format!(
-            "{} expectation(s) of {label} not met: {}",
-            failed.len(),
-            failed.join("; ")
-        ))
-        .into());
-    }
-    Ok(())
-}
-
-/// A `model.kind = "mg3"` case: the loop around the 3-state model.
-fn execute_stall(
-    scenario: &Scenario,
-    case: &crate::scenario::Case,
-    lp: &surge::sim::StallLoop,
-    opts: &RunOptions,
-    label: &str,
-    context: &str,
-) -> Result<()> {
-    if opts.csv.is_some()
-        || opts.plot.is_some()
-        || scenario.output.csv.is_some()
-        || scenario.output.plot.is_some()
-        || scenario.output.every.is_some()
-        || scenario.output.dt.is_some()
-    {
-        bail!(
-            "{context}: trajectories and plots of the 3-state loop are not written yet (remove output.csv/plot/dt/every, --csv, --plot)"
-        );
-    }
-    let r = surge::sim::run_stall_loop(lp, &case.controller)
-        .with_context(|| format!("running {label}"))?;
-    let metrics = json!({
-        "end_state": r.state, "final_y": r.final_y, "final_co": r.final_co,
-        "final_phi": r.last[0], "final_psi": surge::model::MooreGreitzer3::psi_to_greitzer(r.last[1]), "final_j": r.last[2],
-        "psi_units": "the paper's (Greitzer): Δp/(½ rho U²)", "time_units": "Moore–Greitzer xi (rotor radius / tip speed)",
-        "phi_amplitude": r.phi_amplitude, "j_mean": r.j_mean,
-        "rotating_stall": matches!(r.state, surge::analysis::EndState::RotatingStall | surge::analysis::EndState::SurgeAndStall),
-        "surge_detected": matches!(r.state, surge::analysis::EndState::Surge | surge::analysis::EndState::SurgeAndStall),
-    });
-    let failed = scenario
-        .check_expectations(&metrics)
-        .with_context(|| context.to_string())?;
-    let summary = json!({"scenario": label, "name": scenario.name, "model": "mg3", "controller": case.controller_name(), "metrics": metrics, "expectations_failed": failed});
-    let json_path = scenario
-        .output
-        .json
-        .as_ref()
-        .map(|p| out_path(&opts.out_dir, "output.json", p))
-        .transpose()?;
-    if let Some(p) = &json_path {
-        check_outputs(
-            &[("json", p)],
-            &opts.inputs.iter().map(PathBuf::as_path).collect::<Vec<_>>(),
-        )?;
-        write_atomic(
-            p,
-            (serde_json::to_string_pretty(&summary)? + "\n").as_bytes(),
-        )?;
-    }
-    if opts.json {
-        print_json(&summary)?;
-    } else {
-        let mut s = String::new();
-        writeln!(
-            s,
-            "{} — 3-state model, {} controller, t = 0..{}",
-            scenario.name.as_deref().unwrap_or(label),
-            case.controller_name(),
-            num(lp.t_end)
-        )?;
-        writeln!(
-            s,
-            "end state            {}   (last third: flow amplitude {}, mean J {})",
-            r.state.as_str(),
-            num(r.phi_amplitude),
-            num(r.j_mean)
-        )?;
-        writeln!(
-            s,
-            "final                y = {}   (phi, psi, J) = ({}, {}, {})   recycle flow {}",
-            num(r.final_y),
-            num(r.last[0]),
-            num(r.last[1]),
-            num(r.last[2]),
-            num(r.final_co)
-        )?;
-        if !scenario.expect.is_empty() {
-            if failed.is_empty() {
-                writeln!(s, "expectations: all {} met", scenario.expect.len())?;
-            } else {
-                for f in &failed {
-                    writeln!(s, "expectation FAILED: {f}")?;
-                }
-            }
-        }
-        print(&s)?;
     }
     if !failed.is_empty() {
         return Err(crate::output::CheckFailed(format!(
@@ -549,6 +446,19 @@ fn summary_text(
         )?;
     }
     network_text(&mut s, metrics, case)?;
+    if case.stall.is_some() {
+        writeln!(
+            s,
+            "3-state end state    {}   (stall amplitude J: mean {} over the last third, {} at the end; φ swing ± {})",
+            metrics["end_state"]
+                .as_str()
+                .unwrap_or("?")
+                .replace('_', " "),
+            num(metrics["j_mean"].as_f64().unwrap_or(f64::NAN)),
+            num(metrics["final_j"].as_f64().unwrap_or(f64::NAN)),
+            num(metrics["phi_amplitude"].as_f64().unwrap_or(f64::NAN)),
+        )?;
+    }
     for f in &run.faults {
         writeln!(s, "FAULT at t = {}: {:?}", u.time(f.t), f.cause)?;
     }

@@ -131,7 +131,8 @@ fn malformed_scenarios_name_the_key_and_line() {
         ("pd_with_gamma", "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"pd\"\ngamma = 1.0\n".to_string(), vec!["gamma"]),
         ("negative_sensor_gain", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[sensor]\ngain = -1.0\n"), vec!["sensor.gain", "line 8"]),
         ("unknown_sensor_key", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[sensor]\nlag = 1.0\n"), vec!["lag", "gain"]),
-        ("sensor_on_mg3", format!("[model]\nkind = \"mg3\"\n[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[sensor]\ngain = 1.05\n"), vec!["sensor", "3-state loop"]),
+        ("back_pressure_on_mg3", format!("[model]\nkind = \"mg3\"\n[plant]\nkind = \"coupled\"\nmeasure = \"duct\"\nback_pressure = 0.2\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}"), vec!["plant.back_pressure", "line 6", "3-state plant"]),
+        ("industrial_valve_on_mg3", format!("[model]\nkind = \"mg3\"\n[plant]\nkind = \"coupled\"\n[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[valve]\nopen_time = 2.0\n"), vec!["plant.measure", "duct"]),
         ("speed_on_paper_plant", format!("[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n{good_tail}[speed]\nkind = \"ramp\"\ntarget = 0.8\nduration = 5\n"), vec!["coupled"]),
     ];
     for (name, text, needles) in &cases {
@@ -474,4 +475,77 @@ fn a_trip_study_on_a_machine_gives_the_stroke_in_seconds_and_the_inertia_in_kg_m
     let range = v["inertia"]["range"][0].as_f64().unwrap() * 10.0;
     assert!((range / per_kg_m2 - 8.0).abs() < 1e-9);
     assert!(v["capacity"]["physical"].is_null());
+}
+
+#[test]
+fn the_3_state_model_runs_in_the_one_loop_with_a_transmitter_a_trajectory_and_a_sweep() {
+    let d = tmp("mg3loop");
+    let base = std::fs::read_to_string(examples().join("stall_mg3_mras.toml")).unwrap();
+    // Without [expect], with a transmitter reading 2 % high.
+    let body = base.split("[expect]").next().unwrap();
+    let case = d.join("mg3_sensor.toml");
+    std::fs::write(&case, format!("{body}[sensor]\ngain = 1.02\n")).unwrap();
+    let csv = d.join("run.csv");
+    let (code, out, err) = surge(&[
+        "run",
+        case.to_str().unwrap(),
+        "--json",
+        "--csv",
+        csv.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let m = &v["metrics"];
+    assert_eq!(m["end_state"], "stable", "{m}");
+    // The controller holds the reading at r = 0.55: the flow is 0.55/1.02.
+    let y = m["final_y"].as_f64().unwrap();
+    assert!((1.02 * y - 0.55).abs() < 1e-6, "{y}");
+    // The trajectory carries the stall amplitude by name, J0 = 0.01 at the start.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let j = header.iter().position(|c| *c == "J").expect("a J column");
+    let first: Vec<f64> = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    assert_eq!(first[j], 0.01);
+    // A sweep over B: MRAS keeps both stable; without control small B stalls (a mean J near
+    // the stall equilibrium's 4 (1 − x²)) and large B surges (J gone, phi swinging).
+    let none = body.replace("kind = \"mras\"\ngamma = 5.0", "kind = \"none\"");
+    assert_ne!(none, body);
+    let mut got = Vec::new();
+    for (name, text) in [("mras", body), ("none", none.as_str())] {
+        std::fs::write(d.join(format!("{name}.toml")), text).unwrap();
+        let sweep = d.join(format!("sweep_{name}.toml"));
+        std::fs::write(
+            &sweep,
+            format!("base = \"{name}.toml\"\n[grid]\n\"model.B\" = [0.5, 2.0]\n"),
+        )
+        .unwrap();
+        let rows = sweep_csv(&sweep, &[], &d.join(format!("{name}.csv")));
+        let mut lines = rows.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |c: &str| header.iter().position(|h| *h == c).unwrap();
+        let (b, j, amp) = (
+            col("model.B"),
+            col("j_mean"),
+            col("phi_oscillation_amplitude"),
+        );
+        for l in lines {
+            let f: Vec<&str> = l.split(',').collect();
+            let num = |k: usize| f[k].parse::<f64>().unwrap();
+            got.push((name, num(b), num(j), num(amp)));
+        }
+    }
+    assert_eq!(got.len(), 4, "{got:?}");
+    for &(name, b, j, amp) in &got {
+        match (name, b) {
+            ("mras", _) => assert!(j < 1e-9 && amp < 1e-3, "{got:?}"),
+            (_, 0.5) => assert!((j - 3.4658).abs() < 1e-3 && amp < 1e-3, "{got:?}"),
+            _ => assert!(j < 1e-9 && amp > 0.1, "{got:?}"),
+        }
+    }
 }

@@ -98,8 +98,10 @@ impl StallLoop {
 }
 
 /// The stall loop's verdict from a run of its plant (any case whose plant is the 3-state
-/// model): over the last third, half the swing of `phi` and the mean of `J` at the accepted
-/// steps; surge where the swing exceeds 1e-3, stall where the mean amplitude does.
+/// model): over the last third, half the swing of `phi` (the run's
+/// [`phi_oscillation_amplitude`](super::LoopMetrics::phi_oscillation_amplitude)) and the time
+/// mean of `J` (on 1,000 equal intervals of the interpolant); surge where the swing exceeds 1e-3,
+/// stall where the mean amplitude does.
 pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
     let super::Plant::Custom(u) = &run.config.plant else {
         return Err(SurgeError::InvalidData {
@@ -114,17 +116,7 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
         });
     }
     type W = super::layout::Layout<{ super::LOOP_STATES }>;
-    let t_end = run.last.t;
-    let from = 2.0 * t_end / 3.0;
-    let (mut pmin, mut pmax, mut jsum, mut n) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
     let j_of = |y: &[f64; super::LOOP_STATES]| super::trajectory::user_extra_states(y, 1)[0];
-    for ls in run.segments.iter().filter(|ls| ls.seg.t1 >= from) {
-        let y = &ls.seg.y1;
-        pmin = pmin.min(y[W::PHI]);
-        pmax = pmax.max(y[W::PHI]);
-        jsum += j_of(y);
-        n += 1;
-    }
     let end = &run
         .segments
         .last()
@@ -134,8 +126,30 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
         })?
         .seg
         .y1;
-    let amp = 0.5 * (pmax - pmin);
-    let j_mean = if n > 0 { jsum / n as f64 } else { j_of(end) };
+    if !run.kept {
+        return Err(SurgeError::InvalidData {
+            name: "run".into(),
+            reason: "the stall verdict is read off a kept run (simulate_loop), not a streamed one"
+                .into(),
+        });
+    }
+    let j_mean = {
+        // The trapezoidal mean over the last third.
+        const INTERVALS: usize = 1000;
+        let t_end = run.last.t;
+        let from = 2.0 * t_end / 3.0;
+        let (mut k, mut sum) = (0, 0.0);
+        for i in 0..=INTERVALS {
+            let t = from + (t_end - from) * i as f64 / INTERVALS as f64;
+            while k + 1 < run.segments.len() && run.segments[k].seg.t1 < t {
+                k += 1;
+            }
+            let w = if i == 0 || i == INTERVALS { 0.5 } else { 1.0 };
+            sum += w * j_of(&run.segments[k].seg.eval(t));
+        }
+        sum / INTERVALS as f64
+    };
+    let amp = run.metrics.phi_oscillation_amplitude;
     let state = match (amp > 1e-3, j_mean > 1e-3) {
         (true, true) => EndState::SurgeAndStall,
         (true, false) => EndState::Surge,
