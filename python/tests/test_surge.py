@@ -199,7 +199,7 @@ def test_the_3_state_model_runs_from_python_with_its_stall_amplitude_as_a_signal
     assert r.summary["expectations_failed"] == []
     assert r.metrics["end_state"] == "rotating_stall"
     j = r.signal("J")
-    assert "J" in r.signals() and j[0] == 0.01
+    assert "J" in r.signals and j[0] == 0.01
     # Stalled: J settles at the stall equilibrium's 4 (1 - x^2), x = phi/W - 1 (W = 0.25).
     x = r.phi[-1] / 0.25 - 1.0
     assert abs(j[-1] - 4.0 * (1.0 - x * x)) < 1e-6
