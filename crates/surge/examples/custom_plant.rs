@@ -26,7 +26,8 @@ impl Characteristic for Parabola {
 }
 
 /// The Greitzer compressor written out by hand: `phi' = B (psi_c(phi) − psi)`,
-/// `psi' = (phi − phi_T − co)/B` with the throttle set by the upstream flow `d`.
+/// `psi' = (phi − phi_T − co)/B` with the throttle set by the upstream flow `d`; its rest point
+/// is the default one, its rates solved for zero.
 #[derive(Debug)]
 struct MyGreitzer {
     c: Cubic,
@@ -34,19 +35,7 @@ struct MyGreitzer {
 }
 
 impl LoopPlant for MyGreitzer {
-    fn rest(&self, d0: f64, valve: &surge::control::Valve) -> surge::Result<[f64; 2]> {
-        // At rest phi = g sqrt(psi_c(phi)) + co with g = d0/sqrt(psi_c(d0)): bisection.
-        let g = d0 / self.c.psi_c(d0).sqrt();
-        let co = valve.flow(0.0, 0.0);
-        let f = |phi: f64| phi - g * self.c.psi_c(phi).max(0.0).sqrt() - co;
-        let (mut a, mut b) = (d0, 2.0);
-        for _ in 0..200 {
-            let m = 0.5 * (a + b);
-            if f(m) > 0.0 { b = m } else { a = m }
-        }
-        let phi = 0.5 * (a + b);
-        Ok([phi, self.c.psi_c(phi)])
-    }
+    // No `rest`: the default solves these rates for zero (surge::sim::rest_of_rates).
     fn rates(&self, _t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
         let [phi, psi] = s;
         let g = d / self.c.psi_c(d).sqrt();

@@ -49,4 +49,4 @@ pub use trajectory::{LoopFinal, LoopResponse, LoopSample, LoopSegment, SwitchEve
 pub use trip_study::{
     TripBracket, TripCriterion, TripOutcome, TripStudy, TripStudyOptions, trip_study,
 };
-pub use user_plant::{LoopPlant, Measured, UserPlant};
+pub use user_plant::{LoopPlant, Measured, UserPlant, rest_of_rates};

@@ -3,7 +3,7 @@
 //! upstream flow and the recycle flow.
 
 use crate::control::Valve;
-use crate::error::Result;
+use crate::error::{Result, SurgeError};
 use std::sync::Arc;
 
 /// What the loop needs of a plant. The sensor reads `state[0]` (a flow, so the controller's
@@ -27,8 +27,18 @@ use std::sync::Arc;
 /// assert_eq!(Lagged.rates(0.0, [0.5, 0.0], 0.25, 0.25), [0.0, 0.0]);
 /// ```
 pub trait LoopPlant: Send + Sync + std::fmt::Debug {
-    /// The states at rest for the upstream flow `d0` with the valve at `x = 0`.
-    fn rest(&self, d0: f64, valve: &Valve) -> Result<[f64; 2]>;
+    /// The states at rest for the upstream flow `d0` with the valve at `x = 0`. By default the
+    /// plant's rates solved for zero ([`rest_of_rates`]) from [`LoopPlant::rest_guess`], the
+    /// extra states at theirs ([`LoopPlant::extra_rest`]) held while the first two are solved.
+    fn rest(&self, d0: f64, valve: &Valve) -> Result<[f64; 2]> {
+        rest_of_rates(self, d0, valve)
+    }
+    /// Where the default [`LoopPlant::rest`] starts its search: `[d0 + co, 1]` by default (the
+    /// flow through the plant and a pressure of the order of the paper's), given the recycle
+    /// flow `co` at `x = 0`.
+    fn rest_guess(&self, d0: f64, co: f64) -> [f64; 2] {
+        [d0 + co, 1.0]
+    }
     /// The rates of the states at `t` for the upstream flow `d` and the recycle flow `co`.
     fn rates(&self, t: f64, state: [f64; 2], d: f64, co: f64) -> [f64; 2];
     /// The upstream flows it accepts (checked when the loop is built).
@@ -113,4 +123,97 @@ impl serde::Serialize for UserPlant {
     fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
         s.serialize_str(&format!("{:?}", self.0))
     }
+}
+
+/// A plant's first two states at rest for the upstream flow `d0` with the valve at `x = 0`: its
+/// rates ([`LoopPlant::rates_all`]) solved for zero by damped Newton iteration on a difference
+/// Jacobian, from [`LoopPlant::rest_guess`], the extra states held at
+/// [`LoopPlant::extra_rest`]'s values for the guess. Converged when both rates are below 1e-13
+/// times the states' scale; an error names `d0` where it does not converge in 100 iterations.
+///
+/// ```
+/// use surge::control::Valve;
+/// use surge::sim::{LoopPlant, rest_of_rates};
+/// /// A plenum filled by `d + co` and emptied by a throttle `sqrt(psi)`; the flow lags.
+/// #[derive(Debug)]
+/// struct Tank;
+/// impl LoopPlant for Tank {
+///     fn rates(&self, _t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
+///         [d + co - s[0], s[0] - s[1].max(0.0).sqrt()]
+///     }
+/// }
+/// let v = Valve::default();
+/// let rest = rest_of_rates(&Tank, 0.5, &v).unwrap();
+/// let q = 0.5 + v.recycle_flow(0.0);
+/// assert!((rest[0] - q).abs() < 1e-12 && (rest[1] - q * q).abs() < 1e-12);
+/// assert_eq!(Tank.rest(0.5, &v).unwrap(), rest); // the default rest
+/// ```
+pub fn rest_of_rates<P: LoopPlant + ?Sized>(plant: &P, d0: f64, valve: &Valve) -> Result<[f64; 2]> {
+    let co = valve.recycle_flow(0.0);
+    let k = plant.extra_states().min(crate::network::NETWORK_STATES);
+    let mut x = plant.rest_guess(d0, co);
+    let mut state = [0.0; 2 + crate::network::NETWORK_STATES];
+    if k > 0 {
+        plant.extra_rest(d0, x, &mut state[2..2 + k])?;
+    }
+    let residual = |x: [f64; 2], state: &mut [f64; 2 + crate::network::NETWORK_STATES]| {
+        state[0] = x[0];
+        state[1] = x[1];
+        let mut r = [0.0; 2 + crate::network::NETWORK_STATES];
+        plant.rates_all(0.0, &state[..2 + k], d0, co, &mut r[..2 + k]);
+        [r[0], r[1]]
+    };
+    let norm = |r: [f64; 2]| r[0].abs().max(r[1].abs());
+    let guess = x;
+    let fail = |why: &str| {
+        SurgeError::invalid(
+            "d0",
+            d0,
+            format!(
+                "no rest point of the plant found from [{}, {}]: {why} (give the plant a rest or a rest_guess)",
+                guess[0], guess[1]
+            ),
+        )
+    };
+    let mut r = residual(x, &mut state);
+    for _ in 0..100 {
+        let scale = 1.0 + x[0].abs().max(x[1].abs());
+        if !(norm(r).is_finite()) {
+            return Err(fail("the rates are not finite there"));
+        }
+        if norm(r) <= 1e-13 * scale {
+            return Ok(x);
+        }
+        // The Jacobian by forward differences.
+        let mut j = [[0.0; 2]; 2];
+        for c in 0..2 {
+            let h = 1e-7 * (1.0 + x[c].abs());
+            let mut xp = x;
+            xp[c] += h;
+            let rp = residual(xp, &mut state);
+            j[0][c] = (rp[0] - r[0]) / h;
+            j[1][c] = (rp[1] - r[1]) / h;
+        }
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        if !(det.abs() > 1e-300) || !det.is_finite() {
+            return Err(fail("its Jacobian is singular"));
+        }
+        let dx = [
+            (j[1][1] * r[0] - j[0][1] * r[1]) / det,
+            (j[0][0] * r[1] - j[1][0] * r[0]) / det,
+        ];
+        // Halve the step until the residual falls.
+        let mut lambda = 1.0;
+        loop {
+            let xn = [x[0] - lambda * dx[0], x[1] - lambda * dx[1]];
+            let rn = residual(xn, &mut state);
+            if norm(rn) < norm(r) || lambda < 1e-6 {
+                x = xn;
+                r = rn;
+                break;
+            }
+            lambda *= 0.5;
+        }
+    }
+    Err(fail("Newton's iteration did not converge in 100 steps"))
 }

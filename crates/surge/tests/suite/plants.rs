@@ -1,7 +1,8 @@
-//! The 3-state model in the one loop (`MooreGreitzer3Plant`) against a loop written out by hand
-//! (the plant, the valve, the reference model and the control law in one right-hand side, the
-//! valve's mode read off its state, plain DOPRI5): the stall loop the crate ran before the plant
-//! became a part. And what the one loop adds to it: a transmitter, scans, faults, trajectories.
+//! Plants as parts of the one loop. The 3-state model (`MooreGreitzer3Plant`) against a loop
+//! written out by hand (the plant, the valve, the reference model and the control law in one
+//! right-hand side, the valve's mode read off its state, plain DOPRI5): the stall loop the crate
+//! ran before the plant became a part; what the one loop adds to it (a transmitter, scans,
+//! faults, trajectories); a user's plant's default rest point against the coupled plant's.
 
 use surge::analysis::EndState;
 use surge::control::{AnyController, Controller, LoopStart, Mras, Pid, Signals, ValveMode};
@@ -247,6 +248,83 @@ fn a_plant_measuring_its_recycle_flow_refuses_an_industrial_valve_by_name() {
             assert_eq!(name, "valve.open_time");
             assert!(reason.contains("paper's valve"), "{reason}");
         }
+        other => panic!("expected a named error, got {other:?}"),
+    }
+}
+
+#[test]
+fn the_default_rest_of_a_users_plant_is_the_coupled_plants_rest() {
+    use std::sync::Arc;
+    use surge::control::Valve;
+    use surge::model::Cubic;
+    use surge::sim::{CoupledPlant, LoopConfig, LoopPlant, Plant, UserPlant, rest_of_rates};
+    /// Greitzer's equations written out, with no rest of their own.
+    #[derive(Debug)]
+    struct Written(Cubic, f64);
+    impl LoopPlant for Written {
+        fn rates(&self, _t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
+            let g = d / self.0.psi_c(d).sqrt();
+            [
+                self.1 * (self.0.psi_c(s[0]) - s[1]),
+                (s[0] - g * s[1].abs().sqrt().copysign(s[1]) - co) / self.1,
+            ]
+        }
+    }
+    let valve = Valve::default();
+    for d0 in [0.35, 0.45, 0.55, 0.7] {
+        let rest = rest_of_rates(&Written(Cubic::default(), 0.8), d0, &valve).unwrap();
+        // The rest solved independently: phi = g sqrt(psi_c(phi)) + co by bisection.
+        let c = Cubic::default();
+        let (g, co) = (d0 / c.psi_c(d0).sqrt(), valve.recycle_flow(0.0));
+        let (mut lo, mut hi) = (d0, 2.0);
+        for _ in 0..200 {
+            let m = 0.5 * (lo + hi);
+            if m - g * c.psi_c(m).max(0.0).sqrt() - co > 0.0 {
+                hi = m
+            } else {
+                lo = m
+            }
+        }
+        assert!(
+            (rest[0] - lo).abs() < 1e-12,
+            "d0 = {d0}: {rest:?} against {lo}"
+        );
+        assert!((rest[1] - c.psi_c(lo)).abs() < 1e-12, "d0 = {d0}");
+        // And the loop starts there, as the crate's coupled plant does.
+        let case = |plant| LoopConfig {
+            plant,
+            t_end: 1.0,
+            ..LoopConfig::paper(d0)
+        };
+        let mine = simulate_loop(
+            &case(Plant::Custom(UserPlant(Arc::new(Written(c, 0.8))))),
+            &AnyController::Off,
+        )
+        .unwrap();
+        let crate_s = simulate_loop(
+            &case(Plant::Coupled(CoupledPlant {
+                measure: Measurement::Duct,
+                ..Default::default()
+            })),
+            &AnyController::Off,
+        )
+        .unwrap();
+        let (a, b) = (
+            mine.sample_at(0.0).unwrap(),
+            crate_s.sample_at(0.0).unwrap(),
+        );
+        assert!((a.phi - b.phi).abs() < 1e-12 && (a.psi - b.psi).abs() < 1e-12);
+    }
+    // A plant whose rates have no zero says so, naming d0.
+    #[derive(Debug)]
+    struct Leaking;
+    impl LoopPlant for Leaking {
+        fn rates(&self, _t: f64, _s: [f64; 2], _d: f64, _co: f64) -> [f64; 2] {
+            [1.0, 0.0]
+        }
+    }
+    match Leaking.rest(0.5, &valve) {
+        Err(surge::SurgeError::InvalidParameter { name, .. }) => assert_eq!(name, "d0"),
         other => panic!("expected a named error, got {other:?}"),
     }
 }
