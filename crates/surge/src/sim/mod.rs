@@ -10,6 +10,7 @@ mod industrial_plant;
 mod initial_state;
 mod layout;
 mod linearize;
+mod loop_builder;
 mod loop_metrics;
 mod loop_sample;
 mod metrics;
@@ -39,6 +40,7 @@ pub use layout::LOOP_STATES;
 pub use linearize::{
     LoopClosure, OperatingPoint, SignalUnits, StateSpace, linearize_loop, linearize_stall_model,
 };
+pub use loop_builder::{ClosedLoop, LoopBuilder};
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use plants::MooreGreitzer3Plant;
 pub use stall_loop::{StallLoop, StallLoopResult, run_stall_loop, stall_loop_result};
