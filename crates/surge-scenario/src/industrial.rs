@@ -6,7 +6,8 @@ use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 use surge::control::{MarginConvention, SurgeLines};
-use surge::model::{CompressorTorque, Drive, Shaft, SpeedFamily};
+use surge::map::SpeedFamily;
+use surge::model::{CompressorTorque, Drive, Shaft};
 
 /// How the compressor loads the shaft.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]

@@ -373,8 +373,8 @@ impl Scenario {
             PlantKindKey::Paper => Plant::Paper,
             PlantKindKey::Coupled => Plant::Coupled(CoupledPlant {
                 characteristic: match &map {
-                    Some(mc) => surge::model::SpeedFamily::Map(mc.clone()),
-                    None => surge::model::SpeedFamily::Cubic(characteristic),
+                    Some(mc) => surge::map::SpeedFamily::Map(mc.clone()),
+                    None => surge::map::SpeedFamily::Cubic(characteristic),
                 },
                 b: m.b,
                 measure: self.plant.measure,
@@ -762,7 +762,7 @@ impl Scenario {
             // A map enters through its speed line's least-squares cubic (in Greitzer units), B
             // from the machine.
             Plant::Coupled(CoupledPlant {
-                characteristic: surge::model::SpeedFamily::Map(mc),
+                characteristic: surge::map::SpeedFamily::Map(mc),
                 b,
                 speed0,
                 ..

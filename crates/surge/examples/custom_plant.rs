@@ -6,9 +6,8 @@
 
 use std::sync::Arc;
 use surge::control::{AnyController, Disturbance, Mras};
-use surge::model::{
-    Characteristic, CompressorTorque, Cubic, Drive, FanLaw, Greitzer, Shaft, SpeedFamily,
-};
+use surge::map::SpeedFamily;
+use surge::model::{Characteristic, CompressorTorque, Cubic, Drive, FanLaw, Greitzer, Shaft};
 use surge::sim::{
     CoupledPlant, LoopConfig, LoopPlant, Measurement, Plant, UserPlant, simulate_loop,
 };

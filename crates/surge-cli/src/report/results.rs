@@ -458,7 +458,7 @@ impl Results {
             .collect::<Result<Vec<_>>>()?;
         let speeds: Vec<f64> = (0..=16).map(|i| 0.8 + 0.025 * i as f64).collect();
         let surge_vs_speed =
-            surge_point_vs_speed(&surge::model::SpeedFamily::Cubic(c), 0.8, &speeds)?;
+            surge_point_vs_speed(&surge::map::SpeedFamily::Cubic(c), 0.8, &speeds)?;
         let ramp = Disturbance::Ramp {
             to: 0.8,
             t_start: 5.0,

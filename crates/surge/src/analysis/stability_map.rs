@@ -129,12 +129,12 @@ pub fn surge_point_vs_b<C: Characteristic + Clone>(
 ///
 /// ```
 /// use surge::analysis::surge_point_vs_speed;
-/// use surge::model::SpeedFamily;
+/// use surge::map::SpeedFamily;
 /// let rows = surge_point_vs_speed(&SpeedFamily::default(), 0.8, &[1.0]).unwrap();
 /// assert!((rows[0].1.unwrap() - 0.43498).abs() < 1e-5);
 /// ```
 pub fn surge_point_vs_speed(
-    family: &crate::model::SpeedFamily,
+    family: &crate::map::SpeedFamily,
     b: f64,
     speeds: &[f64],
 ) -> Result<Vec<(f64, Option<f64>)>> {

@@ -32,7 +32,7 @@ const STATES: usize = TRIPS + 1;
 /// ```
 /// use std::sync::Arc;
 /// use surge::control::{AntiSurgePi, SurgeLines};
-/// use surge::model::SpeedFamily;
+/// use surge::map::SpeedFamily;
 /// let lines = SurgeLines::from_family(&SpeedFamily::default(), 0.8, 0.1).unwrap();
 /// let pi = AntiSurgePi::new(Arc::new(lines), 2.0, 1.0).unwrap();
 /// assert_eq!(pi.trip_step, 0.3);

@@ -3,7 +3,8 @@
 //! safety-on shift, and the deviation `DEV` of an operating point from the SCL.
 
 use crate::error::{Result, SurgeError, require_non_negative};
-use crate::model::{Characteristic, Greitzer, SpeedFamily};
+use crate::map::SpeedFamily;
+use crate::model::{Characteristic, Greitzer};
 
 /// How a flow margin is counted.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
@@ -42,7 +43,7 @@ impl MarginConvention {
 ///
 /// ```
 /// use surge::control::{MarginConvention, SurgeLines};
-/// use surge::model::SpeedFamily;
+/// use surge::map::SpeedFamily;
 /// let lines = SurgeLines::from_family(&SpeedFamily::default(), 0.8, 0.10).unwrap();
 /// // At design speed the SLL passes the model's surge point (0.43498, psi_c there).
 /// let (phi_s, psi_s) = lines.surge_point_near(1.0);

@@ -24,6 +24,8 @@ mod operating_point;
 mod pchip;
 mod read_csv;
 mod read_gasturb;
+mod speed_family;
+mod stall_model;
 mod units;
 mod write;
 
@@ -39,6 +41,7 @@ pub use operating_point::{OperatingPoint, PhysicalCycle, operating_point};
 pub use pchip::Pchip;
 pub use read_csv::read_csv_map;
 pub use read_gasturb::read_gasturb_map;
+pub use speed_family::{FamilyAt, SpeedFamily};
 pub use units::{FlowUnit, PressureQuantity};
 pub use write::{sample_cubic_map, write_csv_map, write_gasturb_map};
 

@@ -110,3 +110,13 @@ impl Characteristic for Cubic {
         (gain * self.psi_c0 - gain * psi) + (phi * phi) * (c2 + c3 * phi)
     }
 }
+
+/// The cubic at normalised speed `n` by the fan laws: `N² psi_c(phi/N)`, which for the cubic is
+/// the cubic with `psi_c0·N²`, `H·N²`, `W·N`.
+pub(crate) fn scaled_cubic(c: &Cubic, n: f64) -> Cubic {
+    Cubic {
+        psi_c0: c.psi_c0 * n * n,
+        h: c.h * n * n,
+        w: c.w * n,
+    }
+}

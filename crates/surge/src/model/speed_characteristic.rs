@@ -73,13 +73,3 @@ impl<C: Characteristic> SpeedCharacteristic for FanLaw<C> {
         2.0 * n * self.0.psi_c(phi / n) - phi * self.0.slope(phi / n)
     }
 }
-
-impl SpeedCharacteristic for crate::map::MapCharacteristic {
-    #[inline]
-    fn eval(&self, phi: f64, n: f64) -> (f64, f64) {
-        crate::map::MapCharacteristic::eval(self, phi, n)
-    }
-    fn flow_range(&self, n: f64) -> (f64, f64) {
-        self.at_speed(n).flow_range()
-    }
-}

@@ -5,7 +5,8 @@ use super::surge_detector::SurgeDetector;
 use crate::control::ReferenceModel;
 use crate::control::{Disturbance, Reference, UserActuator, UserSensor, Valve, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
-use crate::model::{Characteristic, Cubic, Shaft, SpeedFamily};
+use crate::map::SpeedFamily;
+use crate::model::{Characteristic, Cubic, Shaft};
 use crate::ode::Dopri5Options;
 
 /// The surge point of the paper's model (0.43498), computed once: the default surge line.

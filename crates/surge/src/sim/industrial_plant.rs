@@ -34,7 +34,7 @@ pub fn check_valve_flow(g: f64, dp: f64, laminar: f64) -> f64 {
 /// The process throttle's opening `g`: it passes the upstream flow `d` at the compressor's rise
 /// at `d` (speed `n`) against the process pressure `sink`.
 #[inline]
-fn throttle_opening(family: &crate::model::SpeedFamily, d: f64, n: f64, sink: f64) -> f64 {
+fn throttle_opening(family: &crate::map::SpeedFamily, d: f64, n: f64, sink: f64) -> f64 {
     d / (family.eval(d, n).0 - sink).max(1e-12).sqrt()
 }
 

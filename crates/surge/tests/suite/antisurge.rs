@@ -7,7 +7,8 @@ use surge::control::{
     AntiSurgePi, AnyController, Disturbance, MarginConvention, SurgeLines, Valve,
     ValveCharacteristic,
 };
-use surge::model::{CompressorTorque, Drive, Shaft, SpeedFamily};
+use surge::map::SpeedFamily;
+use surge::model::{CompressorTorque, Drive, Shaft};
 use surge::sim::{
     CoupledPlant, LoopConfig, Measurement, Plant, Solver, SurgeDetector, SurgeDetectorState,
     TripStudyOptions, simulate_loop, trip_study,

@@ -11,7 +11,8 @@
 use surge::analysis::surge_point_vs_speed;
 use surge::control::{Disturbance, Pid, Valve};
 use surge::machine::Machine;
-use surge::model::{Characteristic, Cubic, SpeedFamily};
+use surge::map::SpeedFamily;
+use surge::model::{Characteristic, Cubic};
 use surge::sim::{CoupledPlant, LoopConfig, Plant, simulate_loop};
 
 struct Si {

@@ -4,7 +4,8 @@
 
 use std::sync::Arc;
 use surge::control::{AnyController, Disturbance};
-use surge::model::{Characteristic, Cubic, FanLaw, SpeedCharacteristic, SpeedFamily};
+use surge::map::SpeedFamily;
+use surge::model::{Characteristic, Cubic, FanLaw, SpeedCharacteristic};
 use surge::sim::{CoupledPlant, LoopConfig, Measurement, Plant, simulate_loop};
 
 fn case(family: SpeedFamily, speed0: f64) -> LoopConfig {

@@ -1,15 +1,16 @@
 //! A characteristic that follows the rotor speed: the cubic by the fan laws, or a map through its
 //! speed lines.
 
-use super::{Characteristic, Cubic, SpeedCharacteristic};
-use crate::map::MapCharacteristic;
+use super::MapCharacteristic;
+use crate::model::{Characteristic, Cubic, SpeedCharacteristic, scaled_cubic};
 use std::sync::Arc;
 
 /// The compressor characteristic as a function of flow and normalised speed `N`,
 /// `psi_c(phi; N)`.
 ///
 /// ```
-/// use surge::model::{Characteristic, Cubic, SpeedFamily};
+/// use surge::map::SpeedFamily;
+/// use surge::model::{Characteristic, Cubic};
 /// let f = SpeedFamily::Cubic(Cubic::default());
 /// let (psi, slope) = f.eval(0.4, 0.8);
 /// assert!((psi - 0.64 * Cubic::default().psi_c(0.5)).abs() < 1e-15);
@@ -98,20 +99,11 @@ impl SpeedFamily {
     }
 }
 
-/// The cubic at normalised speed `n` by the fan laws: `N² psi_c(phi/N)`, which for the cubic is
-/// the cubic with `psi_c0·N²`, `H·N²`, `W·N`.
-pub(crate) fn scaled_cubic(c: &Cubic, n: f64) -> Cubic {
-    Cubic {
-        psi_c0: c.psi_c0 * n * n,
-        h: c.h * n * n,
-        w: c.w * n,
-    }
-}
-
 /// A family at one speed, as a [`Characteristic`] (for the analyses that take one).
 ///
 /// ```
-/// use surge::model::{Characteristic, Cubic, SpeedFamily};
+/// use surge::map::SpeedFamily;
+/// use surge::model::{Characteristic, Cubic};
 /// let f = SpeedFamily::Cubic(Cubic::default());
 /// let c = f.at(0.9);
 /// assert_eq!(c.psi_c(0.3), f.eval(0.3, 0.9).0);
@@ -142,5 +134,15 @@ impl SpeedFamily {
     /// The characteristic at speed `n`.
     pub fn at(&self, n: f64) -> FamilyAt<'_> {
         FamilyAt { family: self, n }
+    }
+}
+
+impl SpeedCharacteristic for MapCharacteristic {
+    #[inline]
+    fn eval(&self, phi: f64, n: f64) -> (f64, f64) {
+        MapCharacteristic::eval(self, phi, n)
+    }
+    fn flow_range(&self, n: f64) -> (f64, f64) {
+        self.at_speed(n).flow_range()
     }
 }
