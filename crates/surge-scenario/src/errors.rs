@@ -3,7 +3,8 @@
 
 use anyhow::anyhow;
 
-/// The 1-based line where `key` (dotted: `section.key`) is set in `src`, if found.
+/// The 1-based line where `key` (dotted: `section.key`) is set in `src`, or where the table
+/// `[key]` opens, if found.
 pub fn line_of(src: &str, dotted: &str) -> Option<usize> {
     let (section, key) = match dotted.rsplit_once('.') {
         Some((s, k)) => (s, k),
@@ -14,6 +15,9 @@ pub fn line_of(src: &str, dotted: &str) -> Option<usize> {
         let t = line.trim();
         if t.starts_with('[') {
             current = t.trim_matches(|c| c == '[' || c == ']').trim().to_string();
+            if current == dotted {
+                return Some(i + 1);
+            }
             continue;
         }
         if current == section {
@@ -55,6 +59,16 @@ impl std::fmt::Display for KeyError {
 }
 
 impl std::error::Error for KeyError {}
+
+/// An error about `key` with its whole message already written: a [`KeyError`] with the key's
+/// line in `src`.
+pub(crate) fn keyed(src: &str, key: &str, message: String) -> anyhow::Error {
+    anyhow::Error::new(KeyError {
+        key: key.to_string(),
+        line: line_of(src, key),
+        message,
+    })
+}
 
 pub(crate) fn key_error(src: &str, key: &str, value: f64, reason: &str) -> anyhow::Error {
     let line = line_of(src, key);
@@ -176,4 +190,41 @@ pub(crate) fn at_line(src: &str, key: &str) -> String {
     line_of(src, key)
         .map(|l| format!(" (line {l})"))
         .unwrap_or_default()
+}
+
+#[cfg(test)]
+mod key_error_tests {
+    use super::KeyError;
+
+    /// The key and line a refusal of `text` carries.
+    fn key_of(text: &str) -> (String, Option<usize>, String) {
+        let s = crate::Scenario::parse(text).unwrap();
+        let Err(err) = s.to_case(text) else {
+            panic!("taken: {text}")
+        };
+        let k = err
+            .chain()
+            .find_map(|c| c.downcast_ref::<KeyError>())
+            .unwrap_or_else(|| panic!("no key in: {err:#}"))
+            .clone();
+        (k.key, k.line, k.message)
+    }
+
+    #[test]
+    fn refusals_about_a_key_carry_the_key_and_its_line() {
+        let head = "[disturbance]\nkind = \"lag\"\ntarget = 0.35\n[controller]\nkind = \"pd\"\n";
+        for (tail, key, line) in [
+            ("[valve]\nrangeability = 30\n", "valve.rangeability", 7),
+            (
+                "[model]\nkind = \"mg3\"\n[plant]\nkind = \"coupled\"\nmeasure = \"duct\"\n[shaft]\ninertia = 50\n",
+                "shaft",
+                11,
+            ),
+            ("[model]\nl_c = 4\n", "model.l_c", 7),
+        ] {
+            let (k, l, message) = key_of(&format!("{head}{tail}"));
+            assert_eq!((k.as_str(), l), (key, Some(line)), "{message}");
+            assert!(message.contains(&format!("line {line}")), "{message}");
+        }
+    }
 }

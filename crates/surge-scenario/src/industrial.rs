@@ -2,6 +2,7 @@
 //! scenario (the rotor as a state with its drive and trip, the lines on the map, the detector).
 
 use super::{at_line, line_of, locate_error};
+use crate::errors::keyed;
 use anyhow::{Result, bail};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
@@ -77,39 +78,69 @@ impl ShaftSection {
             (Some(i), None, None, _) => i,
             (None, Some(j), Some(r), Some(m)) => {
                 if !(j > 0.0 && r > 0.0) {
-                    bail!(
-                        "shaft.inertia_kg_m2 and shaft.tip_radius{} must be positive",
-                        at_line(src, "shaft.inertia_kg_m2")
-                    );
+                    return Err(keyed(
+                        src,
+                        "shaft.inertia_kg_m2",
+                        format!(
+                            "shaft.inertia_kg_m2 and shaft.tip_radius{} must be positive",
+                            at_line(src, "shaft.inertia_kg_m2")
+                        ),
+                    ));
                 }
                 m.shaft_inertia(j, r)
             }
-            (None, Some(_), _, None) => bail!(
-                "shaft.inertia_kg_m2{} needs [machine] (the scales of torque and time)",
-                at_line(src, "shaft.inertia_kg_m2")
-            ),
-            (None, Some(_), None, _) => bail!(
-                "shaft.inertia_kg_m2{} needs shaft.tip_radius (omega_0 = U/r_tip)",
-                at_line(src, "shaft.inertia_kg_m2")
-            ),
+            (None, Some(_), _, None) => {
+                return Err(keyed(
+                    src,
+                    "shaft.inertia_kg_m2",
+                    format!(
+                        "shaft.inertia_kg_m2{} needs [machine] (the scales of torque and time)",
+                        at_line(src, "shaft.inertia_kg_m2")
+                    ),
+                ));
+            }
+            (None, Some(_), None, _) => {
+                return Err(keyed(
+                    src,
+                    "shaft.inertia_kg_m2",
+                    format!(
+                        "shaft.inertia_kg_m2{} needs shaft.tip_radius (omega_0 = U/r_tip)",
+                        at_line(src, "shaft.inertia_kg_m2")
+                    ),
+                ));
+            }
             (None, None, _, _) => bail!("[shaft] needs inertia (or inertia_kg_m2 with tip_radius)"),
-            _ => bail!(
-                "shaft.inertia{}: give either inertia or inertia_kg_m2 with tip_radius, not both",
-                at_line(src, "shaft.inertia")
-            ),
+            _ => {
+                return Err(keyed(
+                    src,
+                    "shaft.inertia",
+                    format!(
+                        "shaft.inertia{}: give either inertia or inertia_kg_m2 with tip_radius, not both",
+                        at_line(src, "shaft.inertia")
+                    ),
+                ));
+            }
         };
         let kind = self.torque.unwrap_or(TorqueKey::Head);
         if kind != TorqueKey::Head && self.efficiency.is_some() {
-            bail!(
-                "shaft.efficiency{} belongs to torque = \"head\"",
-                at_line(src, "shaft.efficiency")
-            );
+            return Err(keyed(
+                src,
+                "shaft.efficiency",
+                format!(
+                    "shaft.efficiency{} belongs to torque = \"head\"",
+                    at_line(src, "shaft.efficiency")
+                ),
+            ));
         }
         if kind != TorqueKey::Slip && self.sigma.is_some() {
-            bail!(
-                "shaft.sigma{} belongs to torque = \"slip\"",
-                at_line(src, "shaft.sigma")
-            );
+            return Err(keyed(
+                src,
+                "shaft.sigma",
+                format!(
+                    "shaft.sigma{} belongs to torque = \"slip\"",
+                    at_line(src, "shaft.sigma")
+                ),
+            ));
         }
         let torque = match kind {
             TorqueKey::Head => CompressorTorque::Head {
@@ -125,10 +156,14 @@ impl ShaftSection {
             (kp, ki) => Some((kp.unwrap_or(0.0), ki.unwrap_or(0.0))),
         };
         if self.recycle_open_delay.is_some() && self.trip_time.is_none() {
-            bail!(
-                "shaft.recycle_open_delay{} needs shaft.trip_time (it counts from the trip)",
-                at_line(src, "shaft.recycle_open_delay")
-            );
+            return Err(keyed(
+                src,
+                "shaft.recycle_open_delay",
+                format!(
+                    "shaft.recycle_open_delay{} needs shaft.trip_time (it counts from the trip)",
+                    at_line(src, "shaft.recycle_open_delay")
+                ),
+            ));
         }
         let shaft = Shaft {
             inertia,
@@ -190,10 +225,14 @@ impl AntisurgeSection {
             && self.safety_on_max == 0.0
             && self.safety_on_shift > 0.0
         {
-            bail!(
-                "antisurge.safety_on_max{} is 0: the safety-on shift would never move the line (set a maximum)",
-                at_line(src, "antisurge.safety_on_max")
-            );
+            return Err(keyed(
+                src,
+                "antisurge.safety_on_max",
+                format!(
+                    "antisurge.safety_on_max{} is 0: the safety-on shift would never move the line (set a maximum)",
+                    at_line(src, "antisurge.safety_on_max")
+                ),
+            ));
         }
         Ok(Arc::new(lines))
     }

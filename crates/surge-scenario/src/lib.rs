@@ -12,6 +12,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+use crate::errors::keyed;
 use anyhow::{Context, Result, anyhow, bail};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -109,11 +110,15 @@ fn profile(src: &str, section: &str, p: &ProfileSection) -> Result<Disturbance> 
             } else {
                 key
             };
-            bail!(
-                "{section}.{shown}{}: a {kind} profile does not use it (it takes {})",
-                at_line(src, &format!("{section}.{shown}")),
-                allowed.join(", ")
-            );
+            return Err(keyed(
+                src,
+                &format!("{section}.{shown}"),
+                format!(
+                    "{section}.{shown}{}: a {kind} profile does not use it (it takes {})",
+                    at_line(src, &format!("{section}.{shown}")),
+                    allowed.join(", ")
+                ),
+            ));
         }
     }
     Ok(match p.kind {
@@ -256,30 +261,48 @@ impl Scenario {
             None => None,
         };
         if machine.is_some() && self.has("model.B") {
-            bail!(
-                "model.B{}: B is set by [machine] (B = (U/2a) sqrt(V_p/(A_c L_c)))",
-                at_line(src, "model.B")
-            );
+            return Err(keyed(
+                src,
+                "model.B",
+                format!(
+                    "model.B{}: B is set by [machine] (B = (U/2a) sqrt(V_p/(A_c L_c)))",
+                    at_line(src, "model.B")
+                ),
+            ));
         }
         let map = match (&self.map, &machine) {
             (None, _) => None,
-            (Some(_), None) => bail!(
-                "[map]{} needs [machine]: B and the units of the loop come from the machine",
-                at_line(src, "map")
-            ),
+            (Some(_), None) => {
+                return Err(keyed(
+                    src,
+                    "map",
+                    format!(
+                        "[map]{} needs [machine]: B and the units of the loop come from the machine",
+                        at_line(src, "map")
+                    ),
+                ));
+            }
             (Some(ms), Some(mach)) => {
                 if self.plant.kind != PlantKindKey::Coupled {
-                    bail!(
-                        "[map]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
-                        at_line(src, "map")
-                    );
+                    return Err(keyed(
+                        src,
+                        "map",
+                        format!(
+                            "[map]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
+                            at_line(src, "map")
+                        ),
+                    ));
                 }
                 for k in ["model.psi_c0", "model.H", "model.W"] {
                     if self.has(k) {
-                        bail!(
-                            "{k}{}: the characteristic comes from [map]; remove the cubic's parameters",
-                            at_line(src, k)
-                        );
+                        return Err(keyed(
+                            src,
+                            k,
+                            format!(
+                                "{k}{}: the characteristic comes from [map]; remove the cubic's parameters",
+                                at_line(src, k)
+                            ),
+                        ));
                     }
                 }
                 Some(cached_map(ms, mach, src, base_dir)?)
@@ -339,10 +362,16 @@ impl Scenario {
         let coupled = self.plant.kind == PlantKindKey::Coupled;
         let shaft = match &self.shaft {
             Some(sh) if coupled => Some(sh.build(src, machine.as_ref())?),
-            Some(_) => bail!(
-                "[shaft]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
-                at_line(src, "shaft")
-            ),
+            Some(_) => {
+                return Err(keyed(
+                    src,
+                    "shaft",
+                    format!(
+                        "[shaft]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
+                        at_line(src, "shaft")
+                    ),
+                ));
+            }
             None => None,
         };
         if !coupled && self.plant.check_valve_laminar != 0.0 {
@@ -354,10 +383,16 @@ impl Scenario {
             ));
         }
         let network = match &self.network {
-            Some(_) if !coupled => bail!(
-                "[network]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
-                at_line(src, "network")
-            ),
+            Some(_) if !coupled => {
+                return Err(keyed(
+                    src,
+                    "network",
+                    format!(
+                        "[network]{} needs plant.kind = \"coupled\" (the paper's loop has no compressor)",
+                        at_line(src, "network")
+                    ),
+                ));
+            }
             Some(n) => Some(n.build(src, machine.as_ref())?),
             None => None,
         };
@@ -467,10 +502,14 @@ impl Scenario {
         if self.valve.rangeability.is_some()
             && self.valve.characteristic != ValveCharacteristic::EqualPercentage
         {
-            bail!(
-                "valve.rangeability{} belongs to characteristic = \"equal_percentage\"",
-                at_line(src, "valve.rangeability")
-            );
+            return Err(keyed(
+                src,
+                "valve.rangeability",
+                format!(
+                    "valve.rangeability{} belongs to characteristic = \"equal_percentage\"",
+                    at_line(src, "valve.rangeability")
+                ),
+            ));
         }
         config.validate().map_err(|e| locate_error(src, e))?;
         let c = &self.controller;
@@ -509,10 +548,14 @@ impl Scenario {
                     ": kind = \"custom\" takes name and params (its own parameters)",
                 )?;
                 let Some(name) = &c.name else {
-                    bail!(
-                        "controller.kind = \"custom\"{} needs controller.name (the name it is registered under)",
-                        at_line(src, "controller.kind")
-                    );
+                    return Err(keyed(
+                        src,
+                        "controller.kind",
+                        format!(
+                            "controller.kind = \"custom\"{} needs controller.name (the name it is registered under)",
+                            at_line(src, "controller.kind")
+                        ),
+                    ));
                 };
                 let params = c.params.clone().unwrap_or_default();
                 let k = controllers::build(name, &params).map_err(|e| {
@@ -530,16 +573,24 @@ impl Scenario {
                     ": kind = \"antisurge_pi\" is a PI on DEV (kp, ki, closed_bias, trip_step, trip_rate, trip_decay)",
                 )?;
                 let Some(lines) = lines.clone() else {
-                    bail!(
-                        "controller.kind = \"antisurge_pi\"{} needs plant.kind = \"coupled\" (it works on the compressor's map)",
-                        at_line(src, "controller.kind")
-                    );
+                    return Err(keyed(
+                        src,
+                        "controller.kind",
+                        format!(
+                            "controller.kind = \"antisurge_pi\"{} needs plant.kind = \"coupled\" (it works on the compressor's map)",
+                            at_line(src, "controller.kind")
+                        ),
+                    ));
                 };
                 if !(config.sample_time > 0.0) {
-                    bail!(
-                        "controller.kind = \"antisurge_pi\"{} is a scanned controller: set run.sample_time (e.g. 0.1)",
-                        at_line(src, "controller.kind")
-                    );
+                    return Err(keyed(
+                        src,
+                        "controller.kind",
+                        format!(
+                            "controller.kind = \"antisurge_pi\"{} is a scanned controller: set run.sample_time (e.g. 0.1)",
+                            at_line(src, "controller.kind")
+                        ),
+                    ));
                 }
                 let k = AntiSurgePi {
                     lines,
@@ -673,10 +724,16 @@ impl Scenario {
                     .unwrap_or_default()
                     .build(src, &p.characteristic, p.b)?,
             )),
-            Plant::Paper if self.antisurge.is_some() => bail!(
-                "[antisurge]{} needs plant.kind = \"coupled\" (the lines are on the compressor's map)",
-                at_line(src, "antisurge")
-            ),
+            Plant::Paper if self.antisurge.is_some() => {
+                return Err(keyed(
+                    src,
+                    "antisurge",
+                    format!(
+                        "[antisurge]{} needs plant.kind = \"coupled\" (the lines are on the compressor's map)",
+                        at_line(src, "antisurge")
+                    ),
+                ));
+            }
             _ => Ok(None),
         }
     }
@@ -697,19 +754,27 @@ impl Scenario {
                 ("ccv", m.ccv.is_some()),
             ] {
                 if given {
-                    bail!(
-                        "model.{k}{}: belongs to the 3-state model (model.kind = \"mg3\")",
-                        at_line(src, &format!("model.{k}"))
-                    );
+                    return Err(keyed(
+                        src,
+                        &format!("model.{k}"),
+                        format!(
+                            "model.{k}{}: belongs to the 3-state model (model.kind = \"mg3\")",
+                            at_line(src, &format!("model.{k}"))
+                        ),
+                    ));
                 }
             }
             return Ok(None);
         }
         let refuse = |what: &str, key: &str| -> Result<()> {
-            bail!(
-                "{key}{}: the 3-state plant does not support {what}",
-                at_line(src, key)
-            )
+            return Err(keyed(
+                src,
+                key,
+                format!(
+                    "{key}{}: the 3-state plant does not support {what}",
+                    at_line(src, key)
+                ),
+            ));
         };
         if self.plant.kind != PlantKindKey::Coupled {
             refuse(

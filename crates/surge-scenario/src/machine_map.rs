@@ -1,7 +1,8 @@
 //! `[machine]` and `[map]`: a real machine's geometry and its compressor map in a scenario.
 
 use super::{at_line, locate_error};
-use anyhow::{Result, anyhow, bail};
+use crate::errors::keyed;
+use anyhow::{Result, anyhow};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -78,17 +79,27 @@ impl MachineSection {
             (Some(u), None, None) => u,
             (None, Some(rpm), Some(d)) => {
                 if !(rpm > 0.0 && d > 0.0) {
-                    bail!(
-                        "machine.rpm and machine.tip_diameter must be positive{}",
-                        at_line(src, "machine.rpm")
-                    );
+                    return Err(keyed(
+                        src,
+                        "machine.rpm",
+                        format!(
+                            "machine.rpm and machine.tip_diameter must be positive{}",
+                            at_line(src, "machine.rpm")
+                        ),
+                    ));
                 }
                 tip_speed_from_rpm(rpm, d)
             }
-            _ => bail!(
-                "[machine] needs tip_speed, or rpm and tip_diameter (not both){}",
-                at_line(src, "machine")
-            ),
+            _ => {
+                return Err(keyed(
+                    src,
+                    "machine",
+                    format!(
+                        "[machine] needs tip_speed, or rpm and tip_diameter (not both){}",
+                        at_line(src, "machine")
+                    ),
+                ));
+            }
         };
         let mut b = Machine::builder(u, self.plenum_volume, self.duct_area, self.duct_length);
         if let Some(a) = self.sound_speed {
@@ -118,10 +129,14 @@ impl MapSection {
             (Some(f), None) => {
                 if self.flow_unit.is_some() || self.pressure.is_some() || self.surge_line.is_some()
                 {
-                    bail!(
-                        "map.flow_unit, map.pressure and map.surge_line are for an inline map; the file {f} has its own{}",
-                        at_line(src, "map.file")
-                    );
+                    return Err(keyed(
+                        src,
+                        "map.file",
+                        format!(
+                            "map.flow_unit, map.pressure and map.surge_line are for an inline map; the file {f} has its own{}",
+                            at_line(src, "map.file")
+                        ),
+                    ));
                 }
                 Ok(read_map_file(&base_dir.join(f))?)
             }
@@ -162,10 +177,16 @@ impl MapSection {
                     surge,
                 )?)
             }
-            _ => bail!(
-                "[map] needs either file = \"...\" or [[map.line]] tables, not both{}",
-                at_line(src, "map")
-            ),
+            _ => {
+                return Err(keyed(
+                    src,
+                    "map",
+                    format!(
+                        "[map] needs either file = \"...\" or [[map.line]] tables, not both{}",
+                        at_line(src, "map")
+                    ),
+                ));
+            }
         }
     }
 }

@@ -16,7 +16,8 @@
 //! capacities and loss coefficients are in the model's units, as `valve.capacity` is.
 
 use super::at_line;
-use anyhow::{Result, bail};
+use crate::errors::keyed;
+use anyhow::Result;
 use schemars::JsonSchema;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -135,21 +136,37 @@ impl NetworkSection {
                 },
                 (None, Some(psi)) => {
                     if v.process.is_some() {
-                        bail!(
-                            "{key}.process{}: a boundary (a fixed pressure) has no compression",
-                            at_line(src, &format!("{key}.process"))
-                        );
+                        return Err(keyed(
+                            src,
+                            &format!("{key}.process"),
+                            format!(
+                                "{key}.process{}: a boundary (a fixed pressure) has no compression",
+                                at_line(src, &format!("{key}.process"))
+                            ),
+                        ));
                     }
                     NodeKind::Boundary { psi }
                 }
-                (Some(_), Some(_)) => bail!(
-                    "{key}{}: give volume (a gas volume) or pressure (a boundary), not both",
-                    at_line(src, &key)
-                ),
-                (None, None) => bail!(
-                    "{key}{}: give volume (a gas volume) or pressure (a boundary at a fixed pressure)",
-                    at_line(src, &key)
-                ),
+                (Some(_), Some(_)) => {
+                    return Err(keyed(
+                        src,
+                        &key,
+                        format!(
+                            "{key}{}: give volume (a gas volume) or pressure (a boundary), not both",
+                            at_line(src, &key)
+                        ),
+                    ));
+                }
+                (None, None) => {
+                    return Err(keyed(
+                        src,
+                        &key,
+                        format!(
+                            "{key}{}: give volume (a gas volume) or pressure (a boundary at a fixed pressure)",
+                            at_line(src, &key)
+                        ),
+                    ));
+                }
             };
             nodes.push(Node {
                 name: name.clone(),
@@ -159,15 +176,21 @@ impl NetworkSection {
         let index = |key: &str, name: &str| -> Result<usize> {
             match names.iter().position(|n| n.as_str() == name) {
                 Some(i) => Ok(i),
-                None => bail!(
-                    "{key} = \"{name}\"{}: no such volume in network.volumes (known: {})",
-                    at_line(src, key),
-                    names
-                        .iter()
-                        .map(|s| s.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                ),
+                None => {
+                    return Err(keyed(
+                        src,
+                        key,
+                        format!(
+                            "{key} = \"{name}\"{}: no such volume in network.volumes (known: {})",
+                            at_line(src, key),
+                            names
+                                .iter()
+                                .map(|s| s.as_str())
+                                .collect::<Vec<_>>()
+                                .join(", ")
+                        ),
+                    ));
+                }
             }
         };
         let mut links = vec![];
@@ -183,27 +206,37 @@ impl NetworkSection {
             };
             for (k, given) in l.given() {
                 if given && !allowed.contains(&k) {
-                    bail!(
-                        "{key}.{k}{}: does not apply to a {} link{}",
-                        at_line(src, &format!("{key}.{k}")),
-                        serde_json::to_value(l.kind)
-                            .ok()
-                            .and_then(|v| v.as_str().map(str::to_owned))
-                            .unwrap_or_default(),
-                        match l.kind {
-                            LinkKindKey::Recycle =>
-                                " (the recycle valve is the case's [valve])".to_string(),
-                            LinkKindKey::Throttle =>
-                                " (the throttle passes the upstream flow, [disturbance])".into(),
-                            _ => String::new(),
-                        }
-                    );
+                    return Err(keyed(
+                        src,
+                        &format!("{key}.{k}"),
+                        format!(
+                            "{key}.{k}{}: does not apply to a {} link{}",
+                            at_line(src, &format!("{key}.{k}")),
+                            serde_json::to_value(l.kind)
+                                .ok()
+                                .and_then(|v| v.as_str().map(str::to_owned))
+                                .unwrap_or_default(),
+                            match l.kind {
+                                LinkKindKey::Recycle =>
+                                    " (the recycle valve is the case's [valve])".to_string(),
+                                LinkKindKey::Throttle =>
+                                    " (the throttle passes the upstream flow, [disturbance])".into(),
+                                _ => String::new(),
+                            }
+                        ),
+                    ));
                 }
             }
             let need = |k: &str, v: Option<f64>| -> Result<f64> {
                 match v {
                     Some(v) => Ok(v),
-                    None => bail!("{key}.{k}: a {k} is needed{}", at_line(src, &key)),
+                    None => {
+                        return Err(keyed(
+                            src,
+                            &key,
+                            format!("{key}.{k}: a {k} is needed{}", at_line(src, &key)),
+                        ));
+                    }
                 }
             };
             let kind = match l.kind {
@@ -226,27 +259,47 @@ impl NetworkSection {
                         (Some(i), None, None) => i,
                         (None, Some(len), Some(area)) => {
                             let Some(m) = machine else {
-                                bail!(
-                                    "{key}.length_m{}: a duct's length and area in SI need [machine] (its duct L_c/A_c is the unit); or give inertance",
-                                    at_line(src, &format!("{key}.length_m"))
-                                );
+                                return Err(keyed(
+                                    src,
+                                    &format!("{key}.length_m"),
+                                    format!(
+                                        "{key}.length_m{}: a duct's length and area in SI need [machine] (its duct L_c/A_c is the unit); or give inertance",
+                                        at_line(src, &format!("{key}.length_m"))
+                                    ),
+                                ));
                             };
                             if !(area > 0.0) {
-                                bail!(
-                                    "{key}.area_m2 = {area}{}: must be positive",
-                                    at_line(src, &format!("{key}.area_m2"))
-                                );
+                                return Err(keyed(
+                                    src,
+                                    &format!("{key}.area_m2"),
+                                    format!(
+                                        "{key}.area_m2 = {area}{}: must be positive",
+                                        at_line(src, &format!("{key}.area_m2"))
+                                    ),
+                                ));
                             }
                             (len / area) / (m.duct_length / m.duct_area)
                         }
-                        (None, None, None) => bail!(
-                            "{key}{}: a duct needs inertance, or length_m and area_m2",
-                            at_line(src, &key)
-                        ),
-                        _ => bail!(
-                            "{key}{}: give inertance, or length_m and area_m2 (both), not a mix",
-                            at_line(src, &key)
-                        ),
+                        (None, None, None) => {
+                            return Err(keyed(
+                                src,
+                                &key,
+                                format!(
+                                    "{key}{}: a duct needs inertance, or length_m and area_m2",
+                                    at_line(src, &key)
+                                ),
+                            ));
+                        }
+                        _ => {
+                            return Err(keyed(
+                                src,
+                                &key,
+                                format!(
+                                    "{key}{}: give inertance, or length_m and area_m2 (both), not a mix",
+                                    at_line(src, &key)
+                                ),
+                            ));
+                        }
                     };
                     LinkKind::Duct {
                         inertance,

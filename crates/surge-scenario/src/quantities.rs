@@ -8,7 +8,8 @@
 //! inertias need the tip radius (`shaft.tip_radius`, or half `machine.tip_diameter`).
 
 use super::{MachineSection, at_line};
-use anyhow::{Result, anyhow, bail};
+use crate::errors::keyed;
+use anyhow::{Result, anyhow};
 use surge::machine::Machine;
 
 /// What a key measures.
@@ -304,14 +305,20 @@ pub fn convert_si(value: &mut toml::Value, src: &str) -> Result<Vec<String>> {
             .clone()
             .try_into()
             .map_err(|e| anyhow!("[machine]: {e}"))?,
-        None => bail!(
-            "{} = {}{}: a value with a unit needs [machine] (its geometry sets the model's units); without one, give the number in model units",
-            found[0],
-            lookup(value, &found[0])
-                .map(|v| v.to_string())
-                .unwrap_or_default(),
-            at_line(src, &found[0])
-        ),
+        None => {
+            return Err(keyed(
+                src,
+                &found[0],
+                format!(
+                    "{} = {}{}: a value with a unit needs [machine] (its geometry sets the model's units); without one, give the number in model units",
+                    found[0],
+                    lookup(value, &found[0])
+                        .map(|v| v.to_string())
+                        .unwrap_or_default(),
+                    at_line(src, &found[0])
+                ),
+            ));
+        }
     };
     let machine = section.build(src)?;
     let tip_radius = lookup(value, "shaft.tip_radius")

@@ -2,6 +2,7 @@
 //! Schema is generated from), with their defaults.
 
 use super::*;
+use crate::errors::keyed;
 
 /// A whole case.
 #[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
@@ -377,10 +378,16 @@ impl ControllerSection {
             .iter()
             .find(|(k, g)| *g && !allowed.contains(k))
         {
-            Some((k, _)) => bail!(
-                "controller.{k}{}{why}",
-                at_line(src, &format!("controller.{k}"))
-            ),
+            Some((k, _)) => {
+                return Err(keyed(
+                    src,
+                    &format!("controller.{k}"),
+                    format!(
+                        "controller.{k}{}{why}",
+                        at_line(src, &format!("controller.{k}"))
+                    ),
+                ));
+            }
             None => Ok(()),
         }
     }
