@@ -724,16 +724,14 @@ impl Scenario {
                     .unwrap_or_default()
                     .build(src, &p.characteristic, p.b)?,
             )),
-            Plant::Paper if self.antisurge.is_some() => {
-                return Err(keyed(
-                    src,
-                    "antisurge",
-                    format!(
-                        "[antisurge]{} needs plant.kind = \"coupled\" (the lines are on the compressor's map)",
-                        at_line(src, "antisurge")
-                    ),
-                ));
-            }
+            Plant::Paper if self.antisurge.is_some() => Err(keyed(
+                src,
+                "antisurge",
+                format!(
+                    "[antisurge]{} needs plant.kind = \"coupled\" (the lines are on the compressor's map)",
+                    at_line(src, "antisurge")
+                ),
+            )),
             _ => Ok(None),
         }
     }
@@ -767,14 +765,14 @@ impl Scenario {
             return Ok(None);
         }
         let refuse = |what: &str, key: &str| -> Result<()> {
-            return Err(keyed(
+            Err(keyed(
                 src,
                 key,
                 format!(
                     "{key}{}: the 3-state plant does not support {what}",
                     at_line(src, key)
                 ),
-            ));
+            ))
         };
         if self.plant.kind != PlantKindKey::Coupled {
             refuse(

@@ -177,16 +177,14 @@ impl MapSection {
                     surge,
                 )?)
             }
-            _ => {
-                return Err(keyed(
-                    src,
-                    "map",
-                    format!(
-                        "[map] needs either file = \"...\" or [[map.line]] tables, not both{}",
-                        at_line(src, "map")
-                    ),
-                ));
-            }
+            _ => Err(keyed(
+                src,
+                "map",
+                format!(
+                    "[map] needs either file = \"...\" or [[map.line]] tables, not both{}",
+                    at_line(src, "map")
+                ),
+            )),
         }
     }
 }

@@ -176,21 +176,19 @@ impl NetworkSection {
         let index = |key: &str, name: &str| -> Result<usize> {
             match names.iter().position(|n| n.as_str() == name) {
                 Some(i) => Ok(i),
-                None => {
-                    return Err(keyed(
-                        src,
-                        key,
-                        format!(
-                            "{key} = \"{name}\"{}: no such volume in network.volumes (known: {})",
-                            at_line(src, key),
-                            names
-                                .iter()
-                                .map(|s| s.as_str())
-                                .collect::<Vec<_>>()
-                                .join(", ")
-                        ),
-                    ));
-                }
+                None => Err(keyed(
+                    src,
+                    key,
+                    format!(
+                        "{key} = \"{name}\"{}: no such volume in network.volumes (known: {})",
+                        at_line(src, key),
+                        names
+                            .iter()
+                            .map(|s| s.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )),
             }
         };
         let mut links = vec![];
@@ -230,13 +228,11 @@ impl NetworkSection {
             let need = |k: &str, v: Option<f64>| -> Result<f64> {
                 match v {
                     Some(v) => Ok(v),
-                    None => {
-                        return Err(keyed(
-                            src,
-                            &key,
-                            format!("{key}.{k}: a {k} is needed{}", at_line(src, &key)),
-                        ));
-                    }
+                    None => Err(keyed(
+                        src,
+                        &key,
+                        format!("{key}.{k}: a {k} is needed{}", at_line(src, &key)),
+                    )),
                 }
             };
             let kind = match l.kind {

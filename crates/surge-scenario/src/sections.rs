@@ -378,16 +378,14 @@ impl ControllerSection {
             .iter()
             .find(|(k, g)| *g && !allowed.contains(k))
         {
-            Some((k, _)) => {
-                return Err(keyed(
-                    src,
-                    &format!("controller.{k}"),
-                    format!(
-                        "controller.{k}{}{why}",
-                        at_line(src, &format!("controller.{k}"))
-                    ),
-                ));
-            }
+            Some((k, _)) => Err(keyed(
+                src,
+                &format!("controller.{k}"),
+                format!(
+                    "controller.{k}{}{why}",
+                    at_line(src, &format!("controller.{k}"))
+                ),
+            )),
             None => Ok(()),
         }
     }
