@@ -82,6 +82,52 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
     ))
 }
 
+/// Run the loop `cfg` with `controller`, keeping every step as [`simulate_loop`] does, and tell
+/// each observer every accepted step as it is taken (and the response at the end): see
+/// [`StepObserver`](super::StepObserver). The response is [`simulate_loop`]'s, bit for bit.
+pub fn simulate_loop_observed<K: Controller + Clone + 'static>(
+    cfg: &LoopConfig,
+    controller: &K,
+    observers: &mut [&mut dyn super::StepObserver],
+) -> Result<LoopResponse> {
+    let mut segments: Vec<LoopSegment> = Vec::new();
+    let mut sink = |ls: &LoopSegment, td0: f64| -> Result<()> {
+        check_stored(segments.len() + 1, ls.seg.t1)?;
+        let end = sample_at(cfg, controller, ls, ls.seg.t1, td0);
+        for o in observers.iter_mut() {
+            o.step(ls, &end)?;
+        }
+        segments.push(*ls);
+        Ok(())
+    };
+    let raw = run_at_width(cfg, controller, Keep::Sink(&mut sink))?;
+    let td0 = raw.td0;
+    let mode_at = |ls: &LoopSegment, t: f64| sample_at(cfg, controller, ls, t, td0);
+    let last_seg = segments.last().ok_or(SurgeError::InvalidData {
+        name: "run".into(),
+        reason: "no steps taken".into(),
+    })?;
+    let last = mode_at(last_seg, last_seg.seg.t1);
+    let measured = compute_metrics(
+        cfg,
+        &segments,
+        &|ls, t| mode_at(ls, t),
+        last_seg.seg.y1[ISE],
+    )?;
+    let run = response(
+        cfg,
+        controller,
+        RawRun { segments, ..raw },
+        measured,
+        last,
+        true,
+    );
+    for o in observers.iter_mut() {
+        o.done(&run)?;
+    }
+    Ok(run)
+}
+
 /// A run's response from its raw run, metrics and last sample; the surge detector's events
 /// count as surge too (one verdict).
 fn response<K: Controller + Clone + 'static>(

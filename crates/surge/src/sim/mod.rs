@@ -18,6 +18,7 @@ mod monitors;
 mod plants;
 mod scans;
 mod stall_loop;
+mod step_observer;
 mod step_response;
 mod surge_detector;
 mod system;
@@ -32,7 +33,7 @@ pub use config::{
 };
 pub use driver::{
     MAX_STORED_STEPS, STREAM_AFTER, SampleObserver, simulate_loop, simulate_loop_final,
-    simulate_loop_measured, simulate_loop_streamed,
+    simulate_loop_measured, simulate_loop_observed, simulate_loop_streamed,
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use industrial_plant::check_valve_flow;
@@ -44,6 +45,7 @@ pub use loop_builder::{ClosedLoop, LoopBuilder};
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use plants::MooreGreitzer3Plant;
 pub use stall_loop::{StallLoop, StallLoopResult, run_stall_loop, stall_loop_result};
+pub use step_observer::StepObserver;
 pub use step_response::StepResponse;
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};
 pub use system::FaultState;

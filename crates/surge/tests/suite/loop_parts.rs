@@ -1,6 +1,7 @@
 //! A sensor and a valve actuator of your own in the loop, through the `Sensor` and `Actuator`
 //! traits: the identity parts change nothing, a biased transmitter moves the true flow to where
-//! the algebra says, and a sticky valve holds still inside its deadband.
+//! the algebra says, and a sticky valve holds still inside its deadband. An observer of your own
+//! watching a run step by step.
 
 use std::sync::Arc;
 use surge::SurgeError;
@@ -194,4 +195,35 @@ proptest::proptest! {
         let want = (0.55 - offset) / gain;
         proptest::prop_assert!((run.metrics.final_y - want).abs() < 1e-5, "{} vs {want}", run.metrics.final_y);
     }
+}
+
+#[test]
+fn a_step_observer_sees_every_step_in_order_and_can_stop_the_run() {
+    use surge::sim::{LoopSample, LoopSegment, StepObserver, simulate_loop_observed};
+    /// Stops the run at t = 5 with an error of its own; checks the steps join up.
+    struct StopAt5 {
+        t: f64,
+        steps: usize,
+    }
+    impl StepObserver for StopAt5 {
+        fn step(&mut self, seg: &LoopSegment, end: &LoopSample) -> surge::Result<()> {
+            assert_eq!(seg.seg.t0, self.t, "steps out of order");
+            assert_eq!(end.t, seg.seg.t1);
+            self.t = seg.seg.t1;
+            self.steps += 1;
+            if self.t > 5.0 {
+                return Err(surge::SurgeError::InvalidData {
+                    name: "observer".into(),
+                    reason: "stopped at t = 5".into(),
+                });
+            }
+            Ok(())
+        }
+    }
+    let cfg = surge::sim::LoopConfig::paper(0.35);
+    let mut stop = StopAt5 { t: 0.0, steps: 0 };
+    let err = simulate_loop_observed(&cfg, &surge::control::Pid::paper_pd(), &mut [&mut stop])
+        .unwrap_err();
+    assert!(err.to_string().contains("stopped at t = 5"), "{err}");
+    assert!(stop.t > 5.0 && stop.t < 30.0 && stop.steps > 1);
 }
