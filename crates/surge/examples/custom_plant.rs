@@ -9,7 +9,7 @@ use surge::control::{AnyController, Disturbance, Mras};
 use surge::map::SpeedFamily;
 use surge::model::{Characteristic, CompressorTorque, Cubic, Drive, FanLaw, Greitzer, Shaft};
 use surge::sim::{
-    CoupledPlant, LoopConfig, LoopPlant, Measurement, Plant, UserPlant, simulate_loop,
+    CoupledPlant, LoopBuilder, LoopConfig, LoopPlant, Measurement, Plant, simulate_loop,
 };
 
 /// A parabolic characteristic peaking at `phi = 0.5`: `psi_c = 0.35 + 0.36 (1 − 4 (phi − 0.5)²)`.
@@ -70,24 +70,19 @@ fn main() -> surge::Result<()> {
         assert_eq!(run.metrics.surge_detected, surges);
     }
 
-    // 2. A whole plant of your own, against the crate's coupled plant (same equations).
-    let built_in = LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
-            measure: Measurement::Duct,
-            ..Default::default()
-        }),
-        ..LoopConfig::paper(0.35)
+    // 2. A whole plant of your own, against the crate's coupled plant (same equations), each
+    //    put in the loop by the builder (the paper's other parts, checked once).
+    let duct = CoupledPlant {
+        measure: Measurement::Duct,
+        ..Default::default()
     };
-    let mine = LoopConfig {
-        plant: Plant::Custom(UserPlant(Arc::new(MyGreitzer {
-            c: Cubic::default(),
-            b: 0.8,
-        }))),
-        ..LoopConfig::paper(0.35)
-    };
+    let mine = Plant::custom(MyGreitzer {
+        c: Cubic::default(),
+        b: 0.8,
+    });
     let mras = Mras::new(1.0)?;
-    let a = simulate_loop(&built_in, &mras)?;
-    let b = simulate_loop(&mine, &mras)?;
+    let run = |plant: Plant| LoopBuilder::new(plant).controller(mras).build()?.simulate();
+    let (a, b) = (run(duct.into())?, run(mine)?);
     let diff = (a.last.phi - b.last.phi)
         .abs()
         .max((a.last.psi - b.last.psi).abs())
@@ -117,28 +112,24 @@ fn main() -> surge::Result<()> {
             recycle_open_delay: None,
         },
     };
-    let case = |plant: Plant| LoopConfig {
-        plant,
-        disturbance: Disturbance::Lag {
-            target: d0,
-            tau: 1.0,
-        },
-        d0: Some(d0),
-        t_end: 60.0,
-        ..LoopConfig::default()
+    let run = |plant: Plant| {
+        LoopBuilder::new(plant)
+            .disturbance(Disturbance::Lag {
+                target: d0,
+                tau: 1.0,
+            })
+            .with(|c| c.d0 = Some(d0))
+            .t_end(60.0)
+            .build()?
+            .simulate()
     };
-    let a = simulate_loop(
-        &case(Plant::Coupled(CoupledPlant {
-            measure: Measurement::Duct,
-            shaft: Some(shaft),
-            ..Default::default()
-        })),
-        &AnyController::Off,
-    )?;
-    let b = simulate_loop(
-        &case(Plant::Custom(UserPlant(Arc::new(mine)))),
-        &AnyController::Off,
-    )?;
+    let a = run(CoupledPlant {
+        measure: Measurement::Duct,
+        shaft: Some(shaft),
+        ..Default::default()
+    }
+    .into())?;
+    let b = run(Plant::custom(mine))?;
     let mut worst: f64 = 0.0;
     for k in 0..=60 {
         let t = k as f64;
