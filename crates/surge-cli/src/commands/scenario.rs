@@ -89,6 +89,58 @@ fn speed_figure(
     )
 }
 
+/// A run's plant states of its own against time (the 3-state model's stall amplitude `J`), one
+/// line each; `None` for a plant without them.
+fn plant_states_figure(
+    title: &str,
+    run: &LoopResponse,
+    samples: &[surge::sim::LoopSample],
+    u: crate::units::Shown<'_>,
+) -> Result<Option<Figure>> {
+    use crate::plot::{PURPLE, RED};
+    let states: Vec<Vec<(String, f64)>> = samples
+        .iter()
+        .map(|s| run.plant_states_at(s.t))
+        .collect::<surge::Result<_>>()?;
+    let Some(names) = states.first().filter(|v| !v.is_empty()) else {
+        return Ok(None);
+    };
+    let label = names
+        .iter()
+        .map(|(n, _)| n.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
+    let mut fig = Figure::new(
+        "plant",
+        &format!("{title} ({label})"),
+        u.time_axis(),
+        "plant state (model units)",
+    );
+    for (i, (name, _)) in names.iter().enumerate() {
+        let colour = [BLUE, RED, PURPLE][i % 3];
+        let line = name_of_state(name);
+        fig = fig.add(
+            &line,
+            samples
+                .iter()
+                .zip(&states)
+                .map(|(s, v)| (u.t(s.t), v[i].1))
+                .collect(),
+            colour,
+            Kind::Solid,
+        );
+    }
+    Ok(Some(fig))
+}
+
+/// A plant state's legend entry.
+fn name_of_state(name: &str) -> String {
+    match name {
+        "J" => "stall amplitude J".to_string(),
+        other => other.to_string(),
+    }
+}
+
 /// A network run's two figures: each volume's pressure and each link's flow against time (bar
 /// and kg/s with a machine).
 fn network_figures(
@@ -268,6 +320,12 @@ fn execute_named(
         eprintln!("wrote {}", path.display());
         if let Some(f) = speed_figure(&name, &samples, crate::units::Shown::of(&case)) {
             let p = beside(path, "speed");
+            crate::plot::write_figure(&f, &p)?;
+            eprintln!("wrote {}", p.display());
+        }
+        if let Some(f) = plant_states_figure(&name, &run, &samples, crate::units::Shown::of(&case))?
+        {
+            let p = beside(path, "plant");
             crate::plot::write_figure(&f, &p)?;
             eprintln!("wrote {}", p.display());
         }

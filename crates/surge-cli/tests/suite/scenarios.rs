@@ -486,14 +486,23 @@ fn the_3_state_model_runs_in_the_one_loop_with_a_transmitter_a_trajectory_and_a_
     let case = d.join("mg3_sensor.toml");
     std::fs::write(&case, format!("{body}[sensor]\ngain = 1.02\n")).unwrap();
     let csv = d.join("run.csv");
+    let plot = d.join("run.svg");
     let (code, out, err) = surge(&[
         "run",
         case.to_str().unwrap(),
         "--json",
         "--csv",
         csv.to_str().unwrap(),
+        "--plot",
+        plot.to_str().unwrap(),
     ]);
     assert_eq!(code, 0, "{err}");
+    // The flows, and the stall amplitude beside them.
+    let plant = std::fs::read_to_string(d.join("run-plant.svg")).unwrap();
+    assert!(
+        plant.contains("stall amplitude J"),
+        "no J in the plant figure"
+    );
     let v: serde_json::Value = serde_json::from_str(&out).unwrap();
     let m = &v["metrics"];
     assert_eq!(m["end_state"], "stable", "{m}");
