@@ -673,12 +673,7 @@ impl Scenario {
             // point (phi is the same number in both psi conventions).
             config.plant = Plant::Custom(surge::sim::UserPlant(std::sync::Arc::new(*p)));
             if self.run.surge_line.is_none() {
-                config.surge_line = p
-                    .model
-                    .two_state()
-                    .and_then(|m| surge::analysis::surge_point(&m))
-                    .map(|sp| sp.phi)
-                    .map_err(|e| locate_error(src, e))?;
+                config.surge_line = p.surge_line();
             }
             config.validate().map_err(|e| locate_error(src, e))?;
         }
@@ -797,19 +792,9 @@ impl Scenario {
             ),
             (self.network.is_some(), "a network (one plenum)", "network"),
             (
-                self.antisurge.is_some(),
-                "the anti-surge layer's lines (no map lines on the cubic)",
-                "antisurge",
-            ),
-            (
                 self.plant.back_pressure != 0.0,
                 "a back pressure",
                 "plant.back_pressure",
-            ),
-            (
-                self.controller.kind == ControllerKey::AntisurgePi,
-                "the anti-surge controller (its lines are on a map)",
-                "controller.kind",
             ),
         ] {
             if given {

@@ -47,9 +47,9 @@ pub fn add_antisurge_metrics(
 }
 
 /// The 3-state plant's verdict (`model.kind = "mg3"`), merged into the run's metrics: the end
-/// state over the last third (stable, surge, rotating stall, both), the swing of `phi`, the stall
-/// amplitude `J`. One surge verdict: `surge_detected` (and `surge`) is true where the loop's own
-/// surge metrics or the end state say surge.
+/// state over the last third (stable, surge, rotating stall, both; surge there is the run's
+/// sustained surge cycle, so the one verdict's), whether the loop hunts, the swing of `phi`, the
+/// stall amplitude `J`.
 pub fn add_stall_metrics(
     metrics: &mut serde_json::Value,
     case: &crate::Case,
@@ -60,13 +60,10 @@ pub fn add_stall_metrics(
     }
     use surge::analysis::EndState;
     let r = surge::sim::stall_loop_result(run)?;
-    let surges = matches!(r.state, EndState::Surge | EndState::SurgeAndStall);
-    let verdict = surges || metrics["surge_detected"].as_bool().unwrap_or(false);
     let extra = json!({
-        "end_state": r.state, "phi_amplitude": r.phi_amplitude, "j_mean": r.j_mean,
+        "end_state": r.state, "hunting": r.hunting, "phi_amplitude": r.phi_amplitude, "j_mean": r.j_mean,
         "final_phi": r.last[0], "final_psi": run.last.psi, "final_j": r.last[2],
         "rotating_stall": matches!(r.state, EndState::RotatingStall | EndState::SurgeAndStall),
-        "surge_detected": verdict, "surge": verdict,
         "psi_units": "the paper's (Greitzer): Δp/(½ rho U²)",
         "time_units": "Moore–Greitzer xi (rotor radius / tip speed)",
     });

@@ -507,11 +507,16 @@ fn summary_text(
     if case.stall.is_some() {
         writeln!(
             s,
-            "3-state end state    {}   (stall amplitude J: mean {} over the last third, {} at the end; φ swing ± {})",
+            "3-state end state    {}{}   (stall amplitude J: mean {} over the last third, {} at the end; φ swing ± {})",
             metrics["end_state"]
                 .as_str()
                 .unwrap_or("?")
                 .replace('_', " "),
+            if metrics["hunting"].as_bool() == Some(true) {
+                ", the loop hunting (a swing right of the surge line: no surge cycle)"
+            } else {
+                ""
+            },
             num(metrics["j_mean"].as_f64().unwrap_or(f64::NAN)),
             num(metrics["final_j"].as_f64().unwrap_or(f64::NAN)),
             num(metrics["phi_amplitude"].as_f64().unwrap_or(f64::NAN)),

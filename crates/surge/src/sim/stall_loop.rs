@@ -61,6 +61,8 @@ impl StallLoop {
 pub struct StallLoopResult {
     /// Stable, stall, surge or both.
     pub state: EndState,
+    /// `phi` swings by more than 1e-3 over the last third without a surge cycle: the loop hunts.
+    pub hunting: bool,
     /// Half the swing of `phi`.
     pub phi_amplitude: f64,
     /// Mean stall amplitude `J`.
@@ -91,6 +93,8 @@ impl StallLoop {
                 super::MooreGreitzer3Plant::new(self.model, self.measure, self.j0),
             ))),
             t_end: self.t_end,
+            surge_line: super::MooreGreitzer3Plant::new(self.model, self.measure, self.j0)
+                .surge_line(),
             solver: super::Solver::Dopri5(Dopri5Options::tolerances(1e-8, 1e-10)),
             ..Default::default()
         }
@@ -100,8 +104,9 @@ impl StallLoop {
 /// The stall loop's verdict from a run of its plant (any case whose plant is the 3-state
 /// model): over the last third, half the swing of `phi` (the run's
 /// [`phi_oscillation_amplitude`](super::LoopMetrics::phi_oscillation_amplitude)) and the time
-/// mean of `J` (on 1,000 equal intervals of the interpolant); surge where the swing exceeds 1e-3,
-/// stall where the mean amplitude does.
+/// mean of `J` (on 1,000 equal intervals of the interpolant); surge where the swing exceeds 1e-3
+/// and reaches left of the surge line there (as a sustained surge cycle of the one surge verdict
+/// does), hunting where it swings right of the line, stall where the mean amplitude exceeds 1e-3.
 pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
     let super::Plant::Custom(u) = &run.config.plant else {
         return Err(SurgeError::InvalidData {
@@ -133,8 +138,9 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
                 .into(),
         });
     }
+    let mut phi_min = f64::INFINITY;
     let j_mean = {
-        // The trapezoidal mean over the last third.
+        // The trapezoidal mean over the last third (and the smallest flow there).
         const INTERVALS: usize = 1000;
         let t_end = run.last.t;
         let from = 2.0 * t_end / 3.0;
@@ -145,12 +151,17 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
                 k += 1;
             }
             let w = if i == 0 || i == INTERVALS { 0.5 } else { 1.0 };
-            sum += w * j_of(&run.segments[k].seg.eval(t));
+            let y = run.segments[k].seg.eval(t);
+            sum += w * j_of(&y);
+            phi_min = phi_min.min(y[W::PHI]);
         }
         sum / INTERVALS as f64
     };
     let amp = run.metrics.phi_oscillation_amplitude;
-    let state = match (amp > 1e-3, j_mean > 1e-3) {
+    // Surge at the end is a swing that reaches left of the surge line, as the one verdict's
+    // sustained surge cycle is; a swing that stays right of it is the loop hunting, not surge.
+    let surging = amp > 1e-3 && phi_min < run.metrics.surge_line;
+    let state = match (surging, j_mean > 1e-3) {
         (true, true) => EndState::SurgeAndStall,
         (true, false) => EndState::Surge,
         (false, true) => EndState::RotatingStall,
@@ -158,6 +169,7 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
     };
     Ok(StallLoopResult {
         state,
+        hunting: amp > 1e-3 && !surging,
         phi_amplitude: amp,
         j_mean,
         final_y: run.last.y,

@@ -168,9 +168,9 @@ fn the_one_loop_runs_the_3_state_model_as_the_hand_written_loop_does() {
                 let what = format!(
                     "B = {b}, {name}, {measure:?}: {one:?} against {last:?}, y {y}, co {co}"
                 );
-                if one.state == EndState::Surge {
-                    // Both end on a surge cycle, whose phase at the end is not a number to
-                    // compare: the cycle's flows are the plant's, within the cycle's swing.
+                if one.phi_amplitude > 1e-3 {
+                    // Both end on a cycle (surge, or the loop hunting), whose phase at the end
+                    // is not a number to compare: the flows are within the cycle's swing.
                     assert!(
                         (one.last[0] - last[0]).abs() < 4.0 * one.phi_amplitude,
                         "{what}"
@@ -327,4 +327,26 @@ fn the_default_rest_of_a_users_plant_is_the_coupled_plants_rest() {
         Err(surge::SurgeError::InvalidParameter { name, .. }) => assert_eq!(name, "d0"),
         other => panic!("expected a named error, got {other:?}"),
     }
+}
+
+#[test]
+fn a_3_state_loop_hunting_right_of_the_surge_line_is_no_surge() {
+    // The paper's PD reading the duct flow at B = 0.5: the loop swings (half swing about 0.05)
+    // around phi = 0.54, right of the surge line 0.4557 all through the last third.
+    let lp = StallLoop {
+        measure: Measurement::Duct,
+        ..StallLoop::new(MooreGreitzer3::xiao(0.5, 0.6).unwrap(), 0.35, 600.0).unwrap()
+    };
+    let run = simulate_loop(&lp.config(), &Pid::paper_pd()).unwrap();
+    let r = stall_loop_result(&run).unwrap();
+    assert!(r.phi_amplitude > 0.01, "{r:?}");
+    assert!(r.hunting && r.state == EndState::Stable, "{r:?}");
+    // One verdict: the headline agrees.
+    assert!(!run.metrics.surge_detected && !run.metrics.sustained_surge);
+    // Without control at B = 2 the swing reaches left of the line: surge, in both.
+    let lp2 = StallLoop::new(MooreGreitzer3::xiao(2.0, 0.6).unwrap(), 0.35, 600.0).unwrap();
+    let run = simulate_loop(&lp2.config(), &AnyController::Off).unwrap();
+    let r = stall_loop_result(&run).unwrap();
+    assert!(!r.hunting && r.state == EndState::Surge, "{r:?}");
+    assert!(run.metrics.surge_detected);
 }

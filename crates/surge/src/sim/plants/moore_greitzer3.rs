@@ -50,6 +50,23 @@ impl MooreGreitzer3Plant {
         MooreGreitzer3Plant { model, measure, j0 }
     }
 
+    /// Its surge line: the two-state reduction's surge point (`J = 0`; `phi` is the same number
+    /// in both psi conventions), or the cubic's peak `2W` where it has none.
+    ///
+    /// ```
+    /// use surge::model::MooreGreitzer3;
+    /// use surge::sim::{Measurement, MooreGreitzer3Plant};
+    /// let p = MooreGreitzer3Plant::new(MooreGreitzer3::xiao(0.5, 0.6).unwrap(), Measurement::Duct, 0.0);
+    /// assert!((p.surge_line() - 0.455662).abs() < 1e-6);
+    /// ```
+    pub fn surge_line(&self) -> f64 {
+        self.model
+            .two_state()
+            .and_then(|m| crate::analysis::surge_point(&m))
+            .map(|sp| sp.phi)
+            .unwrap_or(2.0 * self.model.cubic.w)
+    }
+
     /// The throttle opening (model units) that passes `d` at the compressor's rise there, and its
     /// rate for the upstream flow's rate `dd` (the compressor's cubic: a close-coupled valve
     /// moves the operating point away from `d`, as it does on a real machine).
