@@ -181,6 +181,19 @@ fn model_surge_line(c: Cubic, b: f64) -> surge::Result<f64> {
     Ok(v)
 }
 
+/// One line for each deprecated key `src` uses.
+fn deprecation_warnings(src: &str) -> Vec<String> {
+    let mut warnings = Vec::new();
+    for section in ["disturbance", "speed"] {
+        if let Some(l) = line_of(src, &format!("{section}.to")) {
+            warnings.push(format!(
+                "{section}.to (line {l}) is deprecated: call it {section}.target"
+            ));
+        }
+    }
+    warnings
+}
+
 /// A scenario turned into library values.
 pub struct Case {
     /// The loop.
@@ -254,8 +267,88 @@ impl Scenario {
         self.to_case_in(src, Path::new("."))
     }
 
-    /// Validate and convert; a `[map]` file is found relative to `base_dir`.
+    /// Validate and convert; a `[map]` file is found relative to `base_dir`. Each section is
+    /// read by its own function below, in the order its errors are reported.
     pub fn to_case_in(&self, src: &str, base_dir: &Path) -> Result<Case> {
+        let (machine, map) = self.machine_and_map(src, base_dir)?;
+        let m = self.model_section(src, machine.as_ref())?;
+        let characteristic = Cubic::new(m.psi_c0, m.h, m.w).map_err(|e| locate_error(src, e))?;
+        let disturbance = profile(src, "disturbance", &self.disturbance)?;
+        let (plant, speed0) =
+            self.plant_of(src, &m, characteristic, map.as_ref(), machine.as_ref())?;
+        let surge_line = self.surge_line_of(src, &m, characteristic, map.as_ref(), speed0)?;
+        let config = LoopConfig {
+            reference: self.reference_of(),
+            disturbance,
+            d0: self.disturbance.start,
+            valve: self.valve_of(),
+            reference_model: ReferenceModel {
+                wn2: self.reference.wn2,
+                two_zeta_wn: self.reference.two_zeta_wn,
+            },
+            plant,
+            start: self.run.start,
+            surge_line,
+            t_end: self.run.t_end,
+            solver: self.solver_of(),
+            sample_time: self.run.sample_time,
+            faults: self.faults,
+            detector: self.surge_detector,
+            sensor: match self.sensor {
+                Some(sn) => Some(surge::control::UserSensor(std::sync::Arc::new(
+                    surge::control::Transmitter::new(sn.gain, sn.offset)
+                        .map_err(|e| locate_error(src, e))?,
+                ))),
+                None => None,
+            },
+            actuator: None,
+        };
+        if self.valve.rangeability.is_some()
+            && self.valve.characteristic != ValveCharacteristic::EqualPercentage
+        {
+            return Err(keyed(
+                src,
+                "valve.rangeability",
+                format!(
+                    "valve.rangeability{} belongs to characteristic = \"equal_percentage\"",
+                    at_line(src, "valve.rangeability")
+                ),
+            ));
+        }
+        config.validate().map_err(|e| locate_error(src, e))?;
+        let lines = self.lines(src, &config)?;
+        let controller = self.controller_of(src, &config, lines.clone())?;
+        let stall = self.stall_plant(src, &config)?;
+        let mut config = config;
+        if let Some(p) = &stall {
+            // The loop runs the 3-state plant; its surge line is its two-state reduction's surge
+            // point (phi is the same number in both psi conventions).
+            config.plant = Plant::Custom(surge::sim::UserPlant(std::sync::Arc::new(*p)));
+            if self.run.surge_line.is_none() {
+                config.surge_line = p.surge_line();
+            }
+            config.validate().map_err(|e| locate_error(src, e))?;
+        }
+        Ok(Case {
+            config,
+            controller,
+            machine,
+            warnings: deprecation_warnings(src),
+            stall,
+            lines,
+            design_rpm: self.machine.as_ref().and_then(|m| m.rpm),
+        })
+    }
+
+    /// `[machine]` and `[map]` (a map needs a machine and the coupled plant; the machine sets B).
+    fn machine_and_map(
+        &self,
+        src: &str,
+        base_dir: &Path,
+    ) -> Result<(
+        Option<surge::machine::Machine>,
+        Option<std::sync::Arc<surge::map::MapCharacteristic>>,
+    )> {
         let machine = match &self.machine {
             Some(ms) => Some(ms.build(src)?),
             None => None,
@@ -308,8 +401,18 @@ impl Scenario {
                 Some(cached_map(ms, mach, src, base_dir)?)
             }
         };
+        Ok((machine, map))
+    }
+
+    /// `[model]` with B from the machine where there is one, its numbers checked, and the run's
+    /// length and the valve's lag (the positive numbers every case needs).
+    fn model_section(
+        &self,
+        src: &str,
+        machine: Option<&surge::machine::Machine>,
+    ) -> Result<ModelSection> {
         let mut model_section = self.model.clone();
-        if let Some(mach) = &machine {
+        if let Some(mach) = machine {
             model_section.b = mach.b();
         }
         let m = &model_section;
@@ -342,8 +445,19 @@ impl Scenario {
                 "must be at most 1e7",
             ));
         }
-        let characteristic = Cubic::new(m.psi_c0, m.h, m.w).map_err(|e| locate_error(src, e))?;
-        let disturbance = profile(src, "disturbance", &self.disturbance)?;
+        Ok(model_section)
+    }
+
+    /// `[plant]` with what rides on it (`[speed]`, `[shaft]`, `[network]`, the back pressure),
+    /// and the speed at the start.
+    fn plant_of(
+        &self,
+        src: &str,
+        m: &ModelSection,
+        characteristic: Cubic,
+        map: Option<&std::sync::Arc<surge::map::MapCharacteristic>>,
+        machine: Option<&surge::machine::Machine>,
+    ) -> Result<(Plant, f64)> {
         let speed = match &self.speed {
             Some(p) => {
                 if self.plant.kind != PlantKindKey::Coupled {
@@ -361,7 +475,7 @@ impl Scenario {
         let speed0 = speed.as_ref().map(|s| s.0).unwrap_or(1.0);
         let coupled = self.plant.kind == PlantKindKey::Coupled;
         let shaft = match &self.shaft {
-            Some(sh) if coupled => Some(sh.build(src, machine.as_ref())?),
+            Some(sh) if coupled => Some(sh.build(src, machine)?),
             Some(_) => {
                 return Err(keyed(
                     src,
@@ -393,7 +507,7 @@ impl Scenario {
                     ),
                 ));
             }
-            Some(n) => Some(n.build(src, machine.as_ref())?),
+            Some(n) => Some(n.build(src, machine)?),
             None => None,
         };
         if !coupled && self.plant.back_pressure != 0.0 {
@@ -407,7 +521,7 @@ impl Scenario {
         let plant = match self.plant.kind {
             PlantKindKey::Paper => Plant::Paper,
             PlantKindKey::Coupled => Plant::Coupled(CoupledPlant {
-                characteristic: match &map {
+                characteristic: match map {
                     Some(mc) => surge::map::SpeedFamily::Map(mc.clone()),
                     None => surge::map::SpeedFamily::Cubic(characteristic),
                 },
@@ -421,15 +535,24 @@ impl Scenario {
                 network,
             }),
         };
-        let reference = if self.reference.steps.is_empty() {
+        Ok((plant, speed0))
+    }
+
+    /// `[reference]`: a constant, or steps.
+    fn reference_of(&self) -> Reference {
+        if self.reference.steps.is_empty() {
             Reference::Constant(self.reference.r)
         } else {
             Reference::Steps {
                 initial: self.reference.r,
                 steps: self.reference.steps.iter().map(|s| (s[0], s[1])).collect(),
             }
-        };
-        let solver = match self.solver.method {
+        }
+    }
+
+    /// `[solver]`.
+    fn solver_of(&self) -> Solver {
+        match self.solver.method {
             SolverKey::Dopri5 => Solver::Dopri5(Dopri5Options {
                 rtol: self.solver.rtol,
                 atol: self.solver.atol,
@@ -449,10 +572,21 @@ impl Scenario {
                 max_steps: self.solver.max_steps,
                 ..Default::default()
             }),
-        };
-        let surge_line = match self.run.surge_line {
+        }
+    }
+
+    /// `run.surge_line`, else the model's (or the map's at the start speed) surge point.
+    fn surge_line_of(
+        &self,
+        src: &str,
+        m: &ModelSection,
+        characteristic: Cubic,
+        map: Option<&std::sync::Arc<surge::map::MapCharacteristic>>,
+        speed0: f64,
+    ) -> Result<f64> {
+        Ok(match self.run.surge_line {
             Some(v) => v,
-            None => match &map {
+            None => match map {
                 Some(mc) => {
                     let n0 = speed0;
                     surge::model::Greitzer::new(mc.at_speed(n0), m.b, 1.0)
@@ -462,58 +596,32 @@ impl Scenario {
                 }
                 None => model_surge_line(characteristic, m.b).map_err(|e| locate_error(src, e))?,
             },
-        };
-        let config = LoopConfig {
-            reference,
-            disturbance,
-            d0: self.disturbance.start,
-            valve: Valve {
-                tau: self.valve.tau,
-                co_min: self.valve_limit(self.valve.co_min, 0.05, 0.0),
-                co_max: self.valve_limit(self.valve.co_max, 0.25, 1.0),
-                open_time: self.valve.open_time,
-                close_time: self.valve.close_time,
-                characteristic: self.valve.characteristic,
-                rangeability: self.valve.rangeability.unwrap_or(30.0),
-                capacity: self.valve.capacity,
-                dead_time: self.valve.dead_time,
-            },
-            reference_model: ReferenceModel {
-                wn2: self.reference.wn2,
-                two_zeta_wn: self.reference.two_zeta_wn,
-            },
-            plant,
-            start: self.run.start,
-            surge_line,
-            t_end: self.run.t_end,
-            solver,
-            sample_time: self.run.sample_time,
-            faults: self.faults,
-            detector: self.surge_detector,
-            sensor: match self.sensor {
-                Some(sn) => Some(surge::control::UserSensor(std::sync::Arc::new(
-                    surge::control::Transmitter::new(sn.gain, sn.offset)
-                        .map_err(|e| locate_error(src, e))?,
-                ))),
-                None => None,
-            },
-            actuator: None,
-        };
-        if self.valve.rangeability.is_some()
-            && self.valve.characteristic != ValveCharacteristic::EqualPercentage
-        {
-            return Err(keyed(
-                src,
-                "valve.rangeability",
-                format!(
-                    "valve.rangeability{} belongs to characteristic = \"equal_percentage\"",
-                    at_line(src, "valve.rangeability")
-                ),
-            ));
+        })
+    }
+
+    /// `[valve]` with its limits' defaults (recycle flows, or openings with a capacity).
+    fn valve_of(&self) -> Valve {
+        Valve {
+            tau: self.valve.tau,
+            co_min: self.valve_limit(self.valve.co_min, 0.05, 0.0),
+            co_max: self.valve_limit(self.valve.co_max, 0.25, 1.0),
+            open_time: self.valve.open_time,
+            close_time: self.valve.close_time,
+            characteristic: self.valve.characteristic,
+            rangeability: self.valve.rangeability.unwrap_or(30.0),
+            capacity: self.valve.capacity,
+            dead_time: self.valve.dead_time,
         }
-        config.validate().map_err(|e| locate_error(src, e))?;
+    }
+
+    /// `[controller]`: its keys checked against its kind, its defaults, its checks.
+    fn controller_of(
+        &self,
+        src: &str,
+        config: &LoopConfig,
+        lines: Option<std::sync::Arc<SurgeLines>>,
+    ) -> Result<AnyController> {
         let c = &self.controller;
-        let lines = self.lines(src, &config)?;
         if c.kind != ControllerKey::Custom {
             c.reject_keys(
                 src,
@@ -540,7 +648,7 @@ impl Scenario {
                 " belongs to kind = \"antisurge_pi\"",
             )?;
         }
-        let controller = match c.kind {
+        Ok(match c.kind {
             ControllerKey::Custom => {
                 c.reject_keys(
                     src,
@@ -665,34 +773,6 @@ impl Scenario {
                 m.validate().map_err(|e| locate_error(src, e))?;
                 AnyController::Mras(m)
             }
-        };
-        let stall = self.stall_plant(src, &config)?;
-        let mut config = config;
-        if let Some(p) = &stall {
-            // The loop runs the 3-state plant; its surge line is its two-state reduction's surge
-            // point (phi is the same number in both psi conventions).
-            config.plant = Plant::Custom(surge::sim::UserPlant(std::sync::Arc::new(*p)));
-            if self.run.surge_line.is_none() {
-                config.surge_line = p.surge_line();
-            }
-            config.validate().map_err(|e| locate_error(src, e))?;
-        }
-        let mut warnings = Vec::new();
-        for section in ["disturbance", "speed"] {
-            if let Some(l) = line_of(src, &format!("{section}.to")) {
-                warnings.push(format!(
-                    "{section}.to (line {l}) is deprecated: call it {section}.target"
-                ));
-            }
-        }
-        Ok(Case {
-            config,
-            controller,
-            machine,
-            warnings,
-            stall,
-            lines,
-            design_rpm: self.machine.as_ref().and_then(|m| m.rpm),
         })
     }
 
