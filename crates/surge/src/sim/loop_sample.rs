@@ -32,3 +32,38 @@ pub struct LoopSample {
     /// Normalised rotor speed.
     pub n: f64,
 }
+
+impl LoopSample {
+    /// The names of its signals, in the order of its fields.
+    pub const NAMES: [&'static str; 14] = [
+        "t", "d", "x", "co", "y", "ym", "u", "k1", "k2", "k3", "phi", "psi", "r", "n",
+    ];
+
+    /// A signal by name ([`LoopSample::NAMES`]); `None` for another name.
+    ///
+    /// ```
+    /// let s = surge::sim::LoopSample { phi: 0.4, n: 0.9, ..Default::default() };
+    /// assert_eq!(s.get("phi"), Some(0.4));
+    /// assert_eq!(s.get("n"), Some(0.9));
+    /// assert_eq!(s.get("speed"), None);
+    /// ```
+    pub fn get(&self, name: &str) -> Option<f64> {
+        Some(match name {
+            "t" => self.t,
+            "d" => self.d,
+            "x" => self.x,
+            "co" => self.co,
+            "y" => self.y,
+            "ym" => self.ym,
+            "u" => self.u,
+            "k1" => self.k1,
+            "k2" => self.k2,
+            "k3" => self.k3,
+            "phi" => self.phi,
+            "psi" => self.psi,
+            "r" => self.r,
+            "n" => self.n,
+            _ => return None,
+        })
+    }
+}

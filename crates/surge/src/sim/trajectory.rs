@@ -284,6 +284,61 @@ impl LoopResponse {
         Ok(sys.evaluate(t, &ls.seg.eval(t)).sample)
     }
 
+    /// The names of every signal a run carries: the loop's ([`LoopSample::NAMES`]) and its
+    /// plant's own states (the 3-state model's `J`), for [`LoopResponse::signal`].
+    ///
+    /// ```
+    /// let run = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).t_end(1.0).build().unwrap().simulate().unwrap();
+    /// assert!(run.signal_names().iter().any(|n| n == "phi"));
+    /// ```
+    pub fn signal_names(&self) -> Vec<String> {
+        let mut names: Vec<String> = LoopSample::NAMES.iter().map(|s| s.to_string()).collect();
+        if let Plant::Custom(u) = &self.config.plant {
+            names.extend((0..u.0.extra_states()).map(|i| u.0.extra_state_name(i)));
+        }
+        names
+    }
+
+    /// One signal by name on the uniform grid of spacing `dt` that [`LoopResponse::sample`]
+    /// walks (the end included); an unknown name is an error that lists the names.
+    ///
+    /// ```
+    /// use surge::control::Mras;
+    /// let run = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    ///     .controller(Mras::new(1.0).unwrap())
+    ///     .build().unwrap().simulate().unwrap();
+    /// let y = run.signal("y", 0.5).unwrap();
+    /// assert_eq!(y.len(), run.sample(0.5).unwrap().len());
+    /// assert_eq!(*y.last().unwrap(), run.last.y);
+    /// assert!(run.signal("speed", 0.5).unwrap_err().to_string().contains("phi"));
+    /// ```
+    pub fn signal(&self, name: &str, dt: f64) -> Result<Vec<f64>> {
+        let extra = match &self.config.plant {
+            Plant::Custom(u) => (0..u.0.extra_states()).find(|&i| u.0.extra_state_name(i) == name),
+            _ => None,
+        };
+        if LoopSample::NAMES.contains(&name) {
+            let mut out = Vec::new();
+            self.for_each_sample(dt, |s| {
+                out.push(s.get(name).unwrap_or(f64::NAN));
+                Ok(())
+            })?;
+            return Ok(out);
+        }
+        let Some(i) = extra else {
+            return Err(SurgeError::InvalidData {
+                name: format!("signal {name:?}"),
+                reason: format!("not one of {}", self.signal_names().join(", ")),
+            });
+        };
+        let mut out = Vec::new();
+        self.for_each_sample(dt, |s| {
+            out.push(self.plant_states_at(s.t)?[i].1);
+            Ok(())
+        })?;
+        Ok(out)
+    }
+
     /// A plant of your own's extra states at time `t`, by name ([`LoopPlant::extra_state_name`](super::LoopPlant::extra_state_name));
     /// empty for the crate's paper and coupled plants.
     pub fn plant_states_at(&self, t: f64) -> Result<Vec<(String, f64)>> {

@@ -199,6 +199,13 @@ fn the_3_state_loop_takes_a_transmitter_scans_and_faults_and_names_its_stall_sta
     let j0 = plain.plant_states_at(0.0).unwrap();
     assert_eq!(j0, vec![("J".to_string(), 0.01)]);
     assert!(plain.plant_states_at(600.0).unwrap()[0].1 < 1e-9);
+    // As a named signal on a grid, beside the loop's.
+    assert!(plain.signal_names().contains(&"J".to_string()));
+    let j = plain.signal("J", 100.0).unwrap();
+    let t = plain.signal("t", 100.0).unwrap();
+    assert_eq!(t, vec![0.0, 100.0, 200.0, 300.0, 400.0, 500.0, 600.0]);
+    assert_eq!(j[0], 0.01);
+    assert_eq!(j[3], plain.plant_states_at(300.0).unwrap()[0].1);
     // A scanned controller (0.1 time units, a zero-order hold on u) holds the loop too.
     let scanned = surge::sim::LoopConfig {
         sample_time: 0.1,
