@@ -23,7 +23,7 @@ pub enum SpeedFamily {
     /// A compressor map (its speed lines; in Greitzer units when built with a machine).
     Map(Arc<MapCharacteristic>),
     /// A speed characteristic of your own ([`SpeedCharacteristic`]; any characteristic at
-    /// design speed by the fan laws is [`FanLaw`](super::FanLaw)`(it)`).
+    /// design speed by the fan laws is [`FanLaw`](crate::model::FanLaw)`(it)`).
     Custom(Arc<dyn SpeedCharacteristic>),
 }
 
