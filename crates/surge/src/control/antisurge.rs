@@ -122,6 +122,12 @@ impl Controller for AntiSurgePi {
         STATES
     }
 
+    fn state_names(&self) -> Vec<String> {
+        ["integral", "trip", "last_dev", "have_last_dev", "trips"]
+            .map(String::from)
+            .to_vec()
+    }
+
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
         if !start.zero {
             let (lo, hi) = start.limits;

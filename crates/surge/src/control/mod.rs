@@ -97,6 +97,11 @@ pub trait Controller: Send + Sync {
     fn name(&self) -> &'static str;
     /// How many states it carries (integrators, filters, adapted gains, ...).
     fn states(&self) -> usize;
+    /// The names of its states, for outputs (`c0`, `c1`, … by default): a run reads them as the
+    /// signals `controller.NAME` ([`LoopResponse::signal`](crate::sim::LoopResponse::signal)).
+    fn state_names(&self) -> Vec<String> {
+        (0..self.states()).map(|i| format!("c{i}")).collect()
+    }
     /// Its states at t = 0, written into `c` (length [`Controller::states`], zeroed before).
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]);
     /// The control law as an affine function of `y'`.
@@ -211,6 +216,15 @@ impl Controller for AnyController {
             AnyController::Off => OFF.derivatives(s, ydot, u, c, dc),
             AnyController::AntiSurge(k) => k.derivatives(s, ydot, u, c, dc),
             AnyController::User(k) => k.0.derivatives(s, ydot, u, c, dc),
+        }
+    }
+    fn state_names(&self) -> Vec<String> {
+        match self {
+            AnyController::Pid(k) => k.state_names(),
+            AnyController::Mras(k) => k.state_names(),
+            AnyController::Off => OFF.state_names(),
+            AnyController::AntiSurge(k) => k.state_names(),
+            AnyController::User(k) => k.0.state_names(),
         }
     }
     fn gains(&self, c: &[f64]) -> [f64; 3] {

@@ -89,6 +89,12 @@ impl Controller for Mras {
         6
     }
 
+    fn state_names(&self) -> Vec<String> {
+        ["s1", "s2", "s3", "k1", "k2", "k3"]
+            .map(String::from)
+            .to_vec()
+    }
+
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
         let (s1, s2) = if start.zero {
             (0.0, 0.0)

@@ -170,6 +170,10 @@ impl Controller for Pid {
         2
     }
 
+    fn state_names(&self) -> Vec<String> {
+        ["integral", "derivative_filter"].map(String::from).to_vec()
+    }
+
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
         // The derivative filter starts at the steady state of its input, −y.
         c[1] = if start.zero { 0.0 } else { -start.y };

@@ -296,7 +296,38 @@ impl LoopResponse {
         if let Plant::Custom(u) = &self.config.plant {
             names.extend((0..u.0.extra_states()).map(|i| u.0.extra_state_name(i)));
         }
+        names.extend(
+            self.controller
+                .state_names()
+                .into_iter()
+                .map(|n| format!("controller.{n}")),
+        );
         names
+    }
+
+    /// The controller's states at time `t`, by name ([`Controller::state_names`]).
+    ///
+    /// ```
+    /// use surge::control::Mras;
+    /// let run = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    ///     .controller(Mras::new(1.0).unwrap())
+    ///     .build().unwrap().simulate().unwrap();
+    /// let c = run.controller_states_at(30.0).unwrap();
+    /// assert_eq!(c[3], ("k1".to_string(), run.last.k1));
+    /// ```
+    pub fn controller_states_at(&self, t: f64) -> Result<Vec<(String, f64)>> {
+        let (ls, t) = self.segment_at(t)?;
+        let y = ls.seg.eval(t);
+        Ok(self
+            .controller
+            .state_names()
+            .into_iter()
+            .zip(
+                controller_states(self.controller.as_ref(), &y)
+                    .iter()
+                    .copied(),
+            )
+            .collect())
     }
 
     /// One signal by name on the uniform grid of spacing `dt` that [`LoopResponse::sample`]
@@ -324,6 +355,16 @@ impl LoopResponse {
                 Ok(())
             })?;
             return Ok(out);
+        }
+        if let Some(own) = name.strip_prefix("controller.") {
+            if let Some(i) = self.controller.state_names().iter().position(|n| n == own) {
+                let mut out = Vec::new();
+                self.for_each_sample(dt, |s| {
+                    out.push(self.controller_states_at(s.t)?[i].1);
+                    Ok(())
+                })?;
+                return Ok(out);
+            }
         }
         let Some(i) = extra else {
             return Err(SurgeError::InvalidData {

@@ -227,3 +227,43 @@ fn a_step_observer_sees_every_step_in_order_and_can_stop_the_run() {
     assert!(err.to_string().contains("stopped at t = 5"), "{err}");
     assert!(stop.t > 5.0 && stop.t < 30.0 && stop.steps > 1);
 }
+
+#[test]
+fn a_controllers_states_are_signals_by_name_and_the_pids_integral_is_the_error_integrated() {
+    // The paper's PID, no anti-windup: its state `integral` is ∫(r − y) dt, here against the
+    // trapezoidal rule over the measured flow on a fine grid.
+    let run = LoopBuilder::new(Plant::Paper)
+        .t_end(10.0)
+        .controller(Pid::paper_pid())
+        .build()
+        .unwrap()
+        .simulate()
+        .unwrap();
+    assert!(
+        run.signal_names()
+            .contains(&"controller.integral".to_string())
+    );
+    let dt = 1e-3;
+    let y = run.signal("y", dt).unwrap();
+    let r = run.signal("r", dt).unwrap();
+    let e: Vec<f64> = r.iter().zip(&y).map(|(r, y)| r - y).collect();
+    let trapezoid: f64 = e.windows(2).map(|w| 0.5 * (w[0] + w[1]) * dt).sum();
+    let integral = run.signal("controller.integral", 10.0).unwrap();
+    assert_eq!(integral[0], 0.0);
+    assert!(
+        (integral[1] - trapezoid).abs() < 1e-6,
+        "{} against {trapezoid}",
+        integral[1]
+    );
+    // The MRAS's adapted gains are its states k1..k3, the loop's k1..k3 signals.
+    let mras = LoopBuilder::new(Plant::Paper)
+        .controller(Mras::new(1.0).unwrap())
+        .build()
+        .unwrap()
+        .simulate()
+        .unwrap();
+    assert_eq!(
+        mras.signal("controller.k2", 1.0).unwrap(),
+        mras.signal("k2", 1.0).unwrap()
+    );
+}
