@@ -448,7 +448,13 @@ fn execute_scenario(
         }
         let n = (t_end / dt) as usize + 2;
         let cols = surge_scenario::trajectory::CsvColumns::of(&case);
-        let names: Vec<String> = cols.header().split(',').map(str::to_string).collect();
+        // The trajectory's columns, then the controller's states by name (`controller.k1`).
+        let mut names: Vec<String> = cols.header().split(',').map(str::to_string).collect();
+        names.extend(
+            surge::control::Controller::state_names(&case.controller)
+                .into_iter()
+                .map(|n| format!("controller.{n}")),
+        );
         let mut r = Run {
             columns: vec![Vec::with_capacity(n); names.len()],
             names,
@@ -460,6 +466,8 @@ fn execute_scenario(
             let surges = detections.iter().filter(|t| **t <= s.t).count() as u32;
             let at = surge_scenario::trajectory::RowState::of(&run, s.t)?;
             cols.row(s, surges, &at, &mut row);
+            row.extend(run.controller_states_at(s.t)?.into_iter().map(|(_, v)| v));
+            debug_assert_eq!(row.len(), r.names.len());
             for (c, v) in r.columns.iter_mut().zip(&row) {
                 c.push(*v);
             }

@@ -205,6 +205,15 @@ def test_the_3_state_model_runs_from_python_with_its_stall_amplitude_as_a_signal
     assert abs(j[-1] - 4.0 * (1.0 - x * x)) < 1e-6
 
 
+def test_a_runs_controller_states_are_signals_by_name():
+    r = surge.control("mras", 0.35, run_t_end=5.0)
+    for n in ["controller.s1", "controller.k1", "controller.k3"]:
+        assert n in r.signals, n
+    # The MRAS's adapted gains are its states: the loop's k columns, by name.
+    assert np.array_equal(r.signal("controller.k1"), r.signal("k1"))
+    assert np.array_equal(r.signal("controller.k3"), r.k[:, 2])
+
+
 def test_industrial_scenarios_run_from_python_with_their_map_metrics():
     fast = surge.run_scenario((ROOT / "examples" / "scenarios" / "trip_fast_valve.toml").read_text())
     none = surge.run_scenario((ROOT / "examples" / "scenarios" / "trip_no_recycle.toml").read_text())
