@@ -69,7 +69,8 @@ pub struct StallLoopResult {
     pub j_mean: f64,
     /// Measured flow at the end.
     pub final_y: f64,
-    /// The state at the end.
+    /// The state at the end, `[phi, psi, J]`, `psi` in the paper's convention `Δp/(½ rho U²)`
+    /// (as every pressure the loop reports).
     pub last: [f64; 3],
     /// Recycle flow at the end.
     pub final_co: f64,
@@ -175,7 +176,7 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
         final_y: run.last.y,
         last: [
             end[W::PHI],
-            0.5 * end[W::PSI], // the result keeps the model's own psi
+            end[W::PSI],
             j_of(end),
         ],
         final_co: run.last.co,

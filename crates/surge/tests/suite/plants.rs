@@ -177,6 +177,8 @@ fn the_one_loop_runs_the_3_state_model_as_the_hand_written_loop_does() {
                     );
                     continue;
                 }
+                // The hand-written loop keeps the model's psi, half the paper's.
+                let last = [last[0], 2.0 * last[1], last[2]];
                 for (a, h) in one.last.iter().zip(last) {
                     assert!((a - h).abs() < 2e-7 * (1.0 + h.abs()), "{what}");
                 }
