@@ -558,3 +558,34 @@ fn the_3_state_model_runs_in_the_one_loop_with_a_transmitter_a_trajectory_and_a_
         }
     }
 }
+
+#[test]
+fn the_anti_surge_pi_on_the_3_state_model_hunts_right_of_the_line_and_says_no_surge() {
+    // The shipped anti-surge PI case with the 3-state compressor (B = 0.5) under it.
+    let d = tmp("mg3antisurge");
+    let base = std::fs::read_to_string(examples().join("antisurge_pi_d035.toml")).unwrap();
+    let body = base
+        .split("[expect]")
+        .next()
+        .unwrap()
+        .replace(
+            "[plant]",
+            "[model]\nkind = \"mg3\"\nB = 0.5\npsi_c0 = 0.6012\nH = 0.36\n\n[plant]",
+        )
+        .replace("t_end = 60.0", "t_end = 600.0");
+    let case = d.join("mg3_antisurge.toml");
+    std::fs::write(&case, &body).unwrap();
+    let (code, out, err) = surge(&["run", case.to_str().unwrap(), "--json"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+    let m = &v["metrics"];
+    // It swings (a PI hunting around its control line) but stays right of the SLL: one verdict,
+    // no surge, in the headline and in the end state.
+    assert_eq!(m["surge"], false, "{m}");
+    assert_eq!(m["end_state"], "stable", "{m}");
+    assert_eq!(m["hunting"], true, "{m}");
+    assert!(m["min_sll_margin"].as_f64().unwrap() > 0.0, "{m}");
+    let (code, text, _) = surge(&["run", case.to_str().unwrap()]);
+    assert_eq!(code, 0);
+    assert!(text.contains("the loop hunting"), "{text}");
+}

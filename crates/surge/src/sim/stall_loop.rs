@@ -174,11 +174,7 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
         phi_amplitude: amp,
         j_mean,
         final_y: run.last.y,
-        last: [
-            end[W::PHI],
-            end[W::PSI],
-            j_of(end),
-        ],
+        last: [end[W::PHI], end[W::PSI], j_of(end)],
         final_co: run.last.co,
     })
 }
