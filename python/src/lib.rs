@@ -291,8 +291,10 @@ impl Run {
         let rows: Vec<Vec<f64>> = (0..a.len()).map(|i| vec![a[i], b[i], c[i]]).collect();
         PyArray2::from_vec2(py, &rows).map_err(|e| SimulationError::new_err(e.to_string()))
     }
-    /// The names of every signal (the trajectory CSV's columns): the loop's, with lines on the
-    /// map `sll_phi`, `scl_phi`, `dev`, with a machine the SI ones (`t_s`, `phi_kg_s`, `pr`, …).
+    /// The names of every signal: the trajectory CSV's columns (the loop's; a plant's own states
+    /// such as the 3-state model's `J`; with lines on the map `sll_phi`, `scl_phi`, `dev`; with a
+    /// machine the SI ones, `t_s`, `phi_kg_s`, `pr`, …), then the controller's states
+    /// (`controller.k1`, `controller.integral`, …).
     #[getter]
     fn signals(&self) -> Vec<String> {
         self.names.clone()
