@@ -35,4 +35,5 @@ pub use stall_branch::{
     stall_multiplier, unstalled_equilibrium,
 };
 pub use stall_or_surge::{EndState, Mg3Outcome, classify_end_state, critical_b};
+pub(crate) use stall_or_surge::{OSCILLATION, STALL};
 pub use surge_point::{SurgePoint, surge_point, trace_on_equilibrium_line};

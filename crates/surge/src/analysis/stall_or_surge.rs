@@ -20,6 +20,22 @@ pub enum EndState {
 }
 
 impl EndState {
+    /// The state from its two facts: whether the flow surges, whether the compressor stalls.
+    ///
+    /// ```
+    /// use surge::analysis::EndState;
+    /// assert_eq!(EndState::of(true, false), EndState::Surge);
+    /// assert_eq!(EndState::of(false, true), EndState::RotatingStall);
+    /// ```
+    pub fn of(surging: bool, stalled: bool) -> EndState {
+        match (surging, stalled) {
+            (true, true) => EndState::SurgeAndStall,
+            (true, false) => EndState::Surge,
+            (false, true) => EndState::RotatingStall,
+            (false, false) => EndState::Stable,
+        }
+    }
+
     /// As printed.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -47,8 +63,10 @@ pub struct Mg3Outcome {
 }
 
 /// Thresholds: an oscillation is a `phi` swing above `1e-3`; stall a mean `J` above `1e-3`.
-const OSCILLATION: f64 = 1e-3;
-const STALL: f64 = 1e-3;
+/// Half a swing of `phi` above this over the last third is an oscillation.
+pub(crate) const OSCILLATION: f64 = 1e-3;
+/// A mean stall amplitude `J` above this over the last third is rotating stall.
+pub(crate) const STALL: f64 = 1e-3;
 
 /// Integrate from `y0` to `t_end` and classify the last third.
 ///
@@ -96,12 +114,7 @@ pub fn classify_end_state(model: &MooreGreitzer3, y0: [f64; 3], t_end: f64) -> R
     )?;
     let amp = 0.5 * (pmax - pmin);
     let j_mean = if n > 0 { jsum / n as f64 } else { sol.y[2] };
-    let state = match (amp > OSCILLATION, j_mean > STALL) {
-        (true, true) => EndState::SurgeAndStall,
-        (true, false) => EndState::Surge,
-        (false, true) => EndState::RotatingStall,
-        (false, false) => EndState::Stable,
-    };
+    let state = EndState::of(amp > OSCILLATION, j_mean > STALL);
     Ok(Mg3Outcome {
         state,
         phi_amplitude: amp,

@@ -53,20 +53,26 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
     cfg: &LoopConfig,
     controller: &K,
 ) -> Result<LoopResponse> {
-    let raw = run_at_width(cfg, controller, Keep::All)?;
+    let mut raw = run_at_width(cfg, controller, Keep::All)?;
+    let segments = std::mem::take(&mut raw.segments);
+    kept_response(cfg, controller, raw, segments)
+}
+
+/// The response of a run whose every step is `segments`: its metrics and its last sample.
+fn kept_response<K: Controller + Clone + 'static>(
+    cfg: &LoopConfig,
+    controller: &K,
+    raw: RawRun,
+    segments: Vec<LoopSegment>,
+) -> Result<LoopResponse> {
     let td0 = raw.td0;
-    let segments = raw.segments;
-    let mode_at = |ls: &LoopSegment, t: f64| {
-        stored_system(cfg, controller, ls, td0)
-            .evaluate(t, &ls.seg.eval(t))
-            .sample
-    };
+    let mode_at = |ls: &LoopSegment, t: f64| sample_at(cfg, controller, ls, t, td0);
     let last_seg = segments.last().ok_or(SurgeError::InvalidData {
         name: "run".into(),
         reason: "no steps taken".into(),
     })?;
     let last = mode_at(last_seg, last_seg.seg.t1);
-    let (metrics, surge_events) = compute_metrics(
+    let measured = compute_metrics(
         cfg,
         &segments,
         &|ls, t| mode_at(ls, t),
@@ -76,7 +82,7 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
         cfg,
         controller,
         RawRun { segments, ..raw },
-        (metrics, surge_events),
+        measured,
         last,
         true,
     ))
@@ -101,27 +107,7 @@ pub fn simulate_loop_observed<K: Controller + Clone + 'static>(
         Ok(())
     };
     let raw = run_at_width(cfg, controller, Keep::Sink(&mut sink))?;
-    let td0 = raw.td0;
-    let mode_at = |ls: &LoopSegment, t: f64| sample_at(cfg, controller, ls, t, td0);
-    let last_seg = segments.last().ok_or(SurgeError::InvalidData {
-        name: "run".into(),
-        reason: "no steps taken".into(),
-    })?;
-    let last = mode_at(last_seg, last_seg.seg.t1);
-    let measured = compute_metrics(
-        cfg,
-        &segments,
-        &|ls, t| mode_at(ls, t),
-        last_seg.seg.y1[ISE],
-    )?;
-    let run = response(
-        cfg,
-        controller,
-        RawRun { segments, ..raw },
-        measured,
-        last,
-        true,
-    );
+    let run = kept_response(cfg, controller, raw, segments)?;
     for o in observers.iter_mut() {
         o.done(&run)?;
     }

@@ -161,16 +161,12 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
     let amp = run.metrics.phi_oscillation_amplitude;
     // Surge at the end is a swing that reaches left of the surge line, as the one verdict's
     // sustained surge cycle is; a swing that stays right of it is the loop hunting, not surge.
-    let surging = amp > 1e-3 && phi_min < run.metrics.surge_line;
-    let state = match (surging, j_mean > 1e-3) {
-        (true, true) => EndState::SurgeAndStall,
-        (true, false) => EndState::Surge,
-        (false, true) => EndState::RotatingStall,
-        (false, false) => EndState::Stable,
-    };
+    let swings = amp > crate::analysis::OSCILLATION;
+    let surging = swings && phi_min < run.metrics.surge_line;
+    let state = EndState::of(surging, j_mean > crate::analysis::STALL);
     Ok(StallLoopResult {
         state,
-        hunting: amp > 1e-3 && !surging,
+        hunting: swings && !surging,
         phi_amplitude: amp,
         j_mean,
         final_y: run.last.y,
