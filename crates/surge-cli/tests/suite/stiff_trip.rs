@@ -1,18 +1,18 @@
 //! The stiff trip on a vendor map (W7): switching to RODAS4 while the run is stiff, and the
 //! check valve's laminar region, move the cost and not the answer. Checked against the same
-//! case run by DOPRI5 alone with the bare square root (a second method on the unregularised
-//! model).
+//! case run by DOPRI5 alone, at the same rtol, with the bare square root (a second method on
+//! the unregularised model).
 
 use super::common::{json, root, tmp};
 
-/// The shipped W7 case, and the same case by DOPRI5 at the default tolerances with the
+/// The shipped W7 case, and the same case by DOPRI5 at the same tolerances with the
 /// check valve's square root down to zero, written beside it (its map path stays valid).
 fn cases(name: &str) -> (std::path::PathBuf, std::path::PathBuf) {
     let shipped = root().join("examples/scenarios/trip_bigfanc.toml");
     let text = std::fs::read_to_string(&shipped).unwrap();
     let plain = text
         .replace("check_valve_laminar = 1e-7\n", "")
-        .replace("method = \"auto\"\nrtol = 1e-10\n", "method = \"dopri5\"\n");
+        .replace("method = \"auto\"\n", "method = \"dopri5\"\n");
     assert_ne!(plain, text);
     let d = tmp("stiff_trip", name);
     let map = root().join("examples/maps/bigfanc.map");
@@ -30,7 +30,8 @@ fn the_switching_solver_and_the_laminar_check_valve_agree_with_dopri5_on_the_bar
     let (ma, mb) = (&a["metrics"], &b["metrics"]);
     let f = |m: &serde_json::Value, k: &str| m[k].as_f64().unwrap();
     // The smallest margin from the SLL sits just after the check valve closes; the others at
-    // the end. Printed to six digits (the margin's sixth is 1e-7); they agree below that.
+    // the end. Printed to six digits (the margin's sixth is 1e-7); they agree below that (both
+    // within 1.2e-8 of the margin at rtol 1e-12, 0.0883073232).
     for (k, tol) in [
         ("min_sll_margin", 5e-8),
         ("min_speed", 1e-9),

@@ -5,7 +5,8 @@ use super::LinkKind;
 use crate::error::{Result, SurgeError};
 use crate::sim::LoopResponse;
 
-/// A range over a run, with the times of its ends.
+/// A range over a run, with the times of its ends (each the first time the end was reached, to
+/// `1e-9 + 1e-7 |v|`: a value that returns to an earlier extreme keeps the earlier time).
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Extremes {
     /// Smallest value.
@@ -27,12 +28,15 @@ impl Extremes {
             max_time: 0.0,
         }
     }
+    /// A sample; a later extreme equal to an earlier one (to `1e-9 + 1e-7 |v|`) keeps the
+    /// earlier time.
     fn push(&mut self, t: f64, v: f64) {
-        if v < self.min {
+        let tie = crate::sim::extremum::tie;
+        if v < self.min - tie(self.min) {
             self.min = v;
             self.min_time = t;
         }
-        if v > self.max {
+        if v > self.max + tie(self.max) {
             self.max = v;
             self.max_time = t;
         }

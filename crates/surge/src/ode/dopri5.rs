@@ -150,6 +150,8 @@ pub struct Dopri5<const N: usize> {
     /// Whether to estimate `h |lambda|` at each accepted step ([`Dopri5::stiffness`]).
     watch_stiffness: bool,
     stiffness: f64,
+    /// `1 /` the number of live states (the error norm is an RMS over them; padding is skipped).
+    inv_live: f64,
 }
 
 #[inline]
@@ -206,6 +208,7 @@ impl<const N: usize> Dopri5<N> {
             t_end,
             watch_stiffness: false,
             stiffness: 0.0,
+            inv_live: 1.0 / N as f64,
         };
         s.restart(sys, t0, y0, t_end)?;
         Ok(s)
@@ -223,6 +226,7 @@ impl<const N: usize> Dopri5<N> {
         self.t_end = t_end;
         self.t = t;
         self.y = y;
+        self.inv_live = super::inv_live_states(sys);
         sys.rhs(t, &y, &mut self.k1);
         self.stats.rhs_evals += 1;
         if self.k1.iter().any(|v| !v.is_finite()) {
@@ -447,7 +451,8 @@ impl<const N: usize> Dopri5<N> {
             }
             sys.rhs(t_new, &y_new, k7);
             self.stats.rhs_evals += 6;
-            // Error norm squared (RMS over components), with k7 entering last.
+            // Error norm squared (RMS over the live components: padding adds 0 to the sum and
+            // nothing to the count), with k7 entering last.
             let mut err2 = 0.0;
             for i in 0..N {
                 let w = h / (atol + rtol * y[i].abs().max(y_new[i].abs()));
@@ -455,7 +460,7 @@ impl<const N: usize> Dopri5<N> {
                     (E1 * k1[i] + E3 * k3[i] + E4 * k4[i] + E5 * k5[i] + E6 * k6[i]) + E7 * k7[i];
                 err2 += (e * w) * (e * w);
             }
-            let err2 = err2 * (1.0 / N as f64);
+            let err2 = err2 * self.inv_live;
             if !err2.is_finite() {
                 nonfinite = true;
                 self.stats.rejected_steps += 1;

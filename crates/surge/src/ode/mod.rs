@@ -37,9 +37,22 @@ pub trait OdeSystem<const N: usize> {
     fn rhs(&self, t: f64, y: &[f64; N], dy: &mut [f64; N]);
     /// Whether no rate depends on state `i` (an output integral, padding): its Jacobian column
     /// is zero, and a stiff solver skips it.
-    fn no_rate_depends_on(&self, _i: usize) -> bool {
+    fn no_rate_depends_on(&self, i: usize) -> bool {
+        self.is_padding(i)
+    }
+    /// Whether state `i` is padding: carried only to fill the width `N`, zero at the start, with
+    /// a zero rate, read by no rate. The error norms are RMS over the other states, so a padded
+    /// system takes the same steps as the same system without its padding.
+    fn is_padding(&self, _i: usize) -> bool {
         false
     }
+}
+
+/// `1 / n`, where `n` is the number of `sys`'s states that are not padding (at least one): the
+/// factor of an error norm's sum of squares.
+pub(crate) fn inv_live_states<S: OdeSystem<N> + ?Sized, const N: usize>(sys: &S) -> f64 {
+    let live = (0..N).filter(|&i| !sys.is_padding(i)).count().max(1);
+    1.0 / live as f64
 }
 
 impl<const N: usize, F: Fn(f64, &[f64; N], &mut [f64; N])> OdeSystem<N> for F {

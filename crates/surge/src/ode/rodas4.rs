@@ -98,6 +98,8 @@ pub struct Rodas4<const N: usize> {
     t_end: f64,
     /// The last Jacobian's infinity norm (a bound on its eigenvalues' size).
     jac_norm: f64,
+    /// `1 /` the number of live states (the norms are RMS over them; padding is skipped).
+    inv_live: f64,
 }
 
 impl<const N: usize> Rodas4<N> {
@@ -139,6 +141,7 @@ impl<const N: usize> Rodas4<N> {
             },
             t_end,
             jac_norm: 0.0,
+            inv_live: 1.0 / N as f64,
         };
         s.restart(sys, t0, y0, t_end)?;
         Ok(s)
@@ -156,6 +159,7 @@ impl<const N: usize> Rodas4<N> {
         self.t_end = t_end;
         self.t = t;
         self.y = y;
+        self.inv_live = super::inv_live_states(sys);
         sys.rhs(t, &y, &mut self.f0);
         self.stats.rhs_evals += 1;
         if self.f0.iter().any(|v| !v.is_finite()) {
@@ -172,7 +176,7 @@ impl<const N: usize> Rodas4<N> {
                 let sk = atol + rtol * y[i].abs();
                 d += (self.f0[i] / sk).powi(2);
             }
-            let d = (d / N as f64).sqrt();
+            let d = (d * self.inv_live).sqrt();
             self.h = if d > 1e-10 { 0.01 / d } else { 1e-6 };
         }
         let span = t_end - t;
@@ -342,7 +346,7 @@ impl<const N: usize> Rodas4<N> {
                 let sk = atol + rtol * y[i].abs().max(y_new[i].abs());
                 err2 += (k[5][i] / sk).powi(2);
             }
-            let err = (err2 / N as f64).sqrt();
+            let err = (err2 * self.inv_live).sqrt();
             if !err.is_finite() {
                 nonfinite = true;
                 self.stats.rejected_steps += 1;

@@ -128,13 +128,15 @@ impl<'a> AntiSurgeSampler<'a> {
     pub fn take(&mut self, s: &LoopSample) {
         let m = &mut self.m;
         let margin = self.lines.surge_margin(s.phi, s.psi);
-        if margin < m.min_sll_margin {
+        // A later minimum equal to an earlier one (to `1e-9 + 1e-7 |v|`) keeps the earlier time.
+        let tie = super::extremum::tie;
+        if margin < m.min_sll_margin - tie(m.min_sll_margin) {
             m.min_sll_margin = margin;
             m.min_sll_margin_time = s.t;
         }
         let surges = self.detections.iter().filter(|t| **t <= s.t).count() as u32;
         let dev = self.lines.dev(s.phi, s.psi, surges);
-        if dev < m.min_dev {
+        if dev < m.min_dev - tie(m.min_dev) {
             m.min_dev = dev;
             m.min_dev_time = s.t;
         }

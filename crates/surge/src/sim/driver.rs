@@ -488,6 +488,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         faults: &cfg.faults,
     };
     let mut valve_monitor = StuckValveMonitor {
+        last: None,
         faults: &cfg.faults,
         valve: &cfg.valve,
         disagree_since: None,

@@ -2,6 +2,12 @@
 //! trajectory).
 
 /// What a run did, in numbers.
+///
+/// The minima (`min_y`, `min_phi`, `min_y_after_line`, the surge margins) are located on the
+/// dense output between the samples either side of the lowest, not read off the samples. Their
+/// times are the first at which the minimum was attained to `1e-9 + 1e-7 |v|`: a limit cycle's
+/// equal dips report the first one, and a signal creeping down to an asymptote reports when it
+/// got within that of its lowest.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct LoopMetrics {
     /// Measured flow at the end.
@@ -60,8 +66,9 @@ pub struct LoopMetrics {
     pub min_surge_margin: f64,
     /// The same as `(phi − phi_s)/phi` (API 617 style); `None` where `phi <= 0`.
     pub min_surge_margin_api: Option<f64>,
-    /// Smallest `y` after `y` first reached the surge line (`None` if it never did): does the
-    /// flow fall back below the line once it has recovered?
+    /// Smallest `y` from the instant `y` first reached the surge line (`None` if it never did;
+    /// the line itself when `y` never fell back below it): does the flow fall back below the
+    /// line once it has recovered?
     pub min_y_after_line: Option<f64>,
     /// When that minimum occurred.
     pub min_y_after_line_time: Option<f64>,

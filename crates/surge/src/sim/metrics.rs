@@ -8,6 +8,7 @@
 //! memory does not grow with its length. Both give the same numbers, bit for bit.
 
 use super::config::LoopConfig;
+use super::extremum::LocatedMin;
 use super::loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 use super::trajectory::{LoopSample, LoopSegment};
 use crate::control::ValveMode;
@@ -38,6 +39,30 @@ fn line_at(line: f64, first: Option<&LoopSample>, s: &LoopSample) -> f64 {
         _ => 1.0,
     };
     if s.n > 0.0 { line * s.n / n0 } else { line }
+}
+
+/// The surge margins `(phi − l)/l` and `(phi − l)/phi` (−∞ where `phi <= 0`), with the line at
+/// the current speed.
+fn margins(
+    line: f64,
+    first: Option<LoopSample>,
+) -> (
+    impl Fn(&LoopSample) -> f64 + Copy,
+    impl Fn(&LoopSample) -> f64 + Copy,
+) {
+    let margin = move |x: &LoopSample| {
+        let l = line_at(line, first.as_ref(), x);
+        (x.phi - l) / l
+    };
+    let api = move |x: &LoopSample| {
+        let l = line_at(line, first.as_ref(), x);
+        if x.phi > 0.0 {
+            (x.phi - l) / x.phi
+        } else {
+            f64::NEG_INFINITY
+        }
+    };
+    (margin, api)
 }
 
 fn root(a: f64, b: f64, f: &dyn Fn(f64) -> f64) -> f64 {
@@ -97,35 +122,50 @@ fn samples_of(
     Ok((out, k))
 }
 
-/// The minimum of y between the samples either side of the lowest, refined by golden-section
-/// search; `(t, y)`.
+/// The minimum of signal `v` in `(a, b)` (a bracket around its lowest sample `(t_s, v_s)`),
+/// located by golden-section search on the dense output; `(t, v)`.
 fn refine_min(
     window: &[LoopSegment],
     eval: Eval<'_>,
+    v: &dyn Fn(&LoopSample) -> f64,
     (a, b): (f64, f64),
-    (t_s, y_s): (f64, f64),
+    (t_s, v_s): (f64, f64),
 ) -> (f64, f64) {
-    let y_of = |t: f64| at_in(window, eval, t).y;
-    let (mut lo, mut hi) = (a, b);
+    let v_of = |t: f64| v(&at_in(window, eval, t));
+    // Within the steps at hand (else the sample as it is).
+    let (Some(first), Some(last)) = (window.first(), window.last()) else {
+        return (t_s, v_s);
+    };
+    let (mut lo, mut hi) = (a.max(first.seg.t0), b.min(last.seg.t1));
+    if !(lo < hi) {
+        return (t_s, v_s);
+    }
+    // Golden-section search, one evaluation per iteration, to 1e-7 of the bracket (the value's
+    // error is then of order 1e-14 of its curvature times the bracket squared); the lowest
+    // value evaluated wins.
     let gr = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..80 {
-        if hi - lo < 1e-13 {
-            break;
+    let tol = 1e-7 * (hi - lo);
+    let mut best = (t_s, v_s);
+    let mut keep = |t: f64, v: f64| {
+        if v < best.1 {
+            best = (t, v);
         }
-        let c = hi - gr * (hi - lo);
-        let d = lo + gr * (hi - lo);
-        if y_of(c) < y_of(d) {
-            hi = d;
+        v
+    };
+    let (mut c, mut d) = (hi - gr * (hi - lo), lo + gr * (hi - lo));
+    let (mut fc, mut fd) = (keep(c, v_of(c)), keep(d, v_of(d)));
+    while hi - lo > tol {
+        if fc < fd {
+            (hi, d, fd) = (d, c, fc);
+            c = hi - gr * (hi - lo);
+            fc = keep(c, v_of(c));
         } else {
-            lo = c;
+            (lo, c, fc) = (c, d, fd);
+            d = lo + gr * (hi - lo);
+            fd = keep(d, v_of(d));
         }
     }
-    let t_mid = 0.5 * (lo + hi);
-    if y_of(t_mid) < y_s {
-        (t_mid, y_of(t_mid))
-    } else {
-        (t_s, y_s)
-    }
+    best
 }
 
 /// The first pass: everything but the settling time and the period.
@@ -137,24 +177,28 @@ pub(crate) struct FirstPass<'c> {
     saturated: f64,
     // The minimum of y: its sample, the sample before it, and (once the sample after it is
     // seen) its refinement between the two.
-    min_y: f64,
-    min_t: f64,
-    min_a: f64,
-    min_pending: bool,
-    min_refined: Option<(f64, f64)>,
-    peak_after: f64,
+    /// The lowest y (located), and the peak after it.
+    min_y: LocatedMin,
+    /// The highest y after the lowest, as the lowest of `−y` (located).
+    peak_after: LocatedMin,
     time_below: f64,
     max_gain_change: f64,
-    min_phi: f64,
-    min_phi_time: f64,
+    min_phi: LocatedMin,
+    /// Whether phi is y (the paper's loop: `min_phi` is `min_y`).
+    phi_is_y: bool,
+    /// Whether the speed is constant (the margins are then lowest where phi is).
+    constant_speed: bool,
     window_from: f64,
-    wmin: f64,
-    wmax: f64,
+    /// phi's lowest and (as the lowest of `−phi`) highest over the last third (located).
+    wmin: LocatedMin,
+    wmax: LocatedMin,
     in_window: usize,
     events: Vec<SurgeEvent>,
-    min_margin: f64,
-    min_margin_api: f64,
-    after_line: Option<(f64, f64)>,
+    /// The smallest margins from the surge line, `(phi − l)/l` and `(phi − l)/phi` (located).
+    min_margin: LocatedMin,
+    min_margin_api: LocatedMin,
+    /// The lowest y once y has reached the surge line (located).
+    after_line: Option<LocatedMin>,
     detector: Option<(super::surge_detector::SurgeDetectorState, f64, usize)>,
     /// A kept run's samples `(t, y, phi, step)` for the second pass (none when streamed: the
     /// second integration evaluates them again).
@@ -189,23 +233,24 @@ impl<'c> FirstPass<'c> {
             first: None,
             prev: None,
             saturated: 0.0,
-            min_y: f64::INFINITY,
-            min_t: 0.0,
-            min_a: 0.0,
-            min_pending: false,
-            min_refined: None,
-            peak_after: f64::NEG_INFINITY,
+            min_y: LocatedMin::default(),
+            peak_after: LocatedMin::default(),
             time_below: 0.0,
             max_gain_change: 0.0,
-            min_phi: f64::INFINITY,
-            min_phi_time: 0.0,
+            min_phi: LocatedMin::default(),
+            phi_is_y: matches!(cfg.plant, super::config::Plant::Paper),
+            constant_speed: match &cfg.plant {
+                super::config::Plant::Paper => true,
+                super::config::Plant::Coupled(p) => p.shaft.is_none() && p.speed.is_none(),
+                super::config::Plant::Custom(_) => false,
+            },
             window_from,
-            wmin: f64::INFINITY,
-            wmax: f64::NEG_INFINITY,
+            wmin: LocatedMin::default(),
+            wmax: LocatedMin::default(),
             in_window: 0,
             events: Vec::new(),
-            min_margin: f64::INFINITY,
-            min_margin_api: f64::INFINITY,
+            min_margin: LocatedMin::default(),
+            min_margin_api: LocatedMin::default(),
             after_line: None,
             detector,
             stash: None,
@@ -275,28 +320,43 @@ impl<'c> FirstPass<'c> {
                     kind: SurgeEventKind::FlowReversal,
                 });
             }
-            // The lowest sample so far was the previous one: refine it between its neighbours
-            // now, while their steps are at hand (a lower one later starts over).
-            if self.min_pending && s.y >= self.min_y {
-                self.min_pending = false;
-                self.min_refined = Some(refine_min(
-                    window,
-                    eval,
-                    (self.min_a, s.t),
-                    (self.min_t, self.min_y),
-                ));
-            }
         }
-        // The minimum of y (the first sample that attains it) and the peak after it.
-        if s.y < self.min_y {
-            self.min_y = s.y;
-            self.min_t = s.t;
-            self.min_a = self.prev.map(|p| p.t).unwrap_or(s.t);
-            self.min_pending = true;
-            self.min_refined = None;
-            self.peak_after = s.y;
+        // The lowest y, the lowest once y has reached the surge line (from the crossing, where
+        // it is the line), the lowest phi and margins: each located between the samples either
+        // side of its lowest (a later equal dip keeps the first).
+        let prev_t = self.prev.map(|p| p.t);
+        let locate = |v: &'static dyn Fn(&LoopSample) -> f64| {
+            move |ab: (f64, f64), low: (f64, f64)| refine_min(window, eval, v, ab, low)
+        };
+        if self.min_y.push(s.t, s.y, prev_t, locate(&|s| s.y)) {
+            self.peak_after = LocatedMin::from_crossing(s.t, -s.y);
         } else {
-            self.peak_after = self.peak_after.max(s.y);
+            self.peak_after.push(s.t, -s.y, prev_t, locate(&|s| -s.y));
+        }
+        if self.after_line.is_none() && s.y >= line {
+            self.after_line = Some(match self.prev {
+                Some(p) if p.y < line => {
+                    LocatedMin::from_crossing(root(p.t, s.t, &|t| y_of(t) - line), line)
+                }
+                _ => LocatedMin::default(),
+            });
+        }
+        if let Some(m) = &mut self.after_line {
+            m.push(s.t, s.y, prev_t, locate(&|s| s.y));
+        }
+        // phi is y on the paper's loop; at constant speed the margins are increasing functions
+        // of phi, lowest where phi is (both derived at the end instead of located again).
+        if !self.phi_is_y {
+            self.min_phi.push(s.t, s.phi, prev_t, locate(&|s| s.phi));
+        }
+        if !self.constant_speed {
+            let (margin, api) = margins(line, self.first);
+            self.min_margin.push(s.t, margin(&s), prev_t, |ab, low| {
+                refine_min(window, eval, &margin, ab, low)
+            });
+            self.min_margin_api.push(s.t, api(&s), prev_t, |ab, low| {
+                refine_min(window, eval, &api, ab, low)
+            });
         }
         let k0 = [first.k1, first.k2, first.k3];
         self.max_gain_change = self.max_gain_change.max(
@@ -305,30 +365,11 @@ impl<'c> FirstPass<'c> {
                 .max((s.k2 - k0[1]).abs())
                 .max((s.k3 - k0[2]).abs()),
         );
-        if s.phi < self.min_phi {
-            self.min_phi = s.phi;
-            self.min_phi_time = s.t;
-        }
         if s.t >= self.window_from {
-            self.wmin = self.wmin.min(s.phi);
-            self.wmax = self.wmax.max(s.phi);
+            let from = prev_t.map(|t| t.max(self.window_from));
+            self.wmin.push(s.t, s.phi, from, locate(&|s| s.phi));
+            self.wmax.push(s.t, -s.phi, from, locate(&|s| -s.phi));
             self.in_window += 1;
-        }
-        let l = self.line_at(&s);
-        let api = if s.phi > 0.0 {
-            (s.phi - l) / s.phi
-        } else {
-            f64::NEG_INFINITY
-        };
-        self.min_margin = self.min_margin.min((s.phi - l) / l);
-        self.min_margin_api = self.min_margin_api.min(api);
-        if self.after_line.is_none() && s.y >= line {
-            self.after_line = Some((f64::INFINITY, 0.0));
-        }
-        if let Some(m) = &mut self.after_line {
-            if s.y < m.0 {
-                *m = (s.y, s.t);
-            }
         }
         // The default surge detector (§11) at its scan time, as the instrument sees the flow.
         if let Some((det, next, count)) = &mut self.detector {
@@ -354,21 +395,42 @@ impl<'c> FirstPass<'c> {
         SecondPassInput {
             yf,
             band: 0.02 * yf.abs(),
-            mid: 0.5 * (self.wmax + self.wmin),
+            mid: 0.5 * (self.wmin.get().value - self.wmax.get().value),
             window_from: self.window_from,
         }
     }
 
-    /// The end of the run: a minimum at its last sample is refined up to it.
+    /// The end of the run: a minimum at its last sample is located up to it.
     pub(crate) fn end(&mut self, window: &[LoopSegment], eval: Eval<'_>) {
-        if self.min_pending {
-            self.min_pending = false;
-            self.min_refined = Some(refine_min(
-                window,
-                eval,
-                (self.min_a, self.min_t),
-                (self.min_t, self.min_y),
-            ));
+        let locate = |v: &'static dyn Fn(&LoopSample) -> f64| {
+            move |ab: (f64, f64), low: (f64, f64)| refine_min(window, eval, v, ab, low)
+        };
+        self.min_y.end(locate(&|s| s.y));
+        if let Some(m) = &mut self.after_line {
+            m.end(locate(&|s| s.y));
+        }
+        self.peak_after.end(locate(&|s| -s.y));
+        self.wmin.end(locate(&|s| s.phi));
+        self.wmax.end(locate(&|s| -s.phi));
+        if self.phi_is_y {
+            self.min_phi = self.min_y;
+        } else {
+            self.min_phi.end(locate(&|s| s.phi));
+        }
+        let (margin, api) = margins(self.cfg.surge_line, self.first);
+        if self.constant_speed {
+            let low = self.min_phi.get();
+            let at = LoopSample {
+                phi: low.value,
+                ..self.first.unwrap_or_default()
+            };
+            self.min_margin = LocatedMin::from_crossing(low.time, margin(&at));
+            self.min_margin_api = LocatedMin::from_crossing(low.time, api(&at));
+        } else {
+            self.min_margin
+                .end(|ab, low| refine_min(window, eval, &margin, ab, low));
+            self.min_margin_api
+                .end(|ab, low| refine_min(window, eval, &api, ab, low));
         }
     }
 }
@@ -459,7 +521,7 @@ pub(crate) fn finish(
         });
     };
     let t_total = last.t - first.t;
-    let (min_y_time, min_y) = a.min_refined.unwrap_or((a.min_t, a.min_y));
+    let (min_y_time, min_y) = (a.min_y.get().time, a.min_y.get().value);
     let yf = last.y;
     let settling_time = if !b.ever_outside {
         Some(0.0)
@@ -469,14 +531,14 @@ pub(crate) fn finish(
         b.settling
     };
     let overshoot_percent = if yf != 0.0 {
-        ((a.peak_after - yf).max(0.0) / yf.abs()) * 100.0
+        ((-a.peak_after.get().value - yf).max(0.0) / yf.abs()) * 100.0
     } else {
         0.0
     };
     let amplitude = if a.in_window == 0 {
         0.0
     } else {
-        0.5 * (a.wmax - a.wmin)
+        0.5 * (-a.wmax.get().value - a.wmin.get().value)
     };
     let n = b.crossings;
     let period = (n >= 2 && amplitude > 1e-6)
@@ -491,9 +553,9 @@ pub(crate) fn finish(
     // A sustained surge cycle: a periodic oscillation that reaches left of the surge line at the
     // current speed (a controller hunting right of the line is neither surge nor an excursion).
     let line_last = line_at(a.cfg.surge_line, Some(&first), &last);
-    let sustained = amplitude > 0.005 && period.is_some() && a.wmin < line_last;
+    let sustained = amplitude > 0.005 && period.is_some() && a.wmin.get().value < line_last;
     events.sort_by(|x, y| x.t.total_cmp(&y.t));
-    let min_phi = a.min_phi;
+    let min_phi = a.min_phi.get().value;
     let metrics = LoopMetrics {
         final_y: yf,
         final_k: [last.k1, last.k2, last.k3],
@@ -529,11 +591,11 @@ pub(crate) fn finish(
             .iter()
             .find(|e| e.kind == SurgeEventKind::Surge)
             .map(|e| e.t),
-        min_phi_time: a.min_phi_time,
-        min_surge_margin: a.min_margin,
-        min_surge_margin_api: (min_phi > 0.0).then_some(a.min_margin_api),
-        min_y_after_line: a.after_line.map(|m| m.0),
-        min_y_after_line_time: a.after_line.map(|m| m.1),
+        min_phi_time: a.min_phi.get().time,
+        min_surge_margin: a.min_margin.get().value,
+        min_surge_margin_api: (min_phi > 0.0).then_some(a.min_margin_api.get().value),
+        min_y_after_line: a.after_line.map(|m| m.get().value),
+        min_y_after_line_time: a.after_line.map(|m| m.get().time),
     };
     Ok((metrics, events))
 }

@@ -5,6 +5,7 @@ mod antisurge_metrics;
 mod breakpoints;
 mod config;
 mod driver;
+pub(crate) mod extremum;
 mod faults;
 mod industrial_plant;
 mod initial_state;

@@ -73,12 +73,16 @@ impl<K: Controller, const N: usize> FaultMonitor<K, N> for SensorMonitor<'_> {
 }
 
 /// The valve: stuck from `valve_stuck_at` on; declared stuck once command and position have
-/// disagreed for longer than `detect_time`.
+/// disagreed for `detect_time`. The disagreement's onset is interpolated between the step ends
+/// either side of it, and the fault recorded at onset + `detect_time` (so the record's time does
+/// not move with the steps' ends).
 pub(crate) struct StuckValveMonitor<'a> {
     pub faults: &'a FaultConfig,
     pub valve: &'a Valve,
     pub disagree_since: Option<f64>,
     pub declared: bool,
+    /// The last step end's time and `|target − position| − disagreement`.
+    pub last: Option<(f64, f64)>,
 }
 
 impl<K: Controller, const N: usize> FaultMonitor<K, N> for StuckValveMonitor<'_> {
@@ -92,11 +96,20 @@ impl<K: Controller, const N: usize> FaultMonitor<K, N> for StuckValveMonitor<'_>
         let (lo, hi) = (self.valve.co_min, self.valve.co_max);
         let target = ev.sample.u.clamp(lo, hi);
         let position = ev.sample.x.clamp(lo, hi);
-        if (target - position).abs() > self.faults.disagreement && t >= t_stuck {
-            let since = *self.disagree_since.get_or_insert(t);
-            if t - since >= self.faults.detect_time {
+        let excess = (target - position).abs() - self.faults.disagreement;
+        let last = self.last.replace((t, excess));
+        if excess > 0.0 && t >= t_stuck {
+            let since = *self.disagree_since.get_or_insert_with(|| match last {
+                // The onset between the last step end and this one (not before the sticking).
+                Some((ta, ea)) if ea <= 0.0 && t > ta => {
+                    (ta + (t - ta) * (-ea) / (excess - ea)).max(t_stuck)
+                }
+                _ => t,
+            });
+            let declared_at = since + self.faults.detect_time;
+            if t >= declared_at {
                 records.push(FaultRecord {
-                    t,
+                    t: declared_at,
                     cause: FaultCause::ValveStuck,
                 });
                 self.declared = true;

@@ -299,13 +299,14 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
         }
     }
 
-    /// The ISE (an output integral) and the slots the loop pads with: a controller's unused
-    /// slots, the shaft's without a shaft, a network's beyond its own states, and the plant's two
-    /// on the paper's loop.
+    /// The ISE (an output integral) and the padding ([`LoopSystem::is_padding`]).
     fn no_rate_depends_on(&self, i: usize) -> bool {
-        if i == ISE {
-            return true;
-        }
+        i == ISE || self.is_padding(i)
+    }
+
+    /// The slots the loop pads with: a controller's unused slots, the shaft's without a shaft, a
+    /// network's beyond its own states, and the plant's two on the paper's loop.
+    fn is_padding(&self, i: usize) -> bool {
         let k = C0 + self.controller.states();
         if (k..C0 + Layout::<N>::SLOTS).contains(&i) {
             return true;

@@ -253,19 +253,20 @@ fn a_constant_drive_torque_at_the_design_point_holds_the_steady_state() {
         let cfg = speed_case(sh, 200.0);
         let run = simulate_loop(&cfg, &AnyController::Off).unwrap();
         let first = run.sample_at(0.0).unwrap();
-        // The rest point is solved to 1e-15 in flow; over 200 time units N drifts by < 1e-11.
+        // The rest point is solved to 1e-15 in flow; what drifts over 200 time units is the
+        // solver's global error (about 75 steps at rtol 1e-9: N by ~1e-11, phi and psi by ~1e-9).
         assert!(
             (run.last.n - 1.0).abs() < 1e-10,
             "{torque:?}: N = {}",
             run.last.n
         );
         assert!(
-            (run.last.phi - first.phi).abs() < 1e-9,
+            (run.last.phi - first.phi).abs() < 5e-9,
             "{}",
             run.last.phi - first.phi
         );
         assert!(
-            (run.last.psi - first.psi).abs() < 1e-9,
+            (run.last.psi - first.psi).abs() < 5e-9,
             "{}",
             run.last.psi - first.psi
         );

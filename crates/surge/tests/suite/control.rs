@@ -408,7 +408,8 @@ fn disturbance_profiles() {
 fn back_calculation_on_the_valve_output_lets_the_flow_fall_back_below_the_line() {
     // Zero start, D = 0.35, the paper's PID: once y has risen through the surge line, tracking
     // the valve's output (co − x) lets it fall back to about 0.389 near t = 2.7; tracking the
-    // clamped command, clamping or no anti-windup keep it above the line.
+    // clamped command, clamping or no anti-windup keep it at or above the line (the lowest y
+    // from the crossing on is the line itself, where y crossed it).
     let cfg = LoopConfig {
         start: StartPreset::Zero,
         ..LoopConfig::paper(0.35)
@@ -436,7 +437,7 @@ fn back_calculation_on_the_valve_output_lets_the_flow_fall_back_below_the_line()
     ] {
         let m = run(aw);
         assert!(
-            m.min_y_after_line.unwrap() > m.surge_line,
+            m.min_y_after_line.unwrap() >= m.surge_line,
             "{aw:?}: {:?}",
             m.min_y_after_line
         );

@@ -346,3 +346,63 @@ fn the_papers_controllers_keep_the_3_state_compressor_out_of_stall_and_surge() {
         );
     }
 }
+
+#[test]
+fn the_located_minima_and_margins_agree_with_a_fine_grid_of_the_dense_output() {
+    // Second method: the run's dense output read on 200,000 points. The metrics locate each
+    // minimum between the samples either side of it, so they are never above the grid's and
+    // agree with it to the grid's resolution (before, y, phi and the margins were the lowest
+    // of four samples per step: the duct-measured MRAS's margin was 1.5e-5 high).
+    let cfg = coupled(Measurement::Duct);
+    let run = simulate_loop(&cfg, &Mras::new(5.0).unwrap()).unwrap();
+    let m = &run.metrics;
+    let (n, t_end) = (200_000, run.last.t);
+    let (mut y, mut phi, mut after) = (f64::INFINITY, f64::INFINITY, f64::INFINITY);
+    let (mut peak, mut wmin, mut wmax) = (f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY);
+    let mut reached = false;
+    for i in 0..=n {
+        let t = t_end * i as f64 / n as f64;
+        let s = run.sample_at(t).unwrap();
+        y = y.min(s.y);
+        phi = phi.min(s.phi);
+        reached |= s.y >= m.surge_line;
+        if reached {
+            after = after.min(s.y);
+        }
+        if t >= m.min_y_time {
+            peak = peak.max(s.y);
+        }
+        if t >= t_end - t_end / 3.0 {
+            wmin = wmin.min(s.phi);
+            wmax = wmax.max(s.phi);
+        }
+    }
+    // The peak after the lowest y (the overshoot's) and the oscillation's amplitude over the
+    // last third, likewise located.
+    let overshoot = (peak - m.final_y) / m.final_y * 100.0;
+    assert!(
+        m.overshoot_percent >= overshoot - 1e-10 && m.overshoot_percent - overshoot < 1e-6,
+        "{} against {overshoot}",
+        m.overshoot_percent
+    );
+    let amplitude = 0.5 * (wmax - wmin);
+    assert!(
+        (m.phi_oscillation_amplitude - amplitude).abs() < 1e-8,
+        "{} against {amplitude}",
+        m.phi_oscillation_amplitude
+    );
+    let line = m.surge_line;
+    let close = |located: f64, grid: f64| located <= grid + 1e-12 && grid - located < 1e-8;
+    assert!(close(m.min_y, y), "{} against {y}", m.min_y);
+    assert!(close(m.min_phi, phi), "{} against {phi}", m.min_phi);
+    assert!(
+        close(m.min_y_after_line.unwrap(), after),
+        "{:?} against {after}",
+        m.min_y_after_line
+    );
+    assert!(close(m.min_surge_margin, (phi - line) / line));
+    assert!(close(m.min_surge_margin_api.unwrap(), (phi - line) / phi));
+    // Each time is where its value is attained.
+    let at = run.sample_at(m.min_phi_time).unwrap();
+    assert!((at.phi - m.min_phi).abs() < 1e-12, "{}", at.phi - m.min_phi);
+}

@@ -313,3 +313,70 @@ fn rodas4_agrees_with_dopri5_on_van_der_pol() {
     assert_relative_eq!(y[0], dp.y[0], max_relative = 1e-7);
     assert_relative_eq!(y[1], dp.y[1], max_relative = 1e-7);
 }
+
+/// Van der Pol (mu = 5) in the first two of `N` states; the rest is padding.
+struct PaddedVdp<const N: usize>;
+
+impl<const N: usize> OdeSystem<N> for PaddedVdp<N> {
+    fn rhs(&self, _t: f64, y: &[f64; N], dy: &mut [f64; N]) {
+        dy.fill(0.0);
+        dy[0] = y[1];
+        dy[1] = 5.0 * (1.0 - y[0] * y[0]) * y[1] - y[0];
+    }
+    fn is_padding(&self, i: usize) -> bool {
+        i >= 2
+    }
+}
+
+#[test]
+fn padding_does_not_change_the_steps_of_either_adaptive_solver() {
+    // The error norms are RMS over the live states: the same system carried in 2, 5 or 12
+    // states takes the same steps to the same bits (before, the norm divided by N).
+    let opts = Dopri5Options::tolerances(1e-8, 1e-10);
+    fn pad<const N: usize>(y: [f64; 2]) -> [f64; N] {
+        let mut o = [0.0; N];
+        o[..2].copy_from_slice(&y);
+        o
+    }
+    let dopri = |y: [f64; 2]| {
+        let d2 = opts
+            .integrate(&PaddedVdp::<2>, 0.0, y, 10.0, &mut [], &mut |_| {})
+            .unwrap();
+        let d5 = opts
+            .integrate(
+                &PaddedVdp::<5>,
+                0.0,
+                pad::<5>(y),
+                10.0,
+                &mut [],
+                &mut |_| {},
+            )
+            .unwrap();
+        let d12 = opts
+            .integrate(
+                &PaddedVdp::<12>,
+                0.0,
+                pad::<12>(y),
+                10.0,
+                &mut [],
+                &mut |_| {},
+            )
+            .unwrap();
+        assert_eq!(d2.stats, d5.stats);
+        assert_eq!(d2.stats, d12.stats);
+        assert_eq!(d2.y[..], d5.y[..2]);
+        assert_eq!(d2.y[..], d12.y[..2]);
+        assert!(d12.y[2..].iter().all(|v| *v == 0.0));
+    };
+    dopri([2.0, 0.0]);
+    fn rodas<const N: usize>(opts: Dopri5Options) -> (Stats, [f64; 2]) {
+        let mut y0 = [0.0; N];
+        y0[0] = 2.0;
+        let mut st = Rodas4::new(&PaddedVdp::<N>, 0.0, y0, 2.0, opts).unwrap();
+        while st.t() < 2.0 {
+            st.step(&PaddedVdp::<N>, 2.0).unwrap();
+        }
+        (st.stats(), [st.y()[0], st.y()[1]])
+    }
+    assert_eq!(rodas::<2>(opts), rodas::<7>(opts));
+}
