@@ -409,7 +409,14 @@ pub(crate) struct RawRun {
 
 /// Run the loop at the width its controller and plant need.
 fn run_at_width<K: Controller>(cfg: &LoopConfig, controller: &K, keep: Keep<'_>) -> Result<RawRun> {
-    match loop_width(controller.states(), has_shaft(cfg), has_plant_slots(cfg))? {
+    let paper = matches!(cfg.plant, Plant::Paper);
+    match loop_width(
+        controller.states(),
+        has_shaft(cfg),
+        has_plant_slots(cfg),
+        paper,
+    )? {
+        PAPER_STATES => run_loop::<K, PAPER_STATES>(cfg, controller, keep),
         CORE_STATES => run_loop::<K, CORE_STATES>(cfg, controller, keep),
         NETWORK_WIDTH => run_loop::<K, NETWORK_WIDTH>(cfg, controller, keep),
         SHAFT_STATES => run_loop::<K, SHAFT_STATES>(cfg, controller, keep),

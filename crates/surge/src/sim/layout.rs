@@ -9,6 +9,8 @@ use crate::error::{Result, SurgeError};
 pub const LOOP_STATES: usize = C0 + MAX_CONTROLLER_STATES + 4;
 /// The controller slots of a narrow loop (the built-in controllers carry at most 6).
 const NARROW_SLOTS: usize = 6;
+/// The paper's loop, whose plant has no states: `[x, y_m, y_m', ∫e², c_0..c_5]`.
+pub(crate) const PAPER_STATES: usize = C0 + NARROW_SLOTS;
 /// A narrow loop without a shaft: `[x, y_m, y_m', ∫e², c_0..c_5, phi, psi]`.
 pub(crate) const CORE_STATES: usize = C0 + NARROW_SLOTS + 2;
 /// A narrow loop with a shaft: `[.., phi, psi, N, ∫(N_0 − N)]`.
@@ -22,8 +24,8 @@ pub(crate) const YMD: usize = 2;
 pub(crate) const ISE: usize = 3;
 pub(crate) const C0: usize = 4;
 
-/// Where each state sits in a loop state of width `N` (a narrow loop, [`CORE_STATES`] or
-/// [`SHAFT_STATES`], or the wide one, [`LOOP_STATES`], for a controller with more than 6 states
+/// Where each state sits in a loop state of width `N` (a narrow loop, [`PAPER_STATES`],
+/// [`CORE_STATES`] or [`SHAFT_STATES`], or the wide one, [`LOOP_STATES`], for a controller with more than 6 states
 /// and for storage). A narrow loop keeps 6 controller slots whatever its controller carries:
 /// DOPRI5's error norm is an RMS over the states, so the slots fix the step sequences (and every
 /// number recorded from them) of the built-in controllers.
@@ -36,6 +38,8 @@ impl<const N: usize> Layout<N> {
     } else {
         NARROW_SLOTS
     };
+    /// Whether the layout has the plant's states (all but the paper's loop).
+    pub const PLANT: bool = N != PAPER_STATES;
     pub const PHI: usize = C0 + Self::SLOTS;
     pub const PSI: usize = Self::PHI + 1;
     pub const SPEED: usize = Self::PSI + 1;
@@ -55,10 +59,12 @@ impl<const N: usize> Layout<N> {
 }
 
 const _: () = assert!(NETWORK_WIDTH != LOOP_STATES);
+const _: () = assert!(PAPER_STATES < CORE_STATES);
 const _: () = assert!(NARROW_SLOTS + crate::network::NETWORK_STATES <= MAX_CONTROLLER_STATES);
 
-/// The loop width for a controller with `states` states: narrow when it fits.
-pub(crate) fn loop_width(states: usize, shaft: bool, network: bool) -> Result<usize> {
+/// The loop width for a controller with `states` states: narrow when it fits (on the paper's
+/// plant, `paper`, without the plant's two slots).
+pub(crate) fn loop_width(states: usize, shaft: bool, network: bool, paper: bool) -> Result<usize> {
     if network {
         if states > NARROW_SLOTS {
             return Err(SurgeError::invalid(
@@ -77,6 +83,7 @@ pub(crate) fn loop_width(states: usize, shaft: bool, network: bool) -> Result<us
         ));
     }
     Ok(match (states <= NARROW_SLOTS, shaft) {
+        (true, false) if paper => PAPER_STATES,
         (true, false) => CORE_STATES,
         (true, true) => SHAFT_STATES,
         (false, _) => LOOP_STATES,

@@ -364,7 +364,7 @@ pub fn linearize_loop<K: Controller>(
             reason: "a network plant is not linearised yet".into(),
         });
     }
-    match loop_width(controller.states(), has_shaft(cfg), false)? {
+    match loop_width(controller.states(), has_shaft(cfg), false, false)? {
         CORE_STATES => linearize_at::<K, CORE_STATES>(cfg, controller, closure),
         SHAFT_STATES => linearize_at::<K, SHAFT_STATES>(cfg, controller, closure),
         _ => linearize_at::<K, LOOP_STATES>(cfg, controller, closure),

@@ -284,6 +284,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
             self.controller.states(),
             super::trajectory::has_shaft(&self.config),
             super::trajectory::has_plant_slots(&self.config),
+            false,
         )?;
         Ok(ClosedLoop {
             config: self.config,

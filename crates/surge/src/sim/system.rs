@@ -404,8 +404,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let (dc, unused) = ds[C0..C0 + Layout::<N>::SLOTS].split_at_mut(k);
         self.controller.derivatives(&signals, ydot, u, c, dc);
         unused.fill(0.0);
-        ds[Layout::<N>::PHI] = 0.0;
-        ds[Layout::<N>::PSI] = 0.0;
+        if Layout::<N>::PLANT {
+            ds[Layout::<N>::PHI] = 0.0;
+            ds[Layout::<N>::PSI] = 0.0;
+        }
     }
 
     /// The rates of the industrial paths (the valve's own rate, the shaft's states).
@@ -447,7 +449,9 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let (dc, unused) = dc.split_at_mut(k);
         self.controller.derivatives(&ev.signals, ev.ydot, u, c, dc);
         unused.fill(0.0);
-        ds[Layout::<N>::PHI] = ev.dphi;
-        ds[Layout::<N>::PSI] = ev.dpsi;
+        if Layout::<N>::PLANT {
+            ds[Layout::<N>::PHI] = ev.dphi;
+            ds[Layout::<N>::PSI] = ev.dpsi;
+        }
     }
 }

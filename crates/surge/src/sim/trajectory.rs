@@ -94,8 +94,10 @@ pub(crate) fn widen<const N: usize>(seg: &DenseSegment<N>) -> DenseSegment<LOOP_
             return o;
         }
         o[..Layout::<N>::PHI].copy_from_slice(&a[..Layout::<N>::PHI]);
-        o[W::PHI] = a[Layout::<N>::PHI];
-        o[W::PSI] = a[Layout::<N>::PSI];
+        if Layout::<N>::PLANT {
+            o[W::PHI] = a[Layout::<N>::PHI];
+            o[W::PSI] = a[Layout::<N>::PSI];
+        }
         if Layout::<N>::SHAFT {
             o[W::SPEED] = a[Layout::<N>::SPEED];
             o[W::GOV] = a[Layout::<N>::GOV];
