@@ -163,10 +163,6 @@ impl Scenario {
             disturbance,
             d0: self.disturbance.start,
             valve: self.valve_of(),
-            reference_model: ReferenceModel {
-                wn2: self.reference.wn2,
-                two_zeta_wn: self.reference.two_zeta_wn,
-            },
             plant,
             start: self.run.start,
             surge_line,

@@ -14,6 +14,33 @@ impl Scenario {
         lines: Option<std::sync::Arc<SurgeLines>>,
     ) -> Result<AnyController> {
         let c = &self.controller;
+        // The reference model is the MRAS's: another kind would ignore it.
+        if c.kind != ControllerKey::Mras {
+            let default = crate::sections::ReferenceSection::default();
+            for (key, value, was) in [
+                ("reference.wn2", self.reference.wn2, default.wn2),
+                (
+                    "reference.two_zeta_wn",
+                    self.reference.two_zeta_wn,
+                    default.two_zeta_wn,
+                ),
+            ] {
+                if value != was || line_of(src, key).is_some() {
+                    return Err(keyed(
+                        src,
+                        key,
+                        format!(
+                            "{key}{} belongs to kind = \"mras\" (the MRAS carries the reference model; kind = \"{}\" has none)",
+                            at_line(src, key),
+                            serde_json::to_value(c.kind)
+                                .ok()
+                                .and_then(|v| v.as_str().map(String::from))
+                                .unwrap_or_default()
+                        ),
+                    ));
+                }
+            }
+        }
         if c.kind != ControllerKey::Custom {
             c.reject_keys(
                 src,
@@ -161,6 +188,10 @@ impl Scenario {
                 let m = Mras {
                     gamma: c.gamma.unwrap_or(1.0),
                     k0,
+                    reference: ReferenceModel {
+                        wn2: self.reference.wn2,
+                        two_zeta_wn: self.reference.two_zeta_wn,
+                    },
                 };
                 m.validate().map_err(|e| locate_error(src, e))?;
                 AnyController::Mras(m)

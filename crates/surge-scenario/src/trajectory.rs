@@ -5,11 +5,14 @@ use anyhow::{Result, bail};
 use std::path::Path;
 use surge::sim::{LoopResponse, simulate_loop};
 
+/// Where `ym` sits in a row.
+const YM_COLUMN: usize = 5;
+
 /// The trajectory CSV written as the run goes: every `every`-th sample of spacing `dt`, to an
 /// [`OutputFile`](crate::files::OutputFile) (a regular file appears only when complete).
 ///
 /// Columns: the loop's signals in model units `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n` (`n` the rotor
-/// speed, 1 = design); with lines on the map the surge-limit and control-line flows at the
+/// speed, 1 = design; `ym` the MRAS's reference model, `NaN` for a controller without one); with lines on the map the surge-limit and control-line flows at the
 /// current head and the deviation from the control line, `sll_phi,scl_phi,dev`; with a machine
 /// the same run in SI, `t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr` and `speed_rpm` where the design
 /// speed is known.
@@ -249,7 +252,12 @@ impl TrajectoryCsv {
         let surges = self.detections.iter().filter(|t| **t <= s.t).count() as u32;
         let mut row = Vec::with_capacity(24);
         self.columns.row(s, surges, at, &mut row);
-        if row.iter().any(|v| !v.is_finite()) {
+        // `ym` (column 5) is NaN for a controller without a reference model (written `NaN`).
+        if row
+            .iter()
+            .enumerate()
+            .any(|(k, v)| !(v.is_finite() || k == YM_COLUMN && v.is_nan()))
+        {
             return Err(surge::SurgeError::NonFiniteState { t: s.t });
         }
         let mut line = String::with_capacity(320);

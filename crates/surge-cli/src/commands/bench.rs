@@ -182,11 +182,11 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
     }
     if let (true, Some(r)) = (want("W2b"), &reference) {
         let (fin, err, t) = run_w2(Solver::Rk4 { h: 1e-3 }, r)?;
-        // The peers integrate the 9 states [x, ym, ym', s1, s2, s3, k1, k2, k3].
+        // The peers integrate the 9 states [x, ym, ym', s1, s2, s3, k1, k2, k3]: ours are x and
+        // the MRAS's 8 (after the ISE, state 1).
         let st = &fin.state;
-        let final_state = [
-            st[0], st[1], st[2], st[4], st[5], st[6], st[7], st[8], st[9],
-        ];
+        let c = fin.controller_states(&Mras::new(1.0)?);
+        let final_state = [st[0], c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]];
         out.insert("W2b".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y, "final_state": final_state}));
     }
     if want("W3") {
@@ -231,6 +231,7 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
                         &Mras {
                             gamma: g,
                             k0: [10.0, 10.0, 0.7],
+                            reference: Default::default(),
                         },
                     )
                     .map(|r| r.metrics.final_y)

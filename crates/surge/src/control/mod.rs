@@ -30,7 +30,7 @@ pub use tuning::{
 pub use valve::{Valve, ValveCharacteristic, ValveMode};
 
 /// The most states a controller may carry in the loop ([`Controller::states`]).
-pub const MAX_CONTROLLER_STATES: usize = 16;
+pub const MAX_CONTROLLER_STATES: usize = 18;
 
 /// What a controller sees at one instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -41,8 +41,6 @@ pub struct Signals {
     pub r: f64,
     /// Measured flow.
     pub y: f64,
-    /// Reference-model output (only the MRAS uses it).
-    pub ym: f64,
     /// Valve linear state.
     pub x: f64,
     /// Valve mode (`Linear` opens the MIT-rule gate).
@@ -111,6 +109,16 @@ pub trait Controller: Send + Sync {
     fn derivatives(&self, s: &Signals, ydot: f64, u: f64, c: &[f64], dc: &mut [f64]);
     /// The gains `(k1, k2, k3)` (the MRAS's current gains; `(Kp, Kp, Kd)` for a fixed PD/PID).
     fn gains(&self, c: &[f64]) -> [f64; 3];
+    /// The output of a reference model the controller carries (the MRAS's `y_m`): a run's `ym`
+    /// signal, NaN for a controller without one (the default).
+    fn reference_output(&self, _c: &[f64]) -> f64 {
+        f64::NAN
+    }
+    /// The fastest time scale of its own dynamics and its name, if a fixed step must resolve it
+    /// (the MRAS's reference model, `1/omega_n`); none by default.
+    fn time_scale(&self) -> Option<(f64, &'static str)> {
+        None
+    }
     /// The factor of `y'` in the law when it does not depend on the signals (`−k3`, `−Kd`), so the
     /// loop can watch its algebraic-loop denominator cheaply; `None` means "evaluate the law".
     fn ydot_slope(&self, _c: &[f64]) -> Option<f64> {

@@ -40,13 +40,16 @@ impl ReferenceModel {
 /// `k_i' = −γ e s_i · gate`, `e = y − y_m`, gate = 1 in the valve's linear region (eqs. 24–26),
 /// and the sensitivity filters `s1 = r/(τ_v s+1)`, `s2 = −y/(τ_v s+1)`, `s3 = −y'/(τ_v s+1)`.
 ///
-/// States: `c = [s1, s2, s3, k1, k2, k3]`. The reference model's output `y_m` comes from the
-/// loop (see [`crate::sim::LoopConfig::reference_model`]).
+/// States: `c = [y_m, y_m', s1, s2, s3, k1, k2, k3]`: the controller carries its reference
+/// model (eq. 16), which starts at rest at `r` (at 0 from the zero start) and runs on while the
+/// adaptation is frozen.
 ///
 /// ```
-/// use surge::control::Mras;
+/// use surge::control::{Controller, Mras};
 /// let m = Mras::new(1.0).unwrap();
 /// assert_eq!(m.k0, [10.0, 10.0, 0.7]);
+/// assert_eq!(m.reference.wn2, 25.0);
+/// assert_eq!(m.state_names()[0], "ym");
 /// assert!(Mras::new(-1.0).is_err());
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -55,6 +58,8 @@ pub struct Mras {
     pub gamma: f64,
     /// Initial gains `(k1, k2, k3)`; the paper's are `(10, 10, 0.7)`.
     pub k0: [f64; 3],
+    /// The reference model (the paper's `25/(s² + 8.5 s + 25)` by default).
+    pub reference: ReferenceModel,
 }
 
 impl Mras {
@@ -63,6 +68,7 @@ impl Mras {
         let m = Mras {
             gamma,
             k0: [10.0, 10.0, 0.7],
+            reference: ReferenceModel::default(),
         };
         m.validate()?;
         Ok(m)
@@ -74,6 +80,7 @@ impl Mras {
         require_finite("k1", self.k0[0])?;
         require_finite("k2", self.k0[1])?;
         require_finite("k3", self.k0[2])?;
+        self.reference.validate()?;
         Ok(())
     }
 }
@@ -86,58 +93,73 @@ impl Controller for Mras {
     /// `[s1, s2, s3, k1, k2, k3]`: the three sensitivity filters and the three adapted gains.
     #[inline]
     fn states(&self) -> usize {
-        6
+        8
     }
 
     fn state_names(&self) -> Vec<String> {
-        ["s1", "s2", "s3", "k1", "k2", "k3"]
+        ["ym", "ym_rate", "s1", "s2", "s3", "k1", "k2", "k3"]
             .map(String::from)
             .to_vec()
     }
 
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
-        let (s1, s2) = if start.zero {
-            (0.0, 0.0)
+        let (ym, s1, s2) = if start.zero {
+            (0.0, 0.0, 0.0)
         } else {
-            (start.r, -start.y)
+            (start.r, start.r, -start.y)
         };
-        c.copy_from_slice(&[s1, s2, 0.0, self.k0[0], self.k0[1], self.k0[2]]);
+        c.copy_from_slice(&[ym, 0.0, s1, s2, 0.0, self.k0[0], self.k0[1], self.k0[2]]);
     }
 
     #[inline]
     fn law(&self, s: &Signals, c: &[f64]) -> AffineLaw {
         AffineLaw {
-            offset: c[3] * s.r - c[4] * s.y,
-            slope: -c[5],
+            offset: c[5] * s.r - c[6] * s.y,
+            slope: -c[7],
         }
     }
 
     #[inline]
     fn derivatives(&self, s: &Signals, ydot: f64, _u: f64, c: &[f64], dc: &mut [f64]) {
+        // The reference model (eq. 16), frozen or not.
+        let rm = &self.reference;
+        dc[0] = c[1];
+        dc[1] = rm.wn2 * (s.r - c[0]) - rm.two_zeta_wn * c[1];
         if s.frozen {
-            dc.fill(0.0);
+            dc[2..].fill(0.0);
             return;
         }
         let inv_tau = s.inv_tau_v;
-        dc[0] = (s.r - c[0]) * inv_tau;
-        dc[1] = (-s.y - c[1]) * inv_tau;
-        dc[2] = (-ydot - c[2]) * inv_tau;
+        dc[2] = (s.r - c[2]) * inv_tau;
+        dc[3] = (-s.y - c[3]) * inv_tau;
+        dc[4] = (-ydot - c[4]) * inv_tau;
         let gate = if s.mode == ValveMode::Linear {
             1.0
         } else {
             0.0
         };
-        let a = -self.gamma * (s.y - s.ym) * gate;
-        dc[3] = a * c[0];
-        dc[4] = a * c[1];
+        let a = -self.gamma * (s.y - c[0]) * gate;
         dc[5] = a * c[2];
+        dc[6] = a * c[3];
+        dc[7] = a * c[4];
     }
 
     fn gains(&self, c: &[f64]) -> [f64; 3] {
-        [c[3], c[4], c[5]]
+        [c[5], c[6], c[7]]
+    }
+
+    fn reference_output(&self, c: &[f64]) -> f64 {
+        c[0]
+    }
+
+    fn time_scale(&self) -> Option<(f64, &'static str)> {
+        Some((
+            1.0 / self.reference.wn2.sqrt(),
+            "the reference model's 1/omega_n",
+        ))
     }
 
     fn ydot_slope(&self, c: &[f64]) -> Option<f64> {
-        Some(-c[5])
+        Some(-c[7])
     }
 }

@@ -2,7 +2,6 @@
 
 use super::faults::FaultConfig;
 use super::surge_detector::SurgeDetector;
-use crate::control::ReferenceModel;
 use crate::control::{Disturbance, Reference, UserActuator, UserSensor, Valve, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
 use crate::map::SpeedFamily;
@@ -160,8 +159,6 @@ pub struct LoopConfig {
     pub d0: Option<f64>,
     /// The valve.
     pub valve: Valve,
-    /// The reference model `y_m = G_m r`.
-    pub reference_model: ReferenceModel,
     /// The plant.
     pub plant: Plant,
     /// Start preset.
@@ -196,7 +193,6 @@ impl Default for LoopConfig {
             },
             d0: None,
             valve: Valve::default(),
-            reference_model: ReferenceModel::default(),
             plant: Plant::Paper,
             start: StartPreset::Rest,
             surge_line: paper_surge_line(),
@@ -267,7 +263,6 @@ impl LoopConfig {
             }
         }
         self.valve.validate()?;
-        self.reference_model.validate()?;
         // a surge line is a flow the compressor passes forward: positive
         require_positive("surge_line", self.surge_line)?;
         require_positive("t_end", self.t_end)?;
@@ -419,17 +414,7 @@ impl LoopConfig {
                     return Err(SurgeError::invalid("h", h, "gives more than 1e9 steps"));
                 }
                 let (fastest, what) = self.fastest_time_scale();
-                if h > 0.5 * fastest {
-                    return Err(SurgeError::invalid(
-                        "h",
-                        h,
-                        format!(
-                            "a fixed step must resolve the loop's fastest time scale ({what} = {}): at most half of it, {}",
-                            crate::error::shown(fastest),
-                            crate::error::shown(0.5 * fastest)
-                        ),
-                    ));
-                }
+                check_fixed_step(h, fastest, what)?;
             }
         }
         Ok(())
@@ -469,17 +454,12 @@ impl LoopConfig {
         }
     }
 
-    /// The loop's fastest time scale and its name: the valve's lag, the reference model's
-    /// `1/omega_n`, and on the coupled plant Greitzer's `B` and `1/B` (the plenum's and the duct's
-    /// times in the Helmholtz time unit).
+    /// The plant's and the valve's fastest time scale and its name: the valve's lag, and on the
+    /// coupled plant Greitzer's `B` and `1/B` (the plenum's and the duct's times in the Helmholtz
+    /// time unit). A controller's own ([`Controller::time_scale`](crate::control::Controller::time_scale),
+    /// the MRAS's reference model) is checked when the loop runs.
     pub fn fastest_time_scale(&self) -> (f64, &'static str) {
-        let mut scales = vec![
-            (self.valve.tau, "the valve's time constant"),
-            (
-                1.0 / self.reference_model.wn2.sqrt(),
-                "the reference model's 1/omega_n",
-            ),
-        ];
+        let mut scales = vec![(self.valve.tau, "the valve's time constant")];
         if let Plant::Coupled(p) = &self.plant {
             scales.push((p.b, "Greitzer's B"));
             scales.push((1.0 / p.b, "1/B"));
@@ -499,4 +479,20 @@ impl LoopConfig {
             StartPreset::Zero => 0.0,
         })
     }
+}
+
+/// A fixed step `h` must resolve a time scale of the loop: at most half of it.
+pub(crate) fn check_fixed_step(h: f64, fastest: f64, what: &str) -> Result<()> {
+    if h > 0.5 * fastest {
+        return Err(SurgeError::invalid(
+            "h",
+            h,
+            format!(
+                "a fixed step must resolve the loop's fastest time scale ({what} = {}): at most half of it, {}",
+                crate::error::shown(fastest),
+                crate::error::shown(0.5 * fastest)
+            ),
+        ));
+    }
+    Ok(())
 }

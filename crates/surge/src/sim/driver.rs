@@ -409,6 +409,9 @@ pub(crate) struct RawRun {
 
 /// Run the loop at the width its controller and plant need.
 fn run_at_width<K: Controller>(cfg: &LoopConfig, controller: &K, keep: Keep<'_>) -> Result<RawRun> {
+    if let (Solver::Rk4 { h }, Some((fastest, what))) = (cfg.solver, controller.time_scale()) {
+        super::config::check_fixed_step(h, fastest, what)?;
+    }
     let paper = matches!(cfg.plant, Plant::Paper);
     match loop_width(
         controller.states(),

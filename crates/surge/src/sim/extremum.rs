@@ -111,6 +111,43 @@ impl LocatedMin {
     }
 }
 
+/// The minimum of `f` on `(lo, hi)` by golden-section search, one evaluation per iteration, to
+/// 1e-7 of the bracket (the value's error is then of order 1e-14 of its curvature times the
+/// bracket squared), no finer than the times' own resolution and in at most 60 iterations; the
+/// lowest value evaluated wins, `(t_s, v_s)` (a sample) if none is lower.
+pub(crate) fn golden_min(
+    f: &dyn Fn(f64) -> f64,
+    (mut lo, mut hi): (f64, f64),
+    (t_s, v_s): (f64, f64),
+) -> (f64, f64) {
+    let gr = 0.5 * (5f64.sqrt() - 1.0);
+    let tol = (1e-7 * (hi - lo)).max(8.0 * f64::EPSILON * hi.abs().max(lo.abs()));
+    let mut best = (t_s, v_s);
+    let mut keep = |t: f64, v: f64| {
+        if v < best.1 {
+            best = (t, v);
+        }
+        v
+    };
+    let (mut c, mut d) = (hi - gr * (hi - lo), lo + gr * (hi - lo));
+    let (mut fc, mut fd) = (keep(c, f(c)), keep(d, f(d)));
+    for _ in 0..60 {
+        if hi - lo <= tol {
+            break;
+        }
+        if fc < fd {
+            (hi, d, fd) = (d, c, fc);
+            c = hi - gr * (hi - lo);
+            fc = keep(c, f(c));
+        } else {
+            (lo, c, fc) = (c, d, fd);
+            d = lo + gr * (hi - lo);
+            fd = keep(d, f(d));
+        }
+    }
+    best
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -129,6 +166,17 @@ mod tests {
         );
         assert!(m.push(3.0, 0.49));
         assert_eq!(m.time, 3.0);
+    }
+
+    #[test]
+    fn the_search_ends_on_a_bracket_as_narrow_as_the_times_resolution() {
+        // A bracket of a few ULPs at t = 280 (a step squeezed by an event): before, the search
+        // never reached its tolerance there and ran for ever.
+        let (lo, hi) = (280.0, 280.0 + 4.0 * 280f64 * f64::EPSILON);
+        let (t, v) = golden_min(&|t| (t - lo) * (t - lo), (lo, hi), (hi, 1.0));
+        assert!((lo..=hi).contains(&t) && v < 1.0);
+        let (t, _) = golden_min(&|t| (t - 1.3) * (t - 1.3), (1.0, 2.0), (1.0, 0.09));
+        assert!((t - 1.3).abs() < 1e-6, "{t}");
     }
 
     #[test]

@@ -4,7 +4,7 @@
 
 use super::config::Plant;
 use super::loop_sample::LoopSample;
-use super::system::{Evaluated, Layout, LoopSystem, X, YM, controller_states};
+use super::system::{Evaluated, Layout, LoopSystem, X, controller_states};
 use crate::control::{Controller, Signals, ValveMode};
 use crate::network::NETWORK_STATES;
 
@@ -305,7 +305,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             t,
             r: p.r,
             y: y_meas,
-            ym: s[YM],
             x,
             mode: p.mode,
             tau_v: valve.tau,
@@ -350,12 +349,12 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let k = self.controller.gains(c);
         Evaluated {
             sample: LoopSample {
+                ym: self.controller.reference_output(c),
                 t,
                 d: p.d,
                 x,
                 co: p.co,
                 y: y_true,
-                ym: s[YM],
                 u,
                 k1: k[0],
                 k2: k[1],

@@ -17,7 +17,6 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
     let zero = cfg.start == StartPreset::Zero;
     let r0 = cfg.reference.value(0.0);
     s[X] = 0.0;
-    s[YM] = if zero { 0.0 } else { r0 };
     let co0 = cfg.valve.recycle_flow(0.0);
     let industrial = cfg.is_industrial();
     let mut td0 = 0.0;

@@ -110,7 +110,7 @@ fn samples_of(
     for j in start..=SUB {
         let t = t0 + (t1 - t0) * j as f64 / SUB as f64;
         let s = eval(ls, t);
-        if [s.y, s.x, s.u, s.k1, s.k2, s.k3, s.phi, s.psi, s.ym]
+        if [s.y, s.x, s.u, s.k1, s.k2, s.k3, s.phi, s.psi]
             .iter()
             .any(|v| !v.is_finite())
         {
@@ -136,36 +136,11 @@ fn refine_min(
     let (Some(first), Some(last)) = (window.first(), window.last()) else {
         return (t_s, v_s);
     };
-    let (mut lo, mut hi) = (a.max(first.seg.t0), b.min(last.seg.t1));
+    let (lo, hi) = (a.max(first.seg.t0), b.min(last.seg.t1));
     if !(lo < hi) {
         return (t_s, v_s);
     }
-    // Golden-section search, one evaluation per iteration, to 1e-7 of the bracket (the value's
-    // error is then of order 1e-14 of its curvature times the bracket squared); the lowest
-    // value evaluated wins.
-    let gr = 0.5 * (5f64.sqrt() - 1.0);
-    let tol = 1e-7 * (hi - lo);
-    let mut best = (t_s, v_s);
-    let mut keep = |t: f64, v: f64| {
-        if v < best.1 {
-            best = (t, v);
-        }
-        v
-    };
-    let (mut c, mut d) = (hi - gr * (hi - lo), lo + gr * (hi - lo));
-    let (mut fc, mut fd) = (keep(c, v_of(c)), keep(d, v_of(d)));
-    while hi - lo > tol {
-        if fc < fd {
-            (hi, d, fd) = (d, c, fc);
-            c = hi - gr * (hi - lo);
-            fc = keep(c, v_of(c));
-        } else {
-            (lo, c, fc) = (c, d, fd);
-            d = lo + gr * (hi - lo);
-            fd = keep(d, v_of(d));
-        }
-    }
-    best
+    super::extremum::golden_min(&v_of, (lo, hi), (t_s, v_s))
 }
 
 /// The first pass: everything but the settling time and the period.

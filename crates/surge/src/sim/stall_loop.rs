@@ -5,7 +5,7 @@
 
 use super::config::Measurement;
 use crate::analysis::EndState;
-use crate::control::{Controller, ReferenceModel, Valve};
+use crate::control::{Controller, Valve};
 use crate::error::{Result, SurgeError, require_positive};
 use crate::model::MooreGreitzer3;
 use crate::ode::Dopri5Options;
@@ -27,8 +27,6 @@ pub struct StallLoop {
     pub r: f64,
     /// The valve.
     pub valve: Valve,
-    /// The MRAS reference model.
-    pub reference_model: ReferenceModel,
     /// What the sensor measures.
     pub measure: Measurement,
     /// Initial stall amplitude (a small disturbance, to see whether stall grows).
@@ -38,7 +36,7 @@ pub struct StallLoop {
 }
 
 impl StallLoop {
-    /// The paper's loop values (`r = 0.55`, `tau_d = 1`, the paper's valve and reference model)
+    /// The paper's loop values (`r = 0.55`, `tau_d = 1`, the paper's valve)
     /// around `model`, the disturbance lagging to `disturbance`, `J0 = 0.01`.
     pub fn new(model: MooreGreitzer3, disturbance: f64, t_end: f64) -> Result<Self> {
         require_positive("t_end", t_end)?;
@@ -48,7 +46,6 @@ impl StallLoop {
             tau_d: 1.0,
             r: 0.55,
             valve: Valve::default(),
-            reference_model: ReferenceModel::default(),
             measure: Measurement::Outflow,
             j0: 0.01,
             t_end,
@@ -79,7 +76,7 @@ pub struct StallLoopResult {
 impl StallLoop {
     /// The case as a loop of the one simulator: the 3-state plant
     /// ([`MooreGreitzer3Plant`](super::MooreGreitzer3Plant)), the disturbance lagging from `r`,
-    /// the valve and the reference model, DOPRI5 at `rtol = 1e-8`, `atol = 1e-10`. Events,
+    /// and the valve (an MRAS brings its reference model), DOPRI5 at `rtol = 1e-8`, `atol = 1e-10`. Events,
     /// faults, a transmitter, scans and trajectories are then the loop's.
     pub fn config(&self) -> super::LoopConfig {
         super::LoopConfig {
@@ -89,7 +86,6 @@ impl StallLoop {
                 tau: self.tau_d,
             },
             valve: self.valve,
-            reference_model: self.reference_model,
             plant: super::Plant::Custom(super::UserPlant(std::sync::Arc::new(
                 super::MooreGreitzer3Plant::new(self.model, self.measure, self.j0),
             ))),

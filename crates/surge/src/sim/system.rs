@@ -141,22 +141,12 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// What the controller sees at `(t, s)`, reading `y`.
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn signals(
-        &self,
-        t: f64,
-        s: &[f64; N],
-        vp: &ValvePoint,
-        y: f64,
-        psi: f64,
-        n: f64,
-        frozen: bool,
-    ) -> Signals {
+    fn signals(&self, t: f64, vp: &ValvePoint, y: f64, psi: f64, n: f64, frozen: bool) -> Signals {
         let valve = &self.cfg.valve;
         Signals {
             t,
             r: vp.r,
             y,
-            ym: s[YM],
             x: vp.x,
             mode: vp.mode,
             tau_v: valve.tau,
@@ -242,7 +232,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             Plant::Paper | Plant::Custom(_) => 1.0,
             Plant::Coupled(p) => p.speed_at(t).0,
         };
-        let signals = self.signals(t, s, &vp, y_meas, psi, n, self.faults.failsafe);
+        let signals = self.signals(t, &vp, y_meas, psi, n, self.faults.failsafe);
         let held = if self.faults.failsafe {
             Some(cfg.faults.failsafe_command)
         } else {
@@ -260,12 +250,12 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let k = self.controller.gains(c);
         Evaluated {
             sample: LoopSample {
+                ym: self.controller.reference_output(c),
                 t,
                 d,
                 x,
                 co,
                 y,
-                ym: s[YM],
                 u,
                 k1: k[0],
                 k2: k[1],
@@ -348,7 +338,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         } else {
             (u - s[X]) * ev.signals.inv_tau_v
         };
-        self.reference_and_error_rates(ev.sample.r, ev.sample.y, s, ds);
+        self.error_rate(ev.sample.r, ev.sample.y, ds);
         self.controller_rates(&ev, u, s, ds);
     }
 }
@@ -385,7 +375,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let (y, p) = (d + co, dd + x_term);
         let k = self.controller.states();
         let c = &s[C0..C0 + k];
-        let signals = self.signals(t, s, &vp, y, 0.0, 1.0, false);
+        let signals = self.signals(t, &vp, y, 0.0, 1.0, false);
         let law = self.controller.law(&signals, c);
         let denominator = 1.0 - law.slope * q;
         let u = (law.offset + law.slope * p) / denominator;
@@ -400,7 +390,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         } else {
             (u - x) * inv_tau
         };
-        self.reference_and_error_rates(r, y, s, ds);
+        self.error_rate(r, y, ds);
         let (dc, unused) = ds[C0..C0 + Layout::<N>::SLOTS].split_at_mut(k);
         self.controller.derivatives(&signals, ydot, u, c, dc);
         unused.fill(0.0);
@@ -414,7 +404,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     #[inline(never)]
     fn rhs_of(&self, ev: Evaluated, s: &[f64; N], ds: &mut [f64; N]) {
         ds[X] = if self.faults.stuck { 0.0 } else { ev.xdot };
-        self.reference_and_error_rates(ev.sample.r, ev.sample.y, s, ds);
+        self.error_rate(ev.sample.r, ev.sample.y, ds);
         let u = if ev.denominator.abs() < 1e-9 {
             f64::NAN
         } else {
@@ -431,12 +421,9 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         }
     }
 
-    /// The reference model's rates and the integrand of the ISE, `(r − y)²`.
+    /// The integrand of the ISE, `(r − y)²`.
     #[inline(always)]
-    fn reference_and_error_rates(&self, r: f64, y: f64, s: &[f64; N], ds: &mut [f64; N]) {
-        let rm = &self.cfg.reference_model;
-        ds[YM] = s[YMD];
-        ds[YMD] = rm.wn2 * (r - s[YM]) - rm.two_zeta_wn * s[YMD];
+    fn error_rate(&self, r: f64, y: f64, ds: &mut [f64; N]) {
         let e = r - y;
         ds[ISE] = e * e;
     }

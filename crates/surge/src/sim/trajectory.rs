@@ -187,7 +187,7 @@ pub(crate) fn user_extra_states(y: &[f64; LOOP_STATES], k: usize) -> &[f64] {
 /// that need only the final state): the same integration as [`simulate_loop`](crate::sim::simulate_loop).
 #[derive(Debug, Clone)]
 pub struct LoopFinal {
-    /// Final state `[x, y_m, y_m', ∫e², c_0..c_15, phi, psi, N, ∫(N_0 − N)]` (the controller's
+    /// Final state `[x, ∫e², c_0..c_17, phi, psi, N, ∫(N_0 − N)]` (the controller's
     /// states from `c_0`, as many as it carries; unused entries are zero).
     pub state: [f64; LOOP_STATES],
     /// Final signals.
@@ -196,6 +196,22 @@ pub struct LoopFinal {
     pub stats: Stats,
     /// Number of located valve switches.
     pub switches: usize,
+}
+
+impl LoopFinal {
+    /// The final states of `controller` (the one the loop ran).
+    ///
+    /// ```
+    /// use surge::control::{Controller, Mras};
+    /// let k = Mras::new(1.0).unwrap();
+    /// let fin = surge::sim::simulate_loop_final(&surge::sim::LoopConfig::paper(0.35), &k).unwrap();
+    /// let c = fin.controller_states(&k);
+    /// assert_eq!(c.len(), k.states());
+    /// assert_eq!((c[0], c[5]), (fin.sample.ym, fin.sample.k1));
+    /// ```
+    pub fn controller_states<K: Controller + ?Sized>(&self, controller: &K) -> &[f64] {
+        controller_states(controller, &self.state)
+    }
 }
 
 impl LoopResponse {
@@ -315,7 +331,8 @@ impl LoopResponse {
     ///     .controller(Mras::new(1.0).unwrap())
     ///     .build().unwrap().simulate().unwrap();
     /// let c = run.controller_states_at(30.0).unwrap();
-    /// assert_eq!(c[3], ("k1".to_string(), run.last.k1));
+    /// assert_eq!(c[5], ("k1".to_string(), run.last.k1));
+    /// assert_eq!(c[0], ("ym".to_string(), run.last.ym));
     /// ```
     pub fn controller_states_at(&self, t: f64) -> Result<Vec<(String, f64)>> {
         let (ls, t) = self.segment_at(t)?;

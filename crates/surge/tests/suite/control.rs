@@ -362,6 +362,7 @@ fn singular_algebraic_loop_is_reported() {
     let m = Mras {
         gamma: 0.0,
         k0: [10.0, 10.0, -2.0],
+        ..Mras::new(0.0).unwrap()
     };
     let cfg = LoopConfig::paper(0.35);
     let e = simulate_loop(&cfg, &m).unwrap_err();

@@ -75,9 +75,9 @@ fn a_controller_with_more_states_than_the_built_in_ones_runs_and_changes_nothing
     // Each lag carries y through 1/(s + 1): at the end (y settled at r for many time
     // constants) every one sits at the final y.
     let c = b.final_controller_state();
-    assert_eq!(c.len(), 13);
-    assert_eq!(&c[..6], &a.final_controller_state()[..]);
-    for v in &c[6..] {
+    assert_eq!(c.len(), 15);
+    assert_eq!(&c[..8], &a.final_controller_state()[..]);
+    for v in &c[8..] {
         assert!(
             (v - b.metrics.final_y).abs() < 1e-3,
             "{v} vs {}",
@@ -115,7 +115,7 @@ fn a_pid_with_two_states_and_the_narrow_loop_give_its_own_slice() {
 fn more_states_than_the_loop_carries_is_a_named_error() {
     let too_many = WithLags {
         inner: Mras::new(1.0).unwrap(),
-        extra: MAX_CONTROLLER_STATES - 5,
+        extra: MAX_CONTROLLER_STATES - 7,
     };
     match simulate_loop(&rk4_case(), &too_many) {
         Err(SurgeError::InvalidParameter { name, value, .. }) => {

@@ -300,7 +300,8 @@ fn no_control_is_named_none() {
     let cfg = coupled(Measurement::Outflow);
     let a = simulate_loop(&cfg, &AnyController::Off).unwrap().last;
     let b = simulate_loop(&cfg, &no_control()).unwrap().last;
-    assert_eq!(a, b);
+    // (Neither carries a reference model: ym is NaN in both, so compared as printed.)
+    assert_eq!(format!("{a:?}"), format!("{b:?}"));
 }
 
 #[test]

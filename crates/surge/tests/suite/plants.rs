@@ -1,6 +1,5 @@
 //! Plants as parts of the one loop. The 3-state model (`MooreGreitzer3Plant`) against a loop
-//! written out by hand (the plant, the valve, the reference model and the control law in one
-//! right-hand side, the valve's mode read off its state, plain DOPRI5): the stall loop the crate
+//! written out by hand (the plant, the valve and the controller in one right-hand side, the valve's mode read off its state, plain DOPRI5): the stall loop the crate
 //! ran before the plant became a part; what the one loop adds to it (a transmitter, scans,
 //! faults, trajectories); a user's plant's default rest point against the coupled plant's.
 
@@ -14,10 +13,8 @@ const PHI: usize = 0;
 const PSI: usize = 1;
 const J: usize = 2;
 const X: usize = 3;
-const YM: usize = 4;
-const YMD: usize = 5;
-const C0: usize = 6;
-const SLOTS: usize = 6;
+const C0: usize = 4;
+const SLOTS: usize = 8;
 const STALL_LOOP_STATES: usize = C0 + SLOTS;
 
 struct System<'a, K> {
@@ -74,7 +71,6 @@ impl<K: Controller> System<'_, K> {
             t,
             r: lp.r,
             y,
-            ym: s[YM],
             x,
             mode,
             tau_v: lp.valve.tau,
@@ -94,9 +90,6 @@ impl<K: Controller> System<'_, K> {
         ds[PSI] = dpsi;
         ds[J] = f[2];
         ds[X] = (u - x) * inv_tau;
-        let rm = &lp.reference_model;
-        ds[YM] = s[YMD];
-        ds[YMD] = rm.wn2 * (lp.r - s[YM]) - rm.two_zeta_wn * s[YMD];
         let (dc, unused) = ds[C0..].split_at_mut(k);
         self.controller.derivatives(&sig, ydot, u, cs, dc);
         unused.fill(0.0);
@@ -128,7 +121,6 @@ fn hand_written<K: Controller>(lp: &StallLoop, controller: &K) -> ([f64; 3], f64
     s[PHI] = phi0;
     s[PSI] = c.psi_c(phi0);
     s[J] = lp.j0;
-    s[YM] = lp.r;
     let y0 = g0 * s[PSI].sqrt() + co0;
     let k = controller.states();
     assert!(k <= SLOTS);
