@@ -260,4 +260,18 @@ impl Controller for AnyController {
             _ => {}
         }
     }
+    fn reference_output(&self, c: &[f64]) -> f64 {
+        match self {
+            AnyController::Mras(k) => k.reference_output(c),
+            AnyController::User(k) => k.0.reference_output(c),
+            _ => f64::NAN,
+        }
+    }
+    fn time_scale(&self) -> Option<(f64, &'static str)> {
+        match self {
+            AnyController::Mras(k) => k.time_scale(),
+            AnyController::User(k) => k.0.time_scale(),
+            _ => None,
+        }
+    }
 }

@@ -462,3 +462,32 @@ fn a_transfer_function_with_an_empty_coefficient_is_refused() {
         assert_eq!(g.den, vec![2.0, 1.0], "{good}");
     }
 }
+
+#[test]
+fn the_mras_brings_its_reference_model_through_any_wrapper() {
+    // The reference model is the MRAS's: `ym` is its first state, directly, inside
+    // `AnyController` (what scenarios, sweeps and Python run) and inside a user's `Arc`; a
+    // PD carries none. A fixed step must resolve the model's 1/omega_n = 0.2 whoever wraps it.
+    let cfg = LoopConfig::paper(0.35);
+    let m = Mras::new(1.0).unwrap();
+    let direct = simulate_loop(&cfg, &m).unwrap();
+    for k in [
+        AnyController::Mras(m),
+        AnyController::User(UserController(std::sync::Arc::new(m))),
+    ] {
+        let run = simulate_loop(&cfg, &k).unwrap();
+        assert!(run.last.ym.is_finite());
+        assert_eq!(run.last.ym, direct.last.ym);
+        let ym = run.signal("ym", 0.5).unwrap();
+        let own = run.signal("controller.ym", 0.5).unwrap();
+        assert_eq!(ym, own);
+        let rk4 = LoopConfig {
+            solver: Solver::Rk4 { h: 0.15 },
+            ..cfg.clone()
+        };
+        let e = simulate_loop(&rk4, &k).unwrap_err().to_string();
+        assert!(e.contains("1/omega_n"), "{e}");
+    }
+    let pd = simulate_loop(&cfg, &AnyController::Pid(Pid::paper_pd())).unwrap();
+    assert!(pd.last.ym.is_nan());
+}
