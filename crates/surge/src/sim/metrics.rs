@@ -122,6 +122,15 @@ fn samples_of(
     Ok((out, k))
 }
 
+/// [`refine_min`] of signal `v` on the steps at hand, as a tracker's locator.
+fn locator<'a>(
+    window: &'a [LoopSegment],
+    eval: Eval<'a>,
+    v: &'a dyn Fn(&LoopSample) -> f64,
+) -> impl FnOnce((f64, f64), (f64, f64)) -> (f64, f64) + 'a {
+    move |ab, low| refine_min(window, eval, v, ab, low)
+}
+
 /// The minimum of signal `v` in `(a, b)` (a bracket around its lowest sample `(t_s, v_s)`),
 /// located by golden-section search on the dense output; `(t, v)`.
 fn refine_min(
@@ -300,9 +309,7 @@ impl<'c> FirstPass<'c> {
         // it is the line), the lowest phi and margins: each located between the samples either
         // side of its lowest (a later equal dip keeps the first).
         let prev_t = self.prev.map(|p| p.t);
-        let locate = |v: &'static dyn Fn(&LoopSample) -> f64| {
-            move |ab: (f64, f64), low: (f64, f64)| refine_min(window, eval, v, ab, low)
-        };
+        let locate = |v| locator(window, eval, v);
         if self.min_y.push(s.t, s.y, prev_t, locate(&|s| s.y)) {
             self.peak_after = LocatedMin::from_crossing(s.t, -s.y);
         } else {
@@ -326,12 +333,10 @@ impl<'c> FirstPass<'c> {
         }
         if !self.constant_speed {
             let (margin, api) = margins(line, self.first);
-            self.min_margin.push(s.t, margin(&s), prev_t, |ab, low| {
-                refine_min(window, eval, &margin, ab, low)
-            });
-            self.min_margin_api.push(s.t, api(&s), prev_t, |ab, low| {
-                refine_min(window, eval, &api, ab, low)
-            });
+            self.min_margin
+                .push(s.t, margin(&s), prev_t, locator(window, eval, &margin));
+            self.min_margin_api
+                .push(s.t, api(&s), prev_t, locator(window, eval, &api));
         }
         let k0 = [first.k1, first.k2, first.k3];
         self.max_gain_change = self.max_gain_change.max(
@@ -377,9 +382,7 @@ impl<'c> FirstPass<'c> {
 
     /// The end of the run: a minimum at its last sample is located up to it.
     pub(crate) fn end(&mut self, window: &[LoopSegment], eval: Eval<'_>) {
-        let locate = |v: &'static dyn Fn(&LoopSample) -> f64| {
-            move |ab: (f64, f64), low: (f64, f64)| refine_min(window, eval, v, ab, low)
-        };
+        let locate = |v| locator(window, eval, v);
         self.min_y.end(locate(&|s| s.y));
         if let Some(m) = &mut self.after_line {
             m.end(locate(&|s| s.y));
@@ -402,10 +405,8 @@ impl<'c> FirstPass<'c> {
             self.min_margin = LocatedMin::from_crossing(low.time, margin(&at));
             self.min_margin_api = LocatedMin::from_crossing(low.time, api(&at));
         } else {
-            self.min_margin
-                .end(|ab, low| refine_min(window, eval, &margin, ab, low));
-            self.min_margin_api
-                .end(|ab, low| refine_min(window, eval, &api, ab, low));
+            self.min_margin.end(locator(window, eval, &margin));
+            self.min_margin_api.end(locator(window, eval, &api));
         }
     }
 }
