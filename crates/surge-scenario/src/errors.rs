@@ -221,6 +221,8 @@ mod key_error_tests {
                 11,
             ),
             ("[model]\nl_c = 4\n", "model.l_c", 7),
+            // The reference model is the MRAS's: a PD would ignore it.
+            ("[reference]\nwn2 = 30\n", "reference.wn2", 7),
         ] {
             let (k, l, message) = key_of(&format!("{head}{tail}"));
             assert_eq!((k.as_str(), l), (key, Some(line)), "{message}");
