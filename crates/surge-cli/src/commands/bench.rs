@@ -152,21 +152,20 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
             simulate_loop_final(
                 &w2_config(Solver::Dopri5(Dopri5Options::tolerances(1e-12, 1e-15))),
                 &Mras::new(1.0)?,
-            )?
-            .state,
+            )
+            .map(|fin| w2_states(&fin))?,
         )
     } else {
         None
     };
     // Run the W2 loop with `solver` once for counts and error, then time it.
     let run_w2 = |solver: Solver,
-                  reference: &[f64; surge::sim::LOOP_STATES]|
+                  reference: &[f64]|
      -> Result<(surge::sim::LoopFinal, f64, Timing)> {
         let cfg = w2_config(solver);
         let ctrl = Mras::new(1.0)?;
         let fin = simulate_loop_final(&cfg, &ctrl)?;
-        let err = fin
-            .state
+        let err = w2_states(&fin)
             .iter()
             .zip(reference)
             .map(|(a, b)| (a - b).abs())
@@ -184,9 +183,8 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         let (fin, err, t) = run_w2(Solver::Rk4 { h: 1e-3 }, r)?;
         // The peers integrate the 9 states [x, ym, ym', s1, s2, s3, k1, k2, k3]: ours are x and
         // the MRAS's 8 (after the ISE, state 1).
-        let st = &fin.state;
-        let c = fin.controller_states(&Mras::new(1.0)?);
-        let final_state = [st[0], c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]];
+        let c = &fin.controller_states;
+        let final_state = [fin.sample.x, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]];
         out.insert("W2b".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y, "final_state": final_state}));
     }
     if want("W3") {
@@ -366,4 +364,12 @@ pub fn bench(a: BenchArgs) -> Result<()> {
         }
     }
     print(&s)
+}
+
+/// The W2 loop's states: the valve position, the ISE and the MRAS's eight.
+fn w2_states(fin: &surge::sim::LoopFinal) -> Vec<f64> {
+    [fin.sample.x, fin.ise]
+        .into_iter()
+        .chain(fin.controller_states.iter().copied())
+        .collect()
 }

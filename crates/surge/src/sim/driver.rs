@@ -389,12 +389,14 @@ pub fn simulate_loop_final<K: Controller>(cfg: &LoopConfig, controller: &K) -> R
     let sample = stored_system(cfg, controller, ls, raw.td0)
         .evaluate(ls.seg.t1, &ls.seg.y1)
         .sample;
-    Ok(LoopFinal {
-        state: ls.seg.y1,
+    Ok(LoopFinal::of(
+        cfg,
+        controller,
+        &ls.seg.y1,
         sample,
-        stats: raw.stats,
-        switches: raw.switches.len(),
-    })
+        raw.stats,
+        raw.switches.len(),
+    ))
 }
 
 pub(crate) struct RawRun {

@@ -38,7 +38,6 @@ pub use driver::{
 };
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use industrial_plant::check_valve_flow;
-pub use layout::LOOP_STATES;
 pub use linearize::{
     LoopClosure, OperatingPoint, SignalUnits, StateSpace, linearize_loop, linearize_stall_model,
 };

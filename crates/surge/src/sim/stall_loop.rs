@@ -117,8 +117,8 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
             reason: "the stall loop's verdict needs a plant with a stall amplitude J".into(),
         });
     }
-    type W = super::layout::Layout<{ super::LOOP_STATES }>;
-    let j_of = |y: &[f64; super::LOOP_STATES]| super::trajectory::user_extra_states(y, 1)[0];
+    type W = super::layout::Layout<{ super::layout::LOOP_STATES }>;
+    let j_of = |y: &[f64; super::layout::LOOP_STATES]| super::trajectory::user_extra_states(y, 1)[0];
     let end = &run
         .segments
         .last()

@@ -15,8 +15,9 @@ use std::sync::Arc;
 /// One accepted step of a run and the valve mode it ran in (`None`: read off the state).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LoopSegment {
-    /// The interpolant.
-    pub seg: DenseSegment<LOOP_STATES>,
+    /// The interpolant (over the stored width; read a step's signals through the run's
+    /// [`LoopResponse::sample_at`]).
+    pub(crate) seg: DenseSegment<LOOP_STATES>,
     /// The mode.
     pub mode: Option<ValveMode>,
     /// The held controller output (sampled-data control), if any.
@@ -25,6 +26,17 @@ pub struct LoopSegment {
     pub faults: FaultState,
     /// Surges the detector had counted when the step was taken.
     pub surges: u32,
+}
+
+impl LoopSegment {
+    /// Where the step starts.
+    pub fn t0(&self) -> f64 {
+        self.seg.t0
+    }
+    /// Where the step ends.
+    pub fn t1(&self) -> f64 {
+        self.seg.t1
+    }
 }
 
 /// A located valve switch.
@@ -185,13 +197,28 @@ pub(crate) fn user_extra_states(y: &[f64; LOOP_STATES], k: usize) -> &[f64] {
 
 /// The end of a run without its trajectory or metrics (the fast path of benchmarks and sweeps
 /// that need only the final state): the same integration as [`simulate_loop`](crate::sim::simulate_loop).
+///
+/// ```
+/// use surge::control::{Controller, Mras};
+/// let k = Mras::new(1.0).unwrap();
+/// let fin = surge::sim::simulate_loop_final(&surge::sim::LoopConfig::paper(0.35), &k).unwrap();
+/// assert_eq!(fin.controller_states.len(), k.states());
+/// // The MRAS's states are [ym, ym', s1, s2, s3, k1, k2, k3].
+/// assert_eq!((fin.controller_states[0], fin.controller_states[5]), (fin.sample.ym, fin.sample.k1));
+/// assert!(fin.ise > 0.0 && fin.plant_states.is_empty());
+/// ```
 #[derive(Debug, Clone)]
 pub struct LoopFinal {
-    /// Final state `[x, ∫e², c_0..c_17, phi, psi, N, ∫(N_0 − N)]` (the controller's
-    /// states from `c_0`, as many as it carries; unused entries are zero).
-    pub state: [f64; LOOP_STATES],
-    /// Final signals.
+    /// Final signals (the valve position `x`, `phi`, `psi` and the speed among them).
     pub sample: LoopSample,
+    /// The integral of the squared tracking error, `∫(r − y)² dt`, over the run.
+    pub ise: f64,
+    /// The controller's final states, in its order ([`Controller::state_names`]).
+    pub controller_states: Vec<f64>,
+    /// A plant of your own's final extra states, by name
+    /// ([`LoopPlant::extra_state_name`](super::LoopPlant::extra_state_name)); empty for the
+    /// crate's paper and coupled plants.
+    pub plant_states: Vec<(String, f64)>,
     /// Counters.
     pub stats: Stats,
     /// Number of located valve switches.
@@ -199,19 +226,36 @@ pub struct LoopFinal {
 }
 
 impl LoopFinal {
-    /// The final states of `controller` (the one the loop ran).
-    ///
-    /// ```
-    /// use surge::control::{Controller, Mras};
-    /// let k = Mras::new(1.0).unwrap();
-    /// let fin = surge::sim::simulate_loop_final(&surge::sim::LoopConfig::paper(0.35), &k).unwrap();
-    /// let c = fin.controller_states(&k);
-    /// assert_eq!(c.len(), k.states());
-    /// assert_eq!((c[0], c[5]), (fin.sample.ym, fin.sample.k1));
-    /// ```
-    pub fn controller_states<K: Controller + ?Sized>(&self, controller: &K) -> &[f64] {
-        controller_states(controller, &self.state)
+    /// Its parts read off a stored final state.
+    pub(crate) fn of<K: Controller + ?Sized>(
+        cfg: &LoopConfig,
+        controller: &K,
+        y: &[f64; LOOP_STATES],
+        sample: LoopSample,
+        stats: Stats,
+        switches: usize,
+    ) -> LoopFinal {
+        LoopFinal {
+            sample,
+            ise: y[ISE],
+            controller_states: controller_states(controller, y).to_vec(),
+            plant_states: named_plant_states(cfg, y),
+            stats,
+            switches,
+        }
     }
+}
+
+/// A plant of your own's extra states in a stored state, by name (empty for the crate's plants).
+fn named_plant_states(cfg: &LoopConfig, y: &[f64; LOOP_STATES]) -> Vec<(String, f64)> {
+    let Plant::Custom(u) = &cfg.plant else {
+        return vec![];
+    };
+    user_extra_states(y, u.0.extra_states())
+        .iter()
+        .enumerate()
+        .map(|(i, v)| (u.0.extra_state_name(i), *v))
+        .collect()
 }
 
 impl LoopResponse {
@@ -402,16 +446,11 @@ impl LoopResponse {
     /// A plant of your own's extra states at time `t`, by name ([`LoopPlant::extra_state_name`](super::LoopPlant::extra_state_name));
     /// empty for the crate's paper and coupled plants.
     pub fn plant_states_at(&self, t: f64) -> Result<Vec<(String, f64)>> {
-        let Plant::Custom(u) = &self.config.plant else {
+        if !matches!(self.config.plant, Plant::Custom(_)) {
             return Ok(vec![]);
-        };
+        }
         let (ls, t) = self.segment_at(t)?;
-        let y = ls.seg.eval(t);
-        Ok(user_extra_states(&y, u.0.extra_states())
-            .iter()
-            .enumerate()
-            .map(|(i, v)| (u.0.extra_state_name(i), *v))
-            .collect())
+        Ok(named_plant_states(&self.config, &ls.seg.eval(t)))
     }
 
     /// A network plant's pressures and flows at time `t` (`None` without a network).

@@ -159,12 +159,8 @@ fn event_located_run_agrees_with_fine_fixed_step_rk4() {
         for sw in &ev.switches {
             let s = ev.sample(1e9).unwrap(); // only endpoints
             assert!(!s.is_empty());
-            let x = ev
-                .segments
-                .iter()
-                .find(|ls| (ls.seg.t1 - sw.t).abs() < 1e-12)
-                .map(|ls| ls.seg.y1[0])
-                .unwrap();
+            assert!(ev.segments.iter().any(|ls| ls.t1() == sw.t));
+            let x = ev.sample_at(sw.t).unwrap().x;
             assert!(
                 (x - 0.05).abs() < 1e-10 || (x - 0.25).abs() < 1e-10,
                 "x = {x}"

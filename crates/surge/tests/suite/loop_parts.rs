@@ -207,9 +207,9 @@ fn a_step_observer_sees_every_step_in_order_and_can_stop_the_run() {
     }
     impl StepObserver for StopAt5 {
         fn step(&mut self, seg: &LoopSegment, end: &LoopSample) -> surge::Result<()> {
-            assert_eq!(seg.seg.t0, self.t, "steps out of order");
-            assert_eq!(end.t, seg.seg.t1);
-            self.t = seg.seg.t1;
+            assert_eq!(seg.t0(), self.t, "steps out of order");
+            assert_eq!(end.t, seg.t1());
+            self.t = seg.t1();
             self.steps += 1;
             if self.t > 5.0 {
                 return Err(surge::SurgeError::InvalidData {

@@ -78,8 +78,8 @@ proptest! {
         let cfg = LoopConfig { start: if zero { StartPreset::Zero } else { StartPreset::Rest }, ..LoopConfig::paper(d) };
         let run = simulate_loop(&cfg, &Mras::new(gamma).unwrap()).unwrap();
         for sw in &run.switches {
-            let seg = run.segments.iter().find(|ls| ls.seg.t1 == sw.t).unwrap();
-            let x = seg.seg.y1[0];
+            prop_assert!(run.segments.iter().any(|ls| ls.t1() == sw.t));
+            let x = run.sample_at(sw.t).unwrap().x;
             prop_assert!((x - 0.05).abs() < 1e-10 || (x - 0.25).abs() < 1e-10, "x = {} at t = {}", x, sw.t);
         }
     }
