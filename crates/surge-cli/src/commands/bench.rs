@@ -159,22 +159,21 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
         None
     };
     // Run the W2 loop with `solver` once for counts and error, then time it.
-    let run_w2 = |solver: Solver,
-                  reference: &[f64]|
-     -> Result<(surge::sim::LoopFinal, f64, Timing)> {
-        let cfg = w2_config(solver);
-        let ctrl = Mras::new(1.0)?;
-        let fin = simulate_loop_final(&cfg, &ctrl)?;
-        let err = w2_states(&fin)
-            .iter()
-            .zip(reference)
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        let t = time(repeat, || {
-            black_box(simulate_loop_final(black_box(&cfg), &ctrl).ok());
-        });
-        Ok((fin, err, t))
-    };
+    let run_w2 =
+        |solver: Solver, reference: &[f64]| -> Result<(surge::sim::LoopFinal, f64, Timing)> {
+            let cfg = w2_config(solver);
+            let ctrl = Mras::new(1.0)?;
+            let fin = simulate_loop_final(&cfg, &ctrl)?;
+            let err = w2_states(&fin)
+                .iter()
+                .zip(reference)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let t = time(repeat, || {
+                black_box(simulate_loop_final(black_box(&cfg), &ctrl).ok());
+            });
+            Ok((fin, err, t))
+        };
     if let (true, Some(r)) = (want("W2"), &reference) {
         let (fin, err, t) = run_w2(Solver::Dopri5(Dopri5Options::tolerances(1e-6, 1e-9)), r)?;
         out.insert("W2".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "rejected": fin.stats.rejected_steps, "switches": fin.switches, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y}));

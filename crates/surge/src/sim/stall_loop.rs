@@ -118,7 +118,8 @@ pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
         });
     }
     type W = super::layout::Layout<{ super::layout::LOOP_STATES }>;
-    let j_of = |y: &[f64; super::layout::LOOP_STATES]| super::trajectory::user_extra_states(y, 1)[0];
+    let j_of =
+        |y: &[f64; super::layout::LOOP_STATES]| super::trajectory::user_extra_states(y, 1)[0];
     let end = &run
         .segments
         .last()
