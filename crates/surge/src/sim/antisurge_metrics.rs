@@ -159,7 +159,7 @@ impl<'a> AntiSurgeSampler<'a> {
     }
 }
 
-impl super::driver::SampleObserver for AntiSurgeSampler<'_> {
+impl super::simulate::SampleObserver for AntiSurgeSampler<'_> {
     fn dt(&self) -> f64 {
         self.m.sample_dt
     }

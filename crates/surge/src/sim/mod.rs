@@ -2,6 +2,7 @@
 //! located as events) and the metrics of a run.
 
 mod antisurge_metrics;
+mod any_stepper;
 mod breakpoints;
 mod config;
 mod driver;
@@ -18,6 +19,7 @@ mod metrics;
 mod monitors;
 mod plants;
 mod scans;
+mod simulate;
 mod stall_loop;
 mod step_observer;
 mod step_response;
@@ -32,10 +34,7 @@ pub use config::{
     CoupledPlant, LoopConfig, Measurement, Plant, Solver, StartPreset, paper_surge_line,
     scaled_characteristic,
 };
-pub use driver::{
-    MAX_STORED_STEPS, STREAM_AFTER, SampleObserver, simulate_loop, simulate_loop_final,
-    simulate_loop_measured, simulate_loop_observed, simulate_loop_streamed,
-};
+pub use driver::MAX_STORED_STEPS;
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use industrial_plant::check_valve_flow;
 pub use linearize::{
@@ -44,6 +43,10 @@ pub use linearize::{
 pub use loop_builder::{ClosedLoop, LoopBuilder};
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use plants::MooreGreitzer3Plant;
+pub use simulate::{
+    STREAM_AFTER, SampleObserver, simulate_loop, simulate_loop_final, simulate_loop_measured,
+    simulate_loop_observed, simulate_loop_streamed,
+};
 pub use stall_loop::{StallLoop, StallLoopResult, run_stall_loop, stall_loop_result};
 pub use step_observer::StepObserver;
 pub use step_response::StepResponse;

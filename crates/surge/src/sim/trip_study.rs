@@ -5,7 +5,7 @@
 use super::antisurge_metrics::AntiSurgeSampler;
 use super::antisurge_metrics::PathPoint;
 use super::config::{LoopConfig, Plant};
-use super::driver::simulate_loop_sampled;
+use super::simulate::simulate_loop_sampled;
 use super::surge_detector::SurgeDetector;
 use crate::control::{Controller, SurgeLines};
 use crate::error::{Result, SurgeError};
