@@ -44,9 +44,6 @@ impl Controller for DeadbandPi {
     fn derivatives(&self, s: &Signals, _ydot: f64, _u: f64, _c: &[f64], dc: &mut [f64]) {
         dc[0] = if s.frozen { 0.0 } else { self.error(s) };
     }
-    fn gains(&self, _c: &[f64]) -> [f64; 3] {
-        [self.kp, self.ki, 0.0]
-    }
 }
 
 /// Its factory: the scenario's `controller.params` by name, each checked.

@@ -5,14 +5,16 @@ use anyhow::{Result, bail};
 use std::path::Path;
 use surge::sim::{LoopResponse, simulate_loop};
 
-/// Where `ym` sits in a row.
-const YM_COLUMN: usize = 5;
+/// Where `ym` and the gains `k1, k2, k3` sit in a row: NaN for a controller without a reference
+/// model or without gains to report (written `NaN`).
+const MAY_BE_NAN: [usize; 4] = [5, 7, 8, 9];
 
 /// The trajectory CSV written as the run goes: every `every`-th sample of spacing `dt`, to an
 /// [`OutputFile`](crate::files::OutputFile) (a regular file appears only when complete).
 ///
 /// Columns: the loop's signals in model units `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n` (`n` the rotor
-/// speed, 1 = design; `ym` the MRAS's reference model, `NaN` for a controller without one); with lines on the map the surge-limit and control-line flows at the
+/// speed, 1 = design; `ym` the MRAS's reference model, `NaN` for a controller without one; `k1,k2,k3` the
+/// controller's gains, `NaN` for a controller of your own that does not report them); with lines on the map the surge-limit and control-line flows at the
 /// current head and the deviation from the control line, `sll_phi,scl_phi,dev`; with a machine
 /// the same run in SI, `t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr` and `speed_rpm` where the design
 /// speed is known.
@@ -252,11 +254,10 @@ impl TrajectoryCsv {
         let surges = self.detections.iter().filter(|t| **t <= s.t).count() as u32;
         let mut row = Vec::with_capacity(24);
         self.columns.row(s, surges, at, &mut row);
-        // `ym` (column 5) is NaN for a controller without a reference model (written `NaN`).
         if row
             .iter()
             .enumerate()
-            .any(|(k, v)| !(v.is_finite() || k == YM_COLUMN && v.is_nan()))
+            .any(|(k, v)| !(v.is_finite() || MAY_BE_NAN.contains(&k) && v.is_nan()))
         {
             return Err(surge::SurgeError::NonFiniteState { t: s.t });
         }
@@ -329,3 +330,61 @@ pub fn run_case(
 
 /// The grid of the anti-surge metrics (intervals over the run).
 pub const ANTISURGE_POINTS: usize = 4000;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::Arc;
+    use surge::control::{AffineLaw, Controller, LoopStart, Signals};
+
+    /// An integral controller that reports no gains (nor a reference model).
+    struct Integral;
+    impl Controller for Integral {
+        fn name(&self) -> &'static str {
+            "integral"
+        }
+        fn states(&self) -> usize {
+            1
+        }
+        fn initial_state(&self, _: &LoopStart, _: &mut [f64]) {}
+        fn law(&self, _: &Signals, c: &[f64]) -> AffineLaw {
+            AffineLaw {
+                offset: c[0],
+                slope: 0.0,
+            }
+        }
+        fn derivatives(&self, s: &Signals, _: f64, _: f64, _: &[f64], dc: &mut [f64]) {
+            dc[0] = s.r - s.y;
+        }
+    }
+
+    #[test]
+    fn a_controller_without_gains_writes_nan_gains_and_finite_signals() {
+        crate::register_controller("csv_test_integral", |_| Ok(Arc::new(Integral))).unwrap();
+        let text = "[disturbance]\nkind = \"lag\"\ntarget = 0.35\ntau = 1.0\n[controller]\nkind = \"custom\"\nname = \"csv_test_integral\"\n[run]\nt_end = 5.0\n";
+        let case = crate::Scenario::parse(text).unwrap().to_case(text).unwrap();
+        let path = std::env::temp_dir().join(format!("surge_nan_gains_{}.csv", std::process::id()));
+        let (run, _) = run_case(&case, Some((&path, 0.5, 1)), false).unwrap();
+        let csv = std::fs::read_to_string(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        let mut lines = csv.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(
+            &header[..10],
+            ["t", "d", "x", "co", "y", "ym", "u", "k1", "k2", "k3"]
+        );
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        assert_eq!(rows.len(), 11);
+        for row in &rows {
+            for (k, v) in row.iter().enumerate() {
+                if MAY_BE_NAN.contains(&k) {
+                    assert_eq!(*v, "NaN", "{}", header[k]);
+                } else {
+                    assert!(v.parse::<f64>().unwrap().is_finite(), "{} = {v}", header[k]);
+                }
+            }
+        }
+        assert!(run.metrics.final_k.iter().all(|k| k.is_nan()));
+        assert!(run.last.y.is_finite());
+    }
+}

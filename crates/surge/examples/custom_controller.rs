@@ -36,9 +36,6 @@ impl Controller for Integral {
             (s.mode == ValveMode::High && e > 0.0) || (s.mode == ValveMode::Low && e < 0.0);
         dc[0] = if pushing_out || s.frozen { 0.0 } else { e };
     }
-    fn gains(&self, _c: &[f64]) -> [f64; 3] {
-        [0.0, self.ki, 0.0]
-    }
 }
 
 fn main() -> surge::Result<()> {

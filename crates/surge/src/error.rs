@@ -92,24 +92,25 @@ pub enum SurgeError {
         /// Last change of the return point.
         residual: f64,
     },
-    /// The MRAS algebraic loop `u (1 + k3/tau_v) = ...` became singular.
+    /// The algebraic loop between the command and the measurement's rate, `u (1 − b/tau_v) = …`,
+    /// became singular (`b` the control law's factor of `y'`: `−k3` for the MRAS, `−Kd` for a PD).
     #[error(
-        "algebraic loop singular at t = {t}: denominator 1 - b/tau_v = {denominator:e} (k3 = {k3})"
+        "algebraic loop singular at t = {t}: denominator 1 - b/tau_v = {denominator:e} (b = {slope})"
     )]
     SingularAlgebraicLoop {
         /// Time.
         t: f64,
         /// The denominator that reached zero.
         denominator: f64,
-        /// The derivative gain at that time.
-        k3: f64,
+        /// The law's factor of `y'` there, `b = (1 − denominator) tau_v`.
+        slope: f64,
     },
-    /// A controller's signal (an adapted gain) grew without bound or became NaN.
+    /// A controller's state (an adapted gain) grew without bound or became NaN.
     #[error("the controller diverged at t = {t}: {signal} = {value}")]
     ControllerDiverged {
         /// Time.
         t: f64,
-        /// The signal, by name (`k1`, `k2`, `k3` for the gains).
+        /// The state, by its signal name (`controller.k1` for the MRAS's first gain).
         signal: String,
         /// Its value.
         value: f64,

@@ -48,9 +48,10 @@ pub struct AveragingAnalysis {
 /// assert!((a.paper_eq36.unwrap() - a.eigenvalues[2]).abs() > 1e-3); // the erratum
 /// ```
 pub fn averaging_analysis(k1: f64, k2: f64, gamma: f64, r: f64) -> Result<AveragingAnalysis> {
-    // The loop calls gains beyond 1e6 diverged; the averaged dynamics take the same range.
-    crate::error::require_within("k1", k1, -1e6, 1e6)?;
-    crate::error::require_within("k2", k2, -1e6, 1e6)?;
+    // The loop calls gains beyond GAIN_BOUND diverged; the averaged dynamics take the same range.
+    let bound = super::mras::GAIN_BOUND;
+    crate::error::require_within("k1", k1, -bound, bound)?;
+    crate::error::require_within("k2", k2, -bound, bound)?;
     require_non_negative("gamma", gamma)?;
     crate::error::require_within("gamma", gamma, 0.0, 1e6)?;
     crate::error::require_within("r", r, -1e3, 1e3)?;

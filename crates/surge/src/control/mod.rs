@@ -18,7 +18,7 @@ mod valve;
 pub use actuator::{Actuator, UserActuator};
 pub use antisurge::AntiSurgePi;
 pub use averaging::{AveragingAnalysis, averaged_dynamics, averaging_analysis};
-pub use mras::{Mras, ReferenceModel};
+pub use mras::{GAIN_BOUND, Mras, ReferenceModel};
 pub use parts::{Disturbance, Profile, Reference};
 pub use pid::{AntiWindup, Pid};
 pub use sensor::{Sensor, Transmitter, UserSensor};
@@ -107,8 +107,19 @@ pub trait Controller: Send + Sync {
     /// The derivatives of its states, given the solved `y'` and `u` (every entry of `dc` must be
     /// written).
     fn derivatives(&self, s: &Signals, ydot: f64, u: f64, c: &[f64], dc: &mut [f64]);
-    /// The gains `(k1, k2, k3)` (the MRAS's current gains; `(Kp, Kp, Kd)` for a fixed PD/PID).
-    fn gains(&self, c: &[f64]) -> [f64; 3];
+    /// The gains a run shows as its `k1, k2, k3` signals: the MRAS's adapted gains, `(Kp, Kp, Kd)`
+    /// for a fixed PD/PID; NaN for a controller that does not say (the default).
+    fn gains(&self, _c: &[f64]) -> [f64; 3] {
+        [f64::NAN; 3]
+    }
+    /// Which of its states has diverged, if one has (the MRAS: a gain beyond [`GAIN_BOUND`]):
+    /// checked at every accepted step, a run stops there with
+    /// [`SurgeError::ControllerDiverged`](crate::SurgeError::ControllerDiverged) naming the state.
+    /// None by default (a state that is not finite stops any run, as
+    /// [`SurgeError::NonFiniteState`](crate::SurgeError::NonFiniteState)).
+    fn diverged(&self, _c: &[f64]) -> Option<usize> {
+        None
+    }
     /// The output of a reference model the controller carries (the MRAS's `y_m`): a run's `ym`
     /// signal, NaN for a controller without one (the default).
     fn reference_output(&self, _c: &[f64]) -> f64 {
@@ -242,6 +253,15 @@ impl Controller for AnyController {
             AnyController::Off => OFF.gains(c),
             AnyController::AntiSurge(k) => k.gains(c),
             AnyController::User(k) => k.0.gains(c),
+        }
+    }
+    fn diverged(&self, c: &[f64]) -> Option<usize> {
+        match self {
+            AnyController::Pid(k) => k.diverged(c),
+            AnyController::Mras(k) => k.diverged(c),
+            AnyController::Off => OFF.diverged(c),
+            AnyController::AntiSurge(k) => k.diverged(c),
+            AnyController::User(k) => k.0.diverged(c),
         }
     }
     fn ydot_slope(&self, c: &[f64]) -> Option<f64> {

@@ -3,6 +3,10 @@
 use super::{AffineLaw, Controller, LoopStart, Signals, ValveMode};
 use crate::error::{Result, require_finite, require_non_negative, require_positive};
 
+/// The largest adapted gain a run takes before it calls the MRAS diverged (the averaging
+/// analysis takes the same range).
+pub const GAIN_BOUND: f64 = 1e6;
+
 /// The reference model `y_m = wn² / (s² + 2ζωn s + wn²) r`; the paper's is `25/(s² + 8.5 s + 25)` (eq. 16).
 ///
 /// ```
@@ -146,6 +150,11 @@ impl Controller for Mras {
 
     fn gains(&self, c: &[f64]) -> [f64; 3] {
         [c[5], c[6], c[7]]
+    }
+
+    /// A gain beyond [`GAIN_BOUND`] (or not finite).
+    fn diverged(&self, c: &[f64]) -> Option<usize> {
+        (5..8).find(|&i| !(c[i].abs() <= GAIN_BOUND))
     }
 
     fn reference_output(&self, c: &[f64]) -> f64 {

@@ -27,17 +27,28 @@ pub(crate) fn check_stored(n: usize, t: f64) -> Result<()> {
     Ok(())
 }
 
-pub(crate) fn check_gains(t: f64, k: [f64; 3]) -> Result<()> {
-    for (name, v) in ["k1", "k2", "k3"].into_iter().zip(k) {
-        if !v.is_finite() || v.abs() > 1e6 {
-            return Err(SurgeError::ControllerDiverged {
-                t,
-                signal: name.into(),
-                value: v,
-            });
-        }
+/// A run's end at `t` where the controller calls one of its states `c` diverged
+/// ([`Controller::diverged`]), naming it as the run's signal `controller.NAME`.
+pub(crate) fn check_controller<K: Controller + ?Sized>(
+    controller: &K,
+    t: f64,
+    c: &[f64],
+) -> Result<()> {
+    match controller.diverged(c) {
+        None => Ok(()),
+        Some(i) => Err(SurgeError::ControllerDiverged {
+            t,
+            signal: format!(
+                "controller.{}",
+                controller
+                    .state_names()
+                    .get(i)
+                    .cloned()
+                    .unwrap_or_else(|| format!("c{i}"))
+            ),
+            value: c.get(i).copied().unwrap_or(f64::NAN),
+        }),
     }
-    Ok(())
 }
 
 pub(crate) struct RawRun {
@@ -181,7 +192,8 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let flags0 =
         (if ts > 0.0 { SAMPLE } else { 0 }) | (if cfg.detector.is_some() { DETECT } else { 0 });
     scans.at(&mut sys, 0.0, &mut s0, flags0, true);
-    let gains_of = |y: &[f64; N]| controller.gains(controller_states(controller, y));
+    let check =
+        |t: f64, y: &[f64; N]| check_controller(controller, t, controller_states(controller, y));
     // A run that keeps its trajectory stores every step (widened to the stored width); one
     // that needs only its end keeps the last step as integrated and widens it once.
     let mut last: Option<LastStep<N>> = None;
@@ -262,9 +274,9 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         let (tb, flags) = breaks.current();
         let jumped = if keep { None } else { stepper.jump(&sys, tb) };
         if let Some(y) = jumped {
-            // Final-state-only path: no dense output, gains checked at the breakpoints.
+            // Final-state-only path: no dense output, the controller checked at the breakpoints.
             let y = y?;
-            check_gains(tb, gains_of(&y))?;
+            check(tb, &y)?;
             let seg = DenseSegment {
                 t0: t_at,
                 t1: tb,
@@ -277,8 +289,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             (t_at, y_at) = (tb, y);
         } else {
             let (t1, y1) = stepper.advance(&sys, tb)?;
-            let k_end = gains_of(&y1);
-            check_gains(t1, k_end)?;
+            check(t1, &y1)?;
             // The algebraic loop u (1 − slope q) = …: only in the valve's linear region with a
             // live measurement; cheap when the controller tells its slope.
             let in_loop = located
@@ -297,7 +308,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                     return Err(SurgeError::SingularAlgebraicLoop {
                         t: t1,
                         denominator,
-                        k3: k_end[2],
+                        slope: (1.0 - denominator) * cfg.valve.tau,
                     });
                 }
             }

@@ -110,10 +110,8 @@ fn samples_of(
     for j in start..=SUB {
         let t = t0 + (t1 - t0) * j as f64 / SUB as f64;
         let s = eval(ls, t);
-        if [s.y, s.x, s.u, s.k1, s.k2, s.k3, s.phi, s.psi]
-            .iter()
-            .any(|v| !v.is_finite())
-        {
+        // (The gains are NaN for a controller that does not report them.)
+        if [s.y, s.x, s.u, s.phi, s.psi].iter().any(|v| !v.is_finite()) {
             return Err(SurgeError::NonFiniteState { t });
         }
         out[k] = s;

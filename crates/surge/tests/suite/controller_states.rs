@@ -44,6 +44,9 @@ impl<K: Controller> Controller for WithLags<K> {
     fn ydot_slope(&self, c: &[f64]) -> Option<f64> {
         self.inner.ydot_slope(&c[..self.inner.states()])
     }
+    fn diverged(&self, c: &[f64]) -> Option<usize> {
+        self.inner.diverged(&c[..self.inner.states()])
+    }
 }
 
 fn rk4_case() -> LoopConfig {
@@ -138,4 +141,21 @@ fn more_states_than_the_loop_carries_is_a_named_error() {
         run_stall_loop(&lp, &seven),
         Err(SurgeError::InvalidParameter { name, .. }) if name == "controller states"
     ));
+}
+
+#[test]
+fn the_mras_calls_a_gain_beyond_its_bound_diverged() {
+    use surge::control::GAIN_BOUND;
+    let m = Mras::new(1.0).unwrap();
+    let mut c = [0.5, 0.0, 0.0, 0.0, 0.0, 10.0, 10.0, 0.7];
+    assert_eq!(m.diverged(&c), None);
+    c[6] = -1.5 * GAIN_BOUND;
+    assert_eq!(m.diverged(&c), Some(6));
+    assert_eq!(m.state_names()[6], "k2");
+    c[5] = f64::NAN; // the first gain out of range is named
+    assert_eq!(m.diverged(&c), Some(5));
+    // A PID's states (its integral, its filter) are not judged (a non-finite state stops any
+    // run as NonFiniteState).
+    let pid = surge::control::Pid::paper_pid();
+    assert_eq!(pid.diverged(&vec![1e12; pid.states()]), None);
 }

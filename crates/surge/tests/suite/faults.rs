@@ -145,9 +145,12 @@ fn bad_fault_settings_are_named() {
     );
 }
 
-/// A controller whose "adaptation" grows without bound: k' = k.
+/// A controller whose "adaptation" grows without bound, k' = k, and that calls it diverged
+/// beyond 1e6; with `nan`, a state that turns NaN after t = 1.
 #[derive(Clone)]
-struct Runaway;
+struct Runaway {
+    nan: bool,
+}
 impl Controller for Runaway {
     fn name(&self) -> &'static str {
         "runaway"
@@ -164,25 +167,34 @@ impl Controller for Runaway {
             slope: 0.0,
         }
     }
-    fn derivatives(&self, _: &Signals, _: f64, _: f64, c: &[f64], dc: &mut [f64]) {
-        dc[0] = c[0];
+    fn derivatives(&self, s: &Signals, _: f64, _: f64, c: &[f64], dc: &mut [f64]) {
+        dc[0] = if self.nan && s.t > 1.0 {
+            f64::NAN
+        } else {
+            c[0]
+        };
     }
-    fn gains(&self, c: &[f64]) -> [f64; 3] {
-        [c[0], 0.0, 0.0]
+    fn state_names(&self) -> Vec<String> {
+        vec!["k".into()]
+    }
+    fn diverged(&self, c: &[f64]) -> Option<usize> {
+        (!self.nan && c[0].abs() > 1e6).then_some(0)
     }
 }
 
 #[test]
 fn diverging_gains_are_a_typed_error() {
-    // Any controller behind the trait is watched: gains beyond 1e6 stop the run with the time.
+    // Any controller behind the trait is watched: where it calls a state diverged (here beyond
+    // 1e6, at t = ln 1e6) the run stops with the time and the state's signal name.
     let cfg = LoopConfig {
         t_end: 30.0,
         ..LoopConfig::paper(0.35)
     };
-    let err = simulate_loop(&cfg, &Runaway).unwrap_err();
+    let runaway = Runaway { nan: false };
+    let err = simulate_loop(&cfg, &runaway).unwrap_err();
     match err {
         surge::SurgeError::ControllerDiverged { t, signal, value } => {
-            assert_eq!(signal, "k1");
+            assert_eq!(signal, "controller.k");
             assert!(
                 value.abs() > 1e6 && (t - 1e6f64.ln()).abs() < 0.5,
                 "t = {t}, k1 = {value}"
@@ -195,9 +207,15 @@ fn diverging_gains_are_a_typed_error() {
         ..cfg
     };
     assert!(matches!(
-        simulate_loop(&rk, &Runaway),
+        simulate_loop(&rk, &runaway),
         Err(surge::SurgeError::ControllerDiverged { .. })
     ));
+    // A state that is not finite stops any run (RK4 takes the NaN step; the run stops at the
+    // first step after t = 1).
+    match simulate_loop(&rk, &Runaway { nan: true }).unwrap_err() {
+        surge::SurgeError::NonFiniteState { t } => assert!(t > 1.0 && t < 1.0 + 2e-3, "t = {t}"),
+        other => panic!("{other:?}"),
+    }
 }
 
 #[test]
