@@ -4,6 +4,7 @@
 mod claims;
 mod figures;
 mod html;
+mod loop_runs;
 mod map_page;
 mod results;
 

@@ -1,5 +1,6 @@
 //! Every number and curve the report shows, computed from the library.
 
+use super::loop_runs;
 use anyhow::Result;
 use rayon::prelude::*;
 use surge::analysis::*;
@@ -7,6 +8,9 @@ use surge::control::*;
 use surge::model::{Characteristic, Cubic, Greitzer};
 use surge::ode::{DenseSegment, Dopri5Options, Integrator, sample_uniform};
 use surge::sim::*;
+
+/// The adaptation gain the report's MRAS figures use.
+pub const REPORT_GAMMA: f64 = 5.0;
 
 /// A closed-loop run, sampled.
 pub struct Run {
@@ -166,7 +170,7 @@ pub fn paper_cubic_map() -> Result<surge::map::MapCharacteristic> {
     Ok(MapCharacteristic::new(map, None, MapOptions::default())?)
 }
 
-fn sampled(cfg: &LoopConfig, c: &AnyController, label: &str) -> Result<Run> {
+pub(super) fn sampled(cfg: &LoopConfig, c: &AnyController, label: &str) -> Result<Run> {
     let r = simulate_loop(cfg, c)?;
     Ok(Run {
         label: label.to_string(),
@@ -242,95 +246,10 @@ impl Results {
         let zn_paper = ziegler_nichols(0.213, 1.79, 1.0)?;
 
         // Linear PD loop: unit step in r, no saturation.
-        let lin_cfg = LoopConfig {
-            reference: Reference::Constant(1.0),
-            disturbance: Disturbance::Lag {
-                target: 0.0,
-                tau: 1.0,
-            },
-            d0: Some(0.0),
-            valve: Valve {
-                tau: 2.0,
-                co_min: -1e6,
-                co_max: 1e6,
-                ..Valve::default()
-            },
-            start: StartPreset::Zero,
-            t_end: 4.0,
-            ..LoopConfig::default()
-        };
-        let pd = AnyController::Pid(Pid::paper_pd());
-        let lin = simulate_loop(&lin_cfg, &pd)?;
-        let step = StepResponse::of(&lin, 1e-4)?;
-        let pd_linear = PdLinear {
-            rise: step.rise_time,
-            settle: step.settling_time_2.unwrap_or(f64::NAN),
-            settle5: step.settling_time_5,
-            ess: step.steady_state_error,
-            samples: lin.sample(0.01)?.iter().map(|s| (s.t, s.y)).collect(),
-        };
-
-        let report_gamma = 5.0;
-        let mras_specs: Vec<(f64, f64, StartPreset)> = vec![
-            (0.35, report_gamma, StartPreset::Rest),
-            (0.45, report_gamma, StartPreset::Rest),
-            (0.6, report_gamma, StartPreset::Rest),
-            (0.35, 1.0, StartPreset::Rest),
-            (0.45, 1.0, StartPreset::Rest),
-            (0.35, report_gamma, StartPreset::Zero),
-            (0.6, report_gamma, StartPreset::Zero),
-        ];
-        let mras = mras_specs
-            .par_iter()
-            .map(|&(d, gamma, start)| -> Result<MrasCase> {
-                let cfg = LoopConfig {
-                    start,
-                    ..LoopConfig::paper(d)
-                };
-                let run = sampled(
-                    &cfg,
-                    &AnyController::Mras(Mras::new(gamma)?),
-                    &format!("MRAS γ = {gamma}, D = {d}, {start:?} start"),
-                )?;
-                Ok(MrasCase {
-                    d,
-                    gamma,
-                    start,
-                    run,
-                })
-            })
-            .collect::<Result<Vec<_>>>()?;
-
-        let pid_specs: Vec<(AntiWindup, StartPreset)> = [StartPreset::Rest, StartPreset::Zero]
-            .iter()
-            .flat_map(|&s| {
-                [
-                    AntiWindup::None,
-                    AntiWindup::Clamp,
-                    AntiWindup::BackCalculation,
-                    AntiWindup::BackCalculationValve,
-                ]
-                .map(|a| (a, s))
-            })
-            .collect();
-        let pid = pid_specs
-            .par_iter()
-            .map(|&(aw, start)| -> Result<(AntiWindup, StartPreset, Run)> {
-                let cfg = LoopConfig {
-                    start,
-                    ..LoopConfig::paper(0.35)
-                };
-                let c = AnyController::Pid(Pid {
-                    anti_windup: aw,
-                    ..Pid::paper_pid()
-                });
-                Ok((
-                    aw,
-                    start,
-                    sampled(&cfg, &c, &format!("PID, anti-windup {}", aw.as_str()))?,
-                ))
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let pd_linear = loop_runs::pd_linear()?;
+        let report_gamma = REPORT_GAMMA;
+        let mras = loop_runs::mras_cases()?;
+        let pid = loop_runs::pid_runs()?;
 
         let averaging = [
             (10.0, 10.0),
@@ -343,26 +262,8 @@ impl Results {
         .map(|&(k1, k2)| averaging_analysis(k1, k2, 1.0, 0.55))
         .collect::<surge::Result<Vec<_>>>()?;
 
-        let gammas = [0.0, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0];
-        let gamma_sweep = gammas
-            .par_iter()
-            .map(|&g| -> Result<(f64, LoopMetrics)> {
-                Ok((
-                    g,
-                    simulate_loop(&LoopConfig::paper(0.35), &Mras::new(g)?)?.metrics,
-                ))
-            })
-            .collect::<Result<Vec<_>>>()?;
-        let gamma_runs = [0.0, 0.5, 1.0, 2.0, 5.0, 10.0]
-            .par_iter()
-            .map(|&g| {
-                sampled(
-                    &LoopConfig::paper(0.35),
-                    &AnyController::Mras(Mras::new(g)?),
-                    &format!("γ = {g}"),
-                )
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let gamma_sweep = loop_runs::gamma_sweep()?;
+        let gamma_runs = loop_runs::gamma_runs()?;
 
         let bs: Vec<f64> = (0..=54).map(|i| 0.3 + 0.05 * i as f64).collect();
         let surge_vs_b = surge_point_vs_b(&c, &bs)?;
@@ -386,105 +287,13 @@ impl Results {
             })
             .collect::<Result<Vec<_>>>()?;
 
-        let coupled_specs: Vec<(&str, AnyController, Measurement)> = vec![
-            (
-                "valve at minimum (no control)",
-                AnyController::Off,
-                Measurement::Outflow,
-            ),
-            (
-                "PD, measuring outflow φ_T + co",
-                AnyController::Pid(Pid::paper_pd()),
-                Measurement::Outflow,
-            ),
-            (
-                "MRAS γ = 5, measuring outflow",
-                AnyController::Mras(Mras::new(5.0)?),
-                Measurement::Outflow,
-            ),
-            (
-                "PD, measuring duct flow φ",
-                AnyController::Pid(Pid::paper_pd()),
-                Measurement::Duct,
-            ),
-            (
-                "MRAS γ = 5, measuring duct flow φ",
-                AnyController::Mras(Mras::new(5.0)?),
-                Measurement::Duct,
-            ),
-        ];
-        let coupled = coupled_specs
-            .par_iter()
-            .map(|(label, ctrl, measure)| {
-                let cfg = LoopConfig {
-                    plant: Plant::Coupled(CoupledPlant {
-                        measure: *measure,
-                        ..CoupledPlant::default()
-                    }),
-                    t_end: 80.0,
-                    ..LoopConfig::paper(0.35)
-                };
-                sampled(&cfg, ctrl, label)
-            })
-            .collect::<Result<Vec<_>>>()?;
-
-        let scans = [0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5];
-        let sampled_specs: Vec<(&'static str, f64)> = ["PD", "MRAS γ = 5"]
-            .iter()
-            .flat_map(|&c| scans.iter().map(move |&t| (c, t)))
-            .collect();
-        let sampled_runs = sampled_specs
-            .par_iter()
-            .map(|&(name, ts)| -> Result<(&'static str, f64, Run)> {
-                let cfg = LoopConfig {
-                    sample_time: ts,
-                    ..LoopConfig::paper(0.35)
-                };
-                let ctrl = if name == "PD" {
-                    AnyController::Pid(Pid::paper_pd())
-                } else {
-                    AnyController::Mras(Mras::new(5.0)?)
-                };
-                Ok((
-                    name,
-                    ts,
-                    sampled(
-                        &cfg,
-                        &ctrl,
-                        &format!("{name}, T_s = {} ms", (ts * 1000.0).round()),
-                    )?,
-                ))
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let coupled = loop_runs::coupled_runs()?;
+        let sampled_runs = loop_runs::sampled_runs()?;
         let speeds: Vec<f64> = (0..=16).map(|i| 0.8 + 0.025 * i as f64).collect();
         let surge_vs_speed =
             surge_point_vs_speed(&surge::map::SpeedFamily::Cubic(c), 0.8, &speeds)?;
-        let ramp = Disturbance::Ramp {
-            to: 0.8,
-            t_start: 5.0,
-            duration: 5.0,
-        };
-        let ramp_specs: Vec<(&str, AnyController)> = vec![
-            ("valve at minimum (no control)", AnyController::Off),
-            ("PD", AnyController::Pid(Pid::paper_pd())),
-            ("MRAS γ = 5", AnyController::Mras(Mras::new(5.0)?)),
-        ];
-        let speed_ramp = ramp_specs
-            .par_iter()
-            .map(|(label, ctrl)| {
-                let cfg = LoopConfig {
-                    plant: Plant::Coupled(CoupledPlant {
-                        speed: Some(ramp.clone()),
-                        ..CoupledPlant::default()
-                    }),
-                    t_end: 60.0,
-                    ..LoopConfig::paper(0.35)
-                };
-                sampled(&cfg, ctrl, label)
-            })
-            .collect::<Result<Vec<_>>>()?;
+        let speed_ramp = loop_runs::speed_ramp_runs()?;
 
-        // Beyond two states: independent of the rest, in parallel.
         let ((validation, stall_loop), (bifurcation, bifurcation_mg3)) = rayon::join(
             || rayon::join(surge::validation::published_cases, stall_loop_runs),
             || {
