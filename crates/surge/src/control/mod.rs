@@ -19,7 +19,7 @@ pub use actuator::{Actuator, UserActuator};
 pub use antisurge::AntiSurgePi;
 pub use averaging::{AveragingAnalysis, averaged_dynamics, averaging_analysis};
 pub use mras::{GAIN_BOUND, Mras, ReferenceModel};
-pub use parts::{Disturbance, Profile, Reference};
+pub use parts::{Disturbance, Profile, Reference, TimeProfile, UserProfile};
 pub use pid::{AntiWindup, Pid};
 pub use sensor::{Sensor, Transmitter, UserSensor};
 pub use surge_lines::{MarginConvention, SurgeLines};

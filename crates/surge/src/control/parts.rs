@@ -1,6 +1,52 @@
 //! Disturbance and reference profiles (paper §IV.B, eq. 22).
 
 use crate::error::{Result, SurgeError, require_finite, require_positive};
+use std::sync::Arc;
+
+/// A profile in time of your own (a [`Profile::Custom`]): the upstream flow `d(t)` or the rotor
+/// speed `N(t)` as any function of time, with its rate.
+///
+/// ```
+/// use surge::control::TimeProfile;
+/// /// The flow swings about 0.45 with amplitude 0.05 and period 2π.
+/// #[derive(Debug)]
+/// struct Swing;
+/// impl TimeProfile for Swing {
+///     fn value(&self, _v0: f64, t: f64) -> (f64, f64) {
+///         (0.45 + 0.05 * t.sin(), 0.05 * t.cos())
+///     }
+/// }
+/// assert_eq!(Swing.value(0.55, 0.0), (0.45, 0.05));
+/// ```
+pub trait TimeProfile: Send + Sync + std::fmt::Debug {
+    /// The value and its rate at `t`, given the value at the start `v0` (the loop's `d0`, the
+    /// plant's `speed0`).
+    fn value(&self, v0: f64, t: f64) -> (f64, f64);
+    /// Times where the rate jumps: the integrator stops there (none by default).
+    fn breakpoints(&self) -> Vec<f64> {
+        vec![]
+    }
+    /// The value it settles at, given `v0` (NaN, unknown, by default).
+    fn final_value(&self, _v0: f64) -> f64 {
+        f64::NAN
+    }
+}
+
+/// A shared [`TimeProfile`] (compared by identity; written as its `Debug` form).
+#[derive(Debug, Clone)]
+pub struct UserProfile(pub Arc<dyn TimeProfile>);
+
+impl PartialEq for UserProfile {
+    fn eq(&self, o: &Self) -> bool {
+        Arc::ptr_eq(&self.0, &o.0)
+    }
+}
+
+impl serde::Serialize for UserProfile {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        s.serialize_str(&format!("{:?}", self.0))
+    }
+}
 
 /// A profile in time: the upstream flow `d(t)` (the loop's disturbance) and the rotor speed
 /// `N(t)` are both one of these.
@@ -36,6 +82,10 @@ pub enum Profile {
         /// The points, time strictly increasing.
         points: Vec<(f64, f64)>,
     },
+    /// A profile of your own ([`TimeProfile`]; not read from a scenario file). Before a run its
+    /// values are checked at its breakpoints and on 1,001 points over the run.
+    #[serde(skip_deserializing)]
+    Custom(UserProfile),
 }
 
 impl Profile {
@@ -78,6 +128,11 @@ impl Profile {
                             reason: format!("time is not increasing at row {i} (t = {t})"),
                         });
                     }
+                }
+            }
+            Disturbance::Custom(p) => {
+                for (i, t) in p.0.breakpoints().into_iter().enumerate() {
+                    require_finite(&format!("{section}.breakpoints[{i}]"), t)?;
                 }
             }
         }
@@ -125,6 +180,7 @@ impl Profile {
                 let slope = (d1 - d0) / (t1 - t0);
                 (d0 + slope * (t - t0), slope)
             }
+            Disturbance::Custom(p) => p.0.value(d0, t),
         }
     }
 
@@ -134,6 +190,7 @@ impl Profile {
             Disturbance::Lag { target, .. } => *target,
             Disturbance::Ramp { to, .. } => *to,
             Disturbance::Table { points } => points.last().map(|p| p.1).unwrap_or(d0),
+            Disturbance::Custom(p) => p.0.final_value(d0),
         }
     }
 
@@ -145,6 +202,7 @@ impl Profile {
                 t_start, duration, ..
             } => vec![*t_start, t_start + duration],
             Disturbance::Table { points } => points.iter().map(|p| p.0).collect(),
+            Disturbance::Custom(p) => p.0.breakpoints(),
         }
     }
 }

@@ -261,6 +261,16 @@ impl LoopConfig {
                     check(&format!("disturbance.points[{i}]"), p.1)?;
                 }
             }
+            Disturbance::Custom(_) => {
+                // Its values at its breakpoints and on 1,001 points over the run.
+                let d0 = self.d0();
+                let grid = (0..=1000).map(|i| self.t_end * i as f64 / 1000.0);
+                for t in self.disturbance.breakpoints().into_iter().chain(grid) {
+                    let (d, dd) = self.disturbance.value(d0, t);
+                    check(&format!("disturbance(t = {t})"), d)?;
+                    require_finite(&format!("disturbance rate (t = {t})"), dd)?;
+                }
+            }
         }
         self.valve.validate()?;
         // a surge line is a flow the compressor passes forward: positive
@@ -301,6 +311,16 @@ impl LoopConfig {
             require_positive("speed0", p.speed0)?;
             if let Some(sp) = &p.speed {
                 sp.validate_as("speed")?;
+                if let Disturbance::Custom(_) = sp {
+                    // A speed of your own: positive and finite at its breakpoints and on 1,001
+                    // points over the run.
+                    let grid = (0..=1000).map(|i| self.t_end * i as f64 / 1000.0);
+                    for t in sp.breakpoints().into_iter().chain(grid) {
+                        let (n, dn) = sp.value(p.speed0, t);
+                        require_positive(&format!("speed(t = {t})"), n)?;
+                        require_finite(&format!("speed rate (t = {t})"), dn)?;
+                    }
+                }
             }
             if let SpeedFamily::Cubic(c) = &p.characteristic {
                 Cubic::new(c.psi_c0, c.h, c.w)?;

@@ -487,3 +487,124 @@ fn the_mras_brings_its_reference_model_through_any_wrapper() {
     let pd = simulate_loop(&cfg, &AnyController::Pid(Pid::paper_pd())).unwrap();
     assert!(pd.last.ym.is_nan());
 }
+
+/// The paper's lag and ramp written as profiles of one's own, with the crate's arithmetic.
+#[derive(Debug)]
+enum MyProfile {
+    Lag {
+        target: f64,
+        tau: f64,
+    },
+    Ramp {
+        to: f64,
+        t_start: f64,
+        duration: f64,
+    },
+    Swing,
+}
+
+impl TimeProfile for MyProfile {
+    fn value(&self, v0: f64, t: f64) -> (f64, f64) {
+        match *self {
+            MyProfile::Lag { target, tau } => {
+                let inv = 1.0 / tau;
+                let d = target + (v0 - target) * (-t * inv).exp();
+                (d, (target - d) * inv)
+            }
+            MyProfile::Ramp {
+                to,
+                t_start,
+                duration,
+            } => {
+                if t < t_start {
+                    (v0, 0.0)
+                } else if t < t_start + duration {
+                    let slope = (to - v0) / duration;
+                    (v0 + slope * (t - t_start), slope)
+                } else {
+                    (to, 0.0)
+                }
+            }
+            // Leaves the paper's flow range (0.8) at t = π/2.
+            MyProfile::Swing => (0.45 + 0.5 * t.sin(), 0.5 * t.cos()),
+        }
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        match *self {
+            MyProfile::Ramp {
+                t_start, duration, ..
+            } => vec![t_start, t_start + duration],
+            _ => vec![],
+        }
+    }
+}
+
+fn user(p: MyProfile) -> Disturbance {
+    Disturbance::Custom(UserProfile(std::sync::Arc::new(p)))
+}
+
+#[test]
+fn a_profile_of_ones_own_drives_the_loop_as_the_crates_own_does() {
+    // The lag as a user's profile: the same run to the last bit as the built-in lag.
+    let k = Mras::new(5.0).unwrap();
+    let built_in = simulate_loop(&LoopConfig::paper(0.35), &k).unwrap();
+    let cfg = LoopConfig {
+        disturbance: user(MyProfile::Lag {
+            target: 0.35,
+            tau: 1.0,
+        }),
+        ..LoopConfig::paper(0.35)
+    };
+    let mine = simulate_loop(&cfg, &k).unwrap();
+    assert_eq!(mine.metrics, built_in.metrics);
+    assert_eq!(mine.stats, built_in.stats);
+    // A ramp with breakpoints, as the speed of the coupled plant: the integrator stops at them,
+    // so the run is the built-in ramp's, bit for bit.
+    let ramp = |speed: Disturbance| LoopConfig {
+        plant: Plant::Coupled(CoupledPlant {
+            speed: Some(speed),
+            ..CoupledPlant::default()
+        }),
+        t_end: 30.0,
+        ..LoopConfig::paper(0.35)
+    };
+    let a = simulate_loop(
+        &ramp(Disturbance::Ramp {
+            to: 0.8,
+            t_start: 5.0,
+            duration: 5.0,
+        }),
+        &k,
+    )
+    .unwrap();
+    let b = simulate_loop(
+        &ramp(user(MyProfile::Ramp {
+            to: 0.8,
+            t_start: 5.0,
+            duration: 5.0,
+        })),
+        &k,
+    )
+    .unwrap();
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(a.sample_at(7.5).unwrap().n, b.sample_at(7.5).unwrap().n);
+    assert!((b.sample_at(7.5).unwrap().n - 0.9).abs() < 1e-12);
+    // A profile that leaves the compressor's flow range is refused before the run, naming the
+    // first time it is seen out of it: 0.45 + 0.5 sin t passes 0.8 at t = 0.7754, first seen at
+    // 0.78 on the run's grid of 1,001 points over 10.
+    let out = LoopConfig {
+        disturbance: user(MyProfile::Swing),
+        t_end: 10.0,
+        ..LoopConfig::paper(0.35)
+    };
+    let e = simulate_loop(&out, &k).unwrap_err().to_string();
+    assert!(e.contains("disturbance(t = 0.78)"), "{e}");
+    // A speed of one's own that reaches zero is refused, naming the time.
+    let stop = ramp(user(MyProfile::Ramp {
+        to: 0.0,
+        t_start: 5.0,
+        duration: 5.0,
+    }));
+    let e = simulate_loop(&stop, &k).unwrap_err().to_string();
+    assert!(e.contains("speed(t = 10"), "{e}");
+}
