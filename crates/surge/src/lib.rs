@@ -10,9 +10,9 @@
 //! The closed loop ([`sim::simulate_loop`]) is assembled from parts a user may replace with their
 //! own: a [`model::Characteristic`], a plant ([`sim::LoopPlant`]), a flow transmitter
 //! ([`control::Sensor`]), the valve's actuator ([`control::Actuator`]), a [`control::Controller`]
-//! with as many states as it needs, and the disturbance and speed profiles
-//! ([`control::TimeProfile`] in a [`control::Profile::Custom`]; the reference is a constant or
-//! steps).
+//! with as many states as it needs, and the disturbance, speed and reference profiles
+//! ([`control::TimeProfile`] in a [`control::Profile::Custom`] or a
+//! [`control::Reference::Custom`]).
 //!
 //! ```
 //! use surge::analysis::surge_point;

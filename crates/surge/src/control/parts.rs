@@ -3,8 +3,9 @@
 use crate::error::{Result, SurgeError, require_finite, require_positive};
 use std::sync::Arc;
 
-/// A profile in time of your own (a [`Profile::Custom`]): the upstream flow `d(t)` or the rotor
-/// speed `N(t)` as any function of time, with its rate.
+/// A profile in time of your own (a [`Profile::Custom`] or a [`Reference::Custom`]): the
+/// upstream flow `d(t)`, the rotor speed `N(t)` or the reference flow `r(t)` as any function of
+/// time, with its rate.
 ///
 /// ```
 /// use surge::control::TimeProfile;
@@ -20,7 +21,8 @@ use std::sync::Arc;
 /// ```
 pub trait TimeProfile: Send + Sync + std::fmt::Debug {
     /// The value and its rate at `t`, given the value at the start `v0` (the loop's `d0`, the
-    /// plant's `speed0`).
+    /// plant's `speed0`; NaN for a reference, which has no start value of its own, and whose rate
+    /// the loop does not read).
     fn value(&self, v0: f64, t: f64) -> (f64, f64);
     /// Times where the rate jumps: the integrator stops there (none by default).
     fn breakpoints(&self) -> Vec<f64> {
@@ -227,6 +229,10 @@ pub enum Reference {
         /// `(time, new value)` pairs, time increasing.
         steps: Vec<(f64, f64)>,
     },
+    /// A reference of your own ([`TimeProfile`]; not read from a scenario file). Before a run
+    /// its values are checked finite at its breakpoints and on 1,001 points over the run.
+    #[serde(skip_deserializing)]
+    Custom(UserProfile),
 }
 
 impl Reference {
@@ -242,6 +248,7 @@ impl Reference {
                     k => steps[k - 1].1,
                 }
             }
+            Reference::Custom(p) => p.0.value(f64::NAN, t).0,
         }
     }
 
@@ -263,6 +270,12 @@ impl Reference {
                 }
                 Ok(())
             }
+            Reference::Custom(p) => {
+                for (i, t) in p.0.breakpoints().into_iter().enumerate() {
+                    require_finite(&format!("r.breakpoints[{i}]"), t)?;
+                }
+                Ok(())
+            }
         }
     }
 
@@ -271,6 +284,7 @@ impl Reference {
         match self {
             Reference::Constant(_) => vec![],
             Reference::Steps { steps, .. } => steps.iter().map(|s| s.0).collect(),
+            Reference::Custom(p) => p.0.breakpoints(),
         }
     }
 }

@@ -224,6 +224,12 @@ impl LoopConfig {
     /// Check every field; errors name the field.
     pub fn validate(&self) -> Result<()> {
         self.reference.validate()?;
+        if let Reference::Custom(_) = &self.reference {
+            // A reference of your own: finite at its breakpoints and on 1,001 points over the run.
+            for t in check_times(self.t_end, self.reference.breakpoints()) {
+                require_finite(&format!("reference(t = {t})"), self.reference.value(t))?;
+            }
+        }
         self.disturbance.validate()?;
         if let Some(d0) = self.d0 {
             require_finite("disturbance.start", d0)?;
@@ -264,8 +270,7 @@ impl LoopConfig {
             Disturbance::Custom(_) => {
                 // Its values at its breakpoints and on 1,001 points over the run.
                 let d0 = self.d0();
-                let grid = (0..=1000).map(|i| self.t_end * i as f64 / 1000.0);
-                for t in self.disturbance.breakpoints().into_iter().chain(grid) {
+                for t in check_times(self.t_end, self.disturbance.breakpoints()) {
                     let (d, dd) = self.disturbance.value(d0, t);
                     check(&format!("disturbance(t = {t})"), d)?;
                     require_finite(&format!("disturbance rate (t = {t})"), dd)?;
@@ -314,8 +319,7 @@ impl LoopConfig {
                 if let Disturbance::Custom(_) = sp {
                     // A speed of your own: positive and finite at its breakpoints and on 1,001
                     // points over the run.
-                    let grid = (0..=1000).map(|i| self.t_end * i as f64 / 1000.0);
-                    for t in sp.breakpoints().into_iter().chain(grid) {
+                    for t in check_times(self.t_end, sp.breakpoints()) {
                         let (n, dn) = sp.value(p.speed0, t);
                         require_positive(&format!("speed(t = {t})"), n)?;
                         require_finite(&format!("speed rate (t = {t})"), dn)?;
@@ -499,6 +503,15 @@ impl LoopConfig {
             StartPreset::Zero => 0.0,
         })
     }
+}
+
+/// Where a profile of your own is checked before a run: 1,001 points over `[0, t_end]` and its
+/// breakpoints, in time order (so an error names the first time it is seen wrong).
+fn check_times(t_end: f64, breakpoints: Vec<f64>) -> Vec<f64> {
+    let mut ts: Vec<f64> = (0..=1000).map(|i| t_end * i as f64 / 1000.0).collect();
+    ts.extend(breakpoints.into_iter().filter(|t| t.is_finite()));
+    ts.sort_by(f64::total_cmp);
+    ts
 }
 
 /// A fixed step `h` must resolve a time scale of the loop: at most half of it.

@@ -608,3 +608,54 @@ fn a_profile_of_ones_own_drives_the_loop_as_the_crates_own_does() {
     let e = simulate_loop(&stop, &k).unwrap_err().to_string();
     assert!(e.contains("speed(t = 10"), "{e}");
 }
+
+/// A reference of one's own: steps, or a NaN after t = 2.
+#[derive(Debug)]
+struct MyReference {
+    nan: bool,
+}
+
+impl TimeProfile for MyReference {
+    fn value(&self, v0: f64, t: f64) -> (f64, f64) {
+        assert!(v0.is_nan(), "a reference has no start value");
+        match (self.nan, t < 5.0) {
+            (true, _) if t > 2.0 => (f64::NAN, 0.0),
+            (_, true) => (0.55, 0.0),
+            _ => (0.6, 0.0),
+        }
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        vec![5.0]
+    }
+}
+
+#[test]
+fn a_reference_of_ones_own_drives_the_loop_as_the_crates_steps_do() {
+    let k = Mras::new(5.0).unwrap();
+    let steps = LoopConfig {
+        reference: Reference::Steps {
+            initial: 0.55,
+            steps: vec![(5.0, 0.6)],
+        },
+        ..LoopConfig::paper(0.35)
+    };
+    let mine = LoopConfig {
+        reference: Reference::Custom(UserProfile(std::sync::Arc::new(MyReference { nan: false }))),
+        ..steps.clone()
+    };
+    let (a, b) = (
+        simulate_loop(&steps, &k).unwrap(),
+        simulate_loop(&mine, &k).unwrap(),
+    );
+    assert_eq!(a.metrics, b.metrics);
+    assert_eq!(a.stats, b.stats);
+    assert_eq!(b.sample_at(6.0).unwrap().r, 0.6);
+    // Not finite somewhere in the run: refused before it, naming the first time seen
+    // (2.01 on the grid of 1,001 points over the run's 30).
+    let bad = LoopConfig {
+        reference: Reference::Custom(UserProfile(std::sync::Arc::new(MyReference { nan: true }))),
+        ..steps
+    };
+    let e = simulate_loop(&bad, &k).unwrap_err().to_string();
+    assert!(e.contains("reference(t = 2.01)"), "{e}");
+}
