@@ -5,9 +5,19 @@ use anyhow::{Result, bail};
 use std::path::Path;
 use surge::sim::{LoopResponse, simulate_loop};
 
-/// Where `ym` and the gains `k1, k2, k3` sit in a row: NaN for a controller without a reference
-/// model or without gains to report (written `NaN`).
-const MAY_BE_NAN: [usize; 4] = [5, 7, 8, 9];
+/// The loop's signals every row starts with, in order.
+const LOOP_COLUMNS: [&str; 13] = [
+    "t", "d", "x", "co", "y", "ym", "u", "k1", "k2", "k3", "phi", "psi", "n",
+];
+
+/// The loop columns that may be NaN (written `NaN`): `ym` for a controller without a reference
+/// model, the gains for one without gains to report.
+const MAY_BE_NAN: [&str; 4] = ["ym", "k1", "k2", "k3"];
+
+/// Whether column `k` of a row may hold NaN.
+fn may_be_nan(k: usize) -> bool {
+    LOOP_COLUMNS.get(k).is_some_and(|c| MAY_BE_NAN.contains(c))
+}
 
 /// The trajectory CSV written as the run goes: every `every`-th sample of spacing `dt`, to an
 /// [`OutputFile`](crate::files::OutputFile) (a regular file appears only when complete).
@@ -103,7 +113,7 @@ impl CsvColumns {
 
     /// The header line (without its newline).
     pub fn header(&self) -> String {
-        let mut h = String::from("t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n");
+        let mut h = LOOP_COLUMNS.join(",");
         for n in &self.plant {
             h.push(',');
             h.push_str(n);
@@ -257,7 +267,7 @@ impl TrajectoryCsv {
         if row
             .iter()
             .enumerate()
-            .any(|(k, v)| !(v.is_finite() || MAY_BE_NAN.contains(&k) && v.is_nan()))
+            .any(|(k, v)| !(v.is_finite() || may_be_nan(k) && v.is_nan()))
         {
             return Err(surge::SurgeError::NonFiniteState { t: s.t });
         }
@@ -377,7 +387,7 @@ mod tests {
         assert_eq!(rows.len(), 11);
         for row in &rows {
             for (k, v) in row.iter().enumerate() {
-                if MAY_BE_NAN.contains(&k) {
+                if may_be_nan(k) {
                     assert_eq!(*v, "NaN", "{}", header[k]);
                 } else {
                     assert!(v.parse::<f64>().unwrap().is_finite(), "{} = {v}", header[k]);
