@@ -179,6 +179,7 @@ impl Scenario {
                 None => None,
             },
             actuator: None,
+            monitors: Vec::new(),
         };
         if self.valve.rangeability.is_some()
             && self.valve.characteristic != ValveCharacteristic::EqualPercentage

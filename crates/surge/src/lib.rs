@@ -10,9 +10,10 @@
 //! The closed loop ([`sim::simulate_loop`]) is assembled from parts a user may replace with their
 //! own: a [`model::Characteristic`], a plant ([`sim::LoopPlant`]), a flow transmitter
 //! ([`control::Sensor`]), the valve's actuator ([`control::Actuator`]), a [`control::Controller`]
-//! with as many states as it needs, and the disturbance, speed and reference profiles
+//! with as many states as it needs, the disturbance, speed and reference profiles
 //! ([`control::TimeProfile`] in a [`control::Profile::Custom`] or a
-//! [`control::Reference::Custom`]).
+//! [`control::Reference::Custom`]), and fault monitors that may act on the run (trips and
+//! interlocks of one's own, [`sim::FaultMonitor`]); [`sim::StepObserver`]s watch it.
 //!
 //! ```
 //! use surge::analysis::surge_point;

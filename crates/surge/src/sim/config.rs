@@ -181,6 +181,8 @@ pub struct LoopConfig {
     pub sensor: Option<UserSensor>,
     /// A valve actuator of your own in place of [`Valve`]'s dynamics (duct-measured plants).
     pub actuator: Option<UserActuator>,
+    /// Fault monitors of your own (trips, interlocks), acting after the loop's own.
+    pub monitors: Vec<super::UserMonitor>,
 }
 
 impl Default for LoopConfig {
@@ -200,6 +202,7 @@ impl Default for LoopConfig {
             solver: Solver::Dopri5(Dopri5Options::tolerances(1e-9, 1e-11)),
             sample_time: 0.0,
             faults: FaultConfig::default(),
+            monitors: Vec::new(),
             detector: None,
             sensor: None,
             actuator: None,
@@ -297,6 +300,11 @@ impl LoopConfig {
             ));
         }
         self.faults.validate()?;
+        for (i, m) in self.monitors.iter().enumerate() {
+            for t in m.0.breakpoints() {
+                require_non_negative(&format!("monitors[{i}].breakpoints"), t)?;
+            }
+        }
         if !(self.sample_time.is_finite() && self.sample_time >= 0.0) {
             return Err(SurgeError::invalid(
                 "sample_time",

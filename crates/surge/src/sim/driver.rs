@@ -3,8 +3,9 @@
 
 use super::any_stepper::AnyStepper;
 use super::config::*;
+use super::fault_monitor::{FaultMonitor, MonitorPoint};
 use super::faults::FaultRecord;
-use super::monitors::{FaultMonitor, SensorMonitor, StuckValveMonitor};
+use super::monitors::{SensorMonitor, StuckValveMonitor};
 use super::scans::*;
 use super::surge_detector::DetectedSurge;
 use super::system::*;
@@ -137,6 +138,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             Plant::Paper | Plant::Custom(_) => vec![],
         })
         .chain(cfg.faults.breakpoints())
+        .chain(cfg.monitors.iter().flat_map(|m| m.0.breakpoints()))
         .map(|t| (t, 0))
         .collect();
     let ts = cfg.sample_time;
@@ -151,27 +153,37 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let mut segments: Vec<LoopSegment> = Vec::new();
     let mut switches = Vec::new();
     let mut faults: Vec<FaultRecord> = Vec::new();
-    // The fault monitors, in the order they act at a breakpoint.
-    let mut sensor = SensorMonitor {
-        faults: &cfg.faults,
-    };
-    let mut valve_monitor = StuckValveMonitor {
-        last: None,
-        faults: &cfg.faults,
-        valve: &cfg.valve,
-        disagree_since: None,
-        declared: false,
-    };
-    let mut monitors: [&mut dyn FaultMonitor<K, N>; 2] = [&mut sensor, &mut valve_monitor];
-    let at_breakpoint = |monitors: &mut [&mut dyn FaultMonitor<K, N>; 2],
+    // The fault monitors, in the order they act: the loop's own (where their faults are
+    // configured), then the case's.
+    let mut monitors: Vec<Box<dyn FaultMonitor>> = Vec::new();
+    if cfg.faults.sensor.is_some() {
+        monitors.push(Box::new(SensorMonitor { faults: cfg.faults }));
+    }
+    if cfg.faults.valve_stuck_at.is_some() {
+        monitors.push(Box::new(StuckValveMonitor {
+            faults: cfg.faults,
+            range: (cfg.valve.co_min, cfg.valve.co_max),
+            disagree_since: None,
+            declared: false,
+            last: None,
+        }));
+    }
+    monitors.extend(cfg.monitors.iter().map(|m| m.0.fresh()));
+    let watch_steps = monitors.iter().any(|m| m.watches_steps());
+    // A monitor of the case that watches steps may act at any step's end: no step is jumped.
+    let no_jump = cfg.monitors.iter().any(|m| m.0.watches_steps());
+    let at_breakpoint = |monitors: &mut [Box<dyn FaultMonitor>],
                          sys: &LoopSystem<'_, K, N>,
                          t: f64,
                          s: &[f64; N],
                          faults: &mut Vec<FaultRecord>|
      -> FaultState {
         let mut st = sys.faults;
-        for m in monitors.iter_mut() {
-            m.at_breakpoint(sys, t, s, &mut st, faults);
+        if !monitors.is_empty() {
+            let at = monitor_point(cfg, sys.evaluate(t, s).sample);
+            for m in monitors.iter_mut() {
+                m.at_breakpoint(&at, &mut st, faults);
+            }
         }
         st
     };
@@ -272,7 +284,11 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let (mut t_at, mut y_at) = (0.0, s0);
     while stepper.t() < cfg.t_end {
         let (tb, flags) = breaks.current();
-        let jumped = if keep { None } else { stepper.jump(&sys, tb) };
+        let jumped = if keep || no_jump {
+            None
+        } else {
+            stepper.jump(&sys, tb)
+        };
         if let Some(y) = jumped {
             // Final-state-only path: no dense output, the controller checked at the breakpoints.
             let y = y?;
@@ -358,10 +374,16 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             store(&mut segments, (t1, &y1), seg, &sys, sys.mode)?;
             check_stored(segments.len(), t1)?;
             (t_at, y_at) = (t1, y1);
-            if cfg.faults.valve_stuck_at.is_some() {
-                let ev = sys.evaluate(t1, &y1);
+            if watch_steps {
+                let at = monitor_point(cfg, sys.evaluate(t1, &y1).sample);
+                let mut st = sys.faults;
                 for m in monitors.iter_mut() {
-                    m.after_step(t1, &ev, &mut faults);
+                    m.after_step(&at, &mut st, &mut faults);
+                }
+                if st != sys.faults {
+                    // A monitor acted: the loop goes on from here in its new fault state.
+                    sys.faults = st;
+                    stepper.restart(&sys, t1, y1)?;
                 }
             }
             if t1 < tb {
@@ -413,6 +435,15 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         latched_at,
         td0,
     })
+}
+
+/// What the fault monitors see at a sample: it, and the transmitter's reading of its flow.
+fn monitor_point(cfg: &LoopConfig, sample: super::loop_sample::LoopSample) -> MonitorPoint {
+    let reading = match &cfg.sensor {
+        Some(sensor) => sensor.0.measure(sample.t, sample.y),
+        None => sample.y,
+    };
+    MonitorPoint { sample, reading }
 }
 
 /// The end of the last step of a final-state run, at the width it was integrated.

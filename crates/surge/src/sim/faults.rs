@@ -146,6 +146,8 @@ pub enum FaultCause {
     SensorMissing,
     /// Command and valve position disagreed for longer than the detection time.
     ValveStuck,
+    /// A [`FaultMonitor`](super::FaultMonitor) of the case acted; its reason.
+    Monitor(&'static str),
 }
 
 /// A recorded fault.

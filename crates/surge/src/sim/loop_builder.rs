@@ -187,6 +187,26 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
         self
     }
 
+    /// A fault monitor of your own (a trip, an interlock), after any given before
+    /// ([`FaultMonitor`](super::FaultMonitor)).
+    ///
+    /// ```
+    /// use surge::sim::{FaultMonitor, LoopBuilder, Plant};
+    /// #[derive(Debug, Clone)]
+    /// struct Watch;
+    /// impl FaultMonitor for Watch {
+    ///     fn fresh(&self) -> Box<dyn FaultMonitor> { Box::new(Watch) }
+    /// }
+    /// let b = LoopBuilder::new(Plant::Paper).monitor(Watch).monitor(Watch);
+    /// assert_eq!(b.config().monitors.len(), 2);
+    /// ```
+    pub fn monitor(mut self, monitor: impl super::FaultMonitor + 'static) -> Self {
+        self.config
+            .monitors
+            .push(super::UserMonitor(Arc::new(monitor)));
+        self
+    }
+
     /// Injected faults and the fail-safe settings.
     ///
     /// ```

@@ -7,6 +7,7 @@ mod breakpoints;
 mod config;
 mod driver;
 pub(crate) mod extremum;
+mod fault_monitor;
 mod faults;
 mod industrial_plant;
 mod initial_state;
@@ -35,6 +36,7 @@ pub use config::{
     scaled_characteristic,
 };
 pub use driver::MAX_STORED_STEPS;
+pub use fault_monitor::{FaultMonitor, MonitorPoint, UserMonitor};
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
 pub use industrial_plant::check_valve_flow;
 pub use linearize::{

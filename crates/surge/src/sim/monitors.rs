@@ -1,25 +1,10 @@
-//! Fault monitors attached to the loop (argmin's observers): each watches the run through its
-//! hooks and may change the loop's fault state; the driver only calls them.
+//! The loop's own fault monitors ([`FaultMonitor`]s like a user's): the sensor's (hold a
+//! missing measurement, go fail-safe on a bad one) and the stuck valve's; the driver only calls
+//! them.
 
+use super::fault_monitor::{FaultMonitor, MonitorPoint};
 use super::faults::{FaultCause, FaultConfig, FaultRecord};
-use super::system::{Evaluated, FaultState, LoopSystem};
-use crate::control::{Controller, Valve};
-
-/// A monitor's hooks. Both default to doing nothing.
-pub(crate) trait FaultMonitor<K, const N: usize> {
-    /// After each accepted step, with the signals at its end.
-    fn after_step(&mut self, _t: f64, _ev: &Evaluated, _records: &mut Vec<FaultRecord>) {}
-    /// At a breakpoint: update the fault state that holds from `t` on.
-    fn at_breakpoint(
-        &mut self,
-        _sys: &LoopSystem<'_, K, N>,
-        _t: f64,
-        _s: &[f64; N],
-        _state: &mut FaultState,
-        _records: &mut Vec<FaultRecord>,
-    ) {
-    }
-}
+use super::system::FaultState;
 
 fn eps(t: f64) -> f64 {
     1e-12 * t.abs().max(1.0)
@@ -27,22 +12,26 @@ fn eps(t: f64) -> f64 {
 
 /// The sensor: a non-finite reading or a dropout longer than the hold time sends the loop
 /// fail-safe; a shorter dropout is bridged by holding the last good value.
-pub(crate) struct SensorMonitor<'a> {
-    pub faults: &'a FaultConfig,
+#[derive(Debug, Clone)]
+pub(crate) struct SensorMonitor {
+    pub faults: FaultConfig,
 }
 
-impl<K: Controller, const N: usize> FaultMonitor<K, N> for SensorMonitor<'_> {
+impl FaultMonitor for SensorMonitor {
+    fn fresh(&self) -> Box<dyn FaultMonitor> {
+        Box::new(self.clone())
+    }
+
     fn at_breakpoint(
         &mut self,
-        sys: &LoopSystem<'_, K, N>,
-        t: f64,
-        s: &[f64; N],
+        at: &MonitorPoint,
         st: &mut FaultState,
         records: &mut Vec<FaultRecord>,
     ) {
-        let f = self.faults;
+        let f = &self.faults;
+        let t = at.sample.t;
         if let Some((t_fail, cause)) = f.failsafe_time() {
-            let reading = f.sensor_reading(t, sys.evaluate(t, s).sample.y);
+            let reading = f.sensor_reading(t, at.sample.y);
             let detected = match cause {
                 FaultCause::SensorNotFinite => !reading.is_finite(),
                 _ => t + eps(t) >= t_fail,
@@ -56,15 +45,7 @@ impl<K: Controller, const N: usize> FaultMonitor<K, N> for SensorMonitor<'_> {
         match f.hold_interval() {
             Some((a, b)) if t + eps(t) >= a && t + eps(t) < b && !st.failsafe => {
                 if st.hold.is_none() {
-                    st.hold = Some(
-                        LoopSystem {
-                            faults: FaultState::default(),
-                            ..*sys
-                        }
-                        .evaluate(t, s)
-                        .signals
-                        .y,
-                    );
+                    st.hold = Some(at.reading);
                 }
             }
             _ => st.hold = None,
@@ -76,26 +57,42 @@ impl<K: Controller, const N: usize> FaultMonitor<K, N> for SensorMonitor<'_> {
 /// disagreed for `detect_time`. The disagreement's onset is interpolated between the step ends
 /// either side of it, and the fault recorded at onset + `detect_time` (so the record's time does
 /// not move with the steps' ends).
-pub(crate) struct StuckValveMonitor<'a> {
-    pub faults: &'a FaultConfig,
-    pub valve: &'a Valve,
+#[derive(Debug, Clone)]
+pub(crate) struct StuckValveMonitor {
+    pub faults: FaultConfig,
+    /// The valve's range `(co_min, co_max)`.
+    pub range: (f64, f64),
     pub disagree_since: Option<f64>,
     pub declared: bool,
     /// The last step end's time and `|target − position| − disagreement`.
     pub last: Option<(f64, f64)>,
 }
 
-impl<K: Controller, const N: usize> FaultMonitor<K, N> for StuckValveMonitor<'_> {
-    fn after_step(&mut self, t: f64, ev: &Evaluated, records: &mut Vec<FaultRecord>) {
+impl FaultMonitor for StuckValveMonitor {
+    fn fresh(&self) -> Box<dyn FaultMonitor> {
+        Box::new(self.clone())
+    }
+
+    fn watches_steps(&self) -> bool {
+        self.faults.valve_stuck_at.is_some()
+    }
+
+    fn after_step(
+        &mut self,
+        at: &MonitorPoint,
+        _st: &mut FaultState,
+        records: &mut Vec<FaultRecord>,
+    ) {
         let Some(t_stuck) = self.faults.valve_stuck_at else {
             return;
         };
         if self.declared {
             return;
         }
-        let (lo, hi) = (self.valve.co_min, self.valve.co_max);
-        let target = ev.sample.u.clamp(lo, hi);
-        let position = ev.sample.x.clamp(lo, hi);
+        let t = at.sample.t;
+        let (lo, hi) = self.range;
+        let target = at.sample.u.clamp(lo, hi);
+        let position = at.sample.x.clamp(lo, hi);
         let excess = (target - position).abs() - self.faults.disagreement;
         let last = self.last.replace((t, excess));
         if excess > 0.0 && t >= t_stuck {
@@ -121,13 +118,12 @@ impl<K: Controller, const N: usize> FaultMonitor<K, N> for StuckValveMonitor<'_>
 
     fn at_breakpoint(
         &mut self,
-        _sys: &LoopSystem<'_, K, N>,
-        t: f64,
-        _s: &[f64; N],
+        at: &MonitorPoint,
         st: &mut FaultState,
         _records: &mut Vec<FaultRecord>,
     ) {
         if let Some(t_stuck) = self.faults.valve_stuck_at {
+            let t = at.sample.t;
             st.stuck = t + eps(t) >= t_stuck;
         }
     }

@@ -238,3 +238,167 @@ fn a_limit_cycle_search_that_runs_out_of_time_says_so() {
         "{err:?}"
     );
 }
+
+/// A low-flow trip of one's own: fail-safe (valve fully open) at the first step's end whose
+/// reading is below `limit`.
+#[derive(Debug, Clone)]
+struct LowFlowTrip {
+    limit: f64,
+    seen: usize,
+}
+
+impl FaultMonitor for LowFlowTrip {
+    fn fresh(&self) -> Box<dyn FaultMonitor> {
+        Box::new(LowFlowTrip {
+            limit: self.limit,
+            seen: 0,
+        })
+    }
+    fn watches_steps(&self) -> bool {
+        true
+    }
+    fn after_step(&mut self, at: &MonitorPoint, st: &mut FaultState, rec: &mut Vec<FaultRecord>) {
+        self.seen += 1;
+        if at.reading < self.limit && !st.failsafe {
+            st.failsafe = true;
+            rec.push(FaultRecord {
+                t: at.sample.t,
+                cause: FaultCause::Monitor("low_flow"),
+            });
+        }
+    }
+}
+
+#[test]
+fn a_monitor_of_ones_own_trips_at_the_first_step_past_its_limit_and_the_valve_opens_as_its_lag_says()
+ {
+    // No controller: the valve rests at its minimum while the upstream flow lags to 0.35, so
+    // y = d + 0.05 crosses 0.5 at t = ln 2.
+    let plain = LoopBuilder::new(Plant::Paper).build().unwrap();
+    let free = plain.simulate().unwrap();
+    let tripped = LoopBuilder::new(Plant::Paper)
+        .monitor(LowFlowTrip {
+            limit: 0.5,
+            seen: 0,
+        })
+        .build()
+        .unwrap()
+        .simulate()
+        .unwrap();
+    assert_eq!(tripped.faults.len(), 1, "{:?}", tripped.faults);
+    let trip = tripped.faults[0];
+    assert_eq!(trip.cause, FaultCause::Monitor("low_flow"));
+    // The first step end of the free run below the limit is where it tripped; every step up to
+    // it is the free run's, bit for bit.
+    let first = free
+        .segments
+        .iter()
+        .position(|s| free.sample_at(s.t1()).unwrap().y < 0.5)
+        .unwrap();
+    assert_eq!(trip.t, free.segments[first].t1());
+    assert!(trip.t > 2f64.ln() && free.segments[first].t0() < 2f64.ln());
+    for (a, b) in free.segments[..=first]
+        .iter()
+        .zip(&tripped.segments[..=first])
+    {
+        assert_eq!((a.t1(), a.faults), (b.t1(), b.faults));
+        // (Debug prints each number exactly; the uncontrolled loop's ym is NaN.)
+        assert_eq!(
+            format!("{:?}", free.sample_at(a.t1()).unwrap()),
+            format!("{:?}", tripped.sample_at(b.t1()).unwrap())
+        );
+    }
+    // From the trip on the valve is commanded fully open: x' = (1 − x)/tau_v reaches co_max at
+    // t_trip + tau_v ln((1 − x_trip)/(1 − co_max)).
+    let v = Valve::default();
+    let x0 = tripped.sample_at(trip.t).unwrap().x;
+    let t_open = trip.t + v.tau * ((1.0 - x0) / (1.0 - v.co_max)).ln();
+    let high = tripped
+        .switches
+        .iter()
+        .find(|s| s.to == ValveMode::High)
+        .unwrap();
+    assert!((high.t - t_open).abs() < 1e-7, "{} vs {t_open}", high.t);
+    assert_eq!(tripped.last.co, v.co_max);
+    assert!(free.faults.is_empty() && free.last.co == v.co_min);
+}
+
+#[test]
+fn each_run_starts_from_a_fresh_monitor_and_a_final_only_run_sees_every_step() {
+    let lp = LoopBuilder::new(Plant::Paper)
+        .controller(Pid::paper_pd())
+        .solver(Solver::Rk4 { h: 0.01 })
+        .with(|c| {
+            c.disturbance = Disturbance::Lag {
+                target: 0.2,
+                tau: 1.0,
+            }
+        })
+        .monitor(LowFlowTrip {
+            limit: 0.52,
+            seen: 0,
+        })
+        .build()
+        .unwrap();
+    let a = lp.simulate().unwrap();
+    let b = lp.simulate().unwrap();
+    assert_eq!(a.faults.len(), 1);
+    assert_eq!(a.faults, b.faults, "the second run's monitor starts afresh");
+    assert_eq!(a.metrics, b.metrics);
+    // The final-only run (RK4 jumps between breakpoints otherwise) trips at the same step.
+    let end = lp.simulate_final().unwrap();
+    assert_eq!(format!("{:?}", end.sample), format!("{:?}", a.last));
+}
+
+/// The stuck valve of the loop's own faults, written as a monitor: from its breakpoint on the
+/// valve is frozen.
+#[derive(Debug, Clone)]
+struct StickAt(f64);
+
+impl FaultMonitor for StickAt {
+    fn fresh(&self) -> Box<dyn FaultMonitor> {
+        Box::new(self.clone())
+    }
+    fn breakpoints(&self) -> Vec<f64> {
+        vec![self.0]
+    }
+    fn at_breakpoint(&mut self, at: &MonitorPoint, st: &mut FaultState, _: &mut Vec<FaultRecord>) {
+        st.stuck = at.sample.t >= self.0;
+    }
+}
+
+#[test]
+fn a_stuck_valve_written_as_a_monitor_is_the_built_in_stuck_valve_bit_for_bit() {
+    let m = Mras::new(5.0).unwrap();
+    let built_in = simulate_loop(
+        &with_faults(FaultConfig {
+            valve_stuck_at: Some(3.0),
+            ..FaultConfig::default()
+        }),
+        &m,
+    )
+    .unwrap();
+    let own = LoopBuilder::new(Plant::Paper)
+        .with(|c| *c = LoopConfig::paper(0.35))
+        .monitor(StickAt(3.0))
+        .controller(m)
+        .build()
+        .unwrap()
+        .simulate()
+        .unwrap();
+    assert_eq!(own.metrics, built_in.metrics);
+    assert_eq!(own.last, built_in.last);
+    assert_eq!(own.segments.len(), built_in.segments.len());
+    // The built-in monitor also declares the fault; the user's only acts.
+    assert!(own.faults.is_empty());
+    assert_eq!(built_in.faults[0].cause, FaultCause::ValveStuck);
+}
+
+#[test]
+fn a_monitor_breakpoint_that_is_not_a_time_is_refused_naming_it() {
+    let err = LoopBuilder::new(Plant::Paper)
+        .monitor(StickAt(f64::NAN))
+        .build()
+        .unwrap_err();
+    assert!(err.to_string().contains("monitors[0].breakpoints"), "{err}");
+}
