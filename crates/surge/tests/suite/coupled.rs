@@ -2,7 +2,7 @@
 
 use surge::analysis::surge_point;
 use surge::control::*;
-use surge::model::{Cubic, Greitzer};
+use surge::model::{Characteristic, Cubic, Greitzer};
 use surge::sim::*;
 
 fn coupled(measure: Measurement) -> LoopConfig {
@@ -406,4 +406,67 @@ fn the_located_minima_and_margins_agree_with_a_fine_grid_of_the_dense_output() {
     // Each time is where its value is attained.
     let at = run.sample_at(m.min_phi_time).unwrap();
     assert!((at.phi - m.min_phi).abs() < 1e-12, "{}", at.phi - m.min_phi);
+}
+
+/// A trip of one's own: fail-safe (recycle valve fully open) once the compressor flow falls
+/// below `limit`.
+#[derive(Debug, Clone)]
+struct OpenOnLowPhi {
+    limit: f64,
+}
+
+impl FaultMonitor for OpenOnLowPhi {
+    fn fresh(&self) -> Box<dyn FaultMonitor> {
+        Box::new(self.clone())
+    }
+    fn watches_steps(&self) -> bool {
+        true
+    }
+    fn after_step(&mut self, at: &MonitorPoint, st: &mut FaultState, rec: &mut Vec<FaultRecord>) {
+        if at.sample.phi < self.limit && !st.failsafe {
+            st.failsafe = true;
+            rec.push(FaultRecord {
+                t: at.sample.t,
+                cause: FaultCause::Monitor("low_phi"),
+            });
+        }
+    }
+}
+
+#[test]
+fn a_monitor_that_opens_the_recycle_valve_in_surge_brings_the_compressor_to_its_open_valve_rest_point()
+ {
+    let cfg = LoopConfig {
+        monitors: vec![UserMonitor(std::sync::Arc::new(OpenOnLowPhi {
+            limit: 0.3,
+        }))],
+        ..coupled(Measurement::Outflow)
+    };
+    let free = simulate_loop(&coupled(Measurement::Outflow), &no_control()).unwrap();
+    let run = simulate_loop(&cfg, &no_control()).unwrap();
+    assert!(free.metrics.surge_detected);
+    assert_eq!(run.faults.len(), 1, "{:?}", run.faults);
+    let trip = run.faults[0];
+    assert_eq!(trip.cause, FaultCause::Monitor("low_phi"));
+    assert!(run.sample_at(trip.t).unwrap().phi < 0.3);
+    // With the valve at co_max the plenum balance rests where phi = phi_T + co_max on the
+    // characteristic: phi − 0.25 − g sqrt(psi_c(phi)) = 0, g the throttle that passes 0.35
+    // (g = 0.35 / sqrt(psi_c(0.35))), solved here by bisection.
+    let c = Cubic::default();
+    let g = 0.35 / c.psi_c(0.35).sqrt();
+    let f = |phi: f64| phi - 0.25 - g * c.psi_c(phi).sqrt();
+    let (mut a, mut b) = (0.45, 0.8);
+    assert!(f(a) < 0.0 && f(b) > 0.0);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if f(m) < 0.0 { a = m } else { b = m }
+    }
+    let phi_rest = 0.5 * (a + b);
+    assert!(
+        (run.last.phi - phi_rest).abs() < 1e-6,
+        "{} vs {phi_rest}",
+        run.last.phi
+    );
+    assert!((run.last.psi - c.psi_c(phi_rest)).abs() < 1e-6);
+    assert_eq!(run.last.co, 0.25);
 }
