@@ -179,7 +179,7 @@ impl Scenario {
                 None => None,
             },
             actuator: None,
-            monitors: Vec::new(),
+            monitors: self.monitors_of(src)?,
         };
         if self.valve.rangeability.is_some()
             && self.valve.characteristic != ValveCharacteristic::EqualPercentage
@@ -417,6 +417,39 @@ impl Scenario {
     }
 
     /// `[reference]`: a constant, or steps.
+    /// `[[monitor]]`: each built by the factory registered under its name; an error names
+    /// `monitor[i].name` or `monitor[i].params` and the line of the table's header.
+    fn monitors_of(&self, src: &str) -> Result<Vec<UserMonitor>> {
+        let headers: Vec<usize> = src
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| l.trim().starts_with("[[monitor]]"))
+            .map(|(i, _)| i + 1)
+            .collect();
+        self.monitor
+            .iter()
+            .enumerate()
+            .map(|(i, m)| {
+                let line = headers.get(i).copied();
+                let registered = crate::registered_monitors().contains(&m.name);
+                let key = format!(
+                    "monitor[{i}].{}",
+                    if registered { "params" } else { "name" }
+                );
+                crate::monitors::build(&m.name, &m.params)
+                    .map(UserMonitor)
+                    .map_err(|e| {
+                        let at = line.map(|l| format!(" (line {l})")).unwrap_or_default();
+                        anyhow::Error::new(KeyError {
+                            message: format!("{key} (\"{}\"){at}: {e}", m.name),
+                            key,
+                            line,
+                        })
+                    })
+            })
+            .collect()
+    }
+
     fn reference_of(&self) -> Reference {
         if self.reference.steps.is_empty() {
             Reference::Constant(self.reference.r)

@@ -40,6 +40,8 @@ mod machine_map;
 pub mod network;
 pub mod quantities;
 pub use controllers::{ControllerFactory, register_controller, registered_controllers};
+mod monitors;
+pub use monitors::{MonitorFactory, register_monitor, registered_monitors};
 pub mod run;
 pub mod schema;
 pub mod summary;

@@ -264,7 +264,10 @@ pub fn markdown() -> Result<String> {
     let mut top = serde_json::Map::new();
     for (k, v) in &props {
         let r = resolve(&root, v);
-        if r.get("properties").is_none() {
+        let tables = r
+            .get("items")
+            .is_some_and(|i| resolve(&root, i).get("properties").is_some());
+        if r.get("properties").is_none() && !tables {
             top.insert(k.clone(), v.clone());
         }
     }
@@ -277,6 +280,19 @@ pub fn markdown() -> Result<String> {
     )?;
     for (k, v) in &props {
         let r = resolve(&root, v);
+        // A top-level array of tables (`[[monitor]]`): its entries' keys.
+        if let Some(entry) = r
+            .get("items")
+            .map(|i| resolve(&root, i))
+            .filter(|i| i.get("properties").is_some())
+        {
+            writeln!(out, "\n### `[[{k}]]`\n")?;
+            if let Some(d) = v.get("description").and_then(Value::as_str) {
+                writeln!(out, "{}\n", one_line(d))?;
+            }
+            table(&mut out, &root, k, entry)?;
+            continue;
+        }
         if r.get("properties").is_none() {
             continue;
         }

@@ -73,6 +73,10 @@ pub struct Scenario {
     /// its cooler, hot-gas bypass, blow-off.
     #[serde(default)]
     pub network: Option<network::NetworkSection>,
+    /// Fault monitors of your own (trips, interlocks), each registered by name
+    /// (`surge_scenario::register_monitor`), acting in this order after the loop's own.
+    #[serde(default)]
+    pub monitor: Vec<MonitorSection>,
     /// Expected results, checked after the run: `metric = [lo, hi]`, `metric = true|false` or
     /// `metric = "text"` (e.g. `end_state = "stable"`), for any metric of the run's JSON summary.
     #[serde(default)]
@@ -349,6 +353,17 @@ pub struct ControllerSection {
     /// custom: its parameters, numbers by name (what its factory reads).
     #[serde(default)]
     pub params: Option<BTreeMap<String, f64>>,
+}
+
+/// A fault monitor of your own in a scenario file: `[[monitor]]`.
+#[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
+#[serde(deny_unknown_fields)]
+pub struct MonitorSection {
+    /// The name it is registered under (`surge_scenario::register_monitor`).
+    pub name: String,
+    /// Its parameters, numbers by name (what its factory reads).
+    #[serde(default)]
+    pub params: BTreeMap<String, f64>,
 }
 
 impl ControllerSection {

@@ -44,6 +44,7 @@ pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scena
         shaft: None,
         antisurge: None,
         surge_detector: None,
+        monitor: Vec::new(),
         sensor: None,
         expect: Default::default(),
     };
