@@ -523,7 +523,7 @@ fn summary_text(
         )?;
     }
     for f in &run.faults {
-        writeln!(s, "FAULT at t = {}: {:?}", u.time(f.t), f.cause)?;
+        writeln!(s, "FAULT at t = {}: {}", u.time(f.t), f.cause)?;
     }
     writeln!(
         s,

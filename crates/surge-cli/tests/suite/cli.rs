@@ -660,3 +660,18 @@ fn a_trip_after_the_run_ends_is_refused() {
         "{err}"
     );
 }
+
+#[test]
+fn a_run_names_its_faults_as_the_json_summary_does() {
+    let path = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../examples/scenarios/fault_valve_stuck.toml"
+    );
+    let (code, out, err) = surge(&["run", path]);
+    assert_eq!(code, 0, "{err}");
+    let v = json(&["run", path, "--json"]);
+    let f = &v["metrics"]["faults"][0];
+    assert_eq!(f["cause"], "valve_stuck");
+    let line = out.lines().find(|l| l.starts_with("FAULT at")).unwrap();
+    assert!(line.ends_with(": valve_stuck"), "{line}");
+}

@@ -150,6 +150,25 @@ pub enum FaultCause {
     Monitor(&'static str),
 }
 
+impl std::fmt::Display for FaultCause {
+    /// The name the JSON summary gives it (`sensor_not_finite`, …; a monitor's reason after
+    /// `monitor: `).
+    ///
+    /// ```
+    /// use surge::sim::FaultCause;
+    /// assert_eq!(FaultCause::SensorMissing.to_string(), "sensor_missing");
+    /// assert_eq!(FaultCause::Monitor("low_flow").to_string(), "monitor: low_flow");
+    /// ```
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            FaultCause::SensorNotFinite => f.write_str("sensor_not_finite"),
+            FaultCause::SensorMissing => f.write_str("sensor_missing"),
+            FaultCause::ValveStuck => f.write_str("valve_stuck"),
+            FaultCause::Monitor(why) => write!(f, "monitor: {why}"),
+        }
+    }
+}
+
 /// A recorded fault.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct FaultRecord {
