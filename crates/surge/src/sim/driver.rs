@@ -180,7 +180,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
      -> FaultState {
         let mut st = sys.faults;
         if !monitors.is_empty() {
-            let at = monitor_point(cfg, sys.evaluate(t, s).sample);
+            let at = monitor_point(cfg, sys.evaluate(t, s).sample, sys.surges);
             for m in monitors.iter_mut() {
                 m.at_breakpoint(&at, &mut st, faults);
             }
@@ -375,7 +375,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             check_stored(segments.len(), t1)?;
             (t_at, y_at) = (t1, y1);
             if watch_steps {
-                let at = monitor_point(cfg, sys.evaluate(t1, &y1).sample);
+                let at = monitor_point(cfg, sys.evaluate(t1, &y1).sample, sys.surges);
                 let mut st = sys.faults;
                 for m in monitors.iter_mut() {
                     m.after_step(&at, &mut st, &mut faults);
@@ -438,12 +438,20 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
 }
 
 /// What the fault monitors see at a sample: it, and the transmitter's reading of its flow.
-fn monitor_point(cfg: &LoopConfig, sample: super::loop_sample::LoopSample) -> MonitorPoint {
+fn monitor_point(
+    cfg: &LoopConfig,
+    sample: super::loop_sample::LoopSample,
+    surges: u32,
+) -> MonitorPoint {
     let reading = match &cfg.sensor {
         Some(sensor) => sensor.0.measure(sample.t, sample.y),
         None => sample.y,
     };
-    MonitorPoint { sample, reading }
+    MonitorPoint {
+        sample,
+        reading,
+        surges,
+    }
 }
 
 /// The end of the last step of a final-state run, at the width it was integrated.

@@ -17,6 +17,9 @@ pub struct MonitorPoint {
     pub sample: LoopSample,
     /// The transmitter's reading of `sample.y` (`sample.y` itself without a transmitter).
     pub reading: f64,
+    /// The surges the loop's detector has counted so far (0 without one): what a surge
+    /// counter's trip acts on.
+    pub surges: u32,
 }
 
 /// A monitor of the run that may act on it: a trip, an interlock or a fault detection of your

@@ -433,6 +433,71 @@ impl FaultMonitor for OpenOnLowPhi {
     }
 }
 
+/// The coupled plant's rest with the valve at co_max = 0.25 and the throttle that passes 0.35:
+/// phi − 0.25 − g sqrt(psi_c(phi)) = 0, g = 0.35 / sqrt(psi_c(0.35)), by bisection.
+fn open_valve_rest() -> f64 {
+    let c = Cubic::default();
+    let g = 0.35 / c.psi_c(0.35).sqrt();
+    let f = |phi: f64| phi - 0.25 - g * c.psi_c(phi).sqrt();
+    let (mut a, mut b) = (0.45, 0.8);
+    assert!(f(a) < 0.0 && f(b) > 0.0);
+    for _ in 0..200 {
+        let m = 0.5 * (a + b);
+        if f(m) < 0.0 { a = m } else { b = m }
+    }
+    0.5 * (a + b)
+}
+
+/// A surge counter's trip: fail-safe once the loop's detector has counted `after` surges.
+#[derive(Debug, Clone)]
+struct OpenAfterSurges {
+    after: u32,
+}
+
+impl FaultMonitor for OpenAfterSurges {
+    fn fresh(&self) -> Box<dyn FaultMonitor> {
+        Box::new(self.clone())
+    }
+    fn watches_steps(&self) -> bool {
+        true
+    }
+    fn after_step(&mut self, at: &MonitorPoint, st: &mut FaultState, rec: &mut Vec<FaultRecord>) {
+        if at.surges >= self.after && !st.failsafe {
+            st.failsafe = true;
+            rec.push(FaultRecord {
+                t: at.sample.t,
+                cause: FaultCause::Monitor("surge_count"),
+            });
+        }
+    }
+}
+
+#[test]
+fn a_surge_counter_of_ones_own_opens_the_valve_after_the_detectors_second_surge() {
+    let detected = LoopConfig {
+        detector: Some(SurgeDetector::default()),
+        ..coupled(Measurement::Outflow)
+    };
+    let free = simulate_loop(&detected, &no_control()).unwrap();
+    assert!(free.detections.len() >= 3, "{:?}", free.detections);
+    let cfg = LoopConfig {
+        monitors: vec![UserMonitor(std::sync::Arc::new(OpenAfterSurges {
+            after: 2,
+        }))],
+        ..detected
+    };
+    let run = simulate_loop(&cfg, &no_control()).unwrap();
+    assert_eq!(run.faults.len(), 1, "{:?}", run.faults);
+    // The second detection is the free run's (nothing differs before the trip); the trip is
+    // at the end of the first step after that scan.
+    let second = free.detections[1].t;
+    assert_eq!(run.detections[..2], free.detections[..2]);
+    let trip = run.faults[0].t;
+    let first_after = free.segments.iter().find(|s| s.t1() > second).unwrap().t1();
+    assert_eq!(trip, first_after, "detected at {second}");
+    assert!((run.last.phi - open_valve_rest()).abs() < 1e-6);
+}
+
 #[test]
 fn a_monitor_that_opens_the_recycle_valve_in_surge_brings_the_compressor_to_its_open_valve_rest_point()
  {
@@ -453,15 +518,7 @@ fn a_monitor_that_opens_the_recycle_valve_in_surge_brings_the_compressor_to_its_
     // characteristic: phi − 0.25 − g sqrt(psi_c(phi)) = 0, g the throttle that passes 0.35
     // (g = 0.35 / sqrt(psi_c(0.35))), solved here by bisection.
     let c = Cubic::default();
-    let g = 0.35 / c.psi_c(0.35).sqrt();
-    let f = |phi: f64| phi - 0.25 - g * c.psi_c(phi).sqrt();
-    let (mut a, mut b) = (0.45, 0.8);
-    assert!(f(a) < 0.0 && f(b) > 0.0);
-    for _ in 0..200 {
-        let m = 0.5 * (a + b);
-        if f(m) < 0.0 { a = m } else { b = m }
-    }
-    let phi_rest = 0.5 * (a + b);
+    let phi_rest = open_valve_rest();
     assert!(
         (run.last.phi - phi_rest).abs() < 1e-6,
         "{} vs {phi_rest}",
