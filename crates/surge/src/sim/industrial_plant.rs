@@ -54,7 +54,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     #[inline(never)]
     pub(crate) fn evaluate_industrial(&self, t: f64, s: &[f64; N]) -> Evaluated {
         let cfg = self.cfg;
-        let (d, r, x, mode) = self.inputs(t, s);
+        let ((d, _), r, x, mode) = self.inputs(t, s);
         let (phi, psi) = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
         let plant = match &cfg.plant {
             Plant::Coupled(p) => p,
@@ -111,7 +111,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         net: &crate::network::Network,
         (n, n_throttle): (f64, f64),
     ) -> Evaluated {
-        let (d, r, _, mode) = self.inputs(t, s);
+        let ((d, _), r, _, mode) = self.inputs(t, s);
         let phi = s[Layout::<N>::PHI];
         let p = self.network_point(t, s, plant, net, (n, n_throttle));
         let esd_open = recycle_held_open(plant, t);
@@ -147,7 +147,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         (n, n_throttle): (f64, f64),
     ) -> crate::network::NetworkPoint {
         let cfg = self.cfg;
-        let (d, _, x, mode) = self.inputs(t, s);
+        let ((d, _), _, x, mode) = self.inputs(t, s);
         let family = &plant.characteristic;
         let g = throttle_opening(family, d, n_throttle, net.sink_pressure());
         let none = [0.0; NETWORK_STATES];
@@ -208,13 +208,14 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         }
     }
 
-    /// The upstream flow, the reference, the valve's position and its mode at `(t, s)`.
+    /// The upstream flow and its rate, the reference, the valve's position and its mode at
+    /// `(t, s)`.
     #[inline(always)]
-    fn inputs(&self, t: f64, s: &[f64; N]) -> (f64, f64, f64, ValveMode) {
+    fn inputs(&self, t: f64, s: &[f64; N]) -> ((f64, f64), f64, f64, ValveMode) {
         let cfg = self.cfg;
         let x = s[X];
         (
-            cfg.disturbance.value(self.d0, t).0,
+            cfg.disturbance.value(self.d0, t),
             cfg.reference.value(t),
             x,
             self.mode.unwrap_or_else(|| cfg.valve.mode_of(x)),
@@ -226,7 +227,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     #[inline(never)]
     fn evaluate_user(&self, t: f64, s: &[f64; N], u: &super::UserPlant) -> Evaluated {
         let cfg = self.cfg;
-        let (d, r, x, mode) = self.inputs(t, s);
+        let ((d, dd), r, x, mode) = self.inputs(t, s);
         let k = if Layout::<N>::NETWORK {
             u.0.extra_states().min(NETWORK_STATES)
         } else {
@@ -243,7 +244,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         u.0.rates_all(t, &state[..2 + k], d, co, &mut rates[..2 + k]);
         let mut net = [0.0; NETWORK_STATES];
         net[..k].copy_from_slice(&rates[2..2 + k]);
-        let dd = cfg.disturbance.value(self.d0, t).1;
         let m =
             u.0.measured(t, &state[..2 + k], &rates[..2 + k], (d, dd), co);
         self.duct_measured(
