@@ -360,7 +360,7 @@ pub fn page(
     h.push_str(&fig("gamma_sweep", ""));
     h.push_str(&fig("gamma_sweep_y", ""));
     h.push_str("<h3>The compressor back in the loop (docs/model.md §7)</h3>\n<p>The paper leaves the compressor out of the loop. Here the recycle flow enters the plenum balance, ψ' = (φ − φ_T(ψ) − co)/B, and the process throttle follows the disturbance, g(t) = d(t)/√ψ_c(d(t)).</p>\n<table><thead><tr><th>case (D = 0.35, 80 s)</th><th>min φ</th><th>φ oscillation amplitude (last third)</th><th>period</th><th>surge</th><th>y(80 s)</th></tr></thead><tbody>\n");
-    for run in &r.coupled {
+    for super::results::CoupledRun { run, .. } in &r.coupled {
         let m = &run.metrics;
         let _ = writeln!(
             h,
@@ -379,12 +379,13 @@ pub fn page(
     h.push_str(&fig("coupled_phi", "Without control the compressor surges; with the PD or the MRAS measuring the plenum outflow it settles."));
     h.push_str(&fig("coupled_duct", "Measuring the duct flow φ instead, the same controllers do not stop the surge: the valve saturates and φ keeps oscillating. This is the paper's own argument (§IV.A) for measuring the inlet flow, tested."));
     h.push_str("<h3>Sampled-data control</h3>\n<p>The controller runs at a scan time T_s: its output is held (zero-order hold) while the plant is integrated continuously, stopping exactly at every scan; the derivative term uses the backward difference over one scan; the controller's own states (integrator, MIT-rule filters and gains) integrate the continuous signals.</p>\n<table><thead><tr><th>controller</th><th>T_s (ms)</th><th>min y</th><th>below surge line (s)</th><th>ISE</th><th>y(30 s)</th></tr></thead><tbody>\n");
-    for (name, ts, run) in &r.sampled {
-        let m = &run.metrics;
+    for s in &r.sampled {
+        let m = &s.run.metrics;
         let _ = writeln!(
             h,
-            "<tr><td>{name}</td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>",
-            (ts * 1000.0).round(),
+            "<tr><td>{}</td><td>{}</td><td class=\"num\">{:.4}</td><td class=\"num\">{:.3}</td><td class=\"num\">{:.5}</td><td class=\"num\">{:.5}</td></tr>",
+            s.controller.name(),
+            (s.scan * 1000.0).round(),
             m.min_y,
             m.time_below_surge_line,
             m.ise,

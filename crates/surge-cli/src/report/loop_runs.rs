@@ -1,6 +1,8 @@
 //! The report's closed-loop runs, one function per group of runs.
 
-use super::results::{MrasCase, PdLinear, REPORT_GAMMA, Run, sampled};
+use super::results::{
+    CoupledRun, MrasCase, PdLinear, REPORT_GAMMA, Run, ScanController, ScannedRun, sampled,
+};
 use anyhow::Result;
 use rayon::prelude::*;
 use surge::control::*;
@@ -141,7 +143,7 @@ pub(super) fn gamma_runs() -> Result<Vec<Run>> {
 }
 
 /// The compressor put back into the loop, measuring the outflow or the duct flow, D = 0.35.
-pub(super) fn coupled_runs() -> Result<Vec<Run>> {
+pub(super) fn coupled_runs() -> Result<Vec<CoupledRun>> {
     let coupled_specs: Vec<(&str, AnyController, Measurement)> = vec![
         (
             "valve at minimum (no control)",
@@ -180,7 +182,11 @@ pub(super) fn coupled_runs() -> Result<Vec<Run>> {
                 t_end: 80.0,
                 ..LoopConfig::paper(0.35)
             };
-            sampled(&cfg, ctrl, label)
+            Ok(CoupledRun {
+                measure: *measure,
+                controlled: !matches!(ctrl, AnyController::Off),
+                run: sampled(&cfg, ctrl, label)?,
+            })
         })
         .collect::<Result<Vec<_>>>()?;
 
@@ -188,33 +194,33 @@ pub(super) fn coupled_runs() -> Result<Vec<Run>> {
 }
 
 /// The PD and the MRAS on sampled-data controllers over the scan time, D = 0.35.
-pub(super) fn sampled_runs() -> Result<Vec<(&'static str, f64, Run)>> {
+pub(super) fn sampled_runs() -> Result<Vec<ScannedRun>> {
     let scans = [0.0, 0.01, 0.02, 0.05, 0.1, 0.2, 0.3, 0.5];
-    let sampled_specs: Vec<(&'static str, f64)> = ["PD", "MRAS γ = 5"]
+    let sampled_specs: Vec<(ScanController, f64)> = [ScanController::Pd, ScanController::Mras5]
         .iter()
         .flat_map(|&c| scans.iter().map(move |&t| (c, t)))
         .collect();
     let sampled_runs = sampled_specs
         .par_iter()
-        .map(|&(name, ts)| -> Result<(&'static str, f64, Run)> {
+        .map(|&(controller, scan)| -> Result<ScannedRun> {
             let cfg = LoopConfig {
-                sample_time: ts,
+                sample_time: scan,
                 ..LoopConfig::paper(0.35)
             };
-            let ctrl = if name == "PD" {
-                AnyController::Pid(Pid::paper_pd())
-            } else {
-                AnyController::Mras(Mras::new(5.0)?)
+            let ctrl = match controller {
+                ScanController::Pd => AnyController::Pid(Pid::paper_pd()),
+                ScanController::Mras5 => AnyController::Mras(Mras::new(5.0)?),
             };
-            Ok((
-                name,
-                ts,
-                sampled(
-                    &cfg,
-                    &ctrl,
-                    &format!("{name}, T_s = {} ms", (ts * 1000.0).round()),
-                )?,
-            ))
+            let label = format!(
+                "{}, T_s = {} ms",
+                controller.name(),
+                (scan * 1000.0).round()
+            );
+            Ok(ScannedRun {
+                controller,
+                scan,
+                run: sampled(&cfg, &ctrl, &label)?,
+            })
         })
         .collect::<Result<Vec<_>>>()?;
     Ok(sampled_runs)

@@ -22,6 +22,46 @@ pub struct Run {
     pub metrics: LoopMetrics,
 }
 
+/// A run of the compressor in the loop: what its sensor measures and whether a controller
+/// acts (the first is the uncontrolled compressor).
+pub struct CoupledRun {
+    /// What the sensor measures.
+    pub measure: Measurement,
+    /// Whether a controller acts (false: the valve held at its minimum).
+    pub controlled: bool,
+    /// The run.
+    pub run: Run,
+}
+
+/// The controllers of the sampled-data runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ScanController {
+    /// The paper's PD.
+    Pd,
+    /// The MRAS at γ = 5.
+    Mras5,
+}
+
+impl ScanController {
+    /// Its name in the report's tables and legends.
+    pub fn name(self) -> &'static str {
+        match self {
+            ScanController::Pd => "PD",
+            ScanController::Mras5 => "MRAS γ = 5",
+        }
+    }
+}
+
+/// A sampled-data run: its controller, its scan time and the run.
+pub struct ScannedRun {
+    /// The controller.
+    pub controller: ScanController,
+    /// The scan time (s; 0: continuous).
+    pub scan: f64,
+    /// The run.
+    pub run: Run,
+}
+
 /// One MRAS case.
 pub struct MrasCase {
     /// Disturbance.
@@ -105,9 +145,9 @@ pub struct Results {
     /// Limit cycle vs throttle (phi_eq, cycle).
     pub lc_vs_throttle: Vec<(f64, Option<LimitCycle>)>,
     /// Coupled-plant runs.
-    pub coupled: Vec<Run>,
-    /// Sampled-data runs: (controller, scan time, run).
-    pub sampled: Vec<(&'static str, f64, Run)>,
+    pub coupled: Vec<CoupledRun>,
+    /// Sampled-data runs.
+    pub sampled: Vec<ScannedRun>,
     /// Surge point vs rotor speed: (N, phi).
     pub surge_vs_speed: Vec<(f64, Option<f64>)>,
     /// Coupled loop under a speed ramp 1.0 → 0.8.

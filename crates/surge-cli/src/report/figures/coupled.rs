@@ -1,8 +1,9 @@
 //! Section 10: the compressor put back into the loop, sampled-data control and a speed ramp.
 
-use super::super::results::Results;
+use super::super::results::{CoupledRun, Results, ScanController, ScannedRun};
 use crate::plot::{BLUE, Figure, GREEN, Kind, ORANGE, RED};
 use plotters::prelude::SeriesLabelPosition;
+use surge::sim::Measurement;
 
 /// The coupled runs' time axis.
 const MODEL_TIME: &str = "time (model units: ω_H t; the paper's loop reads them as s)";
@@ -15,7 +16,11 @@ impl Results {
             MODEL_TIME,
             "compressor flow φ (–)",
         );
-        for (run, color) in self.coupled.iter().take(3).zip([RED, BLUE, GREEN]) {
+        let outflow = self
+            .coupled
+            .iter()
+            .filter(|c| c.measure == Measurement::Outflow);
+        for (CoupledRun { run, .. }, color) in outflow.zip([RED, BLUE, GREEN]) {
             f = f.add(
                 &run.label,
                 run.samples.iter().map(|p| (p.t, p.phi)).collect(),
@@ -35,12 +40,13 @@ impl Results {
             MODEL_TIME,
             "compressor flow φ (–)",
         );
-        for (run, color) in self.coupled.iter().skip(1).zip([BLUE, GREEN, RED, ORANGE]) {
+        let controlled = self.coupled.iter().filter(|c| c.controlled);
+        for (CoupledRun { run, measure, .. }, color) in controlled.zip([BLUE, GREEN, RED, ORANGE]) {
             f = f.add(
                 &run.label,
                 run.samples.iter().map(|p| (p.t, p.phi)).collect(),
                 color,
-                if run.label.contains("duct") {
+                if *measure == Measurement::Duct {
                     Kind::Solid
                 } else {
                     Kind::Dashed
@@ -59,10 +65,12 @@ impl Results {
             "time (s)",
             "measured flow y (–)",
         );
-        for ((_, _, run), color) in self
+        for (ScannedRun { run, .. }, color) in self
             .sampled
             .iter()
-            .filter(|s| s.0 == "PD" && [0.0, 0.1, 0.3, 0.5].contains(&s.1))
+            .filter(|s| {
+                s.controller == ScanController::Pd && [0.0, 0.1, 0.3, 0.5].contains(&s.scan)
+            })
             .zip([BLUE, GREEN, ORANGE, RED])
         {
             f = f.add(
@@ -78,23 +86,24 @@ impl Results {
     }
 
     pub(super) fn sampled_ise(&self) -> Figure {
-        let ise = |name: &str| -> Vec<(f64, f64)> {
+        let ise = |c: ScanController| -> Vec<(f64, f64)> {
             self.sampled
                 .iter()
-                .filter(|s| s.0 == name)
-                .map(|s| (s.1 * 1000.0, s.2.metrics.ise))
+                .filter(|s| s.controller == c)
+                .map(|s| (s.scan * 1000.0, s.run.metrics.ise))
                 .collect()
         };
+        let (pd, mras) = (ScanController::Pd, ScanController::Mras5);
         Figure::new(
             "sampled_ise",
             "Loop degradation with the scan time, D = 0.35",
             "scan time T_s (ms)",
             "ISE of r − y",
         )
-        .add("PD", ise("PD"), BLUE, Kind::Solid)
-        .add("", ise("PD"), BLUE, Kind::Markers)
-        .add("MRAS γ = 5", ise("MRAS γ = 5"), RED, Kind::Solid)
-        .add("", ise("MRAS γ = 5"), RED, Kind::Markers)
+        .add(pd.name(), ise(pd), BLUE, Kind::Solid)
+        .add("", ise(pd), BLUE, Kind::Markers)
+        .add(mras.name(), ise(mras), RED, Kind::Solid)
+        .add("", ise(mras), RED, Kind::Markers)
         .legend_at(SeriesLabelPosition::UpperLeft)
     }
 
