@@ -473,6 +473,7 @@ fn linearize_at<K: Controller, const N: usize>(
         cfg.reference = Reference::Constant(p.r);
         cfg.faults = Default::default();
         cfg.detector = None;
+        cfg.monitors.clear();
         if let Plant::Coupled(c) = &mut cfg.plant {
             c.speed = None;
             if let Some(sh) = &mut c.shaft {
