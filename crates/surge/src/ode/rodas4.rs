@@ -264,6 +264,18 @@ impl<const N: usize> Rodas4<N> {
             dfdt[i] = (4.0 * fy[i] - 3.0 * f0[i] - f2[i]) / (2.0 * dt);
         }
         self.stats.rhs_evals += columns + 2;
+        // The live states: the linear systems are solved on them alone. Padding has a zero row
+        // and column in the Jacobian, so the factors and solutions of the live block are those
+        // of the whole matrix, bit for bit (a padding column's pivot is its own diagonal and
+        // eliminates nothing; a padding row is never a pivot), and its stages stay zero.
+        let mut live = [0usize; N];
+        let mut n = 0;
+        for i in 0..N {
+            if !sys.is_padding(i) {
+                live[n] = i;
+                n += 1;
+            }
+        }
         let mut nonfinite = false;
         loop {
             if self.stats.accepted_steps + self.stats.rejected_steps >= self.opts.max_steps {
@@ -287,15 +299,15 @@ impl<const N: usize> Rodas4<N> {
                 }
                 return Err(SurgeError::StepSizeUnderflow { t, h });
             }
-            // (I/(h gamma) − J), factorised.
-            let mut lu = jac;
-            for (i, row) in lu.iter_mut().enumerate() {
-                for v in row.iter_mut() {
-                    *v = -*v;
+            // (I/(h gamma) − J) on the live states, factorised.
+            let mut lu = [[0.0; N]; N];
+            for a in 0..n {
+                for b in 0..n {
+                    lu[a][b] = -jac[live[a]][live[b]];
                 }
-                row[i] += 1.0 / (h * GAMMA);
+                lu[a][a] += 1.0 / (h * GAMMA);
             }
-            let Some(piv) = lu_factor(&mut lu) else {
+            let Some(piv) = lu_factor(&mut lu, n) else {
                 self.stats.rejected_steps += 1;
                 self.h = h * 0.5;
                 self.last_rejected = true;
@@ -330,7 +342,14 @@ impl<const N: usize> Rodas4<N> {
                         ks[i] += g * dfdt[i];
                     }
                 }
-                lu_solve(&lu, &piv, &mut ks);
+                let mut b = [0.0; N];
+                for a in 0..n {
+                    b[a] = ks[live[a]];
+                }
+                lu_solve(&lu, &piv, &mut b, n);
+                for a in 0..n {
+                    ks[live[a]] = b[a];
+                }
                 k[s] = ks;
             }
             self.stats.rhs_evals += 5;
@@ -400,13 +419,14 @@ impl<const N: usize> Rodas4<N> {
     }
 }
 
-/// LU factorisation with partial pivoting, in place; `None` for a singular matrix.
-fn lu_factor<const N: usize>(a: &mut [[f64; N]; N]) -> Option<[usize; N]> {
+/// LU factorisation with partial pivoting of the leading `n × n` block, in place; `None` for a
+/// singular matrix.
+fn lu_factor<const N: usize>(a: &mut [[f64; N]; N], n: usize) -> Option<[usize; N]> {
     let mut piv = [0usize; N];
-    for k in 0..N {
+    for k in 0..n {
         let mut p = k;
         let mut best = a[k][k].abs();
-        for (i, row) in a.iter().enumerate().skip(k + 1) {
+        for (i, row) in a.iter().enumerate().take(n).skip(k + 1) {
             if row[k].abs() > best {
                 best = row[k].abs();
                 p = i;
@@ -418,11 +438,11 @@ fn lu_factor<const N: usize>(a: &mut [[f64; N]; N]) -> Option<[usize; N]> {
         piv[k] = p;
         a.swap(k, p);
         let inv = 1.0 / a[k][k];
-        for i in k + 1..N {
+        for i in k + 1..n {
             let l = a[i][k] * inv;
             a[i][k] = l;
             if l != 0.0 {
-                for j in k + 1..N {
+                for j in k + 1..n {
                     a[i][j] -= l * a[k][j];
                 }
             }
@@ -431,21 +451,22 @@ fn lu_factor<const N: usize>(a: &mut [[f64; N]; N]) -> Option<[usize; N]> {
     Some(piv)
 }
 
-/// Solve `A x = b` with [`lu_factor`]'s factors, `b` overwritten by `x`.
-fn lu_solve<const N: usize>(lu: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N]) {
-    for k in 0..N {
+/// Solve `A x = b` with [`lu_factor`]'s factors of the leading `n × n` block, the first `n`
+/// entries of `b` overwritten by `x`.
+fn lu_solve<const N: usize>(lu: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; N], n: usize) {
+    for k in 0..n {
         b.swap(k, piv[k]);
     }
-    for i in 0..N {
+    for i in 0..n {
         let mut s = b[i];
         for j in 0..i {
             s -= lu[i][j] * b[j];
         }
         b[i] = s;
     }
-    for i in (0..N).rev() {
+    for i in (0..n).rev() {
         let mut s = b[i];
-        for j in i + 1..N {
+        for j in i + 1..n {
             s -= lu[i][j] * b[j];
         }
         b[i] = s / lu[i][i];
@@ -456,13 +477,50 @@ fn lu_solve<const N: usize>(lu: &[[f64; N]; N], piv: &[usize; N], b: &mut [f64; 
 mod tests {
     use super::*;
 
+    /// The stiff pair of the type's example, alone and with padding around it.
+    struct Stiff;
+    impl OdeSystem<2> for Stiff {
+        fn rhs(&self, _t: f64, y: &[f64; 2], dy: &mut [f64; 2]) {
+            dy[0] = -y[0];
+            dy[1] = 50.0 * y[0] - 1e4 * y[1];
+        }
+    }
+    struct Padded;
+    impl OdeSystem<5> for Padded {
+        fn rhs(&self, _t: f64, y: &[f64; 5], dy: &mut [f64; 5]) {
+            *dy = [0.0, -y[1], 0.0, 50.0 * y[1] - 1e4 * y[3], 0.0];
+        }
+        fn is_padding(&self, i: usize) -> bool {
+            i % 2 == 0
+        }
+    }
+
+    #[test]
+    fn padding_changes_no_step_and_no_bit() {
+        let opts = Dopri5Options::tolerances(1e-8, 1e-12);
+        let mut a = Rodas4::new(&Stiff, 0.0, [1.0, 1.0], 10.0, opts).unwrap();
+        let mut b = Rodas4::new(&Padded, 0.0, [0.0, 1.0, 0.0, 1.0, 0.0], 10.0, opts).unwrap();
+        while a.t() < 10.0 {
+            let ya = a.step(&Stiff, 10.0).unwrap().y1;
+            let yb = b.step(&Padded, 10.0).unwrap().y1;
+            assert_eq!((ya[0], ya[1]), (yb[1], yb[3]));
+            assert_eq!((yb[0], yb[2], yb[4]), (0.0, 0.0, 0.0));
+            assert_eq!(a.t(), b.t());
+        }
+        let (sa, sb) = (a.stats(), b.stats());
+        assert_eq!(
+            (sa.accepted_steps, sa.rejected_steps),
+            (sb.accepted_steps, sb.rejected_steps)
+        );
+    }
+
     #[test]
     fn lu_solves_a_pivoted_system() {
         let mut a = [[0.0, 2.0, 1.0], [1.0, 1.0, 0.0], [3.0, 0.0, 1.0]];
         let orig = a;
-        let piv = lu_factor(&mut a).unwrap();
+        let piv = lu_factor(&mut a, 3).unwrap();
         let mut b = [3.0, 2.0, 4.0];
-        lu_solve(&a, &piv, &mut b);
+        lu_solve(&a, &piv, &mut b, 3);
         for (row, rhs) in orig.iter().zip([3.0, 2.0, 4.0]) {
             let v: f64 = row.iter().zip(&b).map(|(a, x)| a * x).sum();
             assert!((v - rhs).abs() < 1e-14);
