@@ -67,7 +67,7 @@ impl NetworkMetrics {
     /// }
     /// ```
     pub fn of(run: &LoopResponse, points: usize) -> Result<Option<NetworkMetrics>> {
-        let crate::sim::Plant::Coupled(p) = &run.config.plant else {
+        let Some(p) = run.config.plant.coupled() else {
             return Ok(None);
         };
         let Some(net) = &p.network else {

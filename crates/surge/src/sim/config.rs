@@ -1,11 +1,12 @@
 //! A closed-loop case: the plant, the valve, the profiles, the solver, checked when run.
 
 use super::faults::FaultConfig;
+pub(crate) use super::plant::Plant;
 use super::surge_detector::SurgeDetector;
 use crate::control::{Disturbance, Reference, UserActuator, UserSensor, Valve, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
 use crate::map::SpeedFamily;
-use crate::model::{Characteristic, Cubic, Shaft};
+use crate::model::{Cubic, Shaft};
 use crate::ode::Dopri5Options;
 
 /// The surge point of the paper's model (0.43498), computed once: the default surge line.
@@ -103,20 +104,6 @@ impl CoupledPlant {
 /// ```
 pub fn scaled_characteristic(c: &Cubic, n: f64) -> Cubic {
     crate::model::scaled_cubic(c, n)
-}
-
-/// The process the controller acts on.
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-// One per run and read by reference in the right-hand side: its size costs nothing, a box would
-// cost an indirection on the hot path.
-#[allow(clippy::large_enum_variant)]
-pub enum Plant {
-    /// The paper's loop: `y = d + co` (the compressor left out, §IV).
-    Paper,
-    /// The Greitzer compressor with the recycle flow in the plenum balance.
-    Coupled(CoupledPlant),
-    /// A plant of your own ([`LoopPlant`](super::LoopPlant)); the sensor reads its first state.
-    Custom(super::UserPlant),
 }
 
 /// Initial state of the loop (docs/model.md §4).
@@ -239,15 +226,7 @@ impl LoopConfig {
         }
         // The upstream flow is a flow the compressor passes: 0 <= d <= the top of the
         // characteristic's flow range (0.8 for the paper's cubic).
-        let hi = match &self.plant {
-            Plant::Paper => Cubic::default().flow_range().1,
-            Plant::Custom(u) => u.0.flow_range().1,
-            Plant::Coupled(p) => match &p.characteristic {
-                SpeedFamily::Cubic(c) => crate::model::scaled_cubic(c, p.speed0).flow_range().1,
-                SpeedFamily::Map(m) => m.at_speed(p.speed0).flow_range().1,
-                SpeedFamily::Custom(c) => c.flow_range(p.speed0).1,
-            },
-        };
+        let hi = self.plant.flow_top();
         let check = |name: &str, v: f64| -> Result<()> {
             if !(0.0..=hi).contains(&v) {
                 return Err(SurgeError::invalid(
@@ -427,9 +406,8 @@ impl LoopConfig {
         }
         if self.actuator.is_some() {
             let duct = match &self.plant {
-                Plant::Paper => false,
                 Plant::Custom(_) => true,
-                Plant::Coupled(p) => p.measure == Measurement::Duct,
+                p => p.measures_state(),
             };
             if !duct {
                 return Err(SurgeError::InvalidData {

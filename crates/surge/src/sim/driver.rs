@@ -71,11 +71,11 @@ pub(crate) fn run_at_width<K: Controller>(
     if let (Solver::Rk4 { h }, Some((fastest, what))) = (cfg.solver, controller.time_scale()) {
         super::config::check_fixed_step(h, fastest, what)?;
     }
-    let paper = matches!(cfg.plant, Plant::Paper);
+    let paper = cfg.plant.is_paper();
     match loop_width(
         controller.states(),
-        has_shaft(cfg),
-        has_plant_slots(cfg),
+        cfg.plant.shaft().is_some(),
+        cfg.plant.has_plant_slots(),
         paper,
     )? {
         PAPER_STATES => run_loop::<K, PAPER_STATES>(cfg, controller, keep),
@@ -115,28 +115,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         .breakpoints()
         .into_iter()
         .chain(cfg.reference.breakpoints())
-        .chain(match &cfg.plant {
-            Plant::Coupled(p) => p
-                .speed
-                .as_ref()
-                .map(|s| s.breakpoints())
-                .unwrap_or_default(),
-            Plant::Paper | Plant::Custom(_) => vec![],
-        })
-        .chain(match &cfg.plant {
-            Plant::Coupled(p) => p
-                .shaft
-                .as_ref()
-                .map(|s| [s.drive.trip_time, s.drive.recycle_open_time()])
-                .into_iter()
-                .flatten()
-                .flatten()
-                .chain(p.network.as_ref().map_or(vec![], |n| {
-                    n.breakpoints(p.shaft.as_ref().and_then(|s| s.drive.trip_time))
-                }))
-                .collect(),
-            Plant::Paper | Plant::Custom(_) => vec![],
-        })
+        .chain(cfg.plant.breakpoints())
         .chain(cfg.faults.breakpoints())
         .chain(cfg.monitors.iter().flat_map(|m| m.0.breakpoints()))
         .map(|t| (t, 0))
@@ -264,12 +243,8 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     sys.mode = if located { Some(mode) } else { None };
     // No algebraic loop where the sensor reads a state (the duct flow, a user's plant that does
     // not measure its recycle flow directly).
-    let duct = match &cfg.plant {
-        Plant::Coupled(p) => p.measure == Measurement::Duct,
-        Plant::Custom(u) => !u.0.measures_recycle(),
-        Plant::Paper => false,
-    };
-    let custom = matches!(cfg.plant, Plant::Custom(_));
+    let duct = cfg.plant.measures_state();
+    let custom = cfg.plant.user().is_some();
     let mut stepper: AnyStepper<N> = match cfg.solver {
         Solver::Rk4 { h } => AnyStepper::Rk4(Rk4Stepper::new(Rk4 { h }, 0.0, s0)),
         Solver::Dopri5(opts) => AnyStepper::Dopri5(Dopri5::new(&sys, 0.0, s0, cfg.t_end, opts)?),

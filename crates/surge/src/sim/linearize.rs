@@ -358,21 +358,22 @@ pub fn linearize_loop<K: Controller>(
             reason: "an adaptive controller has no single linear model (its gains are states that move with the error); linearise the open loop, or a fixed-gain controller".into(),
         });
     }
-    if matches!(&cfg.plant, Plant::Coupled(p) if p.network.is_some()) {
+    if cfg.plant.network().is_some() {
         return Err(SurgeError::InvalidData {
             name: "network".into(),
             reason: "a network plant is not linearised yet".into(),
         });
     }
-    match loop_width(controller.states(), has_shaft(cfg), false, false)? {
+    match loop_width(
+        controller.states(),
+        cfg.plant.shaft().is_some(),
+        false,
+        false,
+    )? {
         CORE_STATES => linearize_at::<K, CORE_STATES>(cfg, controller, closure),
         SHAFT_STATES => linearize_at::<K, SHAFT_STATES>(cfg, controller, closure),
         _ => linearize_at::<K, LOOP_STATES>(cfg, controller, closure),
     }
-}
-
-fn has_shaft(cfg: &LoopConfig) -> bool {
-    matches!(&cfg.plant, Plant::Coupled(p) if p.shaft.is_some())
 }
 
 fn linearize_at<K: Controller, const N: usize>(
@@ -381,7 +382,7 @@ fn linearize_at<K: Controller, const N: usize>(
     closure: LoopClosure,
 ) -> Result<StateSpace> {
     cfg0.validate()?;
-    if matches!(cfg0.plant, Plant::Custom(_)) {
+    if cfg0.plant.user().is_some() {
         return Err(SurgeError::InvalidData {
             name: "plant".into(),
             reason: "a plant of your own is not linearised yet".into(),
@@ -389,8 +390,8 @@ fn linearize_at<K: Controller, const N: usize>(
     }
     let d0 = cfg0.d0();
     let (s0, td0) = initial_state::<K, N>(cfg0, controller, d0)?;
-    let coupled = matches!(cfg0.plant, Plant::Coupled(_));
-    let shaft = has_shaft(cfg0);
+    let coupled = cfg0.plant.coupled().is_some();
+    let shaft = cfg0.plant.shaft().is_some();
     let capacity = cfg0.valve.capacity.is_some();
     let flow_unit = if capacity { "opening" } else { "phi" };
     // The live states: the valve, the controller's (closed loop), the plant's, the shaft's.
@@ -426,7 +427,10 @@ fn linearize_at<K: Controller, const N: usize>(
             name: "n".into(),
             unit: "fraction of design",
         });
-        let governed = matches!(&cfg0.plant, Plant::Coupled(p) if p.shaft.as_ref().is_some_and(|s| s.drive.governor.is_some()));
+        let governed = cfg0
+            .plant
+            .shaft()
+            .is_some_and(|s| s.drive.governor.is_some());
         if governed {
             live.push(Live {
                 index: Layout::<N>::GOV,
@@ -474,7 +478,7 @@ fn linearize_at<K: Controller, const N: usize>(
         cfg.faults = Default::default();
         cfg.detector = None;
         cfg.monitors.clear();
-        if let Plant::Coupled(c) = &mut cfg.plant {
+        if let Some(c) = cfg.plant.coupled_mut() {
             c.speed = None;
             if let Some(sh) = &mut c.shaft {
                 sh.drive.trip_time = None;

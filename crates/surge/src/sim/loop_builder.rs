@@ -5,33 +5,12 @@ use super::config::{LoopConfig, Plant, Solver, StartPreset};
 use super::faults::FaultConfig;
 use super::surge_detector::SurgeDetector;
 use super::trajectory::{LoopFinal, LoopResponse};
-use super::user_plant::{LoopPlant, UserPlant};
 use crate::control::{
     Actuator, AnyController, Controller, Disturbance, Reference, Sensor, UserActuator, UserSensor,
     Valve,
 };
 use crate::error::Result;
 use std::sync::Arc;
-
-impl From<super::CoupledPlant> for Plant {
-    fn from(p: super::CoupledPlant) -> Plant {
-        Plant::Coupled(p)
-    }
-}
-
-impl Plant {
-    /// A plant of your own in the loop.
-    ///
-    /// ```
-    /// use surge::sim::{MooreGreitzer3Plant, Measurement, Plant};
-    /// let mg3 = surge::model::MooreGreitzer3::xiao(0.5, 0.6).unwrap();
-    /// let p = Plant::custom(MooreGreitzer3Plant::new(mg3, Measurement::Outflow, 0.01));
-    /// assert!(matches!(p, Plant::Custom(_)));
-    /// ```
-    pub fn custom(plant: impl LoopPlant + 'static) -> Plant {
-        Plant::Custom(UserPlant(Arc::new(plant)))
-    }
-}
 
 /// Puts a loop together part by part, from the paper's defaults ([`LoopConfig::default`]): the
 /// plant first, then whatever differs, then the controller; [`LoopBuilder::build`] checks the
@@ -302,8 +281,8 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
         self.config.validate()?;
         super::layout::loop_width(
             self.controller.states(),
-            super::trajectory::has_shaft(&self.config),
-            super::trajectory::has_plant_slots(&self.config),
+            self.config.plant.shaft().is_some(),
+            self.config.plant.has_plant_slots(),
             false,
         )?;
         Ok(ClosedLoop {

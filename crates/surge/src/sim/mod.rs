@@ -18,6 +18,7 @@ mod loop_metrics;
 mod loop_sample;
 mod metrics;
 mod monitors;
+mod plant;
 mod plants;
 mod scans;
 mod simulate;
@@ -32,7 +33,7 @@ mod user_plant;
 
 pub use antisurge_metrics::{AntiSurgeMetrics, AntiSurgeSampler, PathPoint};
 pub use config::{
-    CoupledPlant, LoopConfig, Measurement, Plant, Solver, StartPreset, paper_surge_line,
+    CoupledPlant, LoopConfig, Measurement, Solver, StartPreset, paper_surge_line,
     scaled_characteristic,
 };
 pub use driver::MAX_STORED_STEPS;
@@ -44,6 +45,7 @@ pub use linearize::{
 };
 pub use loop_builder::{ClosedLoop, LoopBuilder};
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
+pub use plant::Plant;
 pub use plants::MooreGreitzer3Plant;
 pub use simulate::{
     STREAM_AFTER, SampleObserver, simulate_loop, simulate_loop_final, simulate_loop_measured,

@@ -166,27 +166,11 @@ pub(crate) fn network_point_at<K: Controller + ?Sized>(
     t: f64,
     td0: f64,
 ) -> Option<crate::network::NetworkPoint> {
-    let Plant::Coupled(plant) = &cfg.plant else {
-        return None;
-    };
+    let plant = cfg.plant.coupled()?;
     let net = plant.network.as_ref()?;
     let sys = stored_system(cfg, controller, ls, td0);
     let s = ls.seg.eval(t);
     Some(sys.network_point(t, &s, plant, net, sys.speeds(t, &s, plant)))
-}
-
-pub(crate) fn has_shaft(cfg: &LoopConfig) -> bool {
-    matches!(&cfg.plant, Plant::Coupled(p) if p.shaft.is_some())
-}
-
-/// Whether the plant carries states of its own beyond `phi, psi` (a network's, or a user plant's
-/// extra states): the loop runs at the width with their slots.
-pub(crate) fn has_plant_slots(cfg: &LoopConfig) -> bool {
-    match &cfg.plant {
-        Plant::Coupled(p) => p.network.is_some(),
-        Plant::Custom(u) => u.0.extra_states() > 0,
-        Plant::Paper => false,
-    }
 }
 
 /// A user plant's extra states in a stored (wide) loop state.
@@ -248,13 +232,13 @@ impl LoopFinal {
 
 /// A plant of your own's extra states in a stored state, by name (empty for the crate's plants).
 fn named_plant_states(cfg: &LoopConfig, y: &[f64; LOOP_STATES]) -> Vec<(String, f64)> {
-    let Plant::Custom(u) = &cfg.plant else {
+    let Some(u) = cfg.plant.user() else {
         return vec![];
     };
-    user_extra_states(y, u.0.extra_states())
+    user_extra_states(y, u.extra_states())
         .iter()
         .enumerate()
-        .map(|(i, v)| (u.0.extra_state_name(i), *v))
+        .map(|(i, v)| (u.extra_state_name(i), *v))
         .collect()
 }
 
@@ -355,8 +339,8 @@ impl LoopResponse {
     /// ```
     pub fn signal_names(&self) -> Vec<String> {
         let mut names: Vec<String> = LoopSample::NAMES.iter().map(|s| s.to_string()).collect();
-        if let Plant::Custom(u) = &self.config.plant {
-            names.extend((0..u.0.extra_states()).map(|i| u.0.extra_state_name(i)));
+        if let Some(u) = self.config.plant.user() {
+            names.extend((0..u.extra_states()).map(|i| u.extra_state_name(i)));
         }
         names.extend(
             self.controller
@@ -407,10 +391,11 @@ impl LoopResponse {
     /// assert!(run.signal("speed", 0.5).unwrap_err().to_string().contains("phi"));
     /// ```
     pub fn signal(&self, name: &str, dt: f64) -> Result<Vec<f64>> {
-        let extra = match &self.config.plant {
-            Plant::Custom(u) => (0..u.0.extra_states()).find(|&i| u.0.extra_state_name(i) == name),
-            _ => None,
-        };
+        let extra = self
+            .config
+            .plant
+            .user()
+            .and_then(|u| (0..u.extra_states()).find(|&i| u.extra_state_name(i) == name));
         if LoopSample::NAMES.contains(&name) {
             let mut out = Vec::new();
             self.for_each_sample(dt, |s| {
@@ -446,7 +431,7 @@ impl LoopResponse {
     /// A plant of your own's extra states at time `t`, by name ([`LoopPlant::extra_state_name`](super::LoopPlant::extra_state_name));
     /// empty for the crate's paper and coupled plants.
     pub fn plant_states_at(&self, t: f64) -> Result<Vec<(String, f64)>> {
-        if !matches!(self.config.plant, Plant::Custom(_)) {
+        if self.config.plant.user().is_none() {
             return Ok(vec![]);
         }
         let (ls, t) = self.segment_at(t)?;
@@ -455,7 +440,7 @@ impl LoopResponse {
 
     /// A network plant's pressures and flows at time `t` (`None` without a network).
     pub fn network_at(&self, t: f64) -> Result<Option<crate::network::NetworkPoint>> {
-        if !matches!(&self.config.plant, Plant::Coupled(p) if p.network.is_some()) {
+        if self.config.plant.network().is_none() {
             return Ok(None);
         }
         let (ls, t) = self.segment_at(t)?;

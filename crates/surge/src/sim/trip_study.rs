@@ -4,7 +4,7 @@
 
 use super::antisurge_metrics::AntiSurgeSampler;
 use super::antisurge_metrics::PathPoint;
-use super::config::{LoopConfig, Plant};
+use super::config::LoopConfig;
 use super::simulate::simulate_loop_sampled;
 use super::surge_detector::SurgeDetector;
 use crate::control::{Controller, SurgeLines};
@@ -141,16 +141,6 @@ enum Knob {
     CheckClosing,
 }
 
-/// The network of a case, if it has one.
-fn network_of(cfg: &LoopConfig) -> Option<&crate::network::Network> {
-    match &cfg.plant {
-        Plant::Coupled(p) => p.network.as_ref(),
-        _ => None,
-    }
-}
-
-/// The recycle line's volume: the node the recycle link discharges into, when it is a volume
-/// (its name and size).
 fn recycle_volume(net: &crate::network::Network) -> Option<(String, f64)> {
     use crate::network::{LinkKind, NodeKind};
     let l = net.links().iter().find(|l| l.kind == LinkKind::Recycle)?;
@@ -190,7 +180,7 @@ impl Knob {
         }
     }
     fn set(self, cfg: &mut LoopConfig, v: f64) {
-        let Plant::Coupled(p) = &mut cfg.plant else {
+        let Some(p) = cfg.plant.coupled_mut() else {
             return;
         };
         if let Some(net) = &p.network {
@@ -217,9 +207,7 @@ impl Knob {
             Knob::OpenTime => cfg.valve.open_time = Some(v),
             Knob::Capacity => cfg.valve.capacity = Some(v),
             Knob::Inertia => {
-                if let Plant::Coupled(p) = &mut cfg.plant
-                    && let Some(s) = &mut p.shaft
-                {
+                if let Some(s) = cfg.plant.coupled_mut().and_then(|p| p.shaft.as_mut()) {
                     s.inertia = v;
                 }
             }
@@ -242,8 +230,10 @@ fn outcome<K: Controller + Clone + 'static>(
     let points = ((cfg.t_end / 0.05) as usize).clamp(1000, 20_000);
     let mut acc = AntiSurgeSampler::new(lines, cfg.t_end, points);
     let dt = acc.dt();
-    let mut reverse: Option<f64> = network_of(cfg).map(|_| 0.0);
-    let checks: Vec<usize> = network_of(cfg)
+    let mut reverse: Option<f64> = cfg.plant.network().map(|_| 0.0);
+    let checks: Vec<usize> = cfg
+        .plant
+        .network()
         .map(|n| {
             n.links()
                 .iter()
@@ -433,11 +423,12 @@ pub fn trip_study<K: Controller + Clone + 'static>(
     lines: &SurgeLines,
     opts: &TripStudyOptions,
 ) -> Result<TripStudy> {
-    let shaft = match &cfg.plant {
-        Plant::Coupled(p) => p.shaft,
-        Plant::Paper | Plant::Custom(_) => None,
-    };
-    let Some(shaft) = shaft.filter(|s| s.drive.trip_time.is_some()) else {
+    let Some(shaft) = cfg
+        .plant
+        .shaft()
+        .copied()
+        .filter(|s| s.drive.trip_time.is_some())
+    else {
         return Err(SurgeError::InvalidData {
             name: "shaft.trip_time".into(),
             reason: "a trip study needs a shaft that trips ([shaft] with trip_time)".into(),
@@ -473,7 +464,7 @@ pub fn trip_study<K: Controller + Clone + 'static>(
     ];
     let mut ranges = ranges.to_vec();
     // A range asked for a bracket the case cannot have is refused, never skipped.
-    let net = network_of(&base);
+    let net = base.plant.network();
     if opts.recycle_volume.is_some() && net.and_then(recycle_volume).is_none() {
         return Err(SurgeError::InvalidData {
             name: "network.recycle_volume".into(),
@@ -486,7 +477,7 @@ pub fn trip_study<K: Controller + Clone + 'static>(
             reason: "a range for the check valve's closing needs a network with a check valve that closes in a time (closing_time > 0)".into(),
         });
     }
-    if let Some(net) = network_of(&base) {
+    if let Some(net) = base.plant.network() {
         if let Some((_, v)) = recycle_volume(net) {
             ranges.push((
                 Knob::RecycleVolume,
