@@ -21,10 +21,14 @@ impl FaultMonitor for SurgeCounterTrip {
     fn fresh(&self) -> Box<dyn FaultMonitor> {
         Box::new(self.clone())
     }
-    fn watches_steps(&self) -> bool {
-        true
-    }
-    fn after_step(&mut self, at: &MonitorPoint, st: &mut FaultState, rec: &mut Vec<FaultRecord>) {
+    // The detector counts at its scans, which are breakpoints: the monitor looks there, after
+    // the scan, so it trips at the scan that counted.
+    fn at_breakpoint(
+        &mut self,
+        at: &MonitorPoint,
+        st: &mut FaultState,
+        rec: &mut Vec<FaultRecord>,
+    ) {
         if at.surges >= self.after && !st.failsafe {
             st.failsafe = true;
             rec.push(FaultRecord {
@@ -81,7 +85,7 @@ fn main() -> Result<()> {
         trip.cause, trip.t, free.detections[1].t, tripped.last.phi, tripped.last.co
     );
     assert_eq!(trip.cause, FaultCause::Monitor("surge_counter"));
-    assert!(trip.t > free.detections[1].t && trip.t < free.detections[1].t + 0.5);
+    assert_eq!(trip.t, free.detections[1].t);
     // Out of surge at the valve's maximum: the last third is steady and the flow forward.
     assert!(tripped.metrics.phi_oscillation_amplitude < 1e-6 && tripped.last.phi > 0.5);
     assert!(!tripped.metrics.sustained_surge);

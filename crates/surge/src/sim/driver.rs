@@ -133,7 +133,9 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     let mut switches = Vec::new();
     let mut faults: Vec<FaultRecord> = Vec::new();
     // The fault monitors, in the order they act: the loop's own (where their faults are
-    // configured), then the case's.
+    // configured), then the case's. At a breakpoint the loop's own act before the scans (a held
+    // measurement is what the controller's scan reads), the case's after them (they see the
+    // detector's count of that scan).
     let mut monitors: Vec<Box<dyn FaultMonitor>> = Vec::new();
     if cfg.faults.sensor.is_some() {
         monitors.push(Box::new(SensorMonitor { faults: cfg.faults }));
@@ -147,6 +149,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             last: None,
         }));
     }
+    let own = monitors.len();
     monitors.extend(cfg.monitors.iter().map(|m| m.0.fresh()));
     let watch_steps = monitors.iter().any(|m| m.watches_steps());
     // A monitor of the case that watches steps may act at any step's end: no step is jumped.
@@ -178,11 +181,12 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         td0,
         inv: Inverses::of(cfg),
     };
-    sys.faults = at_breakpoint(&mut monitors, &sys, 0.0, &s0, &mut faults);
+    sys.faults = at_breakpoint(&mut monitors[..own], &sys, 0.0, &s0, &mut faults);
     let mut scans = Scans::new(cfg);
     let flags0 =
         (if ts > 0.0 { SAMPLE } else { 0 }) | (if cfg.detector.is_some() { DETECT } else { 0 });
     scans.at(&mut sys, 0.0, &mut s0, flags0, true);
+    sys.faults = at_breakpoint(&mut monitors[own..], &sys, 0.0, &s0, &mut faults);
     let check =
         |t: f64, y: &[f64; N]| check_controller(controller, t, controller_states(controller, y));
     // A run that keeps its trajectory stores every step (widened to the stored width); one
@@ -365,12 +369,14 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 continue;
             }
         }
-        // At the breakpoint: the monitors, then the scans; the stepper restarts from there.
+        // At the breakpoint: the loop's own monitors, the scans, the case's monitors; the
+        // stepper restarts from there.
         if !breaks.is_last() {
             breaks.advance();
             let mut y = y_at;
-            sys.faults = at_breakpoint(&mut monitors, &sys, tb, &y, &mut faults);
+            sys.faults = at_breakpoint(&mut monitors[..own], &sys, tb, &y, &mut faults);
             scans.at(&mut sys, tb, &mut y, flags, false);
+            sys.faults = at_breakpoint(&mut monitors[own..], &sys, tb, &y, &mut faults);
             y_at = y;
             stepper.restart(&sys, tb, y)?;
         }

@@ -27,7 +27,9 @@ pub struct MonitorPoint {
 /// (and the run's other breakpoints), and, where it [watches steps](FaultMonitor::watches_steps),
 /// at every accepted step's end; where it changes the fault state the integrator restarts there
 /// with the new state. The loop's fault records list what it records, in time order of the
-/// calls. Monitors act in the order given, after the loop's own.
+/// calls. Monitors act in the order given, after the loop's own; at a breakpoint after the
+/// scans too (the controller's scan and the detector's: a detection at a scan is in
+/// [`MonitorPoint::surges`] at that scan).
 ///
 /// Each run starts from a [`fresh`](FaultMonitor::fresh) copy, so one monitor in a case serves
 /// every run of a sweep.
@@ -80,7 +82,8 @@ pub trait FaultMonitor: Send + Sync + std::fmt::Debug {
         _records: &mut Vec<FaultRecord>,
     ) {
     }
-    /// At time 0 and at each breakpoint of the run: the fault state from there on.
+    /// At time 0 and at each breakpoint of the run (after that breakpoint's scans): the fault
+    /// state from there on.
     fn at_breakpoint(
         &mut self,
         _at: &MonitorPoint,

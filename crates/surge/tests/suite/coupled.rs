@@ -458,10 +458,13 @@ impl FaultMonitor for OpenAfterSurges {
     fn fresh(&self) -> Box<dyn FaultMonitor> {
         Box::new(self.clone())
     }
-    fn watches_steps(&self) -> bool {
-        true
-    }
-    fn after_step(&mut self, at: &MonitorPoint, st: &mut FaultState, rec: &mut Vec<FaultRecord>) {
+    // The detector counts at its scans, which are breakpoints: the monitor looks there.
+    fn at_breakpoint(
+        &mut self,
+        at: &MonitorPoint,
+        st: &mut FaultState,
+        rec: &mut Vec<FaultRecord>,
+    ) {
         if at.surges >= self.after && !st.failsafe {
             st.failsafe = true;
             rec.push(FaultRecord {
@@ -488,13 +491,18 @@ fn a_surge_counter_of_ones_own_opens_the_valve_after_the_detectors_second_surge(
     };
     let run = simulate_loop(&cfg, &no_control()).unwrap();
     assert_eq!(run.faults.len(), 1, "{:?}", run.faults);
-    // The second detection is the free run's (nothing differs before the trip); the trip is
-    // at the end of the first step after that scan.
-    let second = free.detections[1].t;
+    // The second detection is the free run's (nothing differs before the trip), and the trip
+    // is at that scan: the case's monitors act after the breakpoint's scans.
     assert_eq!(run.detections[..2], free.detections[..2]);
-    let trip = run.faults[0].t;
-    let first_after = free.segments.iter().find(|s| s.t1() > second).unwrap().t1();
-    assert_eq!(trip, first_after, "detected at {second}");
+    assert_eq!(run.faults[0].t, free.detections[1].t);
+    // From there the valve is commanded fully open: the first step after the scan already runs
+    // fail-safe.
+    let after = run
+        .segments
+        .iter()
+        .find(|s| s.t0() >= run.faults[0].t)
+        .unwrap();
+    assert!(after.faults.failsafe);
     assert!((run.last.phi - open_valve_rest()).abs() < 1e-6);
 }
 
