@@ -344,6 +344,12 @@ impl Run {
     fn surge_events(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         to_py(py, &self.summary["surge_events"])
     }
+    /// Recorded faults: `[{"t": ..., "cause": "valve_stuck" | "sensor_not_finite" | ...}, ...]`
+    /// (the summary's `metrics.faults`).
+    #[getter]
+    fn faults(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
+        to_py(py, &self.summary["metrics"]["faults"])
+    }
     /// The controller's name.
     #[getter]
     fn controller(&self) -> String {

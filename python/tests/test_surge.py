@@ -194,6 +194,14 @@ def test_example_scenarios_run_from_python():
         assert r.summary["expectations_failed"] == [], name
 
 
+def test_a_runs_faults_are_named_as_in_the_summary():
+    r = surge.run_scenario((ROOT / "examples" / "scenarios" / "fault_valve_stuck.toml").read_text())
+    assert [f["cause"] for f in r.faults] == ["valve_stuck"]
+    assert r.faults == r.metrics["faults"] and r.metrics["fault_count"] == 1
+    clean = surge.run_scenario((ROOT / "examples" / "scenarios" / "paper_mras_d035.toml").read_text())
+    assert clean.faults == []
+
+
 def test_the_3_state_model_runs_from_python_with_its_stall_amplitude_as_a_signal():
     r = surge.run_scenario((ROOT / "examples" / "scenarios" / "stall_mg3_none.toml").read_text(), dt=1.0)
     assert r.summary["expectations_failed"] == []
