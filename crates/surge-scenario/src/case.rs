@@ -416,7 +416,6 @@ impl Scenario {
         Ok((plant, speed0))
     }
 
-    /// `[reference]`: a constant, or steps.
     /// `[[monitor]]`: each built by the factory registered under its name; an error names
     /// `monitor[i].name` or `monitor[i].params` and the line of the table's header.
     fn monitors_of(&self, src: &str) -> Result<Vec<UserMonitor>> {
@@ -450,6 +449,7 @@ impl Scenario {
             .collect()
     }
 
+    /// `[reference]`: a constant, or steps.
     fn reference_of(&self) -> Reference {
         if self.reference.steps.is_empty() {
             Reference::Constant(self.reference.r)
