@@ -11,6 +11,12 @@ use std::sync::Arc;
 /// What a fault monitor sees at an instant: every signal, and the transmitter's reading of the
 /// measured flow before any fault acts on it (what the controller would read with the
 /// measurement live).
+///
+/// ```
+/// use surge::sim::{LoopSample, MonitorPoint};
+/// let at = MonitorPoint { sample: LoopSample { t: 2.0, y: 0.5, ..Default::default() }, reading: 0.51, surges: 0 };
+/// assert!(at.reading > at.sample.y); // a transmitter reading 2 % high
+/// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MonitorPoint {
     /// The signals (`sample.t` is the time).
@@ -95,6 +101,19 @@ pub trait FaultMonitor: Send + Sync + std::fmt::Debug {
 
 /// A shared [`FaultMonitor`] in a loop case (compared by identity); each run uses a
 /// [`fresh`](FaultMonitor::fresh) copy.
+///
+/// ```
+/// use std::sync::Arc;
+/// use surge::sim::{FaultMonitor, UserMonitor};
+/// #[derive(Debug, Clone)]
+/// struct Watch;
+/// impl FaultMonitor for Watch {
+///     fn fresh(&self) -> Box<dyn FaultMonitor> { Box::new(Watch) }
+/// }
+/// let a = UserMonitor(Arc::new(Watch));
+/// assert_eq!(a, a.clone());
+/// assert_ne!(a, UserMonitor(Arc::new(Watch))); // compared by identity
+/// ```
 #[derive(Debug, Clone)]
 pub struct UserMonitor(pub Arc<dyn FaultMonitor>);
 

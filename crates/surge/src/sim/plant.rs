@@ -64,6 +64,13 @@ impl Plant {
     }
 
     /// The compressor, to change (a study's bisection sets its trip or its volumes).
+    ///
+    /// ```
+    /// use surge::sim::{CoupledPlant, Plant};
+    /// let mut p = Plant::from(CoupledPlant::default());
+    /// p.coupled_mut().unwrap().b = 1.2;
+    /// assert_eq!(p.coupled().unwrap().b, 1.2);
+    /// ```
     pub fn coupled_mut(&mut self) -> Option<&mut CoupledPlant> {
         match self {
             Plant::Coupled(p) => Some(p),
@@ -72,6 +79,14 @@ impl Plant {
     }
 
     /// A plant of your own, where it is one.
+    ///
+    /// ```
+    /// use surge::sim::{Measurement, MooreGreitzer3Plant, Plant};
+    /// let mg3 = surge::model::MooreGreitzer3::xiao(0.5, 0.6).unwrap();
+    /// let p = Plant::custom(MooreGreitzer3Plant::new(mg3, Measurement::Outflow, 0.01));
+    /// assert_eq!(p.user().unwrap().extra_states(), 1); // the stall amplitude J
+    /// assert!(Plant::Paper.user().is_none());
+    /// ```
     pub fn user(&self) -> Option<&dyn LoopPlant> {
         match self {
             Plant::Custom(u) => Some(u.0.as_ref()),
@@ -80,11 +95,20 @@ impl Plant {
     }
 
     /// The compressor's shaft, where its speed is a state.
+    ///
+    /// ```
+    /// use surge::sim::{CoupledPlant, Plant};
+    /// assert!(Plant::from(CoupledPlant::default()).shaft().is_none());
+    /// ```
     pub fn shaft(&self) -> Option<&Shaft> {
         self.coupled().and_then(|p| p.shaft.as_ref())
     }
 
     /// The compressor's piping network, where it has one.
+    ///
+    /// ```
+    /// assert!(surge::sim::Plant::Paper.network().is_none());
+    /// ```
     pub fn network(&self) -> Option<&crate::network::Network> {
         self.coupled().and_then(|p| p.network.as_ref())
     }
@@ -127,6 +151,12 @@ impl Plant {
     /// Whether its sensor reads a state (the duct flow, a plant of your own that does not pass
     /// its recycle flow to the measurement): then there is no algebraic loop between the command
     /// and the measurement's rate.
+    ///
+    /// ```
+    /// use surge::sim::{CoupledPlant, Measurement, Plant};
+    /// let duct = Plant::from(CoupledPlant { measure: Measurement::Duct, ..CoupledPlant::default() });
+    /// assert!(duct.measures_state() && !Plant::Paper.measures_state());
+    /// ```
     pub fn measures_state(&self) -> bool {
         match self {
             Plant::Coupled(p) => p.measure == Measurement::Duct,
@@ -147,6 +177,10 @@ impl Plant {
 
     /// The largest upstream flow it passes at the start: the top of its characteristic's flow
     /// range (0.8 for the paper's cubic).
+    ///
+    /// ```
+    /// assert_eq!(surge::sim::Plant::Paper.flow_top(), 0.8);
+    /// ```
     pub fn flow_top(&self) -> f64 {
         match self {
             Plant::Paper => Cubic::default().flow_range().1,
@@ -163,6 +197,11 @@ impl Plant {
 
     /// Whether its speed stays at its start value through a run (no shaft, no speed profile;
     /// a plant of your own may change its speed, so not).
+    ///
+    /// ```
+    /// use surge::sim::{CoupledPlant, Plant};
+    /// assert!(Plant::Paper.constant_speed() && Plant::from(CoupledPlant::default()).constant_speed());
+    /// ```
     pub fn constant_speed(&self) -> bool {
         match self {
             Plant::Paper => true,
