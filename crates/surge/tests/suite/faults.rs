@@ -402,3 +402,49 @@ fn a_monitor_breakpoint_that_is_not_a_time_is_refused_naming_it() {
         .unwrap_err();
     assert!(err.to_string().contains("monitors[0].breakpoints"), "{err}");
 }
+
+/// Toggles the valve's freeze at every step's end: a restart at every step, the last included.
+#[derive(Debug, Clone)]
+struct Toggle;
+
+impl FaultMonitor for Toggle {
+    fn fresh(&self) -> Box<dyn FaultMonitor> {
+        Box::new(Toggle)
+    }
+    fn watches_steps(&self) -> bool {
+        true
+    }
+    fn after_step(&mut self, _: &MonitorPoint, st: &mut FaultState, _: &mut Vec<FaultRecord>) {
+        st.stuck = !st.stuck;
+    }
+}
+
+#[test]
+fn a_monitor_acting_at_every_step_end_restarts_every_solver_up_to_the_end() {
+    let tol = surge::ode::Dopri5Options::tolerances(1e-8, 1e-10);
+    for solver in [
+        Solver::Dopri5(tol),
+        Solver::Rodas4(tol),
+        Solver::Auto(tol),
+        Solver::Rk4 { h: 0.01 },
+    ] {
+        let lp = LoopBuilder::new(Plant::Paper)
+            .solver(solver)
+            .t_end(5.0)
+            .monitor(Toggle)
+            .controller(Pid::paper_pd())
+            .build()
+            .unwrap();
+        let run = lp.simulate().unwrap();
+        assert_eq!(run.last.t, 5.0, "{solver:?}");
+        // Every other step ran with the valve frozen (a step cut at a valve switch is not
+        // looked at: the one after it is).
+        let frozen = run.segments.iter().filter(|s| s.faults.stuck).count();
+        let n = run.segments.len();
+        assert!(
+            4 * frozen > n && 4 * frozen < 3 * n,
+            "{solver:?}: {frozen} of {n}"
+        );
+        assert_eq!(lp.simulate_final().unwrap().sample.t, 5.0);
+    }
+}
