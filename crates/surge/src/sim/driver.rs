@@ -339,6 +339,15 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 let mut y = hit.y;
                 // Put x exactly on the boundary it crossed.
                 y[X] = if hit.index == 0 { lo } else { hi };
+                if watch_steps {
+                    // The monitors look at the cut step's end too (in the new mode).
+                    let at = monitor_point(cfg, sys.evaluate(hit.t, &y).sample, sys.surges);
+                    let mut st = sys.faults;
+                    for m in monitors.iter_mut() {
+                        m.after_step(&at, &mut st, &mut faults);
+                    }
+                    sys.faults = st;
+                }
                 stepper.restart(&sys, hit.t, y)?;
                 (t_at, y_at) = (hit.t, y);
                 detector = EventDetector::new(events, hit.t, &y);

@@ -80,8 +80,8 @@ pub trait FaultMonitor: Send + Sync + std::fmt::Debug {
     fn watches_steps(&self) -> bool {
         false
     }
-    /// After an accepted step, with the signals at its end: the fault state from there on. (A
-    /// step cut short at a valve switch is not shown; the step after it is.)
+    /// After an accepted step (one cut short at a valve switch included), with the signals at
+    /// its end: the fault state from there on.
     fn after_step(
         &mut self,
         _at: &MonitorPoint,
