@@ -28,7 +28,7 @@ impl FaultMonitor for SurgeCounterTrip {
         at: &MonitorPoint,
         st: &mut FaultState,
         rec: &mut Vec<FaultRecord>,
-    ) {
+    ) -> surge::Result<()> {
         if at.surges >= self.after && !st.failsafe {
             st.failsafe = true;
             rec.push(FaultRecord {
@@ -36,6 +36,7 @@ impl FaultMonitor for SurgeCounterTrip {
                 cause: FaultCause::Monitor("surge_counter"),
             });
         }
+        Ok(())
     }
 }
 

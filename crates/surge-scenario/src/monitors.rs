@@ -24,8 +24,9 @@ static REGISTRY: RwLock<BTreeMap<String, MonitorFactory>> = RwLock::new(BTreeMap
 /// impl FaultMonitor for StickAt {
 ///     fn fresh(&self) -> Box<dyn FaultMonitor> { Box::new(self.clone()) }
 ///     fn breakpoints(&self) -> Vec<f64> { vec![self.0] }
-///     fn at_breakpoint(&mut self, at: &MonitorPoint, st: &mut FaultState, _: &mut Vec<FaultRecord>) {
+///     fn at_breakpoint(&mut self, at: &MonitorPoint, st: &mut FaultState, _: &mut Vec<FaultRecord>) -> surge::Result<()> {
 ///         st.stuck = at.sample.t >= self.0;
+///         Ok(())
 ///     }
 /// }
 /// fn stick(p: &BTreeMap<String, f64>) -> anyhow::Result<Arc<dyn FaultMonitor>> {
@@ -102,7 +103,12 @@ mod tests {
         fn watches_steps(&self) -> bool {
             true
         }
-        fn after_step(&mut self, at: &MonitorPoint, st: &mut FaultState, r: &mut Vec<FaultRecord>) {
+        fn after_step(
+            &mut self,
+            at: &MonitorPoint,
+            st: &mut FaultState,
+            r: &mut Vec<FaultRecord>,
+        ) -> surge::Result<()> {
             if at.reading < self.0 && !st.failsafe {
                 st.failsafe = true;
                 r.push(FaultRecord {
@@ -110,6 +116,7 @@ mod tests {
                     cause: FaultCause::Monitor("low_flow"),
                 });
             }
+            Ok(())
         }
     }
 

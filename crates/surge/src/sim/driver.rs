@@ -159,15 +159,15 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                          t: f64,
                          s: &[f64; N],
                          faults: &mut Vec<FaultRecord>|
-     -> FaultState {
+     -> Result<FaultState> {
         let mut st = sys.faults;
         if !monitors.is_empty() {
             let at = monitor_point(cfg, sys.evaluate(t, s).sample, sys.surges);
             for m in monitors.iter_mut() {
-                m.at_breakpoint(&at, &mut st, faults);
+                m.at_breakpoint(&at, &mut st, faults)?;
             }
         }
-        st
+        Ok(st)
     };
     let mut sys = LoopSystem::<K, N> {
         cfg,
@@ -181,12 +181,12 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         td0,
         inv: Inverses::of(cfg),
     };
-    sys.faults = at_breakpoint(&mut monitors[..own], &sys, 0.0, &s0, &mut faults);
+    sys.faults = at_breakpoint(&mut monitors[..own], &sys, 0.0, &s0, &mut faults)?;
     let mut scans = Scans::new(cfg);
     let flags0 =
         (if ts > 0.0 { SAMPLE } else { 0 }) | (if cfg.detector.is_some() { DETECT } else { 0 });
     scans.at(&mut sys, 0.0, &mut s0, flags0, true);
-    sys.faults = at_breakpoint(&mut monitors[own..], &sys, 0.0, &s0, &mut faults);
+    sys.faults = at_breakpoint(&mut monitors[own..], &sys, 0.0, &s0, &mut faults)?;
     let check =
         |t: f64, y: &[f64; N]| check_controller(controller, t, controller_states(controller, y));
     // A run that keeps its trajectory stores every step (widened to the stored width); one
@@ -344,7 +344,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                     let at = monitor_point(cfg, sys.evaluate(hit.t, &y).sample, sys.surges);
                     let mut st = sys.faults;
                     for m in monitors.iter_mut() {
-                        m.after_step(&at, &mut st, &mut faults);
+                        m.after_step(&at, &mut st, &mut faults)?;
                     }
                     sys.faults = st;
                 }
@@ -366,7 +366,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 let at = monitor_point(cfg, sys.evaluate(t1, &y1).sample, sys.surges);
                 let mut st = sys.faults;
                 for m in monitors.iter_mut() {
-                    m.after_step(&at, &mut st, &mut faults);
+                    m.after_step(&at, &mut st, &mut faults)?;
                 }
                 if st != sys.faults {
                     // A monitor acted: the loop goes on from here in its new fault state.
@@ -383,9 +383,9 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         if !breaks.is_last() {
             breaks.advance();
             let mut y = y_at;
-            sys.faults = at_breakpoint(&mut monitors[..own], &sys, tb, &y, &mut faults);
+            sys.faults = at_breakpoint(&mut monitors[..own], &sys, tb, &y, &mut faults)?;
             scans.at(&mut sys, tb, &mut y, flags, false);
-            sys.faults = at_breakpoint(&mut monitors[own..], &sys, tb, &y, &mut faults);
+            sys.faults = at_breakpoint(&mut monitors[own..], &sys, tb, &y, &mut faults)?;
             y_at = y;
             stepper.restart(&sys, tb, y)?;
         }

@@ -49,11 +49,12 @@ pub struct MonitorPoint {
 /// impl FaultMonitor for LowFlowTrip {
 ///     fn fresh(&self) -> Box<dyn FaultMonitor> { Box::new(self.clone()) }
 ///     fn watches_steps(&self) -> bool { true }
-///     fn after_step(&mut self, at: &MonitorPoint, state: &mut FaultState, records: &mut Vec<FaultRecord>) {
+///     fn after_step(&mut self, at: &MonitorPoint, state: &mut FaultState, records: &mut Vec<FaultRecord>) -> surge::Result<()> {
 ///         if at.reading < self.limit && !state.failsafe {
 ///             state.failsafe = true;
 ///             records.push(FaultRecord { t: at.sample.t, cause: FaultCause::Monitor("low_flow") });
 ///         }
+///         Ok(())
 ///     }
 /// }
 /// // No controller: the valve stays shut while the upstream flow falls to 0.35.
@@ -81,22 +82,24 @@ pub trait FaultMonitor: Send + Sync + std::fmt::Debug {
         false
     }
     /// After an accepted step (one cut short at a valve switch included), with the signals at
-    /// its end: the fault state from there on.
+    /// its end: the fault state from there on. An error stops the run and is returned.
     fn after_step(
         &mut self,
         _at: &MonitorPoint,
         _state: &mut FaultState,
         _records: &mut Vec<FaultRecord>,
-    ) {
+    ) -> crate::Result<()> {
+        Ok(())
     }
     /// At time 0 and at each breakpoint of the run (after that breakpoint's scans): the fault
-    /// state from there on.
+    /// state from there on. An error stops the run and is returned.
     fn at_breakpoint(
         &mut self,
         _at: &MonitorPoint,
         _state: &mut FaultState,
         _records: &mut Vec<FaultRecord>,
-    ) {
+    ) -> crate::Result<()> {
+        Ok(())
     }
 }
 

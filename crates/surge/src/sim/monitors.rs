@@ -27,7 +27,7 @@ impl FaultMonitor for SensorMonitor {
         at: &MonitorPoint,
         st: &mut FaultState,
         records: &mut Vec<FaultRecord>,
-    ) {
+    ) -> crate::Result<()> {
         let f = &self.faults;
         let t = at.sample.t;
         if let Some((t_fail, cause)) = f.failsafe_time() {
@@ -50,6 +50,7 @@ impl FaultMonitor for SensorMonitor {
             }
             _ => st.hold = None,
         }
+        Ok(())
     }
 }
 
@@ -82,12 +83,12 @@ impl FaultMonitor for StuckValveMonitor {
         at: &MonitorPoint,
         _st: &mut FaultState,
         records: &mut Vec<FaultRecord>,
-    ) {
+    ) -> crate::Result<()> {
         let Some(t_stuck) = self.faults.valve_stuck_at else {
-            return;
+            return Ok(());
         };
         if self.declared {
-            return;
+            return Ok(());
         }
         let t = at.sample.t;
         let (lo, hi) = self.range;
@@ -114,6 +115,7 @@ impl FaultMonitor for StuckValveMonitor {
         } else {
             self.disagree_since = None;
         }
+        Ok(())
     }
 
     fn at_breakpoint(
@@ -121,10 +123,11 @@ impl FaultMonitor for StuckValveMonitor {
         at: &MonitorPoint,
         st: &mut FaultState,
         _records: &mut Vec<FaultRecord>,
-    ) {
+    ) -> crate::Result<()> {
         if let Some(t_stuck) = self.faults.valve_stuck_at {
             let t = at.sample.t;
             st.stuck = t + eps(t) >= t_stuck;
         }
+        Ok(())
     }
 }

@@ -422,7 +422,12 @@ impl FaultMonitor for OpenOnLowPhi {
     fn watches_steps(&self) -> bool {
         true
     }
-    fn after_step(&mut self, at: &MonitorPoint, st: &mut FaultState, rec: &mut Vec<FaultRecord>) {
+    fn after_step(
+        &mut self,
+        at: &MonitorPoint,
+        st: &mut FaultState,
+        rec: &mut Vec<FaultRecord>,
+    ) -> surge::Result<()> {
         if at.sample.phi < self.limit && !st.failsafe {
             st.failsafe = true;
             rec.push(FaultRecord {
@@ -430,6 +435,7 @@ impl FaultMonitor for OpenOnLowPhi {
                 cause: FaultCause::Monitor("low_phi"),
             });
         }
+        Ok(())
     }
 }
 
@@ -464,7 +470,7 @@ impl FaultMonitor for OpenAfterSurges {
         at: &MonitorPoint,
         st: &mut FaultState,
         rec: &mut Vec<FaultRecord>,
-    ) {
+    ) -> surge::Result<()> {
         if at.surges >= self.after && !st.failsafe {
             st.failsafe = true;
             rec.push(FaultRecord {
@@ -472,6 +478,7 @@ impl FaultMonitor for OpenAfterSurges {
                 cause: FaultCause::Monitor("surge_count"),
             });
         }
+        Ok(())
     }
 }
 

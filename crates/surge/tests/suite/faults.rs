@@ -257,7 +257,12 @@ impl FaultMonitor for LowFlowTrip {
     fn watches_steps(&self) -> bool {
         true
     }
-    fn after_step(&mut self, at: &MonitorPoint, st: &mut FaultState, rec: &mut Vec<FaultRecord>) {
+    fn after_step(
+        &mut self,
+        at: &MonitorPoint,
+        st: &mut FaultState,
+        rec: &mut Vec<FaultRecord>,
+    ) -> surge::Result<()> {
         self.seen += 1;
         if at.reading < self.limit && !st.failsafe {
             st.failsafe = true;
@@ -266,6 +271,7 @@ impl FaultMonitor for LowFlowTrip {
                 cause: FaultCause::Monitor("low_flow"),
             });
         }
+        Ok(())
     }
 }
 
@@ -362,8 +368,14 @@ impl FaultMonitor for StickAt {
     fn breakpoints(&self) -> Vec<f64> {
         vec![self.0]
     }
-    fn at_breakpoint(&mut self, at: &MonitorPoint, st: &mut FaultState, _: &mut Vec<FaultRecord>) {
+    fn at_breakpoint(
+        &mut self,
+        at: &MonitorPoint,
+        st: &mut FaultState,
+        _: &mut Vec<FaultRecord>,
+    ) -> surge::Result<()> {
         st.stuck = at.sample.t >= self.0;
+        Ok(())
     }
 }
 
@@ -414,8 +426,14 @@ impl FaultMonitor for Toggle {
     fn watches_steps(&self) -> bool {
         true
     }
-    fn after_step(&mut self, _: &MonitorPoint, st: &mut FaultState, _: &mut Vec<FaultRecord>) {
+    fn after_step(
+        &mut self,
+        _: &MonitorPoint,
+        st: &mut FaultState,
+        _: &mut Vec<FaultRecord>,
+    ) -> surge::Result<()> {
         st.stuck = !st.stuck;
+        Ok(())
     }
 }
 
@@ -447,4 +465,52 @@ fn a_monitor_acting_at_every_step_end_restarts_every_solver_up_to_the_end() {
         );
         assert_eq!(lp.simulate_final().unwrap().sample.t, 5.0);
     }
+}
+
+/// Ends the run with an error once the flow falls below a limit.
+#[derive(Debug, Clone)]
+struct AbortBelow(f64);
+
+impl FaultMonitor for AbortBelow {
+    fn fresh(&self) -> Box<dyn FaultMonitor> {
+        Box::new(self.clone())
+    }
+    fn watches_steps(&self) -> bool {
+        true
+    }
+    fn after_step(
+        &mut self,
+        at: &MonitorPoint,
+        _: &mut FaultState,
+        _: &mut Vec<FaultRecord>,
+    ) -> surge::Result<()> {
+        if at.sample.y < self.0 {
+            return Err(surge::SurgeError::invalid(
+                "monitor.abort_below",
+                at.sample.t,
+                "the flow fell below the limit",
+            ));
+        }
+        Ok(())
+    }
+}
+
+#[test]
+fn a_monitors_error_stops_the_run_and_is_returned() {
+    let lp = LoopBuilder::new(Plant::Paper)
+        .monitor(AbortBelow(0.5))
+        .build()
+        .unwrap();
+    let err = lp.simulate().unwrap_err().to_string();
+    assert!(
+        err.contains("monitor.abort_below") && err.contains("fell below"),
+        "{err}"
+    );
+    assert!(lp.simulate_final().is_err());
+    // Above its limit it never fires.
+    let fine = LoopBuilder::new(Plant::Paper)
+        .monitor(AbortBelow(0.1))
+        .build()
+        .unwrap();
+    assert!(fine.simulate().is_ok());
 }
