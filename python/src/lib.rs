@@ -376,7 +376,13 @@ impl Run {
     }
 }
 
-fn execute(py: Python<'_>, value: toml::Value, dt: f64, dir: &Path) -> PyResult<Run> {
+fn execute(
+    py: Python<'_>,
+    value: toml::Value,
+    dt: f64,
+    dir: &Path,
+    monitors: Vec<surge::sim::UserMonitor>,
+) -> PyResult<Run> {
     if !(dt.is_finite() && dt > 0.0) {
         return Err(InvalidParameter::new_err(format!(
             "invalid dt = {dt}: must be positive"
@@ -395,7 +401,7 @@ fn execute(py: Python<'_>, value: toml::Value, dt: f64, dir: &Path) -> PyResult<
             None => ScenarioError::new_err(msg),
         }
     })?;
-    execute_scenario(py, scenario, src, dt, dir).map_err(|e| {
+    execute_scenario(py, scenario, src, dt, dir, monitors).map_err(|e| {
         Python::attach(|py| {
             let msg = without_lines(&e.value(py).to_string());
             let new = PyErr::from_type(e.get_type(py), msg);
@@ -443,10 +449,12 @@ fn execute_scenario(
     src: String,
     dt: f64,
     dir: &Path,
+    monitors: Vec<surge::sim::UserMonitor>,
 ) -> PyResult<Run> {
     let dir = dir.to_path_buf();
     let out = py.detach(move || -> anyhow::Result<Run> {
-        let (case, run, summary) = surge_scenario::run::run_scenario(&scenario, &src, &dir)?;
+        let (case, run, summary) =
+            surge_scenario::run::run_scenario_with(&scenario, &src, &dir, monitors)?;
         let t_end = case.config.t_end;
         if t_end / dt > 5e7 {
             anyhow::bail!(
@@ -490,19 +498,165 @@ fn execute_scenario(
 /// `[map]`'s) are read relative to `dir` (default: the current directory), as `surge run` reads
 /// them relative to the scenario file's folder.
 #[pyfunction]
-#[pyo3(signature = (scenario, dt = 0.01, dir = None))]
+#[pyo3(signature = (scenario, dt = 0.01, dir = None, monitors = None))]
 fn run_scenario(
     py: Python<'_>,
     scenario: &Bound<'_, PyAny>,
     dt: f64,
     dir: Option<std::path::PathBuf>,
+    monitors: Option<Vec<Bound<'_, PyAny>>>,
 ) -> PyResult<Run> {
     let dir = dir.unwrap_or_else(|| std::path::PathBuf::from("."));
+    let monitors = py_monitors(monitors)?;
     if let Ok(text) = scenario.extract::<String>() {
         let s = Scenario::parse(&text).map_err(any_err)?;
-        return execute_scenario(py, s, text, dt, &dir);
+        return execute_scenario(py, s, text, dt, &dir, monitors);
     }
-    execute(py, to_toml(scenario, "")?, dt, &dir)
+    execute(py, to_toml(scenario, "")?, dt, &dir, monitors)
+}
+
+/// A Python callable as a fault monitor: called with the signals at every accepted step's end
+/// and at every breakpoint, it returns `None` (nothing), `"failsafe"` (the recycle valve
+/// commanded fully open, the controller frozen), `"hold"` (the controller holds the reading it
+/// has) or `"stuck"` (the valve frozen where it is); each change is recorded as a fault whose
+/// cause is `monitor: NAME` (the callable's `__name__`). An exception stops the run.
+#[derive(Clone)]
+struct PyMonitor {
+    f: std::sync::Arc<Py<PyAny>>,
+    name: &'static str,
+}
+
+impl std::fmt::Debug for PyMonitor {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "PyMonitor({})", self.name)
+    }
+}
+
+/// A name for the fault records, kept for the process's life once per distinct name.
+fn interned(name: String) -> &'static str {
+    static NAMES: std::sync::Mutex<std::collections::BTreeSet<&'static str>> =
+        std::sync::Mutex::new(std::collections::BTreeSet::new());
+    let mut names = NAMES.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(n) = names.get(name.as_str()) {
+        return n;
+    }
+    let leaked: &'static str = Box::leak(name.into_boxed_str());
+    names.insert(leaked);
+    leaked
+}
+
+impl PyMonitor {
+    fn act(
+        &self,
+        at: &surge::sim::MonitorPoint,
+        st: &mut surge::sim::FaultState,
+        records: &mut Vec<surge::sim::FaultRecord>,
+    ) -> surge::Result<()> {
+        let fail = |e: PyErr| SurgeError::InvalidData {
+            name: format!("monitor {}", self.name),
+            reason: e.to_string(),
+        };
+        let action = Python::attach(|py| -> PyResult<Option<String>> {
+            let d = PyDict::new(py);
+            let s = &at.sample;
+            for (k, v) in [
+                ("t", s.t),
+                ("y", s.y),
+                ("reading", at.reading),
+                ("phi", s.phi),
+                ("psi", s.psi),
+                ("d", s.d),
+                ("x", s.x),
+                ("co", s.co),
+                ("u", s.u),
+                ("r", s.r),
+                ("n", s.n),
+            ] {
+                d.set_item(k, v)?;
+            }
+            d.set_item("surges", at.surges)?;
+            d.set_item("failsafe", st.failsafe)?;
+            d.set_item("hold", st.hold.is_some())?;
+            d.set_item("stuck", st.stuck)?;
+            self.f.call1(py, (d,))?.bind(py).extract::<Option<String>>()
+        })
+        .map_err(fail)?;
+        let before = *st;
+        match action.as_deref() {
+            None => {}
+            Some("failsafe") => {
+                st.failsafe = true;
+                st.hold = None;
+            }
+            Some("hold") if !st.failsafe => st.hold = st.hold.or(Some(at.reading)),
+            Some("hold") => {}
+            Some("stuck") => st.stuck = true,
+            Some(other) => {
+                return Err(SurgeError::InvalidData {
+                    name: format!("monitor {}", self.name),
+                    reason: format!(
+                        "returned {other:?}: a monitor returns None, \"failsafe\", \"hold\" or \"stuck\""
+                    ),
+                })
+            }
+        }
+        if *st != before {
+            records.push(surge::sim::FaultRecord {
+                t: at.sample.t,
+                cause: surge::sim::FaultCause::Monitor(self.name),
+            });
+        }
+        Ok(())
+    }
+}
+
+impl surge::sim::FaultMonitor for PyMonitor {
+    fn fresh(&self) -> Box<dyn surge::sim::FaultMonitor> {
+        Box::new(self.clone())
+    }
+    fn watches_steps(&self) -> bool {
+        true
+    }
+    fn after_step(
+        &mut self,
+        at: &surge::sim::MonitorPoint,
+        st: &mut surge::sim::FaultState,
+        records: &mut Vec<surge::sim::FaultRecord>,
+    ) -> surge::Result<()> {
+        self.act(at, st, records)
+    }
+    fn at_breakpoint(
+        &mut self,
+        at: &surge::sim::MonitorPoint,
+        st: &mut surge::sim::FaultState,
+        records: &mut Vec<surge::sim::FaultRecord>,
+    ) -> surge::Result<()> {
+        self.act(at, st, records)
+    }
+}
+
+/// The callables of `monitors=` as the loop's fault monitors.
+fn py_monitors(monitors: Option<Vec<Bound<'_, PyAny>>>) -> PyResult<Vec<surge::sim::UserMonitor>> {
+    monitors
+        .unwrap_or_default()
+        .into_iter()
+        .enumerate()
+        .map(|(i, f)| {
+            if !f.is_callable() {
+                return Err(InvalidParameter::new_err(format!(
+                    "monitors[{i}]: not callable (a monitor is a function of the signals that returns None, \"failsafe\", \"hold\" or \"stuck\")"
+                )));
+            }
+            let name = f
+                .getattr("__name__")
+                .and_then(|n| n.extract::<String>())
+                .unwrap_or_else(|_| format!("monitor_{i}"));
+            Ok(surge::sim::UserMonitor(std::sync::Arc::new(PyMonitor {
+                f: std::sync::Arc::new(f.unbind()),
+                name: interned(name),
+            })))
+        })
+        .collect()
 }
 
 /// The keywords `control` took before they were scenario key paths, and the key each is.
@@ -609,14 +763,16 @@ fn key_path(py: Python<'_>, kw: &str) -> PyResult<String> {
 /// command line's `--valve-tau`) or `**{"valve.tau": 3}`. The old short names (`tau_v`, `b`, …)
 /// still work, with a `DeprecationWarning` each.
 #[pyfunction]
-#[pyo3(signature = (controller = "mras", disturbance = 0.35, *, dt = 0.01, **keys))]
+#[pyo3(signature = (controller = "mras", disturbance = 0.35, *, dt = 0.01, monitors = None, **keys))]
 fn control(
     py: Python<'_>,
     controller: &str,
     disturbance: f64,
     dt: f64,
+    monitors: Option<Vec<Bound<'_, PyAny>>>,
     keys: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Run> {
+    let monitors = py_monitors(monitors)?;
     let mut root = toml::map::Map::new();
     let mut set = |path: &str, v: toml::Value| {
         let (sec, key) = path.split_once('.').unwrap_or((path, ""));
@@ -637,7 +793,7 @@ fn control(
             set(&path, to_toml(&v, &path)?);
         }
     }
-    execute(py, toml::Value::Table(root), dt, Path::new("."))
+    execute(py, toml::Value::Table(root), dt, Path::new("."), monitors)
 }
 
 fn model(b: f64, psi_c0: f64, h: f64, w: f64, g: f64) -> PyResult<Greitzer> {

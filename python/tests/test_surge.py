@@ -202,6 +202,47 @@ def test_a_runs_faults_are_named_as_in_the_summary():
     assert clean.faults == []
 
 
+def test_a_python_monitor_trips_the_loop_fail_safe_and_is_recorded():
+    seen = []
+
+    def low_flow(p):
+        seen.append(p["t"])
+        if p["reading"] < 0.5 and not p["failsafe"]:
+            return "failsafe"
+
+    r = surge.control("none", 0.35, monitors=[low_flow])
+    # No controller: y = d + 0.05 crosses 0.5 at t = ln 2; the trip is at the first look past it.
+    (f,) = r.faults
+    assert f["cause"] == {"monitor": "low_flow"}
+    assert math.log(2) < f["t"] < max(t for t in seen if t < f["t"]) + 0.5
+    assert r.final["co"] == 0.25 and abs(r.final["y"] - 0.6) < 1e-9
+    free = surge.control("none", 0.35)
+    assert free.faults == [] and free.final["co"] == 0.05
+    assert seen == sorted(seen)
+
+
+def test_a_python_monitors_bad_answer_or_exception_stops_the_run_naming_it():
+    with pytest.raises(surge.InvalidParameter, match="monitor loud.*explode"):
+        surge.control("none", 0.35, monitors=[_named("loud", lambda p: "explode")])
+    with pytest.raises(surge.InvalidParameter, match="RuntimeError: boom"):
+        surge.control("none", 0.35, monitors=[_named("late", _raise_after(1.0))])
+    with pytest.raises(surge.InvalidParameter, match=r"monitors\[0\]: not callable"):
+        surge.control("none", 0.35, monitors=[3])
+
+
+def _named(name, f):
+    f.__name__ = name
+    return f
+
+
+def _raise_after(t):
+    def f(p):
+        if p["t"] > t:
+            raise RuntimeError("boom")
+
+    return f
+
+
 def test_the_3_state_model_runs_from_python_with_its_stall_amplitude_as_a_signal():
     r = surge.run_scenario((ROOT / "examples" / "scenarios" / "stall_mg3_none.toml").read_text(), dt=1.0)
     assert r.summary["expectations_failed"] == []

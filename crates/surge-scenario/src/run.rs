@@ -132,7 +132,19 @@ pub fn run_scenario(
     src: &str,
     dir: &Path,
 ) -> Result<(crate::Case, LoopResponse, serde_json::Value)> {
-    let case = scenario.to_case_in(src, dir)?;
+    run_scenario_with(scenario, src, dir, Vec::new())
+}
+
+/// [`run_scenario`] with fault monitors of the caller's besides the scenario's own (acting after
+/// them): what the Python package's `monitors=` passes.
+pub fn run_scenario_with(
+    scenario: &Scenario,
+    src: &str,
+    dir: &Path,
+    monitors: Vec<surge::sim::UserMonitor>,
+) -> Result<(crate::Case, LoopResponse, serde_json::Value)> {
+    let mut case = scenario.to_case_in(src, dir)?;
+    case.config.monitors.extend(monitors);
     // The scenario's own outputs, resolved and checked as `surge run` does (relative to the
     // current directory), then written from the kept run.
     let opts = RunOptions {
