@@ -153,7 +153,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     monitors.extend(cfg.monitors.iter().map(|m| m.0.fresh()));
     let watch_steps = monitors.iter().any(|m| m.watches_steps());
     // A monitor of the case that watches steps may act at any step's end: no step is jumped.
-    let no_jump = cfg.monitors.iter().any(|m| m.0.watches_steps());
+    let no_jump = monitors[own..].iter().any(|m| m.watches_steps());
     let at_breakpoint = |monitors: &mut [Box<dyn FaultMonitor>],
                          sys: &LoopSystem<'_, K, N>,
                          t: f64,
@@ -166,6 +166,20 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             for m in monitors.iter_mut() {
                 m.at_breakpoint(&at, &mut st, faults)?;
             }
+        }
+        Ok(st)
+    };
+    // The fault state from a step's end on, after the monitors have looked at it.
+    let after_step = |monitors: &mut [Box<dyn FaultMonitor>],
+                      sys: &LoopSystem<'_, K, N>,
+                      t: f64,
+                      s: &[f64; N],
+                      faults: &mut Vec<FaultRecord>|
+     -> Result<FaultState> {
+        let at = monitor_point(cfg, sys.evaluate(t, s).sample, sys.surges);
+        let mut st = sys.faults;
+        for m in monitors.iter_mut() {
+            m.after_step(&at, &mut st, faults)?;
         }
         Ok(st)
     };
@@ -341,12 +355,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 y[X] = if hit.index == 0 { lo } else { hi };
                 if watch_steps {
                     // The monitors look at the cut step's end too (in the new mode).
-                    let at = monitor_point(cfg, sys.evaluate(hit.t, &y).sample, sys.surges);
-                    let mut st = sys.faults;
-                    for m in monitors.iter_mut() {
-                        m.after_step(&at, &mut st, &mut faults)?;
-                    }
-                    sys.faults = st;
+                    sys.faults = after_step(&mut monitors, &sys, hit.t, &y, &mut faults)?;
                 }
                 stepper.restart(&sys, hit.t, y)?;
                 (t_at, y_at) = (hit.t, y);
@@ -363,11 +372,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             check_stored(segments.len(), t1)?;
             (t_at, y_at) = (t1, y1);
             if watch_steps {
-                let at = monitor_point(cfg, sys.evaluate(t1, &y1).sample, sys.surges);
-                let mut st = sys.faults;
-                for m in monitors.iter_mut() {
-                    m.after_step(&at, &mut st, &mut faults)?;
-                }
+                let st = after_step(&mut monitors, &sys, t1, &y1, &mut faults)?;
                 if st != sys.faults {
                     // A monitor acted: the loop goes on from here in its new fault state.
                     sys.faults = st;

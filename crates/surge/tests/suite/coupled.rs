@@ -1,5 +1,6 @@
 //! Beyond the paper: the compressor in the loop, sampled-data control, speed changes.
 
+use super::faults::FailSafeWhen;
 use surge::analysis::surge_point;
 use surge::control::*;
 use surge::model::{Characteristic, Cubic, Greitzer};
@@ -408,37 +409,6 @@ fn the_located_minima_and_margins_agree_with_a_fine_grid_of_the_dense_output() {
     assert!((at.phi - m.min_phi).abs() < 1e-12, "{}", at.phi - m.min_phi);
 }
 
-/// A trip of one's own: fail-safe (recycle valve fully open) once the compressor flow falls
-/// below `limit`.
-#[derive(Debug, Clone)]
-struct OpenOnLowPhi {
-    limit: f64,
-}
-
-impl FaultMonitor for OpenOnLowPhi {
-    fn fresh(&self) -> Box<dyn FaultMonitor> {
-        Box::new(self.clone())
-    }
-    fn watches_steps(&self) -> bool {
-        true
-    }
-    fn after_step(
-        &mut self,
-        at: &MonitorPoint,
-        st: &mut FaultState,
-        rec: &mut Vec<FaultRecord>,
-    ) -> surge::Result<()> {
-        if at.sample.phi < self.limit && !st.failsafe {
-            st.failsafe = true;
-            rec.push(FaultRecord {
-                t: at.sample.t,
-                cause: FaultCause::Monitor("low_phi"),
-            });
-        }
-        Ok(())
-    }
-}
-
 /// The coupled plant's rest with the valve at co_max = 0.25 and the throttle that passes 0.35:
 /// phi − 0.25 − g sqrt(psi_c(phi)) = 0, g = 0.35 / sqrt(psi_c(0.35)), by bisection.
 fn open_valve_rest() -> f64 {
@@ -454,34 +424,6 @@ fn open_valve_rest() -> f64 {
     0.5 * (a + b)
 }
 
-/// A surge counter's trip: fail-safe once the loop's detector has counted `after` surges.
-#[derive(Debug, Clone)]
-struct OpenAfterSurges {
-    after: u32,
-}
-
-impl FaultMonitor for OpenAfterSurges {
-    fn fresh(&self) -> Box<dyn FaultMonitor> {
-        Box::new(self.clone())
-    }
-    // The detector counts at its scans, which are breakpoints: the monitor looks there.
-    fn at_breakpoint(
-        &mut self,
-        at: &MonitorPoint,
-        st: &mut FaultState,
-        rec: &mut Vec<FaultRecord>,
-    ) -> surge::Result<()> {
-        if at.surges >= self.after && !st.failsafe {
-            st.failsafe = true;
-            rec.push(FaultRecord {
-                t: at.sample.t,
-                cause: FaultCause::Monitor("surge_count"),
-            });
-        }
-        Ok(())
-    }
-}
-
 #[test]
 fn a_surge_counter_of_ones_own_opens_the_valve_after_the_detectors_second_surge() {
     let detected = LoopConfig {
@@ -491,9 +433,13 @@ fn a_surge_counter_of_ones_own_opens_the_valve_after_the_detectors_second_surge(
     let free = simulate_loop(&detected, &no_control()).unwrap();
     assert!(free.detections.len() >= 3, "{:?}", free.detections);
     let cfg = LoopConfig {
-        monitors: vec![UserMonitor(std::sync::Arc::new(OpenAfterSurges {
-            after: 2,
-        }))],
+        // A surge counter's trip: the detector counts at its scans, which are breakpoints, so
+        // the monitor looks there.
+        monitors: vec![UserMonitor(std::sync::Arc::new(FailSafeWhen::new(
+            "surge_count",
+            false,
+            |p| p.surges >= 2,
+        )))],
         ..detected
     };
     let run = simulate_loop(&cfg, &no_control()).unwrap();
@@ -517,9 +463,12 @@ fn a_surge_counter_of_ones_own_opens_the_valve_after_the_detectors_second_surge(
 fn a_monitor_that_opens_the_recycle_valve_in_surge_brings_the_compressor_to_its_open_valve_rest_point()
  {
     let cfg = LoopConfig {
-        monitors: vec![UserMonitor(std::sync::Arc::new(OpenOnLowPhi {
-            limit: 0.3,
-        }))],
+        // Fail-safe once the compressor flow falls below 0.3.
+        monitors: vec![UserMonitor(std::sync::Arc::new(FailSafeWhen::new(
+            "low_phi",
+            true,
+            |p| p.sample.phi < 0.3,
+        )))],
         ..coupled(Measurement::Outflow)
     };
     let free = simulate_loop(&coupled(Measurement::Outflow), &no_control()).unwrap();

@@ -239,23 +239,46 @@ fn a_limit_cycle_search_that_runs_out_of_time_says_so() {
     );
 }
 
-/// A low-flow trip of one's own: fail-safe (valve fully open) at the first step's end whose
-/// reading is below `limit`.
+/// A trip of one's own, for the tests: fail-safe (valve fully open) the first time `when` holds,
+/// recorded as `why`, looking at every step's end (`at_steps`) or at the breakpoints only. It
+/// fires once (`fired`), so a run that reused another's monitor instead of a fresh one would not
+/// trip again.
 #[derive(Debug, Clone)]
-struct LowFlowTrip {
-    limit: f64,
-    seen: usize,
+pub(crate) struct FailSafeWhen {
+    pub when: fn(&MonitorPoint) -> bool,
+    pub why: &'static str,
+    pub at_steps: bool,
+    pub fired: bool,
 }
 
-impl FaultMonitor for LowFlowTrip {
+impl FailSafeWhen {
+    pub fn new(why: &'static str, at_steps: bool, when: fn(&MonitorPoint) -> bool) -> Self {
+        FailSafeWhen {
+            when,
+            why,
+            at_steps,
+            fired: false,
+        }
+    }
+
+    fn look(&mut self, at: &MonitorPoint, st: &mut FaultState, rec: &mut Vec<FaultRecord>) {
+        if !self.fired && (self.when)(at) && !st.failsafe {
+            self.fired = true;
+            st.failsafe = true;
+            rec.push(FaultRecord {
+                t: at.sample.t,
+                cause: FaultCause::Monitor(self.why),
+            });
+        }
+    }
+}
+
+impl FaultMonitor for FailSafeWhen {
     fn fresh(&self) -> Box<dyn FaultMonitor> {
-        Box::new(LowFlowTrip {
-            limit: self.limit,
-            seen: 0,
-        })
+        Box::new(self.clone())
     }
     fn watches_steps(&self) -> bool {
-        true
+        self.at_steps
     }
     fn after_step(
         &mut self,
@@ -263,16 +286,27 @@ impl FaultMonitor for LowFlowTrip {
         st: &mut FaultState,
         rec: &mut Vec<FaultRecord>,
     ) -> surge::Result<()> {
-        self.seen += 1;
-        if at.reading < self.limit && !st.failsafe {
-            st.failsafe = true;
-            rec.push(FaultRecord {
-                t: at.sample.t,
-                cause: FaultCause::Monitor("low_flow"),
-            });
+        if self.at_steps {
+            self.look(at, st, rec);
         }
         Ok(())
     }
+    fn at_breakpoint(
+        &mut self,
+        at: &MonitorPoint,
+        st: &mut FaultState,
+        rec: &mut Vec<FaultRecord>,
+    ) -> surge::Result<()> {
+        if !self.at_steps {
+            self.look(at, st, rec);
+        }
+        Ok(())
+    }
+}
+
+/// Fail-safe at the first step's end whose reading is below 0.5.
+fn low_flow_trip() -> FailSafeWhen {
+    FailSafeWhen::new("low_flow", true, |p| p.reading < 0.5)
 }
 
 #[test]
@@ -283,10 +317,7 @@ fn a_monitor_of_ones_own_trips_at_the_first_step_past_its_limit_and_the_valve_op
     let plain = LoopBuilder::new(Plant::Paper).build().unwrap();
     let free = plain.simulate().unwrap();
     let tripped = LoopBuilder::new(Plant::Paper)
-        .monitor(LowFlowTrip {
-            limit: 0.5,
-            seen: 0,
-        })
+        .monitor(low_flow_trip())
         .build()
         .unwrap()
         .simulate()
@@ -340,10 +371,7 @@ fn each_run_starts_from_a_fresh_monitor_and_a_final_only_run_sees_every_step() {
                 tau: 1.0,
             }
         })
-        .monitor(LowFlowTrip {
-            limit: 0.52,
-            seen: 0,
-        })
+        .monitor(FailSafeWhen::new("low_flow", true, |p| p.reading < 0.52))
         .build()
         .unwrap();
     let a = lp.simulate().unwrap();
