@@ -39,14 +39,13 @@ pub use config::{
 pub use driver::MAX_STORED_STEPS;
 pub use fault_monitor::{FaultMonitor, MonitorPoint, UserMonitor};
 pub use faults::{FaultCause, FaultConfig, FaultRecord, SensorFault, SensorFaultKind};
-pub use industrial_plant::check_valve_flow;
 pub use linearize::{
     LoopClosure, OperatingPoint, SignalUnits, StateSpace, linearize_loop, linearize_stall_model,
 };
 pub use loop_builder::{ClosedLoop, LoopBuilder};
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
 pub use plant::Plant;
-pub use plants::MooreGreitzer3Plant;
+pub use plants::{MooreGreitzer3Plant, check_valve_flow};
 pub use simulate::{
     STREAM_AFTER, SampleObserver, simulate_loop, simulate_loop_final, simulate_loop_measured,
     simulate_loop_observed, simulate_loop_streamed,

@@ -5,6 +5,7 @@ use super::config::*;
 pub(crate) use super::initial_state::initial_state;
 pub(crate) use super::layout::*;
 use super::loop_sample::LoopSample;
+use super::plants::{PlantEquations, PlantSlots};
 use crate::control::{Controller, Signals, ValveMode};
 use crate::ode::OdeSystem;
 
@@ -176,39 +177,12 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             ..
         } = vp;
         // y' = p + q u
-        let (y, p, phi, psi, dphi, dpsi) = match &cfg.plant {
-            Plant::Paper | Plant::Custom(_) => (d + co, dd + x_term, d + co, 0.0, 0.0, 0.0),
+        let (y, p, q, phi, psi, dphi, dpsi, n) = match &cfg.plant {
+            Plant::Paper | Plant::Custom(_) => (d + co, dd + x_term, q, d + co, 0.0, 0.0, 0.0, 1.0),
             Plant::Coupled(plant) => {
-                let (n, dn) = plant.speed_at(t);
-                let family = &plant.characteristic;
-                let b = plant.b; // speed enters once: through the fan-law family, B stays B_0
-                let (phi, psi) = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
-                // Process throttle g(t) = d / sqrt(psi_c(d; N)); its rate through d and N.
-                let (psi_d, slope_d) = family.eval(d, n);
-                let psi_d = psi_d.max(1e-12);
-                let g = d / psi_d.sqrt();
-                let dpsi_dn = family.speed_derivative(d, n);
-                let dpsi_d = slope_d * dd + dpsi_dn * dn;
-                let dg = dd / psi_d.sqrt() - d * dpsi_d / (2.0 * psi_d * psi_d.sqrt());
-                let sq = psi.abs().sqrt();
-                let phi_t = g * sq.copysign(psi);
-                let dphi = b * (family.eval(phi, n).0 - psi);
-                let dpsi = (phi - phi_t - co) / b;
-                match plant.measure {
-                    Measurement::Outflow => {
-                        let p = dg * sq.copysign(psi) + g * dpsi / (2.0 * sq.max(1e-12)) + x_term;
-                        (phi_t + co, p, phi, psi, dphi, dpsi)
-                    }
-                    Measurement::Duct => (phi, dphi, phi, psi, dphi, dpsi),
-                }
+                let c = plant.core_point(t, s, (d, dd), co, x_term, q);
+                (c.y, c.p, c.q, c.phi, c.psi, c.dphi, c.dpsi, c.n)
             }
-        };
-        let q = match &cfg.plant {
-            Plant::Coupled(CoupledPlant {
-                measure: Measurement::Duct,
-                ..
-            }) => 0.0,
-            _ => q,
         };
         let c = controller_states(self.controller, s);
         // What the controller sees: the transmitter's reading of y (its y' through the reading's
@@ -227,10 +201,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let (y_meas, p, q) = match self.faults.hold {
             Some(v) => (v, 0.0, 0.0),
             None => (y_read, p, q),
-        };
-        let n = match &cfg.plant {
-            Plant::Paper | Plant::Custom(_) => 1.0,
-            Plant::Coupled(p) => p.speed_at(t).0,
         };
         let signals = self.signals(t, &vp, y_meas, psi, n, self.faults.failsafe);
         let held = if self.faults.failsafe {
@@ -301,14 +271,10 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
         if (k..C0 + Layout::<N>::SLOTS).contains(&i) {
             return true;
         }
-        let (shaft, own, paper) = match &self.cfg.plant {
-            Plant::Coupled(p) => (
-                p.shaft.is_some(),
-                p.network.as_ref().map_or(0, |n| n.own_states()),
-                false,
-            ),
-            Plant::Paper => (false, 0, true),
-            Plant::Custom(u) => (false, u.0.extra_states(), false),
+        let (PlantSlots { shaft, own }, paper) = match &self.cfg.plant {
+            Plant::Coupled(p) => (p.slots(), false),
+            Plant::Custom(u) => (u.slots(), false),
+            Plant::Paper => (PlantSlots::default(), true),
         };
         if paper && (i == Layout::<N>::PHI || i == Layout::<N>::PSI) {
             return true;

@@ -170,7 +170,8 @@ pub(crate) fn network_point_at<K: Controller + ?Sized>(
     let net = plant.network.as_ref()?;
     let sys = stored_system(cfg, controller, ls, td0);
     let s = ls.seg.eval(t);
-    Some(sys.network_point(t, &s, plant, net, sys.speeds(t, &s, plant)))
+    let (at, _) = sys.plant_inputs(t, &s);
+    Some(plant.network_point(net, &at, &s, plant.speeds(t, &s)))
 }
 
 /// A user plant's extra states in a stored (wide) loop state.
