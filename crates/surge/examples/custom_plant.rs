@@ -144,7 +144,9 @@ fn main() -> surge::Result<()> {
         b.last.n, a.last.n
     );
     assert!(a.last.n < 0.95, "the rotor did not run down");
-    assert!(worst < 1e-5, "{worst}");
+    // With the trip a breakpoint of both plants the runs agree to 2e-8 (3e-7 when the user
+    // plant did not say where its drive torque drops).
+    assert!(worst < 1e-6, "{worst}");
     Ok(())
 }
 
@@ -219,5 +221,9 @@ impl LoopPlant for MyShaftPlant {
     }
     fn speed(&self, s: &[f64]) -> Option<f64> {
         Some(s[2])
+    }
+    // The drive's torque drops at the trip: a step ends there.
+    fn breakpoints(&self) -> Vec<f64> {
+        vec![self.trip]
     }
 }

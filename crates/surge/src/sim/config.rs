@@ -279,6 +279,11 @@ impl LoopConfig {
             ));
         }
         self.faults.validate()?;
+        if let Some(u) = self.plant.user() {
+            for t in u.breakpoints() {
+                require_non_negative("plant.breakpoints", t)?;
+            }
+        }
         for (i, m) in self.monitors.iter().enumerate() {
             for t in m.0.breakpoints() {
                 require_non_negative(&format!("monitors[{i}].breakpoints"), t)?;

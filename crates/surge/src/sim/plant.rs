@@ -114,7 +114,8 @@ impl Plant {
     }
 
     /// The times at which the plant changes course: its speed profile's kinks, the trip and the
-    /// trip's opening of the recycle valve, the network's delayed links.
+    /// trip's opening of the recycle valve, the network's delayed links; a plant of your own's
+    /// [`LoopPlant::breakpoints`].
     ///
     /// ```
     /// use surge::control::Profile;
@@ -127,6 +128,9 @@ impl Plant {
     /// assert!(Plant::Paper.breakpoints().is_empty());
     /// ```
     pub fn breakpoints(&self) -> Vec<f64> {
+        if let Some(u) = self.user() {
+            return u.breakpoints();
+        }
         let Some(p) = self.coupled() else {
             return vec![];
         };

@@ -91,6 +91,32 @@ pub trait LoopPlant: Send + Sync + std::fmt::Debug {
     fn measures_recycle(&self) -> bool {
         false
     }
+    /// The times at which its rates change course (a trip, a valve it switches, a step in a
+    /// profile of its own): the loop ends a step at each, so the integrator never steps across a
+    /// kink. None by default.
+    ///
+    /// ```
+    /// use surge::sim::{LoopBuilder, LoopPlant, Plant};
+    /// /// A flow that lags `d + co`, and from t = 1 an extra 0.1.
+    /// #[derive(Debug)]
+    /// struct Step;
+    /// impl LoopPlant for Step {
+    ///     fn rates(&self, t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
+    ///         let extra = if t >= 1.0 { 0.1 } else { 0.0 };
+    ///         [d + co + extra - s[0], 0.0]
+    ///     }
+    ///     fn rest_guess(&self, d0: f64, co: f64) -> [f64; 2] {
+    ///         [d0 + co, 0.0]
+    ///     }
+    ///     fn breakpoints(&self) -> Vec<f64> {
+    ///         vec![1.0]
+    ///     }
+    /// }
+    /// assert_eq!(Plant::custom(Step).breakpoints(), [1.0]);
+    /// ```
+    fn breakpoints(&self) -> Vec<f64> {
+        vec![]
+    }
     /// The names of its extra states, for outputs (`state_2`, `state_3`, … by default).
     fn extra_state_name(&self, i: usize) -> String {
         format!("state_{}", i + 2)

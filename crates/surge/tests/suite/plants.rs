@@ -351,3 +351,53 @@ fn a_3_state_loop_hunting_right_of_the_surge_line_is_no_surge() {
     assert!(!r.hunting && r.state == EndState::Surge, "{r:?}");
     assert!(run.metrics.surge_detected);
 }
+
+#[test]
+fn a_user_plant_s_breakpoints_end_a_step_at_its_kink_and_the_run_follows_the_analytic_lag() {
+    use std::sync::Arc;
+    use surge::sim::{LoopConfig, LoopPlant, Plant, UserPlant};
+    // y' = d + co + 0.1 H(t − 1) − y from rest: y = y0 + 0.1 (1 − e^{−(t − 1)}) after t = 1.
+    #[derive(Debug)]
+    struct Step(f64);
+    impl LoopPlant for Step {
+        fn rates(&self, t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
+            let extra = if t >= 1.0 { 0.1 } else { 0.0 };
+            [d + co + extra - s[0], 0.0]
+        }
+        fn rest_guess(&self, d0: f64, co: f64) -> [f64; 2] {
+            [d0 + co, 0.0]
+        }
+        fn breakpoints(&self) -> Vec<f64> {
+            vec![self.0]
+        }
+    }
+    let case = |at: f64| LoopConfig {
+        plant: Plant::Custom(UserPlant(Arc::new(Step(at)))),
+        t_end: 4.0,
+        d0: Some(0.5), // the upstream flow held at 0.5
+        ..LoopConfig::paper(0.5)
+    };
+    let run = simulate_loop(&case(1.0), &AnyController::Off).unwrap();
+    assert!(
+        run.segments.iter().any(|s| s.t1() == 1.0),
+        "no step ends at the kink"
+    );
+    let y0 = run.sample_at(0.0).unwrap().y;
+    for t in [0.5, 1.5, 2.0, 4.0] {
+        let exact = if t < 1.0 {
+            y0
+        } else {
+            y0 + 0.1 * (1.0 - f64::exp(-(t - 1.0)))
+        };
+        let y = run.sample_at(t).unwrap().y;
+        // DOPRI5 at rtol 1e-9, read off its dense output.
+        assert!((y - exact).abs() < 1e-8, "t = {t}: {y} against {exact}");
+    }
+    // A breakpoint that is not a time is refused, naming the key.
+    match simulate_loop(&case(f64::NAN), &AnyController::Off) {
+        Err(surge::SurgeError::InvalidParameter { name, .. }) => {
+            assert_eq!(name, "plant.breakpoints")
+        }
+        other => panic!("expected a named error, got {other:?}"),
+    }
+}
