@@ -27,11 +27,17 @@ pub(crate) struct LoopSystem<'a, K: ?Sized, const N: usize> {
     pub inv: Inverses,
 }
 
-/// The loop's reciprocals, computed once when its system is built.
+/// What the right-hand side reads of the case on every call, computed once when its system is
+/// built: the reciprocals, a constant reference, whether the paper's lean path applies.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) struct Inverses {
     pub tau_v: f64,
     pub lag: Option<(f64, f64)>,
+    /// The reference, where it is constant.
+    pub r: Option<f64>,
+    /// The paper's plant read directly (no transmitter) on the core path: the lean path's
+    /// part that the case fixes ([`LoopSystem::is_lean`]).
+    pub paper_direct: bool,
 }
 
 impl Inverses {
@@ -42,6 +48,11 @@ impl Inverses {
                 crate::control::Profile::Lag { target, tau } => Some((target, 1.0 / tau)),
                 _ => None,
             },
+            r: match cfg.reference {
+                crate::control::Reference::Constant(r) => Some(r),
+                _ => None,
+            },
+            paper_direct: !cfg.is_industrial() && cfg.plant.is_paper() && cfg.sensor.is_none(),
         }
     }
 }
@@ -125,7 +136,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         ValvePoint {
             d,
             dd,
-            r: cfg.reference.value(t),
+            r: match self.inv.r {
+                Some(r) => r,
+                None => cfg.reference.value(t),
+            },
             x,
             mode,
             co: match mode {
@@ -252,7 +266,7 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
     // Inlined into the steppers: the paper's loop is small; the other paths stay out of line.
     #[inline(always)]
     fn rhs(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
-        if !self.industrial && self.is_lean() {
+        if self.is_lean() {
             self.rhs_paper(t, s, ds)
         } else {
             self.rhs_general(t, s, ds)
@@ -314,8 +328,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// benchmarks' hot path, which needs no signal but the rates.
     #[inline(always)]
     fn is_lean(&self) -> bool {
-        matches!(self.cfg.plant, Plant::Paper)
-            && self.cfg.sensor.is_none()
+        self.inv.paper_direct
             && self.u_held.is_none()
             && self.faults.hold.is_none()
             && !self.faults.failsafe
