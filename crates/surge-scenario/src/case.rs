@@ -201,7 +201,7 @@ impl Scenario {
         if let Some(p) = &stall {
             // The loop runs the 3-state plant; its surge line is its two-state reduction's surge
             // point (phi is the same number in both psi conventions).
-            config.plant = Plant::Custom(surge::sim::UserPlant(std::sync::Arc::new(*p)));
+            config.plant = SharedPlant::new(*p);
             if self.run.surge_line.is_none() {
                 config.surge_line = p.surge_line();
             }
@@ -335,7 +335,7 @@ impl Scenario {
         characteristic: Cubic,
         map: Option<&std::sync::Arc<surge::map::MapCharacteristic>>,
         machine: Option<&surge::machine::Machine>,
-    ) -> Result<(Plant, f64)> {
+    ) -> Result<(SharedPlant, f64)> {
         let speed = match &self.speed {
             Some(p) => {
                 if self.plant.kind != PlantKindKey::Coupled {
@@ -397,8 +397,8 @@ impl Scenario {
             ));
         }
         let plant = match self.plant.kind {
-            PlantKindKey::Paper => Plant::Paper,
-            PlantKindKey::Coupled => Plant::Coupled(CoupledPlant {
+            PlantKindKey::Paper => SharedPlant::paper(),
+            PlantKindKey::Coupled => SharedPlant::from(CoupledPlant {
                 characteristic: match map {
                     Some(mc) => surge::map::SpeedFamily::Map(mc.clone()),
                     None => surge::map::SpeedFamily::Cubic(characteristic),
@@ -541,14 +541,13 @@ impl Scenario {
             || self.shaft.is_some()
             || self.surge_detector.is_some()
             || self.controller.kind == ControllerKey::AntisurgePi;
-        match &config.plant {
-            Plant::Coupled(p) if wanted => Ok(Some(
-                self.antisurge
-                    .clone()
-                    .unwrap_or_default()
-                    .build(src, &p.characteristic, p.b)?,
-            )),
-            Plant::Paper if self.antisurge.is_some() => Err(keyed(
+        match config.plant.coupled() {
+            Some(p) if wanted => Ok(Some(self.antisurge.clone().unwrap_or_default().build(
+                src,
+                &p.characteristic,
+                p.b,
+            )?)),
+            None if config.plant.is_paper() && self.antisurge.is_some() => Err(keyed(
                 src,
                 "antisurge",
                 format!(

@@ -81,10 +81,10 @@ impl Scenario {
             m.m.unwrap_or(1.75),
             m.a.unwrap_or(1.0 / 3.5),
         );
-        let mg = match &config.plant {
+        let mg = match config.plant.coupled() {
             // A map enters through its speed line's least-squares cubic (in Greitzer units), B
             // from the machine.
-            Plant::Coupled(CoupledPlant {
+            Some(CoupledPlant {
                 characteristic: surge::map::SpeedFamily::Map(mc),
                 b,
                 speed0,

@@ -88,20 +88,15 @@ impl CsvColumns {
             lines: case.lines.clone(),
             machine: case.machine,
             rpm: case.design_rpm,
-            network: match &case.config.plant {
-                surge::sim::Plant::Coupled(p) => p.network.as_ref().map(|n| {
-                    (
-                        n.nodes().iter().map(|v| v.name.clone()).collect(),
-                        n.links().iter().map(|l| l.name.clone()).collect(),
-                    )
-                }),
-                _ => None,
-            },
-            plant: match &case.config.plant {
-                surge::sim::Plant::Custom(u) => (0..u.0.extra_states())
-                    .map(|i| u.0.extra_state_name(i))
-                    .collect(),
-                _ => vec![],
+            network: case.config.plant.network().map(|n| {
+                (
+                    n.nodes().iter().map(|v| v.name.clone()).collect(),
+                    n.links().iter().map(|l| l.name.clone()).collect(),
+                )
+            }),
+            plant: match case.config.plant.user() {
+                Some(u) => (2..u.states()).map(|i| u.state_name(i)).collect(),
+                None => vec![],
             },
         }
     }

@@ -1,5 +1,5 @@
 //! Bring your own parts into the loop: a characteristic of your own in the coupled compressor,
-//! a whole plant of your own behind `LoopPlant`, and one with a third state, its rotor speed,
+//! a whole plant of your own behind `Plant`, and one with a third state, its rotor speed,
 //! that trips. Each is checked against the crate's own.
 //!
 //! `cargo run -p surge --example custom_plant`
@@ -9,7 +9,8 @@ use surge::control::{AnyController, Disturbance, Mras};
 use surge::map::SpeedFamily;
 use surge::model::{Characteristic, CompressorTorque, Cubic, Drive, FanLaw, Greitzer, Shaft};
 use surge::sim::{
-    CoupledPlant, LoopBuilder, LoopConfig, LoopPlant, Measurement, Plant, simulate_loop,
+    CoupledPlant, LoopBuilder, LoopConfig, Measurement, Plant, PlantInputs, PlantOutputs,
+    PlantRest, SharedPlant, rest_of_rates, simulate_loop,
 };
 
 /// A parabolic characteristic peaking at `phi = 0.5`: `psi_c = 0.35 + 0.36 (1 − 4 (phi − 0.5)²)`.
@@ -33,16 +34,17 @@ struct MyGreitzer {
     b: f64,
 }
 
-impl LoopPlant for MyGreitzer {
+impl Plant for MyGreitzer {
     // No `rest`: the default solves these rates for zero (surge::sim::rest_of_rates).
-    fn rates(&self, _t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
-        let [phi, psi] = s;
+    fn evaluate(&self, at: &PlantInputs<'_>, s: &[f64], rates: &mut [f64]) -> PlantOutputs {
+        let (phi, psi, d) = (s[0], s[1], at.d());
+        let co = at.recycle(psi);
         let g = d / self.c.psi_c(d).sqrt();
         let phi_t = g * psi.abs().sqrt().copysign(psi);
-        [
-            self.b * (self.c.psi_c(phi) - psi),
-            (phi - phi_t - co) / self.b,
-        ]
+        rates[0] = self.b * (self.c.psi_c(phi) - psi);
+        rates[1] = (phi - phi_t - co) / self.b;
+        // The transmitter reads the duct flow, the first state.
+        PlantOutputs::reading_first(s, rates, co)
     }
 }
 
@@ -53,7 +55,7 @@ fn main() -> surge::Result<()> {
     let sp = surge::analysis::surge_point(&Greitzer::new(family.at(1.0), 0.8, 1.0)?)?;
     for (d, surges) in [(0.45, false), (0.34, true)] {
         let cfg = LoopConfig {
-            plant: Plant::Coupled(CoupledPlant {
+            plant: SharedPlant::from(CoupledPlant {
                 characteristic: family.clone(),
                 measure: Measurement::Duct,
                 ..Default::default()
@@ -76,12 +78,12 @@ fn main() -> surge::Result<()> {
         measure: Measurement::Duct,
         ..Default::default()
     };
-    let mine = Plant::custom(MyGreitzer {
+    let mine = SharedPlant::new(MyGreitzer {
         c: Cubic::default(),
         b: 0.8,
     });
     let mras = Mras::new(1.0)?;
-    let run = |plant: Plant| LoopBuilder::new(plant).controller(mras).build()?.simulate();
+    let run = |plant: SharedPlant| LoopBuilder::new(plant).controller(mras).build()?.simulate();
     let (a, b) = (run(duct.into())?, run(mine)?);
     let diff = (a.last.phi - b.last.phi)
         .abs()
@@ -98,7 +100,13 @@ fn main() -> surge::Result<()> {
     // 3. A plant of your own with a third state, its rotor speed, that trips at t = 5: against
     //    the crate's coupled plant with a shaft.
     let d0 = 0.45;
-    let mine = MyShaftPlant::new(Cubic::default(), 0.8, 50.0, 0.8, 5.0, d0);
+    let mine = MyShaftPlant {
+        c: Cubic::default(),
+        b: 0.8,
+        inertia: 50.0,
+        efficiency: 0.8,
+        trip: 5.0,
+    };
     let shaft = Shaft {
         inertia: 50.0,
         torque: CompressorTorque::Head { efficiency: 0.8 },
@@ -112,7 +120,7 @@ fn main() -> surge::Result<()> {
             recycle_open_delay: None,
         },
     };
-    let run = |plant: Plant| {
+    let run = |plant: SharedPlant| {
         LoopBuilder::new(plant)
             .disturbance(Disturbance::Lag {
                 target: d0,
@@ -129,7 +137,7 @@ fn main() -> surge::Result<()> {
         ..Default::default()
     }
     .into())?;
-    let b = run(Plant::custom(mine))?;
+    let b = run(SharedPlant::new(mine))?;
     let mut worst: f64 = 0.0;
     for k in 0..=60 {
         let t = k as f64;
@@ -152,7 +160,8 @@ fn main() -> surge::Result<()> {
 
 /// Greitzer's compressor with its rotor speed as a third state: `phi' = B (N² psi_c(phi/N) − psi)`,
 /// `psi' = (phi − phi_T − co)/B`, `I N' = T_d − |phi| psi_c(phi; N)/(eta N)`, the drive holding
-/// the rest steady until it trips.
+/// the rest steady until it trips; the process throttle passes the upstream flow `d` at the
+/// compressor's rise there at design speed, `g = d/sqrt(psi_c(d))`.
 #[derive(Debug)]
 struct MyShaftPlant {
     c: Cubic,
@@ -160,67 +169,52 @@ struct MyShaftPlant {
     inertia: f64,
     efficiency: f64,
     trip: f64,
-    /// The throttle's opening and the drive's torque, both set at rest.
-    g: f64,
-    drive: f64,
-    rest: [f64; 2],
 }
 
 impl MyShaftPlant {
-    fn new(c: Cubic, b: f64, inertia: f64, efficiency: f64, trip: f64, d0: f64) -> Self {
-        // At rest phi = g sqrt(psi_c(phi)) + co, co = 0.05 (the valve's minimum), by bisection.
-        let g = d0 / c.psi_c(d0).sqrt();
-        let f = |phi: f64| phi - g * c.psi_c(phi).max(0.0).sqrt() - 0.05;
-        let (mut lo, mut hi) = (d0, 2.0);
-        for _ in 0..200 {
-            let m = 0.5 * (lo + hi);
-            if f(m) > 0.0 { hi = m } else { lo = m }
-        }
-        let phi = 0.5 * (lo + hi);
-        let psi = c.psi_c(phi);
-        MyShaftPlant {
-            c,
-            b,
-            inertia,
-            efficiency,
-            trip,
-            g,
-            drive: phi * psi / efficiency,
-            rest: [phi, psi],
-        }
-    }
     fn psi_c(&self, phi: f64, n: f64) -> f64 {
         n * n * self.c.psi_c(phi / n)
     }
 }
 
-impl LoopPlant for MyShaftPlant {
-    fn rest(&self, _d0: f64, _valve: &surge::control::Valve) -> surge::Result<[f64; 2]> {
-        Ok(self.rest)
+impl Plant for MyShaftPlant {
+    fn states(&self) -> usize {
+        3
     }
-    fn rates(&self, t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
-        let mut r = [0.0; 3];
-        self.rates_all(t, &[s[0], s[1], 1.0], d, co, &mut r);
-        [r[0], r[1]]
+    // The rest is the default one (the first two states solved for zero rates at the guess's
+    // speed, 1), and the drive's torque is the compressor's there: the loop hands it back in
+    // every evaluation (`at.drive_torque()`).
+    fn rest_guess(&self, at: &PlantInputs<'_>, s: &mut [f64]) {
+        s[0] = at.d() + at.valve().recycle_flow(0.0);
+        s[1] = 1.0;
+        s[2] = 1.0;
     }
-    fn extra_states(&self) -> usize {
-        1
+    fn rest(&self, at: &PlantInputs<'_>, s: &mut [f64]) -> surge::Result<PlantRest> {
+        let rest = rest_of_rates(self, at, s)?;
+        Ok(PlantRest {
+            drive_torque: s[0] * self.psi_c(s[0], 1.0) / self.efficiency,
+            ..rest
+        })
     }
-    fn extra_rest(&self, _d0: f64, _rest: [f64; 2], extra: &mut [f64]) -> surge::Result<()> {
-        extra[0] = 1.0;
-        Ok(())
-    }
-    fn rates_all(&self, t: f64, s: &[f64], _d: f64, co: f64, rates: &mut [f64]) {
-        let (phi, psi, n) = (s[0], s[1], s[2]);
+    fn evaluate(&self, at: &PlantInputs<'_>, s: &[f64], rates: &mut [f64]) -> PlantOutputs {
+        let (phi, psi, n, d) = (s[0], s[1], s[2], at.d());
+        let co = at.recycle(psi);
         let psi_c = self.psi_c(phi, n);
-        let phi_t = self.g * psi.max(0.0).sqrt();
-        let drive = if t >= self.trip { 0.0 } else { self.drive };
+        let g = d / self.c.psi_c(d).sqrt();
+        let phi_t = g * psi.max(0.0).sqrt();
+        let drive = if at.t() >= self.trip {
+            0.0
+        } else {
+            at.drive_torque()
+        };
         rates[0] = self.b * (psi_c - psi);
         rates[1] = (phi - phi_t - co) / self.b;
         rates[2] = (drive - phi.abs() * psi_c / (self.efficiency * n)) / self.inertia;
-    }
-    fn speed(&self, s: &[f64]) -> Option<f64> {
-        Some(s[2])
+        // The transmitter reads the duct flow; the loop's `n` is the rotor speed.
+        PlantOutputs {
+            speed: n,
+            ..PlantOutputs::reading_first(s, rates, co)
+        }
     }
     // The drive's torque drops at the trip: a step ends there.
     fn breakpoints(&self) -> Vec<f64> {

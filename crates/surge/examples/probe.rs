@@ -14,7 +14,7 @@ fn main() {
     };
     for d in [0.35, 0.45] {
         let mk = |speed: Option<Disturbance>| LoopConfig {
-            plant: Plant::Coupled(CoupledPlant {
+            plant: SharedPlant::from(CoupledPlant {
                 speed,
                 ..CoupledPlant::default()
             }),

@@ -8,7 +8,7 @@
 //! Data flows one way: [`model`] → [`ode`] (simulate) → [`analysis`] / [`control`] metrics.
 //!
 //! The closed loop ([`sim::simulate_loop`]) is assembled from parts a user may replace with their
-//! own: a [`model::Characteristic`], a plant ([`sim::LoopPlant`]), a flow transmitter
+//! own: a [`model::Characteristic`], a plant ([`sim::Plant`]: the crate's own are plants like any other), a flow transmitter
 //! ([`control::Sensor`]), the valve's actuator ([`control::Actuator`]), a [`control::Controller`]
 //! with as many states as it needs, the disturbance, speed and reference profiles
 //! ([`control::TimeProfile`] in a [`control::Profile::Custom`] or a

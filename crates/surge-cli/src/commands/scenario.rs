@@ -151,10 +151,7 @@ fn network_figures(
     machine: Option<&surge::machine::Machine>,
 ) -> Result<Option<(Figure, Figure)>> {
     use crate::plot::{INK, PURPLE, RED, SKY, SURGE};
-    let surge::sim::Plant::Coupled(p) = &run.config.plant else {
-        return Ok(None);
-    };
-    let Some(net) = &p.network else {
+    let Some(net) = run.config.plant.network() else {
         return Ok(None);
     };
     let colours = [BLUE, GREEN, ORANGE, PURPLE, SKY, RED, GREY, INK, SURGE];
@@ -488,7 +485,10 @@ fn summary_text(
             .unwrap_or_default()
     )?;
     if case.lines.is_some()
-        || matches!(&cfg.plant, surge::sim::Plant::Coupled(p) if p.shaft.is_some() || p.speed.is_some())
+        || cfg
+            .plant
+            .coupled()
+            .is_some_and(|p| p.shaft.is_some() || p.speed.is_some())
     {
         writeln!(s, "rotor speed          final {}", u.speed(run.last.n))?;
     }

@@ -175,7 +175,7 @@ pub(super) fn coupled_runs() -> Result<Vec<CoupledRun>> {
         .par_iter()
         .map(|(label, ctrl, measure)| {
             let cfg = LoopConfig {
-                plant: Plant::Coupled(CoupledPlant {
+                plant: SharedPlant::from(CoupledPlant {
                     measure: *measure,
                     ..CoupledPlant::default()
                 }),
@@ -242,7 +242,7 @@ pub(super) fn speed_ramp_runs() -> Result<Vec<Run>> {
         .par_iter()
         .map(|(label, ctrl)| {
             let cfg = LoopConfig {
-                plant: Plant::Coupled(CoupledPlant {
+                plant: SharedPlant::from(CoupledPlant {
                     speed: Some(ramp.clone()),
                     ..CoupledPlant::default()
                 }),

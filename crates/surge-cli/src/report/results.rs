@@ -546,10 +546,7 @@ fn esd_runs() -> Result<Vec<EsdRun>> {
             let m = case
                 .machine
                 .ok_or_else(|| anyhow::anyhow!("{file}: no machine"))?;
-            let check = match &case.config.plant {
-                surge::sim::Plant::Coupled(p) => p.network.as_ref().and_then(|n| n.link("check")),
-                _ => None,
-            };
+            let check = case.config.plant.network().and_then(|n| n.link("check"));
             let (mut compressor, mut through) = (vec![], vec![]);
             let dt = run.last.t / 1000.0;
             for k in 0..=1000 {
@@ -561,12 +558,12 @@ fn esd_runs() -> Result<Vec<EsdRun>> {
                     through.push((ts, m.phi_to_mass_flow(at.flow[j])));
                 }
             }
-            let trip = match &case.config.plant {
-                surge::sim::Plant::Coupled(p) => {
-                    p.shaft.and_then(|s| s.drive.trip_time).unwrap_or(0.0)
-                }
-                _ => 0.0,
-            };
+            let trip = case
+                .config
+                .plant
+                .shaft()
+                .and_then(|s| s.drive.trip_time)
+                .unwrap_or(0.0);
             Ok(EsdRun {
                 file,
                 opens,
@@ -591,12 +588,12 @@ pub struct LinearCase {
 impl LinearCase {
     fn compute() -> Result<LinearCase> {
         use surge::control::{Pid, Reference, Valve};
-        use surge::sim::{CoupledPlant, LoopClosure, LoopConfig, Plant, linearize_loop};
+        use surge::sim::{CoupledPlant, LoopClosure, LoopConfig, SharedPlant, linearize_loop};
         let machine = surge::machine::Machine::builder(350.0, 4.0, 0.05, 3.0).build()?;
         // At the cubic's peak, where the plant's natural frequency is omega_H exactly.
         let phi = 2.0 * Cubic::default().w;
         let cfg = LoopConfig {
-            plant: Plant::Coupled(CoupledPlant {
+            plant: SharedPlant::from(CoupledPlant {
                 b: machine.b(),
                 ..CoupledPlant::default()
             }),

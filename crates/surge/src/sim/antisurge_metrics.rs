@@ -53,8 +53,8 @@ impl AntiSurgeMetrics {
     ///
     /// ```
     /// use surge::control::{Mras, SurgeLines};
-    /// use surge::sim::{simulate_loop, AntiSurgeMetrics, CoupledPlant, LoopConfig, Plant};
-    /// let cfg = LoopConfig { plant: Plant::Coupled(CoupledPlant::default()), ..LoopConfig::paper(0.35) };
+    /// use surge::sim::{simulate_loop, AntiSurgeMetrics, CoupledPlant, LoopConfig};
+    /// let cfg = LoopConfig { plant: CoupledPlant::default().into(), ..LoopConfig::paper(0.35) };
     /// let k = Mras::new(1.0).unwrap();
     /// let run = simulate_loop(&cfg, &k).unwrap();
     /// let lines = SurgeLines::from_family(&Default::default(), 0.8, 0.1).unwrap();

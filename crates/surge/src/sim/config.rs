@@ -1,7 +1,7 @@
 //! A closed-loop case: the plant, the valve, the profiles, the solver, checked when run.
 
 use super::faults::FaultConfig;
-pub(crate) use super::plant::Plant;
+use super::shared_plant::{PlantKind, SharedPlant};
 use super::surge_detector::SurgeDetector;
 use crate::control::{Disturbance, Reference, UserActuator, UserSensor, Valve, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
@@ -147,7 +147,7 @@ pub struct LoopConfig {
     /// The valve.
     pub valve: Valve,
     /// The plant.
-    pub plant: Plant,
+    pub plant: SharedPlant,
     /// Start preset.
     pub start: StartPreset,
     /// Surge line for the metrics (default: the model's surge point, 0.43498).
@@ -182,7 +182,7 @@ impl Default for LoopConfig {
             },
             d0: None,
             valve: Valve::default(),
-            plant: Plant::Paper,
+            plant: SharedPlant::paper(),
             start: StartPreset::Rest,
             surge_line: paper_surge_line(),
             t_end: 30.0,
@@ -265,7 +265,7 @@ impl LoopConfig {
         require_positive("t_end", self.t_end)?;
         // A trip that would come after the run ends never happens: say so rather than report
         // "stays out of surge".
-        if let Plant::Coupled(p) = &self.plant
+        if let Some(p) = self.plant.coupled()
             && let Some(tt) = p.shaft.as_ref().and_then(|s| s.drive.trip_time)
             && tt >= self.t_end
         {
@@ -303,7 +303,7 @@ impl LoopConfig {
                 "gives more than 1e7 samples",
             ));
         }
-        if let Plant::Coupled(p) = &self.plant {
+        if let Some(p) = self.plant.coupled() {
             require_positive("B", p.b)?;
             require_positive("speed0", p.speed0)?;
             if let Some(sp) = &p.speed {
@@ -368,7 +368,7 @@ impl LoopConfig {
                 });
             }
         }
-        if let (Plant::Paper, Some((key, v))) = (&self.plant, self.valve.industrial_key()) {
+        if let (true, Some((key, v))) = (self.plant.is_paper(), self.valve.industrial_key()) {
             return Err(SurgeError::invalid(
                 key,
                 v,
@@ -392,8 +392,8 @@ impl LoopConfig {
                 ));
             }
         }
-        if let Plant::Custom(u) = &self.plant
-            && u.0.measures_recycle()
+        if let Some(u) = self.plant.user()
+            && u.measures_recycle()
         {
             let offending = match (&self.actuator, self.valve.industrial_key()) {
                 (Some(_), _) => Some(("actuator".to_string(), "given".to_string())),
@@ -410,10 +410,7 @@ impl LoopConfig {
             }
         }
         if self.actuator.is_some() {
-            let duct = match &self.plant {
-                Plant::Custom(_) => true,
-                p => p.measures_state(),
-            };
+            let duct = self.plant.user().is_some() || self.plant.measures_state();
             if !duct {
                 return Err(SurgeError::InvalidData {
                     name: "actuator".into(),
@@ -438,10 +435,16 @@ impl LoopConfig {
     /// Whether the loop runs the industrial plant path (a shaft, a back pressure or an industrial
     /// valve on the coupled plant).
     pub fn is_industrial(&self) -> bool {
-        match &self.plant {
-            Plant::Paper => false,
-            Plant::Custom(_) => true,
-            Plant::Coupled(p) => {
+        self.is_industrial_plant(self.plant.kind())
+    }
+
+    /// [`LoopConfig::is_industrial`] for its plant seen as `plant`.
+    #[inline]
+    pub(crate) fn is_industrial_plant(&self, plant: PlantKind<'_>) -> bool {
+        match plant {
+            PlantKind::Paper => false,
+            PlantKind::Other(_) => true,
+            PlantKind::Coupled(p) => {
                 p.shaft.is_some()
                     || p.network.is_some()
                     || p.back_pressure != 0.0
@@ -469,16 +472,13 @@ impl LoopConfig {
         }
     }
 
-    /// The plant's and the valve's fastest time scale and its name: the valve's lag, and on the
-    /// coupled plant Greitzer's `B` and `1/B` (the plenum's and the duct's times in the Helmholtz
-    /// time unit). A controller's own ([`Controller::time_scale`](crate::control::Controller::time_scale),
+    /// The plant's and the valve's fastest time scale and its name: the valve's lag and the
+    /// plant's ([`Plant::time_scales`](super::Plant::time_scales): on the coupled plant Greitzer's
+    /// `B` and `1/B`, the plenum's and the duct's times in the Helmholtz time unit). A controller's own ([`Controller::time_scale`](crate::control::Controller::time_scale),
     /// the MRAS's reference model) is checked when the loop runs.
     pub fn fastest_time_scale(&self) -> (f64, &'static str) {
         let mut scales = vec![(self.valve.tau, "the valve's time constant")];
-        if let Plant::Coupled(p) = &self.plant {
-            scales.push((p.b, "Greitzer's B"));
-            scales.push((1.0 / p.b, "1/B"));
-        }
+        scales.extend(self.plant.get().time_scales());
         scales
             .into_iter()
             .filter(|(v, _)| v.is_finite() && *v > 0.0)

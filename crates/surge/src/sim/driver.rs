@@ -183,18 +183,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         }
         Ok(st)
     };
-    let mut sys = LoopSystem::<K, N> {
-        cfg,
-        controller,
-        mode: None,
-        d0,
-        u_held: None,
-        faults: FaultState::default(),
-        surges: 0,
-        industrial: cfg.is_industrial(),
-        td0,
-        inv: Inverses::of(cfg),
-    };
+    let mut sys = LoopSystem::<K, N>::new(cfg, controller, d0, td0);
     sys.faults = at_breakpoint(&mut monitors[..own], &sys, 0.0, &s0, &mut faults)?;
     let mut scans = Scans::new(cfg);
     let flags0 =

@@ -42,7 +42,7 @@ pub struct MonitorPoint {
 ///
 /// ```
 /// use surge::control::Pid;
-/// use surge::sim::{FaultCause, FaultMonitor, FaultRecord, FaultState, LoopBuilder, MonitorPoint, Plant};
+/// use surge::sim::{FaultCause, FaultMonitor, FaultRecord, FaultState, LoopBuilder, MonitorPoint, PaperPlant};
 /// /// Opens the recycle valve fully (fail-safe) once the flow falls below a low-flow limit.
 /// #[derive(Debug, Clone)]
 /// struct LowFlowTrip { limit: f64 }
@@ -58,7 +58,7 @@ pub struct MonitorPoint {
 ///     }
 /// }
 /// // No controller: the valve stays shut while the upstream flow falls to 0.35.
-/// let run = LoopBuilder::new(Plant::Paper)
+/// let run = LoopBuilder::new(PaperPlant)
 ///     .monitor(LowFlowTrip { limit: 0.5 })
 ///     .build()
 ///     .unwrap()

@@ -2,10 +2,12 @@
 //! equations at `(t, s)` (the coupled compressor on its industrial path, a plant of your own;
 //! `sim/plants/`), then one path for all of them: the transmitter, the command and the valve.
 
-use super::config::Plant;
 use super::loop_sample::LoopSample;
-use super::plants::{PlantEquations, PlantInputs, PlantPoint};
-use super::system::{Evaluated, LoopSystem, X, controller_states};
+use super::plant::PlantInputs;
+use super::plant::PlantOutputs;
+use super::plants::PLANT_STATES;
+use super::shared_plant::PlantKind;
+use super::system::{Evaluated, Layout, LoopSystem, X, controller_states};
 use crate::control::{Controller, Signals, ValveMode};
 
 impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
@@ -14,13 +16,16 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     #[inline(never)]
     pub(crate) fn evaluate_industrial(&self, t: f64, s: &[f64; N]) -> Evaluated {
         let (at, r) = self.plant_inputs(t, s);
-        let p = match &self.cfg.plant {
-            Plant::Coupled(p) => p.point(&at, s),
-            Plant::Custom(u) => u.point(&at, s),
+        let mut state = [0.0; PLANT_STATES];
+        let k = self.slots.gather(s, &mut state);
+        let mut rates = [0.0; PLANT_STATES];
+        let out = match self.plant {
+            PlantKind::Coupled(c) => c.evaluate_industrial(&at, &state[..k], &mut rates[..k]),
+            PlantKind::Other(u) => u.evaluate(&at, &state[..k], &mut rates[..k]),
             // The industrial path is not taken on the paper's loop (LoopConfig::is_industrial).
-            Plant::Paper => return self.unreachable_paper(t, s),
+            PlantKind::Paper => return self.unreachable_paper(t, s),
         };
-        self.duct_measured(t, s, &at, r, p)
+        self.duct_measured(t, s, &at, r, &out, &rates)
     }
 
     /// What the plant is handed at `(t, s)` (the upstream flow and its rate, the valve's
@@ -52,22 +57,29 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         s: &[f64; N],
         at: &PlantInputs<'_>,
         r: f64,
-        p: PlantPoint,
+        out: &PlantOutputs,
+        rates: &[f64; PLANT_STATES],
     ) -> Evaluated {
         let cfg = self.cfg;
         let valve = &cfg.valve;
         let x = s[X];
-        let [dphi, dpsi, dn, dgov] = p.rates;
+        // The shaft's rates and the further states' (their unused slots are zero).
+        const NS: usize = crate::network::NETWORK_STATES;
+        let (dn, dgov, net): (f64, f64, [f64; NS]) = if self.slots.shaft && Layout::<N>::SHAFT {
+            (rates[2], rates[3], rates[4..4 + NS].try_into().unwrap())
+        } else {
+            (0.0, 0.0, rates[2..2 + NS].try_into().unwrap())
+        };
         let c = controller_states(self.controller, s);
-        let (y_true, ydot_true) = p.measured;
+        let (y_true, ydot_true) = (out.measured.y, out.measured.rate);
         let (y_read, ydot_read, per_read) = match &cfg.sensor {
-            None => (y_true, ydot_true, p.per_recycle),
+            None => (y_true, ydot_true, out.measured.per_recycle),
             Some(sensor) => {
                 let k = sensor.0.slope(t, y_true);
                 (
                     sensor.0.measure(t, y_true),
                     k * ydot_true + sensor.0.time_rate(t, y_true),
-                    k * p.per_recycle,
+                    k * out.measured.per_recycle,
                 )
             }
         };
@@ -94,14 +106,14 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             inv_tau_v: inv_tau,
             limits: (valve.co_min, valve.co_max),
             frozen: self.faults.failsafe,
-            psi: p.psi,
-            n: p.n,
+            psi: out.psi,
+            n: out.speed,
             surges: self.surges,
             scan: cfg.sample_time,
         };
         let (u, denominator) = if self.faults.failsafe {
             (cfg.faults.failsafe_command, 1.0)
-        } else if p.open_valve {
+        } else if out.valve_open {
             (valve.co_max, 1.0)
         } else {
             match self.u_held {
@@ -124,8 +136,8 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             Some(a) => a.0.rate(t, x, u_rate),
         };
         // The true flow's rate, the recycle flow's part included.
-        let ydot_true = if linear && p.per_recycle != 0.0 {
-            ydot_true + p.per_recycle * xdot
+        let ydot_true = if linear && out.measured.per_recycle != 0.0 {
+            ydot_true + out.measured.per_recycle * xdot
         } else {
             ydot_true
         };
@@ -136,26 +148,26 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
                 t,
                 d: at.d.0,
                 x,
-                co: p.co,
+                co: out.co,
                 y: y_true,
                 u,
                 k1: k[0],
                 k2: k[1],
                 k3: k[2],
-                phi: p.phi,
-                psi: p.psi,
+                phi: out.phi,
+                psi: out.psi,
                 r,
-                n: p.n,
+                n: out.speed,
             },
             ydot: ydot_true,
             denominator,
-            dphi,
-            dpsi,
+            dphi: rates[0],
+            dpsi: rates[1],
             signals,
             xdot,
             dn,
             dgov,
-            net: p.net,
+            net,
         }
     }
 

@@ -3,9 +3,12 @@
 
 use super::config::*;
 use super::layout::*;
-use super::plants::{PlantEquations, PlantRest};
+use super::plant::{Plant, PlantInputs};
+use super::plants::{PLANT_STATES, PaperPlant, plant_start};
+use super::shared_plant::PlantKind;
+use super::system::plant_slots;
 use crate::control::{Controller, LoopStart};
-use crate::error::Result;
+use crate::error::{Result, SurgeError};
 
 /// The initial loop state for a preset, and the steady drive torque (0 without a shaft).
 pub(crate) fn initial_state<K: Controller, const N: usize>(
@@ -17,14 +20,33 @@ pub(crate) fn initial_state<K: Controller, const N: usize>(
     let zero = cfg.start == StartPreset::Zero;
     let r0 = cfg.reference.value(0.0);
     s[X] = 0.0;
-    let co0 = cfg.valve.recycle_flow(0.0);
-    let rest = match &cfg.plant {
-        Plant::Paper => PlantRest {
-            y: d0 + co0,
-            drive_torque: 0.0,
-        },
-        Plant::Custom(u) => u.rest(cfg, d0, zero, &mut s)?,
-        Plant::Coupled(p) => p.rest(cfg, d0, zero, &mut s)?,
+    let at = PlantInputs::at_rest(cfg, d0);
+    let kind = cfg.plant.kind();
+    let slots = plant_slots(kind);
+    let start = |p: &dyn Plant, st: &mut [f64]| {
+        if zero {
+            p.zero_start(&at, st)
+        } else {
+            p.rest(&at, st)
+        }
+    };
+    let rest = match kind {
+        PlantKind::Paper => start(&PaperPlant, &mut [])?,
+        PlantKind::Coupled(p) => plant_start(slots, &mut s, |st| start(p, st))?,
+        PlantKind::Other(u) => {
+            let k = u.states();
+            if k > PLANT_STATES - 2 {
+                return Err(SurgeError::invalid(
+                    "plant.states",
+                    k as f64,
+                    format!(
+                        "a plant of your own may carry at most {} states",
+                        PLANT_STATES - 2
+                    ),
+                ));
+            }
+            plant_start(slots, &mut s, |st| start(u, st))?
+        }
     };
     let (y0, td0) = (rest.y, rest.drive_torque);
     let start = LoopStart {

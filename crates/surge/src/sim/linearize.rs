@@ -486,16 +486,9 @@ fn linearize_at<K: Controller, const N: usize>(
             }
         }
         let sys = LoopSystem::<K, N> {
-            cfg: &cfg,
-            controller,
             mode: Some(ValveMode::Linear),
-            d0: p.d,
             u_held: (closure == LoopClosure::Open).then_some(p.u),
-            faults: FaultState::default(),
-            surges: 0,
-            industrial: cfg.is_industrial(),
-            td0: p.torque,
-            inv: Inverses::of(&cfg),
+            ..LoopSystem::new(&cfg, controller, p.d, p.torque)
         };
         let mut ds = [0.0; N];
         use crate::ode::OdeSystem;

@@ -1,8 +1,9 @@
 //! A closed loop put together from its parts and checked once: plant, valve, transmitter,
 //! actuator, profiles, detector, faults, solver and controller.
 
-use super::config::{LoopConfig, Plant, Solver, StartPreset};
+use super::config::{LoopConfig, Solver, StartPreset};
 use super::faults::FaultConfig;
+use super::shared_plant::SharedPlant;
 use super::surge_detector::SurgeDetector;
 use super::trajectory::{LoopFinal, LoopResponse};
 use crate::control::{
@@ -20,9 +21,9 @@ use std::sync::Arc;
 /// ```
 /// use surge::control::{Disturbance, Mras};
 /// use surge::model::MooreGreitzer3;
-/// use surge::sim::{LoopBuilder, Measurement, MooreGreitzer3Plant, Plant};
+/// use surge::sim::{LoopBuilder, Measurement, MooreGreitzer3Plant, PaperPlant};
 /// let plant = MooreGreitzer3Plant::new(MooreGreitzer3::xiao(0.5, 0.6).unwrap(), Measurement::Outflow, 0.01);
-/// let run = LoopBuilder::new(Plant::custom(plant))
+/// let run = LoopBuilder::new(plant)
 ///     .disturbance(Disturbance::Lag { target: 0.35, tau: 1.0 })
 ///     .t_end(200.0)
 ///     .controller(Mras::new(5.0).unwrap())
@@ -32,7 +33,7 @@ use std::sync::Arc;
 ///     .unwrap();
 /// assert!((run.last.y - 0.55).abs() < 1e-4);
 /// // A bad part is named when the loop is built, not when it runs.
-/// let err = LoopBuilder::new(Plant::Paper).t_end(-1.0).build().unwrap_err();
+/// let err = LoopBuilder::new(PaperPlant).t_end(-1.0).build().unwrap_err();
 /// assert!(err.to_string().contains("t_end"));
 /// ```
 #[derive(Debug, Clone)]
@@ -46,10 +47,10 @@ impl LoopBuilder<AnyController> {
     /// minimum) until [`LoopBuilder::controller`] says otherwise.
     ///
     /// ```
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper);
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant);
     /// assert_eq!(b.config().t_end, 30.0);
     /// ```
-    pub fn new(plant: impl Into<Plant>) -> Self {
+    pub fn new(plant: impl Into<SharedPlant>) -> Self {
         LoopBuilder {
             config: LoopConfig {
                 plant: plant.into(),
@@ -64,7 +65,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// The case so far.
     ///
     /// ```
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).t_end(5.0);
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).t_end(5.0);
     /// assert_eq!(b.config().t_end, 5.0);
     /// ```
     pub fn config(&self) -> &LoopConfig {
@@ -75,7 +76,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     ///
     /// ```
     /// use surge::control::{Controller, Pid};
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).controller(Pid::paper_pd());
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).controller(Pid::paper_pd());
     /// assert_eq!(b.build().unwrap().controller().name(), "pd");
     /// ```
     pub fn controller<C: Controller + Clone + 'static>(self, controller: C) -> LoopBuilder<C> {
@@ -89,7 +90,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     ///
     /// ```
     /// use surge::control::Reference;
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).reference(Reference::Constant(0.6));
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).reference(Reference::Constant(0.6));
     /// assert_eq!(b.config().reference.value(0.0), 0.6);
     /// ```
     pub fn reference(mut self, reference: Reference) -> Self {
@@ -101,7 +102,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     ///
     /// ```
     /// use surge::control::Disturbance;
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant)
     ///     .disturbance(Disturbance::Lag { target: 0.4, tau: 2.0 });
     /// assert_eq!(b.config().disturbance, Disturbance::Lag { target: 0.4, tau: 2.0 });
     /// ```
@@ -114,7 +115,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     ///
     /// ```
     /// let v = surge::control::Valve { tau: 0.2, ..Default::default() };
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).valve(v);
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).valve(v);
     /// assert_eq!(b.config().valve.tau, 0.2);
     /// ```
     pub fn valve(mut self, valve: Valve) -> Self {
@@ -126,7 +127,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     ///
     /// ```
     /// use surge::control::Transmitter;
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant)
     ///     .sensor(Transmitter::new(1.02, 0.0).unwrap());
     /// assert!(b.config().sensor.is_some());
     /// ```
@@ -145,7 +146,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     ///     fn rate(&self, _t: f64, x: f64, u: f64) -> f64 { (u - x) / 0.1 }
     ///     fn flow(&self, x: f64, _psi: f64) -> f64 { x }
     /// }
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).actuator(Lag);
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).actuator(Lag);
     /// // The paper's plant measures d + co, not a state: refused when built.
     /// assert!(b.build().unwrap_err().to_string().contains("actuator"));
     /// ```
@@ -157,7 +158,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// A surge detector and counter.
     ///
     /// ```
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant)
     ///     .detector(surge::sim::SurgeDetector::default());
     /// assert!(b.config().detector.is_some());
     /// ```
@@ -170,13 +171,13 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// ([`FaultMonitor`](super::FaultMonitor)).
     ///
     /// ```
-    /// use surge::sim::{FaultMonitor, LoopBuilder, Plant};
+    /// use surge::sim::{FaultMonitor, LoopBuilder, PaperPlant};
     /// #[derive(Debug, Clone)]
     /// struct Watch;
     /// impl FaultMonitor for Watch {
     ///     fn fresh(&self) -> Box<dyn FaultMonitor> { Box::new(Watch) }
     /// }
-    /// let b = LoopBuilder::new(Plant::Paper).monitor(Watch).monitor(Watch);
+    /// let b = LoopBuilder::new(PaperPlant).monitor(Watch).monitor(Watch);
     /// assert_eq!(b.config().monitors.len(), 2);
     /// ```
     pub fn monitor(mut self, monitor: impl super::FaultMonitor + 'static) -> Self {
@@ -190,7 +191,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     ///
     /// ```
     /// let f = surge::sim::FaultConfig { valve_stuck_at: Some(3.0), ..Default::default() };
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).faults(f);
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).faults(f);
     /// assert_eq!(b.config().faults.valve_stuck_at, Some(3.0));
     /// ```
     pub fn faults(mut self, faults: FaultConfig) -> Self {
@@ -201,8 +202,8 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// The integrator.
     ///
     /// ```
-    /// use surge::sim::{LoopBuilder, Plant, Solver};
-    /// let b = LoopBuilder::new(Plant::Paper).solver(Solver::Rk4 { h: 0.01 });
+    /// use surge::sim::{LoopBuilder, PaperPlant, Solver};
+    /// let b = LoopBuilder::new(PaperPlant).solver(Solver::Rk4 { h: 0.01 });
     /// assert_eq!(b.config().solver, Solver::Rk4 { h: 0.01 });
     /// ```
     pub fn solver(mut self, solver: Solver) -> Self {
@@ -213,7 +214,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// The end time.
     ///
     /// ```
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).t_end(12.0);
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).t_end(12.0);
     /// assert_eq!(b.config().t_end, 12.0);
     /// ```
     pub fn t_end(mut self, t_end: f64) -> Self {
@@ -224,7 +225,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// The controller's scan time (a zero-order hold on `u`; 0: continuous).
     ///
     /// ```
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).sample_time(0.05);
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).sample_time(0.05);
     /// assert_eq!(b.config().sample_time, 0.05);
     /// ```
     pub fn sample_time(mut self, sample_time: f64) -> Self {
@@ -235,8 +236,8 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// The start preset.
     ///
     /// ```
-    /// use surge::sim::{LoopBuilder, Plant, StartPreset};
-    /// let b = LoopBuilder::new(Plant::Paper).start(StartPreset::Zero);
+    /// use surge::sim::{LoopBuilder, PaperPlant, StartPreset};
+    /// let b = LoopBuilder::new(PaperPlant).start(StartPreset::Zero);
     /// assert_eq!(b.config().start, StartPreset::Zero);
     /// ```
     pub fn start(mut self, start: StartPreset) -> Self {
@@ -247,7 +248,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// The surge line the metrics measure against.
     ///
     /// ```
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).surge_line(0.45);
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).surge_line(0.45);
     /// assert_eq!(b.config().surge_line, 0.45);
     /// ```
     pub fn surge_line(mut self, surge_line: f64) -> Self {
@@ -258,7 +259,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     /// Any other field of the case, set on the case itself.
     ///
     /// ```
-    /// let b = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).with(|c| c.d0 = Some(0.5));
+    /// let b = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).with(|c| c.d0 = Some(0.5));
     /// assert_eq!(b.config().d0, Some(0.5));
     /// ```
     pub fn with(mut self, set: impl FnOnce(&mut LoopConfig)) -> Self {
@@ -271,7 +272,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
     ///
     /// ```
     /// use surge::control::Mras;
-    /// let lp = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    /// let lp = surge::sim::LoopBuilder::new(surge::sim::PaperPlant)
     ///     .controller(Mras::new(1.0).unwrap())
     ///     .build()
     ///     .unwrap();
@@ -296,7 +297,7 @@ impl<K: Controller + Clone + 'static> LoopBuilder<K> {
 ///
 /// ```
 /// use surge::control::Pid;
-/// let lp = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+/// let lp = surge::sim::LoopBuilder::new(surge::sim::PaperPlant)
 ///     .controller(Pid::paper_pd())
 ///     .build()
 ///     .unwrap();
@@ -313,8 +314,8 @@ impl<K: Controller + Clone + 'static> ClosedLoop<K> {
     /// The case.
     ///
     /// ```
-    /// let lp = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).build().unwrap();
-    /// assert_eq!(lp.config().plant, surge::sim::Plant::Paper);
+    /// let lp = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).build().unwrap();
+    /// assert!(lp.config().plant.is_paper());
     /// ```
     pub fn config(&self) -> &LoopConfig {
         &self.config
@@ -324,7 +325,7 @@ impl<K: Controller + Clone + 'static> ClosedLoop<K> {
     ///
     /// ```
     /// use surge::control::Controller;
-    /// let lp = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).build().unwrap();
+    /// let lp = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).build().unwrap();
     /// assert_eq!(lp.controller().name(), "none");
     /// ```
     pub fn controller(&self) -> &K {
@@ -335,7 +336,7 @@ impl<K: Controller + Clone + 'static> ClosedLoop<K> {
     ///
     /// ```
     /// use surge::control::Mras;
-    /// let run = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    /// let run = surge::sim::LoopBuilder::new(surge::sim::PaperPlant)
     ///     .controller(Mras::new(1.0).unwrap())
     ///     .build()
     ///     .unwrap()
@@ -350,7 +351,7 @@ impl<K: Controller + Clone + 'static> ClosedLoop<K> {
     /// Run it to its end only ([`simulate_loop_final`](super::simulate_loop_final)).
     ///
     /// ```
-    /// let lp = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).build().unwrap();
+    /// let lp = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).build().unwrap();
     /// let end = lp.simulate_final().unwrap();
     /// assert_eq!(end.sample.co, surge::control::Valve::default().co_min);
     /// ```

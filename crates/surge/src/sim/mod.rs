@@ -21,6 +21,7 @@ mod monitors;
 mod plant;
 mod plants;
 mod scans;
+mod shared_plant;
 mod simulate;
 mod stall_loop;
 mod step_observer;
@@ -29,7 +30,6 @@ mod surge_detector;
 mod system;
 mod trajectory;
 mod trip_study;
-mod user_plant;
 
 pub use antisurge_metrics::{AntiSurgeMetrics, AntiSurgeSampler, PathPoint};
 pub use config::{
@@ -44,8 +44,9 @@ pub use linearize::{
 };
 pub use loop_builder::{ClosedLoop, LoopBuilder};
 pub use loop_metrics::{LoopMetrics, SurgeEvent, SurgeEventKind};
-pub use plant::Plant;
-pub use plants::{MooreGreitzer3Plant, check_valve_flow};
+pub use plant::{AsAny, Measured, Plant, PlantInputs, PlantOutputs, PlantRest, rest_of_rates};
+pub use plants::{MooreGreitzer3Plant, PaperPlant, check_valve_flow};
+pub use shared_plant::SharedPlant;
 pub use simulate::{
     STREAM_AFTER, SampleObserver, simulate_loop, simulate_loop_final, simulate_loop_measured,
     simulate_loop_observed, simulate_loop_streamed,
@@ -59,4 +60,3 @@ pub use trajectory::{LoopFinal, LoopResponse, LoopSample, LoopSegment, SwitchEve
 pub use trip_study::{
     TripBracket, TripCriterion, TripOutcome, TripStudy, TripStudyOptions, trip_study,
 };
-pub use user_plant::{LoopPlant, Measured, UserPlant, rest_of_rates};

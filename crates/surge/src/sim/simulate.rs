@@ -36,7 +36,8 @@ fn kept_response<K: Controller + Clone + 'static>(
     segments: Vec<LoopSegment>,
 ) -> Result<LoopResponse> {
     let td0 = raw.td0;
-    let mode_at = |ls: &LoopSegment, t: f64| sample_at(cfg, controller, ls, t, td0);
+    let systems = StoredSystems::new(cfg, controller);
+    let mode_at = |ls: &LoopSegment, t: f64| sample_at(&systems, ls, t, td0);
     let last_seg = segments.last().ok_or(SurgeError::InvalidData {
         name: "run".into(),
         reason: "no steps taken".into(),
@@ -67,9 +68,10 @@ pub fn simulate_loop_observed<K: Controller + Clone + 'static>(
     observers: &mut [&mut dyn super::StepObserver],
 ) -> Result<LoopResponse> {
     let mut segments: Vec<LoopSegment> = Vec::new();
+    let systems = StoredSystems::new(cfg, controller);
     let mut sink = |ls: &LoopSegment, td0: f64| -> Result<()> {
         check_stored(segments.len() + 1, ls.seg.t1)?;
-        let end = sample_at(cfg, controller, ls, ls.seg.t1, td0);
+        let end = sample_at(&systems, ls, ls.seg.t1, td0);
         for o in observers.iter_mut() {
             o.step(ls, &end)?;
         }
@@ -183,7 +185,8 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
     for o in observers.iter() {
         crate::error::require_positive("dt", o.dt())?;
     }
-    let eval = |ls: &LoopSegment, t: f64, td0: f64| sample_at(cfg, controller, ls, t, td0);
+    let systems = StoredSystems::new(cfg, controller);
+    let eval = |ls: &LoopSegment, t: f64, td0: f64| sample_at(&systems, ls, t, td0);
     let mut first = super::metrics::FirstPass::new(cfg);
     let mut recent = super::metrics::Recent::default();
     let mut td_a = 0.0;
@@ -233,15 +236,12 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
 
 /// The signals of a stored (or sunk) step at `t` within it.
 fn sample_at<K: Controller>(
-    cfg: &LoopConfig,
-    controller: &K,
+    systems: &StoredSystems<'_, K>,
     ls: &LoopSegment,
     t: f64,
     td0: f64,
 ) -> LoopSample {
-    stored_system(cfg, controller, ls, td0)
-        .evaluate(t, &ls.seg.eval(t))
-        .sample
+    systems.at(ls, td0).evaluate(t, &ls.seg.eval(t)).sample
 }
 
 /// A sampling grid `0, dt, 2 dt, …` up to `t_end`, walked step by step as a run goes.
@@ -306,7 +306,8 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
     sample: &mut dyn FnMut(&LoopSample, Option<&crate::network::NetworkPoint>),
 ) -> Result<SampledRun> {
     crate::error::require_positive("dt", dt)?;
-    let eval = |ls: &LoopSegment, t: f64, td0: f64| sample_at(cfg, controller, ls, t, td0);
+    let systems = StoredSystems::new(cfg, controller);
+    let eval = |ls: &LoopSegment, t: f64, td0: f64| sample_at(&systems, ls, t, td0);
     let mut first = super::metrics::FirstPass::new(cfg);
     let mut recent = super::metrics::Recent::default();
     let mut grid = Grid::new(dt, cfg.t_end);

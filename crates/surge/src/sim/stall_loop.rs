@@ -86,9 +86,7 @@ impl StallLoop {
                 tau: self.tau_d,
             },
             valve: self.valve,
-            plant: super::Plant::Custom(super::UserPlant(std::sync::Arc::new(
-                super::MooreGreitzer3Plant::new(self.model, self.measure, self.j0),
-            ))),
+            plant: super::MooreGreitzer3Plant::new(self.model, self.measure, self.j0).into(),
             t_end: self.t_end,
             surge_line: super::MooreGreitzer3Plant::new(self.model, self.measure, self.j0)
                 .surge_line(),
@@ -105,13 +103,13 @@ impl StallLoop {
 /// and reaches left of the surge line there (as a sustained surge cycle of the one surge verdict
 /// does), hunting where it swings right of the line, stall where the mean amplitude exceeds 1e-3.
 pub fn stall_loop_result(run: &super::LoopResponse) -> Result<StallLoopResult> {
-    let super::Plant::Custom(u) = &run.config.plant else {
+    let Some(u) = run.config.plant.user() else {
         return Err(SurgeError::InvalidData {
             name: "plant".into(),
             reason: "the stall loop's verdict needs the 3-state plant".into(),
         });
     };
-    if u.0.extra_states() < 1 {
+    if u.states() < 3 {
         return Err(SurgeError::InvalidData {
             name: "plant".into(),
             reason: "the stall loop's verdict needs a plant with a stall amplitude J".into(),

@@ -5,7 +5,9 @@ use super::config::*;
 pub(crate) use super::initial_state::initial_state;
 pub(crate) use super::layout::*;
 use super::loop_sample::LoopSample;
-use super::plants::{PlantEquations, PlantSlots};
+use super::plant::Plant;
+use super::plants::PlantSlots;
+use super::shared_plant::PlantKind;
 use crate::control::{Controller, Signals, ValveMode};
 use crate::ode::OdeSystem;
 
@@ -25,6 +27,41 @@ pub(crate) struct LoopSystem<'a, K: ?Sized, const N: usize> {
     pub td0: f64,
     /// `1/tau_v`, and the lag disturbance's `(target, 1/tau)` (computed once per run).
     pub inv: Inverses,
+    /// The plant, recognised once, and where its states sit.
+    pub plant: PlantKind<'a>,
+    pub slots: PlantSlots,
+}
+
+impl<'a, K: ?Sized, const N: usize> LoopSystem<'a, K, N> {
+    /// The loop's right-hand side for `cfg` with `controller` from the upstream flow `d0` (and
+    /// the drive's torque at rest `td0`), in the state-determined valve mode, without faults.
+    pub(crate) fn new(cfg: &'a LoopConfig, controller: &'a K, d0: f64, td0: f64) -> Self {
+        let plant = cfg.plant.kind();
+        let industrial = cfg.is_industrial_plant(plant);
+        LoopSystem {
+            cfg,
+            controller,
+            mode: None,
+            d0,
+            u_held: None,
+            faults: FaultState::default(),
+            surges: 0,
+            industrial,
+            td0,
+            inv: Inverses::of(cfg, industrial),
+            plant,
+            slots: plant_slots(plant),
+        }
+    }
+}
+
+/// Where a plant's states sit in the loop's state.
+pub(crate) fn plant_slots(plant: PlantKind<'_>) -> PlantSlots {
+    match plant {
+        PlantKind::Paper => PlantSlots::default(),
+        PlantKind::Coupled(p) => PlantSlots::of(p.states(), p.shaft.is_some()),
+        PlantKind::Other(u) => PlantSlots::of(u.states(), false),
+    }
 }
 
 /// What the right-hand side reads of the case on every call, computed once when its system is
@@ -41,7 +78,7 @@ pub(crate) struct Inverses {
 }
 
 impl Inverses {
-    pub fn of(cfg: &LoopConfig) -> Self {
+    pub fn of(cfg: &LoopConfig, industrial: bool) -> Self {
         Inverses {
             tau_v: 1.0 / cfg.valve.tau,
             lag: match cfg.disturbance {
@@ -52,7 +89,7 @@ impl Inverses {
                 crate::control::Reference::Constant(r) => Some(r),
                 _ => None,
             },
-            paper_direct: !cfg.is_industrial() && cfg.plant.is_paper() && cfg.sensor.is_none(),
+            paper_direct: !industrial && cfg.plant.is_paper() && cfg.sensor.is_none(),
         }
     }
 }
@@ -191,12 +228,13 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             ..
         } = vp;
         // y' = p + q u
-        let (y, p, q, phi, psi, dphi, dpsi, n) = match &cfg.plant {
-            Plant::Paper | Plant::Custom(_) => (d + co, dd + x_term, q, d + co, 0.0, 0.0, 0.0, 1.0),
-            Plant::Coupled(plant) => {
-                let c = plant.core_point(t, s, (d, dd), co, x_term, q);
+        let (y, p, q, phi, psi, dphi, dpsi, n) = match self.plant {
+            PlantKind::Coupled(plant) => {
+                let at = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
+                let c = plant.core_point(t, at, (d, dd), co, x_term, q);
                 (c.y, c.p, c.q, c.phi, c.psi, c.dphi, c.dpsi, c.n)
             }
+            _ => (d + co, dd + x_term, q, d + co, 0.0, 0.0, 0.0, 1.0),
         };
         let c = controller_states(self.controller, s);
         // What the controller sees: the transmitter's reading of y (its y' through the reading's
@@ -285,11 +323,8 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
         if (k..C0 + Layout::<N>::SLOTS).contains(&i) {
             return true;
         }
-        let (PlantSlots { shaft, own }, paper) = match &self.cfg.plant {
-            Plant::Coupled(p) => (p.slots(), false),
-            Plant::Custom(u) => (u.slots(), false),
-            Plant::Paper => (PlantSlots::default(), true),
-        };
+        let PlantSlots { shaft, own } = self.slots;
+        let paper = matches!(self.plant, PlantKind::Paper);
         if paper && (i == Layout::<N>::PHI || i == Layout::<N>::PSI) {
             return true;
         }

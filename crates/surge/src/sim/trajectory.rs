@@ -144,16 +144,49 @@ pub(crate) fn stored_system<'a, K: Controller + ?Sized>(
     td0: f64,
 ) -> LoopSystem<'a, K, LOOP_STATES> {
     LoopSystem {
-        cfg,
-        controller,
         mode: ls.mode,
-        d0: cfg.d0(),
         u_held: ls.u_held,
         faults: ls.faults,
         surges: ls.surges,
-        industrial: cfg.is_industrial(),
-        td0,
-        inv: Inverses::of(cfg),
+        ..LoopSystem::new(cfg, controller, cfg.d0(), td0)
+    }
+}
+
+/// The systems stored segments ran under, for reading many signals off them: the case's part
+/// ([`LoopSystem::new`]) built once, each segment's discrete state laid over it.
+pub(crate) struct StoredSystems<'a, K: ?Sized> {
+    cfg: &'a LoopConfig,
+    controller: &'a K,
+    base: std::cell::Cell<Option<LoopSystem<'a, K, LOOP_STATES>>>,
+}
+
+impl<'a, K: Controller + ?Sized> StoredSystems<'a, K> {
+    pub fn new(cfg: &'a LoopConfig, controller: &'a K) -> Self {
+        StoredSystems {
+            cfg,
+            controller,
+            base: std::cell::Cell::new(None),
+        }
+    }
+
+    /// The system `ls` ran under, with the drive's torque at rest `td0`.
+    #[inline]
+    pub fn at(&self, ls: &LoopSegment, td0: f64) -> LoopSystem<'a, K, LOOP_STATES> {
+        let base = match self.base.get() {
+            Some(b) if b.td0.to_bits() == td0.to_bits() => b,
+            _ => {
+                let b = LoopSystem::new(self.cfg, self.controller, self.cfg.d0(), td0);
+                self.base.set(Some(b));
+                b
+            }
+        };
+        LoopSystem {
+            mode: ls.mode,
+            u_held: ls.u_held,
+            faults: ls.faults,
+            surges: ls.surges,
+            ..base
+        }
     }
 }
 
@@ -171,7 +204,10 @@ pub(crate) fn network_point_at<K: Controller + ?Sized>(
     let sys = stored_system(cfg, controller, ls, td0);
     let s = ls.seg.eval(t);
     let (at, _) = sys.plant_inputs(t, &s);
-    Some(plant.network_point(net, &at, &s, plant.speeds(t, &s)))
+    let mut c = [0.0; crate::sim::plants::PLANT_STATES];
+    let k = sys.slots.gather(&s, &mut c);
+    let state = &c[..k];
+    Some(plant.network_point(net, &at, state, plant.speeds(t, state)))
 }
 
 /// A user plant's extra states in a stored (wide) loop state.
@@ -201,7 +237,7 @@ pub struct LoopFinal {
     /// The controller's final states, in its order ([`Controller::state_names`]).
     pub controller_states: Vec<f64>,
     /// A plant of your own's final extra states, by name
-    /// ([`LoopPlant::extra_state_name`](super::LoopPlant::extra_state_name)); empty for the
+    /// ([`Plant::state_name`](super::Plant::state_name)); empty for the
     /// crate's paper and coupled plants.
     pub plant_states: Vec<(String, f64)>,
     /// Counters.
@@ -236,10 +272,10 @@ fn named_plant_states(cfg: &LoopConfig, y: &[f64; LOOP_STATES]) -> Vec<(String, 
     let Some(u) = cfg.plant.user() else {
         return vec![];
     };
-    user_extra_states(y, u.extra_states())
+    user_extra_states(y, u.states().saturating_sub(2))
         .iter()
         .enumerate()
-        .map(|(i, v)| (u.extra_state_name(i), *v))
+        .map(|(i, v)| (u.state_name(i + 2), *v))
         .collect()
 }
 
@@ -277,13 +313,14 @@ impl LoopResponse {
         let n = (t_end / dt + 1e-9).floor() as usize;
         let mut k = 0;
         let mut last_t = f64::NEG_INFINITY;
+        let systems = StoredSystems::new(cfg, controller);
         for i in 0..=n {
             let t = (i as f64 * dt).min(t_end);
             while k + 1 < self.segments.len() && self.segments[k].seg.t1 < t {
                 k += 1;
             }
             let ls = &self.segments[k];
-            let sys = stored_system(cfg, controller, ls, self.drive_torque0);
+            let sys = systems.at(ls, self.drive_torque0);
             f(&sys.evaluate(t, &ls.seg.eval(t)).sample)?;
             last_t = t;
         }
@@ -335,13 +372,13 @@ impl LoopResponse {
     /// plant's own states (the 3-state model's `J`), for [`LoopResponse::signal`].
     ///
     /// ```
-    /// let run = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper).t_end(1.0).build().unwrap().simulate().unwrap();
+    /// let run = surge::sim::LoopBuilder::new(surge::sim::PaperPlant).t_end(1.0).build().unwrap().simulate().unwrap();
     /// assert!(run.signal_names().iter().any(|n| n == "phi"));
     /// ```
     pub fn signal_names(&self) -> Vec<String> {
         let mut names: Vec<String> = LoopSample::NAMES.iter().map(|s| s.to_string()).collect();
         if let Some(u) = self.config.plant.user() {
-            names.extend((0..u.extra_states()).map(|i| u.extra_state_name(i)));
+            names.extend((2..u.states()).map(|i| u.state_name(i)));
         }
         names.extend(
             self.controller
@@ -356,7 +393,7 @@ impl LoopResponse {
     ///
     /// ```
     /// use surge::control::Mras;
-    /// let run = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    /// let run = surge::sim::LoopBuilder::new(surge::sim::PaperPlant)
     ///     .controller(Mras::new(1.0).unwrap())
     ///     .build().unwrap().simulate().unwrap();
     /// let c = run.controller_states_at(30.0).unwrap();
@@ -383,7 +420,7 @@ impl LoopResponse {
     ///
     /// ```
     /// use surge::control::Mras;
-    /// let run = surge::sim::LoopBuilder::new(surge::sim::Plant::Paper)
+    /// let run = surge::sim::LoopBuilder::new(surge::sim::PaperPlant)
     ///     .controller(Mras::new(1.0).unwrap())
     ///     .build().unwrap().simulate().unwrap();
     /// let y = run.signal("y", 0.5).unwrap();
@@ -392,11 +429,11 @@ impl LoopResponse {
     /// assert!(run.signal("speed", 0.5).unwrap_err().to_string().contains("phi"));
     /// ```
     pub fn signal(&self, name: &str, dt: f64) -> Result<Vec<f64>> {
-        let extra = self
-            .config
-            .plant
-            .user()
-            .and_then(|u| (0..u.extra_states()).find(|&i| u.extra_state_name(i) == name));
+        let extra = self.config.plant.user().and_then(|u| {
+            (2..u.states())
+                .find(|&i| u.state_name(i) == name)
+                .map(|i| i - 2)
+        });
         if LoopSample::NAMES.contains(&name) {
             let mut out = Vec::new();
             self.for_each_sample(dt, |s| {
@@ -429,7 +466,7 @@ impl LoopResponse {
         Ok(out)
     }
 
-    /// A plant of your own's extra states at time `t`, by name ([`LoopPlant::extra_state_name`](super::LoopPlant::extra_state_name));
+    /// A plant of your own's extra states at time `t`, by name ([`Plant::state_name`](super::Plant::state_name));
     /// empty for the crate's paper and coupled plants.
     pub fn plant_states_at(&self, t: f64) -> Result<Vec<(String, f64)>> {
         if self.config.plant.user().is_none() {

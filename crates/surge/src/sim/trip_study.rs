@@ -398,13 +398,13 @@ fn bisect<K: Controller + Clone + 'static>(
 /// ```
 /// use surge::control::{AnyController, SurgeLines, Valve};
 /// use surge::model::{CompressorTorque, Drive, Shaft};
-/// use surge::sim::{trip_study, CoupledPlant, LoopConfig, Measurement, Plant, TripStudyOptions};
+/// use surge::sim::{trip_study, CoupledPlant, LoopConfig, Measurement, SharedPlant, TripStudyOptions};
 /// use surge::control::Disturbance;
 /// let shaft = Shaft { inertia: 50.0, torque: CompressorTorque::Head { efficiency: 0.8 },
 ///     load: 0.0, windage: 0.0, drive: Drive { torque: None, governor: None,
 ///     trip_time: Some(5.0), trip_decay: 0.0, recycle_open_delay: Some(0.0) } };
 /// let cfg = LoopConfig {
-///     plant: Plant::Coupled(CoupledPlant { measure: Measurement::Duct, back_pressure: 0.5,
+///     plant: SharedPlant::from(CoupledPlant { measure: Measurement::Duct, back_pressure: 0.5,
 ///         shaft: Some(shaft), ..Default::default() }),
 ///     disturbance: Disturbance::Lag { target: 0.6, tau: 1.0 }, d0: Some(0.6),
 ///     valve: Valve { tau: 0.5, co_min: 0.0, co_max: 1.0, capacity: Some(0.7),

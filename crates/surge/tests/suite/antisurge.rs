@@ -10,7 +10,7 @@ use surge::control::{
 use surge::map::SpeedFamily;
 use surge::model::{CompressorTorque, Drive, Shaft};
 use surge::sim::{
-    CoupledPlant, LoopConfig, Measurement, Plant, Solver, SurgeDetector, SurgeDetectorState,
+    CoupledPlant, LoopConfig, Measurement, SharedPlant, Solver, SurgeDetector, SurgeDetectorState,
     TripStudyOptions, simulate_loop, trip_study,
 };
 
@@ -39,7 +39,7 @@ pub(super) fn trip_shaft(inertia: f64, open_delay: Option<f64>) -> Shaft {
 /// The trip case of `examples/scenarios/trip_*.toml`.
 fn trip_case(open_delay: Option<f64>, open_time: f64, tau: f64) -> LoopConfig {
     LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             measure: Measurement::Duct,
             back_pressure: 0.5,
             shaft: Some(trip_shaft(50.0, open_delay)),
@@ -68,7 +68,7 @@ fn trip_case(open_delay: Option<f64>, open_time: f64, tau: f64) -> LoopConfig {
 /// The industrial loop of `examples/scenarios/antisurge_pi_d035.toml`.
 fn pi_case() -> (LoopConfig, AntiSurgePi) {
     let cfg = LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             measure: Measurement::Duct,
             ..Default::default()
         }),
@@ -201,7 +201,7 @@ fn the_trip_bracket_contains_the_switch_and_its_end_runs_show_it() {
             "valve.open_time" => c.valve.open_time = Some(safe),
             "valve.capacity" => c.valve.capacity = Some(safe),
             _ => {
-                if let Plant::Coupled(p) = &mut c.plant {
+                if let Some(p) = c.plant.coupled_mut() {
                     p.shaft.as_mut().unwrap().inertia = safe;
                 }
             }
@@ -226,7 +226,7 @@ fn the_trip_bracket_contains_the_switch_and_its_end_runs_show_it() {
 
 fn speed_case(shaft: Shaft, t_end: f64) -> LoopConfig {
     LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             measure: Measurement::Duct,
             shaft: Some(shaft),
             ..Default::default()

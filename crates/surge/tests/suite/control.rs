@@ -561,7 +561,7 @@ fn a_profile_of_ones_own_drives_the_loop_as_the_crates_own_does() {
     // A ramp with breakpoints, as the speed of the coupled plant: the integrator stops at them,
     // so the run is the built-in ramp's, bit for bit.
     let ramp = |speed: Disturbance| LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             speed: Some(speed),
             ..CoupledPlant::default()
         }),

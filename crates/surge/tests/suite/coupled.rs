@@ -8,7 +8,7 @@ use surge::sim::*;
 
 fn coupled(measure: Measurement) -> LoopConfig {
     LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             measure,
             ..CoupledPlant::default()
         }),
@@ -201,7 +201,7 @@ fn speed_ramp_down_in_the_coupled_loop() {
         duration: 5.0,
     };
     let cfg = LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             speed: Some(ramp),
             ..CoupledPlant::default()
         }),
@@ -230,7 +230,7 @@ fn speed_ramp_down_in_the_coupled_loop() {
     assert!(pd.metrics.final_y < 0.535);
     // The cost: more recycle flow than at constant speed.
     let constant = LoopConfig {
-        plant: Plant::Coupled(CoupledPlant::default()),
+        plant: SharedPlant::from(CoupledPlant::default()),
         ..cfg.clone()
     };
     let mras_const = simulate_loop(&constant, &Mras::new(5.0).unwrap()).unwrap();

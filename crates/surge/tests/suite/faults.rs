@@ -101,7 +101,7 @@ fn fail_safe_keeps_the_coupled_compressor_out_of_surge() {
     // The sensor breaks at t = 1 while the upstream flow falls to 0.35: without a fail-safe the
     // loop would be blind; the valve opening fully keeps the compressor out of surge.
     let cfg = LoopConfig {
-        plant: Plant::Coupled(CoupledPlant::default()),
+        plant: SharedPlant::from(CoupledPlant::default()),
         t_end: 60.0,
         faults: sensor(SensorFaultKind::NotFinite, 1.0, 100.0),
         ..LoopConfig::paper(0.35)
@@ -314,9 +314,9 @@ fn a_monitor_of_ones_own_trips_at_the_first_step_past_its_limit_and_the_valve_op
  {
     // No controller: the valve rests at its minimum while the upstream flow lags to 0.35, so
     // y = d + 0.05 crosses 0.5 at t = ln 2.
-    let plain = LoopBuilder::new(Plant::Paper).build().unwrap();
+    let plain = LoopBuilder::new(PaperPlant).build().unwrap();
     let free = plain.simulate().unwrap();
-    let tripped = LoopBuilder::new(Plant::Paper)
+    let tripped = LoopBuilder::new(PaperPlant)
         .monitor(low_flow_trip())
         .build()
         .unwrap()
@@ -362,7 +362,7 @@ fn a_monitor_of_ones_own_trips_at_the_first_step_past_its_limit_and_the_valve_op
 
 #[test]
 fn each_run_starts_from_a_fresh_monitor_and_a_final_only_run_sees_every_step() {
-    let lp = LoopBuilder::new(Plant::Paper)
+    let lp = LoopBuilder::new(PaperPlant)
         .controller(Pid::paper_pd())
         .solver(Solver::Rk4 { h: 0.01 })
         .with(|c| {
@@ -418,7 +418,7 @@ fn a_stuck_valve_written_as_a_monitor_is_the_built_in_stuck_valve_bit_for_bit() 
         &m,
     )
     .unwrap();
-    let own = LoopBuilder::new(Plant::Paper)
+    let own = LoopBuilder::new(PaperPlant)
         .with(|c| *c = LoopConfig::paper(0.35))
         .monitor(StickAt(3.0))
         .controller(m)
@@ -436,7 +436,7 @@ fn a_stuck_valve_written_as_a_monitor_is_the_built_in_stuck_valve_bit_for_bit() 
 
 #[test]
 fn a_monitor_breakpoint_that_is_not_a_time_is_refused_naming_it() {
-    let err = LoopBuilder::new(Plant::Paper)
+    let err = LoopBuilder::new(PaperPlant)
         .monitor(StickAt(f64::NAN))
         .build()
         .unwrap_err();
@@ -474,7 +474,7 @@ fn a_monitor_acting_at_every_step_end_restarts_every_solver_up_to_the_end() {
         Solver::Auto(tol),
         Solver::Rk4 { h: 0.01 },
     ] {
-        let lp = LoopBuilder::new(Plant::Paper)
+        let lp = LoopBuilder::new(PaperPlant)
             .solver(solver)
             .t_end(5.0)
             .monitor(Toggle)
@@ -525,7 +525,7 @@ impl FaultMonitor for AbortBelow {
 
 #[test]
 fn a_monitors_error_stops_the_run_and_is_returned() {
-    let lp = LoopBuilder::new(Plant::Paper)
+    let lp = LoopBuilder::new(PaperPlant)
         .monitor(AbortBelow(0.5))
         .build()
         .unwrap();
@@ -536,7 +536,7 @@ fn a_monitors_error_stops_the_run_and_is_returned() {
     );
     assert!(lp.simulate_final().is_err());
     // Above its limit it never fires.
-    let fine = LoopBuilder::new(Plant::Paper)
+    let fine = LoopBuilder::new(PaperPlant)
         .monitor(AbortBelow(0.1))
         .build()
         .unwrap();

@@ -9,7 +9,7 @@ use surge::sim::*;
 
 fn coupled(d: f64, b: f64) -> LoopConfig {
     LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             b,
             ..CoupledPlant::default()
         }),

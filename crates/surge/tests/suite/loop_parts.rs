@@ -18,7 +18,7 @@ fn transmitter(gain: f64, offset: f64) -> Option<UserSensor> {
 /// settles it.
 fn duct_case() -> (LoopConfig, Pid) {
     let cfg = LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             measure: Measurement::Duct,
             ..Default::default()
         }),
@@ -232,7 +232,7 @@ fn a_step_observer_sees_every_step_in_order_and_can_stop_the_run() {
 fn a_controllers_states_are_signals_by_name_and_the_pids_integral_is_the_error_integrated() {
     // The paper's PID, no anti-windup: its state `integral` is ∫(r − y) dt, here against the
     // trapezoidal rule over the measured flow on a fine grid.
-    let run = LoopBuilder::new(Plant::Paper)
+    let run = LoopBuilder::new(PaperPlant)
         .t_end(10.0)
         .controller(Pid::paper_pid())
         .build()
@@ -256,7 +256,7 @@ fn a_controllers_states_are_signals_by_name_and_the_pids_integral_is_the_error_i
         integral[1]
     );
     // The MRAS's adapted gains are its states k1..k3, the loop's k1..k3 signals.
-    let mras = LoopBuilder::new(Plant::Paper)
+    let mras = LoopBuilder::new(PaperPlant)
         .controller(Mras::new(1.0).unwrap())
         .build()
         .unwrap()

@@ -5,7 +5,7 @@
 use surge::control::{AnyController, Disturbance, Valve};
 use surge::model::Shaft;
 use surge::network::*;
-use surge::sim::{CoupledPlant, LoopConfig, Measurement, Plant, simulate_loop};
+use surge::sim::{CoupledPlant, LoopConfig, Measurement, SharedPlant, simulate_loop};
 
 fn shaft() -> Shaft {
     super::antisurge::trip_shaft(50.0, Some(0.0))
@@ -14,7 +14,7 @@ fn shaft() -> Shaft {
 /// A trip on the cubic with a back pressure and a recycle valve opened at the trip.
 fn coupled(network: Option<Network>) -> LoopConfig {
     LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             measure: Measurement::Duct,
             back_pressure: if network.is_some() { 0.0 } else { 0.5 },
             shaft: Some(shaft()),
@@ -162,7 +162,7 @@ fn the_standard_layout_rests_with_every_balance_closed() {
         leak: 0.0,
     };
     let mut cfg = coupled(Some(standard(check)));
-    if let Plant::Coupled(p) = &mut cfg.plant {
+    if let Some(p) = cfg.plant.coupled_mut() {
         p.shaft.as_mut().unwrap().drive.trip_time = Some(140.0);
     }
     let r = simulate_loop(&cfg, &AnyController::Off).unwrap();
@@ -198,7 +198,7 @@ fn a_slow_check_valve_passes_reverse_flow_from_the_process_and_an_ideal_one_none
         };
         let mut cfg = coupled(Some(standard(check)));
         // No recycle opening at the trip: the process side pushes back.
-        if let Plant::Coupled(p) = &mut cfg.plant {
+        if let Some(p) = cfg.plant.coupled_mut() {
             p.shaft.as_mut().unwrap().drive.recycle_open_delay = None;
         }
         cfg.t_end = 60.0;
@@ -246,7 +246,7 @@ fn a_hot_gas_bypass_opened_at_the_trip_keeps_the_flow_forward() {
             net = Network::new(net.nodes().to_vec(), links, 1.4, 0.0).unwrap();
         }
         let mut cfg = coupled(Some(net));
-        if let Plant::Coupled(p) = &mut cfg.plant {
+        if let Some(p) = cfg.plant.coupled_mut() {
             p.shaft.as_mut().unwrap().drive.recycle_open_delay = None;
         }
         cfg.t_end = 60.0;

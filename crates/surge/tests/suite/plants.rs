@@ -255,25 +255,32 @@ fn a_plant_measuring_its_recycle_flow_refuses_an_industrial_valve_by_name() {
 
 #[test]
 fn the_default_rest_of_a_users_plant_is_the_coupled_plants_rest() {
-    use std::sync::Arc;
-    use surge::control::Valve;
     use surge::model::Cubic;
-    use surge::sim::{CoupledPlant, LoopConfig, LoopPlant, Plant, UserPlant, rest_of_rates};
+    use surge::sim::{
+        CoupledPlant, LoopConfig, Plant, PlantInputs, PlantOutputs, SharedPlant, rest_of_rates,
+    };
     /// Greitzer's equations written out, with no rest of their own.
     #[derive(Debug)]
     struct Written(Cubic, f64);
-    impl LoopPlant for Written {
-        fn rates(&self, _t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
+    impl Plant for Written {
+        fn evaluate(&self, at: &PlantInputs<'_>, s: &[f64], r: &mut [f64]) -> PlantOutputs {
+            let (d, co) = (at.d(), at.recycle(s[1]));
             let g = d / self.0.psi_c(d).sqrt();
-            [
-                self.1 * (self.0.psi_c(s[0]) - s[1]),
-                (s[0] - g * s[1].abs().sqrt().copysign(s[1]) - co) / self.1,
-            ]
+            r[0] = self.1 * (self.0.psi_c(s[0]) - s[1]);
+            r[1] = (s[0] - g * s[1].abs().sqrt().copysign(s[1]) - co) / self.1;
+            PlantOutputs::reading_first(s, r, co)
         }
     }
-    let valve = Valve::default();
+    let valve = surge::control::Valve::default();
     for d0 in [0.35, 0.45, 0.55, 0.7] {
-        let rest = rest_of_rates(&Written(Cubic::default(), 0.8), d0, &valve).unwrap();
+        let cfg = LoopConfig::paper(d0);
+        let mut rest = [0.0; 2];
+        rest_of_rates(
+            &Written(Cubic::default(), 0.8),
+            &PlantInputs::at_rest(&cfg, d0),
+            &mut rest,
+        )
+        .unwrap();
         // The rest solved independently: phi = g sqrt(psi_c(phi)) + co by bisection.
         let c = Cubic::default();
         let (g, co) = (d0 / c.psi_c(d0).sqrt(), valve.recycle_flow(0.0));
@@ -298,12 +305,12 @@ fn the_default_rest_of_a_users_plant_is_the_coupled_plants_rest() {
             ..LoopConfig::paper(d0)
         };
         let mine = simulate_loop(
-            &case(Plant::Custom(UserPlant(Arc::new(Written(c, 0.8))))),
+            &case(SharedPlant::new(Written(c, 0.8))),
             &AnyController::Off,
         )
         .unwrap();
         let crate_s = simulate_loop(
-            &case(Plant::Coupled(CoupledPlant {
+            &case(SharedPlant::from(CoupledPlant {
                 measure: Measurement::Duct,
                 ..Default::default()
             })),
@@ -319,12 +326,15 @@ fn the_default_rest_of_a_users_plant_is_the_coupled_plants_rest() {
     // A plant whose rates have no zero says so, naming d0.
     #[derive(Debug)]
     struct Leaking;
-    impl LoopPlant for Leaking {
-        fn rates(&self, _t: f64, _s: [f64; 2], _d: f64, _co: f64) -> [f64; 2] {
-            [1.0, 0.0]
+    impl Plant for Leaking {
+        fn evaluate(&self, at: &PlantInputs<'_>, s: &[f64], r: &mut [f64]) -> PlantOutputs {
+            r[0] = 1.0;
+            r[1] = 0.0;
+            PlantOutputs::reading_first(s, r, at.recycle(s[1]))
         }
     }
-    match Leaking.rest(0.5, &valve) {
+    let cfg = LoopConfig::paper(0.5);
+    match Leaking.rest(&PlantInputs::at_rest(&cfg, 0.5), &mut [0.0; 2]) {
         Err(surge::SurgeError::InvalidParameter { name, .. }) => assert_eq!(name, "d0"),
         other => panic!("expected a named error, got {other:?}"),
     }
@@ -354,25 +364,28 @@ fn a_3_state_loop_hunting_right_of_the_surge_line_is_no_surge() {
 
 #[test]
 fn a_user_plant_s_breakpoints_end_a_step_at_its_kink_and_the_run_follows_the_analytic_lag() {
-    use std::sync::Arc;
-    use surge::sim::{LoopConfig, LoopPlant, Plant, UserPlant};
+    use surge::sim::{LoopConfig, Plant, PlantInputs, PlantOutputs, SharedPlant};
     // y' = d + co + 0.1 H(t − 1) − y from rest: y = y0 + 0.1 (1 − e^{−(t − 1)}) after t = 1.
     #[derive(Debug)]
     struct Step(f64);
-    impl LoopPlant for Step {
-        fn rates(&self, t: f64, s: [f64; 2], d: f64, co: f64) -> [f64; 2] {
-            let extra = if t >= 1.0 { 0.1 } else { 0.0 };
-            [d + co + extra - s[0], 0.0]
+    impl Plant for Step {
+        fn evaluate(&self, at: &PlantInputs<'_>, s: &[f64], r: &mut [f64]) -> PlantOutputs {
+            let co = at.recycle(s[1]);
+            let extra = if at.t() >= 1.0 { 0.1 } else { 0.0 };
+            r[0] = at.d() + co + extra - s[0];
+            r[1] = 0.0;
+            PlantOutputs::reading_first(s, r, co)
         }
-        fn rest_guess(&self, d0: f64, co: f64) -> [f64; 2] {
-            [d0 + co, 0.0]
+        fn rest_guess(&self, at: &PlantInputs<'_>, s: &mut [f64]) {
+            s[0] = at.d() + at.valve().recycle_flow(0.0);
+            s[1] = 0.0;
         }
         fn breakpoints(&self) -> Vec<f64> {
             vec![self.0]
         }
     }
     let case = |at: f64| LoopConfig {
-        plant: Plant::Custom(UserPlant(Arc::new(Step(at)))),
+        plant: SharedPlant::new(Step(at)),
         t_end: 4.0,
         d0: Some(0.5), // the upstream flow held at 0.5
         ..LoopConfig::paper(0.5)

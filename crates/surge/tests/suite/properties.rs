@@ -52,7 +52,7 @@ proptest! {
         let cfg = LoopConfig {
             valve: Valve { tau: tau_v, ..Valve::default() },
             start: if zero { StartPreset::Zero } else { StartPreset::Rest },
-            plant: if coupled { Plant::Coupled(CoupledPlant::default()) } else { Plant::Paper },
+            plant: if coupled { SharedPlant::from(CoupledPlant::default()) } else { SharedPlant::paper() },
             t_end: 10.0,
             sample_time: ts,
             ..LoopConfig::paper(d)

@@ -13,7 +13,7 @@ use surge::control::{Disturbance, Pid, Valve};
 use surge::machine::Machine;
 use surge::map::SpeedFamily;
 use surge::model::{Characteristic, Cubic};
-use surge::sim::{CoupledPlant, LoopConfig, Plant, simulate_loop};
+use surge::sim::{CoupledPlant, LoopConfig, SharedPlant, simulate_loop};
 
 struct Si {
     rho: f64,
@@ -163,7 +163,7 @@ fn the_coupled_loops_surge_cycle_below_design_speed_matches_the_si_equations() {
     for n in [0.8, 0.9] {
         let amp_si = si.cycle_amplitude(n, 8.0) / ref_flow; // in phi (design-speed units)
         let cfg = LoopConfig {
-            plant: Plant::Coupled(CoupledPlant {
+            plant: SharedPlant::from(CoupledPlant {
                 b: m.b(),
                 speed0: n,
                 ..CoupledPlant::default()

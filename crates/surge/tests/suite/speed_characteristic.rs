@@ -6,11 +6,11 @@ use std::sync::Arc;
 use surge::control::{AnyController, Disturbance};
 use surge::map::SpeedFamily;
 use surge::model::{Characteristic, Cubic, FanLaw, SpeedCharacteristic};
-use surge::sim::{CoupledPlant, LoopConfig, Measurement, Plant, simulate_loop};
+use surge::sim::{CoupledPlant, LoopConfig, Measurement, SharedPlant, simulate_loop};
 
 fn case(family: SpeedFamily, speed0: f64) -> LoopConfig {
     LoopConfig {
-        plant: Plant::Coupled(CoupledPlant {
+        plant: SharedPlant::from(CoupledPlant {
             characteristic: family,
             measure: Measurement::Duct,
             speed0,

@@ -1,91 +1,100 @@
-//! What a plant with states of its own gives the loop at one instant: its rates, the flows and
-//! pressures the loop reports, and the flow its transmitter sits in. The loop's side (the
+//! A plant's states in the loop's state and the loop's side of a plant: its states gathered from
+//! their slots (`phi, psi`, the shaft's two, the further ones where a network's sit), its rates
+//! scattered back, and the flows and pressures the loop reports. The loop's side (the
 //! transmitter, the command, the valve) follows in `industrial_plant.rs`, one path for every
-//! such plant.
+//! plant with states.
 
-use crate::control::ValveMode;
 use crate::error::Result;
 use crate::network::NETWORK_STATES;
-use crate::sim::LoopConfig;
+use crate::sim::PlantRest;
+use crate::sim::layout::Layout;
 
-/// What the loop hands a plant at `(t, s)`: the upstream flow, the valve, the run's constants.
-#[derive(Clone, Copy)]
-pub(crate) struct PlantInputs<'a> {
-    pub t: f64,
-    /// The upstream flow and its rate.
-    pub d: (f64, f64),
-    /// The valve's position and its mode.
-    pub x: f64,
-    pub mode: ValveMode,
-    /// The case (its valve and actuator give the recycle flow at a pressure).
-    pub cfg: &'a LoopConfig,
-    /// The drive's torque at the rest point (shaft runs; computed once per run).
-    pub td0: f64,
-}
+/// The most states a plant carries in the loop: `phi, psi`, the shaft's two, a network's.
+pub(crate) const PLANT_STATES: usize = 4 + NETWORK_STATES;
+/// A buffer of a plant's states or rates: room for a network's whole block after `phi, psi`
+/// and the shaft's two, so that it is copied at a fixed size.
+pub(crate) type PlantBuffer = [f64; PLANT_STATES];
 
-impl PlantInputs<'_> {
-    /// The recycle flow at the pressure difference `dp` over the valve.
-    #[inline(always)]
-    pub fn recycle(&self, dp: f64) -> f64 {
-        self.cfg.recycle_flow(self.mode, self.x, dp)
-    }
-}
-
-/// A plant at one instant: its flow, pressure, speed and rates, and what its transmitter reads.
-pub(crate) struct PlantPoint {
-    /// The recycle flow.
-    pub co: f64,
-    /// The compressor's flow and pressure rise (a user plant's first two states).
-    pub phi: f64,
-    pub psi: f64,
-    /// The rotor speed (1 = design).
-    pub n: f64,
-    /// `[phi', psi', N', (N_0 − N)]`.
-    pub rates: [f64; 4],
-    /// The shutdown logic holds the valve open.
-    pub open_valve: bool,
-    /// The rates of the plant's own further states (a network's, a user plant's extra states).
-    pub net: [f64; NETWORK_STATES],
-    /// The flow the transmitter sits in and its rate with the recycle flow held.
-    pub measured: (f64, f64),
-    /// The measured flow's direct dependence on the recycle flow, `∂y/∂co` (a plant that
-    /// measures its outflow; the paper's valve, checked when the loop is built).
-    pub per_recycle: f64,
-}
-
-/// A plant at rest at t = 0 (its states written into the loop's state).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(crate) struct PlantRest {
-    /// The flow its transmitter reads.
-    pub y: f64,
-    /// The drive's torque that holds the speed (0 without a shaft).
-    pub drive_torque: f64,
-}
-
-/// Which of the plant's slots in the loop's state a plant uses beyond `phi, psi` (the others are
-/// padding: no rate, outside the error norm).
+/// Where a plant's states sit in the loop's state: `phi, psi` first, then the shaft's two slots
+/// where it has a shaft, then `own` further states in the network's slots.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub(crate) struct PlantSlots {
     /// The shaft's two (speed, governor integral).
     pub shaft: bool,
-    /// How many of the further slots (a network's, a user plant's extra states).
+    /// How many further states (a network's, a plant of your own's beyond its first two).
     pub own: usize,
 }
 
-/// A plant's equations on the loop's state of width `N` (compiled for each plant type: the
-/// loop dispatches statically).
-pub(crate) trait PlantEquations {
-    /// The plant at `(at.t, s)`.
-    fn point<const N: usize>(&self, at: &PlantInputs<'_>, s: &[f64; N]) -> PlantPoint;
-    /// Its states at t = 0 written into `s`: at rest for the upstream flow `d0` with the valve
-    /// at `x = 0`, or at zero (`zero`, where the plant allows it).
-    fn rest<const N: usize>(
-        &self,
-        cfg: &LoopConfig,
-        d0: f64,
-        zero: bool,
-        s: &mut [f64; N],
-    ) -> Result<PlantRest>;
-    /// The slots it uses.
-    fn slots(&self) -> PlantSlots;
+impl PlantSlots {
+    /// Slots for a plant with `states` states (a shaft's slots only for the coupled plant).
+    pub fn of(states: usize, shaft: bool) -> Self {
+        let first = if shaft { 4 } else { 2 };
+        PlantSlots {
+            shaft,
+            own: states.saturating_sub(first).min(NETWORK_STATES),
+        }
+    }
+
+    /// How many states the plant has in a layout of width `N` (slots the layout lacks are left
+    /// out).
+    #[inline(always)]
+    fn count<const N: usize>(&self) -> usize {
+        let shaft = if self.shaft && Layout::<N>::SHAFT {
+            2
+        } else {
+            0
+        };
+        let own = if Layout::<N>::NETWORK { self.own } else { 0 };
+        2 + shaft + own
+    }
+
+    /// The plant's states from the loop's state `s`, into `c` (their count returned).
+    #[inline(always)]
+    pub fn gather<const N: usize>(&self, s: &[f64; N], c: &mut PlantBuffer) -> usize {
+        c[0] = s[Layout::<N>::PHI];
+        c[1] = s[Layout::<N>::PSI];
+        let mut k = 2;
+        if self.shaft && Layout::<N>::SHAFT {
+            c[2] = s[Layout::<N>::SPEED];
+            c[3] = s[Layout::<N>::GOV];
+            k = 4;
+        }
+        if Layout::<N>::NETWORK && self.own > 0 {
+            // The whole block (a fixed-size copy; slots beyond `own` are unused).
+            let net = Layout::<N>::NET0;
+            c[k..k + NETWORK_STATES].copy_from_slice(&s[net..net + NETWORK_STATES]);
+            k += self.own;
+        }
+        k
+    }
+
+    /// The plant's states `c` back into the loop's state `s`.
+    #[inline(always)]
+    pub fn scatter<const N: usize>(&self, c: &[f64], s: &mut [f64; N]) {
+        s[Layout::<N>::PHI] = c[0];
+        s[Layout::<N>::PSI] = c[1];
+        let mut k = 2;
+        if self.shaft && Layout::<N>::SHAFT {
+            s[Layout::<N>::SPEED] = c[2];
+            s[Layout::<N>::GOV] = c[3];
+            k = 4;
+        }
+        if Layout::<N>::NETWORK && self.own > 0 {
+            let net = Layout::<N>::NET0;
+            s[net..net + self.own].copy_from_slice(&c[k..k + self.own]);
+        }
+    }
+}
+
+/// The plant's states at t = 0 into the loop's state `s`, by `start` on its gathered states.
+pub(crate) fn plant_start<const N: usize>(
+    slots: PlantSlots,
+    s: &mut [f64; N],
+    start: impl FnOnce(&mut [f64]) -> Result<PlantRest>,
+) -> Result<PlantRest> {
+    let mut c = [0.0; PLANT_STATES];
+    let k = slots.count::<N>();
+    let rest = start(&mut c[..k])?;
+    slots.scatter(&c[..k], s);
+    Ok(rest)
 }

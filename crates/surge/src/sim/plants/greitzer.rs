@@ -1,14 +1,16 @@
-//! Greitzer's compressor on its industrial path (docs/model.md §11–12, §16): the rotor speed as
-//! a state, the process outflow through a check valve against a back pressure (or the piping
-//! network in place of the one plenum), and the recycle valve's flow at its pressure. The sensor
-//! measures the compressor flow.
+//! Greitzer's compressor as a plant (docs/model.md §7, §11–12, §16): on the core path the
+//! plenum with the process throttle to ambient; on the industrial path the rotor speed as a
+//! state, the process outflow through a check valve against a back pressure (or the piping
+//! network in place of the one plenum) and the recycle valve's flow at its pressure, the sensor
+//! on the compressor flow.
 
-use super::equations::{PlantEquations, PlantInputs, PlantPoint, PlantRest, PlantSlots};
 use crate::error::{Result, SurgeError};
-use crate::network::{NETWORK_STATES, Network, NetworkPoint};
+use crate::model::Characteristic;
+use crate::network::{Network, NetworkPoint};
 use crate::ode::find_root;
-use crate::sim::layout::Layout;
-use crate::sim::{CoupledPlant, LoopConfig, Measurement};
+use crate::sim::{
+    CoupledPlant, Measured, Measurement, Plant, PlantInputs, PlantOutputs, PlantRest,
+};
 
 /// The process outflow through the check valve at a pressure difference `dp` over it:
 /// `g sqrt(dp)`, laminar below `laminar` (see [`CoupledPlant::check_valve_laminar`]), none
@@ -51,16 +53,19 @@ impl CoupledPlant {
             .is_some_and(|t_open| t >= t_open)
     }
 
-    /// The speed at `(t, s)` and the speed the process throttle's opening is set at: with a
-    /// shaft the speed is a state and the throttle keeps the opening it had at the start speed;
-    /// otherwise the speed follows its profile.
+    /// Where its network's own states start in its state: after `phi, psi` and the shaft's two.
     #[inline]
-    pub(crate) fn speeds<const N: usize>(&self, t: f64, s: &[f64; N]) -> (f64, f64) {
+    fn own_start(&self) -> usize {
+        if self.shaft.is_some() { 4 } else { 2 }
+    }
+
+    /// The speed in `state` at `t` and the speed the process throttle's opening is set at: with
+    /// a shaft the speed is a state and the throttle keeps the opening it had at the start
+    /// speed; otherwise the speed follows its profile.
+    #[inline(always)]
+    pub(crate) fn speeds(&self, t: f64, state: &[f64]) -> (f64, f64) {
         match &self.shaft {
-            Some(_) => (
-                s.get(Layout::<N>::SPEED).copied().unwrap_or(self.speed0),
-                self.speed0,
-            ),
+            Some(_) => (state[2], self.speed0),
             None => {
                 let n = self.speed_at(t).0;
                 (n, n)
@@ -71,45 +76,38 @@ impl CoupledPlant {
     /// The shaft's rates `(N', N_0 − N)` at the compressor's flow `phi`, rise `psi_c` and speed
     /// `n` (zeros without a shaft).
     #[inline]
-    fn shaft_rates<const N: usize>(
+    fn shaft_rates(
         &self,
         at: &PlantInputs<'_>,
-        s: &[f64; N],
+        state: &[f64],
         (phi, psi_c, n): (f64, f64, f64),
     ) -> (f64, f64) {
         match &self.shaft {
             Some(sh) => {
-                let gov = s.get(Layout::<N>::GOV).copied().unwrap_or(0.0);
                 let tc = sh.compressor_torque(phi, psi_c, n);
-                let td = sh.drive_torque(at.t, n, self.speed0, gov, at.td0);
+                let td = sh.drive_torque(at.t, n, self.speed0, state[3], at.td0);
                 (sh.speed_rate(td, tc, n), self.speed0 - n)
             }
             None => (0.0, 0.0),
         }
     }
 
-    /// The network's pressures, flows and rates at `(at.t, s)` at the speed `n` (the throttle's
-    /// opening at `n_throttle`).
-    pub(crate) fn network_point<const N: usize>(
+    /// The network's pressures, flows and rates at `(at.t, state)` at the speed `n` (the
+    /// throttle's opening at `n_throttle`).
+    pub(crate) fn network_point(
         &self,
         net: &Network,
         at: &PlantInputs<'_>,
-        s: &[f64; N],
+        state: &[f64],
         (n, n_throttle): (f64, f64),
     ) -> NetworkPoint {
         let family = &self.characteristic;
         let g = throttle_opening(family, at.d.0, n_throttle, net.sink_pressure());
-        let none = [0.0; NETWORK_STATES];
-        let own: &[f64] = if Layout::<N>::NETWORK {
-            &s[Layout::<N>::NET0..Layout::<N>::NET0 + NETWORK_STATES]
-        } else {
-            &none
-        };
         let inputs = crate::network::NetworkInputs {
             t: at.t,
-            phi: s[Layout::<N>::PHI],
-            psi: s[Layout::<N>::PSI],
-            own,
+            phi: state[0],
+            psi: state[1],
+            own: &state[self.own_start()..],
             b: self.b,
             throttle: g,
             trip: self.shaft.as_ref().and_then(|sh| sh.drive.trip_time),
@@ -122,37 +120,54 @@ impl CoupledPlant {
     /// the controller and the metrics see is the compressor's operating point (its flow and its
     /// pressure rise).
     #[inline(never)]
-    fn network_plant_point<const N: usize>(
+    fn evaluate_network(
         &self,
         net: &Network,
         at: &PlantInputs<'_>,
-        s: &[f64; N],
+        state: &[f64],
+        rates: &mut [f64],
         speeds: (f64, f64),
-    ) -> PlantPoint {
-        let phi = s[Layout::<N>::PHI];
+    ) -> PlantOutputs {
+        let phi = state[0];
         let n = speeds.0;
-        let p = self.network_point(net, at, s, speeds);
-        let (dn, dgov) = self.shaft_rates(at, s, (phi, p.psi_c, n));
-        PlantPoint {
+        let p = self.network_point(net, at, state, speeds);
+        let (dn, dgov) = self.shaft_rates(at, state, (phi, p.psi_c, n));
+        rates[0] = p.dphi;
+        rates[1] = p.dpsi;
+        if self.shaft.is_some() {
+            rates[2] = dn;
+            rates[3] = dgov;
+        }
+        let k = self.own_start();
+        let own = rates.len() - k;
+        rates[k..].copy_from_slice(&p.own_rates[..own]);
+        PlantOutputs {
             co: p.recycle,
             phi,
             psi: p.rise,
-            n,
-            rates: [p.dphi, p.dpsi, dn, dgov],
-            open_valve: self.recycle_held_open(at.t),
-            net: p.own_rates,
-            measured: p.measured,
-            per_recycle: 0.0,
+            speed: n,
+            measured: Measured {
+                y: p.measured.0,
+                rate: p.measured.1,
+                per_recycle: 0.0,
+            },
+            valve_open: self.recycle_held_open(at.t),
         }
     }
-}
 
-impl PlantEquations for CoupledPlant {
-    fn point<const N: usize>(&self, at: &PlantInputs<'_>, s: &[f64; N]) -> PlantPoint {
-        let (phi, psi) = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
-        let (n, n_throttle) = self.speeds(at.t, s);
+    /// The industrial path (docs/model.md §11–12): the process outflow through the check valve
+    /// against the back pressure, the recycle valve's flow at the plenum pressure, the shaft.
+    #[inline(always)]
+    pub(crate) fn evaluate_industrial(
+        &self,
+        at: &PlantInputs<'_>,
+        state: &[f64],
+        rates: &mut [f64],
+    ) -> PlantOutputs {
+        let (phi, psi) = (state[0], state[1]);
+        let (n, n_throttle) = self.speeds(at.t, state);
         if let Some(net) = &self.network {
-            return self.network_plant_point(net, at, s, (n, n_throttle));
+            return self.evaluate_network(net, at, state, rates, (n, n_throttle));
         }
         let family = &self.characteristic;
         let b = self.b; // speed enters once: through the fan-law family, B stays B_0
@@ -163,140 +178,26 @@ impl PlantEquations for CoupledPlant {
         let co = at.recycle(psi);
         let dphi = b * (psi_c - psi);
         let dpsi = (phi - phi_t - co) / b;
-        let (dn, dgov) = self.shaft_rates(at, s, (phi, psi_c, n));
-        PlantPoint {
+        let (dn, dgov) = self.shaft_rates(at, state, (phi, psi_c, n));
+        rates[0] = dphi;
+        rates[1] = dpsi;
+        if self.shaft.is_some() {
+            rates[2] = dn;
+            rates[3] = dgov;
+        }
+        PlantOutputs {
             co,
             phi,
             psi,
-            n,
-            rates: [dphi, dpsi, dn, dgov],
-            open_valve: self.recycle_held_open(at.t),
-            net: [0.0; NETWORK_STATES],
-            measured: (phi, dphi),
-            per_recycle: 0.0,
+            speed: n,
+            measured: Measured {
+                y: phi,
+                rate: dphi,
+                per_recycle: 0.0,
+            },
+            valve_open: self.recycle_held_open(at.t),
         }
     }
-
-    fn rest<const N: usize>(
-        &self,
-        cfg: &LoopConfig,
-        d0: f64,
-        zero: bool,
-        s: &mut [f64; N],
-    ) -> Result<PlantRest> {
-        let p = self;
-        let co0 = cfg.valve.recycle_flow(0.0);
-        let industrial = cfg.is_industrial();
-        let mut td0 = 0.0;
-        let y = {
-            let n0 = p.speed0;
-            if Layout::<N>::SHAFT && p.shaft.is_some() {
-                s[Layout::<N>::SPEED] = n0;
-            }
-            // At rest: psi = psi_c(phi), phi = g(d0) sqrt(psi) + co. Zero start: phi = psi = 0.
-            if let Some(net) = &p.network {
-                if zero {
-                    return Err(SurgeError::InvalidData {
-                        name: "start".into(),
-                        reason: "a network starts at rest (start = \"rest\")".into(),
-                    });
-                }
-                let psi_at = |phi: f64| p.characteristic.eval(phi, n0).0;
-                let pb = net.sink_pressure();
-                let psi_d = psi_at(d0);
-                if !(psi_d > pb) || !(d0 > 0.0) {
-                    return Err(SurgeError::invalid(
-                        "d0",
-                        d0,
-                        "the network needs a positive start flow on the characteristic (above the process sink's pressure)",
-                    ));
-                }
-                let g = d0 / (psi_d - pb).sqrt();
-                let mode = cfg.valve.mode_of(0.0);
-                let rest = net.rest(p.b, g, p.check_valve_laminar, d0, psi_at, |dp| {
-                    cfg.recycle_flow(mode, 0.0, dp)
-                })?;
-                s[Layout::<N>::PHI] = rest.phi;
-                s[Layout::<N>::PSI] = rest.psi;
-                if Layout::<N>::NETWORK {
-                    let k = crate::network::NETWORK_STATES;
-                    s[Layout::<N>::NET0..Layout::<N>::NET0 + k].copy_from_slice(&rest.own);
-                }
-                if let Some(sh) = &p.shaft {
-                    td0 = sh.compressor_torque(rest.phi, rest.psi_c, n0) + sh.load_torque(n0);
-                }
-                rest.phi
-            } else if zero {
-                0.0
-            } else {
-                let psi_at = |phi: f64| p.characteristic.eval(phi, n0).0;
-                let psi_d = psi_at(d0);
-                let pb = p.back_pressure;
-                if !(psi_d > pb) || !(d0 > 0.0) {
-                    return Err(SurgeError::invalid(
-                        "d0",
-                        d0,
-                        "the coupled plant needs a positive start flow on the characteristic (above the back pressure)",
-                    ));
-                }
-                let (a, b) = (1e-6, p.characteristic.rest_search_limit(n0));
-                let phi = if industrial {
-                    // The rest point with the recycle shut is phi = d0; an open recycle moves it
-                    // right (f(d0) = −co <= 0).
-                    let g = d0 / (psi_d - pb).sqrt();
-                    let f = |phi: f64| {
-                        let psi = psi_at(phi);
-                        phi - check_valve_flow(g, psi - pb, p.check_valve_laminar)
-                            - cfg.recycle_flow(cfg.valve.mode_of(0.0), 0.0, psi)
-                    };
-                    rest_flow(&f, d0, b, d0)?
-                } else {
-                    let g = d0 / psi_d.sqrt();
-                    let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
-                    rest_flow(&f, a, b, d0)?
-                };
-                s[Layout::<N>::PHI] = phi;
-                s[Layout::<N>::PSI] = psi_at(phi);
-                if let Some(sh) = &p.shaft {
-                    td0 = sh.compressor_torque(phi, s[Layout::<N>::PSI], n0) + sh.load_torque(n0);
-                }
-                if industrial {
-                    phi
-                } else {
-                    let g = d0 / psi_d.sqrt();
-                    g * s[Layout::<N>::PSI].sqrt() + co0
-                }
-            }
-        };
-        Ok(PlantRest {
-            y,
-            drive_torque: td0,
-        })
-    }
-
-    fn slots(&self) -> PlantSlots {
-        PlantSlots {
-            shaft: self.shaft.is_some(),
-            own: self.network.as_ref().map_or(0, |n| n.own_states()),
-        }
-    }
-}
-
-/// The rest flow: the root of `f` (the plenum's flow balance, increasing) on `[a, b]`.
-fn rest_flow(f: &impl Fn(f64) -> f64, a: f64, b: f64, d0: f64) -> Result<f64> {
-    let (fa, fb) = (f(a), f(b));
-    if fa > 0.0 || fb < 0.0 {
-        return Err(SurgeError::invalid(
-            "d0",
-            d0,
-            "no rest point of the coupled plant",
-        ));
-    }
-    Ok(if fa == 0.0 {
-        a
-    } else {
-        find_root(f, a, fa, b, fb, 1e-15)
-    })
 }
 
 /// Greitzer's plant on the core path at one instant: the measured flow `y` and its rate
@@ -314,13 +215,13 @@ pub(crate) struct CorePoint {
 
 impl CoupledPlant {
     /// On the core path (docs/model.md §7: the paper's valve, the process throttle to ambient,
-    /// the speed a profile): the plant at `(t, s)` for the upstream flow `d` and its rate, the
-    /// recycle flow `co` and the valve's rate `x_term + q u`.
+    /// the speed a profile): the plant at `(t, phi, psi)` for the upstream flow `d` and its rate,
+    /// the recycle flow `co` and the valve's rate `x_term + q u`.
     #[inline(always)]
-    pub(crate) fn core_point<const N: usize>(
+    pub(crate) fn core_point(
         &self,
         t: f64,
-        s: &[f64; N],
+        (phi, psi): (f64, f64),
         (d, dd): (f64, f64),
         co: f64,
         x_term: f64,
@@ -329,7 +230,6 @@ impl CoupledPlant {
         let (n, dn) = self.speed_at(t);
         let family = &self.characteristic;
         let b = self.b; // speed enters once: through the fan-law family, B stays B_0
-        let (phi, psi) = (s[Layout::<N>::PHI], s[Layout::<N>::PSI]);
         // Process throttle g(t) = d / sqrt(psi_c(d; N)); its rate through d and N.
         let (psi_d, slope_d) = family.eval(d, n);
         let psi_d = psi_d.max(1e-12);
@@ -360,6 +260,215 @@ impl CoupledPlant {
             n,
         }
     }
+
+    /// At rest (docs/model.md §7, §11, §16): the network's rest, or the plenum's flow balance
+    /// `phi = g(d0) sqrt(psi_c(phi)) + co` (the check valve against the back pressure on the
+    /// industrial path), `psi = psi_c(phi)`.
+    fn rest_state(&self, at: &PlantInputs<'_>, state: &mut [f64]) -> Result<PlantRest> {
+        let cfg = at.cfg;
+        let d0 = at.d.0;
+        let co0 = cfg.valve.recycle_flow(0.0);
+        let n0 = self.speed0;
+        let mut td0 = 0.0;
+        if self.shaft.is_some() {
+            state[2] = n0;
+        }
+        let psi_at = |phi: f64| self.characteristic.eval(phi, n0).0;
+        if let Some(net) = &self.network {
+            let pb = net.sink_pressure();
+            let psi_d = psi_at(d0);
+            if !(psi_d > pb) || !(d0 > 0.0) {
+                return Err(SurgeError::invalid(
+                    "d0",
+                    d0,
+                    "the network needs a positive start flow on the characteristic (above the process sink's pressure)",
+                ));
+            }
+            let g = d0 / (psi_d - pb).sqrt();
+            let rest = net.rest(self.b, g, self.check_valve_laminar, d0, psi_at, |dp| {
+                at.recycle(dp)
+            })?;
+            state[0] = rest.phi;
+            state[1] = rest.psi;
+            let k = self.own_start();
+            let own = state.len() - k;
+            state[k..].copy_from_slice(&rest.own[..own]);
+            if let Some(sh) = &self.shaft {
+                td0 = sh.compressor_torque(rest.phi, rest.psi_c, n0) + sh.load_torque(n0);
+            }
+            return Ok(PlantRest {
+                y: rest.phi,
+                drive_torque: td0,
+            });
+        }
+        let industrial = cfg.is_industrial();
+        let psi_d = psi_at(d0);
+        let pb = self.back_pressure;
+        if !(psi_d > pb) || !(d0 > 0.0) {
+            return Err(SurgeError::invalid(
+                "d0",
+                d0,
+                "the coupled plant needs a positive start flow on the characteristic (above the back pressure)",
+            ));
+        }
+        let (a, b) = (1e-6, self.characteristic.rest_search_limit(n0));
+        let phi = if industrial {
+            // The rest point with the recycle shut is phi = d0; an open recycle moves it
+            // right (f(d0) = −co <= 0).
+            let g = d0 / (psi_d - pb).sqrt();
+            let f = |phi: f64| {
+                let psi = psi_at(phi);
+                phi - check_valve_flow(g, psi - pb, self.check_valve_laminar) - at.recycle(psi)
+            };
+            rest_flow(&f, d0, b, d0)?
+        } else {
+            let g = d0 / psi_d.sqrt();
+            let f = |phi: f64| phi - g * psi_at(phi).max(0.0).sqrt() - co0;
+            rest_flow(&f, a, b, d0)?
+        };
+        state[0] = phi;
+        state[1] = psi_at(phi);
+        if let Some(sh) = &self.shaft {
+            td0 = sh.compressor_torque(phi, state[1], n0) + sh.load_torque(n0);
+        }
+        let y = if industrial {
+            phi
+        } else {
+            let g = d0 / psi_d.sqrt();
+            g * state[1].sqrt() + co0
+        };
+        Ok(PlantRest {
+            y,
+            drive_torque: td0,
+        })
+    }
+}
+
+/// Greitzer's compressor: its states are `[phi, psi]`, then the rotor speed `N` and the
+/// governor's integral `∫(N_0 − N)` where it has a shaft, then its network's own states.
+impl Plant for CoupledPlant {
+    /// The industrial path where the case runs it ([`LoopConfig::is_industrial`](crate::sim::LoopConfig::is_industrial)),
+    /// else the core path (the process throttle to ambient; the measured flow's rate with the
+    /// recycle flow held, `∂y/∂co = 1` for the outflow).
+    fn evaluate(&self, at: &PlantInputs<'_>, state: &[f64], rates: &mut [f64]) -> PlantOutputs {
+        if at.cfg.is_industrial() {
+            return self.evaluate_industrial(at, state, rates);
+        }
+        let co = at.recycle(state[1]);
+        let c = self.core_point(at.t, (state[0], state[1]), at.d, co, 0.0, 0.0);
+        rates[0] = c.dphi;
+        rates[1] = c.dpsi;
+        PlantOutputs {
+            co,
+            phi: c.phi,
+            psi: c.psi,
+            speed: c.n,
+            measured: Measured {
+                y: c.y,
+                rate: c.p,
+                per_recycle: match self.measure {
+                    Measurement::Outflow => 1.0,
+                    Measurement::Duct => 0.0,
+                },
+            },
+            valve_open: false,
+        }
+    }
+
+    fn states(&self) -> usize {
+        self.own_start() + self.network.as_ref().map_or(0, |n| n.own_states())
+    }
+
+    fn rest(&self, at: &PlantInputs<'_>, state: &mut [f64]) -> Result<PlantRest> {
+        self.rest_state(at, state)
+    }
+
+    fn zero_start(&self, _at: &PlantInputs<'_>, state: &mut [f64]) -> Result<PlantRest> {
+        if self.network.is_some() {
+            return Err(SurgeError::InvalidData {
+                name: "start".into(),
+                reason: "a network starts at rest (start = \"rest\")".into(),
+            });
+        }
+        if self.shaft.is_some() {
+            state[2] = self.speed0;
+        }
+        Ok(PlantRest {
+            y: 0.0,
+            drive_torque: 0.0,
+        })
+    }
+
+    fn measures_recycle(&self) -> bool {
+        self.measure == Measurement::Outflow
+    }
+
+    fn breakpoints(&self) -> Vec<f64> {
+        let speed = self
+            .speed
+            .as_ref()
+            .map(|s| s.breakpoints())
+            .unwrap_or_default();
+        let trip = self
+            .shaft
+            .as_ref()
+            .map(|s| [s.drive.trip_time, s.drive.recycle_open_time()])
+            .into_iter()
+            .flatten()
+            .flatten();
+        let network = self.network.as_ref().map_or(vec![], |n| {
+            n.breakpoints(self.shaft.as_ref().and_then(|s| s.drive.trip_time))
+        });
+        speed.into_iter().chain(trip).chain(network).collect()
+    }
+
+    /// The characteristic's flow range at the start speed.
+    fn flow_range(&self) -> (f64, f64) {
+        match &self.characteristic {
+            crate::map::SpeedFamily::Cubic(c) => {
+                crate::model::scaled_cubic(c, self.speed0).flow_range()
+            }
+            crate::map::SpeedFamily::Map(m) => m.at_speed(self.speed0).flow_range(),
+            crate::map::SpeedFamily::Custom(c) => c.flow_range(self.speed0),
+        }
+    }
+
+    fn constant_speed(&self) -> bool {
+        self.shaft.is_none() && self.speed.is_none()
+    }
+
+    fn state_name(&self, i: usize) -> String {
+        let k = self.own_start();
+        match i {
+            0 => "phi".into(),
+            1 => "psi".into(),
+            2 if k == 4 => "n".into(),
+            3 if k == 4 => "governor".into(),
+            _ => format!("network_{}", i - k),
+        }
+    }
+
+    /// Greitzer's `B` and `1/B` (the plenum's and the duct's times in the Helmholtz time unit).
+    fn time_scales(&self) -> Vec<(f64, &'static str)> {
+        vec![(self.b, "Greitzer's B"), (1.0 / self.b, "1/B")]
+    }
+}
+
+/// The rest flow: the root of `f` (the plenum's flow balance, increasing) on `[a, b]`.
+fn rest_flow(f: &impl Fn(f64) -> f64, a: f64, b: f64, d0: f64) -> Result<f64> {
+    let (fa, fb) = (f(a), f(b));
+    if fa > 0.0 || fb < 0.0 {
+        return Err(SurgeError::invalid(
+            "d0",
+            d0,
+            "no rest point of the coupled plant",
+        ));
+    }
+    Ok(if fa == 0.0 {
+        a
+    } else {
+        find_root(f, a, fa, b, fb, 1e-15)
+    })
 }
 
 #[cfg(test)]

@@ -1,13 +1,14 @@
-//! The crate's own plants: the coupled compressor's industrial path (`greitzer.rs`), a plant of
-//! your own (`user.rs`) and the 3-state Moore–Greitzer model behind [`LoopPlant`](super::LoopPlant)
-//! (what a user's plant is, the crate's models are too), each giving the loop its equations
-//! (`equations.rs`).
+//! The crate's own plants, each a [`Plant`](super::Plant) as a user's is: the paper's loop
+//! (`paper.rs`), Greitzer's compressor with its industrial layer (`greitzer.rs`) and the 3-state
+//! Moore–Greitzer model (`moore_greitzer3.rs`); and how the loop places a plant's states in its
+//! own (`equations.rs`).
 
 mod equations;
 mod greitzer;
 mod moore_greitzer3;
-mod user;
+mod paper;
 
-pub(crate) use equations::{PlantEquations, PlantInputs, PlantPoint, PlantRest, PlantSlots};
+pub(crate) use equations::{PLANT_STATES, PlantSlots, plant_start};
 pub use greitzer::check_valve_flow;
 pub use moore_greitzer3::MooreGreitzer3Plant;
+pub use paper::PaperPlant;

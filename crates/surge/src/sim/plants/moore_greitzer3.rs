@@ -2,11 +2,10 @@
 //! squared amplitude `J`, with the recycle flow in the plenum balance and the process throttle
 //! set by the upstream flow.
 
-use crate::control::Valve;
 use crate::error::{Result, SurgeError};
 use crate::model::{Characteristic, MooreGreitzer3, Throttle};
 use crate::ode::{OdeSystem, find_root};
-use crate::sim::{LoopPlant, Measured, Measurement};
+use crate::sim::{Measured, Measurement, Plant, PlantInputs, PlantOutputs, PlantRest};
 
 /// The 3-state model ([`MooreGreitzer3`]) as a loop plant. The process throttle follows the
 /// upstream flow, `g(t) = d(t)/sqrt(psi_c(d(t)))` (it passes `d` at the compressor's rise there,
@@ -22,17 +21,18 @@ use crate::sim::{LoopPlant, Measured, Measurement};
 ///
 /// ```
 /// use surge::model::MooreGreitzer3;
-/// use surge::sim::{LoopPlant, Measurement, MooreGreitzer3Plant};
-/// let p = MooreGreitzer3Plant::new(MooreGreitzer3::xiao(0.5, 0.6).unwrap(), Measurement::Outflow, 0.01);
-/// let valve = surge::control::Valve::default();
-/// let rest = p.rest(0.55, &valve).unwrap();
+/// use surge::sim::{LoopConfig, Measurement, MooreGreitzer3Plant, Plant, PlantInputs};
+/// let p = MooreGreitzer3Plant::new(MooreGreitzer3::xiao(0.5, 0.6).unwrap(), Measurement::Outflow, 0.0);
+/// let cfg = LoopConfig::paper(0.55);
+/// let at = PlantInputs::at_rest(&cfg, 0.55);
+/// let mut s = [0.0; 3];
+/// p.rest(&at, &mut s).unwrap();
 /// // At rest with the valve at its minimum and no stall: no state moves.
 /// let mut rates = [0.0; 3];
-/// p.rates_all(0.0, &[rest[0], rest[1], 0.0], 0.55, valve.recycle_flow(0.0), &mut rates);
+/// let out = p.evaluate(&at, &s, &mut rates);
 /// assert!(rates.iter().all(|r| r.abs() < 1e-12), "{rates:?}");
 /// // The sensor reads the plenum outflow, throttle and recycle: at rest the compressor's flow.
-/// let y = p.measured(0.0, &[rest[0], rest[1], 0.0], &rates, (0.55, 0.0), valve.recycle_flow(0.0));
-/// assert!((y.y - rest[0]).abs() < 1e-12 && y.per_recycle == 1.0);
+/// assert!((out.measured.y - s[0]).abs() < 1e-12 && out.measured.per_recycle == 1.0);
 /// ```
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MooreGreitzer3Plant {
@@ -88,10 +88,56 @@ impl MooreGreitzer3Plant {
     }
 }
 
-impl LoopPlant for MooreGreitzer3Plant {
+impl Plant for MooreGreitzer3Plant {
+    fn evaluate(&self, at: &PlantInputs<'_>, state: &[f64], rates: &mut [f64]) -> PlantOutputs {
+        let m = &self.model;
+        let co = at.recycle(state[1]);
+        let psi = 0.5 * state[1];
+        let mut f = [0.0; 3];
+        self.with_throttle(self.throttle(at.d(), 0.0).0).rhs(
+            at.t(),
+            &[state[0], psi, state[2]],
+            &mut f,
+        );
+        rates[0] = f[0];
+        rates[1] = MooreGreitzer3::psi_to_greitzer(f[1] - co / (4.0 * m.b * m.b * m.l_c));
+        rates[2] = f[2];
+        let measured = match self.measure {
+            Measurement::Duct => Measured {
+                y: state[0],
+                rate: rates[0],
+                per_recycle: 0.0,
+            },
+            Measurement::Outflow => {
+                // Phi_T = g sign(psi) sqrt|psi| in the model's psi, half the state.
+                let (g, dg) = self.throttle(at.d(), at.d_rate());
+                let sq = psi.abs().sqrt();
+                Measured {
+                    y: g * sq.copysign(psi) + co,
+                    rate: dg * sq.copysign(psi) + g * 0.5 * rates[1] / (2.0 * sq.max(1e-12)),
+                    per_recycle: 1.0,
+                }
+            }
+        };
+        PlantOutputs {
+            co,
+            phi: state[0],
+            psi: state[1],
+            speed: 1.0,
+            measured,
+            valve_open: false,
+        }
+    }
+
+    fn states(&self) -> usize {
+        3
+    }
+
     /// At rest for `d0` with the valve at `x = 0`: `phi = g sqrt(psi_e(phi)) + co`,
-    /// `psi = psi_e(phi)` (`psi_e`: the compressor and its close-coupled valve, if any).
-    fn rest(&self, d0: f64, valve: &Valve) -> Result<[f64; 2]> {
+    /// `psi = psi_e(phi)` (`psi_e`: the compressor and its close-coupled valve, if any), the
+    /// stall amplitude at its start value `J0`.
+    fn rest(&self, at: &PlantInputs<'_>, state: &mut [f64]) -> Result<PlantRest> {
+        let d0 = at.d();
         let e = self.model.equivalent();
         if !(self.model.cubic.psi_c(d0) > 0.0) {
             return Err(SurgeError::invalid(
@@ -101,7 +147,7 @@ impl LoopPlant for MooreGreitzer3Plant {
             ));
         }
         let g = self.throttle(d0, 0.0).0;
-        let co = valve.recycle_flow(0.0);
+        let co = at.valve().recycle_flow(0.0);
         let f = |phi: f64| phi - g * e.psi_c(phi).max(0.0).sqrt() - co;
         let (a, b) = (1e-6, 4.0 * self.model.cubic.w);
         if f(a) > 0.0 || f(b) < 0.0 {
@@ -112,68 +158,29 @@ impl LoopPlant for MooreGreitzer3Plant {
             ));
         }
         let phi = find_root(&f, a, f(a), b, f(b), 1e-15);
-        Ok([phi, MooreGreitzer3::psi_to_greitzer(e.psi_c(phi))])
-    }
-
-    fn rates(&self, t: f64, state: [f64; 2], d: f64, co: f64) -> [f64; 2] {
-        let mut r = [0.0; 3];
-        self.rates_all(t, &[state[0], state[1], 0.0], d, co, &mut r);
-        [r[0], r[1]]
-    }
-
-    fn rates_all(&self, t: f64, state: &[f64], d: f64, co: f64, rates: &mut [f64]) {
-        let m = &self.model;
-        let psi = 0.5 * state[1];
-        let mut f = [0.0; 3];
-        self.with_throttle(self.throttle(d, 0.0).0)
-            .rhs(t, &[state[0], psi, state[2]], &mut f);
-        rates[0] = f[0];
-        rates[1] = MooreGreitzer3::psi_to_greitzer(f[1] - co / (4.0 * m.b * m.b * m.l_c));
-        rates[2] = f[2];
+        state[0] = phi;
+        state[1] = MooreGreitzer3::psi_to_greitzer(e.psi_c(phi));
+        state[2] = self.j0;
+        Ok(PlantRest {
+            y: phi,
+            drive_torque: 0.0,
+        })
     }
 
     fn flow_range(&self) -> (f64, f64) {
         self.model.cubic.flow_range()
     }
 
-    fn extra_states(&self) -> usize {
-        1
-    }
-
-    fn extra_rest(&self, _d0: f64, _rest: [f64; 2], extra: &mut [f64]) -> Result<()> {
-        extra[0] = self.j0;
-        Ok(())
-    }
-
-    fn measured(&self, _t: f64, state: &[f64], rates: &[f64], d: (f64, f64), co: f64) -> Measured {
-        match self.measure {
-            Measurement::Duct => Measured {
-                y: state[0],
-                rate: rates[0],
-                per_recycle: 0.0,
-            },
-            Measurement::Outflow => {
-                // Phi_T = g sign(psi) sqrt|psi| in the model's psi, half the state.
-                let (g, dg) = self.throttle(d.0, d.1);
-                let psi = 0.5 * state[1];
-                let sq = psi.abs().sqrt();
-                Measured {
-                    y: g * sq.copysign(psi) + co,
-                    rate: dg * sq.copysign(psi) + g * 0.5 * rates[1] / (2.0 * sq.max(1e-12)),
-                    per_recycle: 1.0,
-                }
-            }
-        }
-    }
-
     fn measures_recycle(&self) -> bool {
         self.measure == Measurement::Outflow
     }
 
-    fn extra_state_name(&self, i: usize) -> String {
+    fn state_name(&self, i: usize) -> String {
         match i {
-            0 => "J".into(),
-            _ => format!("state_{}", i + 2),
+            0 => "phi".into(),
+            1 => "psi".into(),
+            2 => "J".into(),
+            _ => format!("state_{i}"),
         }
     }
 }
