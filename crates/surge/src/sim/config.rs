@@ -434,7 +434,7 @@ impl LoopConfig {
 
     /// Whether the loop runs the industrial plant path (a shaft, a back pressure or an industrial
     /// valve on the coupled plant).
-    pub fn is_industrial(&self) -> bool {
+    pub(crate) fn is_industrial(&self) -> bool {
         self.is_industrial_plant(self.plant.kind())
     }
 

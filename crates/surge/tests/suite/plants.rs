@@ -414,3 +414,52 @@ fn a_user_plant_s_breakpoints_end_a_step_at_its_kink_and_the_run_follows_the_ana
         other => panic!("expected a named error, got {other:?}"),
     }
 }
+
+#[test]
+fn the_coupled_plant_as_a_plant_gives_greitzer_s_equations_written_out() {
+    use surge::model::{Characteristic, Cubic};
+    use surge::sim::{CoupledPlant, LoopConfig, Plant, PlantInputs};
+    let c = Cubic::default();
+    let (b, phi, psi, d, dd, x) = (0.8, 0.55, 0.62, 0.5, 0.1, 0.1);
+    // The core path: the throttle to ambient, the sensor on the outflow phi_T + co.
+    let plant = CoupledPlant::default();
+    let cfg = LoopConfig {
+        plant: plant.clone().into(),
+        ..LoopConfig::paper(d)
+    };
+    let at = PlantInputs::new(&cfg, 0.0, (d, dd), x);
+    let mut r = [0.0; 2];
+    let out = plant.evaluate(&at, &[phi, psi], &mut r);
+    let psi_d = c.psi_c(d);
+    let g = d / psi_d.sqrt();
+    let dg = dd / psi_d.sqrt() - d * c.slope(d) * dd / (2.0 * psi_d * psi_d.sqrt());
+    let (dphi, dpsi) = (b * (c.psi_c(phi) - psi), (phi - g * psi.sqrt() - x) / b);
+    let close = |a: f64, e: f64| (a - e).abs() <= 1e-14 * (1.0 + e.abs());
+    assert!(close(r[0], dphi) && close(r[1], dpsi), "{r:?}");
+    assert!(close(out.co, x) && close(out.measured.y, g * psi.sqrt() + x));
+    let rate = dg * psi.sqrt() + g * dpsi / (2.0 * psi.sqrt());
+    assert!(
+        close(out.measured.rate, rate),
+        "{} against {rate}",
+        out.measured.rate
+    );
+    assert_eq!(out.measured.per_recycle, 1.0);
+    // The industrial path (a back pressure): the check valve against it, the duct flow read.
+    let plant = CoupledPlant {
+        back_pressure: 0.2,
+        measure: surge::sim::Measurement::Duct,
+        ..CoupledPlant::default()
+    };
+    let cfg = LoopConfig {
+        plant: plant.clone().into(),
+        ..LoopConfig::paper(d)
+    };
+    let at = PlantInputs::new(&cfg, 0.0, (d, dd), x);
+    let out = plant.evaluate(&at, &[phi, psi], &mut r);
+    let g = d / (psi_d - 0.2).sqrt();
+    assert!(close(r[0], dphi), "{r:?}");
+    assert!(close(r[1], (phi - g * (psi - 0.2).sqrt() - x) / b), "{r:?}");
+    assert!(out.measured.y == phi && out.measured.rate == r[0] && out.measured.per_recycle == 0.0);
+    assert_eq!(plant.states(), 2);
+    assert_eq!(plant.state_name(1), "psi");
+}

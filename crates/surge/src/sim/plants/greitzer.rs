@@ -347,7 +347,8 @@ impl CoupledPlant {
 /// Greitzer's compressor: its states are `[phi, psi]`, then the rotor speed `N` and the
 /// governor's integral `∫(N_0 − N)` where it has a shaft, then its network's own states.
 impl Plant for CoupledPlant {
-    /// The industrial path where the case runs it ([`LoopConfig::is_industrial`](crate::sim::LoopConfig::is_industrial)),
+    /// The industrial path where the case runs it (a shaft, a network, a back pressure, an
+    /// industrial valve or an actuator of one's own),
     /// else the core path (the process throttle to ambient; the measured flow's rate with the
     /// recycle flow held, `∂y/∂co = 1` for the outflow).
     fn evaluate(&self, at: &PlantInputs<'_>, state: &[f64], rates: &mut [f64]) -> PlantOutputs {
