@@ -10,6 +10,7 @@
 //! (about 1e-9).
 
 use super::config::*;
+use super::shared_plant::PlantKind;
 use super::system::*;
 use crate::control::{Controller, Profile, Reference, ValveMode};
 use crate::error::{Result, SurgeError};
@@ -358,20 +359,15 @@ pub fn linearize_loop<K: Controller>(
             reason: "an adaptive controller has no single linear model (its gains are states that move with the error); linearise the open loop, or a fixed-gain controller".into(),
         });
     }
-    if cfg.plant.network().is_some() {
-        return Err(SurgeError::InvalidData {
-            name: "network".into(),
-            reason: "a network plant is not linearised yet".into(),
-        });
-    }
     match loop_width(
         controller.states(),
         cfg.plant.shaft().is_some(),
-        false,
+        cfg.plant.has_plant_slots(),
         false,
     )? {
         CORE_STATES => linearize_at::<K, CORE_STATES>(cfg, controller, closure),
         SHAFT_STATES => linearize_at::<K, SHAFT_STATES>(cfg, controller, closure),
+        NETWORK_WIDTH => linearize_at::<K, NETWORK_WIDTH>(cfg, controller, closure),
         _ => linearize_at::<K, LOOP_STATES>(cfg, controller, closure),
     }
 }
@@ -382,15 +378,10 @@ fn linearize_at<K: Controller, const N: usize>(
     closure: LoopClosure,
 ) -> Result<StateSpace> {
     cfg0.validate()?;
-    if cfg0.plant.user().is_some() {
-        return Err(SurgeError::InvalidData {
-            name: "plant".into(),
-            reason: "a plant of your own is not linearised yet".into(),
-        });
-    }
     let d0 = cfg0.d0();
     let (s0, td0) = initial_state::<K, N>(cfg0, controller, d0)?;
-    let coupled = cfg0.plant.coupled().is_some();
+    // A plant with states of its own (the paper's has none).
+    let plant_states = !cfg0.plant.is_paper();
     let shaft = cfg0.plant.shaft().is_some();
     let capacity = cfg0.valve.capacity.is_some();
     let flow_unit = if capacity { "opening" } else { "phi" };
@@ -409,35 +400,22 @@ fn linearize_at<K: Controller, const N: usize>(
             });
         }
     }
-    if coupled {
+    // The plant's states, in its order (a governor's integral without gains is left out below
+    // with the other states nothing reads).
+    let kind = cfg0.plant.kind();
+    let slots = crate::sim::system::plant_slots(kind);
+    for i in 0..if plant_states { slots.count::<N>() } else { 0 } {
+        let unit = match i {
+            0 => "phi",
+            1 => "psi",
+            2 | 3 if slots.shaft => ["fraction of design", "governor"][i - 2],
+            _ => "plant",
+        };
         live.push(Live {
-            index: Layout::<N>::PHI,
-            name: "phi".into(),
-            unit: "phi",
+            index: slots.index::<N>(i),
+            name: cfg0.plant.get().state_name(i),
+            unit,
         });
-        live.push(Live {
-            index: Layout::<N>::PSI,
-            name: "psi".into(),
-            unit: "psi",
-        });
-    }
-    if shaft {
-        live.push(Live {
-            index: Layout::<N>::SPEED,
-            name: "n".into(),
-            unit: "fraction of design",
-        });
-        let governed = cfg0
-            .plant
-            .shaft()
-            .is_some_and(|s| s.drive.governor.is_some());
-        if governed {
-            live.push(Live {
-                index: Layout::<N>::GOV,
-                name: "gov".into(),
-                unit: "governor",
-            });
-        }
     }
     let mut inputs: Vec<(&str, &str)> = vec![match closure {
         LoopClosure::Open => ("u", flow_unit),
@@ -448,7 +426,7 @@ fn linearize_at<K: Controller, const N: usize>(
         inputs.push(("drive_torque", "model torque"));
     }
     let mut outputs: Vec<(&str, &str)> = vec![("y", "phi"), ("co", "phi")];
-    if coupled {
+    if plant_states {
         outputs.push(("phi", "phi"));
         outputs.push(("psi", "psi"));
     }
@@ -513,14 +491,27 @@ fn linearize_at<K: Controller, const N: usize>(
         )
     };
     let step = |v: f64| 1e-6 * v.abs().max(1.0);
+    // Central differences; the valve's position on a stop is moved into its range only (the
+    // recycle flow a valve's capacity or a plant of one's own reads is held at the stop beyond
+    // it, so a central difference there would see half the slope).
     let jac_states = |p: &Point<N>, live: &[Live], f: &dyn Fn(&Point<N>) -> DVector<f64>| {
         let mut cols = Vec::with_capacity(live.len());
         for l in live {
             let h = step(p.s[l.index]);
             let (mut a, mut b) = (p.clone(), p.clone());
-            a.s[l.index] += h;
-            b.s[l.index] -= h;
-            cols.push((f(&a) - f(&b)) / (2.0 * h));
+            let inward = if l.index == X && on_stop {
+                if p.s[X] <= lo { 1.0 } else { -1.0 }
+            } else {
+                0.0
+            };
+            if inward == 0.0 {
+                a.s[l.index] += h;
+                b.s[l.index] -= h;
+                cols.push((f(&a) - f(&b)) / (2.0 * h));
+            } else {
+                a.s[l.index] += inward * h;
+                cols.push((f(&a) - f(&b)) / (inward * h));
+            }
         }
         DMatrix::from_columns(&cols)
     };
@@ -611,10 +602,10 @@ fn linearize_at<K: Controller, const N: usize>(
         inputs: inputs.iter().map(|(n, _)| n.to_string()).collect(),
         outputs: outputs.iter().map(|(n, _)| n.to_string()).collect(),
         units: SignalUnits {
-            time: if coupled {
-                "model time (1/omega_H)".into()
-            } else {
-                "model time".into()
+            time: match kind {
+                PlantKind::Coupled(_) => "model time (1/omega_H)".into(),
+                PlantKind::Paper => "model time".into(),
+                PlantKind::Other(_) => "the plant's time".into(),
             },
             states: live.iter().map(|l| l.unit.to_string()).collect(),
             inputs: inputs.iter().map(|(_, u)| u.to_string()).collect(),
@@ -633,8 +624,9 @@ fn linearize_at<K: Controller, const N: usize>(
 
 /// The 3-state Moore–Greitzer model (`phi, psi, J`, its own units: time in rotor radii per tip
 /// speed, psi its convention) linearised at its unstalled equilibrium at flow `phi`, the throttle
-/// set to pass it; the input is the throttle `g`, the outputs the three states. (The loop around
-/// it is not linearised yet: this is the compressor and its throttle alone.)
+/// set to pass it; the input is the throttle `g`, the outputs the three states: the compressor
+/// and its throttle alone (the loop around it is [`linearize_loop`] on a case with
+/// [`MooreGreitzer3Plant`](super::MooreGreitzer3Plant)).
 ///
 /// ```
 /// use surge::model::MooreGreitzer3;

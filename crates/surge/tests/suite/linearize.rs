@@ -256,3 +256,114 @@ fn the_transfer_function_matches_the_frequency_response() {
         }
     }
 }
+
+/// Greitzer's compressor written out as a plant of one's own (the duct flow read).
+#[derive(Debug)]
+struct WrittenGreitzer(Cubic, f64);
+
+impl Plant for WrittenGreitzer {
+    fn evaluate(&self, at: &PlantInputs<'_>, s: &[f64], r: &mut [f64]) -> PlantOutputs {
+        let (d, co) = (at.d(), at.recycle(s[1]));
+        let g = d / self.0.psi_c(d).sqrt();
+        r[0] = self.1 * (self.0.psi_c(s[0]) - s[1]);
+        r[1] = (s[0] - g * s[1].abs().sqrt().copysign(s[1]) - co) / self.1;
+        PlantOutputs::reading_first(s, r, co)
+    }
+}
+
+#[test]
+fn a_plant_of_one_s_own_linearises_as_the_crate_s_plant_with_the_same_equations() {
+    // The same equations behind the trait and in the crate's coupled plant (duct flow read):
+    // the same A, B, C, D to the difference quotients' accuracy.
+    let b = 0.8;
+    let crate_s = LoopConfig {
+        plant: SharedPlant::from(CoupledPlant {
+            b,
+            measure: Measurement::Duct,
+            ..CoupledPlant::default()
+        }),
+        ..coupled(0.5, b)
+    };
+    let mine = LoopConfig {
+        plant: SharedPlant::new(WrittenGreitzer(Cubic::default(), b)),
+        ..crate_s.clone()
+    };
+    let pd = Pid::pd(2.0, 0.1).unwrap();
+    for closure in [LoopClosure::Open, LoopClosure::Closed] {
+        let (a, m) = (
+            linearize_loop(&crate_s, &pd, closure).unwrap(),
+            linearize_loop(&mine, &pd, closure).unwrap(),
+        );
+        assert_eq!(a.states, m.states);
+        assert_eq!(
+            (a.inputs.clone(), a.outputs.clone()),
+            (m.inputs.clone(), m.outputs.clone())
+        );
+        for (x, y) in [(&a.a, &m.a), (&a.b, &m.b), (&a.c, &m.c), (&a.d, &m.d)] {
+            assert!((x - y).amax() < 1e-6, "{closure:?}: {x} against {y}");
+        }
+        assert_eq!(m.units.time, "the plant's time");
+    }
+    // On the industrial path (a back pressure) the recycle flow is held at the valve's stop
+    // beyond it; the valve at rest on its stop still moves the plenum by −1/B: the difference
+    // is taken into the valve's range.
+    let industrial = LoopConfig {
+        plant: SharedPlant::from(CoupledPlant {
+            b,
+            measure: Measurement::Duct,
+            back_pressure: 0.1,
+            ..CoupledPlant::default()
+        }),
+        ..crate_s.clone()
+    };
+    let ss = linearize_loop(&industrial, &pd, LoopClosure::Open).unwrap();
+    assert!(ss.operating_point.valve_on_stop);
+    let (x, psi) = (0, ss.states.iter().position(|s| s == "psi").unwrap());
+    assert!(
+        (ss.a[(psi, x)] + 1.0 / b).abs() < 1e-6,
+        "{}",
+        ss.a[(psi, x)]
+    );
+    // And the analytic plenum Jacobian (paper eq. 6) in its phi, psi block.
+    let open = linearize_loop(&mine, &pd, LoopClosure::Open).unwrap();
+    let (i, j) = (
+        open.states.iter().position(|s| s == "phi").unwrap(),
+        open.states.iter().position(|s| s == "psi").unwrap(),
+    );
+    let (phi, psi) = (
+        open.operating_point.states[i],
+        open.operating_point.states[j],
+    );
+    let c = Cubic::default();
+    let g = 0.5 / c.psi_c(0.5).sqrt();
+    assert!((open.a[(i, i)] - b * c.slope(phi)).abs() < 1e-6);
+    assert!((open.a[(i, j)] + b).abs() < 1e-6);
+    assert!((open.a[(j, i)] - 1.0 / b).abs() < 1e-6);
+    assert!((open.a[(j, j)] + g / (2.0 * psi.sqrt() * b)).abs() < 1e-6);
+}
+
+#[test]
+fn the_3_state_model_in_the_loop_linearises_with_the_stall_mode_s_analytic_growth_rate() {
+    use surge::model::MooreGreitzer3;
+    // Unstalled (J = 0) the stall amplitude's rate is J k (1 − x²), x = phi/W − 1, whatever the
+    // loop does: its row and column in A hold only that diagonal entry.
+    let m = MooreGreitzer3::xiao(0.5, 0.6).unwrap();
+    let cfg = StallLoop {
+        measure: Measurement::Duct,
+        j0: 0.0,
+        ..StallLoop::new(m, 0.55, 10.0).unwrap()
+    }
+    .config();
+    let ss = linearize_loop(&cfg, &Pid::pd(1.0, 0.0).unwrap(), LoopClosure::Closed).unwrap();
+    let k = ss.states.iter().position(|s| s == "J").unwrap();
+    let phi = ss.operating_point.states[ss.states.iter().position(|s| s == "phi").unwrap()];
+    let x = phi / m.cubic.w - 1.0;
+    let expected = m.stall_rate() * (1.0 - x * x);
+    assert!(
+        (ss.a[(k, k)] - expected).abs() < 1e-6,
+        "{} against {expected}",
+        ss.a[(k, k)]
+    );
+    assert!(ss.operating_point.states[k].abs() < 1e-12);
+    assert!(ss.operating_point.residual < 1e-8);
+}

@@ -35,10 +35,28 @@ impl PlantSlots {
         }
     }
 
+    /// Where the plant's state `i` sits in a loop state of width `N` (`i <` [`PlantSlots::count`]).
+    pub fn index<const N: usize>(&self, i: usize) -> usize {
+        match i {
+            0 => Layout::<N>::PHI,
+            1 => Layout::<N>::PSI,
+            2 if self.shaft && Layout::<N>::SHAFT => Layout::<N>::SPEED,
+            3 if self.shaft && Layout::<N>::SHAFT => Layout::<N>::GOV,
+            _ => {
+                Layout::<N>::NET0 + i
+                    - if self.shaft && Layout::<N>::SHAFT {
+                        4
+                    } else {
+                        2
+                    }
+            }
+        }
+    }
+
     /// How many states the plant has in a layout of width `N` (slots the layout lacks are left
     /// out).
     #[inline(always)]
-    fn count<const N: usize>(&self) -> usize {
+    pub fn count<const N: usize>(&self) -> usize {
         let shaft = if self.shaft && Layout::<N>::SHAFT {
             2
         } else {

@@ -444,7 +444,7 @@ impl Plant for CoupledPlant {
             0 => "phi".into(),
             1 => "psi".into(),
             2 if k == 4 => "n".into(),
-            3 if k == 4 => "governor".into(),
+            3 if k == 4 => "gov".into(),
             _ => format!("network_{}", i - k),
         }
     }
