@@ -320,3 +320,32 @@ fn bad_networks_are_named() {
     );
     assert!(e.contains("network.links.compressor"), "{e}");
 }
+
+#[test]
+fn a_network_linearises_and_its_reduction_is_the_coupled_plants_linear_model() {
+    use surge::control::Pid;
+    use surge::sim::{LoopClosure, linearize_loop};
+    let hold = Pid::pd(0.0, 0.0).unwrap();
+    // The coupled plant written as a network: the same A, B, C, D as the coupled plant's.
+    let (a, b) = (
+        linearize_loop(&coupled(None), &hold, LoopClosure::Open).unwrap(),
+        linearize_loop(&coupled(Some(reduced())), &hold, LoopClosure::Open).unwrap(),
+    );
+    assert_eq!(a.states, b.states);
+    for (x, y) in [(&a.a, &b.a), (&a.b, &b.b), (&a.c, &b.c), (&a.d, &b.d)] {
+        assert!((x - y).amax() < 1e-6, "{x} against {y}");
+    }
+    // The standard layout: its own states (volumes, ducts) are the model's, its rest an
+    // equilibrium of the whole network, and its small-signal model stable there.
+    let check = CheckValve {
+        capacity: 3.0,
+        cracking: 0.002,
+        closing_time: 0.0,
+        leak: 0.0,
+    };
+    let ss = linearize_loop(&coupled(Some(standard(check))), &hold, LoopClosure::Open).unwrap();
+    assert!(ss.states.len() > b.states.len(), "{:?}", ss.states);
+    assert!(ss.states.iter().any(|s| s.starts_with("network_")));
+    assert!(ss.operating_point.residual < 1e-8);
+    assert!(ss.poles().iter().all(|p| p.re < 0.0), "{:?}", ss.poles());
+}
