@@ -1,8 +1,7 @@
-//! A plant's states in the loop's state and the loop's side of a plant: its states gathered from
-//! their slots (`phi, psi`, the shaft's two, the further ones where a network's sit), its rates
-//! scattered back, and the flows and pressures the loop reports. The loop's side (the
-//! transmitter, the command, the valve) follows in `industrial_plant.rs`, one path for every
-//! plant with states.
+//! Where a plant's states sit in the loop's state: `phi, psi`, the shaft's two, the further ones
+//! where a network's sit. The loop gathers them for the plant's evaluation and writes its rest
+//! back; the loop's side of a plant (the transmitter, the command, the valve) is in
+//! `industrial_plant.rs`, one path for every plant with states.
 
 use crate::error::Result;
 use crate::network::NETWORK_STATES;
