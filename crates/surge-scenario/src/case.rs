@@ -396,6 +396,23 @@ impl Scenario {
                 "the paper's loop has no compressor: use plant.kind = \"coupled\"",
             ));
         }
+        // A plant of your own's keys with the crate's plants.
+        let given = [
+            ("plant.name", self.plant.name.is_some()),
+            ("plant.params", self.plant.params.is_some()),
+        ];
+        if self.plant.kind != PlantKindKey::Custom
+            && let Some((key, _)) = given.into_iter().find(|(_, g)| *g)
+        {
+            return Err(keyed(
+                src,
+                key,
+                format!(
+                    "{key}{} belongs to plant.kind = \"custom\" (a plant of your own)",
+                    at_line(src, key)
+                ),
+            ));
+        }
         let plant = match self.plant.kind {
             PlantKindKey::Paper => SharedPlant::paper(),
             PlantKindKey::Coupled => SharedPlant::from(CoupledPlant {
@@ -404,7 +421,7 @@ impl Scenario {
                     None => surge::map::SpeedFamily::Cubic(characteristic),
                 },
                 b: m.b,
-                measure: self.plant.measure,
+                measure: self.plant.measure.unwrap_or(Measurement::Outflow),
                 speed0: speed.as_ref().map(|s| s.0).unwrap_or(1.0),
                 speed: speed.map(|s| s.1),
                 shaft,
@@ -412,8 +429,69 @@ impl Scenario {
                 check_valve_laminar: self.plant.check_valve_laminar,
                 network,
             }),
+            PlantKindKey::Custom => self.registered_plant(src)?,
         };
         Ok((plant, speed0))
+    }
+
+    /// `[plant] kind = "custom"`: the plant registered under `plant.name`, built from
+    /// `plant.params`; the keys of the crate's plants are refused with it, and its own keys with
+    /// the crate's plants.
+    fn registered_plant(&self, src: &str) -> Result<SharedPlant> {
+        let p = &self.plant;
+        if p.measure.is_some() {
+            return Err(keyed(
+                src,
+                "plant.measure",
+                format!(
+                    "plant.measure{} belongs to the crate's plants: a plant of your own says what its transmitter reads",
+                    at_line(src, "plant.measure")
+                ),
+            ));
+        }
+        if self.model.kind == ModelKindKey::Mg3 {
+            return Err(keyed(
+                src,
+                "model.kind",
+                format!(
+                    "model.kind = \"mg3\"{} is the crate's 3-state plant: it does not go with plant.kind = \"custom\"",
+                    at_line(src, "model.kind")
+                ),
+            ));
+        }
+        let Some(name) = &p.name else {
+            return Err(keyed(
+                src,
+                "plant.name",
+                format!(
+                    "plant.kind = \"custom\"{} needs plant.name, the name a plant of your own is registered under",
+                    at_line(src, "plant.kind")
+                ),
+            ));
+        };
+        let Some(factory) = crate::plants::factory(name) else {
+            return Err(keyed(
+                src,
+                "plant.name",
+                format!(
+                    "plant.name = \"{name}\"{}: {}",
+                    at_line(src, "plant.name"),
+                    crate::plants::unknown(name)
+                ),
+            ));
+        };
+        let params = p.params.clone().unwrap_or_default();
+        let plant = factory(&params).map_err(|e| {
+            keyed(
+                src,
+                "plant.params",
+                format!(
+                    "plant.params{} (\"{name}\"): {e}",
+                    at_line(src, "plant.params")
+                ),
+            )
+        })?;
+        Ok(SharedPlant::from_arc(plant))
     }
 
     /// `[[monitor]]`: each built by the factory registered under its name; an error names

@@ -42,6 +42,8 @@ pub mod quantities;
 pub use controllers::{ControllerFactory, register_controller, registered_controllers};
 mod monitors;
 pub use monitors::{MonitorFactory, register_monitor, registered_monitors};
+mod plants;
+pub use plants::{PlantFactory, register_plant, registered_plants};
 pub mod run;
 pub mod schema;
 pub mod summary;

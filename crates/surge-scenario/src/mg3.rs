@@ -115,7 +115,7 @@ impl Scenario {
         }
         Ok(Some(surge::sim::MooreGreitzer3Plant::new(
             mg,
-            self.plant.measure,
+            self.plant.measure.unwrap_or(Measurement::Outflow),
             j0,
         )))
     }

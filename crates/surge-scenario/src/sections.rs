@@ -146,10 +146,17 @@ pub enum ModelKindKey {
 #[derive(Debug, Clone, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlantSection {
-    /// `paper`: the paper's loop `y = d + co`; `coupled`: the compressor in the loop (`--plant-kind`).
+    /// `paper`: the paper's loop `y = d + co`; `coupled`: the compressor in the loop; `custom`:
+    /// a plant of your own, registered by `name` (`--plant-kind`).
     pub kind: PlantKindKey,
-    /// What the coupled plant's sensor measures: `outflow` (plenum outflow `phi_T + co`) or `duct` (`phi`) (`--plant-measure`).
-    pub measure: Measurement,
+    /// custom: the name a plant of your own is registered under
+    /// (`surge_scenario::register_plant`).
+    pub name: Option<String>,
+    /// custom: its parameters, numbers by name (what its factory reads).
+    pub params: Option<BTreeMap<String, f64>>,
+    /// What the coupled plant's sensor measures: `outflow` (plenum outflow `phi_T + co`, the
+    /// default) or `duct` (`phi`) (`--plant-measure`).
+    pub measure: Option<Measurement>,
     /// Process back pressure `psi_out` (>= 0): the outflow passes a check valve,
     /// `phi_T = g sqrt(max(psi − psi_out, 0))` (needs `measure = "duct"`).
     pub back_pressure: f64,
@@ -164,7 +171,9 @@ impl Default for PlantSection {
     fn default() -> Self {
         PlantSection {
             kind: PlantKindKey::Paper,
-            measure: Measurement::Outflow,
+            name: None,
+            params: None,
+            measure: None,
             back_pressure: 0.0,
             check_valve_laminar: 0.0,
         }
@@ -179,6 +188,8 @@ pub enum PlantKindKey {
     Paper,
     /// The coupled plant.
     Coupled,
+    /// A plant of your own, registered by name (`plant.name`, `plant.params`).
+    Custom,
 }
 
 /// A profile (disturbance or speed).

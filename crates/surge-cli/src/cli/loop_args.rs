@@ -50,6 +50,9 @@ pub enum PlantKind {
     Paper,
     /// The compressor in the loop (docs/model.md §7).
     Coupled,
+    /// A plant of your own, registered by name (`plant.name`; programs built on surge-scenario
+    /// register theirs, the stock `surge` has none).
+    Custom,
 }
 
 /// Measured flow of the coupled plant.

@@ -70,13 +70,14 @@ pub fn scenario_from_flags(a: &LoopArgs, controller: ControllerSection) -> Scena
         s.plant.kind = match v {
             PlantKind::Paper => PlantKindKey::Paper,
             PlantKind::Coupled => PlantKindKey::Coupled,
+            PlantKind::Custom => PlantKindKey::Custom,
         };
     }
     if let Some(v) = a.measure {
-        s.plant.measure = match v {
+        s.plant.measure = Some(match v {
             MeasureKind::Outflow => Measurement::Outflow,
             MeasureKind::Duct => Measurement::Duct,
-        };
+        });
     }
     if let Some(v) = a.b {
         s.model.b = v;
