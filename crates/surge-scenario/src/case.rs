@@ -469,17 +469,13 @@ impl Scenario {
                 ),
             ));
         };
-        let Some(factory) = crate::plants::factory(name) else {
-            return Err(keyed(
+        let factory = crate::plants::factory(name).map_err(|e| {
+            keyed(
                 src,
                 "plant.name",
-                format!(
-                    "plant.name = \"{name}\"{}: {}",
-                    at_line(src, "plant.name"),
-                    crate::plants::unknown(name)
-                ),
-            ));
-        };
+                format!("plant.name = \"{name}\"{}: {e}", at_line(src, "plant.name")),
+            )
+        })?;
         let params = p.params.clone().unwrap_or_default();
         let plant = factory(&params).map_err(|e| {
             keyed(

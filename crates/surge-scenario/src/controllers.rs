@@ -1,16 +1,17 @@
 //! Controllers of your own, registered by name, for scenario files: `[controller] kind = "custom"`,
 //! `name = "..."`, `params = { ... }` builds one through its factory.
 
-use anyhow::{Result, bail};
+use crate::registry::Registry;
+use anyhow::Result;
 use std::collections::BTreeMap;
-use std::sync::{Arc, RwLock};
+use std::sync::Arc;
 use surge::control::Controller;
 
 /// Builds a registered controller from its scenario's `params` table (numbers by name). Its
 /// errors name the parameter; they are reported with the scenario's `controller.params` key.
 pub type ControllerFactory = fn(params: &BTreeMap<String, f64>) -> Result<Arc<dyn Controller>>;
 
-static REGISTRY: RwLock<BTreeMap<String, ControllerFactory>> = RwLock::new(BTreeMap::new());
+static REGISTRY: Registry<ControllerFactory> = Registry::new("controller");
 
 /// The built-in kinds, which a registered name may not shadow.
 const BUILT_IN: [&str; 6] = ["pd", "pid", "mras", "none", "antisurge_pi", "custom"];
@@ -36,49 +37,15 @@ const BUILT_IN: [&str; 6] = ["pd", "pid", "mras", "none", "antisurge_pi", "custo
 /// assert_eq!(case.controller_name(), "pd");
 /// ```
 pub fn register_controller(name: &str, factory: ControllerFactory) -> Result<()> {
-    if name.trim().is_empty() {
-        bail!("a registered controller needs a name");
-    }
-    if BUILT_IN.contains(&name) {
-        bail!("'{name}' is a built-in controller kind: register yours under another name");
-    }
-    let mut r = REGISTRY
-        .write()
-        .map_err(|_| anyhow::anyhow!("the controller registry is poisoned"))?;
-    if r.contains_key(name) {
-        bail!("a controller is already registered as '{name}'");
-    }
-    r.insert(name.to_string(), factory);
-    Ok(())
+    REGISTRY.register(name, factory, &BUILT_IN)
 }
 
 /// The registered names, sorted.
 pub fn registered_controllers() -> Vec<String> {
-    REGISTRY
-        .read()
-        .map(|r| r.keys().cloned().collect())
-        .unwrap_or_default()
+    REGISTRY.names()
 }
 
 /// Build the controller registered as `name` from `params`.
 pub(crate) fn build(name: &str, params: &BTreeMap<String, f64>) -> Result<Arc<dyn Controller>> {
-    let factory = REGISTRY
-        .read()
-        .map_err(|_| anyhow::anyhow!("the controller registry is poisoned"))?
-        .get(name)
-        .copied();
-    match factory {
-        Some(f) => f(params),
-        None => {
-            let known = registered_controllers();
-            bail!(
-                "no controller is registered as '{name}' ({}); register yours with surge_scenario::register_controller",
-                if known.is_empty() {
-                    "none are".to_string()
-                } else {
-                    format!("registered: {}", known.join(", "))
-                }
-            )
-        }
-    }
+    REGISTRY.get(name)?(params)
 }

@@ -43,6 +43,7 @@ pub use controllers::{ControllerFactory, register_controller, registered_control
 mod monitors;
 pub use monitors::{MonitorFactory, register_monitor, registered_monitors};
 mod plants;
+mod registry;
 pub use plants::{PlantFactory, register_plant, registered_plants};
 pub mod run;
 pub mod schema;

@@ -2,16 +2,17 @@
 //! each `[[monitor]]` table, `name = "..."` and `params = { ... }`, builds one through its
 //! factory; they act in the loop in the file's order, after the loop's own fault monitors.
 
-use anyhow::{Result, bail};
+use crate::registry::Registry;
+use anyhow::Result;
 use std::collections::BTreeMap;
-use std::sync::{Arc, RwLock};
+use std::sync::Arc;
 use surge::sim::FaultMonitor;
 
 /// Builds a registered monitor from its `[[monitor]]` table's `params` (numbers by name). Its
 /// errors name the parameter; they are reported with the table's `monitor[i].params` key.
 pub type MonitorFactory = fn(params: &BTreeMap<String, f64>) -> Result<Arc<dyn FaultMonitor>>;
 
-static REGISTRY: RwLock<BTreeMap<String, MonitorFactory>> = RwLock::new(BTreeMap::new());
+static REGISTRY: Registry<MonitorFactory> = Registry::new("monitor");
 
 /// Register a fault monitor under `name` for scenario files (`[[monitor]] name = "..."`).
 /// Refused: a name already registered, an empty one.
@@ -43,53 +44,23 @@ static REGISTRY: RwLock<BTreeMap<String, MonitorFactory>> = RwLock::new(BTreeMap
 /// assert_eq!(case.config.monitors.len(), 1);
 /// ```
 pub fn register_monitor(name: &str, factory: MonitorFactory) -> Result<()> {
-    if name.trim().is_empty() {
-        bail!("a registered monitor needs a name");
-    }
-    let mut r = REGISTRY
-        .write()
-        .map_err(|_| anyhow::anyhow!("the monitor registry is poisoned"))?;
-    if r.contains_key(name) {
-        bail!("a monitor is already registered as '{name}'");
-    }
-    r.insert(name.to_string(), factory);
-    Ok(())
+    REGISTRY.register(name, factory, &[])
 }
 
 /// The registered names, sorted.
 pub fn registered_monitors() -> Vec<String> {
-    REGISTRY
-        .read()
-        .map(|r| r.keys().cloned().collect())
-        .unwrap_or_default()
+    REGISTRY.names()
 }
 
 /// Build the monitor registered as `name` from `params`.
 pub(crate) fn build(name: &str, params: &BTreeMap<String, f64>) -> Result<Arc<dyn FaultMonitor>> {
-    let factory = REGISTRY
-        .read()
-        .map_err(|_| anyhow::anyhow!("the monitor registry is poisoned"))?
-        .get(name)
-        .copied();
-    match factory {
-        Some(f) => f(params),
-        None => {
-            let known = registered_monitors();
-            bail!(
-                "no monitor is registered as '{name}' ({}); register yours with surge_scenario::register_monitor",
-                if known.is_empty() {
-                    "none are".to_string()
-                } else {
-                    format!("registered: {}", known.join(", "))
-                }
-            )
-        }
-    }
+    REGISTRY.get(name)?(params)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use anyhow::bail;
     use surge::sim::{FaultCause, FaultRecord, FaultState, MonitorPoint};
 
     /// Fail-safe once the transmitter reads below `limit`.

@@ -3,16 +3,17 @@
 //! runs the crate's plants (every other section applies: the disturbance, the valve, the
 //! controller, faults, scans, outputs).
 
-use anyhow::{Result, bail};
+use crate::registry::Registry;
+use anyhow::Result;
 use std::collections::BTreeMap;
-use std::sync::{Arc, RwLock};
+use std::sync::Arc;
 use surge::sim::Plant;
 
 /// Builds a registered plant from its scenario's `plant.params` table (numbers by name). Its
 /// errors name the parameter; they are reported with the scenario's `plant.params` key.
 pub type PlantFactory = fn(params: &BTreeMap<String, f64>) -> Result<Arc<dyn Plant>>;
 
-static REGISTRY: RwLock<BTreeMap<String, PlantFactory>> = RwLock::new(BTreeMap::new());
+static REGISTRY: Registry<PlantFactory> = Registry::new("plant");
 
 /// The built-in kinds, which a registered name may not shadow.
 const BUILT_IN: [&str; 3] = ["paper", "coupled", "custom"];
@@ -56,46 +57,17 @@ const BUILT_IN: [&str; 3] = ["paper", "coupled", "custom"];
 /// assert_eq!(format!("{:?}", case.config.plant), "Lagged(0.25)");
 /// ```
 pub fn register_plant(name: &str, factory: PlantFactory) -> Result<()> {
-    if name.trim().is_empty() {
-        bail!("a registered plant needs a name");
-    }
-    if BUILT_IN.contains(&name) {
-        bail!("'{name}' is a built-in plant kind");
-    }
-    let mut r = REGISTRY
-        .write()
-        .map_err(|_| anyhow::anyhow!("the plant registry is poisoned"))?;
-    if r.contains_key(name) {
-        bail!("a plant is already registered as '{name}'");
-    }
-    r.insert(name.to_string(), factory);
-    Ok(())
+    REGISTRY.register(name, factory, &BUILT_IN)
 }
 
 /// The registered names, sorted.
 pub fn registered_plants() -> Vec<String> {
-    REGISTRY
-        .read()
-        .map(|r| r.keys().cloned().collect())
-        .unwrap_or_default()
+    REGISTRY.names()
 }
 
-/// The factory registered as `name`, if one is.
-pub(crate) fn factory(name: &str) -> Option<PlantFactory> {
-    REGISTRY.read().ok()?.get(name).copied()
-}
-
-/// Why `name` is not a registered plant, with the names that are.
-pub(crate) fn unknown(name: &str) -> String {
-    let known = registered_plants();
-    format!(
-        "no plant is registered as '{name}' ({}); register yours with surge_scenario::register_plant",
-        if known.is_empty() {
-            "none are".to_string()
-        } else {
-            format!("registered: {}", known.join(", "))
-        }
-    )
+/// The factory registered as `name`, or why there is none.
+pub(crate) fn factory(name: &str) -> Result<PlantFactory> {
+    REGISTRY.get(name)
 }
 
 #[cfg(test)]

@@ -2,6 +2,7 @@
 //! its step response equals a small-step nonlinear run to first order, and its frequency response
 //! peaks at the plant's analytic resonance, a little above the Helmholtz frequency.
 
+use super::plants::WrittenGreitzer;
 use surge::analysis::{linearize, throttle_for};
 use surge::control::*;
 use surge::model::{Characteristic, Cubic, Greitzer};
@@ -254,20 +255,6 @@ fn the_transfer_function_matches_the_frequency_response() {
                 "{i}->{o} at {w}"
             );
         }
-    }
-}
-
-/// Greitzer's compressor written out as a plant of one's own (the duct flow read).
-#[derive(Debug)]
-struct WrittenGreitzer(Cubic, f64);
-
-impl Plant for WrittenGreitzer {
-    fn evaluate(&self, at: &PlantInputs<'_>, s: &[f64], r: &mut [f64]) -> PlantOutputs {
-        let (d, co) = (at.d(), at.recycle(s[1]));
-        let g = d / self.0.psi_c(d).sqrt();
-        r[0] = self.1 * (self.0.psi_c(s[0]) - s[1]);
-        r[1] = (s[0] - g * s[1].abs().sqrt().copysign(s[1]) - co) / self.1;
-        PlantOutputs::reading_first(s, r, co)
     }
 }
 

@@ -5,7 +5,7 @@
 
 use surge::analysis::EndState;
 use surge::control::{AnyController, Controller, LoopStart, Mras, Pid, Signals, ValveMode};
-use surge::model::{Characteristic, MooreGreitzer3};
+use surge::model::{Characteristic, Cubic, MooreGreitzer3};
 use surge::ode::{Dopri5Options, Integrator, OdeSystem, find_root};
 use surge::sim::{Measurement, StallLoop, run_stall_loop, simulate_loop, stall_loop_result};
 
@@ -253,30 +253,37 @@ fn a_plant_measuring_its_recycle_flow_refuses_an_industrial_valve_by_name() {
     }
 }
 
+/// Greitzer's compressor written out as a plant of one's own (the duct flow read), with no rest
+/// of its own: `WrittenGreitzer(characteristic, B)`.
+#[derive(Debug)]
+pub(crate) struct WrittenGreitzer(pub Cubic, pub f64);
+
+impl surge::sim::Plant for WrittenGreitzer {
+    fn evaluate(
+        &self,
+        at: &surge::sim::PlantInputs<'_>,
+        s: &[f64],
+        r: &mut [f64],
+    ) -> surge::sim::PlantOutputs {
+        let (d, co) = (at.d(), at.recycle(s[1]));
+        let g = d / self.0.psi_c(d).sqrt();
+        r[0] = self.1 * (self.0.psi_c(s[0]) - s[1]);
+        r[1] = (s[0] - g * s[1].abs().sqrt().copysign(s[1]) - co) / self.1;
+        surge::sim::PlantOutputs::reading_first(s, r, co)
+    }
+}
+
 #[test]
 fn the_default_rest_of_a_users_plant_is_the_coupled_plants_rest() {
-    use surge::model::Cubic;
     use surge::sim::{
         CoupledPlant, LoopConfig, Plant, PlantInputs, PlantOutputs, SharedPlant, rest_of_rates,
     };
-    /// Greitzer's equations written out, with no rest of their own.
-    #[derive(Debug)]
-    struct Written(Cubic, f64);
-    impl Plant for Written {
-        fn evaluate(&self, at: &PlantInputs<'_>, s: &[f64], r: &mut [f64]) -> PlantOutputs {
-            let (d, co) = (at.d(), at.recycle(s[1]));
-            let g = d / self.0.psi_c(d).sqrt();
-            r[0] = self.1 * (self.0.psi_c(s[0]) - s[1]);
-            r[1] = (s[0] - g * s[1].abs().sqrt().copysign(s[1]) - co) / self.1;
-            PlantOutputs::reading_first(s, r, co)
-        }
-    }
     let valve = surge::control::Valve::default();
     for d0 in [0.35, 0.45, 0.55, 0.7] {
         let cfg = LoopConfig::paper(d0);
         let mut rest = [0.0; 2];
         rest_of_rates(
-            &Written(Cubic::default(), 0.8),
+            &WrittenGreitzer(Cubic::default(), 0.8),
             &PlantInputs::at_rest(&cfg, d0),
             &mut rest,
         )
@@ -305,7 +312,7 @@ fn the_default_rest_of_a_users_plant_is_the_coupled_plants_rest() {
             ..LoopConfig::paper(d0)
         };
         let mine = simulate_loop(
-            &case(SharedPlant::new(Written(c, 0.8))),
+            &case(SharedPlant::new(WrittenGreitzer(c, 0.8))),
             &AnyController::Off,
         )
         .unwrap();
