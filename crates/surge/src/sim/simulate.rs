@@ -317,7 +317,7 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
         let ev = |l: &LoopSegment, t: f64| eval(l, t, td0);
         first.push(recent.push(ls), &ev)?;
         grid.take(ls.seg.t1, |_, t| {
-            let net = network_point_at(cfg, controller, ls, t, td0);
+            let net = network_point_at(&systems.at(ls, td0), ls, t);
             sample(&ev(ls, t), net.as_ref());
             Ok(())
         })
@@ -330,7 +330,7 @@ pub(crate) fn simulate_loop_sampled<K: Controller + Clone + 'static>(
     })?;
     let last = eval(last_seg, last_seg.seg.t1, raw.td0);
     if grid.off_grid(last_seg.seg.t1) {
-        let net = network_point_at(cfg, controller, last_seg, last_seg.seg.t1, raw.td0);
+        let net = network_point_at(&systems.at(last_seg, raw.td0), last_seg, last_seg.seg.t1);
         sample(&last, net.as_ref());
     }
     Ok(SampledRun {

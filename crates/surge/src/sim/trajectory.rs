@@ -190,18 +190,15 @@ impl<'a, K: Controller + ?Sized> StoredSystems<'a, K> {
     }
 }
 
-/// A network's pressures and flows at `t` within a stored (or sunk) step (`None` without a
-/// network).
+/// A network's pressures and flows at `t` within a stored (or sunk) step `ls`, run under `sys`
+/// (`None` without a network).
 pub(crate) fn network_point_at<K: Controller + ?Sized>(
-    cfg: &LoopConfig,
-    controller: &K,
+    sys: &LoopSystem<'_, K, LOOP_STATES>,
     ls: &LoopSegment,
     t: f64,
-    td0: f64,
 ) -> Option<crate::network::NetworkPoint> {
-    let plant = cfg.plant.coupled()?;
+    let plant = sys.cfg.plant.coupled()?;
     let net = plant.network.as_ref()?;
-    let sys = stored_system(cfg, controller, ls, td0);
     let s = ls.seg.eval(t);
     let (at, _) = sys.plant_inputs(t, &s);
     let mut c = [0.0; crate::sim::plants::PLANT_STATES];
@@ -482,12 +479,12 @@ impl LoopResponse {
             return Ok(None);
         }
         let (ls, t) = self.segment_at(t)?;
-        Ok(network_point_at(
+        let sys = stored_system(
             &self.config,
             self.controller.as_ref(),
             ls,
-            t,
             self.drive_torque0,
-        ))
+        );
+        Ok(network_point_at(&sys, ls, t))
     }
 }
