@@ -283,7 +283,8 @@ impl Run {
     fn n<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         self.get(py, "n")
     }
-    /// Gains `(k1, k2, k3)`, one row per sample.
+    /// Adapted gains `(k1, k2, k3)`, one row per sample: the controller's states of those names
+    /// (the MRAS's); NaN for a controller without them (a fixed PD/PID).
     #[getter]
     fn k<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let (a, b, c) = (

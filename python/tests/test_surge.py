@@ -150,6 +150,12 @@ def test_d_0_6_from_rest_leaves_the_gains_unchanged():
     assert abs(r.metrics["final_y"] - 0.65) < 1e-9
 
 
+def test_a_fixed_pd_has_no_adapted_gains():
+    r = surge.control("pd", 0.35)
+    assert np.isnan(r.k).all()
+    assert r.metrics["final_k"] == [None, None, None]
+
+
 def test_none_is_named_none_and_the_valve_stays_shut():
     r = surge.control("none", 0.35)
     assert r.controller == "none"

@@ -24,7 +24,8 @@ fn may_be_nan(k: usize) -> bool {
 ///
 /// Columns: the loop's signals in model units `t,d,x,co,y,ym,u,k1,k2,k3,phi,psi,n` (`n` the rotor
 /// speed, 1 = design; `ym` the MRAS's reference model, `NaN` for a controller without one; `k1,k2,k3` the
-/// controller's gains, `NaN` for a controller of your own that does not report them); with lines on the map the surge-limit and control-line flows at the
+/// controller's states of those names, the MRAS's adapted gains, `NaN` for a controller without
+/// them, a fixed PD/PID among them); with lines on the map the surge-limit and control-line flows at the
 /// current head and the deviation from the control line, `sll_phi,scl_phi,dev`; with a machine
 /// the same run in SI, `t_s,d_kg_s,co_kg_s,y_kg_s,phi_kg_s,pr` and `speed_rpm` where the design
 /// speed is known.

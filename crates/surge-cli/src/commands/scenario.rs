@@ -419,14 +419,17 @@ fn summary_text(
         num(m.overshoot_percent),
         num(m.ise)
     )?;
-    writeln!(
-        s,
-        "gains at the end     k = ({}, {}, {})   largest change {}",
-        num(m.final_k[0]),
-        num(m.final_k[1]),
-        num(m.final_k[2]),
-        num(m.max_gain_change)
-    )?;
+    // A controller without adapted gains (a fixed PD/PID) has no k1..k3 to show.
+    if m.final_k.iter().any(|k| !k.is_nan()) {
+        writeln!(
+            s,
+            "gains at the end     k = ({}, {}, {})   largest change {}",
+            num(m.final_k[0]),
+            num(m.final_k[1]),
+            num(m.final_k[2]),
+            num(m.max_gain_change)
+        )?;
+    }
     writeln!(
         s,
         "valve saturated      {} % of the time, {} switches located",

@@ -135,9 +135,10 @@ fn control_json_keys_and_values() {
         "0.35",
         "--json",
     ]);
+    // A fixed PD adapts no gains: its k1..k3 are none (the MRAS's are its states k1..k3).
     assert_eq!(
         v["metrics"]["final_k"],
-        serde_json::json!([10.0, 10.0, 0.7])
+        serde_json::json!([null, null, null])
     );
     // The PD's steady state: y = d + co with co = u = 10 (0.55 - y) -> y = (5.5 + 0.35)/11.
     assert!((v["metrics"]["final_y"].as_f64().unwrap() - 5.85 / 11.0).abs() < 1e-8);

@@ -158,10 +158,6 @@ impl Controller for AntiSurgePi {
         dc[TRIP] = -c[TRIP] / self.trip_decay;
     }
 
-    fn gains(&self, _c: &[f64]) -> [f64; 3] {
-        [self.kp, self.kp, 0.0]
-    }
-
     fn ydot_slope(&self, _c: &[f64]) -> Option<f64> {
         Some(0.0)
     }

@@ -97,6 +97,9 @@ pub trait Controller: Send + Sync {
     fn states(&self) -> usize;
     /// The names of its states, for outputs (`c0`, `c1`, … by default): a run reads them as the
     /// signals `controller.NAME` ([`LoopResponse::signal`](crate::sim::LoopResponse::signal)).
+    /// Four names are also a run's own columns: the states named `k1`, `k2`, `k3` are its
+    /// adapted gains `k1, k2, k3` (the MRAS's) and the state named `ym` its reference model's
+    /// output `ym`; a controller without such a state shows NaN there.
     fn state_names(&self) -> Vec<String> {
         (0..self.states()).map(|i| format!("c{i}")).collect()
     }
@@ -107,11 +110,6 @@ pub trait Controller: Send + Sync {
     /// The derivatives of its states, given the solved `y'` and `u` (every entry of `dc` must be
     /// written).
     fn derivatives(&self, s: &Signals, ydot: f64, u: f64, c: &[f64], dc: &mut [f64]);
-    /// The gains a run shows as its `k1, k2, k3` signals: the MRAS's adapted gains, `(Kp, Kp, Kd)`
-    /// for a fixed PD/PID; NaN for a controller that does not say (the default).
-    fn gains(&self, _c: &[f64]) -> [f64; 3] {
-        [f64::NAN; 3]
-    }
     /// Which of its states has diverged, if one has (the MRAS: a gain beyond [`GAIN_BOUND`]):
     /// checked at every accepted step, a run stops there with
     /// [`SurgeError::ControllerDiverged`](crate::SurgeError::ControllerDiverged) naming the state.
@@ -119,11 +117,6 @@ pub trait Controller: Send + Sync {
     /// [`SurgeError::NonFiniteState`](crate::SurgeError::NonFiniteState)).
     fn diverged(&self, _c: &[f64]) -> Option<usize> {
         None
-    }
-    /// The output of a reference model the controller carries (the MRAS's `y_m`): a run's `ym`
-    /// signal, NaN for a controller without one (the default).
-    fn reference_output(&self, _c: &[f64]) -> f64 {
-        f64::NAN
     }
     /// The fastest time scale of its own dynamics and its name, if a fixed step must resolve it
     /// (the MRAS's reference model, `1/omega_n`); none by default.
@@ -246,15 +239,6 @@ impl Controller for AnyController {
             AnyController::User(k) => k.0.state_names(),
         }
     }
-    fn gains(&self, c: &[f64]) -> [f64; 3] {
-        match self {
-            AnyController::Pid(k) => k.gains(c),
-            AnyController::Mras(k) => k.gains(c),
-            AnyController::Off => OFF.gains(c),
-            AnyController::AntiSurge(k) => k.gains(c),
-            AnyController::User(k) => k.0.gains(c),
-        }
-    }
     fn diverged(&self, c: &[f64]) -> Option<usize> {
         match self {
             AnyController::Pid(k) => k.diverged(c),
@@ -278,13 +262,6 @@ impl Controller for AnyController {
             AnyController::AntiSurge(k) => k.on_scan(s, c),
             AnyController::User(k) => k.0.on_scan(s, c),
             _ => {}
-        }
-    }
-    fn reference_output(&self, c: &[f64]) -> f64 {
-        match self {
-            AnyController::Mras(k) => k.reference_output(c),
-            AnyController::User(k) => k.0.reference_output(c),
-            _ => f64::NAN,
         }
     }
     fn time_scale(&self) -> Option<(f64, &'static str)> {

@@ -148,17 +148,9 @@ impl Controller for Mras {
         dc[7] = a * c[4];
     }
 
-    fn gains(&self, c: &[f64]) -> [f64; 3] {
-        [c[5], c[6], c[7]]
-    }
-
     /// A gain beyond [`GAIN_BOUND`] (or not finite).
     fn diverged(&self, c: &[f64]) -> Option<usize> {
         (5..8).find(|&i| !(c[i].abs() <= GAIN_BOUND))
-    }
-
-    fn reference_output(&self, c: &[f64]) -> f64 {
-        c[0]
     }
 
     fn time_scale(&self) -> Option<(f64, &'static str)> {

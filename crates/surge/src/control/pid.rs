@@ -232,10 +232,6 @@ impl Controller for Pid {
         };
     }
 
-    fn gains(&self, _c: &[f64]) -> [f64; 3] {
-        [self.kp, self.kp, self.kd]
-    }
-
     fn ydot_slope(&self, _c: &[f64]) -> Option<f64> {
         Some(match self.filter_time() {
             Some(tf) if tf > 0.0 => 0.0,

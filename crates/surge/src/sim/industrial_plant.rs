@@ -141,10 +141,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         } else {
             ydot_true
         };
-        let k = self.controller.gains(c);
+        let (k, ym) = self.named.read(c);
         Evaluated {
             sample: LoopSample {
-                ym: self.controller.reference_output(c),
+                ym,
                 t,
                 d: at.d.0,
                 x,

@@ -96,3 +96,31 @@ pub(crate) fn controller_states<'s, K: Controller + ?Sized>(
 ) -> &'s [f64] {
     &s[C0..C0 + controller.states()]
 }
+
+/// Where the controller's states named `k1`, `k2`, `k3` (adapted gains) and `ym` (a reference
+/// model's output) sit among its states, read off its state names once per system: a run's
+/// `k1, k2, k3` and `ym` columns (NaN where the controller has no such state).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub(crate) struct NamedStates {
+    k: [Option<usize>; 3],
+    ym: Option<usize>,
+}
+
+impl NamedStates {
+    /// The positions of `controller`'s named states.
+    pub(crate) fn of<K: Controller + ?Sized>(controller: &K) -> Self {
+        let names = controller.state_names();
+        let at = |name: &str| names.iter().position(|n| n == name);
+        NamedStates {
+            k: [at("k1"), at("k2"), at("k3")],
+            ym: at("ym"),
+        }
+    }
+
+    /// `([k1, k2, k3], ym)` from the controller's states `c`.
+    #[inline(always)]
+    pub(crate) fn read(&self, c: &[f64]) -> ([f64; 3], f64) {
+        let get = |i: Option<usize>| i.map_or(f64::NAN, |i| c[i]);
+        (self.k.map(get), get(self.ym))
+    }
+}

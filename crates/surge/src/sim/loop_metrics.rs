@@ -12,7 +12,8 @@
 pub struct LoopMetrics {
     /// Measured flow at the end.
     pub final_y: f64,
-    /// Gains at the end.
+    /// Adapted gains `k1, k2, k3` at the end (the controller's states of those names; NaN for
+    /// a controller without them, such as a fixed PD/PID).
     pub final_k: [f64; 3],
     /// Smallest measured flow.
     pub min_y: f64,
@@ -28,7 +29,7 @@ pub struct LoopMetrics {
     pub overshoot_percent: f64,
     /// `∫ (r − y)² dt`.
     pub ise: f64,
-    /// Largest `|k_i(t) − k_i(0)|` over the run.
+    /// Largest `|k_i(t) − k_i(0)|` over the run (0 without adapted gains).
     pub max_gain_change: f64,
     /// Fraction of the run with the valve saturated (either end).
     pub valve_saturated_fraction: f64,

@@ -30,9 +30,13 @@ pub(crate) struct LoopSystem<'a, K: ?Sized, const N: usize> {
     /// The plant, recognised once, and where its states sit.
     pub plant: PlantKind<'a>,
     pub slots: PlantSlots,
+    /// Where the controller's `k1, k2, k3` and `ym` sit among its states: found only for a
+    /// system that reads stored steps ([`LoopSystem::reading`]); the integrating system's
+    /// samples leave them NaN (nothing in a step reads them).
+    pub named: NamedStates,
 }
 
-impl<'a, K: ?Sized, const N: usize> LoopSystem<'a, K, N> {
+impl<'a, K: Controller + ?Sized, const N: usize> LoopSystem<'a, K, N> {
     /// The loop's right-hand side for `cfg` with `controller` from the upstream flow `d0` (and
     /// the drive's torque at rest `td0`), in the state-determined valve mode, without faults.
     pub(crate) fn new(cfg: &'a LoopConfig, controller: &'a K, d0: f64, td0: f64) -> Self {
@@ -51,6 +55,16 @@ impl<'a, K: ?Sized, const N: usize> LoopSystem<'a, K, N> {
             inv: Inverses::of(cfg, industrial),
             plant,
             slots: plant_slots(plant),
+            named: NamedStates::default(),
+        }
+    }
+
+    /// [`LoopSystem::new`] for reading signals off stored steps: its samples carry the
+    /// controller's `k1, k2, k3` and `ym` (found once, by name).
+    pub(crate) fn reading(cfg: &'a LoopConfig, controller: &'a K, d0: f64, td0: f64) -> Self {
+        LoopSystem {
+            named: NamedStates::of(controller),
+            ..Self::new(cfg, controller, d0, td0)
         }
     }
 }
@@ -269,10 +283,10 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             }
         };
         let ydot = p + q * u;
-        let k = self.controller.gains(c);
+        let (k, ym) = self.named.read(c);
         Evaluated {
             sample: LoopSample {
-                ym: self.controller.reference_output(c),
+                ym,
                 t,
                 d,
                 x,

@@ -148,12 +148,12 @@ pub(crate) fn stored_system<'a, K: Controller + ?Sized>(
         u_held: ls.u_held,
         faults: ls.faults,
         surges: ls.surges,
-        ..LoopSystem::new(cfg, controller, cfg.d0(), td0)
+        ..LoopSystem::reading(cfg, controller, cfg.d0(), td0)
     }
 }
 
 /// The systems stored segments ran under, for reading many signals off them: the case's part
-/// ([`LoopSystem::new`]) built once, each segment's discrete state laid over it.
+/// ([`LoopSystem::reading`]) built once, each segment's discrete state laid over it.
 pub(crate) struct StoredSystems<'a, K: ?Sized> {
     cfg: &'a LoopConfig,
     controller: &'a K,
@@ -175,7 +175,7 @@ impl<'a, K: Controller + ?Sized> StoredSystems<'a, K> {
         let base = match self.base.get() {
             Some(b) if b.td0.to_bits() == td0.to_bits() => b,
             _ => {
-                let b = LoopSystem::new(self.cfg, self.controller, self.cfg.d0(), td0);
+                let b = LoopSystem::reading(self.cfg, self.controller, self.cfg.d0(), td0);
                 self.base.set(Some(b));
                 b
             }

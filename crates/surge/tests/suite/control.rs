@@ -66,6 +66,32 @@ fn d_0_6_from_rest_leaves_gains_unchanged_and_y_at_0_65() {
     assert!(run.metrics.min_y >= 0.55);
 }
 
+/// The run's `k1, k2, k3` and `ym` are the controller's states of those names: the MRAS's
+/// adapted gains and reference model (the same values as its named signals), nothing for a
+/// fixed PD, whose gains are parameters.
+#[test]
+fn the_gain_and_reference_model_columns_are_the_controllers_named_states() {
+    let cfg = LoopConfig::paper(0.35);
+    let run = simulate_loop(&cfg, &mras(1.0)).unwrap();
+    let t = run.last.t;
+    let states = run.controller_states_at(t).unwrap();
+    let named = |n: &str| states.iter().find(|(m, _)| m == n).unwrap().1;
+    assert_eq!(
+        [run.last.k1, run.last.k2, run.last.k3, run.last.ym],
+        [named("k1"), named("k2"), named("k3"), named("ym")]
+    );
+    assert_eq!(run.metrics.final_k, [named("k1"), named("k2"), named("k3")]);
+    assert!(run.metrics.max_gain_change > 0.0);
+    let pd = simulate_loop(&cfg, &Pid::paper_pd()).unwrap();
+    let s = pd.sample(0.5).unwrap();
+    assert!(
+        s.iter()
+            .all(|p| [p.k1, p.k2, p.k3, p.ym].iter().all(|v| v.is_nan()))
+    );
+    assert!(pd.metrics.final_k.iter().all(|k| k.is_nan()));
+    assert_eq!(pd.metrics.max_gain_change, 0.0);
+}
+
 #[test]
 fn mras_d_0_35_reaches_0_55_for_gamma_at_least_1() {
     for gamma in [1.0, 2.0, 5.0, 10.0] {

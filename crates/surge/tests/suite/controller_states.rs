@@ -20,6 +20,12 @@ impl<K: Controller> Controller for WithLags<K> {
     fn states(&self) -> usize {
         self.inner.states() + self.extra
     }
+    /// The inner controller's names (its gains stay the run's `k1, k2, k3`), then `lag0`, ….
+    fn state_names(&self) -> Vec<String> {
+        let mut names = self.inner.state_names();
+        names.extend((0..self.extra).map(|i| format!("lag{i}")));
+        names
+    }
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {
         assert_eq!(c.len(), self.states());
         let k = self.inner.states();
@@ -37,9 +43,6 @@ impl<K: Controller> Controller for WithLags<K> {
         for (d, v) in dc[k..].iter_mut().zip(&c[k..]) {
             *d = s.y - v;
         }
-    }
-    fn gains(&self, c: &[f64]) -> [f64; 3] {
-        self.inner.gains(&c[..self.inner.states()])
     }
     fn ydot_slope(&self, c: &[f64]) -> Option<f64> {
         self.inner.ydot_slope(&c[..self.inner.states()])

@@ -378,7 +378,8 @@ fn each_run_starts_from_a_fresh_monitor_and_a_final_only_run_sees_every_step() {
     let b = lp.simulate().unwrap();
     assert_eq!(a.faults.len(), 1);
     assert_eq!(a.faults, b.faults, "the second run's monitor starts afresh");
-    assert_eq!(a.metrics, b.metrics);
+    // (Debug prints each number exactly; a PD has no adapted gains, so its final k is NaN.)
+    assert_eq!(format!("{:?}", a.metrics), format!("{:?}", b.metrics));
     // The final-only run (RK4 jumps between breakpoints otherwise) trips at the same step.
     let end = lp.simulate_final().unwrap();
     assert_eq!(format!("{:?}", end.sample), format!("{:?}", a.last));
