@@ -88,8 +88,6 @@ pub(crate) fn run_at_width<K: Controller>(
 
 /// What a run does with its steps.
 pub(crate) enum Keep<'a> {
-    /// Store every step (the trajectory).
-    All,
     /// Only the end.
     End,
     /// Hand every step to a sink as it is taken, store none (the last is returned).
@@ -129,7 +127,6 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         ],
         cfg.t_end,
     );
-    let mut segments: Vec<LoopSegment> = Vec::new();
     let mut switches = Vec::new();
     let mut faults: Vec<FaultRecord> = Vec::new();
     // The fault monitors, in the order they act: the loop's own (where their faults are
@@ -196,8 +193,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
     // that needs only its end keeps the last step as integrated and widens it once.
     let mut last: Option<LastStep<N>> = None;
     // (`seg`, the step's interpolant, is asked for only where the run keeps its trajectory.)
-    let mut store = |segments: &mut Vec<LoopSegment>,
-                     (t1, y1): (f64, &[f64; N]),
+    let mut store = |(t1, y1): (f64, &[f64; N]),
                      seg: Option<&DenseSegment<N>>,
                      sys: &LoopSystem<'_, K, N>,
                      mode: Option<ValveMode>|
@@ -211,12 +207,9 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                     faults: sys.faults,
                     surges: sys.surges,
                 };
-                match &mut keep_mode {
-                    Keep::Sink(sink) => {
-                        sink(&ls, td0)?;
-                        sunk = Some(ls);
-                    }
-                    _ => segments.push(ls),
+                if let Keep::Sink(sink) = &mut keep_mode {
+                    sink(&ls, td0)?;
+                    sunk = Some(ls);
                 }
             }
             _ => {
@@ -283,7 +276,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 y1: y,
                 r: [y, [0.0; N], [0.0; N], [0.0; N], [0.0; N]],
             };
-            store(&mut segments, (tb, &y), Some(&seg), &sys, sys.mode)?;
+            store((tb, &y), Some(&seg), &sys, sys.mode)?;
             (t_at, y_at) = (tb, y);
         } else {
             let (t1, y1) = stepper.advance(&sys, tb)?;
@@ -319,13 +312,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             };
             if let Some(hit) = hit {
                 let cut = stepper.dense().truncated(hit.t);
-                store(
-                    &mut segments,
-                    (cut.t1, &cut.y1),
-                    Some(&cut),
-                    &sys,
-                    Some(mode),
-                )?;
+                store((cut.t1, &cut.y1), Some(&cut), &sys, Some(mode))?;
                 let new_mode = match (hit.index, mode) {
                     (0, ValveMode::Low) => ValveMode::Linear,
                     (0, _) => ValveMode::Low,
@@ -357,8 +344,7 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
                 continue;
             }
             let seg = if keep { Some(stepper.dense()) } else { None };
-            store(&mut segments, (t1, &y1), seg, &sys, sys.mode)?;
-            check_stored(segments.len(), t1)?;
+            store((t1, &y1), seg, &sys, sys.mode)?;
             (t_at, y_at) = (t1, y1);
             if watch_steps {
                 let st = after_step(&mut monitors, &sys, t1, &y1, &mut faults)?;
@@ -385,6 +371,8 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         }
     }
     let stats = stepper.stats();
+    // The run's last step (its steps went to the sink, or only the end was kept).
+    let mut segments: Vec<LoopSegment> = Vec::new();
     if let Some(ls) = sunk {
         segments.push(ls);
     }

@@ -3,9 +3,11 @@
 //!
 //! Two passes over the steps, each holding only the last few: the first finds everything but
 //! the settling time and the oscillation's period, which need the final value and the
-//! oscillation's mid level; the second finds those. A run that keeps its trajectory makes both
-//! passes over its stored steps; a streamed run integrates twice and keeps nothing, so its
-//! memory does not grow with its length. Both give the same numbers, bit for bit.
+//! oscillation's mid level; the second finds those. The first pass is an observer of the run
+//! ([`StepObserver`](super::StepObserver)), told each step as it is integrated. A run that keeps
+//! its trajectory makes the second pass over the first's samples on its stored steps; a
+//! streamed run integrates twice and keeps nothing, so its memory does not grow with its
+//! length. Both give the same numbers, bit for bit.
 
 use super::config::LoopConfig;
 use super::extremum::LocatedMin;
@@ -22,8 +24,7 @@ const SUB: usize = 4;
 /// included).
 const RECENT: usize = 4;
 
-/// How a stored step's signals are read.
-pub(crate) type Eval<'a> = &'a dyn Fn(&LoopSegment, f64) -> LoopSample;
+pub(crate) use super::step_observer::Eval;
 
 /// The signals at `t` on the first of `segs` that ends at or after `t` (the last one past it).
 fn at_in(segs: &[LoopSegment], eval: Eval<'_>, t: f64) -> LoopSample {
@@ -570,23 +571,41 @@ pub(crate) fn finish(
     Ok((metrics, events))
 }
 
-/// The metrics of a run whose steps are all stored: both passes over them, each step read
+/// The first pass watches a run as any observer does: each step with the three before it.
+impl super::StepObserver for FirstPass<'_> {
+    fn step(&mut self, step: &super::StepView<'_>) -> Result<()> {
+        self.push(step.window, step.eval)
+    }
+}
+
+impl<'c> FirstPass<'c> {
+    /// A first pass that keeps its samples, for a kept run's second pass over its stored steps.
+    pub(crate) fn stashing(cfg: &'c LoopConfig) -> FirstPass<'c> {
+        FirstPass {
+            stash: Some(Vec::new()),
+            ..FirstPass::new(cfg)
+        }
+    }
+}
+
+/// The window of a kept run's stored steps ending with its newest: the steps at hand.
+pub(crate) fn newest_window(segments: &[LoopSegment]) -> &[LoopSegment] {
+    window_at(segments, segments.len().saturating_sub(1))
+}
+
+/// The metrics of a kept run from its first pass (taken as the run went, a
+/// [`FirstPass::stashing`]) and its stored `segments`: the end of the first pass, then the
+/// second over the first's samples (the same numbers as evaluating them again), each step read
 /// with the three before it (no copies).
-pub(crate) fn compute_metrics(
-    cfg: &LoopConfig,
+pub(crate) fn finish_kept(
+    mut a: FirstPass<'_>,
     segments: &[LoopSegment],
     eval: Eval<'_>,
     ise: f64,
 ) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
-    let mut a = FirstPass::new(cfg);
-    a.stash = Some(Vec::with_capacity(segments.len() * SUB + 1));
-    for i in 0..segments.len() {
-        a.push(window_at(segments, i), eval)?;
+    if !segments.is_empty() {
+        a.end(newest_window(segments), eval);
     }
-    if let Some(i) = segments.len().checked_sub(1) {
-        a.end(window_at(segments, i), eval);
-    }
-    // The second pass over the first's samples (the same numbers as evaluating them again).
     let mut b = SecondPass::new(a.second_pass_input());
     let stash = a.stash.take().unwrap_or_default();
     for &(t, y, phi, i) in &stash {

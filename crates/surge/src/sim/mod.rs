@@ -52,7 +52,7 @@ pub use simulate::{
     simulate_loop_observed, simulate_loop_streamed,
 };
 pub use stall_loop::{StallLoop, StallLoopResult, run_stall_loop, stall_loop_result};
-pub use step_observer::StepObserver;
+pub use step_observer::{StepObserver, StepView};
 pub use step_response::StepResponse;
 pub use surge_detector::{DetectedSurge, DetectionKind, SurgeDetector, SurgeDetectorState};
 pub use system::FaultState;

@@ -3,7 +3,8 @@
 
 use super::config::*;
 use super::driver::{Keep, RawRun, check_stored, run_at_width};
-use super::metrics::compute_metrics;
+use super::metrics::{FirstPass, finish_kept, newest_window};
+use super::step_observer::{StepObserver, StepView};
 use super::surge_detector::DetectedSurge;
 use super::system::*;
 use super::trajectory::LoopSample;
@@ -23,63 +24,49 @@ pub fn simulate_loop<K: Controller + Clone + 'static>(
     cfg: &LoopConfig,
     controller: &K,
 ) -> Result<LoopResponse> {
-    let mut raw = run_at_width(cfg, controller, Keep::All)?;
-    let segments = std::mem::take(&mut raw.segments);
-    kept_response(cfg, controller, raw, segments)
+    simulate_loop_observed(cfg, controller, &mut [])
 }
 
-/// The response of a run whose every step is `segments`: its metrics and its last sample.
-fn kept_response<K: Controller + Clone + 'static>(
+/// Run the loop `cfg` with `controller`, keeping every step as [`simulate_loop`] does, and tell
+/// each observer every accepted step as it is taken (and the response at the end): see
+/// [`StepObserver`](super::StepObserver). The run's own metrics are an observer of the same
+/// pass, told each step first. The response is [`simulate_loop`]'s, bit for bit.
+pub fn simulate_loop_observed<K: Controller + Clone + 'static>(
     cfg: &LoopConfig,
     controller: &K,
-    raw: RawRun,
-    segments: Vec<LoopSegment>,
+    observers: &mut [&mut dyn StepObserver],
 ) -> Result<LoopResponse> {
-    let td0 = raw.td0;
+    let mut segments: Vec<LoopSegment> = Vec::new();
     let systems = StoredSystems::new(cfg, controller);
-    let mode_at = |ls: &LoopSegment, t: f64| sample_at(&systems, ls, t, td0);
+    let mut metrics = FirstPass::stashing(cfg);
+    let mut sink = |ls: &LoopSegment, td0: f64| -> Result<()> {
+        check_stored(segments.len() + 1, ls.seg.t1)?;
+        segments.push(*ls);
+        let eval = |l: &LoopSegment, t: f64| sample_at(&systems, l, t, td0);
+        let step = StepView::new(newest_window(&segments), &eval);
+        metrics.step(&step)?;
+        for o in observers.iter_mut() {
+            o.step(&step)?;
+        }
+        Ok(())
+    };
+    let raw = run_at_width(cfg, controller, Keep::Sink(&mut sink))?;
+    let td0 = raw.td0;
+    let eval = |ls: &LoopSegment, t: f64| sample_at(&systems, ls, t, td0);
     let last_seg = segments.last().ok_or(SurgeError::InvalidData {
         name: "run".into(),
         reason: "no steps taken".into(),
     })?;
-    let last = mode_at(last_seg, last_seg.seg.t1);
-    let measured = compute_metrics(
-        cfg,
-        &segments,
-        &|ls, t| mode_at(ls, t),
-        last_seg.seg.y1[ISE],
-    )?;
-    Ok(response(
+    let last = eval(last_seg, last_seg.seg.t1);
+    let measured = finish_kept(metrics, &segments, &eval, last_seg.seg.y1[ISE])?;
+    let run = response(
         cfg,
         controller,
         RawRun { segments, ..raw },
         measured,
         last,
         true,
-    ))
-}
-
-/// Run the loop `cfg` with `controller`, keeping every step as [`simulate_loop`] does, and tell
-/// each observer every accepted step as it is taken (and the response at the end): see
-/// [`StepObserver`](super::StepObserver). The response is [`simulate_loop`]'s, bit for bit.
-pub fn simulate_loop_observed<K: Controller + Clone + 'static>(
-    cfg: &LoopConfig,
-    controller: &K,
-    observers: &mut [&mut dyn super::StepObserver],
-) -> Result<LoopResponse> {
-    let mut segments: Vec<LoopSegment> = Vec::new();
-    let systems = StoredSystems::new(cfg, controller);
-    let mut sink = |ls: &LoopSegment, td0: f64| -> Result<()> {
-        check_stored(segments.len() + 1, ls.seg.t1)?;
-        let end = sample_at(&systems, ls, ls.seg.t1, td0);
-        for o in observers.iter_mut() {
-            o.step(ls, &end)?;
-        }
-        segments.push(*ls);
-        Ok(())
-    };
-    let raw = run_at_width(cfg, controller, Keep::Sink(&mut sink))?;
-    let run = kept_response(cfg, controller, raw, segments)?;
+    );
     for o in observers.iter_mut() {
         o.done(&run)?;
     }

@@ -199,16 +199,21 @@ proptest::proptest! {
 
 #[test]
 fn a_step_observer_sees_every_step_in_order_and_can_stop_the_run() {
-    use surge::sim::{LoopSample, LoopSegment, StepObserver, simulate_loop_observed};
+    use surge::sim::{StepObserver, StepView, simulate_loop_observed};
     /// Stops the run at t = 5 with an error of its own; checks the steps join up.
     struct StopAt5 {
         t: f64,
         steps: usize,
     }
     impl StepObserver for StopAt5 {
-        fn step(&mut self, seg: &LoopSegment, end: &LoopSample) -> surge::Result<()> {
+        fn step(&mut self, step: &StepView) -> surge::Result<()> {
+            let (seg, end) = (step.segment(), step.end());
             assert_eq!(seg.t0(), self.t, "steps out of order");
             assert_eq!(end.t, seg.t1());
+            // The view reads the signals anywhere on the step as the run does.
+            let mid = 0.5 * (seg.t0() + seg.t1());
+            assert!(step.from() <= seg.t0());
+            assert_eq!(step.at(mid).t, mid);
             self.t = seg.t1();
             self.steps += 1;
             if self.t > 5.0 {
