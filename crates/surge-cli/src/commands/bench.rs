@@ -181,7 +181,7 @@ pub fn run_workloads(only: &[String], repeat: usize) -> Result<Map<String, Value
     if let (true, Some(r)) = (want("W2b"), &reference) {
         let (fin, err, t) = run_w2(Solver::Rk4 { h: 1e-3 }, r)?;
         // The peers integrate the 9 states [x, ym, ym', s1, s2, s3, k1, k2, k3]: ours are x and
-        // the MRAS's 8 (after the ISE, state 1).
+        // the MRAS's 8, the same.
         let c = &fin.controller_states;
         let final_state = [fin.sample.x, c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7]];
         out.insert("W2b".into(), json!({"median_s": t.median, "min_s": t.min, "rhs_evals": fin.stats.rhs_evals, "steps": fin.stats.accepted_steps, "error": err, "ns_per_eval": t.min * 1e9 / fin.stats.rhs_evals as f64, "final_y": fin.sample.y, "final_state": final_state}));
@@ -365,10 +365,9 @@ pub fn bench(a: BenchArgs) -> Result<()> {
     print(&s)
 }
 
-/// The W2 loop's states: the valve position, the ISE and the MRAS's eight.
+/// The W2 loop's states: the valve position and the MRAS's eight (the peers' nine).
 fn w2_states(fin: &surge::sim::LoopFinal) -> Vec<f64> {
-    [fin.sample.x, fin.ise]
-        .into_iter()
+    std::iter::once(fin.sample.x)
         .chain(fin.controller_states.iter().copied())
         .collect()
 }

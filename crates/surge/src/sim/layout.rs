@@ -4,14 +4,14 @@
 use crate::control::{Controller, MAX_CONTROLLER_STATES};
 use crate::error::{Result, SurgeError};
 
-/// The width of a stored loop state: `[x, ∫e², c_0..c_17, phi, psi, N, ∫(N_0 − N)]`
+/// The width of a stored loop state: `[x, c_0..c_17, phi, psi, N, ∫(N_0 − N)]`
 /// (the controller's states from `c_0`, as many as it carries; unused entries are zero).
 pub const LOOP_STATES: usize = C0 + MAX_CONTROLLER_STATES + 4;
 /// The controller slots of a narrow loop (the built-in controllers carry at most 8).
 const NARROW_SLOTS: usize = 8;
-/// The paper's loop, whose plant has no states: `[x, ∫e², c_0..c_7]`.
+/// The paper's loop, whose plant has no states: `[x, c_0..c_7]`.
 pub(crate) const PAPER_STATES: usize = C0 + NARROW_SLOTS;
-/// A narrow loop without a shaft: `[x, ∫e², c_0..c_7, phi, psi]`.
+/// A narrow loop without a shaft: `[x, c_0..c_7, phi, psi]`.
 pub(crate) const CORE_STATES: usize = C0 + NARROW_SLOTS + 2;
 /// A narrow loop with a shaft: `[.., phi, psi, N, ∫(N_0 − N)]`.
 pub(crate) const SHAFT_STATES: usize = CORE_STATES + 2;
@@ -19,8 +19,7 @@ pub(crate) const SHAFT_STATES: usize = CORE_STATES + 2;
 /// states: its volumes besides the discharge, its ducts' flows, its check valves' discs).
 pub(crate) const NETWORK_WIDTH: usize = SHAFT_STATES + crate::network::NETWORK_STATES;
 pub(crate) const X: usize = 0;
-pub(crate) const ISE: usize = 1;
-pub(crate) const C0: usize = 2;
+pub(crate) const C0: usize = 1;
 
 /// Where each state sits in a loop state of width `N` (a narrow loop, [`PAPER_STATES`],
 /// [`CORE_STATES`] or [`SHAFT_STATES`], or the wide one, [`LOOP_STATES`], for a controller with more than 8 states

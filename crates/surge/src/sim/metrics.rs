@@ -19,6 +19,8 @@ use crate::ode::find_root;
 
 /// Sub-samples per step for locating extrema and crossings (each refined by root finding).
 const SUB: usize = 4;
+// (The ISE's Boole's rule takes the five samples of a step at SUB = 4.)
+const _: () = assert!(SUB == 4);
 
 /// Steps kept for the root finding across a step boundary (zero-length steps at events
 /// included).
@@ -121,6 +123,26 @@ fn samples_of(
     Ok((out, k))
 }
 
+/// `∫(r − y)² dt` over one step (docs/model.md §4) by Boole's rule on its five equally
+/// spaced samples: `pts`, the step's sub-samples (its start too on the first step; otherwise
+/// the start is `prev`, the previous step's end, the same instant).
+fn ise_of_step(
+    ls: &LoopSegment,
+    pts: &[LoopSample],
+    prev: Option<&LoopSample>,
+    eval: Eval<'_>,
+) -> f64 {
+    let e2 = |s: &LoopSample| (s.r - s.y) * (s.r - s.y);
+    let (t0, t1) = (ls.seg.t0, ls.seg.t1);
+    let (f0, rest) = match (pts.len(), prev) {
+        (n, _) if n == SUB + 1 => (e2(&pts[0]), &pts[1..]),
+        (_, Some(p)) if p.t == t0 => (e2(p), pts),
+        _ => (e2(&eval(ls, t0)), pts),
+    };
+    let [f1, f2, f3, f4] = [0, 1, 2, 3].map(|i| e2(&rest[i]));
+    (t1 - t0) / 90.0 * (7.0 * (f0 + f4) + 32.0 * (f1 + f3) + 12.0 * f2)
+}
+
 /// [`refine_min`] of signal `v` on the steps at hand, as a tracker's locator.
 fn locator<'a>(
     window: &'a [LoopSegment],
@@ -183,6 +205,8 @@ pub(crate) struct FirstPass<'c> {
     /// The lowest y once y has reached the surge line (located).
     after_line: Option<LocatedMin>,
     detector: Option<(super::surge_detector::SurgeDetectorState, f64, usize)>,
+    /// `∫(r − y)² dt` so far.
+    ise: f64,
     /// A kept run's samples `(t, y, phi, step)` for the second pass (none when streamed: the
     /// second integration evaluates them again).
     stash: Option<Vec<(f64, f64, f64, u32)>>,
@@ -232,6 +256,7 @@ impl<'c> FirstPass<'c> {
             min_margin_api: LocatedMin::default(),
             after_line: None,
             detector,
+            ise: 0.0,
             stash: None,
         }
     }
@@ -249,6 +274,7 @@ impl<'c> FirstPass<'c> {
         let n = self.steps;
         self.steps += 1;
         let (pts, k) = samples_of(n, ls, eval)?;
+        self.ise += ise_of_step(ls, &pts[..k], self.prev.as_ref(), eval);
         for s in &pts[..k] {
             self.point(*s, window, eval);
             if let Some(st) = &mut self.stash {
@@ -465,7 +491,8 @@ impl SecondPass {
                 self.settling = Some(root(pt, t, &outside));
             }
             if pt >= window_from && (pphi < mid) != (phi < mid) {
-                let c = pt + (t - pt) * (mid - pphi) / (phi - pphi);
+                // The crossing of the mid level, located on the dense output.
+                let c = root(pt, t, &|t| at_in(window, eval, t).phi - mid);
                 if self.crossings == 0 {
                     self.first_crossing = c;
                 }
@@ -480,11 +507,7 @@ impl SecondPass {
 }
 
 /// Both passes' results as the run's metrics and its surge events.
-pub(crate) fn finish(
-    a: FirstPass<'_>,
-    b: SecondPass,
-    ise: f64,
-) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
+pub(crate) fn finish(a: FirstPass<'_>, b: SecondPass) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
     let (Some(first), Some(last)) = (a.first, a.prev) else {
         return Err(SurgeError::InvalidData {
             name: "run".into(),
@@ -536,7 +559,7 @@ pub(crate) fn finish(
         surge_line: a.cfg.surge_line,
         settling_time,
         overshoot_percent,
-        ise,
+        ise: a.ise,
         max_gain_change: a.max_gain_change,
         valve_saturated_fraction: if t_total > 0.0 {
             a.saturated / t_total
@@ -601,7 +624,6 @@ pub(crate) fn finish_kept(
     mut a: FirstPass<'_>,
     segments: &[LoopSegment],
     eval: Eval<'_>,
-    ise: f64,
 ) -> Result<(LoopMetrics, Vec<SurgeEvent>)> {
     if !segments.is_empty() {
         a.end(newest_window(segments), eval);
@@ -611,5 +633,5 @@ pub(crate) fn finish_kept(
     for &(t, y, phi, i) in &stash {
         b.point(t, y, phi, window_at(segments, i as usize), eval);
     }
-    finish(a, b, ise)
+    finish(a, b)
 }

@@ -6,7 +6,6 @@ use super::driver::{Keep, RawRun, check_stored, run_at_width};
 use super::metrics::{FirstPass, finish_kept, newest_window};
 use super::step_observer::{StepObserver, StepView};
 use super::surge_detector::DetectedSurge;
-use super::system::*;
 use super::trajectory::LoopSample;
 use super::trajectory::*;
 use crate::control::Controller;
@@ -58,7 +57,7 @@ pub fn simulate_loop_observed<K: Controller + Clone + 'static>(
         reason: "no steps taken".into(),
     })?;
     let last = eval(last_seg, last_seg.seg.t1);
-    let measured = finish_kept(metrics, &segments, &eval, last_seg.seg.y1[ISE])?;
+    let measured = finish_kept(metrics, &segments, &eval)?;
     let run = response(
         cfg,
         controller,
@@ -217,7 +216,7 @@ pub fn simulate_loop_streamed<K: Controller + Clone + 'static>(
             o.sample(&last)?;
         }
     }
-    let measured = super::metrics::finish(first, second, last_seg.seg.y1[ISE])?;
+    let measured = super::metrics::finish(first, second)?;
     Ok(response(cfg, controller, raw, measured, last, false))
 }
 

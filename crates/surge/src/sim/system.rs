@@ -325,11 +325,6 @@ impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LoopSystem<'_, K, 
         }
     }
 
-    /// The ISE (an output integral) and the padding ([`LoopSystem::is_padding`]).
-    fn no_rate_depends_on(&self, i: usize) -> bool {
-        i == ISE || self.is_padding(i)
-    }
-
     /// The slots the loop pads with: a controller's unused slots, the shaft's without a shaft, a
     /// network's beyond its own states, and the plant's two on the paper's loop.
     fn is_padding(&self, i: usize) -> bool {
@@ -367,7 +362,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         } else {
             (u - s[X]) * ev.signals.inv_tau_v
         };
-        self.error_rate(ev.sample.r, ev.sample.y, ds);
         self.controller_rates(&ev, u, s, ds);
     }
 }
@@ -392,7 +386,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         let ValvePoint {
             d,
             dd,
-            r,
             x,
             co,
             inv_tau,
@@ -418,7 +411,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         } else {
             (u - x) * inv_tau
         };
-        self.error_rate(r, y, ds);
         let (dc, unused) = ds[C0..C0 + Layout::<N>::SLOTS].split_at_mut(k);
         self.controller.derivatives(&signals, ydot, u, c, dc);
         unused.fill(0.0);
@@ -432,7 +424,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     #[inline(never)]
     fn rhs_of(&self, ev: Evaluated, s: &[f64; N], ds: &mut [f64; N]) {
         ds[X] = if self.faults.stuck { 0.0 } else { ev.xdot };
-        self.error_rate(ev.sample.r, ev.sample.y, ds);
         let u = if ev.denominator.abs() < 1e-9 {
             f64::NAN
         } else {
@@ -447,13 +438,6 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
             ds[Layout::<N>::NET0..Layout::<N>::NET0 + crate::network::NETWORK_STATES]
                 .copy_from_slice(&ev.net);
         }
-    }
-
-    /// The integrand of the ISE, `(r − y)²`.
-    #[inline(always)]
-    fn error_rate(&self, r: f64, y: f64, ds: &mut [f64; N]) {
-        let e = r - y;
-        ds[ISE] = e * e;
     }
 
     /// The controller's rates (its unused slots at zero) and the plant's two.

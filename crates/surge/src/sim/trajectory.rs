@@ -223,14 +223,12 @@ pub(crate) fn user_extra_states(y: &[f64; LOOP_STATES], k: usize) -> &[f64] {
 /// assert_eq!(fin.controller_states.len(), k.states());
 /// // The MRAS's states are [ym, ym', s1, s2, s3, k1, k2, k3].
 /// assert_eq!((fin.controller_states[0], fin.controller_states[5]), (fin.sample.ym, fin.sample.k1));
-/// assert!(fin.ise > 0.0 && fin.plant_states.is_empty());
+/// assert!(fin.plant_states.is_empty());
 /// ```
 #[derive(Debug, Clone)]
 pub struct LoopFinal {
     /// Final signals (the valve position `x`, `phi`, `psi` and the speed among them).
     pub sample: LoopSample,
-    /// The integral of the squared tracking error, `∫(r − y)² dt`, over the run.
-    pub ise: f64,
     /// The controller's final states, in its order ([`Controller::state_names`]).
     pub controller_states: Vec<f64>,
     /// A plant of your own's final extra states, by name
@@ -255,7 +253,6 @@ impl LoopFinal {
     ) -> LoopFinal {
         LoopFinal {
             sample,
-            ise: y[ISE],
             controller_states: controller_states(controller, y).to_vec(),
             plant_states: named_plant_states(cfg, y),
             stats,

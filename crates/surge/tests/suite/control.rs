@@ -54,6 +54,19 @@ fn linear_pd_loop_rise_settling_and_steady_state_error() {
     assert!((settle - 2.7 / 11.0 * 50f64.ln()).abs() < 1e-3, "{settle}");
     assert_relative_eq!(2.7 / 11.0 * 50f64.ln(), 0.960, epsilon = 5e-4);
     assert!((1.0 - run.metrics.final_y - 1.0 / 11.0).abs() < 1e-6);
+    // The ISE, integrated over the steps' dense output by the metrics (Boole's rule): with
+    // e = r − y = a + b exp(−t/tau), a = 1/11, b = 10/11, tau = 2.7/11, over [0, T],
+    // ∫e² = a² T + 2 a b tau (1 − exp(−T/tau)) + b² tau/2 (1 − exp(−2T/tau)).
+    assert_eq!(run.last.r, 1.0);
+    let (a, b, tau, t): (f64, f64, f64, f64) = (1.0 / 11.0, 10.0 / 11.0, 2.7 / 11.0, 5.0);
+    let ise = a * a * t
+        + 2.0 * a * b * tau * (1.0 - (-t / tau).exp())
+        + b * b * tau / 2.0 * (1.0 - (-2.0 * t / tau).exp());
+    assert!(
+        (run.metrics.ise - ise).abs() < 1e-9 * ise,
+        "{} vs {ise}",
+        run.metrics.ise
+    );
 }
 
 #[test]
