@@ -432,9 +432,12 @@ fn summary_text(
     }
     writeln!(
         s,
-        "valve saturated      {} % of the time, {} switches located",
+        "valve saturated      {} % of the time, {} located",
         num(100.0 * m.valve_saturated_fraction),
-        run.switches.len()
+        match run.switches.len() {
+            1 => "1 switch".to_string(),
+            n => format!("{n} switches"),
+        }
     )?;
     writeln!(
         s,

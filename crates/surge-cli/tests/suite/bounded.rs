@@ -159,6 +159,18 @@ fn the_reference_error_is_against_the_reference_at_the_end() {
     // PD: y = (Kp r + D)/(1 + Kp) at r = 0.6
     assert!((y - (10.0 * 0.6 + 0.35) / 11.0).abs() < 1e-6, "{y}");
     assert!(line.contains("(r = 0.600000"), "{line}");
+    // The valve's switches, counted in words as the JSON counts them.
+    let valve = out
+        .lines()
+        .find(|l| l.starts_with("valve saturated"))
+        .unwrap();
+    let n = v["metrics"]["valve_switches"].as_u64().unwrap();
+    let words = if n == 1 {
+        "1 switch located".to_string()
+    } else {
+        format!("{n} switches located")
+    };
+    assert!(valve.ends_with(&words), "{valve} ({n})");
     std::fs::remove_dir_all(&d).ok();
 }
 
