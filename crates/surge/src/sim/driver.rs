@@ -262,7 +262,11 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
         let jumped = if keep || no_jump {
             None
         } else {
-            stepper.jump(&sys, tb)
+            // (The lean loop's rates alone where they apply: see LeanPaper.)
+            match LeanPaper::of(&sys) {
+                Some(lean) => stepper.jump(&lean, tb),
+                None => stepper.jump(&sys, tb),
+            }
         };
         if let Some(y) = jumped {
             // Final-state-only path: no dense output, the controller checked at the breakpoints.
@@ -279,7 +283,10 @@ pub(crate) fn run_loop<K: Controller, const N: usize>(
             store((tb, &y), Some(&seg), &sys, sys.mode)?;
             (t_at, y_at) = (tb, y);
         } else {
-            let (t1, y1) = stepper.advance(&sys, tb)?;
+            let (t1, y1) = match LeanPaper::of(&sys) {
+                Some(lean) => stepper.advance(&lean, tb)?,
+                None => stepper.advance(&sys, tb)?,
+            };
             check(t1, &y1)?;
             // The algebraic loop u (1 − slope q) = …: only in the valve's linear region with a
             // live measurement; cheap when the controller tells its slope.

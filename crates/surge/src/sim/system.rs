@@ -171,11 +171,22 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     #[inline(always)]
     fn valve_point(&self, t: f64, s: &[f64; N]) -> ValvePoint {
         let cfg = self.cfg;
-        let valve = &cfg.valve;
         let (d, dd) = match self.inv.lag {
             Some((target, inv)) => crate::control::Profile::lag_at(target, inv, self.d0, t),
             None => cfg.disturbance.value(self.d0, t),
         };
+        let r = match self.inv.r {
+            Some(r) => r,
+            None => cfg.reference.value(t),
+        };
+        self.valve_point_at(d, dd, r, s)
+    }
+
+    /// [`LoopSystem::valve_point`] given the profiles' values: the upstream flow and its rate
+    /// `(d, dd)` and the reference `r`.
+    #[inline(always)]
+    fn valve_point_at(&self, d: f64, dd: f64, r: f64, s: &[f64; N]) -> ValvePoint {
+        let valve = &self.cfg.valve;
         let x = s[X];
         let mode = self.mode.unwrap_or_else(|| valve.mode_of(x));
         let inv_tau = self.inv.tau_v;
@@ -187,10 +198,7 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
         ValvePoint {
             d,
             dd,
-            r: match self.inv.r {
-                Some(r) => r,
-                None => cfg.reference.value(t),
-            },
+            r,
             x,
             mode,
             co: match mode {
@@ -366,11 +374,54 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     }
 }
 
+/// The paper's lean loop as the steppers integrate it ([`LoopSystem::is_lean`], its upstream
+/// flow a lag and its reference constant): its rates alone, the profiles' values at hand. The
+/// driver chooses it for a step or a jump while the loop is lean (what makes it so changes only
+/// between steps). A branch inside the stepper's loop to code kept out of line (the general
+/// rates, a profile of one's own), even one never taken, costs the lean rates their registers:
+/// W2b 1.4x the hand-written floor with the branches, 1.1–1.2x without. The same arithmetic in
+/// the same order as [`LoopSystem::rhs_paper`], so the same bits.
+pub(crate) struct LeanPaper<'s, 'a, K: ?Sized, const N: usize> {
+    sys: &'s LoopSystem<'a, K, N>,
+    /// The lag's target and `1/tau`.
+    lag: (f64, f64),
+    r: f64,
+}
+
+impl<'s, 'a, K: Controller + ?Sized, const N: usize> LeanPaper<'s, 'a, K, N> {
+    /// The lean loop of `sys`, if it is lean with a lag for its upstream flow and a constant
+    /// reference.
+    #[inline]
+    pub(crate) fn of(sys: &'s LoopSystem<'a, K, N>) -> Option<Self> {
+        match (sys.is_lean(), sys.inv.lag, sys.inv.r) {
+            (true, Some(lag), Some(r)) => Some(LeanPaper { sys, lag, r }),
+            _ => None,
+        }
+    }
+}
+
+impl<K: Controller + ?Sized, const N: usize> OdeSystem<N> for LeanPaper<'_, '_, K, N> {
+    #[inline(always)]
+    fn rhs(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
+        let sys = self.sys;
+        let (d, dd) = crate::control::Profile::lag_at(self.lag.0, self.lag.1, sys.d0, t);
+        sys.paper_rates(t, sys.valve_point_at(d, dd, self.r, s), s, ds)
+    }
+
+    fn no_rate_depends_on(&self, i: usize) -> bool {
+        self.sys.no_rate_depends_on(i)
+    }
+
+    fn is_padding(&self, i: usize) -> bool {
+        self.sys.is_padding(i)
+    }
+}
+
 impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// The paper's loop under continuous control with a live, direct measurement: the
     /// benchmarks' hot path, which needs no signal but the rates.
     #[inline(always)]
-    fn is_lean(&self) -> bool {
+    pub(crate) fn is_lean(&self) -> bool {
         self.inv.paper_direct
             && self.u_held.is_none()
             && self.faults.hold.is_none()
@@ -382,7 +433,12 @@ impl<K: Controller + ?Sized, const N: usize> LoopSystem<'_, K, N> {
     /// without the signals only a recorded sample needs.
     #[inline(always)]
     fn rhs_paper(&self, t: f64, s: &[f64; N], ds: &mut [f64; N]) {
-        let vp = self.valve_point(t, s);
+        self.paper_rates(t, self.valve_point(t, s), s, ds)
+    }
+
+    /// [`LoopSystem::rhs_paper`] from the valve's point `vp` at `(t, s)`.
+    #[inline(always)]
+    fn paper_rates(&self, t: f64, vp: ValvePoint, s: &[f64; N], ds: &mut [f64; N]) {
         let ValvePoint {
             d,
             dd,
