@@ -583,6 +583,38 @@ fn user(p: MyProfile) -> Disturbance {
 }
 
 #[test]
+fn the_lean_loop_integrates_the_same_bits_as_the_loops_own_rates() {
+    // The built-in lag runs the lean loop the driver hands the stepper (its values at hand); the
+    // same lag as a user's profile runs the loop's own rates, which read it per evaluation. Both
+    // are the same arithmetic: a final-state RK4 run (one jump) and a DOPRI5 run (step by step) end in the
+    // same bits.
+    let k = Mras::new(5.0).unwrap();
+    for solver in [
+        Solver::Rk4 { h: 1e-3 },
+        Solver::Dopri5(Dopri5Options::tolerances(1e-6, 1e-9)),
+    ] {
+        let lean = LoopConfig {
+            solver,
+            ..LoopConfig::paper(0.35)
+        };
+        let own = LoopConfig {
+            disturbance: user(MyProfile::Lag {
+                target: 0.35,
+                tau: 1.0,
+            }),
+            ..lean.clone()
+        };
+        let (a, b) = (
+            simulate_loop_final(&lean, &k).unwrap(),
+            simulate_loop_final(&own, &k).unwrap(),
+        );
+        assert_eq!(a.sample.y.to_bits(), b.sample.y.to_bits(), "{solver:?}");
+        assert_eq!(a.controller_states, b.controller_states, "{solver:?}");
+        assert_eq!(a.stats, b.stats, "{solver:?}");
+    }
+}
+
+#[test]
 fn a_profile_of_ones_own_drives_the_loop_as_the_crates_own_does() {
     // The lag as a user's profile: the same run to the last bit as the built-in lag.
     let k = Mras::new(5.0).unwrap();
