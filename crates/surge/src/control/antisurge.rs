@@ -6,6 +6,9 @@ use super::{AffineLaw, Controller, LoopStart, Signals};
 use crate::error::{Result, SurgeError, require_non_negative, require_positive};
 use std::sync::Arc;
 
+/// The anti-surge PI's state names, in order (its `state_names`).
+const ANTISURGE_STATES: [&str; 5] = ["integral", "trip", "last_dev", "have_last_dev", "trips"];
+
 const INTEGRAL: usize = 0;
 const TRIP: usize = 1;
 const LAST_DEV: usize = 2;
@@ -123,9 +126,11 @@ impl Controller for AntiSurgePi {
     }
 
     fn state_names(&self) -> Vec<String> {
-        ["integral", "trip", "last_dev", "have_last_dev", "trips"]
-            .map(String::from)
-            .to_vec()
+        ANTISURGE_STATES.map(String::from).to_vec()
+    }
+
+    fn state_index(&self, name: &str) -> Option<usize> {
+        ANTISURGE_STATES.iter().position(|n| *n == name)
     }
 
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {

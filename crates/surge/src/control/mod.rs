@@ -103,6 +103,20 @@ pub trait Controller: Send + Sync {
     fn state_names(&self) -> Vec<String> {
         (0..self.states()).map(|i| format!("c{i}")).collect()
     }
+    /// Where its state named `name` sits among its states, if it has one (by default looked up
+    /// in [`Controller::state_names`]; the crate's controllers answer from their fixed names
+    /// without building them).
+    ///
+    /// ```
+    /// use surge::control::{Controller, Mras};
+    /// let mras = Mras::new(1.0).unwrap();
+    /// assert_eq!(mras.state_index("k1"), Some(5));
+    /// assert_eq!(mras.state_names()[5], "k1");
+    /// assert_eq!(mras.state_index("gain"), None);
+    /// ```
+    fn state_index(&self, name: &str) -> Option<usize> {
+        self.state_names().iter().position(|n| n == name)
+    }
     /// Its states at t = 0, written into `c` (length [`Controller::states`], zeroed before).
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]);
     /// The control law as an affine function of `y'`.
@@ -237,6 +251,15 @@ impl Controller for AnyController {
             AnyController::Off => OFF.state_names(),
             AnyController::AntiSurge(k) => k.state_names(),
             AnyController::User(k) => k.0.state_names(),
+        }
+    }
+    fn state_index(&self, name: &str) -> Option<usize> {
+        match self {
+            AnyController::Pid(k) => k.state_index(name),
+            AnyController::Mras(k) => k.state_index(name),
+            AnyController::Off => OFF.state_index(name),
+            AnyController::AntiSurge(k) => k.state_index(name),
+            AnyController::User(k) => k.0.state_index(name),
         }
     }
     fn diverged(&self, c: &[f64]) -> Option<usize> {

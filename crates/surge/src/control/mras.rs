@@ -3,6 +3,9 @@
 use super::{AffineLaw, Controller, LoopStart, Signals, ValveMode};
 use crate::error::{Result, require_finite, require_non_negative, require_positive};
 
+/// The MRAS's state names, in order (its `state_names`).
+const MRAS_STATES: [&str; 8] = ["ym", "ym_rate", "s1", "s2", "s3", "k1", "k2", "k3"];
+
 /// The largest adapted gain a run takes before it calls the MRAS diverged (the averaging
 /// analysis takes the same range).
 pub const GAIN_BOUND: f64 = 1e6;
@@ -101,9 +104,11 @@ impl Controller for Mras {
     }
 
     fn state_names(&self) -> Vec<String> {
-        ["ym", "ym_rate", "s1", "s2", "s3", "k1", "k2", "k3"]
-            .map(String::from)
-            .to_vec()
+        MRAS_STATES.map(String::from).to_vec()
+    }
+
+    fn state_index(&self, name: &str) -> Option<usize> {
+        MRAS_STATES.iter().position(|n| *n == name)
     }
 
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {

@@ -3,6 +3,9 @@
 use super::{AffineLaw, Controller, LoopStart, Signals, ValveMode};
 use crate::error::{Result, SurgeError, require_finite, require_non_negative, require_positive};
 
+/// A PID's state names, in order (its `state_names`).
+const PID_STATES: [&str; 2] = ["integral", "derivative_filter"];
+
 /// How the PID integrator is kept from winding up while the valve saturates.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -171,7 +174,11 @@ impl Controller for Pid {
     }
 
     fn state_names(&self) -> Vec<String> {
-        ["integral", "derivative_filter"].map(String::from).to_vec()
+        PID_STATES.map(String::from).to_vec()
+    }
+
+    fn state_index(&self, name: &str) -> Option<usize> {
+        PID_STATES.iter().position(|n| *n == name)
     }
 
     fn initial_state(&self, start: &LoopStart, c: &mut [f64]) {

@@ -108,8 +108,7 @@ pub(crate) struct NamedStates {
 impl NamedStates {
     /// The positions of `controller`'s named states.
     pub(crate) fn of<K: Controller + ?Sized>(controller: &K) -> Self {
-        let names = controller.state_names();
-        let at = |name: &str| names.iter().position(|n| n == name);
+        let at = |name: &str| controller.state_index(name);
         NamedStates {
             k: [at("k1"), at("k2"), at("k3")],
             ym: at("ym"),

@@ -162,3 +162,29 @@ fn the_mras_calls_a_gain_beyond_its_bound_diverged() {
     let pid = surge::control::Pid::paper_pid();
     assert_eq!(pid.diverged(&vec![1e12; pid.states()]), None);
 }
+
+#[test]
+fn a_controller_finds_each_of_its_states_by_its_name() {
+    // The built-ins answer `state_index` from their fixed names; a controller of one's own
+    // (WithLags) by the default lookup in its `state_names`. Both must agree with the names.
+    let controllers: Vec<Box<dyn Controller>> = vec![
+        Box::new(Mras::new(1.0).unwrap()),
+        Box::new(Pid::pd(10.0, 0.7).unwrap()),
+        Box::new(AnyController::Mras(Mras::new(1.0).unwrap())),
+        Box::new(AnyController::Off),
+        Box::new(WithLags {
+            inner: Mras::new(1.0).unwrap(),
+            extra: 2,
+        }),
+    ];
+    for k in &controllers {
+        let names = k.state_names();
+        assert_eq!(names.len(), k.states(), "{}", k.name());
+        for (i, n) in names.iter().enumerate() {
+            assert_eq!(k.state_index(n), Some(i), "{}: {n}", k.name());
+        }
+        assert_eq!(k.state_index("no such state"), None, "{}", k.name());
+    }
+    assert_eq!(controllers[0].state_index("k2"), Some(6));
+    assert_eq!(controllers[4].state_index("lag1"), Some(9));
+}
