@@ -222,6 +222,16 @@ pub(crate) struct SecondPassInput {
 }
 
 impl<'c> FirstPass<'c> {
+    /// A first pass that keeps its samples, for a kept run's second pass over its stored steps.
+    pub(crate) fn stashing(cfg: &'c LoopConfig) -> FirstPass<'c> {
+        FirstPass {
+            stash: Some(Vec::new()),
+            ..FirstPass::new(cfg)
+        }
+    }
+
+    /// A first pass that keeps nothing (a streamed run: its second integration evaluates the
+    /// samples again).
     pub(crate) fn new(cfg: &'c LoopConfig) -> FirstPass<'c> {
         // The oscillation is measured over the run's last third (its steps end at t_end).
         let window_from = cfg.t_end - cfg.t_end / 3.0;
@@ -598,16 +608,6 @@ pub(crate) fn finish(a: FirstPass<'_>, b: SecondPass) -> Result<(LoopMetrics, Ve
 impl super::StepObserver for FirstPass<'_> {
     fn step(&mut self, step: &super::StepView<'_>) -> Result<()> {
         self.push(step.window, step.eval)
-    }
-}
-
-impl<'c> FirstPass<'c> {
-    /// A first pass that keeps its samples, for a kept run's second pass over its stored steps.
-    pub(crate) fn stashing(cfg: &'c LoopConfig) -> FirstPass<'c> {
-        FirstPass {
-            stash: Some(Vec::new()),
-            ..FirstPass::new(cfg)
-        }
     }
 }
 
